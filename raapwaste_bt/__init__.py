@@ -1,0 +1,1 @@
+"""The behavior-tree sorting controller (py_trees)."""

@@ -1,0 +1,1 @@
+"""Executes manipulation plans on the robot controller and gripper, monitoring tracking."""

@@ -1,0 +1,237 @@
+"""Grasp pose generator: a detection's contour in the conveyor frame -> one grasp candidate.
+
+- Vacuum: the cup at the centre of the object's mask (its area centroid; the interior point
+  farthest from the outline when the centroid falls outside a concave outline), at a fixed
+  height, tool axis perpendicular to the belt.
+- Two fingers, the paper's Algorithm 1: convex hull of the contour, the minimum-area bounding
+  rectangle over the hull's edge directions (rotating calipers), its centre M, and the yaw of
+  its longer side about z; the fingers close across the shorter side. Refused when the shorter
+  side (plus clearance) exceeds the gripper's opening, or the object is below the minimum size.
+
+Bad contours (empty, NaN, degenerate, self-intersecting) are answered with a
+:class:`GraspRefusal`, never with an exception.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Protocol
+
+from numpy.typing import ArrayLike
+
+from raapwaste_perception.errors import PerceptionConfigError, require_range
+from raapwaste_perception.geometry import (
+    PolygonIssue, RotatedRect, centroid, check_polygon, convex_hull, interior_point,
+    min_area_rect, point_in_polygon)
+from raapwaste_perception.materials import Material
+
+
+class GripperKind(Enum):
+    """The end effector a grasp is made for."""
+
+    VACUUM = 'vacuum'
+    """Suction cup, approached along -z at the mask centre."""
+    TWO_FINGER = 'two_finger'
+    """Antipodal parallel gripper, closing across the rectangle's shorter side."""
+
+
+class GraspRefusal(Enum):
+    """Why no grasp was generated for an object."""
+
+    EMPTY_CONTOUR = 'empty_contour'
+    """The contour holds no points (or is not an (N, 2) array)."""
+    NON_FINITE = 'non_finite'
+    """A coordinate is NaN or infinite."""
+    DEGENERATE = 'degenerate'
+    """Fewer than three distinct points, or zero area."""
+    SELF_INTERSECTING = 'self_intersecting'
+    """The outline crosses itself, so its inside is ambiguous."""
+    TOO_SMALL = 'too_small'
+    """The object's longer side is below the minimum size."""
+    TOO_WIDE = 'too_wide'
+    """The shorter side plus clearance exceeds the gripper's maximum opening."""
+    BAD_STAMP = 'bad_stamp'
+    """The detection's time stamp is not finite."""
+
+
+_ISSUE_TO_REFUSAL = {
+    PolygonIssue.EMPTY: GraspRefusal.EMPTY_CONTOUR,
+    PolygonIssue.BAD_SHAPE: GraspRefusal.EMPTY_CONTOUR,
+    PolygonIssue.NON_FINITE: GraspRefusal.NON_FINITE,
+    PolygonIssue.TOO_FEW_POINTS: GraspRefusal.DEGENERATE,
+    PolygonIssue.DEGENERATE: GraspRefusal.DEGENERATE,
+    PolygonIssue.SELF_INTERSECTING: GraspRefusal.SELF_INTERSECTING,
+}
+
+
+@dataclass(frozen=True)
+class GraspConfig:
+    """Parameters of the grasp generator (``config/grasp_generator.yaml``).
+
+    Attributes:
+        gripper: The configured end effector.
+        max_opening_m: Largest finger opening (two-finger only).
+        finger_clearance_m: Added to the object's width to get the commanded opening.
+        min_size_m: Objects whose longer side is shorter than this are refused.
+        vacuum_height_m: Fixed tool height for the vacuum cup above the belt top.
+        finger_height_m: Fixed tool height for the finger grasp above the belt top.
+        material_bins: Material value -> bin name; materials not listed go to ``default_bin``.
+        default_bin: Bin of materials without an entry (e.g. ``unknown``).
+    """
+
+    gripper: GripperKind = GripperKind.TWO_FINGER
+    max_opening_m: float = 0.085
+    finger_clearance_m: float = 0.0
+    min_size_m: float = 0.025
+    vacuum_height_m: float = 0.02
+    finger_height_m: float = 0.015
+    material_bins: Mapping[str, str] = field(default_factory=lambda: {
+        'stone': 'bin_stone', 'wood': 'bin_wood', 'plastic': 'bin_plastic'})
+    default_bin: str = 'bin_reject'
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.gripper, GripperKind):
+            raise PerceptionConfigError(
+                f'gripper must be one of {[g.value for g in GripperKind]}, got {self.gripper!r}')
+        require_range('max_opening_m', self.max_opening_m, 1e-3, 1.0)
+        require_range('finger_clearance_m', self.finger_clearance_m, 0.0, 0.1)
+        require_range('min_size_m', self.min_size_m, 0.0, 1.0)
+        require_range('vacuum_height_m', self.vacuum_height_m, -0.1, 1.0)
+        require_range('finger_height_m', self.finger_height_m, -0.1, 1.0)
+
+
+@dataclass(frozen=True)
+class GraspCandidate:
+    """One grasp for one object, valid at ``stamp_s``; later at x + v (t - stamp_s).
+
+    Attributes:
+        object_id: The tracked object's id.
+        material: Its material class.
+        gripper: The end effector this grasp is for.
+        position_m: Tool centre point ``(x, y, z)`` in the conveyor frame at ``stamp_s``.
+        yaw_rad: Tool rotation about the conveyor's z axis, in ``(-pi/2, pi/2]``; for the
+            fingers, the direction of the rectangle's longer side (they close across it).
+        stamp_s: The time the pose holds for.
+        opening_m: Commanded finger opening (0 for vacuum).
+        target_bin: Where the object goes, from the material -> bin map.
+        length_m: Longer side of the minimum-area rectangle.
+        width_m: Shorter side of the minimum-area rectangle.
+    """
+
+    object_id: int
+    material: Material
+    gripper: GripperKind
+    position_m: tuple[float, float, float]
+    yaw_rad: float
+    stamp_s: float
+    opening_m: float
+    target_bin: str
+    length_m: float
+    width_m: float
+
+
+@dataclass(frozen=True)
+class GraspOutcome:
+    """A candidate, or the reason there is none (``detail`` carries the values)."""
+
+    candidate: GraspCandidate | None
+    refusal: GraspRefusal | None = None
+    detail: str = ''
+
+
+@dataclass(frozen=True)
+class Algorithm1Result:
+    """The geometry of Algorithm 1 on one contour, or why it has none."""
+
+    rect: RotatedRect | None
+    issue: PolygonIssue | None = None
+
+
+def algorithm1(contour: ArrayLike) -> Algorithm1Result:
+    """The paper's Algorithm 1 geometry: hull -> min-area rectangle (centre M, yaw, sides).
+
+    Works in any planar unit (pixels or metres). Never raises on bad input.
+    """
+    pts, issue = check_polygon(contour)
+    if pts is None:
+        return Algorithm1Result(rect=None, issue=issue)
+    hull = convex_hull(pts)
+    if len(hull) < 3:
+        return Algorithm1Result(rect=None, issue=PolygonIssue.DEGENERATE)
+    return Algorithm1Result(rect=min_area_rect(hull))
+
+
+class DetectionLike(Protocol):
+    """What the generator reads from a detection (``pipeline.Detection`` satisfies it)."""
+
+    @property
+    def object_id(self) -> int: ...
+    @property
+    def material(self) -> Material: ...
+    @property
+    def contour_m(self) -> ArrayLike: ...
+    @property
+    def stamp_s(self) -> float: ...
+
+
+class GraspGenerator:
+    """Generates one grasp per detection for the configured gripper."""
+
+    def __init__(self, config: GraspConfig) -> None:
+        self.config = config
+
+    def target_bin(self, material: Material) -> str:
+        return self.config.material_bins.get(material.value, self.config.default_bin)
+
+    def generate(self, contour_m: ArrayLike, *, object_id: int, material: Material,
+                 stamp_s: float) -> GraspOutcome:
+        """A grasp candidate for one object outline in the conveyor frame, or a refusal."""
+        if not isinstance(stamp_s, (int, float)) or stamp_s != stamp_s or abs(stamp_s) == float(
+                'inf'):
+            return GraspOutcome(None, GraspRefusal.BAD_STAMP, f'stamp_s={stamp_s!r}')
+        pts, issue = check_polygon(contour_m)
+        if pts is None:
+            reason = _ISSUE_TO_REFUSAL.get(issue, GraspRefusal.DEGENERATE) if issue else (
+                GraspRefusal.DEGENERATE)
+            return GraspOutcome(None, reason, f'contour: {issue.value if issue else "invalid"}')
+        rect = min_area_rect(convex_hull(pts))
+        cfg = self.config
+        if rect.length < cfg.min_size_m:
+            return GraspOutcome(None, GraspRefusal.TOO_SMALL,
+                                f'longer side {rect.length:.4f} m < min_size_m {cfg.min_size_m}')
+        common = dict(object_id=int(object_id), material=material, stamp_s=float(stamp_s),
+                      target_bin=self.target_bin(material), length_m=rect.length,
+                      width_m=rect.width)
+        if cfg.gripper is GripperKind.VACUUM:
+            c = centroid(pts)
+            if not point_in_polygon(pts, c):
+                c = interior_point(pts)
+            return GraspOutcome(GraspCandidate(
+                gripper=GripperKind.VACUUM, position_m=(c[0], c[1], cfg.vacuum_height_m),
+                yaw_rad=0.0, opening_m=0.0, **common))  # type: ignore[arg-type]
+        opening = rect.width + cfg.finger_clearance_m
+        if opening > cfg.max_opening_m:
+            return GraspOutcome(None, GraspRefusal.TOO_WIDE,
+                                f'shorter side {rect.width:.4f} m + clearance '
+                                f'{cfg.finger_clearance_m} m > max_opening_m {cfg.max_opening_m}')
+        return GraspOutcome(GraspCandidate(
+            gripper=GripperKind.TWO_FINGER,
+            position_m=(rect.center[0], rect.center[1], cfg.finger_height_m),
+            yaw_rad=rect.yaw_rad, opening_m=opening, **common))  # type: ignore[arg-type]
+
+    def generate_many(self, detections: Iterable[DetectionLike]
+                      ) -> tuple[list[GraspCandidate], Counter[GraspRefusal]]:
+        """Candidates for every detection that has one, and the refusals counted by reason."""
+        out: list[GraspCandidate] = []
+        refused: Counter[GraspRefusal] = Counter()
+        for d in detections:
+            res = self.generate(d.contour_m, object_id=d.object_id, material=d.material,
+                                stamp_s=d.stamp_s)
+            if res.candidate is not None:
+                out.append(res.candidate)
+            elif res.refusal is not None:
+                refused[res.refusal] += 1
+        return out, refused

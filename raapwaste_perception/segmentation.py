@@ -1,0 +1,289 @@
+"""Instance segmentation of objects on a dark, uniform belt with classical OpenCV.
+
+Steps of :class:`BeltSegmenter`: per-pixel colour difference to a background model of the belt
+(:class:`BeltBackground`: learned from belt-only frames, or a running median over recent frames,
+or, with neither, the image's own median colour since the belt covers most of the view) ->
+threshold -> morphological open (speckle) and close (gaps) -> hole filling -> connected
+components -> separation of touching objects by distance transform + watershed -> contours.
+Components that are too small, degenerate or too large are dropped and counted by reason.
+
+Any learned segmenter can stand in for it by implementing :class:`Segmenter`.
+"""
+
+from __future__ import annotations
+
+from collections import Counter, deque
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Protocol
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from raapwaste_perception.errors import PerceptionConfigError, require_range
+
+UInt8Image = NDArray[np.uint8]
+
+
+class DropReason(Enum):
+    """Why a candidate region was not reported as an instance."""
+
+    TOO_SMALL = 'too_small'
+    """Area below ``min_area_px`` (noise, dust, a sliver left by the watershed)."""
+    TOO_LARGE = 'too_large'
+    """Area above ``max_area_px`` (a lighting change or a camera bump, not an object)."""
+    DEGENERATE = 'degenerate'
+    """The contour has fewer than three points or no area."""
+    BAD_IMAGE = 'bad_image'
+    """The frame is empty or not an 8-bit colour image of the background's size."""
+
+
+@dataclass(frozen=True)
+class Instance:
+    """One segmented object in pixel coordinates.
+
+    Attributes:
+        contour_px: ``(N, 2)`` int32 outer contour, (u, v) = (column, row).
+        bbox: ``(u0, v0, width, height)`` of the mask.
+        mask: Boolean mask cropped to ``bbox``.
+        area_px: Number of mask pixels.
+        touches_border: The mask reaches the outermost ``border_margin_px`` of the image, so
+            the object may be only partly in view.
+    """
+
+    contour_px: NDArray[np.int32]
+    bbox: tuple[int, int, int, int]
+    mask: NDArray[np.bool_]
+    area_px: int
+    touches_border: bool
+
+    @property
+    def centroid_px(self) -> tuple[float, float]:
+        """Mask centroid (u, v)."""
+        rows, cols = np.nonzero(self.mask)
+        return float(cols.mean() + self.bbox[0]), float(rows.mean() + self.bbox[1])
+
+    def full_mask(self, shape: tuple[int, int]) -> NDArray[np.bool_]:
+        """The mask pasted into an image of ``shape`` (rows, cols)."""
+        out = np.zeros(shape, dtype=bool)
+        u, v, w, h = self.bbox
+        out[v:v + h, u:u + w] = self.mask
+        return out
+
+
+@dataclass(frozen=True)
+class SegmentationResult:
+    """Instances of one frame and the regions dropped, counted by reason."""
+
+    instances: tuple[Instance, ...]
+    dropped: Counter[DropReason] = field(default_factory=Counter)
+
+
+class Segmenter(Protocol):
+    """Image -> instance masks and contours. ``image`` is 8-bit BGR, (H, W, 3)."""
+
+    def segment(self, image: UInt8Image) -> SegmentationResult: ...
+
+
+@dataclass(frozen=True)
+class SegmenterConfig:
+    """Parameters of :class:`BeltSegmenter` (pixels unless said otherwise).
+
+    Attributes:
+        diff_threshold: Colour distance to the belt (max over B, G, R) that counts as object.
+        blur_px: Box-blur size before differencing (odd; 1 = none); evens out belt texture.
+        open_px: Structuring-element size of the opening that removes speckle.
+        close_px: Size of the closing that bridges gaps inside an object.
+        min_area_px: Smallest region kept.
+        max_area_fraction: Largest region kept, as a share of the image.
+        split_touching: Separate touching objects with distance transform + watershed.
+        peak_ratio: A distance-transform peak seeds its own object when its value is at least
+            this share of the component's largest value.
+        min_peak_px: ... and at least this many pixels from the background (object half-width).
+        border_margin_px: Width of the image frame in which a mask counts as touching the border.
+        approx_epsilon_px: Polygon simplification tolerance of the output contour (0 = none).
+    """
+
+    diff_threshold: float = 40.0
+    blur_px: int = 5
+    open_px: int = 5
+    close_px: int = 7
+    min_area_px: int = 150
+    max_area_fraction: float = 0.5
+    split_touching: bool = True
+    peak_ratio: float = 0.55
+    min_peak_px: float = 6.0
+    border_margin_px: int = 2
+    approx_epsilon_px: float = 1.0
+
+    def __post_init__(self) -> None:
+        require_range('diff_threshold', self.diff_threshold, 1.0, 255.0)
+        for name in ('blur_px', 'open_px', 'close_px'):
+            require_range(name, getattr(self, name), 1, 101)
+        require_range('min_area_px', self.min_area_px, 1, 10**8)
+        require_range('max_area_fraction', self.max_area_fraction, 1e-6, 1.0)
+        require_range('peak_ratio', self.peak_ratio, 0.05, 1.0)
+        require_range('min_peak_px', self.min_peak_px, 0.0, 1e4)
+        require_range('border_margin_px', self.border_margin_px, 0, 1000)
+        require_range('approx_epsilon_px', self.approx_epsilon_px, 0.0, 100.0)
+
+
+class BeltBackground:
+    """Per-pixel colour model of the empty belt.
+
+    Either learned once from belt-only frames (:meth:`learn`) or kept as the median of the
+    last ``history`` frames (:meth:`update`): on a moving belt each pixel shows belt most of the
+    time, so the median is belt even while objects pass.
+
+    Args:
+        history: Frames kept for the running median.
+    """
+
+    def __init__(self, history: int = 15) -> None:
+        require_range('history', history, 1, 1000)
+        self._frames: deque[UInt8Image] = deque(maxlen=int(history))
+        self._model: UInt8Image | None = None
+
+    @property
+    def model(self) -> UInt8Image | None:
+        """The current belt image, or None before any frame was seen."""
+        return self._model
+
+    def learn(self, frames: Iterable[UInt8Image]) -> None:
+        """Set the model to the per-pixel median of ``frames`` (belt-only or mostly belt)."""
+        stack = [np.asarray(f, dtype=np.uint8) for f in frames]
+        if not stack:
+            raise PerceptionConfigError('learn() needs at least one frame')
+        self._frames.clear()
+        self._frames.extend(stack[-self._frames.maxlen:] if self._frames.maxlen else stack)
+        self._model = np.median(np.stack(stack), axis=0).astype(np.uint8)
+
+    def update(self, frame: UInt8Image) -> None:
+        """Add a frame to the running median and recompute the model."""
+        self._frames.append(np.asarray(frame, dtype=np.uint8))
+        self._model = np.median(np.stack(self._frames), axis=0).astype(np.uint8)
+
+
+def _kernel(size: int) -> NDArray[np.uint8]:
+    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (int(size), int(size)))
+
+
+class BeltSegmenter:
+    """The OpenCV :class:`Segmenter` for a dark, uniform belt.
+
+    Args:
+        config: Thresholds and sizes.
+        background: Belt model; None uses the frame's median colour as the belt.
+    """
+
+    def __init__(self, config: SegmenterConfig | None = None,
+                 background: BeltBackground | None = None) -> None:
+        self.config = config or SegmenterConfig()
+        self.background = background
+
+    def foreground(self, image: UInt8Image) -> NDArray[np.uint8]:
+        """Binary (0/255) foreground mask after threshold, morphology and hole filling."""
+        cfg = self.config
+        img = cv2.blur(image, (cfg.blur_px, cfg.blur_px)) if cfg.blur_px > 1 else image
+        model = self.background.model if self.background is not None else None
+        if model is None:
+            belt = np.median(img[::8, ::8].reshape(-1, 3), axis=0)
+            diff = cv2.absdiff(img, (float(belt[0]), float(belt[1]), float(belt[2]), 0.0))
+        else:
+            bg = cv2.blur(model, (cfg.blur_px, cfg.blur_px)) if cfg.blur_px > 1 else model
+            diff = cv2.absdiff(img, bg)
+        b, g, r = cv2.split(diff)  # OpenCV's max is ~10x numpy's reduce over the channel axis
+        dist = cv2.max(cv2.max(b, g), r)
+        _, fg = cv2.threshold(dist, cfg.diff_threshold, 255, cv2.THRESH_BINARY)
+        fg = cv2.morphologyEx(fg, cv2.MORPH_OPEN, _kernel(cfg.open_px))
+        fg = cv2.morphologyEx(fg, cv2.MORPH_CLOSE, _kernel(cfg.close_px))
+        # fill holes: a dark knot in wood or a shadow inside a stone belongs to the object
+        contours, _ = cv2.findContours(fg, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        filled = np.zeros_like(fg)
+        cv2.drawContours(filled, contours, -1, 255, thickness=cv2.FILLED)
+        return filled
+
+    def _split(self, comp: NDArray[np.uint8]) -> NDArray[np.int32]:
+        """Label image of one component (ROI), touching objects split; 0 = background."""
+        cfg = self.config
+        dist = cv2.distanceTransform(comp, cv2.DIST_L2, 5)
+        peak = float(dist.max())
+        seeds = (dist >= max(cfg.peak_ratio * peak, cfg.min_peak_px)).astype(np.uint8)
+        n, markers = cv2.connectedComponents(seeds)
+        if n <= 2:  # background + one seed: nothing to split
+            return (comp > 0).astype(np.int32)
+        markers = markers.astype(np.int32) + 1            # seeds 2..n, 1 = sure background
+        markers[(comp > 0) & (seeds == 0)] = 0            # unknown band, to be flooded
+        # flood the inverted distance landscape, so the cut runs along the neck between seeds
+        relief = cv2.normalize(-dist, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8)
+        cv2.watershed(cv2.cvtColor(relief, cv2.COLOR_GRAY2BGR), markers)
+        labels = np.where(markers > 1, markers - 1, 0)
+        labels[comp == 0] = 0
+        return labels.astype(np.int32)
+
+    def segment(self, image: UInt8Image) -> SegmentationResult:
+        """Segment one BGR frame into instances; never raises on a bad frame."""
+        dropped: Counter[DropReason] = Counter()
+        img = np.asarray(image)
+        bg = self.background.model if self.background is not None else None
+        if (img.ndim != 3 or img.shape[2] != 3 or img.dtype != np.uint8 or img.size == 0
+                or (bg is not None and bg.shape != img.shape)):
+            dropped[DropReason.BAD_IMAGE] += 1
+            return SegmentationResult((), dropped)
+        cfg = self.config
+        h, w = img.shape[:2]
+        max_area = cfg.max_area_fraction * h * w
+        fg = self.foreground(img)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=8)
+        instances: list[Instance] = []
+        for i in range(1, n):
+            u0, v0, bw, bh, area = (int(x) for x in stats[i])
+            if area < cfg.min_area_px:
+                dropped[DropReason.TOO_SMALL] += 1
+                continue
+            if area > max_area:
+                dropped[DropReason.TOO_LARGE] += 1
+                continue
+            roi = (labels[v0:v0 + bh, u0:u0 + bw] == i).astype(np.uint8)
+            if cfg.split_touching:
+                # pad so the watershed's border line never eats object pixels
+                padded = cv2.copyMakeBorder(roi, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
+                parts = self._split(padded)[1:-1, 1:-1]
+            else:
+                parts = roi.astype(np.int32)
+            for k in range(1, int(parts.max()) + 1):
+                inst = self._instance((parts == k), u0, v0, (h, w), dropped)
+                if inst is not None:
+                    instances.append(inst)
+        return SegmentationResult(tuple(instances), dropped)
+
+    def _instance(self, part: NDArray[np.bool_], u0: int, v0: int, shape: tuple[int, int],
+                  dropped: Counter[DropReason]) -> Instance | None:
+        cfg = self.config
+        area = int(part.sum())
+        if area < cfg.min_area_px:
+            dropped[DropReason.TOO_SMALL] += 1
+            return None
+        contours, _ = cv2.findContours(part.astype(np.uint8), cv2.RETR_EXTERNAL,
+                                       cv2.CHAIN_APPROX_SIMPLE)
+        if not contours:
+            dropped[DropReason.DEGENERATE] += 1
+            return None
+        c = max(contours, key=cv2.contourArea)
+        if cfg.approx_epsilon_px > 0:
+            c = cv2.approxPolyDP(c, cfg.approx_epsilon_px, True)
+        if len(c) < 3 or cv2.contourArea(c) <= 0:
+            dropped[DropReason.DEGENERATE] += 1
+            return None
+        rows, cols = np.nonzero(part)
+        r0, r1, c0, c1 = rows.min(), rows.max() + 1, cols.min(), cols.max() + 1
+        bbox = (u0 + int(c0), v0 + int(r0), int(c1 - c0), int(r1 - r0))
+        m = cfg.border_margin_px
+        h, w = shape
+        touches = bool(bbox[0] <= m or bbox[1] <= m or bbox[0] + bbox[2] >= w - m
+                       or bbox[1] + bbox[3] >= h - m)
+        contour = (c[:, 0, :] + np.array([u0, v0])).astype(np.int32)
+        return Instance(contour_px=contour, bbox=bbox, mask=part[r0:r1, c0:c1].copy(),
+                        area_px=area, touches_border=touches)

@@ -1,0 +1,1 @@
+"""Robot models: kinematics, limits, workspace and collision geometry of every robot and gripper."""

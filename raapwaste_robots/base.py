@@ -1,0 +1,232 @@
+"""Shared implementation of :class:`~raapwaste_robots.model.RobotModel`.
+
+A concrete robot (UR5e, delta, gantry, ...) subclasses :class:`BaseRobotModel` and supplies
+four things: the forward kinematics of its flange in its base frame, the analytic inverse
+kinematics of the flange (all principal solutions, no limit filtering), its workspace test and,
+optionally, how its URDF stand-in is driven. Everything else (frames, the gripper's tool
+offset, joint-limit filtering with 2*pi wrapping, the nearest solution, collision shapes from
+the URDF) lives here once.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from raapwaste_robots.config import Section
+from raapwaste_robots.model import (
+    CollisionShape,
+    FloatArray,
+    GripperModel,
+    IKResult,
+    JointLimits,
+    UnreachableReason,
+    WorkspaceCheck,
+)
+from raapwaste_robots.transforms import inverse, is_valid_pose
+from raapwaste_robots.urdf import UrdfChain, UrdfShape
+
+TWO_PI = 2.0 * math.pi
+
+Solutions = list[list[float]]
+"""Raw inverse-kinematics solutions in plain floats, joint order of the model."""
+
+
+@dataclass(frozen=True)
+class SolveOutcome:
+    """What a robot's analytic solver found for a flange pose in its base frame."""
+
+    solutions: Solutions
+    reason: UnreachableReason | None = None
+    detail: str = ''
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """Everything the loader read for one robot, handed to its model class."""
+
+    name: str
+    joint_names: tuple[str, ...]
+    limits: JointLimits
+    conveyor_T_base: FloatArray
+    home: FloatArray
+    place_configurations: dict[str, FloatArray]
+    gripper: GripperModel
+    urdf: UrdfChain
+    joint_weights: FloatArray
+    kinematics: Section
+    """The robot-specific ``kinematics`` section (DH, arm lengths, ...)."""
+    workspace: Section
+    """The robot-specific ``workspace`` section (reach, envelope, tilt tolerance)."""
+    stand: tuple[CollisionShape, ...] = ()
+    """The robot's static stand / frame, in the conveyor frame."""
+    ignore_pairs: frozenset[frozenset[str]] = field(default_factory=frozenset)
+    """Body pairs never checked (e.g. the first link resting on its pedestal)."""
+
+
+class BaseRobotModel:
+    """Common part of every robot model; see the module docstring for what subclasses add."""
+
+    def __init__(self, spec: RobotSpec) -> None:
+        self.spec = spec
+        self._base = spec.conveyor_T_base
+        self._base_inv = inverse(spec.conveyor_T_base)
+        self._tcp = spec.gripper.flange_T_tcp
+        self._tcp_inv = inverse(spec.gripper.flange_T_tcp)
+        self._lower = spec.limits.lower.tolist()
+        self._upper = spec.limits.upper.tolist()
+        self._weights = spec.joint_weights.tolist()
+        # Joints whose range spans more than 2*pi get the k*2*pi variant nearest to a reference.
+        self._wraps = [kind in ('revolute', 'continuous') for kind in self._joint_kinds()]
+        self._shape_links = _unique_names(spec.urdf.shapes)
+
+    # -- the RobotModel properties -------------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return self.spec.joint_names
+
+    @property
+    def limits(self) -> JointLimits:
+        return self.spec.limits
+
+    @property
+    def conveyor_T_base(self) -> FloatArray:
+        return self.spec.conveyor_T_base
+
+    @property
+    def home(self) -> FloatArray:
+        return self.spec.home
+
+    @property
+    def place_configurations(self) -> dict[str, FloatArray]:
+        return self.spec.place_configurations
+
+    @property
+    def gripper(self) -> GripperModel:
+        return self.spec.gripper
+
+    # -- what subclasses implement ------------------------------------------------------------
+    def _joint_kinds(self) -> list[str]:
+        """'revolute' or 'prismatic' per model joint, from the URDF when the names match."""
+        kinds = {j.name: j.kind for j in self.spec.urdf.joints}
+        return [kinds.get(name, 'revolute') for name in self.spec.joint_names]
+
+    def flange_in_base(self, q: Sequence[float]) -> FloatArray:
+        """``base_T_flange`` at joint state ``q``."""
+        raise NotImplementedError
+
+    def solve_flange(self, base_T_flange: FloatArray, hint: Sequence[float] | None
+                     ) -> SolveOutcome:
+        """All principal IK solutions of ``base_T_flange`` (no limit filtering).
+
+        ``hint`` (a joint state, or None) picks the free joint at a singularity.
+        """
+        raise NotImplementedError
+
+    def workspace(self, conveyor_T_tcp: FloatArray) -> WorkspaceCheck:
+        """Cheap test of the envelope, reach and allowed tool orientations."""
+        raise NotImplementedError
+
+    def stand_in_joint_positions(self, q: Sequence[float]) -> dict[str, float]:
+        """Positions of the URDF's joints, by name, that display joint state ``q``.
+
+        For a serial robot the URDF joints are the model's joints; a parallel robot
+        (the delta) maps its joint vector onto its open-chain stand-in.
+        """
+        return {name: float(v) for name, v in zip(self.spec.joint_names, q)}
+
+    # -- kinematics ---------------------------------------------------------------------------
+    def fk(self, q: FloatArray) -> FloatArray:
+        """``conveyor_T_tcp`` of joint state ``q``."""
+        return self._base @ self.flange_in_base(q) @ self._tcp
+
+    def ik(self, conveyor_T_tcp: FloatArray) -> IKResult:
+        """Every solution within joint limits, or the reason there is none."""
+        return self._ik(conveyor_T_tcp, None)
+
+    def nearest_ik(self, conveyor_T_tcp: FloatArray, q_ref: FloatArray) -> IKResult:
+        """The solution nearest to ``q_ref`` (weighted, with 2*pi wrapping), or the reason."""
+        try:
+            ref = [float(v) for v in q_ref]
+        except (TypeError, ValueError):
+            return IKResult((), UnreachableReason.INVALID_POSE, 'q_ref is not a joint vector')
+        if len(ref) != len(self._lower) or not all(math.isfinite(v) for v in ref):
+            return IKResult((), UnreachableReason.INVALID_POSE,
+                            f'q_ref must be {len(self._lower)} finite values')
+        return self._ik(conveyor_T_tcp, ref)
+
+    def _ik(self, conveyor_T_tcp: FloatArray, ref: list[float] | None) -> IKResult:
+        if not is_valid_pose(conveyor_T_tcp):
+            return IKResult((), UnreachableReason.INVALID_POSE,
+                            'pose is not a finite 4x4 rigid transform')
+        outcome = self.solve_flange(self._base_inv @ conveyor_T_tcp @ self._tcp_inv, ref)
+        if not outcome.solutions:
+            return IKResult((), outcome.reason or UnreachableReason.OUTSIDE_ENVELOPE,
+                            outcome.detail)
+        kept = [sol for sol in (self._into_limits(s, ref) for s in outcome.solutions)
+                if sol is not None]
+        if not kept:
+            return IKResult((), UnreachableReason.JOINT_LIMITS,
+                            f'{len(outcome.solutions)} solutions, none within the joint limits')
+        if ref is not None:
+            best = min(kept, key=lambda s: self._distance(s, ref))
+            return IKResult((np.array(best),))
+        return IKResult(tuple(np.array(s) for s in kept))
+
+    def _into_limits(self, sol: list[float], ref: list[float] | None) -> list[float] | None:
+        """The solution moved into the limits by whole turns (nearest ``ref``), or None."""
+        out = []
+        for i, value in enumerate(sol):
+            lo, hi = self._lower[i], self._upper[i]
+            if self._wraps[i]:
+                target = ref[i] if ref is not None else 0.0
+                value += TWO_PI * round((target - value) / TWO_PI)
+                # The nearest whole-turn variant may lie just outside; try one turn either way.
+                if value > hi + 1e-9:
+                    value -= TWO_PI
+                elif value < lo - 1e-9:
+                    value += TWO_PI
+            if not lo - 1e-9 <= value <= hi + 1e-9:
+                return None
+            out.append(min(max(value, lo), hi))
+        return out
+
+    def _distance(self, sol: list[float], ref: list[float]) -> float:
+        return sum(w * (a - b) ** 2 for w, a, b in zip(self._weights, sol, ref))
+
+    # -- collision ----------------------------------------------------------------------------
+    def collision_shapes(self, q: FloatArray) -> tuple[CollisionShape, ...]:
+        """The URDF links' collision primitives and the gripper's, in the conveyor frame."""
+        poses = self.spec.urdf.link_poses(self.stand_in_joint_positions(q))
+        base = self._base
+        shapes = [CollisionShape(name, s.kind, s.params, base @ poses[s.link] @ s.link_T_shape)
+                  for name, s in self._shape_links]
+        return tuple(shapes) + self._gripper_shapes(self.fk(q))
+
+    def _gripper_shapes(self, conveyor_T_tcp: FloatArray) -> tuple[CollisionShape, ...]:
+        return tuple(CollisionShape(s.name, s.kind, s.params, conveyor_T_tcp @ s.conveyor_T_shape)
+                     for s in self.spec.gripper.collision)
+
+
+def _unique_names(shapes: Sequence[UrdfShape]) -> list[tuple[str, UrdfShape]]:
+    """Name shapes by link, ``link#1``, ``link#2`` for a link's second and later shapes."""
+    seen: dict[str, int] = {}
+    out = []
+    for shape in shapes:
+        link = shape.link
+        count = seen.get(link, 0)
+        seen[link] = count + 1
+        out.append((f'{link}#{count}' if count else link, shape))
+    return out
+
+
+def body_of(shape_name: str) -> str:
+    """The body (link, bin, belt, ...) a shape belongs to: its name before any ``#``."""
+    return shape_name.split('#', 1)[0]

@@ -1,0 +1,190 @@
+"""The robot-model interface shared by the scheduler and the simulator.
+
+Frames: every pose is a 4x4 homogeneous transform named by its frames. The *conveyor frame*
+(``conveyor``) is the world frame of the cell: x along the belt in the direction of travel,
+z up, the belt's top surface at z = 0, y = 0 on the belt's centre line. A robot's base pose is
+``conveyor_T_base``; the tool frame is the gripper's TCP, z pointing out of the flange, so a
+tool that points down at the belt has its z axis along -z of the conveyor frame.
+
+This module imports no rclpy and no physics engine.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+class RobotError(Exception):
+    """Base of the errors of the robot models."""
+
+
+class RobotConfigError(RobotError, ValueError):
+    """A robot or gripper description (YAML or URDF) is missing a value or holds a bad one."""
+
+
+class UnreachableReason(Enum):
+    """Why inverse kinematics found no solution."""
+
+    OUTSIDE_ENVELOPE = 'outside_envelope'
+    """The tool position lies outside the robot's working envelope or reach."""
+    ORIENTATION_NOT_ALLOWED = 'orientation_not_allowed'
+    """The robot cannot take this tool orientation (e.g. a delta asked to tilt)."""
+    JOINT_LIMITS = 'joint_limits'
+    """Solutions exist, but none lies within the joint position limits."""
+    SINGULAR = 'singular'
+    """The pose lies on a singularity where no isolated solution exists."""
+    INVALID_POSE = 'invalid_pose'
+    """The pose is not a finite rigid transform (NaN, inf, not orthonormal)."""
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Per-joint limits, arrays ordered as ``RobotModel.joint_names``.
+
+    Units: rad (revolute) or m (prismatic); per s, s², s³ for the derivatives.
+    """
+
+    lower: FloatArray
+    upper: FloatArray
+    velocity: FloatArray
+    acceleration: FloatArray
+    jerk: FloatArray
+
+    def within(self, q: FloatArray, tol: float = 1e-9) -> bool:
+        """True when ``q`` lies within the position limits."""
+        return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Every inverse-kinematics solution within limits, or the reason there is none."""
+
+    solutions: tuple[FloatArray, ...]
+    reason: UnreachableReason | None = None
+    detail: str = ''
+
+    @property
+    def reachable(self) -> bool:
+        return len(self.solutions) > 0
+
+
+@dataclass(frozen=True)
+class WorkspaceCheck:
+    """Answer of the workspace test of a tool pose."""
+
+    inside: bool
+    reason: UnreachableReason | None = None
+    detail: str = ''
+
+
+class ShapeKind(Enum):
+    """Primitive collision shapes (python-fcl has each)."""
+
+    BOX = 'box'
+    """params: (size_x, size_y, size_z) in m, centred on the frame."""
+    CYLINDER = 'cylinder'
+    """params: (radius, length) in m, axis along the frame's z, centred."""
+    CAPSULE = 'capsule'
+    """params: (radius, length) in m, axis along z, centred; length excludes the caps."""
+    SPHERE = 'sphere'
+    """params: (radius,) in m."""
+
+
+@dataclass(frozen=True)
+class CollisionShape:
+    """One primitive of a link (or of the cell) at a pose in the conveyor frame."""
+
+    name: str
+    kind: ShapeKind
+    params: tuple[float, ...]
+    conveyor_T_shape: FloatArray
+
+
+@dataclass(frozen=True)
+class GripperModel:
+    """A gripper, independent of the robot it is mounted on.
+
+    ``flange_T_tcp`` is the tool offset from the robot's flange to the TCP.
+    """
+
+    name: str
+    kind: str  # 'vacuum' or 'finger'
+    flange_T_tcp: FloatArray
+    collision: tuple[CollisionShape, ...]  # poses relative to the TCP frame
+    opening_min_m: float
+    opening_max_m: float
+    close_time_s: float
+    open_time_s: float
+    cup_radius_m: float = 0.0
+
+
+@runtime_checkable
+class RobotModel(Protocol):
+    """What every robot gives the scheduler and the simulator.
+
+    Implementations keep an immutable description; all methods are pure functions of their
+    arguments (no hidden mutable state), so a model may be shared across threads.
+    """
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def joint_names(self) -> tuple[str, ...]: ...
+
+    @property
+    def limits(self) -> JointLimits: ...
+
+    @property
+    def conveyor_T_base(self) -> FloatArray: ...
+
+    @property
+    def home(self) -> FloatArray:
+        """Home joint configuration."""
+        ...
+
+    @property
+    def place_configurations(self) -> dict[str, FloatArray]:
+        """Named joint configurations above each bin, by bin name."""
+        ...
+
+    @property
+    def gripper(self) -> GripperModel: ...
+
+    def fk(self, q: FloatArray) -> FloatArray:
+        """``conveyor_T_tcp`` of joint state ``q``."""
+        ...
+
+    def ik(self, conveyor_T_tcp: FloatArray) -> IKResult:
+        """Every solution within joint limits, or the reason there is none."""
+        ...
+
+    def nearest_ik(self, conveyor_T_tcp: FloatArray, q_ref: FloatArray) -> IKResult:
+        """The one solution nearest to ``q_ref`` (weighted joint distance), or the reason."""
+        ...
+
+    def workspace(self, conveyor_T_tcp: FloatArray) -> WorkspaceCheck:
+        """Cheap test: is the pose inside the envelope, reach and allowed orientations?"""
+        ...
+
+    def collision_shapes(self, q: FloatArray) -> tuple[CollisionShape, ...]:
+        """The links' (and the mounted gripper's) collision primitives at ``q``."""
+        ...
+
+
+@dataclass(frozen=True)
+class CellDescription:
+    """Static cell geometry in the conveyor frame, loaded from config."""
+
+    belt_length_m: float
+    belt_width_m: float
+    belt_speed_mps: float
+    bins: dict[str, FloatArray] = field(default_factory=dict)  # bin name -> conveyor_T_bin
+    static: tuple[CollisionShape, ...] = ()

@@ -1,0 +1,95 @@
+"""Small rigid-transform helpers shared by the robot models.
+
+Kinematics run thousands of times per scheduling decision, so the hot paths work on plain
+Python floats (a 4x4 product in floats beats a numpy call of the same size); numpy is used at
+the API boundary only.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from raapwaste_robots.model import FloatArray
+
+ORTHONORMAL_TOL = 1e-6
+"""Largest deviation of R^T R from identity still accepted as a rotation."""
+
+
+def rpy_matrix(roll: float, pitch: float, yaw: float) -> FloatArray:
+    """Rotation matrix of fixed-axis roll, pitch, yaw (URDF convention: Rz(y) Ry(p) Rx(r))."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])
+
+
+def make_transform(xyz: Sequence[float], rpy: Sequence[float] = (0.0, 0.0, 0.0)) -> FloatArray:
+    """4x4 homogeneous transform from a translation (m) and URDF roll-pitch-yaw (rad)."""
+    out = np.eye(4)
+    out[:3, :3] = rpy_matrix(float(rpy[0]), float(rpy[1]), float(rpy[2]))
+    out[:3, 3] = [float(v) for v in xyz]
+    return out
+
+
+def inverse(a_T_b: FloatArray) -> FloatArray:
+    """Inverse of a rigid transform (``b_T_a``)."""
+    out = np.eye(4)
+    rot_t = a_T_b[:3, :3].T
+    out[:3, :3] = rot_t
+    out[:3, 3] = -rot_t @ a_T_b[:3, 3]
+    return out
+
+
+def rot_z(angle: float) -> FloatArray:
+    """4x4 rotation about z."""
+    c, s = math.cos(angle), math.sin(angle)
+    out = np.eye(4)
+    out[0, 0], out[0, 1], out[1, 0], out[1, 1] = c, -s, s, c
+    return out
+
+
+def is_valid_pose(pose: object) -> bool:
+    """True for a finite 4x4 rigid transform (orthonormal, det +1, last row 0 0 0 1)."""
+    if not isinstance(pose, np.ndarray) or pose.shape != (4, 4):
+        return False
+    if not np.all(np.isfinite(pose)):
+        return False
+    rot = pose[:3, :3]
+    if np.max(np.abs(rot.T @ rot - np.eye(3))) > ORTHONORMAL_TOL:
+        return False
+    if np.linalg.det(rot) < 0.0:
+        return False
+    return bool(np.max(np.abs(pose[3] - (0.0, 0.0, 0.0, 1.0))) <= ORTHONORMAL_TOL)
+
+
+def rotation_angle_between(rot_a: FloatArray, rot_b: FloatArray) -> float:
+    """Angle (rad) of the rotation taking ``rot_a`` to ``rot_b``; robust near 0 and pi."""
+    rel = rot_a.T @ rot_b
+    # atan2 of (|axis part|, cos part) stays accurate at small angles, unlike acos of the trace.
+    sin_part = 0.5 * math.sqrt(
+        (rel[2, 1] - rel[1, 2]) ** 2 + (rel[0, 2] - rel[2, 0]) ** 2 + (rel[1, 0] - rel[0, 1]) ** 2)
+    cos_part = 0.5 * (rel[0, 0] + rel[1, 1] + rel[2, 2] - 1.0)
+    return math.atan2(sin_part, cos_part)
+
+
+def pose_error(a: FloatArray, b: FloatArray) -> tuple[float, float]:
+    """(position error in m, orientation error in rad) between two poses."""
+    return float(np.linalg.norm(a[:3, 3] - b[:3, 3])), rotation_angle_between(a[:3, :3], b[:3, :3])
+
+
+def tool_tilt(rot: FloatArray) -> float:
+    """Angle (rad) between the tool's z axis and straight down (-z of the reference frame)."""
+    # atan2 keeps full precision for tiny tilts, where acos(1 - e) loses half the digits.
+    return math.atan2(math.hypot(float(rot[0, 2]), float(rot[1, 2])), -float(rot[2, 2]))
+
+
+def wrap_to_pi(angle: float) -> float:
+    """Angle wrapped into [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi

@@ -1,0 +1,145 @@
+"""A minimal URDF reader for the robot models: the kinematic tree and the collision primitives.
+
+Pinocchio and yourdfpy load the same files (the tests check they agree); the models use this
+reader at run time because it has no compiled dependency and evaluates a short chain in a few
+microseconds. Only what the models need is read: joint origins, axes and types, and
+``<collision>`` boxes, cylinders and spheres.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from raapwaste_robots.model import FloatArray, RobotConfigError, ShapeKind
+from raapwaste_robots.transforms import make_transform
+
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    """One joint: ``parent_T_child(q) = origin @ motion(axis, q)``."""
+
+    name: str
+    kind: str  # 'revolute', 'continuous', 'prismatic' or 'fixed'
+    parent: str
+    child: str
+    origin: FloatArray
+    axis: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class UrdfShape:
+    """A collision primitive of a link, ``link_T_shape`` relative to the link frame."""
+
+    link: str
+    kind: ShapeKind
+    params: tuple[float, ...]
+    link_T_shape: FloatArray
+
+
+def _origin(element: ET.Element | None) -> FloatArray:
+    if element is None:
+        return np.eye(4)
+    xyz = [float(v) for v in element.get('xyz', '0 0 0').split()]
+    rpy = [float(v) for v in element.get('rpy', '0 0 0').split()]
+    return make_transform(xyz, rpy)
+
+
+def _shape(link: str, collision: ET.Element, path: Path) -> UrdfShape:
+    geometry = collision.find('geometry')
+    origin = _origin(collision.find('origin'))
+    if geometry is None or len(geometry) == 0:
+        raise RobotConfigError(f'{path}: link {link!r} has a <collision> without geometry')
+    shape = geometry[0]
+    if shape.tag == 'box':
+        size = tuple(float(v) for v in shape.get('size', '').split())
+        return UrdfShape(link, ShapeKind.BOX, size, origin)
+    if shape.tag == 'cylinder':
+        return UrdfShape(link, ShapeKind.CYLINDER,
+                         (float(shape.get('radius', 'nan')), float(shape.get('length', 'nan'))),
+                         origin)
+    if shape.tag == 'sphere':
+        return UrdfShape(link, ShapeKind.SPHERE, (float(shape.get('radius', 'nan')),), origin)
+    raise RobotConfigError(
+        f'{path}: link {link!r}: collision geometry <{shape.tag}> is not one of box, '
+        'cylinder, sphere')
+
+
+class UrdfChain:
+    """The joints and collision shapes of a URDF whose links form a single chain."""
+
+    def __init__(self, path: Path) -> None:
+        try:
+            root = ET.parse(path).getroot()
+        except (OSError, ET.ParseError) as err:
+            raise RobotConfigError(f'{path}: cannot read URDF: {err}') from err
+        self.path = path
+        self.robot_name = root.get('name', '')
+        self.link_names = tuple(link.get('name', '') for link in root.findall('link'))
+        self.shapes = tuple(_shape(link.get('name', ''), col, path)
+                            for link in root.findall('link') for col in link.findall('collision'))
+        joints: list[UrdfJoint] = []
+        for joint in root.findall('joint'):
+            axis_el = joint.find('axis')
+            axis = tuple(float(v) for v in (axis_el.get('xyz', '1 0 0') if axis_el is not None
+                                            else '1 0 0').split())
+            parent, child = joint.find('parent'), joint.find('child')
+            joints.append(UrdfJoint(
+                joint.get('name', ''), joint.get('type', ''),
+                parent.get('link', '') if parent is not None else '',
+                child.get('link', '') if child is not None else '',
+                _origin(joint.find('origin')), (axis[0], axis[1], axis[2])))
+        children = {j.child for j in joints}
+        roots = [name for name in self.link_names if name not in children]
+        if len(roots) != 1:
+            raise RobotConfigError(f'{path}: expected one root link, found {roots}')
+        self.root_link = roots[0]
+        # Order joints root to leaves so one forward pass gives every link pose.
+        by_parent: dict[str, list[UrdfJoint]] = {}
+        for joint in joints:
+            by_parent.setdefault(joint.parent, []).append(joint)
+        ordered: list[UrdfJoint] = []
+        frontier = [self.root_link]
+        while frontier:
+            link = frontier.pop()
+            for joint in by_parent.get(link, []):
+                ordered.append(joint)
+                frontier.append(joint.child)
+        self.joints = tuple(ordered)
+        self.movable_joints = tuple(j.name for j in ordered if j.kind != 'fixed')
+
+    def joint(self, name: str) -> UrdfJoint:
+        """The joint called ``name``."""
+        for joint in self.joints:
+            if joint.name == name:
+                return joint
+        raise RobotConfigError(f'{self.path}: no joint {name!r}')
+
+    def link_poses(self, positions: dict[str, float]) -> dict[str, FloatArray]:
+        """``root_T_link`` of every link at the given joint positions (missing joints at 0)."""
+        poses = {self.root_link: np.eye(4)}
+        for joint in self.joints:
+            value = positions.get(joint.name, 0.0)
+            motion = np.eye(4)
+            if joint.kind in ('revolute', 'continuous'):
+                motion[:3, :3] = _axis_angle(joint.axis, value)
+            elif joint.kind == 'prismatic':
+                motion[:3, 3] = np.asarray(joint.axis) * value
+            poses[joint.child] = poses[joint.parent] @ joint.origin @ motion
+        return poses
+
+
+def _axis_angle(axis: tuple[float, float, float], angle: float) -> FloatArray:
+    """Rodrigues' rotation matrix about a unit ``axis``."""
+    x, y, z = axis
+    c, s = math.cos(angle), math.sin(angle)
+    t = 1.0 - c
+    return np.array([
+        [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
+        [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
+        [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
+    ])

@@ -1,0 +1,1 @@
+"""How a RaapWaste node process runs: main(), discovery defaults, parameter declaration."""

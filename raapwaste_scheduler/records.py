@@ -1,0 +1,233 @@
+"""Plain value records of the scheduler: grasps, segments, plans and failures.
+
+Times named ``t_*_s`` are absolute (the simulation clock, s); times in a segment's ``t_s`` array
+are measured from the plan's ``t_start_s``. Poses are 4x4 transforms in the conveyor frame.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+class GripperKind(Enum):
+    """The kind of gripper a grasp was generated for."""
+
+    VACUUM = 'vacuum'
+    """Suction cup: the grasp is the cup centre, yaw is free."""
+    FINGER = 'finger'
+    """Antipodal two-finger gripper: the yaw sets the closing direction."""
+
+
+class Stage(Enum):
+    """The pipeline stage a candidate failed at (in evaluation order)."""
+
+    INPUT = 'input'
+    """The candidate itself is unusable (NaN pose, unknown bin, too old)."""
+    WORKSPACE = 'workspace'
+    """(1) Grasp or pre-grasp outside the workspace, no IK within limits, or in collision."""
+    TRACKING = 'tracking'
+    """(2) Descent and tracking along the belt: IK, limits or collision on its samples."""
+    APPROACH = 'approach'
+    """(2) Time-optimal joint motion from the start state to the pre-grasp: limits, collision."""
+    SYNCHRONISATION = 'synchronisation'
+    """(4) The robot cannot reach the pre-grasp before the object is there."""
+    RETREAT = 'retreat'
+    """(3) The lift from the belt: IK, limits or collision on its samples."""
+    PLACE_POSE = 'place_pose'
+    """(5) The bin's place pose is unknown, unreachable or in collision."""
+    PLACE_APPROACH = 'place_approach'
+    """(6) The descent into the bin or the retreat from it."""
+    PRE_PLACE = 'pre_place'
+    """(7) No collision-free path from the pick retreat to the place approach."""
+
+
+class SegmentName(Enum):
+    """The segments of a manipulation plan, in execution order."""
+
+    APPROACH = 'approach'
+    """Time-optimal joint motion from the start state to above the moving grasp."""
+    TRACKING = 'tracking'
+    """Descent onto the object and tracking at belt speed while the gripper closes."""
+    RETREAT = 'retreat'
+    """Lift from the belt, decelerating along it to rest."""
+    PRE_PLACE = 'pre_place'
+    """Joint motion from the end of the retreat to above the bin."""
+    PLACE_APPROACH = 'place_approach'
+    """Descent into the bin; the gripper opens at its end."""
+    PLACE_RETREAT = 'place_retreat'
+    """Lift back out of the bin (may be skipped)."""
+
+
+class GripperAction(Enum):
+    """What the gripper is told to do during a segment."""
+
+    NONE = 'none'
+    """No command."""
+    CLOSE = 'close'
+    """Grasp: close the fingers / switch the vacuum on."""
+    OPEN = 'open'
+    """Release: open the fingers to ``opening_m`` / switch the vacuum off."""
+
+
+def top_down_pose(x_m: float, y_m: float, z_m: float, yaw_rad: float) -> FloatArray:
+    """``conveyor_T_tcp`` of a tool pointing down (z along -z) at a yaw about the vertical."""
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    # Rz(yaw) @ Rx(pi): x keeps the yaw direction, y and z flip so the tool looks down.
+    return np.array([[c, s, 0.0, x_m], [s, -c, 0.0, y_m], [0.0, 0.0, -1.0, z_m],
+                     [0.0, 0.0, 0.0, 1.0]])
+
+
+@dataclass(frozen=True)
+class GraspCandidate:
+    """A top-down grasp of a detected object, valid at ``t_detect_s``.
+
+    Attributes:
+        object_id: Stable id of the tracked object (an update with the same id replaces it).
+        material: Material class name; chooses the bin when ``target_bin`` is empty.
+        gripper_kind: The gripper the grasp was generated for.
+        x_m, y_m, z_m: TCP position of the grasp in the conveyor frame at ``t_detect_s``.
+        yaw_rad: Rotation of the tool about the vertical.
+        t_detect_s: The time the pose holds for.
+        opening_m: Finger opening before closing (0 for a vacuum cup).
+        target_bin: Bin name; empty means "look the material up".
+    """
+
+    object_id: int
+    material: str
+    gripper_kind: GripperKind
+    x_m: float
+    y_m: float
+    z_m: float
+    yaw_rad: float
+    t_detect_s: float
+    opening_m: float = 0.0
+    target_bin: str = ''
+
+    def is_finite(self) -> bool:
+        """True when every number of the grasp is finite."""
+        return all(math.isfinite(v) for v in (self.x_m, self.y_m, self.z_m, self.yaw_rad,
+                                              self.t_detect_s, self.opening_m))
+
+    def x_at(self, t_s: float, belt_speed_mps: float) -> float:
+        """The grasp's x at ``t_s``: the belt carries it along +x."""
+        return self.x_m + belt_speed_mps * (t_s - self.t_detect_s)
+
+    def conveyor_T_grasp(self, t_s: float, belt_speed_mps: float) -> FloatArray:
+        """The grasp pose carried by the belt to time ``t_s``."""
+        return top_down_pose(self.x_at(t_s, belt_speed_mps), self.y_m, self.z_m, self.yaw_rad)
+
+
+@dataclass(frozen=True, eq=False)
+class ProjectedGrasp:
+    """One of the k projections of a candidate: the grasp pose at time ``t_s``."""
+
+    candidate: GraspCandidate
+    index: int
+    t_s: float
+    conveyor_T_grasp: FloatArray
+    arrival: int = 0
+    """Arrival rank of the candidate in the queue (0 = oldest)."""
+
+
+@dataclass(frozen=True)
+class GripperCommand:
+    """A gripper command issued at ``t_s`` (from the plan start)."""
+
+    action: GripperAction
+    t_s: float
+    opening_m: float = 0.0
+
+
+@dataclass(frozen=True, eq=False)
+class Segment:
+    """A sampled joint trajectory.
+
+    ``t_s`` (shape (n,)) is from the plan start; ``q``, ``qd``, ``qdd`` have shape (n, dof).
+    The gripper command is issued at the segment's end unless its own time says otherwise
+    (tracking closes at the contact time, while the tool still follows the object).
+    """
+
+    name: SegmentName
+    t_s: FloatArray
+    q: FloatArray
+    qd: FloatArray
+    qdd: FloatArray
+    gripper: GripperCommand | None = None
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t_s[-1] - self.t_s[0])
+
+    def shifted(self, dt_s: float) -> Segment:
+        """The same segment with its times moved by ``dt_s``."""
+        grip = None if self.gripper is None else GripperCommand(
+            self.gripper.action, self.gripper.t_s + dt_s, self.gripper.opening_m)
+        return Segment(self.name, self.t_s + dt_s, self.q, self.qd, self.qdd, grip)
+
+
+@dataclass(frozen=True, eq=False)
+class ManipulationPlan:
+    """A complete, time-synchronised pick and place of one object.
+
+    Attributes:
+        object_id: The object picked.
+        target_bin: The bin it is placed in.
+        t_request_s: The start time the plan was requested for.
+        t_start_s: The time the robot must start the first segment (request + start delay).
+        segments: Consecutive segments, times from ``t_start_s``.
+        t_pick_s: Absolute time the tool meets the object (gripper closes).
+        conveyor_T_pick: The tool pose at ``t_pick_s``.
+        duration_s: From ``t_request_s`` to the end of the last segment (the SPT cost).
+        rule: Name of the rule that chose it ('' when planned directly).
+        projection_index: Which of the k projections it was planned for.
+    """
+
+    object_id: int
+    target_bin: str
+    t_request_s: float
+    t_start_s: float
+    segments: tuple[Segment, ...]
+    t_pick_s: float
+    conveyor_T_pick: FloatArray
+    duration_s: float
+    rule: str = ''
+    projection_index: int = 0
+
+    @property
+    def t_end_s(self) -> float:
+        return self.t_start_s + float(self.segments[-1].t_s[-1])
+
+    @property
+    def q_end(self) -> FloatArray:
+        return self.segments[-1].q[-1]
+
+    def segment(self, name: SegmentName) -> Segment | None:
+        """The segment called ``name``, or None when the plan has none."""
+        return next((s for s in self.segments if s.name is name), None)
+
+
+@dataclass(frozen=True)
+class PlanFailure:
+    """Why one candidate (or one projection of it) has no plan: the first stage it failed."""
+
+    stage: Stage
+    reason: str
+    object_id: int | None = None
+    t_s: float = math.nan
+
+
+@dataclass(frozen=True)
+class NoPlan:
+    """The answer of a decision that found no plan."""
+
+    reason: str
+    failures_by_stage: dict[Stage, int] = field(default_factory=dict)
+    failures: tuple[PlanFailure, ...] = ()
+    """A few example failures (the first per object), for diagnostics."""

@@ -1,0 +1,184 @@
+"""Frozen, validated configuration records of the simulated cell.
+
+Every record validates itself in ``__post_init__`` and raises :class:`SimConfigError` (a
+``ValueError``) naming the parameter and its allowed range. Units are SI and said in the names.
+The node reads its ROS parameters (config/sim.yaml) into these records; tests build them directly.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Mapping
+
+from raapwaste_sim.errors import SimConfigError
+from raapwaste_sim.materials import Material
+
+
+def check_range(name: str, value: float, low: float, high: float = math.inf) -> None:
+    """Raise :class:`SimConfigError` unless ``low <= value <= high`` (and ``value`` is finite).
+
+    Args:
+        name: Parameter name quoted in the message.
+        value: Value to check.
+        low: Smallest allowed value.
+        high: Largest allowed value (``inf``: unbounded).
+    """
+    if not isinstance(value, (int, float)) or math.isnan(value) or not low <= value <= high:
+        raise SimConfigError(f'{name} = {value!r} is outside the allowed range [{low}, {high}]')
+
+
+@dataclass(frozen=True)
+class BeltConfig:
+    """The conveyor: a kinematic belt made of slats moving at ``speed_mps`` along +x.
+
+    The belt's top surface is at z = 0 and spans x in [start_x_m, start_x_m + length_m],
+    y in [-width_m / 2, width_m / 2].
+    """
+
+    length_m: float = 10.0
+    width_m: float = 0.6
+    speed_mps: float = 0.35
+    start_x_m: float = -5.0
+    friction: float = 0.8
+    slat_length_m: float = 0.5
+    floor_z_m: float = -0.8
+
+    def __post_init__(self) -> None:
+        check_range('belt.length_m', self.length_m, 0.5, 1000.0)
+        check_range('belt.width_m', self.width_m, 0.1, 5.0)
+        check_range('belt.speed_mps', self.speed_mps, 0.0, 5.0)
+        check_range('belt.start_x_m', self.start_x_m, -1000.0, 1000.0)
+        check_range('belt.friction', self.friction, 0.0, 5.0)
+        check_range('belt.slat_length_m', self.slat_length_m, 0.05, self.length_m)
+        check_range('belt.floor_z_m', self.floor_z_m, -10.0, -0.05)
+
+    @property
+    def end_x_m(self) -> float:
+        return self.start_x_m + self.length_m
+
+
+def _default_material_probs() -> Mapping[Material, float]:
+    return MappingProxyType({m: 1.0 / 3.0 for m in Material})
+
+
+@dataclass(frozen=True)
+class SpawnConfig:
+    """Object arrivals: a Poisson process with placement rate PR, normal lateral position."""
+
+    rate_per_min: float = 20.0
+    spawn_x_m: float = -2.0
+    lateral_mean_m: float = 0.0
+    lateral_sigma_m: float = 0.08
+    lateral_limit_m: float = 0.22
+    drop_height_m: float = 0.01
+    size_min_m: float = 0.025
+    size_max_m: float = 0.15
+    grippable_max_m: float = 0.08
+    material_probs: Mapping[Material, float] = field(default_factory=_default_material_probs)
+    max_spawn_delay_s: float = 5.0
+
+    def __post_init__(self) -> None:
+        check_range('spawn.rate_per_min', self.rate_per_min, 0.0, 600.0)
+        check_range('spawn.spawn_x_m', self.spawn_x_m, -1000.0, 1000.0)
+        check_range('spawn.lateral_sigma_m', self.lateral_sigma_m, 0.0, 5.0)
+        check_range('spawn.lateral_limit_m', self.lateral_limit_m, 0.0, 5.0)
+        check_range('spawn.lateral_mean_m', self.lateral_mean_m,
+                    -self.lateral_limit_m, self.lateral_limit_m)
+        check_range('spawn.drop_height_m', self.drop_height_m, 0.0, 1.0)
+        check_range('spawn.size_min_m', self.size_min_m, 0.005, 1.0)
+        check_range('spawn.size_max_m', self.size_max_m, self.size_min_m, 1.0)
+        check_range('spawn.grippable_max_m', self.grippable_max_m, 0.005, 1.0)
+        check_range('spawn.max_spawn_delay_s', self.max_spawn_delay_s, 0.0, 600.0)
+        if not self.material_probs:
+            raise SimConfigError('spawn.material_probs is empty; give at least one material')
+        for material, prob in self.material_probs.items():
+            if not isinstance(material, Material):
+                raise SimConfigError(f'spawn.material_probs key {material!r} is not a Material')
+            check_range(f'spawn.material_probs[{material.value}]', prob, 0.0, 1.0)
+        if sum(self.material_probs.values()) <= 0.0:
+            raise SimConfigError('spawn.material_probs sum to 0; at least one must be > 0')
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """A pinhole camera above the belt looking straight down; image top = +x (downstream)."""
+
+    x_m: float = -1.2
+    y_m: float = 0.0
+    z_m: float = 1.0
+    width_px: int = 640
+    height_px: int = 480
+    fov_vertical_deg: float = 40.0
+    near_m: float = 0.05
+    far_m: float = 3.0
+    rate_hz: float = 5.0
+
+    def __post_init__(self) -> None:
+        check_range('camera.z_m', self.z_m, 0.1, 10.0)
+        check_range('camera.width_px', self.width_px, 8, 4096)
+        check_range('camera.height_px', self.height_px, 8, 4096)
+        check_range('camera.fov_vertical_deg', self.fov_vertical_deg, 1.0, 170.0)
+        check_range('camera.near_m', self.near_m, 1e-3, self.z_m)
+        check_range('camera.far_m', self.far_m, self.z_m, 100.0)
+        check_range('camera.rate_hz', self.rate_hz, 0.0, 100.0)
+
+
+@dataclass(frozen=True)
+class GripperSimConfig:
+    """The attach rules (the paper's geometric constraints) and the gripper's actuation."""
+
+    contact_margin_m: float = 0.006
+    vacuum_centre_tolerance_m: float = 0.02
+    vacuum_on_below_pa: float = -10_000.0
+    vacuum_tilt_tolerance_deg: float = 30.0
+    finger_width_m: float = 0.02
+    finger_length_m: float = 0.05
+    approach_radius_m: float = 0.1
+    attach_max_force_n: float = 500.0
+
+    def __post_init__(self) -> None:
+        check_range('gripper.contact_margin_m', self.contact_margin_m, 1e-4, 0.1)
+        check_range('gripper.vacuum_centre_tolerance_m', self.vacuum_centre_tolerance_m, 0.0, 0.2)
+        check_range('gripper.vacuum_on_below_pa', self.vacuum_on_below_pa, -100_000.0, 0.0)
+        check_range('gripper.vacuum_tilt_tolerance_deg', self.vacuum_tilt_tolerance_deg, 0.0, 90.0)
+        check_range('gripper.finger_width_m', self.finger_width_m, 1e-3, 0.2)
+        check_range('gripper.finger_length_m', self.finger_length_m, 1e-3, 0.3)
+        check_range('gripper.approach_radius_m', self.approach_radius_m, 0.0, 1.0)
+        check_range('gripper.attach_max_force_n', self.attach_max_force_n, 1.0, 1e6)
+
+
+@dataclass(frozen=True)
+class BinConfig:
+    """Bin geometry; the cell gives each bin's pose (frame at the centre of the bin floor)."""
+
+    inner_size_x_m: float = 0.4
+    inner_size_y_m: float = 0.3
+    wall_height_m: float = 0.25
+    wall_thickness_m: float = 0.01
+
+    def __post_init__(self) -> None:
+        check_range('bins.inner_size_x_m', self.inner_size_x_m, 0.05, 5.0)
+        check_range('bins.inner_size_y_m', self.inner_size_y_m, 0.05, 5.0)
+        check_range('bins.wall_height_m', self.wall_height_m, 0.01, 2.0)
+        check_range('bins.wall_thickness_m', self.wall_thickness_m, 0.001, 0.2)
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Everything the world needs besides the robot and the cell geometry."""
+
+    time_step_s: float = 1.0 / 240.0
+    gravity_mps2: float = 9.81
+    belt: BeltConfig = field(default_factory=BeltConfig)
+    spawn: SpawnConfig = field(default_factory=SpawnConfig)
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    gripper: GripperSimConfig = field(default_factory=GripperSimConfig)
+    bins: BinConfig = field(default_factory=BinConfig)
+    material_bins: Mapping[Material, str] = field(default_factory=lambda: MappingProxyType({}))
+    remove_finished_objects: bool = True
+
+    def __post_init__(self) -> None:
+        check_range('time_step_s', self.time_step_s, 1e-4, 0.05)
+        check_range('gravity_mps2', self.gravity_mps2, 0.0, 100.0)
