@@ -93,6 +93,10 @@ class SegmenterConfig:
 
     Attributes:
         diff_threshold: Colour distance to the belt (max over B, G, R) that counts as object.
+        dark_threshold: Grey level by which a pixel darker than the belt counts as object
+            (0 = off); lower than ``diff_threshold`` to find dark rubber on a dark belt.
+        dark_blur_px: Box-blur size for the dark test (odd).
+        dark_open_px: Opening of the dark mask; removes shadow rims thinner than this.
         blur_px: Box-blur size before differencing (odd; 1 = none); evens out belt texture.
         open_px: Structuring-element size of the opening that removes speckle.
         close_px: Size of the closing that bridges gaps inside an object.
@@ -112,6 +116,9 @@ class SegmenterConfig:
     close_px: int = 7
     min_area_px: int = 150
     max_area_fraction: float = 0.5
+    dark_threshold: float = 0.0
+    dark_blur_px: int = 11
+    dark_open_px: int = 21
     split_touching: bool = True
     peak_ratio: float = 0.55
     min_peak_px: float = 6.0
@@ -120,7 +127,9 @@ class SegmenterConfig:
 
     def __post_init__(self) -> None:
         require_range('diff_threshold', self.diff_threshold, 1.0, 255.0)
-        for name in ('blur_px', 'open_px', 'close_px'):
+        require_range('dark_threshold', self.dark_threshold, 0.0, 255.0)
+        for name in ('blur_px', 'open_px', 'close_px', 'dark_blur_px',
+                     'dark_open_px'):
             require_range(name, getattr(self, name), 1, 101)
         require_range('min_area_px', self.min_area_px, 1, 10**8)
         require_range('max_area_fraction', self.max_area_fraction, 1e-6, 1.0)
@@ -197,6 +206,21 @@ class BeltSegmenter:
         b, g, r = cv2.split(diff)  # OpenCV's max is ~10x numpy's reduce over the channel axis
         dist = cv2.max(cv2.max(b, g), r)
         _, fg = cv2.threshold(dist, cfg.diff_threshold, 255, cv2.THRESH_BINARY)
+        if cfg.dark_threshold > 0:
+            # dark pieces (rubber) differ from a dark belt by little, but only downwards: a
+            # lower, one-sided threshold on heavily smoothed grey catches them without noise
+            k = cfg.dark_blur_px
+            grey = cv2.cvtColor(cv2.blur(image, (k, k)), cv2.COLOR_BGR2GRAY)
+            if model is None:
+                ref: UInt8Image | float = float(np.median(grey[::8, ::8]))
+                darker = cv2.subtract(np.full_like(grey, int(ref)), grey)
+            else:
+                ref_img = cv2.cvtColor(cv2.blur(model, (k, k)), cv2.COLOR_BGR2GRAY)
+                darker = cv2.subtract(ref_img, grey)
+            _, dark = cv2.threshold(darker, cfg.dark_threshold, 255, cv2.THRESH_BINARY)
+            # shadows next to bright pieces are thin rims; a wide opening keeps only bulk
+            dark = cv2.morphologyEx(dark, cv2.MORPH_OPEN, _kernel(cfg.dark_open_px))
+            fg = cv2.bitwise_or(fg, dark)
         fg = cv2.morphologyEx(fg, cv2.MORPH_OPEN, _kernel(cfg.open_px))
         fg = cv2.morphologyEx(fg, cv2.MORPH_CLOSE, _kernel(cfg.close_px))
         # fill holes: a dark knot in wood or a shadow inside a stone belongs to the object

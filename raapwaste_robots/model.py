@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import Enum
+from pathlib import Path
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -179,12 +180,58 @@ class RobotModel(Protocol):
         ...
 
 
+@runtime_checkable
+class DisplayableRobot(RobotModel, Protocol):
+    """A robot model the simulator can show and drive through its URDF.
+
+    Every model of this package implements it. For a serial robot the URDF's joints are the
+    model's joints; a parallel robot (the delta) has an open-chain stand-in URDF, and
+    ``stand_in_joint_positions`` maps the model's joint vector onto its joints.
+    """
+
+    @property
+    def urdf_path(self) -> Path:
+        """The URDF file in ``urdf/``."""
+        ...
+
+    def stand_in_joint_positions(self, q: FloatArray) -> dict[str, float]:
+        """URDF joint positions, by joint name, that display joint state ``q``."""
+        ...
+
+
+@dataclass(frozen=True)
+class CameraDescription:
+    """Placeholder for the simulator's camera: pose, field of view, resolution.
+
+    ``conveyor_T_camera``: optical frame (z along the view axis, x right, y down in the image).
+    """
+
+    conveyor_T_camera: FloatArray
+    horizontal_fov_rad: float
+    width_px: int = 640
+    height_px: int = 480
+
+
 @dataclass(frozen=True)
 class CellDescription:
-    """Static cell geometry in the conveyor frame, loaded from config."""
+    """Static cell geometry in the conveyor frame, loaded from config.
+
+    ``bins`` maps a bin name to ``conveyor_T_bin`` (the centre of the bin's rim, z up);
+    ``static`` holds every fixed collision primitive: the belt (shape ``belt``, top face at
+    z = 0), each bin as floor and walls (``bin_x#floor``, ``bin_x#wall_x_min``, ...) and the
+    cell's frames. A robot's own stand comes with the robot (its YAML), not the cell.
+    """
 
     belt_length_m: float
     belt_width_m: float
     belt_speed_mps: float
     bins: dict[str, FloatArray] = field(default_factory=dict)  # bin name -> conveyor_T_bin
     static: tuple[CollisionShape, ...] = ()
+    belt_x_min_m: float = -5.0
+    """Upstream end of the belt; it runs to ``belt_x_min_m + belt_length_m``."""
+    belt_thickness_m: float = 0.05
+    material_bins: dict[str, str] = field(default_factory=dict)
+    """Material class name (``stone``, ``wood``, ``plastic``) -> bin name."""
+    bin_sizes_m: dict[str, FloatArray] = field(default_factory=dict)
+    """Bin name -> outer size (x, y, depth) in m."""
+    camera: CameraDescription | None = None

@@ -1,0 +1,175 @@
+"""Universal Robots UR5e: DH forward kinematics and closed-form inverse kinematics.
+
+Standard DH (Universal Robots' published values, read from ``config/robots/ur5e.yaml``):
+d1 = 0.1625, a2 = -0.425, a3 = -0.3922, d4 = 0.1333, d5 = 0.0997, d6 = 0.0996 m,
+alpha = (pi/2, 0, 0, pi/2, -pi/2, 0). The flange frame is DH frame 6 (UR's ``tool0``).
+
+The inverse kinematics follows the usual geometric decomposition for this wrist (as in
+K. P. Hawkins, "Analytic inverse kinematics for the Universal Robots UR-5/UR-10 arms", 2013):
+theta1 from the wrist centre (2 branches), theta5 from the tool height over the shoulder plane
+(2 branches), theta6 from the tool orientation, then a planar 2R problem for theta2, theta3
+(2 branches) and theta4 from the remaining rotation: up to 8 solutions. At the wrist
+singularity (sin theta5 = 0) theta6 is free: the hint's theta6 (or 0) is used, so nothing is NaN.
+All arithmetic is in plain floats; one call takes a few tens of microseconds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from raapwaste_robots.base import BaseRobotModel, RobotSpec, SolveOutcome
+from raapwaste_robots.model import FloatArray, UnreachableReason, WorkspaceCheck
+from raapwaste_robots.transforms import is_valid_pose, tool_tilt
+
+SINGULAR_EPS = 1e-10
+"""|sin theta5| below which the wrist counts as singular and theta6 is taken from the hint."""
+DUPLICATE_TOL = 1e-9
+"""Solutions closer than this (rad, max norm) on a branch boundary are reported once."""
+
+
+class UR5eModel(BaseRobotModel):
+    """The UR5e behind :class:`~raapwaste_robots.model.RobotModel`."""
+
+    def __init__(self, spec: RobotSpec) -> None:
+        super().__init__(spec)
+        kin = spec.kinematics
+        self.d1 = kin.real('d1_m', 0.0, 2.0)
+        self.a2 = kin.real('a2_m', -2.0, 2.0)
+        self.a3 = kin.real('a3_m', -2.0, 2.0)
+        self.d4 = kin.real('d4_m', 0.0, 2.0)
+        self.d5 = kin.real('d5_m', 0.0, 2.0)
+        self.d6 = kin.real('d6_m', 0.0, 2.0)
+        work = spec.workspace
+        self.reach_m = work.real('reach_m', 0.1, 3.0)
+        self.max_tilt_rad = work.real('max_tool_tilt_rad', 0.0, math.pi)
+        self.z_min_m = work.real('tcp_z_min_m', -5.0, 5.0)
+        self._alpha = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
+        self._dh_a = (0.0, self.a2, self.a3, 0.0, 0.0, 0.0)
+        self._dh_d = (self.d1, 0.0, 0.0, self.d4, self.d5, self.d6)
+        self._sa = tuple(round(math.sin(a)) for a in self._alpha)  # exact 0, +-1
+        self._ca = tuple(round(math.cos(a)) for a in self._alpha)
+
+    # -- forward kinematics ---------------------------------------------------------------------
+    def dh_frames(self, q: Sequence[float]) -> list[list[float]]:
+        """``base_T_frame_i`` for DH frames 1..6, each a row-major 3x4 list of 12 floats."""
+        # Running product in plain floats: 6 small products beat 6 numpy matmuls by ~5x.
+        m = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+        out = []
+        for i in range(6):
+            ct, st = math.cos(q[i]), math.sin(q[i])
+            ca, sa, a, d = self._ca[i], self._sa[i], self._dh_a[i], self._dh_d[i]
+            # A_i = [[ct, -st*ca, st*sa, a*ct], [st, ct*ca, -ct*sa, a*st], [0, sa, ca, d]]
+            a00, a01, a02, a03 = ct, -st * ca, st * sa, a * ct
+            a10, a11, a12, a13 = st, ct * ca, -ct * sa, a * st
+            a21, a22 = sa, ca
+            rows = []
+            for r in range(3):
+                m0, m1, m2, m3 = m[4 * r], m[4 * r + 1], m[4 * r + 2], m[4 * r + 3]
+                rows += [m0 * a00 + m1 * a10, m0 * a01 + m1 * a11 + m2 * a21,
+                         m0 * a02 + m1 * a12 + m2 * a22, m0 * a03 + m1 * a13 + m2 * d + m3]
+            m = rows
+            out.append(m)
+        return out
+
+    def flange_in_base(self, q: Sequence[float]) -> FloatArray:
+        """``base_T_flange`` (DH frame 6, UR's ``tool0``) at joint state ``q``."""
+        m = self.dh_frames(q)[5]
+        return np.array([m[0:4], m[4:8], m[8:12], [0.0, 0.0, 0.0, 1.0]])
+
+    # -- inverse kinematics ---------------------------------------------------------------------
+    def solve_flange(self, base_T_flange: FloatArray, hint: Sequence[float] | None
+                     ) -> SolveOutcome:
+        """All (up to 8) principal solutions in [-pi, pi] for ``base_T_flange``."""
+        (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz) = \
+            base_T_flange[:3].tolist()
+        d1, a2, a3, d4, d5, d6 = self.d1, self.a2, self.a3, self.d4, self.d5, self.d6
+        # Wrist centre (origin of frame 5): back along the tool axis by d6.
+        x5, y5 = px - d6 * r02, py - d6 * r12
+        rad5 = math.hypot(x5, y5)
+        if rad5 < d4 - 1e-12:
+            return SolveOutcome([], UnreachableReason.OUTSIDE_ENVELOPE,
+                                f'wrist centre {rad5:.4f} m from the base axis, inside the '
+                                f'shoulder offset d4 = {d4} m')
+        phi = math.atan2(y5, x5)
+        psi = math.acos(min(1.0, d4 / rad5))
+        sols: list[list[float]] = []
+        elbow_fail = False
+        for t1 in (phi + psi + math.pi / 2, phi - psi + math.pi / 2):
+            s1, c1 = math.sin(t1), math.cos(t1)
+            c5 = (px * s1 - py * c1 - d4) / d6
+            # |sin t5| from the other two components of the tool axis in frame 1: exact near
+            # the wrist singularity where acos(c5) would lose half the digits.
+            s5_abs = math.hypot(c1 * r02 + s1 * r12, r22)
+            for sign5 in (1.0, -1.0):
+                s5 = sign5 * s5_abs
+                t5 = math.atan2(s5, max(-1.0, min(1.0, c5)))
+                if s5_abs < SINGULAR_EPS:
+                    t6 = hint[5] if hint is not None else 0.0
+                else:
+                    t6 = math.atan2(sign5 * (-r01 * s1 + r11 * c1), sign5 * (r00 * s1 - r10 * c1))
+                s6, c6 = math.sin(t6), math.cos(t6)
+                c5e = math.cos(t5)
+                # Rows 0, 1 of inv(A1) @ T06, times inv(A5 A6) (closed form, see docstring).
+                b00, b01, b02 = c1 * r00 + s1 * r10, c1 * r01 + s1 * r11, c1 * r02 + s1 * r12
+                b10, b11, b12 = r20, r21, r22
+                cpx, cpy, cpz = d5 * s6, d5 * c6, -d6
+                cxx, cxy, cxz = c5e * c6, -c5e * s6, -math.sin(t5)
+                p14x = b00 * cpx + b01 * cpy + b02 * cpz + c1 * px + s1 * py
+                p14y = b10 * cpx + b11 * cpy + b12 * cpz + pz - d1
+                x14x = b00 * cxx + b01 * cxy + b02 * cxz
+                x14y = b10 * cxx + b11 * cxy + b12 * cxz
+                c3 = (p14x * p14x + p14y * p14y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3)
+                if abs(c3) > 1.0 + 1e-12:
+                    elbow_fail = True
+                    continue
+                t3a = math.acos(max(-1.0, min(1.0, c3)))
+                base_angle = math.atan2(p14y, p14x)
+                sum234 = math.atan2(x14y, x14x)
+                for t3 in ((t3a, -t3a) if t3a > DUPLICATE_TOL else (t3a,)):
+                    t2 = base_angle - math.atan2(a3 * math.sin(t3), a2 + a3 * math.cos(t3))
+                    t4 = sum234 - t2 - t3
+                    sols.append([_wrap(t1), _wrap(t2), _wrap(t3), _wrap(t4), _wrap(t5),
+                                 _wrap(t6)])
+            if psi < DUPLICATE_TOL:
+                break  # both shoulder branches coincide
+        if not sols:
+            return SolveOutcome([], UnreachableReason.OUTSIDE_ENVELOPE,
+                                'beyond the reach of the elbow' if elbow_fail else 'no solution')
+        return SolveOutcome(sols)
+
+    # -- workspace ------------------------------------------------------------------------------
+    def workspace(self, conveyor_T_tcp: FloatArray) -> WorkspaceCheck:
+        """Reach sphere about the shoulder, a floor height, and the tool within the tilt cone.
+
+        This is the scheduler's cheap pre-filter (tool pointing down within
+        ``max_tool_tilt_rad``); :meth:`ik` itself accepts any orientation.
+        """
+        if not is_valid_pose(conveyor_T_tcp):
+            return WorkspaceCheck(False, UnreachableReason.INVALID_POSE, 'not a rigid transform')
+        tilt = tool_tilt(conveyor_T_tcp[:3, :3])
+        if tilt > self.max_tilt_rad:
+            return WorkspaceCheck(False, UnreachableReason.ORIENTATION_NOT_ALLOWED,
+                                  f'tool tilted {tilt:.3f} rad > {self.max_tilt_rad} rad')
+        if conveyor_T_tcp[2, 3] < self.z_min_m:
+            return WorkspaceCheck(False, UnreachableReason.OUTSIDE_ENVELOPE,
+                                  f'tcp z {conveyor_T_tcp[2, 3]:.3f} m < {self.z_min_m} m')
+        flange = self._base_inv @ conveyor_T_tcp @ self._tcp_inv
+        wrist = flange[:3, 3] - self.d6 * flange[:3, 2]
+        dist = float(np.linalg.norm(wrist - (0.0, 0.0, self.d1)))
+        if dist > self.reach_m:
+            return WorkspaceCheck(False, UnreachableReason.OUTSIDE_ENVELOPE,
+                                  f'wrist {dist:.3f} m from the shoulder > reach {self.reach_m} m')
+        if math.hypot(wrist[0], wrist[1]) < self.d4:
+            return WorkspaceCheck(False, UnreachableReason.OUTSIDE_ENVELOPE,
+                                  'wrist inside the shoulder offset cylinder')
+        return WorkspaceCheck(True)
+
+
+def _wrap(angle: float) -> float:
+    """Angle wrapped into [-pi, pi]."""
+    if -math.pi <= angle <= math.pi:
+        return angle
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi

@@ -1,0 +1,58 @@
+"""The one canonical ``main()`` of every RaapWaste node process.
+
+``run_node`` owns ``rclpy.init`` / spin / ``try_shutdown`` (in ``try/finally``, the Jazzy way),
+keeps DDS discovery on the local host unless the caller chose otherwise, turns a refused
+configuration into a one-line error and exit code 2 instead of a traceback, and exits 0 on
+Ctrl-C or an external shutdown.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from rclpy.node import Node
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_BAD_CONFIG = 2
+
+
+class ConfigurationError(ValueError):
+    """A node's parameters were refused at start-up; the message names the parameter."""
+
+
+def default_discovery_env() -> None:
+    """Keep discovery on this host unless the user set a range (DESIGN: localhost default)."""
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
+
+def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None,
+             threads: int = 2) -> int:
+    """Initialise rclpy, build the node, spin it until shutdown; return the exit code."""
+    default_discovery_env()
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+    from rclpy.exceptions import InvalidParameterValueException, ParameterException
+
+    rclpy.init(args=list(args) if args is not None else sys.argv)
+    node = None
+    try:
+        try:
+            node = make_node()
+        except (ConfigurationError, InvalidParameterValueException, ParameterException) as err:
+            print(f'error: bad configuration: {err}', file=sys.stderr)
+            return EXIT_BAD_CONFIG
+        executor = MultiThreadedExecutor(num_threads=threads)
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return EXIT_OK

@@ -1,0 +1,88 @@
+"""Declare a node's parameters once, completely, and read them into plain values.
+
+A ``ParamSpec`` names a parameter, its default, its description and its allowed range or
+choices. ``declare_parameters`` declares them all on a node with descriptors (so ``ros2 param
+describe`` shows the range) and checks every value, raising ``ConfigurationError`` that names
+the parameter and the allowed range. ``check_value`` is the same check as pure code, for
+set-parameter callbacks and tests.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from raapwaste_runtime.node_main import ConfigurationError
+
+if TYPE_CHECKING:
+    from rclpy.node import Node
+
+ParamValue = bool | int | float | str | list[float] | list[str] | list[int]
+
+
+_EXPECTED_TYPES: dict[type, tuple[type, ...]] = {float: (int, float), list: (list, tuple)}
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One parameter of a node: default, description, unit and allowed values."""
+
+    name: str
+    default: ParamValue
+    description: str
+    min_value: float | None = None
+    max_value: float | None = None
+    choices: tuple[str, ...] = ()
+    read_only: bool = False
+
+    def allowed(self) -> str:
+        if self.choices:
+            return 'one of ' + ', '.join(repr(c) for c in self.choices)
+        lo = '-inf' if self.min_value is None else f'{self.min_value:g}'
+        hi = 'inf' if self.max_value is None else f'{self.max_value:g}'
+        return f'[{lo}, {hi}]'
+
+
+def check_value(spec: ParamSpec, value: Any) -> None:
+    """Raise ``ConfigurationError`` when ``value`` is not allowed for ``spec``."""
+    if isinstance(spec.default, bool):
+        if not isinstance(value, bool):
+            raise ConfigurationError(f'parameter {spec.name!r}: expected a bool, got {value!r}')
+        return
+    expected = _EXPECTED_TYPES.get(type(spec.default), (type(spec.default),))
+    if isinstance(value, bool) or not isinstance(value, expected):
+        raise ConfigurationError(
+            f'parameter {spec.name!r}: expected {type(spec.default).__name__}, got {value!r}')
+    if spec.choices and value not in spec.choices:
+        raise ConfigurationError(
+            f'parameter {spec.name!r} = {value!r} is not allowed: {spec.allowed()}')
+    numbers = value if isinstance(value, (list, tuple)) else [value]
+    for number in numbers:
+        if isinstance(number, (int, float)) and not isinstance(number, bool):
+            if math.isnan(float(number)):
+                raise ConfigurationError(f'parameter {spec.name!r} is NaN; allowed '
+                                         f'{spec.allowed()}')
+            if ((spec.min_value is not None and number < spec.min_value)
+                    or (spec.max_value is not None and number > spec.max_value)):
+                raise ConfigurationError(
+                    f'parameter {spec.name!r} = {value!r} is out of range: allowed '
+                    f'{spec.allowed()}')
+
+
+def declare_parameters(node: Node, specs: Sequence[ParamSpec]) -> dict[str, Any]:
+    """Declare every spec on ``node`` and return the checked values by name."""
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    values: dict[str, Any] = {}
+    for spec in specs:
+        descriptor = ParameterDescriptor(
+            description=f'{spec.description} Allowed: {spec.allowed()}.',
+            read_only=spec.read_only, dynamic_typing=True)
+        value = node.declare_parameter(spec.name, spec.default, descriptor).value
+        if isinstance(spec.default, float) and isinstance(value, int):
+            value = float(value)
+        check_value(spec, value)
+        values[spec.name] = value
+    return values

@@ -1,0 +1,209 @@
+"""Joint trajectories: Ruckig time-optimal motions, Cartesian paths through IK, limit checks.
+
+A :class:`JointSamples` is a trajectory sampled on its own time axis (starting at 0). Ruckig
+motions are jerk-limited by construction; Cartesian paths get their derivatives by finite
+differences of the IK samples and are checked against the limits.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from ruckig import InputParameter, Result, Ruckig, Synchronization, Trajectory
+
+from raapwaste_robots.model import JointLimits, RobotModel
+from raapwaste_scheduler.records import FloatArray
+
+LIMIT_TOLERANCE = 1e-6
+"""Relative slack on the limits, for round-off of sampled Ruckig profiles."""
+JERK_TOLERANCE = 0.1
+"""Relative slack on jerk limits of finite-differenced Cartesian paths (the estimate is rough)."""
+
+
+@dataclass(frozen=True, eq=False)
+class JointSamples:
+    """A sampled joint trajectory: ``t_s`` (n,), ``q``/``qd``/``qdd`` (n, dof), t_s[0] = 0."""
+
+    t_s: FloatArray
+    q: FloatArray
+    qd: FloatArray
+    qdd: FloatArray
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t_s[-1])
+
+
+def smoothstep5(u: FloatArray) -> FloatArray:
+    """Quintic 0→1 with zero first and second derivatives at both ends."""
+    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+
+
+def smoothstep5_complement_integral(u: FloatArray) -> FloatArray:
+    """∫₀ᵘ (1 − smoothstep5(w)) dw; equals 0.5 at u = 1."""
+    return u - u ** 4 * (2.5 + u * (-3.0 + u))
+
+
+def phase_times(durations_s: Sequence[float], dt_s: float) -> FloatArray:
+    """Sample times covering consecutive phases, each phase's end exactly on a sample."""
+    times = [np.zeros(1)]
+    t0 = 0.0
+    for duration in durations_s:
+        if duration <= 0.0:
+            continue
+        n = max(2, math.ceil(duration / dt_s - 1e-9))
+        times.append(t0 + np.linspace(0.0, duration, n + 1)[1:])
+        t0 += duration
+    return np.concatenate(times)
+
+
+class _Otg(threading.local):
+    """One Ruckig calculator per thread and DOF count (they are not thread-safe)."""
+
+    def __init__(self) -> None:
+        self.by_dof: dict[int, tuple[Ruckig, InputParameter, Trajectory]] = {}
+
+    def get(self, dof: int) -> tuple[Ruckig, InputParameter, Trajectory]:
+        if dof not in self.by_dof:
+            self.by_dof[dof] = (Ruckig(dof), InputParameter(dof), Trajectory(dof))
+        return self.by_dof[dof]
+
+
+_OTG = _Otg()
+
+
+def ruckig_motion(q0: FloatArray, q1: FloatArray, limits: JointLimits, dt_s: float,
+                  qd1: FloatArray | None = None, qdd1: FloatArray | None = None,
+                  straight: bool = False) -> JointSamples | str:
+    """Time-optimal jerk-limited motion from rest at ``q0`` to ``(q1, qd1, qdd1)``.
+
+    Args:
+        straight: Phase-synchronise the joints so the path is the straight joint-space line
+            (what a path planner validated), rest to rest only.
+
+    Returns:
+        The sampled motion, or a reason string when Ruckig cannot make it within limits.
+    """
+    dof = len(q0)
+    otg, inp, traj = _OTG.get(dof)
+    inp.current_position = q0.tolist()
+    inp.current_velocity = [0.0] * dof
+    inp.current_acceleration = [0.0] * dof
+    inp.target_position = q1.tolist()
+    inp.target_velocity = [0.0] * dof if qd1 is None else qd1.tolist()
+    inp.target_acceleration = [0.0] * dof if qdd1 is None else qdd1.tolist()
+    inp.max_velocity = limits.velocity.tolist()
+    inp.max_acceleration = limits.acceleration.tolist()
+    inp.max_jerk = limits.jerk.tolist()
+    inp.synchronization = Synchronization.Phase if straight else Synchronization.Time
+    try:
+        result = otg.calculate(inp, traj)
+    except RuntimeError as exc:  # Ruckig raises on invalid input (target beyond limits)
+        return f'ruckig rejected the input: {exc}'
+    if result not in (Result.Working, Result.Finished):
+        return f'ruckig failed: {result.name}'
+    low, high = _extrema(traj)
+    if np.any(low < limits.lower - LIMIT_TOLERANCE) or np.any(high > limits.upper +
+                                                              LIMIT_TOLERANCE):
+        return 'time-optimal motion leaves the joint position limits'
+    duration = traj.duration
+    n = max(2, math.ceil(duration / dt_s - 1e-9))
+    t_s = np.linspace(0.0, duration, n + 1)
+    q = np.empty((n + 1, dof))
+    qd = np.empty((n + 1, dof))
+    qdd = np.empty((n + 1, dof))
+    for i, t in enumerate(t_s):
+        q[i], qd[i], qdd[i] = traj.at_time(float(t))
+    return JointSamples(t_s, q, qd, qdd)
+
+
+def _extrema(traj: Trajectory) -> tuple[FloatArray, FloatArray]:
+    ext = traj.position_extrema
+    return np.array([e.min for e in ext]), np.array([e.max for e in ext])
+
+
+def rest_to_rest_bound_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> float:
+    """A lower bound of any rest-to-rest motion's duration (velocity and acceleration limits,
+    jerk ignored, each joint alone): max over joints of the bang-coast-bang time."""
+    d = np.abs(q1 - q0)
+    v, a = limits.velocity, limits.acceleration
+    t = np.where(d <= v * v / a, 2.0 * np.sqrt(d / a), d / v + v / a)
+    return float(np.max(t))
+
+
+def from_rest_bound_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> float:
+    """A lower bound of any motion from rest at ``q0`` reaching ``q1`` at any velocity."""
+    d = np.abs(q1 - q0)
+    v, a = limits.velocity, limits.acceleration
+    t = np.where(d <= v * v / (2.0 * a), np.sqrt(2.0 * d / a), d / v + v / (2.0 * a))
+    return float(np.max(t))
+
+
+def ik_path(robot: RobotModel, poses: Sequence[FloatArray], q_ref: FloatArray,
+            max_step_rad: float = 0.5) -> FloatArray | str:
+    """Joint samples following ``poses``, each the IK solution nearest the previous one.
+
+    Returns a reason when a pose has no solution or the solution jumps (a branch change).
+    """
+    qs = np.empty((len(poses), len(q_ref)))
+    q_prev = q_ref
+    for i, pose in enumerate(poses):
+        result = robot.nearest_ik(pose, q_prev)
+        if not result.reachable:
+            why = result.reason.value if result.reason else 'unreachable'
+            return f'no IK at sample {i}/{len(poses)}: {why} {result.detail}'.rstrip()
+        q = result.solutions[0]
+        if i > 0 and float(np.max(np.abs(q - q_prev))) > max_step_rad:
+            return f'IK jumps {float(np.max(np.abs(q - q_prev))):.2f} at sample {i}'
+        qs[i] = q
+        q_prev = q
+    return qs
+
+
+def differentiate(t_s: FloatArray, q: FloatArray) -> JointSamples:
+    """Velocities and accelerations of sampled positions (second-order finite differences)."""
+    qd = np.gradient(q, t_s, axis=0, edge_order=2)
+    qdd = np.gradient(qd, t_s, axis=0, edge_order=2)
+    return JointSamples(t_s, q, qd, qdd)
+
+
+def limit_violation(samples: JointSamples, limits: JointLimits,
+                    check_jerk: bool = False) -> str | None:
+    """The first limit the samples break, as a reason, or None."""
+    tol = 1.0 + LIMIT_TOLERANCE
+    if np.any(samples.q < limits.lower - LIMIT_TOLERANCE) or \
+            np.any(samples.q > limits.upper + LIMIT_TOLERANCE):
+        return 'joint position limits exceeded'
+    for label, values, bound in (('velocity', samples.qd, limits.velocity),
+                                 ('acceleration', samples.qdd, limits.acceleration)):
+        ratio = np.max(np.abs(values) / bound, axis=0)
+        if np.any(ratio > tol):
+            j = int(np.argmax(ratio))
+            return f'joint {j} {label} {ratio[j]:.2f}x its limit'
+    if check_jerk and len(samples.t_s) > 4:
+        jerk = np.gradient(samples.qdd, samples.t_s, axis=0)[1:-1]
+        ratio = np.max(np.abs(jerk) / limits.jerk, axis=0)
+        if np.any(ratio > 1.0 + JERK_TOLERANCE):
+            j = int(np.argmax(ratio))
+            return f'joint {j} jerk {ratio[j]:.2f}x its limit'
+    return None
+
+
+def first_collision(is_free: Callable[[FloatArray], bool], t_s: FloatArray, q: FloatArray,
+                    dt_s: float) -> float | None:
+    """Time of the first colliding sample, checking samples at most ``dt_s`` apart (and the
+    last one), or None when all checked samples are free."""
+    picked = [0]
+    last = len(t_s) - 1
+    for i in range(1, last + 1):
+        # keep a sample when skipping it would leave a gap wider than dt_s
+        if i == last or t_s[i + 1] - t_s[picked[-1]] > dt_s + 1e-9:
+            picked.append(i)
+    for i in picked:
+        if not is_free(q[i]):
+            return float(t_s[i])
+    return None

@@ -1,0 +1,102 @@
+"""Helpers for tests that talk over DDS: a private ROS_DOMAIN_ID each, node processes.
+
+A domain id is held through an exclusive lock file for as long as the test runs, so tests of
+two pytest runs on one machine (a developer's and CI's) never share a domain.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO, Any
+
+REPO = Path(__file__).resolve().parent.parent
+LOCK_DIR = Path(tempfile.gettempdir()) / 'raapwaste-ros-domains'
+# Fast DDS maps a domain id to UDP ports; ids 1..100 stay below the port range's end.
+DOMAIN_IDS = range(1, 101)
+
+
+@contextmanager
+def private_domain() -> Iterator[int]:
+    """Hold a free ROS_DOMAIN_ID and set it (and localhost discovery) in os.environ."""
+    LOCK_DIR.mkdir(exist_ok=True)
+    candidates = list(DOMAIN_IDS)
+    random.shuffle(candidates)
+    for domain in candidates:
+        handle: IO[str] = open(LOCK_DIR / f'{domain}.lock', 'w')
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
+        os.environ['ROS_DOMAIN_ID'] = str(domain)
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+        try:
+            yield domain
+        finally:
+            for key, value in saved.items():
+                if value is None:
+                    os.environ.pop(key, None)
+                else:
+                    os.environ[key] = value
+            fcntl.flock(handle, fcntl.LOCK_UN)
+            handle.close()
+        return
+    raise RuntimeError('no free ROS_DOMAIN_ID in 1..100')
+
+
+def venv_bin(name: str) -> str:
+    """Path of a console script of this venv (the interpreter running the tests)."""
+    return str(Path(sys.executable).parent / name)
+
+
+class NodeProcess:
+    """A node in its own process, its output kept in a file for the failure message."""
+
+    def __init__(self, cmd: Sequence[str], name: str, log_dir: Path,
+                 env: dict[str, str] | None = None) -> None:
+        self.name = name
+        self.log_path = log_dir / f'{name}.log'
+        self._log = open(self.log_path, 'w')
+        self.proc = subprocess.Popen(
+            list(cmd), stdout=self._log, stderr=subprocess.STDOUT, cwd=REPO,
+            env={**os.environ, **(env or {})}, start_new_session=True)
+
+    def output(self) -> str:
+        self._log.flush()
+        return self.log_path.read_text(errors='replace')
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self, timeout_s: float = 10.0) -> int:
+        """SIGINT, then SIGKILL after the deadline; returns the exit code."""
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGINT)
+            try:
+                self.proc.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait(timeout=timeout_s)
+        self._log.close()
+        return int(self.proc.returncode)
+
+
+def wait_for(predicate: Any, timeout_s: float, period_s: float = 0.05) -> bool:
+    """Poll ``predicate()`` until it is truthy or the deadline passes."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(period_s)
+    return bool(predicate())
