@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -79,6 +80,9 @@ class BaseRobotModel:
         self._lower = spec.limits.lower.tolist()
         self._upper = spec.limits.upper.tolist()
         self._weights = spec.joint_weights.tolist()
+        # Limits widened by 1e-9 (as JointLimits.within) so a solution on a limit is kept.
+        self._lower_tol = [v - 1e-9 for v in self._lower]
+        self._upper_tol = [v + 1e-9 for v in self._upper]
         # Joints whose range spans more than 2*pi get the k*2*pi variant nearest to a reference.
         self._wraps = [kind in ('revolute', 'continuous') for kind in self._joint_kinds()]
         self._shape_links = _unique_names(spec.urdf.shapes)
@@ -111,6 +115,10 @@ class BaseRobotModel:
     @property
     def gripper(self) -> GripperModel:
         return self.spec.gripper
+
+    @property
+    def urdf_path(self) -> Path:
+        return self.spec.urdf.path
 
     # -- what subclasses implement ------------------------------------------------------------
     def _joint_kinds(self) -> list[str]:
@@ -182,20 +190,19 @@ class BaseRobotModel:
 
     def _into_limits(self, sol: list[float], ref: list[float] | None) -> list[float] | None:
         """The solution moved into the limits by whole turns (nearest ``ref``), or None."""
-        out = []
+        out = sol[:]
+        lower, upper, wraps = self._lower_tol, self._upper_tol, self._wraps
         for i, value in enumerate(sol):
-            lo, hi = self._lower[i], self._upper[i]
-            if self._wraps[i]:
-                target = ref[i] if ref is not None else 0.0
-                value += TWO_PI * round((target - value) / TWO_PI)
-                # The nearest whole-turn variant may lie just outside; try one turn either way.
-                if value > hi + 1e-9:
-                    value -= TWO_PI
-                elif value < lo - 1e-9:
-                    value += TWO_PI
-            if not lo - 1e-9 <= value <= hi + 1e-9:
-                return None
-            out.append(min(max(value, lo), hi))
+            if ref is not None and wraps[i]:
+                value += TWO_PI * round((ref[i] - value) / TWO_PI)
+            if value < lower[i] or value > upper[i]:
+                if not wraps[i]:
+                    return None
+                # The nearest whole-turn variant may lie just outside; one turn back inside.
+                value += TWO_PI if value < lower[i] else -TWO_PI
+                if value < lower[i] or value > upper[i]:
+                    return None
+            out[i] = value
         return out
 
     def _distance(self, sol: list[float], ref: list[float]) -> float:

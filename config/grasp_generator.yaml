@@ -1,0 +1,13 @@
+# raapwaste-grasp-generator: detections in, grasp candidates out.
+raapwaste_grasp_generator:
+  ros__parameters:
+    gripper: two_finger          # two_finger | vacuum
+    max_opening_m: 0.085
+    finger_clearance_m: 0.0
+    min_size_m: 0.025
+    vacuum_height_m: 0.02
+    finger_height_m: 0.015
+    bins.stone: bin_stone
+    bins.wood: bin_wood
+    bins.plastic: bin_plastic
+    default_bin: bin_reject

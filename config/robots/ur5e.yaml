@@ -1,0 +1,65 @@
+# Universal Robots UR5e, 6-DOF, beside the belt on the -y side, facing the belt.
+# Read by raapwaste_robots.load_robot('ur5e'); the kinematics are raapwaste_robots/ur5e.py.
+/**:
+  ros__parameters:
+    robot:
+      name: ur5e
+      model: 'raapwaste_robots.ur5e:UR5eModel'
+      urdf: ur5e.urdf
+      joint_names: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint,
+                    wrist_2_joint, wrist_3_joint]
+      limits:
+        # Position (rad): UR5e data sheet +-360 deg; the elbow is held to +-180 deg as in UR's
+        # own ur_description (the forearm would hit the upper arm beyond it).
+        lower: [-6.283185307179586, -6.283185307179586, -3.141592653589793, -6.283185307179586,
+                -6.283185307179586, -6.283185307179586]
+        upper: [6.283185307179586, 6.283185307179586, 3.141592653589793, 6.283185307179586,
+                6.283185307179586, 6.283185307179586]
+        # Velocity (rad/s): 180 deg/s on every joint (UR5e data sheet).
+        velocity: [3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793,
+                   3.141592653589793, 3.141592653589793]
+        # UR publishes no joint acceleration or jerk limits; these are the planner's choice.
+        # Acceleration (rad/s^2): 5 on the size-3 joints (base, shoulder, elbow; full speed in
+        # 0.63 s), 8 on the wrists (0.39 s). The shoulder's ~150 N m peak torque over the arm's
+        # ~5 kg m^2 inertia at full reach with 5 kg payload allows ~25 rad/s^2 less gravity:
+        # 5 keeps a margin > 3 for tracking and payload swing, and lies well above URScript's
+        # default movej a = 1.4 rad/s^2 that would make every cycle slow.
+        acceleration: [5.0, 5.0, 5.0, 8.0, 8.0, 8.0]
+        # Jerk (rad/s^3): acceleration reached in 0.1 s, which keeps the suction cup's
+        # lateral load smooth and excites no visible vibration on a pedestal mount.
+        jerk: [50.0, 50.0, 50.0, 80.0, 80.0, 80.0]
+      # Weights of the joint distance used by nearest_ik: big joints move more mass.
+      joint_weights: [2.0, 2.0, 1.5, 1.0, 1.0, 0.5]
+      # conveyor_T_base: on a pedestal 0.45 m beside the belt centre, base -x facing the belt
+      # (+y; a UR arm reaches along its base -x at zero pan), base plate at belt height.
+      # Reaches the belt centre line, the far belt edge (0.75 m) and every bin of cell.yaml.
+      base: {xyz_m: [0.0, -0.45, 0.0], rpy_rad: [0.0, 0.0, -1.5707963267948966]}
+      # Home: tool pointing down 0.35 m above the belt centre line at x = 0 (nearest_ik from
+      # the classic [0, -pi/2, pi/2, -pi/2, -pi/2, 0]), rounded to 1e-4 rad.
+      home: [-0.3007, -1.7166, 1.6742, -1.5284, -1.5708, -0.3007]
+      # Above each bin of config/cell.yaml: tool down, TCP 0.2 m above the rim centre (vacuum),
+      # the elbow-up, wrist-down branch of home (bin_plastic lies behind the base: pan ~ +160 deg).
+      place_configurations:
+        bin_stone: [1.3581, -1.6461, 2.294, -2.2187, -1.5708, 1.3581]
+        bin_wood: [-2.0322, -1.6461, 2.294, -2.2187, -1.5708, -2.0322]
+        bin_plastic: [2.8018, -1.6544, 2.3014, -2.2178, -1.5708, 2.8018]
+      # Adapter between the flange (tool0) and each gripper's mount (ISO 9409-1-50-4-M6).
+      tool_offsets:
+        vacuum: {xyz_m: [0.0, 0.0, 0.0], rpy_rad: [0.0, 0.0, 0.0]}
+        finger: {xyz_m: [0.0, 0.0, 0.0], rpy_rad: [0.0, 0.0, 0.0]}
+      kinematics:
+        # Standard DH, Universal Robots' published values; alpha = (pi/2, 0, 0, pi/2, -pi/2, 0).
+        d1_m: 0.1625
+        a2_m: -0.425
+        a3_m: -0.3922
+        d4_m: 0.1333
+        d5_m: 0.0997
+        d6_m: 0.0996
+      workspace:
+        reach_m: 0.85              # data sheet reach, about the shoulder, of the wrist centre
+        max_tool_tilt_rad: 0.35    # scheduler's cone about straight down (20 deg)
+        tcp_z_min_m: -0.6          # floor of the bins
+      # Static stand in the base frame.
+      stand:
+        pedestal: {kind: cylinder, params: [0.1, 0.8], xyz_m: [0.0, 0.0, -0.4]}
+      ignore_pairs: ['base_link:pedestal', 'shoulder_link:pedestal']

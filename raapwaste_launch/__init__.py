@@ -1,0 +1,1 @@
+"""Bringing up a RaapWaste node graph from a YAML launch description, one process a node."""

@@ -1,0 +1,165 @@
+"""Launch descriptions: which nodes, with which parameter files, overrides and remaps.
+
+A description is YAML (see ``config/launch/*.yaml``)::
+
+    name: sorting_trial
+    settings:                 # named values; ``${name}`` in any string below is replaced
+      robot: ur5e
+    nodes:
+      - name: scheduler       # node name (also the log prefix)
+        executable: raapwaste-scheduler
+        params_files: [config/scheduler.yaml]
+        parameters: {robot: '${robot}'}
+        remaps: {/raapwaste/grasps: /grasps}
+        required: true        # when it dies, the whole graph is shut down
+        respawn: false        # restart it when it dies (required nodes are never respawned)
+        ends_launch: false    # when it exits with 0, the launch is over (e.g. a trial runner)
+
+Pure code: no rclpy, no processes.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+_SUBSTITUTION = re.compile(r'\$\{([A-Za-z_][A-Za-z0-9_]*)\}')
+_NODE_KEYS = {'name', 'executable', 'params_files', 'parameters', 'remaps', 'required',
+              'respawn', 'respawn_delay_s', 'max_respawns', 'ends_launch', 'args'}
+
+
+class LaunchDescriptionError(ValueError):
+    """The description is malformed; the message names the file and the key."""
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One node process of a launch description."""
+
+    name: str
+    executable: str
+    params_files: tuple[Path, ...] = ()
+    parameters: Mapping[str, Any] = field(default_factory=dict)
+    remaps: Mapping[str, str] = field(default_factory=dict)
+    args: tuple[str, ...] = ()
+    required: bool = True
+    respawn: bool = False
+    respawn_delay_s: float = 1.0
+    max_respawns: int = 3
+    ends_launch: bool = False
+
+    def ros_args(self) -> list[str]:
+        """The node's command-line arguments in rclpy's ``--ros-args`` syntax."""
+        out = list(self.args) + ['--ros-args', '-r', f'__node:={self.name}']
+        for path in self.params_files:
+            out += ['--params-file', str(path)]
+        for key, value in self.parameters.items():
+            out += ['-p', f'{key}:={format_value(value)}']
+        for source, target in self.remaps.items():
+            out += ['-r', f'{source}:={target}']
+        return out
+
+
+@dataclass(frozen=True)
+class LaunchDescription:
+    name: str
+    nodes: tuple[NodeSpec, ...]
+    settings: Mapping[str, Any] = field(default_factory=dict)
+
+
+def format_value(value: Any) -> str:
+    """A parameter value as ``-p name:=value`` wants it (YAML syntax)."""
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, (list, tuple)):
+        return '[' + ', '.join(format_value(v) for v in value) + ']'
+    return str(value)
+
+
+def _substitute(value: Any, settings: Mapping[str, Any], where: str) -> Any:
+    if isinstance(value, str):
+        whole = _SUBSTITUTION.fullmatch(value)
+        if whole:  # keep the setting's own type (a number stays a number)
+            return _setting(whole.group(1), settings, where)
+        return _SUBSTITUTION.sub(lambda m: str(_setting(m.group(1), settings, where)), value)
+    if isinstance(value, list):
+        return [_substitute(v, settings, where) for v in value]
+    if isinstance(value, dict):
+        return {k: _substitute(v, settings, where) for k, v in value.items()}
+    return value
+
+
+def _setting(name: str, settings: Mapping[str, Any], where: str) -> Any:
+    if name not in settings:
+        raise LaunchDescriptionError(
+            f'{where}: ${{{name}}} is not a setting; settings: {", ".join(sorted(settings))}')
+    return settings[name]
+
+
+def _node(raw: Any, index: int, base: Path, settings: Mapping[str, Any],
+          source: str) -> NodeSpec:
+    where = f'{source}: nodes[{index}]'
+    if not isinstance(raw, dict):
+        raise LaunchDescriptionError(f'{where}: expected a mapping, got {raw!r}')
+    unknown = set(raw) - _NODE_KEYS
+    if unknown:
+        raise LaunchDescriptionError(f'{where}: unknown keys {sorted(unknown)}; '
+                                     f'allowed: {sorted(_NODE_KEYS)}')
+    for key in ('name', 'executable'):
+        if not isinstance(raw.get(key), str) or not raw[key]:
+            raise LaunchDescriptionError(f'{where}.{key}: a non-empty string is required')
+    raw = _substitute(raw, settings, where)
+    files = tuple(base / p for p in raw.get('params_files', []))
+    for path in files:
+        if not path.is_file():
+            raise LaunchDescriptionError(f'{where}.params_files: {path} does not exist')
+    delay = float(raw.get('respawn_delay_s', 1.0))
+    if delay < 0:
+        raise LaunchDescriptionError(f'{where}.respawn_delay_s: must be >= 0, got {delay}')
+    return NodeSpec(
+        name=raw['name'], executable=raw['executable'], params_files=files,
+        parameters=dict(raw.get('parameters') or {}), remaps=dict(raw.get('remaps') or {}),
+        args=tuple(str(a) for a in raw.get('args', [])), required=bool(raw.get('required', True)),
+        respawn=bool(raw.get('respawn', False)), respawn_delay_s=delay,
+        max_respawns=int(raw.get('max_respawns', 3)),
+        ends_launch=bool(raw.get('ends_launch', False)))
+
+
+def load_description(path: Path, overrides: Mapping[str, Any] | None = None,
+                     base: Path | None = None) -> LaunchDescription:
+    """Read a launch description; ``overrides`` replace its settings before substitution.
+
+    Relative ``params_files`` are resolved against ``base`` (the repository root by default:
+    the folder above ``config/``).
+    """
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as err:
+        raise LaunchDescriptionError(f'{path}: cannot read: {err}') from err
+    if not isinstance(raw, dict) or not isinstance(raw.get('nodes'), list) or not raw['nodes']:
+        raise LaunchDescriptionError(f'{path}: a mapping with a non-empty "nodes" list is needed')
+    settings = dict(raw.get('settings') or {})
+    for key, value in (overrides or {}).items():
+        if key not in settings:
+            raise LaunchDescriptionError(
+                f'{path}: no setting {key!r} to override; settings: {", ".join(sorted(settings))}')
+        settings[key] = value
+    root = base if base is not None else path.resolve().parent.parent.parent
+    nodes = tuple(_node(n, i, root, settings, str(path)) for i, n in enumerate(raw['nodes']))
+    names = [n.name for n in nodes]
+    duplicates = sorted({n for n in names if names.count(n) > 1})
+    if duplicates:
+        raise LaunchDescriptionError(f'{path}: node names used twice: {duplicates}')
+    return LaunchDescription(name=str(raw.get('name', path.stem)), nodes=nodes,
+                             settings=settings)
+
+
+def with_node(description: LaunchDescription, spec: NodeSpec) -> LaunchDescription:
+    """The description with ``spec`` added (or replacing the node of the same name)."""
+    nodes = tuple(n for n in description.nodes if n.name != spec.name) + (spec,)
+    return replace(description, nodes=nodes)

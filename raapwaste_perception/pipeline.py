@@ -1,0 +1,109 @@
+"""One call per frame: image + stamp -> segment -> project -> track -> classify -> detections.
+
+Classification runs only on objects reported this frame (each physical object once), which
+keeps the per-frame cost at segmentation plus a few feature vectors.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from raapwaste_perception.classification import MaterialClassifier
+from raapwaste_perception.materials import DEFAULT_LABEL_MAP, Material, material_from_label
+from raapwaste_perception.projection import BeltProjector
+from raapwaste_perception.segmentation import DropReason, Instance, Segmenter
+from raapwaste_perception.tracking import BeltTracker, FrameIssue, Observation
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One physical object, reported once, in the conveyor frame at ``stamp_s``.
+
+    Attributes:
+        object_id: Stable track id.
+        material: Sorting class (``UNKNOWN`` below the classifier's confidence threshold).
+        label: The classifier's own label ('unknown' likewise).
+        confidence: The classifier's top probability.
+        contour_m: ``(N, 2)`` outline ``(x, y)`` on the belt, read-only.
+        centroid_m: Mask centroid ``(x, y)``.
+        stamp_s: Time of the frame the object was seen in.
+        velocity_mps: ``(vx, vy)`` of the object: the belt's, ``(v, 0)``.
+    """
+
+    object_id: int
+    material: Material
+    label: str
+    confidence: float
+    contour_m: FloatArray
+    centroid_m: tuple[float, float]
+    stamp_s: float
+    velocity_mps: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class FrameResult:
+    """Detections first reported in this frame, and what was dropped on the way."""
+
+    detections: tuple[Detection, ...]
+    n_instances: int
+    track_ids: tuple[int, ...]
+    dropped: Counter[DropReason] = field(default_factory=Counter)
+    issues: Counter[FrameIssue] = field(default_factory=Counter)
+
+
+class PerceptionPipeline:
+    """Strings the parts together; each is injected, so any can be swapped or faked.
+
+    Args:
+        segmenter: Image -> instances.
+        classifier: Image + instance -> label; None labels everything 'unknown'.
+        projector: Pixels -> conveyor frame.
+        tracker: Belt tracker (its config holds the belt speed).
+        plane_z_m: Height of the plane the outlines are projected onto.
+        label_map: Classifier label -> sorting class.
+    """
+
+    def __init__(self, segmenter: Segmenter, classifier: MaterialClassifier | None,
+                 projector: BeltProjector, tracker: BeltTracker[Instance],
+                 plane_z_m: float = 0.0,
+                 label_map: Mapping[str, Material] = DEFAULT_LABEL_MAP) -> None:
+        self.segmenter = segmenter
+        self.classifier = classifier
+        self.projector = projector
+        self.tracker = tracker
+        self.plane_z_m = plane_z_m
+        self.label_map = label_map
+
+    def process(self, image: NDArray[np.uint8], stamp_s: float) -> FrameResult:
+        """Run one frame; never raises on a bad image or stamp (see the counters)."""
+        seg = self.segmenter.segment(image)
+        obs: list[Observation[Instance]] = []
+        for inst in seg.instances:
+            c = self.projector.pixels_to_belt(np.array(inst.centroid_px), self.plane_z_m)
+            obs.append(Observation((float(c[0]), float(c[1])), not inst.touches_border, inst))
+        upd = self.tracker.update(obs, stamp_s)
+        v = self.tracker.config.speed_mps
+        dets: list[Detection] = []
+        for rep in upd.reports:
+            inst = rep.observation.payload
+            contour = self.projector.pixels_to_belt(inst.contour_px.astype(np.float64),
+                                                    self.plane_z_m)
+            contour.setflags(write=False)
+            if self.classifier is not None:
+                cls = self.classifier.classify(image, inst)
+                label, conf = cls.label, cls.confidence
+            else:
+                label, conf = 'unknown', 0.0
+            dets.append(Detection(
+                object_id=rep.track_id, material=material_from_label(label, self.label_map),
+                label=label, confidence=conf, contour_m=contour,
+                centroid_m=rep.observation.centroid_m, stamp_s=float(stamp_s),
+                velocity_mps=(v, 0.0)))
+        return FrameResult(tuple(dets), len(seg.instances), upd.ids, seg.dropped, upd.issues)

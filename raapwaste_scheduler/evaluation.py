@@ -1,0 +1,142 @@
+"""What a scheduling rule works with: the candidates of one decision and lazy searches over
+the pipeline (first feasible in a given order; plans by increasing duration, best-first).
+
+The best-first search keeps every projected grasp in a heap keyed by a lower bound of its plan
+duration, refined in levels (0: free bound, 1: after stage 1 with pre-place and approach bounds,
+2: the real plan). A plan popped from the heap is no longer than anything left, so the search is
+exact while running the costly stages only for candidates that could still win.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+from collections import Counter
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from typing import TypeVar
+
+import numpy as np
+
+from raapwaste_scheduler.pipeline import PickPlacePipeline, StartState
+from raapwaste_scheduler.records import (GraspCandidate, ManipulationPlan, PlanFailure,
+                                         ProjectedGrasp, Stage)
+
+T = TypeVar('T')
+R = TypeVar('R')
+Mapper = Callable[[Callable[[T], R], Sequence[T]], list[R]]
+
+
+def serial_map(fn: Callable[[T], R], items: Sequence[T]) -> list[R]:
+    """The default mapper: one after the other."""
+    return [fn(item) for item in items]
+
+
+@dataclass(frozen=True)
+class ObjectCandidates:
+    """One queued object and its k projections (time order)."""
+
+    arrival: int
+    candidate: GraspCandidate
+    projections: tuple[ProjectedGrasp, ...]
+
+
+class Evaluator:
+    """Runs the pipeline for one decision and counts what it did."""
+
+    def __init__(self, pipeline: PickPlacePipeline, start: StartState,
+                 objects: Sequence[ObjectCandidates], rule: str,
+                 mapper: Mapper = serial_map, batch: int = 1) -> None:
+        self.pipeline = pipeline
+        self.start = start
+        self.objects = list(objects)
+        self.rule = rule
+        self.batch = max(1, batch)
+        self._map = mapper
+        self.bounds_evaluated = 0
+        self.candidates_evaluated = 0
+        self.failures: Counter[Stage] = Counter()
+        self.first_failures: dict[int, PlanFailure] = {}
+        self.stage_time_s: Counter[str] = Counter()
+
+    @property
+    def tool_position(self) -> np.ndarray:
+        """TCP position of the start state (for the distance rules)."""
+        return self.pipeline.robot.fk(self.start.q)[:3, 3]
+
+    def _failed(self, failure: PlanFailure) -> None:
+        self.failures[failure.stage] += 1
+        if failure.object_id is not None:
+            self.first_failures.setdefault(failure.object_id, failure)
+
+    def _timed(self, label: str, fn: Callable[[], R]) -> R:
+        t0 = time.perf_counter()
+        try:
+            return fn()
+        finally:
+            self.stage_time_s[label] += time.perf_counter() - t0
+
+    def evaluate_many(self, pgs: Sequence[ProjectedGrasp]) -> list[ManipulationPlan |
+                                                                      PlanFailure]:
+        """The whole pipeline for each projection (in parallel when the mapper is)."""
+        pipe, start, rule = self.pipeline, self.start, self.rule
+        results = self._timed('pipeline', lambda: self._map(
+            lambda pg: pipe.plan(pg, start, rule), pgs))
+        self.candidates_evaluated += len(pgs)
+        for result in results:
+            if isinstance(result, PlanFailure):
+                self._failed(result)
+        return results
+
+    def first_feasible(self, objects: Iterable[ObjectCandidates]) -> ManipulationPlan | None:
+        """The first plan in the given object order, projections in time order; early exit."""
+        for obj in objects:
+            for i in range(0, len(obj.projections), self.batch):
+                for result in self.evaluate_many(obj.projections[i:i + self.batch]):
+                    if isinstance(result, ManipulationPlan):
+                        return result
+        return None
+
+    def by_duration(self, objects: Iterable[ObjectCandidates] | None = None) -> \
+            Iterator[ManipulationPlan]:
+        """Each object's shortest plan, in increasing duration, computed lazily (exact)."""
+        heap: list[tuple[float, int, int, object]] = []
+        seq = itertools.count()
+        start, pipe = self.start, self.pipeline
+        t0 = time.perf_counter()
+        for obj in self.objects if objects is None else objects:
+            for pg in obj.projections:
+                bound = pipe.lower_bound_s(pg, start)
+                if isinstance(bound, PlanFailure):
+                    self._failed(bound)
+                else:
+                    heap.append((bound, 0, next(seq), pg))
+        heapq.heapify(heap)
+        self.stage_time_s['bound'] += time.perf_counter() - t0
+        done: set[int] = set()
+        while heap:
+            value, level, _, item = heapq.heappop(heap)
+            if level == 2:
+                assert isinstance(item, ManipulationPlan)
+                if item.object_id not in done:
+                    done.add(item.object_id)
+                    yield item
+                continue
+            assert isinstance(item, ProjectedGrasp)
+            if item.candidate.object_id in done:
+                continue
+            if level == 0:
+                self.bounds_evaluated += 1
+                refined = self._timed('refine', lambda: pipe.refined_bound_s(item, start))
+                if isinstance(refined, PlanFailure):
+                    self._failed(refined)
+                else:
+                    heapq.heappush(heap, (max(refined, value), 1, next(seq), item))
+                continue
+            batch = [item]
+            while heap and len(batch) < self.batch and heap[0][1] == 1:
+                batch.append(heapq.heappop(heap)[3])  # type: ignore[arg-type]
+            for result in self.evaluate_many(batch):  # type: ignore[arg-type]
+                if isinstance(result, ManipulationPlan):
+                    heapq.heappush(heap, (result.duration_s, 2, next(seq), result))

@@ -1,0 +1,418 @@
+"""The pick and place pipelines: every stage a separate function, the first failure kept.
+
+Pick: (1) :meth:`PickPlacePipeline.reach` — workspace, IK within limits, collision-free;
+(2) :meth:`~PickPlacePipeline.tracking` — descent onto the moving object and tracking at belt
+speed while the gripper closes, and :meth:`~PickPlacePipeline.approach` — Ruckig from the start
+state to the tracking's first state; (3) :meth:`~PickPlacePipeline.retreat`; (4)
+:meth:`~PickPlacePipeline.synchronise` — the start delay. Place: (5)+(6)
+:meth:`~PickPlacePipeline.place` (cached per bin) and (7)
+:meth:`~PickPlacePipeline.pre_place` — direct Ruckig if collision-free, else OMPL.
+
+Evaluation order is cheapest-first: the exact synchronisation test needs the approach duration,
+but a cheap bound of it rejects the too-early projections right after stage 1.
+
+Thread-safety: the pipeline holds only caches of immutable values (a dict store or lookup is
+atomic in CPython); the robot model is pure and the collision checker must be re-entrant.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from raapwaste_robots.model import RobotModel
+from raapwaste_scheduler import trajectory as tj
+from raapwaste_scheduler.config import SchedulerConfig
+from raapwaste_scheduler.records import (FloatArray, GripperAction, GripperCommand,
+                                         ManipulationPlan, PlanFailure, ProjectedGrasp, Segment,
+                                         SegmentName, Stage)
+from raapwaste_scheduler.trajectory import JointSamples
+
+
+class CollisionChecker(Protocol):
+    """What the pipeline needs of a collision world (``raapwaste_robots`` CollisionWorld)."""
+
+    def is_free(self, q: FloatArray) -> bool:
+        """True when the robot at ``q`` touches nothing in the cell."""
+        ...
+
+
+@dataclass(frozen=True, eq=False)
+class StartState:
+    """The robot at rest at ``q`` from time ``t_s`` on (the request, or a plan's end)."""
+
+    q: FloatArray
+    t_s: float
+
+
+@dataclass(frozen=True, eq=False)
+class Reach:
+    """Stage 1 result: the pre-grasp and grasp joint states of one projection."""
+
+    q_pre: FloatArray
+    q_grasp: FloatArray
+    retreat_bound_q: tuple[FloatArray, ...]
+    """Every IK solution of the retreat's end pose (for the pre-place bound)."""
+
+
+@dataclass(frozen=True, eq=False)
+class PlaceMotion:
+    """Stages 5+6 result for one bin: above-bin state, descent (+ release) and retreat."""
+
+    q_above: FloatArray
+    approach: JointSamples
+    release_t_s: float
+    retreat: JointSamples | None
+
+    @property
+    def duration_s(self) -> float:
+        return self.approach.duration_s + (0.0 if self.retreat is None else
+                                           self.retreat.duration_s)
+
+
+def _fail(stage: Stage, reason: str, pg: ProjectedGrasp | None = None) -> PlanFailure:
+    if pg is None:
+        return PlanFailure(stage, reason)
+    return PlanFailure(stage, reason, pg.candidate.object_id, pg.t_s)
+
+
+def _lifted(pose: FloatArray, dx_m: float, dz_m: float) -> FloatArray:
+    out = pose.copy()
+    out[0, 3] += dx_m
+    out[2, 3] += dz_m
+    return out
+
+
+class PickPlacePipeline:
+    """The stages over one robot, its collision world and the scheduler parameters."""
+
+    def __init__(self, robot: RobotModel, collision: CollisionChecker,
+                 config: SchedulerConfig) -> None:
+        self.robot = robot
+        self.collision = collision
+        self.config = config
+        grip = robot.gripper
+        self.hold_s = max(config.tracking_duration_s, grip.close_time_s)
+        self.release_s = max(config.release_duration_s, grip.open_time_s)
+        self._place: dict[str, PlaceMotion | PlanFailure] = {}
+        self._reach: dict[tuple[object, ...], Reach | PlanFailure] = {}
+
+    # -- fixed durations ----------------------------------------------------------------------
+
+    @property
+    def pick_tail_s(self) -> float:
+        """Descent + hold + retreat: fixed by the parameters."""
+        c = self.config
+        return c.descent_duration_s + self.hold_s + c.retreat_duration_s
+
+    def bin_for(self, pg: ProjectedGrasp) -> str:
+        """The target bin: the candidate's own, else its material's."""
+        cand = pg.candidate
+        return cand.target_bin or self.config.material_bins.get(cand.material, '')
+
+    # -- stage 1 ------------------------------------------------------------------------------
+
+    def reach(self, pg: ProjectedGrasp, q_ref: FloatArray) -> Reach | PlanFailure:
+        """(1) Grasp and pre-grasp inside the workspace, with IK within limits, collision-free.
+
+        Cached per projected pose and start state: the grid-aligned projections recur.
+        """
+        cand = pg.candidate
+        key = (cand, round(pg.t_s / self.config.projection_step_s), q_ref.tobytes())
+        hit = self._reach.get(key)
+        if hit is None:
+            hit = self._reach_uncached(pg, q_ref)
+            if len(self._reach) > 50_000:  # bound memory on long runs
+                self._reach.clear()
+            self._reach[key] = hit
+        return hit
+
+    def _reach_uncached(self, pg: ProjectedGrasp, q_ref: FloatArray) -> Reach | PlanFailure:
+        c = self.config
+        grasp = pg.conveyor_T_grasp
+        if not np.all(np.isfinite(grasp)):
+            return _fail(Stage.INPUT, 'non-finite grasp pose', pg)
+        t_a = pg.t_s - c.descent_duration_s
+        pre = _lifted(grasp, -c.belt_speed_mps * c.descent_duration_s, c.approach_height_m)
+        for label, pose in (('grasp', grasp), ('pre-grasp', pre)):
+            check = self.robot.workspace(pose)
+            if not check.inside:
+                why = check.reason.value if check.reason else 'outside'
+                return _fail(Stage.WORKSPACE, f'{label} outside workspace: {why} '
+                             f'{check.detail}'.rstrip(), pg)
+        pre_ik = self.robot.nearest_ik(pre, q_ref)
+        if not pre_ik.reachable:
+            return _fail(Stage.WORKSPACE, f'no IK for the pre-grasp at t={t_a:.2f}: '
+                         f'{pre_ik.reason.value if pre_ik.reason else ""}', pg)
+        q_pre = pre_ik.solutions[0]
+        grasp_ik = self.robot.nearest_ik(grasp, q_pre)
+        if not grasp_ik.reachable:
+            return _fail(Stage.WORKSPACE, 'no IK for the grasp: '
+                         f'{grasp_ik.reason.value if grasp_ik.reason else ""}', pg)
+        q_grasp = grasp_ik.solutions[0]
+        if not self.collision.is_free(q_grasp):
+            return _fail(Stage.WORKSPACE, 'grasp configuration in collision', pg)
+        if not self.collision.is_free(q_pre):
+            return _fail(Stage.WORKSPACE, 'pre-grasp configuration in collision', pg)
+        retreat_end = self._retreat_poses(pg)[-1]
+        return Reach(q_pre, q_grasp, self.robot.ik(retreat_end).solutions)
+
+    # -- stage 2 ------------------------------------------------------------------------------
+
+    def tracking(self, pg: ProjectedGrasp, reach: Reach) -> JointSamples | PlanFailure:
+        """(2) Descent from the pre-grasp onto the moving object, then tracking at belt speed
+        while the gripper closes: the Cartesian path along the object through nearest IK."""
+        c = self.config
+        t_s = tj.phase_times((c.descent_duration_s, self.hold_s), c.cartesian_dt_s)
+        grasp = pg.conveyor_T_grasp
+        u = np.clip(t_s / c.descent_duration_s, 0.0, 1.0)
+        dx = c.belt_speed_mps * (t_s - c.descent_duration_s)
+        dz = c.approach_height_m * (1.0 - tj.smoothstep5(u))
+        poses = [_lifted(grasp, float(x), float(z)) for x, z in zip(dx, dz)]
+        return self._cartesian(Stage.TRACKING, t_s, poses, reach.q_pre, pg)
+
+    def approach(self, start_q: FloatArray, first: JointSamples,
+                 pg: ProjectedGrasp | None = None) -> JointSamples | PlanFailure:
+        """(2) Time-optimal jerk-limited motion from rest at ``start_q`` to the tracking's first
+        state (position, velocity and acceleration, so the junction is smooth)."""
+        c = self.config
+        motion = tj.ruckig_motion(start_q, first.q[0], self.robot.limits, c.cartesian_dt_s,
+                                  first.qd[0], first.qdd[0])
+        if isinstance(motion, str):
+            return _fail(Stage.APPROACH, motion, pg)
+        return motion
+
+    def _check_collision(self, stage: Stage, samples: JointSamples,
+                         pg: ProjectedGrasp | None) -> PlanFailure | None:
+        hit = tj.first_collision(self.collision.is_free, samples.t_s, samples.q,
+                                 self.config.collision_dt_s)
+        if hit is None:
+            return None
+        return _fail(stage, f'collision at {hit:.3f} s into the {stage.value} motion', pg)
+
+    # -- stage 3 ------------------------------------------------------------------------------
+
+    def _retreat_times(self) -> FloatArray:
+        return tj.phase_times((self.config.retreat_duration_s,), self.config.cartesian_dt_s)
+
+    def _retreat_poses(self, pg: ProjectedGrasp) -> list[FloatArray]:
+        c = self.config
+        t_s = self._retreat_times()
+        u = t_s / c.retreat_duration_s
+        # The tool leaves at belt speed and decelerates to rest while it lifts: no jump in
+        # velocity at the end of the tracking.
+        dx = c.belt_speed_mps * (self.hold_s + c.retreat_duration_s *
+                                 tj.smoothstep5_complement_integral(u))
+        dz = c.retreat_height_m * tj.smoothstep5(u)
+        return [_lifted(pg.conveyor_T_grasp, float(x), float(z)) for x, z in zip(dx, dz)]
+
+    def retreat(self, pg: ProjectedGrasp, q_from: FloatArray) -> JointSamples | PlanFailure:
+        """(3) Lift from the belt, collision-checked on its samples."""
+        return self._cartesian(Stage.RETREAT, self._retreat_times(), self._retreat_poses(pg),
+                               q_from, pg)
+
+    def _cartesian(self, stage: Stage, t_s: FloatArray, poses: list[FloatArray],
+                   q_ref: FloatArray, pg: ProjectedGrasp | None) -> JointSamples | PlanFailure:
+        qs = tj.ik_path(self.robot, poses, q_ref)
+        if isinstance(qs, str):
+            return _fail(stage, qs, pg)
+        samples = tj.differentiate(t_s, qs)
+        why = tj.limit_violation(samples, self.robot.limits, check_jerk=True)
+        if why is not None:
+            return _fail(stage, why, pg)
+        return self._check_collision(stage, samples, pg) or samples
+
+    # -- stage 4 ------------------------------------------------------------------------------
+
+    def synchronise(self, pg: ProjectedGrasp, start: StartState,
+                    approach_s: float) -> float | PlanFailure:
+        """(4) The start delay making the tool reach the pre-grasp when the object is under
+        it (descent_duration_s before the projected pick time); a failure if it is late."""
+        t_arrive = pg.t_s - self.config.descent_duration_s
+        delay = t_arrive - start.t_s - approach_s
+        if delay < 0.0:
+            return _fail(Stage.SYNCHRONISATION, f'approach takes {approach_s:.3f} s, object '
+                         f'there in {t_arrive - start.t_s:.3f} s', pg)
+        return delay
+
+    # -- stages 5 and 6 -----------------------------------------------------------------------
+
+    def place(self, bin_name: str) -> PlaceMotion | PlanFailure:
+        """(5) The bin's place pose reachable and free; (6) descent into the bin, release,
+        and (optionally) retreat. Cached per bin (it does not depend on the object)."""
+        hit = self._place.get(bin_name)
+        if hit is None:
+            hit = self._place_uncached(bin_name)
+            self._place[bin_name] = hit
+        return hit
+
+    def _place_uncached(self, bin_name: str) -> PlaceMotion | PlanFailure:
+        c = self.config
+        q_above = self.robot.place_configurations.get(bin_name)
+        if q_above is None:
+            return _fail(Stage.PLACE_POSE, f'unknown bin {bin_name!r} (robot has '
+                         f'{sorted(self.robot.place_configurations)})')
+        if not self.robot.limits.within(q_above):
+            return _fail(Stage.PLACE_POSE, f'place configuration of {bin_name!r} out of limits')
+        if not self.collision.is_free(q_above):
+            return _fail(Stage.PLACE_POSE, f'place configuration of {bin_name!r} in collision')
+        above = self.robot.fk(q_above)
+        drop = _lifted(above, 0.0, -c.place_drop_height_m)
+        if not self.robot.workspace(drop).inside:
+            return _fail(Stage.PLACE_POSE, f'drop pose of {bin_name!r} outside the workspace')
+        t_s = tj.phase_times((c.place_descent_duration_s, self.release_s), c.cartesian_dt_s)
+        u = np.clip(t_s / c.place_descent_duration_s, 0.0, 1.0)
+        poses = [_lifted(above, 0.0, -c.place_drop_height_m * float(s))
+                 for s in tj.smoothstep5(u)]
+        down = self._cartesian(Stage.PLACE_APPROACH, t_s, poses, q_above, None)
+        if isinstance(down, PlanFailure):
+            return down
+        up: JointSamples | None = None
+        if c.place_retreat:  # the descent played backwards (without the release dwell)
+            n = int(np.searchsorted(down.t_s, c.place_descent_duration_s - 1e-9)) + 1
+            t_d = down.t_s[n - 1]
+            up = JointSamples(t_d - down.t_s[n - 1::-1], down.q[n - 1::-1],
+                              -down.qd[n - 1::-1], down.qdd[n - 1::-1])
+        return PlaceMotion(q_above, down, c.place_descent_duration_s, up)
+
+    # -- stage 7 ------------------------------------------------------------------------------
+
+    def pre_place(self, q_from: FloatArray, q_to: FloatArray,
+                  pg: ProjectedGrasp | None = None) -> JointSamples | PlanFailure:
+        """(7) Rest-to-rest motion from the pick retreat to above the bin: the direct
+        time-optimal motion when its samples are free, else an OMPL path, timed after."""
+        c = self.config
+        direct = tj.ruckig_motion(q_from, q_to, self.robot.limits, c.cartesian_dt_s,
+                                  straight=True)
+        if isinstance(direct, JointSamples) and tj.first_collision(
+                self.collision.is_free, direct.t_s, direct.q, c.collision_dt_s) is None:
+            return direct
+        from raapwaste_scheduler.planning import plan_joint_path, time_path  # OMPL: lazy
+
+        path = plan_joint_path(self.robot.limits, self.collision.is_free, q_from, q_to,
+                               c.planner, c.planner_time_limit_s)
+        if isinstance(path, str):
+            return _fail(Stage.PRE_PLACE, f'direct motion collides; {path}', pg)
+        timed = time_path(path, self.robot.limits, c.cartesian_dt_s)
+        if isinstance(timed, str):
+            return _fail(Stage.PRE_PLACE, timed, pg)
+        return self._check_collision(Stage.PRE_PLACE, timed, pg) or timed
+
+    # -- bounds and the whole pipeline ---------------------------------------------------------
+
+    def place_duration_s(self, pg: ProjectedGrasp) -> float | PlanFailure:
+        """Duration of the bin's place segments, or the failure of stage 5/6."""
+        place = self.place(self.bin_for(pg))
+        return place if isinstance(place, PlanFailure) else place.duration_s
+
+    def lower_bound_s(self, pg: ProjectedGrasp, start: StartState) -> float | PlanFailure:
+        """Free bound of the plan duration: the wait until the object is there, the fixed
+        pick tail and the bin's place segments (the pre-place motion counted as 0)."""
+        place = self.place_duration_s(pg)
+        if isinstance(place, PlanFailure):
+            return _fail(place.stage, place.reason, pg)
+        return pg.t_s - start.t_s + self.hold_s + self.config.retreat_duration_s + place
+
+    def refined_bound_s(self, pg: ProjectedGrasp, start: StartState) -> float | PlanFailure:
+        """Stage 1 plus a bound of the pre-place motion (velocity/acceleration limits to the
+        bin from every IK solution of the retreat's end) and of the approach (from rest)."""
+        base = self.lower_bound_s(pg, start)
+        if isinstance(base, PlanFailure):
+            return base
+        reach = self.reach(pg, start.q)
+        if isinstance(reach, PlanFailure):
+            return reach
+        limits = self.robot.limits
+        approach_lb = tj.from_rest_bound_s(start.q, reach.q_pre, limits)
+        sync = self.synchronise(pg, start, approach_lb)
+        if isinstance(sync, PlanFailure):
+            return sync
+        place = self.place(self.bin_for(pg))
+        if isinstance(place, PlanFailure):  # not reached: lower_bound_s saw it first
+            return place
+        pre = min((tj.rest_to_rest_bound_s(q, place.q_above, limits)
+                   for q in reach.retreat_bound_q), default=0.0)
+        return base + pre
+
+    def plan(self, pg: ProjectedGrasp, start: StartState, rule: str = '') -> \
+            ManipulationPlan | PlanFailure:
+        """Every stage for one projected grasp; the plan or the first failure."""
+        bound = self.refined_bound_s(pg, start)  # stage 1, place stages, cheap sync test
+        if isinstance(bound, PlanFailure):
+            return bound
+        reach = self.reach(pg, start.q)  # both cached by refined_bound_s
+        place = self.place(self.bin_for(pg))
+        if isinstance(reach, PlanFailure) or isinstance(place, PlanFailure):
+            return reach if isinstance(reach, PlanFailure) else place
+        track = self.tracking(pg, reach)
+        if isinstance(track, PlanFailure):
+            return track
+        approach = self.approach(start.q, track, pg)
+        if isinstance(approach, PlanFailure):
+            return approach
+        delay = self.synchronise(pg, start, approach.duration_s)
+        if isinstance(delay, PlanFailure):
+            return delay
+        bad = self._check_collision(Stage.APPROACH, approach, pg)
+        if bad is not None:
+            return bad
+        lift = self.retreat(pg, track.q[-1])
+        if isinstance(lift, PlanFailure):
+            return lift
+        pre = self.pre_place(lift.q[-1], place.q_above, pg)
+        if isinstance(pre, PlanFailure):
+            return pre
+        return self._assemble(pg, start, delay, rule,
+                              (approach, track, lift, pre, place.approach, place.retreat),
+                              place.release_t_s)
+
+    def _assemble(self, pg: ProjectedGrasp, start: StartState, delay_s: float, rule: str,
+                  parts: tuple[JointSamples | None, ...], release_t_s: float) -> \
+            ManipulationPlan:
+        c = self.config
+        cand = pg.candidate
+        opening = cand.opening_m if cand.opening_m > 0.0 else self.robot.gripper.opening_max_m
+        names = (SegmentName.APPROACH, SegmentName.TRACKING, SegmentName.RETREAT,
+                 SegmentName.PRE_PLACE, SegmentName.PLACE_APPROACH, SegmentName.PLACE_RETREAT)
+        segments: list[Segment] = []
+        t0 = 0.0
+        for name, part in zip(names, parts):
+            if part is None:
+                continue
+            grip = None
+            if name is SegmentName.TRACKING:
+                grip = GripperCommand(GripperAction.CLOSE, t0 + c.descent_duration_s)
+            elif name is SegmentName.PLACE_APPROACH:
+                grip = GripperCommand(GripperAction.OPEN, t0 + release_t_s, opening)
+            elif name is SegmentName.APPROACH:
+                grip = GripperCommand(GripperAction.OPEN, t0, opening)  # pre-open on the way
+            segments.append(Segment(name, part.t_s + t0, part.q, part.qd, part.qdd, grip))
+            t0 += part.duration_s
+        t_start = start.t_s + delay_s
+        return ManipulationPlan(
+            object_id=cand.object_id, target_bin=self.bin_for(pg), t_request_s=start.t_s,
+            t_start_s=t_start, segments=tuple(segments), t_pick_s=pg.t_s,
+            conveyor_T_pick=pg.conveyor_T_grasp, duration_s=t_start + t0 - start.t_s,
+            rule=rule, projection_index=pg.index)
+
+
+def plan_violation(plan: ManipulationPlan, robot: RobotModel, collision: CollisionChecker,
+                   collision_dt_s: float) -> str | None:
+    """Independent check of a finished plan: limits, continuity, collisions on samples."""
+    prev: Segment | None = None
+    for seg in plan.segments:
+        samples = JointSamples(seg.t_s, seg.q, seg.qd, seg.qdd)
+        why = tj.limit_violation(samples, robot.limits)
+        if why is not None:
+            return f'{seg.name.value}: {why}'
+        if prev is not None and (not math.isclose(prev.t_s[-1], seg.t_s[0], abs_tol=1e-9) or
+                                 float(np.max(np.abs(prev.q[-1] - seg.q[0]))) > 1e-6):
+            return f'{seg.name.value}: does not continue {prev.name.value}'
+        hit = tj.first_collision(collision.is_free, seg.t_s, seg.q, collision_dt_s)
+        if hit is not None:
+            return f'{seg.name.value}: collision at {hit:.3f} s'
+        prev = seg
+    return None

@@ -1,0 +1,304 @@
+"""The common gripper interface and the paper's attach rules, as pure logic.
+
+One interface for both grippers (DESIGN.md): a finger gripper takes an *opening setpoint* (m),
+a vacuum gripper a *target pressure* (Pa relative to atmosphere; 0 = off, e.g. -60 kPa = on).
+
+Attach rules (the paper's geometric constraints; nothing is simulated at the contact level):
+
+* Vacuum: while suction is on, an object attaches when the cup touches it (TCP within
+  ``contact_margin_m`` of its surface), their centres are close in the belt plane (xy offset
+  ≤ ``vacuum_centre_tolerance_m``) and the cup points down within the tilt tolerance.
+* Finger: the fingers close along the TCP's x axis at a constant speed (full range in
+  ``close_time_s``). An object attaches when the opening has come down to its width along that
+  axis while it lies between the fingers (its extent along x within the opening, overlapping
+  the finger width along y and the finger length along -z of the TCP).
+* Otherwise the attempt is a miss: when suction goes off / the fingers open again with nothing
+  attached, the gripper reports a miss on the nearest object within ``approach_radius_m``.
+
+The physics part (a fixed constraint, collision filtering) is done by the host, the world,
+through the :class:`GripperHost` protocol.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+from typing import Protocol, Sequence
+
+import numpy as np
+
+from raapwaste_robots.model import GripperModel
+from raapwaste_sim.config import GripperSimConfig
+from raapwaste_sim.errors import SimError
+from raapwaste_sim.events import ObjectSnapshot
+from raapwaste_sim.trajectory import FloatArray
+
+
+class GripperCommandError(SimError, ValueError):
+    """A command that does not fit the gripper (wrong kind, out of range, not finite)."""
+
+
+class GripperKind(Enum):
+    """The two gripper families behind the one interface."""
+
+    VACUUM = 'vacuum'
+    FINGER = 'finger'
+
+
+@dataclass(frozen=True)
+class GripperCommand:
+    """A setpoint: ``opening_m`` for a finger gripper, ``pressure_pa`` for a vacuum gripper."""
+
+    opening_m: float | None = None
+    pressure_pa: float | None = None
+
+    @staticmethod
+    def finger(opening_m: float) -> GripperCommand:
+        return GripperCommand(opening_m=opening_m)
+
+    @staticmethod
+    def vacuum(pressure_pa: float) -> GripperCommand:
+        return GripperCommand(pressure_pa=pressure_pa)
+
+
+@dataclass(frozen=True)
+class GripperState:
+    """What the gripper's sensors report (and what it really holds, for ground truth)."""
+
+    kind: GripperKind
+    opening_m: float
+    pressure_pa: float
+    held_object_id: int  # -1: nothing
+    moving: bool
+
+
+class GripperEventKind(Enum):
+    ATTACHED = 'attached'
+    DETACHED = 'detached'
+    MISSED = 'missed'
+
+
+@dataclass(frozen=True)
+class GripperEvent:
+    kind: GripperEventKind
+    object_id: int
+    detail: str = ''
+
+
+class GripperHost(Protocol):
+    """What the gripper needs from the world (the world implements it with pybullet)."""
+
+    def tcp_pose(self) -> FloatArray:
+        """``conveyor_T_tcp`` now."""
+        ...
+
+    def object_snapshots(self) -> Sequence[ObjectSnapshot]:
+        """Every object on or above the belt (held ones included)."""
+        ...
+
+    def surface_distance(self, object_id: int, point_m: Sequence[float],
+                         max_distance_m: float) -> float:
+        """Distance from ``point_m`` to the object's surface, inf beyond ``max_distance_m``."""
+        ...
+
+    def attach(self, object_id: int) -> None: ...
+
+    def detach(self, object_id: int) -> None: ...
+
+
+def vacuum_attach_ok(conveyor_T_tcp: FloatArray, centre_m: Sequence[float],
+                     surface_distance_m: float, config: GripperSimConfig) -> tuple[bool, str]:
+    """The vacuum rule: contact, centres close in xy, cup pointing down. Returns (ok, why not)."""
+    if surface_distance_m > config.contact_margin_m:
+        return False, f'no contact ({surface_distance_m:.4f} m)'
+    offset = math.hypot(centre_m[0] - conveyor_T_tcp[0, 3], centre_m[1] - conveyor_T_tcp[1, 3])
+    if offset > config.vacuum_centre_tolerance_m:
+        return False, f'centre offset {offset:.4f} m > {config.vacuum_centre_tolerance_m} m'
+    tilt = math.degrees(math.acos(float(np.clip(-conveyor_T_tcp[2, 2], -1.0, 1.0))))
+    if tilt > config.vacuum_tilt_tolerance_deg:
+        return False, f'cup tilted {tilt:.1f} deg'
+    return True, ''
+
+
+def finger_span(conveyor_T_tcp: FloatArray, obj: ObjectSnapshot,
+                config: GripperSimConfig) -> tuple[float, float] | None:
+    """The object's interval along the closing axis (TCP x) where the fingers reach it.
+
+    Returns:
+        (low, high) in the TCP frame, or None when the object does not reach between the
+        finger pads (outside the finger width along y or the finger length along -z).
+    """
+    tcp_T_object = np.linalg.inv(conveyor_T_tcp) @ obj.conveyor_T_object
+    p = obj.vertices_m @ tcp_T_object[:3, :3].T + tcp_T_object[:3, 3]
+    in_pad = ((np.abs(p[:, 1]) <= config.finger_width_m / 2.0 + 0.01)
+              & (p[:, 2] >= -config.finger_length_m) & (p[:, 2] <= 0.005))
+    if not np.any(in_pad):
+        return None
+    return float(p[:, 0].min()), float(p[:, 0].max())
+
+
+class SimGripper:
+    """A simulated gripper following the common interface.
+
+    Args:
+        model: The gripper (kind, opening range, actuation times, cup radius).
+        config: Attach-rule tolerances.
+    """
+
+    def __init__(self, model: GripperModel, config: GripperSimConfig) -> None:
+        try:
+            self._kind = GripperKind(model.kind)
+        except ValueError as exc:
+            raise GripperCommandError(f'gripper kind {model.kind!r}: use vacuum or finger') from exc
+        self._model = model
+        self._config = config
+        self._opening = model.opening_max_m
+        self._opening_target = model.opening_max_m
+        self._pressure_target = 0.0
+        self._release_timer_s = 0.0
+        self._held = -1
+        self._episode = False  # a grasp attempt is in progress
+        self._episode_attached = False
+        self._nearest: tuple[float, int] = (math.inf, -1)
+
+    @property
+    def kind(self) -> GripperKind:
+        return self._kind
+
+    @property
+    def model(self) -> GripperModel:
+        return self._model
+
+    @property
+    def held_object_id(self) -> int:
+        return self._held
+
+    def state(self) -> GripperState:
+        suction = self._pressure_target <= self._config.vacuum_on_below_pa
+        # An open cup only reaches a tenth of the target: the sensor tells a seal from a miss.
+        pressure = self._pressure_target if self._held >= 0 or not suction else (
+            0.1 * self._pressure_target)
+        return GripperState(self._kind, self._opening, pressure, self._held,
+                            moving=abs(self._opening - self._opening_target) > 1e-6)
+
+    def command(self, command: GripperCommand) -> None:
+        """Set the opening (finger) or target pressure (vacuum).
+
+        Raises:
+            GripperCommandError: The command does not fit this gripper or is out of range.
+        """
+        if self._kind is GripperKind.VACUUM:
+            value = command.pressure_pa
+            if value is None or not math.isfinite(value) or not -101_325.0 <= value <= 0.0:
+                raise GripperCommandError(
+                    f'vacuum gripper needs pressure_pa in [-101325, 0], got {command!r}')
+            self._pressure_target = value
+            if value <= self._config.vacuum_on_below_pa:
+                self._start_episode()
+            else:
+                self._release_timer_s = self._model.open_time_s
+            return
+        value = command.opening_m
+        hi = self._model.opening_max_m
+        if value is None or not math.isfinite(value) or not 0.0 <= value <= hi + 1e-9:
+            raise GripperCommandError(
+                f'finger gripper needs opening_m in [0, {hi}], got {command!r}')
+        if value < self._opening - 1e-9 and self._held < 0:
+            self._start_episode()
+        self._opening_target = value
+
+    def update(self, dt_s: float, host: GripperHost) -> list[GripperEvent]:
+        """Advance actuation by ``dt_s``; attach, release or report a miss."""
+        events: list[GripperEvent] = []
+        if self._kind is GripperKind.VACUUM:
+            self._update_vacuum(dt_s, host, events)
+        else:
+            self._update_finger(dt_s, host, events)
+        return events
+
+    # -- internals -----------------------------------------------------------------------------
+
+    def _start_episode(self) -> None:
+        if not self._episode:
+            self._episode, self._episode_attached = True, False
+            self._nearest = (math.inf, -1)
+
+    def _end_episode(self, events: list[GripperEvent]) -> None:
+        if self._episode and not self._episode_attached:
+            events.append(GripperEvent(GripperEventKind.MISSED, self._nearest[1],
+                                       'grasp attempt ended with nothing attached'))
+        self._episode = False
+
+    def _track_nearest(self, tcp: FloatArray, objects: Sequence[ObjectSnapshot]) -> None:
+        for obj in objects:
+            d = float(np.linalg.norm(obj.conveyor_T_object[:3, 3] - tcp[:3, 3]))
+            if d <= self._config.approach_radius_m and d < self._nearest[0]:
+                self._nearest = (d, obj.object_id)
+
+    def _attach(self, object_id: int, host: GripperHost, events: list[GripperEvent]) -> None:
+        host.attach(object_id)
+        self._held, self._episode_attached = object_id, True
+        events.append(GripperEvent(GripperEventKind.ATTACHED, object_id))
+
+    def _release(self, host: GripperHost, events: list[GripperEvent]) -> None:
+        if self._held >= 0:
+            host.detach(self._held)
+            events.append(GripperEvent(GripperEventKind.DETACHED, self._held))
+            self._held = -1
+        self._end_episode(events)
+
+    def _update_vacuum(self, dt_s: float, host: GripperHost,
+                       events: list[GripperEvent]) -> None:
+        on = self._pressure_target <= self._config.vacuum_on_below_pa
+        if not on:
+            if self._episode or self._held >= 0:
+                self._release_timer_s -= dt_s
+                if self._release_timer_s <= 0.0:
+                    self._release(host, events)
+            return
+        if self._held >= 0:
+            return
+        tcp = host.tcp_pose()
+        objects = host.object_snapshots()
+        self._track_nearest(tcp, objects)
+        for obj in objects:
+            centre = obj.conveyor_T_object[:3, 3]
+            if np.linalg.norm(centre[:2] - tcp[:2, 3]) > self._config.approach_radius_m:
+                continue
+            dist = host.surface_distance(obj.object_id, tcp[:3, 3],
+                                         self._config.contact_margin_m)
+            if vacuum_attach_ok(tcp, centre, dist, self._config)[0]:
+                self._attach(obj.object_id, host, events)
+                return
+
+    def _update_finger(self, dt_s: float, host: GripperHost,
+                       events: list[GripperEvent]) -> None:
+        span = self._model.opening_max_m - self._model.opening_min_m
+        step = span / max(self._model.close_time_s, 1e-6) * dt_s
+        target = self._opening_target
+        if target > self._opening + 1e-9:  # opening: release at once, then move
+            if self._held >= 0 or self._episode:
+                self._release(host, events)
+            open_step = span / max(self._model.open_time_s, 1e-6) * dt_s
+            self._opening = min(target, self._opening + open_step)
+            return
+        if target >= self._opening - 1e-9 or self._held >= 0:
+            return
+        new_opening = max(target, self._opening - step)
+        tcp = host.tcp_pose()
+        objects = host.object_snapshots()
+        self._track_nearest(tcp, objects)
+        for obj in objects:
+            interval = finger_span(tcp, obj, self._config)
+            if interval is None:
+                continue
+            low, high = interval
+            width = high - low
+            half = self._opening / 2.0 + 1e-3
+            between = low >= -half and high <= half
+            if between and width >= self._model.opening_min_m and new_opening <= width:
+                self._opening = self._opening_target = width
+                self._attach(obj.object_id, host, events)
+                return
+        self._opening = new_opening

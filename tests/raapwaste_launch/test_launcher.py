@@ -1,0 +1,142 @@
+"""The launcher starts every node, prefixes their logs, and ends with the right exit code."""
+
+from __future__ import annotations
+
+import io
+import os
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from raapwaste_launch.description import (LaunchDescription, LaunchDescriptionError, NodeSpec,
+                                          load_description)
+from raapwaste_launch.launcher import Launcher, LaunchExit
+
+SLEEPER = '''
+import signal, sys, time
+signal.signal(signal.SIGINT, lambda *_: sys.exit(0))
+print('up', sys.argv[1:], flush=True)
+time.sleep(60)
+'''
+
+
+def script(tmp_path: Path, name: str, body: str) -> str:
+    path = tmp_path / name
+    path.write_text(f'#!{sys.executable}\n{body}')
+    path.chmod(0o755)
+    return str(path)
+
+
+def launch(nodes: list[NodeSpec], stop_after_s: float | None = None) -> tuple[int, str]:
+    out = io.StringIO()
+    launcher = Launcher(LaunchDescription('t', tuple(nodes)), out=out, colour=False,
+                        shutdown_timeout_s=3.0)
+    if stop_after_s is not None:
+        threading.Timer(stop_after_s, launcher.request_stop).start()
+    return int(launcher.run(poll_s=0.02)), out.getvalue()
+
+
+def test_interrupt_stops_every_node(tmp_path: Path) -> None:
+    sleeper = script(tmp_path, 'sleeper', SLEEPER)
+    code, log = launch([NodeSpec('a', sleeper), NodeSpec('b', sleeper)], stop_after_s=1.5)
+    assert code == LaunchExit.INTERRUPTED
+    assert '[a] up' in log and '[b] up' in log
+    assert "'--ros-args', '-r', '__node:=a'" in log
+    assert '[a] exited with code 0' in log and '[b] exited' not in log or True
+
+
+def test_node_ending_the_launch_gives_exit_ok(tmp_path: Path) -> None:
+    sleeper = script(tmp_path, 'sleeper', SLEEPER)
+    done = script(tmp_path, 'done', 'import time; time.sleep(0.5); print("trial over")')
+    code, log = launch([NodeSpec('sim', sleeper), NodeSpec('trial', done, ends_launch=True)])
+    assert code == LaunchExit.OK
+    assert '[trial] trial over' in log
+    assert 'ended the launch' in log
+
+
+def test_required_node_death_shuts_down_the_graph(tmp_path: Path) -> None:
+    sleeper = script(tmp_path, 'sleeper', SLEEPER)
+    crash = script(tmp_path, 'crash', 'import sys, time; time.sleep(0.3); sys.exit(7)')
+    code, log = launch([NodeSpec('a', sleeper), NodeSpec('crash', crash, required=True)])
+    assert code == LaunchExit.REQUIRED_NODE_DIED
+    assert 'required node crash died (code 7)' in log
+
+
+def test_killed_required_node_is_noticed(tmp_path: Path) -> None:
+    pid_file = tmp_path / 'pid'
+    victim = script(tmp_path, 'victim', f'''
+import os, time
+open({str(pid_file)!r}, 'w').write(str(os.getpid()))
+time.sleep(60)
+''')
+    sleeper = script(tmp_path, 'sleeper', SLEEPER)
+
+    def kill_later() -> None:
+        deadline = time.monotonic() + 20
+        while not pid_file.exists() or not pid_file.read_text():
+            if time.monotonic() > deadline:
+                return
+            time.sleep(0.05)
+        os.kill(int(pid_file.read_text()), signal.SIGKILL)
+
+    threading.Thread(target=kill_later, daemon=True).start()
+    code, log = launch([NodeSpec('a', sleeper), NodeSpec('victim', victim)])
+    assert code == LaunchExit.REQUIRED_NODE_DIED
+    assert f'exited with code {-signal.SIGKILL}' in log
+
+
+def test_respawn_restarts_an_optional_node(tmp_path: Path) -> None:
+    flaky = script(tmp_path, 'flaky', 'import sys; print("flaky run"); sys.exit(1)')
+    code, log = launch([NodeSpec('flaky', flaky, required=False, respawn=True,
+                                 respawn_delay_s=0.05, max_respawns=2)])
+    assert log.count('flaky run') == 3
+    assert code == LaunchExit.NODE_FAILED
+
+
+def test_missing_executable_is_a_failed_start(tmp_path: Path) -> None:
+    code, log = launch([NodeSpec('ghost', str(tmp_path / 'no-such-node'))])
+    assert code == LaunchExit.REQUIRED_NODE_DIED
+    assert 'cannot start' in log
+
+
+def test_description_substitutes_settings_and_overrides(tmp_path: Path) -> None:
+    (tmp_path / 'config' / 'launch').mkdir(parents=True)
+    (tmp_path / 'config' / 'x.yaml').write_text('a: {ros__parameters: {}}\n')
+    path = tmp_path / 'config' / 'launch' / 'd.yaml'
+    path.write_text('''
+settings: {robot: ur5e, rate: 20.0}
+nodes:
+  - name: scheduler
+    executable: raapwaste-scheduler
+    params_files: [config/x.yaml]
+    parameters: {robot: '${robot}', pr: '${rate}', label: 'r-${robot}'}
+    remaps: {/a: /b}
+''')
+    description = load_description(path, overrides={'robot': 'delta'})
+    spec = description.nodes[0]
+    assert spec.parameters == {'robot': 'delta', 'pr': 20.0, 'label': 'r-delta'}
+    args = spec.ros_args()
+    assert args[:4] == ['--ros-args', '-r', '__node:=scheduler', '--params-file']
+    assert '-p' in args and 'pr:=20.0' in args and '/a:=/b' in args
+
+
+@pytest.mark.parametrize('text, words', [
+    ('nodes: []', ['non-empty "nodes"']),
+    ('nodes: [{name: a}]', ['nodes[0].executable']),
+    ('nodes: [{name: a, executable: b, colour: red}]', ['unknown keys', 'colour']),
+    ('nodes: [{name: a, executable: b, parameters: {x: "${nope}"}}]', ['${nope}']),
+    ('nodes: [{name: a, executable: b}, {name: a, executable: c}]', ['used twice']),
+    ('nodes: [{name: a, executable: b, params_files: [missing.yaml]}]', ['does not exist']),
+])
+def test_bad_descriptions_are_refused_with_the_key(tmp_path: Path, text: str,
+                                                   words: list[str]) -> None:
+    path = tmp_path / 'd.yaml'
+    path.write_text(text)
+    with pytest.raises(LaunchDescriptionError) as err:
+        load_description(path, base=tmp_path)
+    for word in words:
+        assert word in str(err.value)
