@@ -24,7 +24,7 @@ raapwaste_perception:
     segmentation.min_area_px: 150
     segmentation.max_area_fraction: 0.5
     segmentation.split_touching: true
-    segmentation.peak_ratio: 0.55
+    segmentation.peak_ratio: 0.7
     segmentation.min_peak_px: 6.0
     segmentation.border_margin_px: 2
     segmentation.background_history: 15  # frames in the running-median belt model

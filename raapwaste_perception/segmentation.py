@@ -4,7 +4,8 @@ Steps of :class:`BeltSegmenter`: per-pixel colour difference to a background mod
 (:class:`BeltBackground`: learned from belt-only frames, or a running median over recent frames,
 or, with neither, the image's own median colour since the belt covers most of the view) ->
 threshold -> morphological open (speckle) and close (gaps) -> hole filling -> connected
-components -> separation of touching objects by distance transform + watershed -> contours.
+components -> separation of touching objects by distance transform + watershed (scipy's elevation-based
+``watershed_ift`` on the inverted distance) -> contours.
 Components that are too small, degenerate or too large are dropped and counted by reason.
 
 Any learned segmenter can stand in for it by implementing :class:`Segmenter`.
@@ -21,6 +22,7 @@ from typing import Protocol
 import cv2
 import numpy as np
 from numpy.typing import NDArray
+from scipy import ndimage
 
 from raapwaste_perception.errors import PerceptionConfigError, require_range
 
@@ -120,7 +122,7 @@ class SegmenterConfig:
     dark_blur_px: int = 11
     dark_open_px: int = 21
     split_touching: bool = True
-    peak_ratio: float = 0.55
+    peak_ratio: float = 0.7
     min_peak_px: float = 6.0
     border_margin_px: int = 2
     approx_epsilon_px: float = 1.0
@@ -238,13 +240,13 @@ class BeltSegmenter:
         n, markers = cv2.connectedComponents(seeds)
         if n <= 2:  # background + one seed: nothing to split
             return (comp > 0).astype(np.int32)
-        markers = markers.astype(np.int32) + 1            # seeds 2..n, 1 = sure background
-        markers[(comp > 0) & (seeds == 0)] = 0            # unknown band, to be flooded
-        # flood the inverted distance landscape, so the cut runs along the neck between seeds
+        markers = markers.astype(np.int32)               # seeds 1..n-1, 0 = to be flooded
+        markers[comp == 0] = n                            # background floods on its own
+        # flood the inverted distance landscape (an elevation-based watershed, unlike
+        # cv2.watershed which follows colour edges) so cuts run along the necks between seeds
         relief = cv2.normalize(-dist, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8)
-        cv2.watershed(cv2.cvtColor(relief, cv2.COLOR_GRAY2BGR), markers)
-        labels = np.where(markers > 1, markers - 1, 0)
-        labels[comp == 0] = 0
+        flooded = ndimage.watershed_ift(relief, markers)
+        labels = np.where((comp > 0) & (flooded < n), flooded, 0)
         return labels.astype(np.int32)
 
     def segment(self, image: UInt8Image) -> SegmentationResult:
@@ -272,7 +274,7 @@ class BeltSegmenter:
                 continue
             roi = (labels[v0:v0 + bh, u0:u0 + bw] == i).astype(np.uint8)
             if cfg.split_touching:
-                # pad so the watershed's border line never eats object pixels
+                # pad so the distance transform sees background around the object
                 padded = cv2.copyMakeBorder(roi, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
                 parts = self._split(padded)[1:-1, 1:-1]
             else:

@@ -18,8 +18,9 @@ atomic in CPython); the robot model is pure and the collision checker must be re
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, TypeVar
 
 import numpy as np
 
@@ -30,6 +31,8 @@ from raapwaste_scheduler.records import (FloatArray, GripperAction, GripperComma
                                          ManipulationPlan, PlanFailure, ProjectedGrasp, Segment,
                                          SegmentName, Stage)
 from raapwaste_scheduler.trajectory import JointSamples
+
+T = TypeVar('T')
 
 
 class CollisionChecker(Protocol):
@@ -98,7 +101,7 @@ class PickPlacePipeline:
         self.hold_s = max(config.tracking_duration_s, grip.close_time_s)
         self.release_s = max(config.release_duration_s, grip.open_time_s)
         self._place: dict[str, PlaceMotion | PlanFailure] = {}
-        self._reach: dict[tuple[object, ...], Reach | PlanFailure] = {}
+        self._cache: dict[tuple[object, ...], object] = {}
 
     # -- fixed durations ----------------------------------------------------------------------
 
@@ -115,27 +118,31 @@ class PickPlacePipeline:
 
     # -- stage 1 ------------------------------------------------------------------------------
 
-    def reach(self, pg: ProjectedGrasp, q_ref: FloatArray) -> Reach | PlanFailure:
-        """(1) Grasp and pre-grasp inside the workspace, with IK within limits, collision-free.
+    def _cached(self, kind: str, pg: ProjectedGrasp, q_ref: FloatArray,
+                compute: Callable[[], T]) -> T:
+        key = (kind, pg.candidate, round(pg.t_s / self.config.projection_step_s),
+               q_ref.tobytes())
+        hit = self._cache.get(key)
+        if hit is None:
+            hit = compute()
+            if len(self._cache) > 50_000:  # bound memory on long runs
+                self._cache.clear()
+            self._cache[key] = hit
+        return hit  # type: ignore[return-value]
+
+    def pre_grasp(self, pg: ProjectedGrasp, q_ref: FloatArray) -> FloatArray | PlanFailure:
+        """(1, first half) The pre-grasp: above where the object is when the descent starts,
+        in the workspace, with an IK solution (nearest ``q_ref``) within limits.
 
         Cached per projected pose and start state: the grid-aligned projections recur.
         """
-        cand = pg.candidate
-        key = (cand, round(pg.t_s / self.config.projection_step_s), q_ref.tobytes())
-        hit = self._reach.get(key)
-        if hit is None:
-            hit = self._reach_uncached(pg, q_ref)
-            if len(self._reach) > 50_000:  # bound memory on long runs
-                self._reach.clear()
-            self._reach[key] = hit
-        return hit
+        return self._cached('pre', pg, q_ref, lambda: self._pre_grasp(pg, q_ref))
 
-    def _reach_uncached(self, pg: ProjectedGrasp, q_ref: FloatArray) -> Reach | PlanFailure:
+    def _pre_grasp(self, pg: ProjectedGrasp, q_ref: FloatArray) -> FloatArray | PlanFailure:
         c = self.config
         grasp = pg.conveyor_T_grasp
         if not np.all(np.isfinite(grasp)):
             return _fail(Stage.INPUT, 'non-finite grasp pose', pg)
-        t_a = pg.t_s - c.descent_duration_s
         pre = _lifted(grasp, -c.belt_speed_mps * c.descent_duration_s, c.approach_height_m)
         for label, pose in (('grasp', grasp), ('pre-grasp', pre)):
             check = self.robot.workspace(pose)
@@ -145,10 +152,20 @@ class PickPlacePipeline:
                              f'{check.detail}'.rstrip(), pg)
         pre_ik = self.robot.nearest_ik(pre, q_ref)
         if not pre_ik.reachable:
-            return _fail(Stage.WORKSPACE, f'no IK for the pre-grasp at t={t_a:.2f}: '
+            return _fail(Stage.WORKSPACE, 'no IK for the pre-grasp: '
                          f'{pre_ik.reason.value if pre_ik.reason else ""}', pg)
-        q_pre = pre_ik.solutions[0]
-        grasp_ik = self.robot.nearest_ik(grasp, q_pre)
+        return pre_ik.solutions[0]
+
+    def reach(self, pg: ProjectedGrasp, q_ref: FloatArray) -> Reach | PlanFailure:
+        """(1) Grasp and pre-grasp inside the workspace, with IK within limits, collision-free.
+        Cached like :meth:`pre_grasp`."""
+        return self._cached('reach', pg, q_ref, lambda: self._reach(pg, q_ref))
+
+    def _reach(self, pg: ProjectedGrasp, q_ref: FloatArray) -> Reach | PlanFailure:
+        q_pre = self.pre_grasp(pg, q_ref)
+        if isinstance(q_pre, PlanFailure):
+            return q_pre
+        grasp_ik = self.robot.nearest_ik(pg.conveyor_T_grasp, q_pre)
         if not grasp_ik.reachable:
             return _fail(Stage.WORKSPACE, 'no IK for the grasp: '
                          f'{grasp_ik.reason.value if grasp_ik.reason else ""}', pg)
@@ -157,7 +174,7 @@ class PickPlacePipeline:
             return _fail(Stage.WORKSPACE, 'grasp configuration in collision', pg)
         if not self.collision.is_free(q_pre):
             return _fail(Stage.WORKSPACE, 'pre-grasp configuration in collision', pg)
-        retreat_end = self._retreat_poses(pg)[-1]
+        retreat_end = self._retreat_poses(pg, end_only=True)[-1]
         return Reach(q_pre, q_grasp, self.robot.ik(retreat_end).solutions)
 
     # -- stage 2 ------------------------------------------------------------------------------
@@ -198,9 +215,9 @@ class PickPlacePipeline:
     def _retreat_times(self) -> FloatArray:
         return tj.phase_times((self.config.retreat_duration_s,), self.config.cartesian_dt_s)
 
-    def _retreat_poses(self, pg: ProjectedGrasp) -> list[FloatArray]:
+    def _retreat_poses(self, pg: ProjectedGrasp, end_only: bool = False) -> list[FloatArray]:
         c = self.config
-        t_s = self._retreat_times()
+        t_s = self._retreat_times()[-1:] if end_only else self._retreat_times()
         u = t_s / c.retreat_duration_s
         # The tool leaves at belt speed and decelerates to rest while it lifts: no jump in
         # velocity at the end of the tracking.
@@ -322,14 +339,17 @@ class PickPlacePipeline:
         base = self.lower_bound_s(pg, start)
         if isinstance(base, PlanFailure):
             return base
+        q_pre = self.pre_grasp(pg, start.q)
+        if isinstance(q_pre, PlanFailure):
+            return q_pre
+        limits = self.robot.limits
+        # cheapest rejection of the projections the robot cannot reach in time
+        sync = self.synchronise(pg, start, tj.from_rest_bound_s(start.q, q_pre, limits))
+        if isinstance(sync, PlanFailure):
+            return sync
         reach = self.reach(pg, start.q)
         if isinstance(reach, PlanFailure):
             return reach
-        limits = self.robot.limits
-        approach_lb = tj.from_rest_bound_s(start.q, reach.q_pre, limits)
-        sync = self.synchronise(pg, start, approach_lb)
-        if isinstance(sync, PlanFailure):
-            return sync
         place = self.place(self.bin_for(pg))
         if isinstance(place, PlanFailure):  # not reached: lower_bound_s saw it first
             return place

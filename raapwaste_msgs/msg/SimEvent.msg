@@ -5,6 +5,7 @@ uint8 PLACED = 2          # came to rest inside bin `bin`
 uint8 DROPPED = 3         # released or fell somewhere that is not a bin
 uint8 LEFT_BELT = 4       # carried off the downstream end of the belt
 uint8 MISSED = 5          # an approach closed the gripper but nothing attached
+uint8 RELEASED = 6        # let go by the gripper on command (PLACED or DROPPED follows)
 
 std_msgs/Header header    # stamp = sim time of the event
 uint8 event

@@ -1,0 +1,18 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>raapwaste_bags</name>
+  <version>0.1.0</version>
+  <description>Record the RaapWaste graph to rosbag2 MCAP bags and replay them on their own timeline.</description>
+  <maintainer email="maintainers@raapwaste.org">RaapWaste maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>raapwaste_msgs</exec_depend>
+  <exec_depend>raapwaste_runtime</exec_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,62 @@
+"""The executor's parameters: specs (declared by the node) and the frozen config they fill."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from typing import Any
+
+from raapwaste_runtime.parameters import ParamSpec, check_value
+
+
+@dataclass(frozen=True)
+class ExecutorConfig:
+    """How plans are checked and monitored. Defaults follow MoveIt's trajectory execution."""
+
+    start_tolerance_rad: float = 0.01
+    timeout_scaling: float = 1.1
+    timeout_margin_s: float = 0.5
+    disturbance_threshold_rad: float = 0.2
+    tracking_time_slack_s: float = 0.05
+    gripper_timeout_s: float = 2.0
+    hold_time_s: float = 0.1
+    monitor_rate_hz: float = 100.0
+    standstill_speed_rps: float = 0.01
+    diagnostics_period_s: float = 1.0
+
+    def segment_deadline_s(self, expected_s: float) -> float:
+        """Longest a segment may take: scaling × expected + margin (MoveIt: 1.1 × + 0.5 s)."""
+        return self.timeout_scaling * expected_s + self.timeout_margin_s
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any]) -> ExecutorConfig:
+        """Build from checked parameter values; unknown keys are ignored."""
+        by_name = {spec.name: spec for spec in PARAMS}
+        kwargs = {}
+        for f in fields(cls):
+            if f.name in values:
+                check_value(by_name[f.name], values[f.name])
+                kwargs[f.name] = float(values[f.name])
+        return cls(**kwargs)
+
+
+PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec('start_tolerance_rad', 0.01, 'Largest distance of the first point from the '
+              'measured joint state (MoveIt allowed_start_tolerance), rad.', 0.0, 1.0),
+    ParamSpec('timeout_scaling', 1.1, 'A segment times out past scaling x expected + margin '
+              '(MoveIt allowed_execution_duration_scaling).', 1.0, 10.0),
+    ParamSpec('timeout_margin_s', 0.5, 'Margin added to the scaled duration (MoveIt '
+              'allowed_goal_duration_margin), s.', 0.0, 60.0),
+    ParamSpec('disturbance_threshold_rad', 0.2, 'Tracking error beyond which the robot is '
+              'stopped as disturbed, rad.', 0.001, 3.2),
+    ParamSpec('tracking_time_slack_s', 0.05, 'Time window either side of the nominal time '
+              'within which the measured state may match the desired one, s.', 0.0, 1.0),
+    ParamSpec('gripper_timeout_s', 2.0, 'Longest wait for a gripper answer, s.', 0.01, 60.0),
+    ParamSpec('hold_time_s', 0.1, 'time_from_start of the single point of a hold goal, s.',
+              0.001, 5.0),
+    ParamSpec('monitor_rate_hz', 100.0, 'Rate of the deadline checks and feedback, Hz of the '
+              'node clock.', 1.0, 1000.0),
+    ParamSpec('standstill_speed_rps', 0.01, 'Joint speed below which the robot counts as at '
+              'standstill, rad/s.', 0.0, 1.0),
+    ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics, s.', 0.05, 60.0),
+)

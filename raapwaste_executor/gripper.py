@@ -1,0 +1,39 @@
+"""The one common gripper interface: finger = opening setpoint, vacuum = target pressure.
+
+Every gripper, whatever its kind, takes the same :class:`GripperCommand`; a finger gripper acts
+on ``opening_m`` (and ``max_effort_n``), a vacuum gripper on ``pressure_pa``. The executor only
+sees this protocol, so a new gripper is a new implementation, not a change of the executor.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from enum import Enum
+from typing import Protocol
+
+from raapwaste_executor.records import GripperAction, GripperCommand, GripperReply
+
+
+class GripperKind(Enum):
+    """The gripper families the common command covers."""
+
+    VACUUM = 'vacuum'
+    """Suction cup: ``pressure_pa`` is the target pressure relative to ambient (negative)."""
+    FINGER = 'finger'
+    """Antipodal two-finger: ``opening_m`` is the opening setpoint."""
+
+
+class GripperInterface(Protocol):
+    """A gripper driven through the common command, answering asynchronously."""
+
+    def command(self, command: GripperCommand,
+                on_done: Callable[[GripperReply], None]) -> None:
+        """Send ``command``; call ``on_done`` once with the reply (never block)."""
+        ...
+
+
+def release_command(kind: GripperKind, open_m: float = 0.1) -> GripperCommand:
+    """The command that lets go of whatever is held: open the fingers or vent to ambient."""
+    if kind is GripperKind.FINGER:
+        return GripperCommand(GripperAction.RELEASE, opening_m=open_m)
+    return GripperCommand(GripperAction.RELEASE, pressure_pa=0.0)

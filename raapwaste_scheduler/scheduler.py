@@ -1,0 +1,171 @@
+"""The scheduler: queue in, one plan (or a reason) out, with statistics per decision.
+
+``decide(start_q, t_start_s)`` prunes the queue, projects every candidate k times, lets the
+active rule search the pick and place pipeline, claims the chosen object and returns its plan.
+Planning the next object while one executes: call ``decide(plan.q_end, plan.t_end_s)``.
+
+Parallel evaluation: ``parallel`` = 'serial' (default), 'threads' (a ThreadPoolExecutor; batches
+of ``workers`` candidates). Measured on the 2-core machine (bench_scheduler.py --parallel),
+serial wins: the pipeline is mostly Python holding the GIL, so threads only add overhead, and a
+process pool pays pickling of every plan for no gain at millisecond decisions.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from raapwaste_robots.model import RobotModel
+from raapwaste_scheduler.config import SchedulerConfig
+from raapwaste_scheduler.errors import SchedulerConfigError, UnknownRuleError
+from raapwaste_scheduler.evaluation import Evaluator, Mapper, ObjectCandidates, serial_map
+from raapwaste_scheduler.pipeline import CollisionChecker, PickPlacePipeline, StartState
+from raapwaste_scheduler.projection import project, projection_times
+from raapwaste_scheduler.queue import GraspQueue, PushResult
+from raapwaste_scheduler.records import (FloatArray, GraspCandidate, ManipulationPlan, NoPlan,
+                                         Stage, top_down_pose)
+from raapwaste_scheduler.rules import Rule, get_rule
+
+
+@dataclass(frozen=True)
+class DecisionStats:
+    """What one decision did."""
+
+    rule: str
+    queue_size: int
+    pruned: int
+    projections: int
+    bounds_evaluated: int
+    candidates_evaluated: int
+    failures_by_stage: dict[Stage, int] = field(default_factory=dict)
+    latency_s: float = 0.0
+    stage_time_s: dict[str, float] = field(default_factory=dict)
+    chosen_object: int | None = None
+
+
+def downstream_limit_x_m(robot: RobotModel, z_m: float = 0.05) -> float:
+    """The largest belt x the tool can reach pointing down near the belt (scan of the
+    workspace along the belt, across its centre region); +inf when nothing is reachable."""
+    x0 = float(robot.conveyor_T_base[0, 3])
+    best = -math.inf
+    for y in (-0.2, -0.1, 0.0, 0.1, 0.2):
+        for x in np.arange(x0 + 3.0, x0 - 3.0, -0.01):
+            if robot.workspace(top_down_pose(float(x), y, z_m, 0.0)).inside:
+                best = max(best, float(x))
+                break
+    return best if math.isfinite(best) else math.inf
+
+
+class Scheduler:
+    """Queue Q, projection, pipelines and the active rule, over one robot and its cell."""
+
+    def __init__(self, robot: RobotModel, collision: CollisionChecker,
+                 config: SchedulerConfig | None = None, queue: GraspQueue | None = None) -> None:
+        self.config = config or SchedulerConfig()
+        self.pipeline = PickPlacePipeline(robot, collision, self.config)
+        self.queue = queue or GraspQueue()
+        self.rule: Rule = self._rule(self.config.rule)
+        self.downstream_x_m = downstream_limit_x_m(robot) + self.config.downstream_margin_m
+        self.last_stats: DecisionStats | None = None
+        self._pool: ThreadPoolExecutor | None = None
+
+    @staticmethod
+    def _rule(name: str) -> Rule:
+        try:
+            return get_rule(name)
+        except UnknownRuleError as exc:
+            raise SchedulerConfigError(f'parameter \'rule\': {exc.args[0]}') from exc
+
+    @property
+    def robot(self) -> RobotModel:
+        return self.pipeline.robot
+
+    def set_rule(self, name: str) -> None:
+        """Switch the rule (at run time); raises SchedulerConfigError for an unknown name."""
+        self.rule = self._rule(name)
+
+    def push(self, candidate: GraspCandidate) -> PushResult:
+        """Queue (or update) a grasp candidate."""
+        return self.queue.push(candidate)
+
+    def close(self) -> None:
+        """Stop the worker threads, if any."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+
+    def _mapper(self) -> tuple[Mapper, int]:
+        if self.config.parallel == 'threads':
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(self.config.workers,
+                                                thread_name_prefix='scheduler')
+            pool = self._pool
+            return (lambda fn, items: list(pool.map(fn, items))), self.config.workers
+        return serial_map, 1
+
+    def _bad_start(self, start_q: FloatArray, t_start_s: float) -> str | None:
+        q = np.asarray(start_q, dtype=float)
+        if q.shape != (len(self.robot.joint_names),) or not np.all(np.isfinite(q)):
+            return f'start state must be {len(self.robot.joint_names)} finite joint values'
+        if not math.isfinite(t_start_s):
+            return 'start time is not finite'
+        if not self.robot.limits.within(q):
+            return 'start state outside the joint limits'
+        return None
+
+    def decide(self, start_q: Sequence[float] | FloatArray, t_start_s: float,
+               claim: bool = True) -> ManipulationPlan | NoPlan:
+        """The active rule's plan for the robot at rest at ``start_q`` from ``t_start_s``.
+
+        Never raises on bad input: an unusable start state, an empty queue or no feasible
+        candidate is a NoPlan with the reason and the failures by stage.
+
+        Args:
+            claim: Take the chosen object out of the queue (later updates of it ignored).
+        """
+        t0 = time.perf_counter()
+        c = self.config
+        q0 = np.asarray(start_q, dtype=float)
+        bad = self._bad_start(q0, t_start_s)
+        if bad is not None:
+            self._stats(0, 0, None, t0)
+            return NoPlan(bad)
+        pruned = self.queue.prune(t_start_s, c.max_age_s, c.belt_speed_mps, self.downstream_x_m)
+        queued = self.queue.snapshot()
+        if not queued:
+            self._stats(len(pruned), 0, None, t0)
+            return NoPlan('queue empty' + (f' ({len(pruned)} stale pruned)' if pruned else ''))
+        times = projection_times(t_start_s + c.min_lead_s, c.projection_count,
+                                 c.projection_step_s)
+        objects = [ObjectCandidates(rank, cand,
+                                    tuple(project(cand, times, c.belt_speed_mps, rank)))
+                   for rank, cand in queued]
+        mapper, batch = self._mapper()
+        ev = Evaluator(self.pipeline, StartState(q0, t_start_s), objects, self.rule.name,
+                       mapper, batch)
+        plan = self.rule.choose(ev)
+        self._stats(len(pruned), len(queued), ev, t0,
+                    None if plan is None else plan.object_id)
+        if plan is None:
+            return NoPlan(f'no feasible plan for {len(queued)} objects x '
+                          f'{len(times)} projections', dict(ev.failures),
+                          tuple(ev.first_failures.values()))
+        if claim:
+            self.queue.claim(plan.object_id)
+        return plan
+
+    def _stats(self, pruned: int, queued: int, ev: Evaluator | None, t0: float,
+               chosen: int | None = None) -> None:
+        self.last_stats = DecisionStats(
+            rule=self.rule.name, queue_size=queued, pruned=pruned,
+            projections=0 if ev is None else sum(len(o.projections) for o in ev.objects),
+            bounds_evaluated=0 if ev is None else ev.bounds_evaluated,
+            candidates_evaluated=0 if ev is None else ev.candidates_evaluated,
+            failures_by_stage={} if ev is None else dict(ev.failures),
+            latency_s=time.perf_counter() - t0,
+            stage_time_s={} if ev is None else dict(ev.stage_time_s), chosen_object=chosen)

@@ -1,0 +1,169 @@
+"""Static and kinematic scenery of the cell, built into a connected pybullet client.
+
+The belt is a row of kinematic slats (mass 0 bodies with a base velocity): Bullet's contact
+solver takes a kinematic body's velocity into account, so friction carries whatever lies on a
+slat at exactly the belt speed, with no per-object velocity hacks. A slat that has run past the
+belt's end (where nothing rests on it any more) is moved back to the belt's start, like a real
+slat conveyor's return run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+import pybullet
+from scipy.spatial.transform import Rotation
+
+from raapwaste_robots.model import CollisionShape, ShapeKind
+from raapwaste_sim.config import BeltConfig, BinConfig
+from raapwaste_sim.events import BinRegion
+from raapwaste_sim.trajectory import FloatArray
+
+BELT_RGBA = (0.18, 0.18, 0.20, 1.0)
+STEEL_RGBA = (0.45, 0.47, 0.50, 1.0)
+BIN_RGBA = (0.15, 0.45, 0.20, 1.0)
+SLAT_THICKNESS_M = 0.05
+
+
+def pose_of(T: FloatArray) -> tuple[list[float], list[float]]:
+    """(position, xyzw quaternion) of a 4x4 transform."""
+    return list(map(float, T[:3, 3])), list(map(float, Rotation.from_matrix(T[:3, :3]).as_quat()))
+
+
+def transform_of(position: Sequence[float], quaternion: Sequence[float]) -> FloatArray:
+    """4x4 transform from a position and an xyzw quaternion."""
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_quat(quaternion).as_matrix()
+    T[:3, 3] = position
+    return T
+
+
+def add_box(client: Any, half_extents: Sequence[float], position: Sequence[float],
+            quaternion: Sequence[float] = (0.0, 0.0, 0.0, 1.0),
+            rgba: Sequence[float] = STEEL_RGBA, friction: float = 0.6) -> int:
+    """A static (mass 0) box; returns its body id."""
+    col = client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=list(half_extents))
+    vis = client.createVisualShape(pybullet.GEOM_BOX, halfExtents=list(half_extents),
+                                   rgbaColor=list(rgba))
+    body = client.createMultiBody(0.0, col, vis, basePosition=list(position),
+                                  baseOrientation=list(quaternion))
+    client.changeDynamics(body, -1, lateralFriction=friction)
+    return int(body)
+
+
+def add_shape(client: Any, shape: CollisionShape) -> int:
+    """A static body for one of the cell's collision primitives (its frame in the conveyor)."""
+    position, quaternion = pose_of(shape.conveyor_T_shape)
+    if shape.kind is ShapeKind.BOX:
+        return add_box(client, [p / 2.0 for p in shape.params], position, quaternion)
+    if shape.kind is ShapeKind.SPHERE:
+        kwargs: dict[str, Any] = {'radius': shape.params[0]}
+        geom = pybullet.GEOM_SPHERE
+    elif shape.kind is ShapeKind.CYLINDER:
+        kwargs, geom = {'radius': shape.params[0], 'height': shape.params[1]}, pybullet.GEOM_CYLINDER
+    else:
+        kwargs, geom = {'radius': shape.params[0], 'height': shape.params[1]}, pybullet.GEOM_CAPSULE
+    col = client.createCollisionShape(geom, **kwargs)
+    vis_kwargs = dict(kwargs)
+    if 'height' in vis_kwargs:
+        vis_kwargs['length'] = vis_kwargs.pop('height')
+    vis = client.createVisualShape(geom, rgbaColor=list(STEEL_RGBA), **vis_kwargs)
+    return int(client.createMultiBody(0.0, col, vis, basePosition=position,
+                                      baseOrientation=quaternion))
+
+
+class SlatBelt:
+    """The moving belt: kinematic slats covering [start_x_m, end_x_m] at all times."""
+
+    def __init__(self, client: Any, config: BeltConfig) -> None:
+        self._client = client
+        self._config = config
+        self._count = int(math.ceil(config.length_m / config.slat_length_m)) + 1
+        half = [config.slat_length_m / 2.0, config.width_m / 2.0, SLAT_THICKNESS_M / 2.0]
+        col = client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half)
+        vis = client.createVisualShape(pybullet.GEOM_BOX, halfExtents=half,
+                                       rgbaColor=list(BELT_RGBA))
+        # Slat 0 starts one slat upstream of the belt start, so the slats always cover it.
+        self._x = config.start_x_m + (np.arange(self._count) - 0.5) * config.slat_length_m
+        self._bodies = []
+        for x in self._x:
+            body = client.createMultiBody(0.0, col, vis,
+                                          basePosition=[float(x), 0.0, -SLAT_THICKNESS_M / 2])
+            client.changeDynamics(body, -1, lateralFriction=config.friction)
+            client.resetBaseVelocity(body, [config.speed_mps, 0.0, 0.0])
+            self._bodies.append(int(body))
+
+    @property
+    def bodies(self) -> tuple[int, ...]:
+        return tuple(self._bodies)
+
+    def after_step(self, dt_s: float) -> None:
+        """Follow the slats' motion; move a slat that ran past the end back to the start."""
+        cfg = self._config
+        self._x += cfg.speed_mps * dt_s
+        for i in np.flatnonzero(self._x - cfg.slat_length_m / 2.0 >= cfg.end_x_m):
+            self._x[i] -= self._count * cfg.slat_length_m
+            self._client.resetBasePositionAndOrientation(
+                self._bodies[i], [float(self._x[i]), 0.0, -SLAT_THICKNESS_M / 2.0],
+                [0.0, 0.0, 0.0, 1.0])
+            self._client.resetBaseVelocity(self._bodies[i], [cfg.speed_mps, 0.0, 0.0])
+
+
+def add_conveyor_frame(client: Any, belt: BeltConfig) -> int:
+    """The conveyor's body under the slats, down to the floor."""
+    height = -SLAT_THICKNESS_M - belt.floor_z_m
+    return add_box(client, [belt.length_m / 2.0, belt.width_m / 2.0, height / 2.0],
+                   [belt.start_x_m + belt.length_m / 2.0, 0.0, belt.floor_z_m + height / 2.0])
+
+
+def add_floor(client: Any, belt: BeltConfig) -> int:
+    col = client.createCollisionShape(pybullet.GEOM_PLANE)
+    vis = client.createVisualShape(pybullet.GEOM_BOX, halfExtents=[50.0, 50.0, 0.001],
+                                   rgbaColor=[0.7, 0.7, 0.68, 1.0])
+    return int(client.createMultiBody(0.0, col, vis, basePosition=[0.0, 0.0, belt.floor_z_m]))
+
+
+def add_bin(client: Any, name: str, conveyor_T_bin: FloatArray, config: BinConfig,
+            ) -> tuple[BinRegion, list[int]]:
+    """An open box whose frame is the centre of its floor; returns its region and bodies."""
+    hx, hy = config.inner_size_x_m / 2.0, config.inner_size_y_m / 2.0
+    t, h = config.wall_thickness_m, config.wall_height_m
+    parts = [  # (half extents, centre in the bin frame)
+        ((hx + t, hy + t, t / 2.0), (0.0, 0.0, -t / 2.0)),
+        ((t / 2.0, hy + t, h / 2.0), (hx + t / 2.0, 0.0, h / 2.0)),
+        ((t / 2.0, hy + t, h / 2.0), (-hx - t / 2.0, 0.0, h / 2.0)),
+        ((hx, t / 2.0, h / 2.0), (0.0, hy + t / 2.0, h / 2.0)),
+        ((hx, t / 2.0, h / 2.0), (0.0, -hy - t / 2.0, h / 2.0)),
+    ]
+    _, quaternion = pose_of(conveyor_T_bin)
+    bodies = []
+    for half, centre in parts:
+        position = conveyor_T_bin[:3, :3] @ np.array(centre) + conveyor_T_bin[:3, 3]
+        bodies.append(add_box(client, half, position, quaternion, BIN_RGBA))
+    return BinRegion(name, conveyor_T_bin.copy(), hx, hy, h), bodies
+
+
+def add_stand(client: Any, conveyor_T_base: FloatArray, belt: BeltConfig) -> list[int]:
+    """A default stand for the robot base when the cell describes none.
+
+    Beside the belt: a column from the floor to the base. Over the belt: a portal whose beam
+    carries the base (above it for an upright base, below it for a ceiling mount).
+    """
+    x, y, z = (float(v) for v in conveyor_T_base[:3, 3])
+    floor = belt.floor_z_m
+    if z <= floor + 0.05:
+        return []
+    if abs(y) > belt.width_m / 2.0 + 0.08:
+        height = z - floor
+        return [add_box(client, [0.08, 0.08, height / 2.0], [x, y, floor + height / 2.0])]
+    upright = conveyor_T_base[2, 2] > 0.0
+    beam_z = z - 0.04 if upright else z + 0.04
+    post_y = belt.width_m / 2.0 + 0.12
+    height = beam_z - floor
+    bodies = [add_box(client, [0.05, 0.05, height / 2.0], [x, s * post_y, floor + height / 2.0])
+              for s in (-1.0, 1.0)]
+    bodies.append(add_box(client, [0.06, post_y + 0.05, 0.04], [x, 0.0, beam_z]))
+    return bodies
