@@ -4,8 +4,8 @@ Steps of :class:`BeltSegmenter`: per-pixel colour difference to a background mod
 (:class:`BeltBackground`: learned from belt-only frames, or a running median over recent frames,
 or, with neither, the image's own median colour since the belt covers most of the view) ->
 threshold -> morphological open (speckle) and close (gaps) -> hole filling -> connected
-components -> separation of touching objects by distance transform + watershed (scipy's elevation-based
-``watershed_ift`` on the inverted distance) -> contours.
+components -> separation of touching objects (distance transform -> one seed per thick core -> each pixel
+to its nearest seed, a marker-based watershed on the distance map) -> contours.
 Components that are too small, degenerate or too large are dropped and counted by reason.
 
 Any learned segmenter can stand in for it by implementing :class:`Segmenter`.
@@ -22,7 +22,6 @@ from typing import Protocol
 import cv2
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from raapwaste_perception.errors import PerceptionConfigError, require_range
 
@@ -240,13 +239,15 @@ class BeltSegmenter:
         n, markers = cv2.connectedComponents(seeds)
         if n <= 2:  # background + one seed: nothing to split
             return (comp > 0).astype(np.int32)
-        markers = markers.astype(np.int32)               # seeds 1..n-1, 0 = to be flooded
-        markers[comp == 0] = n                            # background floods on its own
-        # flood the inverted distance landscape (an elevation-based watershed, unlike
-        # cv2.watershed which follows colour edges) so cuts run along the necks between seeds
-        relief = cv2.normalize(-dist, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8)
-        flooded = ndimage.watershed_ift(relief, markers)
-        labels = np.where((comp > 0) & (flooded < n), flooded, 0)
+        # every object pixel joins its nearest seed: a marker-based partition of the distance
+        # map. (cv2.watershed floods by colour gradient and scipy's watershed_ift by arc
+        # cost; on a distance relief both let one seed or the background take the neck.)
+        _, nearest = cv2.distanceTransformWithLabels(
+            np.where(seeds > 0, 0, 255).astype(np.uint8), cv2.DIST_L2, 5,
+            labelType=cv2.DIST_LABEL_CCOMP)
+        lut = np.zeros(int(nearest.max()) + 1, np.int32)
+        lut[nearest[seeds > 0]] = markers[seeds > 0]
+        labels = np.where(comp > 0, lut[nearest], 0)
         return labels.astype(np.int32)
 
     def segment(self, image: UInt8Image) -> SegmentationResult:

@@ -105,3 +105,24 @@ def tool_tilt(rot: FloatArray) -> float:
 def wrap_to_pi(angle: float) -> float:
     """Angle wrapped into [-pi, pi)."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+Affine12 = list[float]
+"""A rigid transform as the 12 floats of its top 3x4 block, row-major (hot-path format)."""
+
+
+def to_affine12(pose: FloatArray) -> Affine12:
+    """The top 3x4 block of a 4x4 transform as 12 floats."""
+    return [float(v) for v in pose[:3].reshape(12)]
+
+
+def compose12(a: Affine12, b: Affine12) -> Affine12:
+    """``a @ b`` for two rigid transforms in the 12-float format."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11 = a
+    b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, b11 = b
+    return [a0 * b0 + a1 * b4 + a2 * b8, a0 * b1 + a1 * b5 + a2 * b9,
+            a0 * b2 + a1 * b6 + a2 * b10, a0 * b3 + a1 * b7 + a2 * b11 + a3,
+            a4 * b0 + a5 * b4 + a6 * b8, a4 * b1 + a5 * b5 + a6 * b9,
+            a4 * b2 + a5 * b6 + a6 * b10, a4 * b3 + a5 * b7 + a6 * b11 + a7,
+            a8 * b0 + a9 * b4 + a10 * b8, a8 * b1 + a9 * b5 + a10 * b9,
+            a8 * b2 + a9 * b6 + a10 * b10, a8 * b3 + a9 * b7 + a10 * b11 + a11]

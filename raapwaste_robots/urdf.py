@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from raapwaste_robots.model import FloatArray, RobotConfigError, ShapeKind
-from raapwaste_robots.transforms import make_transform
+from raapwaste_robots.transforms import Affine12, compose12, make_transform, to_affine12
 
 
 @dataclass(frozen=True)
@@ -111,6 +111,9 @@ class UrdfChain:
                 frontier.append(joint.child)
         self.joints = tuple(ordered)
         self.movable_joints = tuple(j.name for j in ordered if j.kind != 'fixed')
+        self._compiled = [(j.name, j.parent, j.child, to_affine12(j.origin),
+                           'rotary' if j.kind in ('revolute', 'continuous') else j.kind,
+                           j.axis) for j in ordered]
 
     def joint(self, name: str) -> UrdfJoint:
         """The joint called ``name``."""
@@ -118,6 +121,36 @@ class UrdfChain:
             if joint.name == name:
                 return joint
         raise RobotConfigError(f'{self.path}: no joint {name!r}')
+
+    def link_poses12(self, root: Affine12, positions: dict[str, float]) -> dict[str, Affine12]:
+        """``world_T_link`` of every link in the 12-float format, given ``world_T_root``.
+
+        The hot path of collision queries: plain floats, about 2 us per joint.
+        """
+        poses = {self.root_link: root}
+        for name, parent, child, origin, kind, axis in self._compiled:
+            value = positions.get(name, 0.0)
+            pose = compose12(poses[parent], origin)
+            if kind == 'fixed' or value == 0.0:
+                poses[child] = pose
+                continue
+            if kind == 'prismatic':
+                x, y, z = axis[0] * value, axis[1] * value, axis[2] * value
+                pose[3] += pose[0] * x + pose[1] * y + pose[2] * z
+                pose[7] += pose[4] * x + pose[5] * y + pose[6] * z
+                pose[11] += pose[8] * x + pose[9] * y + pose[10] * z
+            elif axis == (0.0, 0.0, 1.0):
+                c, s = math.cos(value), math.sin(value)
+                for r in (0, 4, 8):  # columns 0 and 1 rotate about the joint's z
+                    c0, c1 = pose[r], pose[r + 1]
+                    pose[r], pose[r + 1] = c0 * c + c1 * s, c1 * c - c0 * s
+            else:
+                rot = _axis_angle(axis, value)
+                pose = compose12(pose, [rot[0, 0], rot[0, 1], rot[0, 2], 0.0,
+                                        rot[1, 0], rot[1, 1], rot[1, 2], 0.0,
+                                        rot[2, 0], rot[2, 1], rot[2, 2], 0.0])
+            poses[child] = pose
+        return poses
 
     def link_poses(self, positions: dict[str, float]) -> dict[str, FloatArray]:
         """``root_T_link`` of every link at the given joint positions (missing joints at 0)."""

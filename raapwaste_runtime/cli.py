@@ -1,16 +1,85 @@
-"""``raapwaste``: the command line of RaapWaste (run a trial, launch a graph, ...)."""
+"""``raapwaste``: the command line of RaapWaste.
+
+    raapwaste run [--robot ur5e|delta|gantry] [--rule SPT] [--duration-s 600] ...
+    raapwaste launch config/launch/sorting_trial.yaml [--set robot=delta ...]
+    raapwaste record ... / raapwaste replay ...   (MCAP bags)
+
+Each command returns an exit code and reports an error in one line, not a traceback.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import yaml
+
+REPO = Path(__file__).resolve().parent.parent
+DEFAULT_TRIAL = REPO / 'config' / 'launch' / 'sorting_trial.yaml'
+
+
+def _settings(pairs: Sequence[str]) -> dict[str, object]:
+    out: dict[str, object] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition('=')
+        if not sep or not key:
+            raise ValueError(f'--set wants name=value, got {pair!r}')
+        out[key] = yaml.safe_load(value)
+    return out
+
+
+def cmd_launch(args: argparse.Namespace) -> int:
+    from raapwaste_launch.description import LaunchDescriptionError, load_description
+    from raapwaste_launch.launcher import Launcher, LaunchExit
+
+    try:
+        description = load_description(Path(args.description), _settings(args.set))
+    except (LaunchDescriptionError, ValueError) as err:
+        print(f'error: {err}', file=sys.stderr)
+        return int(LaunchExit.BAD_DESCRIPTION)
+    return int(Launcher(description).run())
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from raapwaste_launch.trial import TrialOptions, run_trial
+
+    return run_trial(TrialOptions.from_args(args))
+
+
+def _delegate(module: str, function: str) -> Callable[[argparse.Namespace], int]:
+    def run(args: argparse.Namespace) -> int:
+        import importlib
+
+        entry = getattr(importlib.import_module(module), function)
+        return int(entry(list(args.rest)))
+    return run
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog='raapwaste', description=__doc__)
+    parser = argparse.ArgumentParser(prog='raapwaste', description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest='command')
-    sub.add_parser('run', help='run the default sorting trial (the main job)')
+
+    run = sub.add_parser('run', help='run a sorting trial (the main job; defaults: UR5e, '
+                                     'vacuum, SPT, PR 20/min, 600 s of sim time)')
+    from raapwaste_launch.trial import add_trial_arguments
+    add_trial_arguments(run)
+    run.set_defaults(func=cmd_run)
+
+    launch = sub.add_parser('launch', help='bring up a graph from a YAML launch description')
+    launch.add_argument('description', nargs='?', default=str(DEFAULT_TRIAL))
+    launch.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                        help='override a setting of the description')
+    launch.set_defaults(func=cmd_launch)
+
+    for name, module, function, text in (
+            ('record', 'raapwaste_bags.cli', 'record_main', 'record topics to an MCAP bag'),
+            ('replay', 'raapwaste_bags.cli', 'replay_main', 'replay an MCAP bag into the graph'),
+            ('sweep', 'raapwaste_launch.sweep', 'sweep_main', 'run a grid of trials')):
+        cmd = sub.add_parser(name, help=text, add_help=False)
+        cmd.add_argument('rest', nargs=argparse.REMAINDER)
+        cmd.set_defaults(func=_delegate(module, function))
     return parser
 
 
@@ -20,5 +89,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 0
-    print(f'error: {args.command}: not available yet', file=sys.stderr)
-    return 1
+    try:
+        return int(args.func(args))
+    except KeyboardInterrupt:
+        return 130
+    except (ImportError, OSError, ValueError) as err:
+        print(f'error: {args.command}: {err}', file=sys.stderr)
+        return 1

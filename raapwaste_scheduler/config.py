@@ -99,7 +99,7 @@ class SchedulerConfig:
     workers: int = 2
     downstream_margin_m: float = 0.0
     material_bins: Mapping[str, str] = field(default_factory=lambda: {
-        'stone': 'stone', 'wood': 'wood', 'plastic': 'plastic'})
+        'stone': 'bin_stone', 'wood': 'bin_wood', 'plastic': 'bin_plastic'})
 
     def __post_init__(self) -> None:
         for name, (low, high) in RANGES.items():

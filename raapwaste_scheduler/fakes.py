@@ -36,9 +36,9 @@ class FakeGantry:
 
     limits: JointLimits = field(default_factory=_limits)
     place_configurations: dict[str, FloatArray] = field(default_factory=lambda: {
-        'stone': np.array([0.0, 0.65, 0.35, 0.0]),
-        'wood': np.array([0.35, 0.65, 0.35, 0.0]),
-        'plastic': np.array([-0.35, 0.65, 0.35, 0.0])})
+        'bin_stone': np.array([0.0, 0.65, 0.35, 0.0]),
+        'bin_wood': np.array([0.35, 0.65, 0.35, 0.0]),
+        'bin_plastic': np.array([-0.35, 0.65, 0.35, 0.0])})
     name: str = 'fake_gantry'
     joint_names: tuple[str, ...] = ('x', 'y', 'z', 'yaw')
     conveyor_T_base: FloatArray = field(default_factory=lambda: np.eye(4))
@@ -56,7 +56,7 @@ class FakeGantry:
             return WorkspaceCheck(False, UnreachableReason.ORIENTATION_NOT_ALLOWED)
         p = pose[:3, 3]
         if np.any(p < self.limits.lower[:3]) or np.any(p > self.limits.upper[:3]):
-            return WorkspaceCheck(False, UnreachableReason.OUTSIDE_ENVELOPE, f'p={p.round(3)}')
+            return WorkspaceCheck(False, UnreachableReason.OUTSIDE_ENVELOPE)
         return WorkspaceCheck(True)
 
     def ik(self, conveyor_T_tcp: FloatArray) -> IKResult:
@@ -91,9 +91,10 @@ class FakeCollisionWorld:
     boxes: Sequence[tuple[tuple[float, float, float], tuple[float, float, float]]] = ()
     radius_m: float = 0.01
 
-    def is_free(self, q: FloatArray) -> bool:
+    def is_free(self, q: FloatArray, allowed: Sequence[tuple[str, str]] = ()) -> bool:
+        """The TCP sphere touches no box; ``allowed`` ('gripper', 'belt') lets it touch z=0."""
         p = np.asarray(q[:3], dtype=float)
-        if p[2] - self.radius_m < 0.0:
+        if p[2] - self.radius_m < 0.0 and ('gripper', 'belt') not in allowed:
             return False
         r = self.radius_m
         return not any(all(lo[i] - r < p[i] < hi[i] + r for i in range(3))

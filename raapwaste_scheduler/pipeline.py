@@ -18,12 +18,14 @@ atomic in CPython); the robot model is pure and the collision checker must be re
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+import threading
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Protocol, TypeVar
 
 import numpy as np
 
+from raapwaste_robots.collision import GRASP_CONTACT, Pair
 from raapwaste_robots.model import RobotModel
 from raapwaste_scheduler import trajectory as tj
 from raapwaste_scheduler.config import SchedulerConfig
@@ -38,9 +40,23 @@ T = TypeVar('T')
 class CollisionChecker(Protocol):
     """What the pipeline needs of a collision world (``raapwaste_robots`` CollisionWorld)."""
 
-    def is_free(self, q: FloatArray) -> bool:
-        """True when the robot at ``q`` touches nothing in the cell."""
+    def is_free(self, q: FloatArray, allowed: Sequence[Pair] = ()) -> bool:
+        """True when the robot at ``q`` touches nothing in the cell but ``allowed`` pairs."""
         ...
+
+
+class PerThreadChecker:
+    """One collision world per thread, made by ``factory`` (fcl worlds are not thread-safe)."""
+
+    def __init__(self, factory: Callable[[], CollisionChecker]) -> None:
+        self._factory = factory
+        self._local = threading.local()
+
+    def is_free(self, q: FloatArray, allowed: Sequence[Pair] = ()) -> bool:
+        world = getattr(self._local, 'world', None)
+        if world is None:
+            world = self._local.world = self._factory()
+        return bool(world.is_free(q, allowed))
 
 
 @dataclass(frozen=True, eq=False)
@@ -170,7 +186,7 @@ class PickPlacePipeline:
             return _fail(Stage.WORKSPACE, 'no IK for the grasp: '
                          f'{grasp_ik.reason.value if grasp_ik.reason else ""}', pg)
         q_grasp = grasp_ik.solutions[0]
-        if not self.collision.is_free(q_grasp):
+        if not self.collision.is_free(q_grasp, GRASP_CONTACT):
             return _fail(Stage.WORKSPACE, 'grasp configuration in collision', pg)
         if not self.collision.is_free(q_pre):
             return _fail(Stage.WORKSPACE, 'pre-grasp configuration in collision', pg)
@@ -204,8 +220,9 @@ class PickPlacePipeline:
 
     def _check_collision(self, stage: Stage, samples: JointSamples,
                          pg: ProjectedGrasp | None) -> PlanFailure | None:
-        hit = tj.first_collision(self.collision.is_free, samples.t_s, samples.q,
-                                 self.config.collision_dt_s)
+        allowed = GRASP_CONTACT if stage is Stage.TRACKING else ()
+        hit = tj.first_collision(lambda q: self.collision.is_free(q, allowed), samples.t_s,
+                                 samples.q, self.config.collision_dt_s)
         if hit is None:
             return None
         return _fail(stage, f'collision at {hit:.3f} s into the {stage.value} motion', pg)
@@ -431,7 +448,9 @@ def plan_violation(plan: ManipulationPlan, robot: RobotModel, collision: Collisi
         if prev is not None and (not math.isclose(prev.t_s[-1], seg.t_s[0], abs_tol=1e-9) or
                                  float(np.max(np.abs(prev.q[-1] - seg.q[0]))) > 1e-6):
             return f'{seg.name.value}: does not continue {prev.name.value}'
-        hit = tj.first_collision(collision.is_free, seg.t_s, seg.q, collision_dt_s)
+        allowed = GRASP_CONTACT if seg.name is SegmentName.TRACKING else ()
+        hit = tj.first_collision(lambda q: collision.is_free(q, allowed), seg.t_s, seg.q,
+                                 collision_dt_s)
         if hit is not None:
             return f'{seg.name.value}: collision at {hit:.3f} s'
         prev = seg

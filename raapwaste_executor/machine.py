@@ -1,0 +1,268 @@
+"""The execution of one plan as a state machine, driven by events from the node.
+
+The node feeds events — the clock (:meth:`PlanExecution.tick`), joint states, controller and
+gripper answers, cancel and protective stop — and carries out the returned commands:
+:class:`SendSegment` (forward segment ``index`` of the original message, unchanged),
+:class:`CommandGripper`, :class:`StopMotion` (cancel the controller goal and hold) and, last,
+:class:`Finished`. Nothing here blocks or reads a clock, so every path is a plain unit test.
+
+Phases: WAITING for the start time → MOVING a segment → GRIPPING at its end (when the segment
+has a gripper command) → the next segment, each sent no earlier than start + its t_offset →
+DONE. A segment past ``scaling × expected + margin`` is TIMED_OUT; a tracking error beyond the
+threshold is ABORTED_ON_DISTURBANCE; both stop the robot at once.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+from raapwaste_executor.config import ExecutorConfig
+from raapwaste_executor.records import (
+    GripperAction, GripperCommand, GripperReply, JointStateSample, Outcome, Plan, Segment,
+    Trajectory)
+from raapwaste_executor.tracking import tracking_error_rad
+from raapwaste_executor.validation import check_plan
+
+
+class Phase(Enum):
+    """Where the execution is."""
+
+    NEW = 'new'
+    """Not begun."""
+    WAITING = 'waiting'
+    """Accepted, waiting for the plan's start time."""
+    MOVING = 'moving'
+    """A segment is with the controller."""
+    GRIPPING = 'gripping'
+    """A gripper command is out; motion waits for its answer."""
+    DONE = 'done'
+    """Finished; the outcome is set."""
+
+
+@dataclass(frozen=True)
+class SendSegment:
+    """Forward segment ``index`` to the controller, unchanged."""
+
+    index: int
+
+
+@dataclass(frozen=True)
+class CommandGripper:
+    """Send this command to the gripper."""
+
+    command: GripperCommand
+
+
+@dataclass(frozen=True)
+class StopMotion:
+    """Cancel the controller goal and hold ``hold_positions`` (None: unknown, cancel only)."""
+
+    joint_names: tuple[str, ...]
+    hold_positions: tuple[float, ...] | None
+    reason: str
+
+
+@dataclass(frozen=True)
+class Finished:
+    """The execution ended with ``outcome``."""
+
+    outcome: Outcome
+    message: str
+
+
+Command = SendSegment | CommandGripper | StopMotion | Finished
+
+
+@dataclass(frozen=True)
+class Feedback:
+    """What the action reports while it runs."""
+
+    segment: str
+    segment_index: int
+    tracking_error_rad: float
+    time_to_start_s: float
+
+
+class PlanExecution:
+    """One plan from acceptance to outcome."""
+
+    def __init__(self, plan: Plan, config: ExecutorConfig) -> None:
+        self.plan = plan
+        self.config = config
+        self.phase = Phase.NEW
+        self.outcome: Outcome | None = None
+        self.message = ''
+        self.segments_completed = 0
+        self.object_held = False
+        self.max_tracking_error_rad = 0.0
+        self._index = 0
+        self._segment_start_s = 0.0
+        self._grip_start_s = 0.0
+        self._state: JointStateSample | None = None
+        self._error_rad = 0.0
+        self._now_s = -math.inf
+        self._initial_sent = False
+
+    @property
+    def done(self) -> bool:
+        return self.phase is Phase.DONE
+
+    @property
+    def segment_index(self) -> int:
+        return self._index
+
+    def feedback(self) -> Feedback:
+        waiting = self.phase in (Phase.NEW, Phase.WAITING)
+        name = 'waiting' if waiting else self.plan.segments[
+            min(self._index, len(self.plan.segments) - 1)].name
+        return Feedback(name, self._index, self._error_rad,
+                        max(0.0, self.plan.start_time_s - self._now_s) if waiting else 0.0)
+
+    # --- events -------------------------------------------------------------------------
+
+    def begin(self, now_s: float, state: JointStateSample | None) -> list[Command]:
+        """Check the plan against the clock and the measured state; start waiting."""
+        self._now_s = now_s
+        self._state = state
+        refusal = check_plan(self.plan, now_s, state, self.config.start_tolerance_rad)
+        if refusal is not None:
+            return self._finish(*refusal)
+        self.phase = Phase.WAITING
+        return self._advance(now_s)
+
+    def tick(self, now_s: float) -> list[Command]:
+        """The clock moved: start when due, check deadlines."""
+        self._now_s = max(self._now_s, now_s)
+        if self.phase is Phase.MOVING:
+            expected_s = self._segment().trajectory.duration_s
+            limit_s = self.config.segment_deadline_s(expected_s)
+            if now_s - self._segment_start_s > limit_s:
+                return self._stop(Outcome.TIMED_OUT, (
+                    f'segment {self._index} ({self._segment().name!r}) ran '
+                    f'{now_s - self._segment_start_s:.3f} s, allowed {limit_s:.3f} s '
+                    f'({self.config.timeout_scaling} x {expected_s:.3f} s + '
+                    f'{self.config.timeout_margin_s} s)'))
+        if self.phase is Phase.GRIPPING and \
+                now_s - self._grip_start_s > self.config.gripper_timeout_s:
+            return self._stop(Outcome.GRIPPER_FAILED, (
+                f'gripper did not answer within {self.config.gripper_timeout_s} s'))
+        return self._advance(now_s)
+
+    def on_joint_state(self, state: JointStateSample, now_s: float) -> list[Command]:
+        """A measured joint state: check the tracking error against the reference."""
+        self._state = state
+        self._now_s = max(self._now_s, now_s)
+        reference = self._reference()
+        if reference is None:
+            return []
+        trajectory, t_s = reference
+        self._error_rad = tracking_error_rad(trajectory, t_s, state,
+                                             self.config.tracking_time_slack_s)
+        if math.isfinite(self._error_rad):
+            self.max_tracking_error_rad = max(self.max_tracking_error_rad, self._error_rad)
+        if self._error_rad > self.config.disturbance_threshold_rad:
+            return self._stop(Outcome.ABORTED_ON_DISTURBANCE, (
+                f'tracking error {self._error_rad:.4f} rad in segment {self._index} '
+                f'({self._segment().name!r}) exceeds '
+                f'{self.config.disturbance_threshold_rad} rad'))
+        return []
+
+    def on_controller_result(self, index: int, success: bool, message: str,
+                             now_s: float) -> list[Command]:
+        """The controller finished (or rejected) segment ``index``."""
+        if self.phase is not Phase.MOVING or index != self._index:
+            return []  # an answer for a goal we already gave up on
+        if not success:
+            return self._stop(Outcome.CONTROLLER_FAILED,
+                              f'controller failed segment {index} '
+                              f'({self._segment().name!r}): {message}')
+        self.segments_completed = index + 1
+        command = self._segment().gripper_command_at_end
+        self._index += 1
+        if command.action != GripperAction.NONE:
+            return self._grip(command, now_s)
+        return self._advance(now_s)
+
+    def on_gripper_result(self, reply: GripperReply, now_s: float) -> list[Command]:
+        """The gripper answered the outstanding command."""
+        if self.phase is not Phase.GRIPPING:
+            return []
+        self.object_held = reply.object_held
+        if not reply.success:
+            return self._stop(Outcome.GRIPPER_FAILED, f'gripper refused: {reply.message}')
+        self.phase = Phase.WAITING
+        return self._advance(now_s)
+
+    def cancel(self, reason: str = 'cancelled by the client') -> list[Command]:
+        """The client cancelled: stop and end CANCELLED."""
+        return self._stop(Outcome.CANCELLED, reason)
+
+    def protective_stop(self, reason: str) -> list[Command]:
+        """A protective stop: stop and end PROTECTIVELY_STOPPED."""
+        return self._stop(Outcome.PROTECTIVELY_STOPPED, f'protective stop: {reason}')
+
+    # --- internals ----------------------------------------------------------------------
+
+    def _segment(self) -> Segment:
+        return self.plan.segments[min(self._index, len(self.plan.segments) - 1)]
+
+    def _reference(self) -> tuple[Trajectory, float] | None:
+        """The trajectory the robot should follow now and the time along it."""
+        if self.phase is Phase.MOVING:
+            trajectory = self._segment().trajectory
+            origin_s = trajectory.start_time_s or self._segment_start_s
+            return trajectory, self._now_s - origin_s
+        if self.phase in (Phase.GRIPPING, Phase.WAITING) and self._index > 0:
+            # Between segments the robot must stay at the last segment's end.
+            trajectory = self.plan.segments[self._index - 1].trajectory
+            return trajectory, trajectory.duration_s
+        return None
+
+    def _advance(self, now_s: float) -> list[Command]:
+        """From WAITING: issue the initial gripper command, or the next segment when due."""
+        if self.phase is not Phase.WAITING:
+            return []
+        if self._index == 0 and now_s < self.plan.start_time_s:
+            return []
+        if not self._initial_sent:
+            self._initial_sent = True  # issued once, at the start time, before segment 0
+            if self.plan.initial_gripper_command.action != GripperAction.NONE:
+                return self._grip(self.plan.initial_gripper_command, now_s)
+        if self._index >= len(self.plan.segments):
+            return self._finish(Outcome.SUCCEEDED,
+                                f'{self.segments_completed} segments executed')
+        due_s = self.plan.start_time_s + self.plan.segments[self._index].t_offset_s
+        if now_s < due_s:
+            return []
+        self.phase = Phase.MOVING
+        self._segment_start_s = now_s
+        return [SendSegment(self._index)]
+
+    def _grip(self, command: GripperCommand, now_s: float) -> list[Command]:
+        self.phase = Phase.GRIPPING
+        self._grip_start_s = now_s
+        return [CommandGripper(command)]
+
+    def _stop(self, outcome: Outcome, message: str) -> list[Command]:
+        if self.done:
+            return []
+        moving = self.phase in (Phase.MOVING, Phase.GRIPPING) or self._index > 0
+        commands: list[Command] = []
+        if moving:
+            names = self.plan.segments[0].trajectory.joint_names
+            hold = None
+            if self._state is not None:
+                measured = self._state.position_of()
+                if all(n in measured for n in names):
+                    hold = tuple(measured[n] for n in names)
+            commands.append(StopMotion(names, hold, message))
+        return commands + self._finish(outcome, message)
+
+    def _finish(self, outcome: Outcome, message: str) -> list[Command]:
+        self.phase = Phase.DONE
+        self.outcome = outcome
+        self.message = message
+        return [Finished(outcome, message)]
+

@@ -1,0 +1,111 @@
+"""The main job: one sorting trial of the full node graph, with progress and a final summary.
+
+The trial is the launch description ``config/launch/sorting_trial.yaml`` with its settings
+taken from the command line. The metrics node ends the launch when the trial's sim time is
+over and writes the JSON report; this module prints its headline figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parent.parent
+TRIAL_DESCRIPTION = REPO / 'config' / 'launch' / 'sorting_trial.yaml'
+ROBOTS = ('ur5e', 'delta', 'gantry')
+GRIPPERS = ('vacuum', 'finger')
+DETECTORS = ('ground_truth', 'perception')
+
+
+@dataclass(frozen=True)
+class TrialOptions:
+    """The settings of one trial (names match the launch description's ``settings``)."""
+
+    robot: str = 'ur5e'
+    gripper: str = 'vacuum'
+    rule: str = 'SPT'
+    placement_rate_per_min: float = 20.0
+    duration_s: float = 600.0
+    seed: int = 1
+    real_time_factor: float = 1.0
+    detector: str = 'ground_truth'
+    report_dir: str = ''
+
+    @staticmethod
+    def from_args(args: argparse.Namespace) -> TrialOptions:
+        report_dir = args.report_dir or str(
+            REPO / 'runs' / time.strftime('%Y%m%d-%H%M%S') / f'{args.robot}-{args.rule}')
+        return TrialOptions(
+            robot=args.robot, gripper=args.gripper, rule=args.rule,
+            placement_rate_per_min=args.placement_rate, duration_s=args.duration_s,
+            seed=args.seed, real_time_factor=args.real_time_factor, detector=args.detector,
+            report_dir=report_dir)
+
+    def check(self) -> None:
+        if self.duration_s <= 0:
+            raise ValueError(f'--duration-s must be > 0 s, got {self.duration_s}')
+        if not 0 < self.placement_rate_per_min <= 120:
+            raise ValueError('--placement-rate must be in (0, 120] objects/min, got '
+                             f'{self.placement_rate_per_min}')
+        if self.real_time_factor < 0:
+            raise ValueError('--real-time-factor must be >= 0 (0 = as fast as possible), got '
+                             f'{self.real_time_factor}')
+
+
+def add_trial_arguments(parser: argparse.ArgumentParser) -> None:
+    default = TrialOptions()
+    parser.add_argument('--robot', choices=ROBOTS, default=default.robot)
+    parser.add_argument('--gripper', choices=GRIPPERS, default=default.gripper)
+    parser.add_argument('--rule', default=default.rule,
+                        help='scheduling rule: FIFO, SPT, LIFO, SSPT, LPT, SD, LD')
+    parser.add_argument('--placement-rate', type=float, default=default.placement_rate_per_min,
+                        help='objects placed on the belt per minute (Poisson), default 20')
+    parser.add_argument('--duration-s', type=float, default=default.duration_s,
+                        help='trial length in sim seconds, default 600')
+    parser.add_argument('--seed', type=int, default=default.seed)
+    parser.add_argument('--real-time-factor', type=float, default=default.real_time_factor,
+                        help='sim time per wall time; 0 = as fast as the machine allows')
+    parser.add_argument('--detector', choices=DETECTORS, default=default.detector,
+                        help='ground_truth (detections from the sim state) or perception '
+                             '(camera images through raapwaste_perception)')
+    parser.add_argument('--report-dir', default='',
+                        help='where the report goes (default runs/<time>/<robot>-<rule>)')
+
+
+def summary(report: dict[str, Any]) -> str:
+    metrics = report.get('metrics', report)
+    return (f"ST {metrics['sorting_throughput_per_min']:.1f}/min   "
+            f"SR {metrics['sorting_ratio_pct']:.1f} %   "
+            f"GS {metrics['grasping_success_pct']:.1f} %")
+
+
+def run_trial(options: TrialOptions, description: Path = TRIAL_DESCRIPTION) -> int:
+    """Launch the trial's graph, wait for its end, print the figures; the exit code."""
+    from raapwaste_launch.description import LaunchDescriptionError, load_description
+    from raapwaste_launch.launcher import Launcher, LaunchExit
+
+    try:
+        options.check()
+        overrides = {k: v for k, v in asdict(options).items()}
+        graph = load_description(description, overrides)
+    except (LaunchDescriptionError, ValueError) as err:
+        print(f'error: {err}', file=sys.stderr)
+        return int(LaunchExit.BAD_DESCRIPTION)
+    report_dir = Path(options.report_dir)
+    report_dir.mkdir(parents=True, exist_ok=True)
+    print(f'RaapWaste trial: {options.robot} + {options.gripper}, rule {options.rule}, '
+          f'PR {options.placement_rate_per_min:g}/min, {options.duration_s:g} s sim time, '
+          f'seed {options.seed}, detector {options.detector}', flush=True)
+    code = int(Launcher(graph).run())
+    report_path = report_dir / 'report.json'
+    if code == 0 and report_path.exists():
+        report = json.loads(report_path.read_text())
+        print(f'\nresult: {summary(report)}\nreport: {report_path}', flush=True)
+        return 0
+    print(f'\ntrial failed (exit {code}); no report at {report_path}', file=sys.stderr)
+    return code or 1
