@@ -183,6 +183,7 @@ class PlanExecution:
         self._index += 1
         if command.action != GripperAction.NONE:
             return self._grip(command, now_s)
+        self.phase = Phase.WAITING
         return self._advance(now_s)
 
     def on_gripper_result(self, reply: GripperReply, now_s: float) -> list[Command]:

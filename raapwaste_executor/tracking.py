@@ -14,7 +14,7 @@ import numpy as np
 
 from raapwaste_executor.records import JointStateSample, Trajectory
 
-_WINDOW_SAMPLES = 5
+_WINDOW_SAMPLES = 11  # 10 ms steps over the default 50 ms slack
 
 
 def desired_positions(trajectory: Trajectory, t_s: float) -> np.ndarray:

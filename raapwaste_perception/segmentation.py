@@ -4,8 +4,8 @@ Steps of :class:`BeltSegmenter`: per-pixel colour difference to a background mod
 (:class:`BeltBackground`: learned from belt-only frames, or a running median over recent frames,
 or, with neither, the image's own median colour since the belt covers most of the view) ->
 threshold -> morphological open (speckle) and close (gaps) -> hole filling -> connected
-components -> separation of touching objects (distance transform -> one seed per thick core -> each pixel
-to its nearest seed, a marker-based watershed on the distance map) -> contours.
+components -> separation of touching objects (distance transform -> one seed per thick
+core -> each pixel to its nearest seed, a marker-based watershed on the distance map) -> contours.
 Components that are too small, degenerate or too large are dropped and counted by reason.
 
 Any learned segmenter can stand in for it by implementing :class:`Segmenter`.

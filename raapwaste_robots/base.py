@@ -27,7 +27,14 @@ from raapwaste_robots.model import (
     UnreachableReason,
     WorkspaceCheck,
 )
-from raapwaste_robots.transforms import inverse, is_valid_pose
+from raapwaste_robots.transforms import (
+    Affine12,
+    compose12,
+    from_affine12,
+    inverse,
+    is_valid_pose,
+    to_affine12,
+)
 from raapwaste_robots.urdf import UrdfChain, UrdfShape
 
 TWO_PI = 2.0 * math.pi
@@ -57,6 +64,8 @@ class RobotSpec:
     place_configurations: dict[str, FloatArray]
     gripper: GripperModel
     urdf: UrdfChain
+    flange_link: str
+    """The URDF link whose frame is the model's flange (the tool offset starts there)."""
     joint_weights: FloatArray
     kinematics: Section
     """The robot-specific ``kinematics`` section (DH, arm lengths, ...)."""
@@ -85,7 +94,13 @@ class BaseRobotModel:
         self._upper_tol = [v + 1e-9 for v in self._upper]
         # Joints whose range spans more than 2*pi get the k*2*pi variant nearest to a reference.
         self._wraps = [kind in ('revolute', 'continuous') for kind in self._joint_kinds()]
-        self._shape_links = _unique_names(spec.urdf.shapes)
+        named = _unique_names(spec.urdf.shapes)
+        self._base12 = to_affine12(self._base)
+        self._tcp12 = to_affine12(self._tcp)
+        self._shape_table = [(s.link, to_affine12(s.link_T_shape)) for _, s in named]
+        self._gripper_table = [to_affine12(s.conveyor_T_shape) for s in spec.gripper.collision]
+        self._shape_meta = [(name, s.kind, s.params) for name, s in named] + [
+            (s.name, s.kind, s.params) for s in spec.gripper.collision]
 
     # -- the RobotModel properties -------------------------------------------------------------
     @property
@@ -148,7 +163,8 @@ class BaseRobotModel:
         For a serial robot the URDF joints are the model's joints; a parallel robot
         (the delta) maps its joint vector onto its open-chain stand-in.
         """
-        return {name: float(v) for name, v in zip(self.spec.joint_names, q)}
+        values = q.tolist() if isinstance(q, np.ndarray) else [float(v) for v in q]
+        return dict(zip(self.spec.joint_names, values))
 
     # -- kinematics ---------------------------------------------------------------------------
     def fk(self, q: FloatArray) -> FloatArray:
@@ -193,6 +209,8 @@ class BaseRobotModel:
         out = sol[:]
         lower, upper, wraps = self._lower_tol, self._upper_tol, self._wraps
         for i, value in enumerate(sol):
+            # With a reference, take the whole-turn variant nearest it; without one keep the
+            # solver's value (it may enumerate variants itself) unless it is out of limits.
             if ref is not None and wraps[i]:
                 value += TWO_PI * round((ref[i] - value) / TWO_PI)
             if value < lower[i] or value > upper[i]:
@@ -209,17 +227,23 @@ class BaseRobotModel:
         return sum(w * (a - b) ** 2 for w, a, b in zip(self._weights, sol, ref))
 
     # -- collision ----------------------------------------------------------------------------
+    def collision_poses12(self, q: Sequence[float]) -> list[Affine12]:
+        """``conveyor_T_shape`` of every collision shape at ``q`` (hot path, 12-float format).
+
+        Same order and count as :meth:`collision_shapes` for every ``q``: the URDF's shapes,
+        then the gripper's.
+        """
+        links = self.spec.urdf.link_poses12(self._base12, self.stand_in_joint_positions(q))
+        out = [compose12(links[link], link_T_shape) for link, link_T_shape in self._shape_table]
+        conveyor_T_tcp = compose12(links[self.spec.flange_link], self._tcp12)
+        out += [compose12(conveyor_T_tcp, tcp_T_shape) for tcp_T_shape in self._gripper_table]
+        return out
+
     def collision_shapes(self, q: FloatArray) -> tuple[CollisionShape, ...]:
         """The URDF links' collision primitives and the gripper's, in the conveyor frame."""
-        poses = self.spec.urdf.link_poses(self.stand_in_joint_positions(q))
-        base = self._base
-        shapes = [CollisionShape(name, s.kind, s.params, base @ poses[s.link] @ s.link_T_shape)
-                  for name, s in self._shape_links]
-        return tuple(shapes) + self._gripper_shapes(self.fk(q))
-
-    def _gripper_shapes(self, conveyor_T_tcp: FloatArray) -> tuple[CollisionShape, ...]:
-        return tuple(CollisionShape(s.name, s.kind, s.params, conveyor_T_tcp @ s.conveyor_T_shape)
-                     for s in self.spec.gripper.collision)
+        return tuple(CollisionShape(name, kind, params, from_affine12(pose))
+                     for (name, kind, params), pose in zip(self._shape_meta,
+                                                           self.collision_poses12(q)))
 
 
 def _unique_names(shapes: Sequence[UrdfShape]) -> list[tuple[str, UrdfShape]]:

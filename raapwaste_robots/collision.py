@@ -88,6 +88,12 @@ class _Query:
         self.closest: Pair | None = None
 
 
+def _away_from(robot: RobotModel) -> FloatArray:
+    """A joint state that moves every joint away from home, within the limits."""
+    lim = robot.limits
+    return np.where(robot.home + 0.1 <= lim.upper, robot.home + 0.1, robot.home - 0.1)
+
+
 class CollisionWorld:
     """The static cell and one robot, answering collision and clearance queries.
 
@@ -108,8 +114,13 @@ class CollisionWorld:
         self._static_manager.registerObjects(self._static)
         self._static_manager.setup()
         shapes = robot.collision_shapes(robot.home)
-        self.robot_shape_names = tuple(s.name for s in shapes)
-        self._robot = [self._object(s) for s in shapes]
+        # Shapes that no joint moves (a base link) are left out: their clearance to the cell
+        # is a constant of the installation and would mask every meaningful one.
+        moved = robot.collision_shapes(_away_from(robot))
+        self._moving = [i for i, (a, b) in enumerate(zip(shapes, moved))
+                        if not np.allclose(a.conveyor_T_shape, b.conveyor_T_shape)]
+        self.robot_shape_names = tuple(shapes[i].name for i in self._moving)
+        self._robot = [self._object(shapes[i]) for i in self._moving]
         self._robot_manager = fcl.DynamicAABBTreeCollisionManager()
         self._robot_manager.registerObjects(self._robot)
         self._robot_manager.setup()
@@ -186,9 +197,14 @@ class CollisionWorld:
         return cached
 
     def _place(self, q: FloatArray) -> None:
-        for obj, shape in zip(self._robot, self.robot.collision_shapes(q)):
-            pose = shape.conveyor_T_shape
-            obj.setTransform(fcl.Transform(pose[:3, :3], pose[:3, 3]))
+        fast = getattr(self.robot, 'collision_poses12', None)
+        if fast is not None:
+            poses = np.array(fast(q)).reshape(-1, 3, 4)
+        else:
+            poses = np.array([s.conveyor_T_shape[:3] for s in self.robot.collision_shapes(q)])
+        for obj, index in zip(self._robot, self._moving):
+            pose = poses[index]
+            obj.setTransform(fcl.Transform(pose[:, :3], pose[:, 3]))
         self._robot_manager.update()
 
     def _collide(self, q: FloatArray, allowed: Sequence[Pair]) -> Pair | None:

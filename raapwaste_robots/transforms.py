@@ -116,6 +116,11 @@ def to_affine12(pose: FloatArray) -> Affine12:
     return [float(v) for v in pose[:3].reshape(12)]
 
 
+def from_affine12(pose: Affine12) -> FloatArray:
+    """The 4x4 transform of 12 floats."""
+    return np.array([pose[0:4], pose[4:8], pose[8:12], [0.0, 0.0, 0.0, 1.0]])
+
+
 def compose12(a: Affine12, b: Affine12) -> Affine12:
     """``a @ b`` for two rigid transforms in the 12-float format."""
     a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11 = a

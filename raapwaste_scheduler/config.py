@@ -82,11 +82,11 @@ class SchedulerConfig:
     projection_step_s: float = 0.1
     min_lead_s: float = 0.3
     max_age_s: float = 20.0
-    approach_height_m: float = 0.08
-    descent_duration_s: float = 0.3
+    approach_height_m: float = 0.05
+    descent_duration_s: float = 0.45
     tracking_duration_s: float = 0.15
-    retreat_height_m: float = 0.1
-    retreat_duration_s: float = 0.35
+    retreat_height_m: float = 0.08
+    retreat_duration_s: float = 0.5
     place_drop_height_m: float = 0.05
     place_descent_duration_s: float = 0.25
     release_duration_s: float = 0.1

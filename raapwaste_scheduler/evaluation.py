@@ -2,8 +2,9 @@
 the pipeline (first feasible in a given order; plans by increasing duration, best-first).
 
 The best-first search keeps every projected grasp in a heap keyed by a lower bound of its plan
-duration, refined in levels (0: free bound, 1: after stage 1 with pre-place and approach bounds,
-2: the real plan). A plan popped from the heap is no longer than anything left, so the search is
+duration, refined in levels (0: free bound; 1: after stage 1, with pre-place and approach
+bounds; 2: a draft, every motion timed within limits but not collision-checked; 3: the
+verified plan). A plan popped from the heap is no longer than anything left, so the search is
 exact while running the costly stages only for candidates that could still win.
 """
 
@@ -19,7 +20,7 @@ from typing import TypeVar
 
 import numpy as np
 
-from raapwaste_scheduler.pipeline import PickPlacePipeline, StartState
+from raapwaste_scheduler.pipeline import Draft, PickPlacePipeline, StartState
 from raapwaste_scheduler.records import (GraspCandidate, ManipulationPlan, PlanFailure,
                                          ProjectedGrasp, Stage)
 
@@ -117,26 +118,39 @@ class Evaluator:
         done: set[int] = set()
         while heap:
             value, level, _, item = heapq.heappop(heap)
-            if level == 2:
+            if level == 3:
                 assert isinstance(item, ManipulationPlan)
                 if item.object_id not in done:
                     done.add(item.object_id)
                     yield item
                 continue
-            assert isinstance(item, ProjectedGrasp)
-            if item.candidate.object_id in done:
+            pg = item.pg if isinstance(item, Draft) else item
+            assert isinstance(pg, ProjectedGrasp)
+            if pg.candidate.object_id in done:
                 continue
             if level == 0:
                 self.bounds_evaluated += 1
-                refined = self._timed('refine', lambda: pipe.refined_bound_s(item, start))
+                refined = self._timed('refine', lambda: pipe.refined_bound_s(pg, start))
                 if isinstance(refined, PlanFailure):
                     self._failed(refined)
                 else:
-                    heapq.heappush(heap, (max(refined, value), 1, next(seq), item))
-                continue
-            batch = [item]
-            while heap and len(batch) < self.batch and heap[0][1] == 1:
-                batch.append(heapq.heappop(heap)[3])  # type: ignore[arg-type]
-            for result in self.evaluate_many(batch):  # type: ignore[arg-type]
-                if isinstance(result, ManipulationPlan):
-                    heapq.heappush(heap, (result.duration_s, 2, next(seq), result))
+                    heapq.heappush(heap, (max(refined, value), 1, next(seq), pg))
+            elif level == 1:
+                batch = [pg]
+                while heap and len(batch) < self.batch and heap[0][1] == 1:
+                    batch.append(heapq.heappop(heap)[3])  # type: ignore[arg-type]
+                self.candidates_evaluated += len(batch)
+                drafts = self._timed('draft', lambda: self._map(
+                    lambda p: pipe.draft(p, start), batch))  # type: ignore[arg-type]
+                for draft in drafts:
+                    if isinstance(draft, PlanFailure):
+                        self._failed(draft)
+                    else:
+                        heapq.heappush(heap, (max(draft.duration_s, value), 2, next(seq), draft))
+            else:
+                assert isinstance(item, Draft)
+                plan = self._timed('verify', lambda: pipe.verify(item, self.rule))
+                if isinstance(plan, PlanFailure):
+                    self._failed(plan)
+                else:
+                    heapq.heappush(heap, (plan.duration_s, 3, next(seq), plan))

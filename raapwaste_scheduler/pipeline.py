@@ -92,10 +92,32 @@ class PlaceMotion:
                                            self.retreat.duration_s)
 
 
+@dataclass(frozen=True, eq=False)
+class Draft:
+    """A plan whose motions are timed and within limits but not yet collision-checked."""
+
+    pg: ProjectedGrasp
+    start: StartState
+    reach: Reach
+    delay_s: float
+    approach: JointSamples
+    tracking: JointSamples
+    retreat: JointSamples
+    pre_place: JointSamples | None
+    """The direct motion; None when Ruckig could not make it (the planner will)."""
+    place: PlaceMotion
+    duration_s: float
+    """The plan's duration if the direct pre-place motion is free, else a lower bound."""
+
+
 def _fail(stage: Stage, reason: str, pg: ProjectedGrasp | None = None) -> PlanFailure:
     if pg is None:
         return PlanFailure(stage, reason)
     return PlanFailure(stage, reason, pg.candidate.object_id, pg.t_s)
+
+
+def _wrap(angle: FloatArray) -> FloatArray:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _lifted(pose: FloatArray, dx_m: float, dz_m: float) -> FloatArray:
@@ -160,7 +182,7 @@ class PickPlacePipeline:
         if not np.all(np.isfinite(grasp)):
             return _fail(Stage.INPUT, 'non-finite grasp pose', pg)
         pre = _lifted(grasp, -c.belt_speed_mps * c.descent_duration_s, c.approach_height_m)
-        for label, pose in (('grasp', grasp), ('pre-grasp', pre)):
+        for label, pose in (('pre-grasp', pre), ('grasp', grasp)):
             check = self.robot.workspace(pose)
             if not check.inside:
                 why = check.reason.value if check.reason else 'outside'
@@ -173,8 +195,8 @@ class PickPlacePipeline:
         return pre_ik.solutions[0]
 
     def reach(self, pg: ProjectedGrasp, q_ref: FloatArray) -> Reach | PlanFailure:
-        """(1) Grasp and pre-grasp inside the workspace, with IK within limits, collision-free.
-        Cached like :meth:`pre_grasp`."""
+        """(1) Grasp and pre-grasp inside the workspace, with IK within limits. Cached like
+        :meth:`pre_grasp`. Their collision test is :meth:`reach_collision` (run lazily)."""
         return self._cached('reach', pg, q_ref, lambda: self._reach(pg, q_ref))
 
     def _reach(self, pg: ProjectedGrasp, q_ref: FloatArray) -> Reach | PlanFailure:
@@ -186,16 +208,21 @@ class PickPlacePipeline:
             return _fail(Stage.WORKSPACE, 'no IK for the grasp: '
                          f'{grasp_ik.reason.value if grasp_ik.reason else ""}', pg)
         q_grasp = grasp_ik.solutions[0]
-        if not self.collision.is_free(q_grasp, GRASP_CONTACT):
-            return _fail(Stage.WORKSPACE, 'grasp configuration in collision', pg)
-        if not self.collision.is_free(q_pre):
-            return _fail(Stage.WORKSPACE, 'pre-grasp configuration in collision', pg)
         retreat_end = self._retreat_poses(pg, end_only=True)[-1]
         return Reach(q_pre, q_grasp, self.robot.ik(retreat_end).solutions)
 
+    def reach_collision(self, pg: ProjectedGrasp, reach: Reach) -> PlanFailure | None:
+        """(1) The grasp (gripper allowed on the belt) and pre-grasp configurations are free."""
+        if not self.collision.is_free(reach.q_grasp, GRASP_CONTACT):
+            return _fail(Stage.WORKSPACE, 'grasp configuration in collision', pg)
+        if not self.collision.is_free(reach.q_pre):
+            return _fail(Stage.WORKSPACE, 'pre-grasp configuration in collision', pg)
+        return None
+
     # -- stage 2 ------------------------------------------------------------------------------
 
-    def tracking(self, pg: ProjectedGrasp, reach: Reach) -> JointSamples | PlanFailure:
+    def tracking(self, pg: ProjectedGrasp, reach: Reach,
+                 check_collision: bool = True) -> JointSamples | PlanFailure:
         """(2) Descent from the pre-grasp onto the moving object, then tracking at belt speed
         while the gripper closes: the Cartesian path along the object through nearest IK."""
         c = self.config
@@ -205,7 +232,7 @@ class PickPlacePipeline:
         dx = c.belt_speed_mps * (t_s - c.descent_duration_s)
         dz = c.approach_height_m * (1.0 - tj.smoothstep5(u))
         poses = [_lifted(grasp, float(x), float(z)) for x, z in zip(dx, dz)]
-        return self._cartesian(Stage.TRACKING, t_s, poses, reach.q_pre, pg)
+        return self._cartesian(Stage.TRACKING, t_s, poses, reach.q_pre, pg, check_collision)
 
     def approach(self, start_q: FloatArray, first: JointSamples,
                  pg: ProjectedGrasp | None = None) -> JointSamples | PlanFailure:
@@ -243,13 +270,15 @@ class PickPlacePipeline:
         dz = c.retreat_height_m * tj.smoothstep5(u)
         return [_lifted(pg.conveyor_T_grasp, float(x), float(z)) for x, z in zip(dx, dz)]
 
-    def retreat(self, pg: ProjectedGrasp, q_from: FloatArray) -> JointSamples | PlanFailure:
+    def retreat(self, pg: ProjectedGrasp, q_from: FloatArray,
+                check_collision: bool = True) -> JointSamples | PlanFailure:
         """(3) Lift from the belt, collision-checked on its samples."""
         return self._cartesian(Stage.RETREAT, self._retreat_times(), self._retreat_poses(pg),
-                               q_from, pg)
+                               q_from, pg, check_collision)
 
     def _cartesian(self, stage: Stage, t_s: FloatArray, poses: list[FloatArray],
-                   q_ref: FloatArray, pg: ProjectedGrasp | None) -> JointSamples | PlanFailure:
+                   q_ref: FloatArray, pg: ProjectedGrasp | None,
+                   check_collision: bool = True) -> JointSamples | PlanFailure:
         qs = tj.ik_path(self.robot, poses, q_ref)
         if isinstance(qs, str):
             return _fail(stage, qs, pg)
@@ -257,6 +286,8 @@ class PickPlacePipeline:
         why = tj.limit_violation(samples, self.robot.limits, check_jerk=True)
         if why is not None:
             return _fail(stage, why, pg)
+        if not check_collision:
+            return samples
         return self._check_collision(stage, samples, pg) or samples
 
     # -- stage 4 ------------------------------------------------------------------------------
@@ -297,20 +328,35 @@ class PickPlacePipeline:
         drop = _lifted(above, 0.0, -c.place_drop_height_m)
         if not self.robot.workspace(drop).inside:
             return _fail(Stage.PLACE_POSE, f'drop pose of {bin_name!r} outside the workspace')
-        t_s = tj.phase_times((c.place_descent_duration_s, self.release_s), c.cartesian_dt_s)
-        u = np.clip(t_s / c.place_descent_duration_s, 0.0, 1.0)
-        poses = [_lifted(above, 0.0, -c.place_drop_height_m * float(s))
-                 for s in tj.smoothstep5(u)]
-        down = self._cartesian(Stage.PLACE_APPROACH, t_s, poses, q_above, None)
+        down, descent_s = self._place_descent(above, q_above, c.place_descent_duration_s)
         if isinstance(down, PlanFailure):
             return down
         up: JointSamples | None = None
         if c.place_retreat:  # the descent played backwards (without the release dwell)
-            n = int(np.searchsorted(down.t_s, c.place_descent_duration_s - 1e-9)) + 1
+            n = int(np.searchsorted(down.t_s, descent_s - 1e-9)) + 1
             t_d = down.t_s[n - 1]
             up = JointSamples(t_d - down.t_s[n - 1::-1], down.q[n - 1::-1],
                               -down.qd[n - 1::-1], down.qdd[n - 1::-1])
-        return PlaceMotion(q_above, down, c.place_descent_duration_s, up)
+        return PlaceMotion(q_above, down, descent_s, up)
+
+    def _place_descent(self, above: FloatArray, q_above: FloatArray,
+                       descent_s: float) -> tuple[JointSamples | PlanFailure, float]:
+        """The descent into the bin and the release dwell; slowed down (once) as much as the
+        limits need: the bin's motions are computed once, so they may as well be feasible."""
+        c = self.config
+        for attempt in range(2):
+            t_s = tj.phase_times((descent_s, self.release_s), c.cartesian_dt_s)
+            u = np.clip(t_s / descent_s, 0.0, 1.0)
+            poses = [_lifted(above, 0.0, -c.place_drop_height_m * float(s))
+                     for s in tj.smoothstep5(u)]
+            qs = tj.ik_path(self.robot, poses, q_above)
+            if isinstance(qs, str):
+                return _fail(Stage.PLACE_APPROACH, qs), descent_s
+            scale = tj.time_scale_needed(tj.differentiate(t_s, qs), self.robot.limits)
+            if scale <= 1.0 or attempt == 1:
+                break
+            descent_s *= scale * 1.05
+        return self._cartesian(Stage.PLACE_APPROACH, t_s, poses, q_above, None), descent_s
 
     # -- stage 7 ------------------------------------------------------------------------------
 
@@ -318,12 +364,21 @@ class PickPlacePipeline:
                   pg: ProjectedGrasp | None = None) -> JointSamples | PlanFailure:
         """(7) Rest-to-rest motion from the pick retreat to above the bin: the direct
         time-optimal motion when its samples are free, else an OMPL path, timed after."""
-        c = self.config
-        direct = tj.ruckig_motion(q_from, q_to, self.robot.limits, c.cartesian_dt_s,
-                                  straight=True)
-        if isinstance(direct, JointSamples) and tj.first_collision(
-                self.collision.is_free, direct.t_s, direct.q, c.collision_dt_s) is None:
+        direct = self.direct_pre_place(q_from, q_to)
+        if isinstance(direct, JointSamples) and \
+                self._check_collision(Stage.PRE_PLACE, direct, pg) is None:
             return direct
+        return self.planned_pre_place(q_from, q_to, pg)
+
+    def direct_pre_place(self, q_from: FloatArray, q_to: FloatArray) -> JointSamples | str:
+        """The straight, phase-synchronised time-optimal joint motion (not collision-checked)."""
+        return tj.ruckig_motion(q_from, q_to, self.robot.limits, self.config.cartesian_dt_s,
+                                straight=True)
+
+    def planned_pre_place(self, q_from: FloatArray, q_to: FloatArray,
+                          pg: ProjectedGrasp | None = None) -> JointSamples | PlanFailure:
+        """An OMPL joint path around the obstacles, timed rest-to-rest per edge."""
+        c = self.config
         from raapwaste_scheduler.planning import plan_joint_path, time_path  # OMPL: lazy
 
         path = plan_joint_path(self.robot.limits, self.collision.is_free, q_from, q_to,
@@ -370,13 +425,17 @@ class PickPlacePipeline:
         place = self.place(self.bin_for(pg))
         if isinstance(place, PlanFailure):  # not reached: lower_bound_s saw it first
             return place
-        pre = min((tj.rest_to_rest_bound_s(q, place.q_above, limits)
-                   for q in reach.retreat_bound_q), default=0.0)
+        # a multi-turn joint may end a turn away from this solution: use the wrapped distance
+        turn = (limits.upper - limits.lower) >= 2.0 * math.pi
+        pre = min((tj.min_rest_to_rest_s(
+            np.where(turn, place.q_above + _wrap(q - place.q_above), q), place.q_above, limits)
+            for q in reach.retreat_bound_q), default=0.0)
         return base + pre
 
-    def plan(self, pg: ProjectedGrasp, start: StartState, rule: str = '') -> \
-            ManipulationPlan | PlanFailure:
-        """Every stage for one projected grasp; the plan or the first failure."""
+    def draft(self, pg: ProjectedGrasp, start: StartState) -> Draft | PlanFailure:
+        """Stages 1-6 and the direct pre-place motion with every limit checked, but the
+        motions not yet collision-checked (the costliest part, left to :meth:`verify` for the
+        candidates that can still win). The draft's duration bounds the plan's from below."""
         bound = self.refined_bound_s(pg, start)  # stage 1, place stages, cheap sync test
         if isinstance(bound, PlanFailure):
             return bound
@@ -384,7 +443,7 @@ class PickPlacePipeline:
         place = self.place(self.bin_for(pg))
         if isinstance(reach, PlanFailure) or isinstance(place, PlanFailure):
             return reach if isinstance(reach, PlanFailure) else place
-        track = self.tracking(pg, reach)
+        track = self.tracking(pg, reach, check_collision=False)
         if isinstance(track, PlanFailure):
             return track
         approach = self.approach(start.q, track, pg)
@@ -393,18 +452,49 @@ class PickPlacePipeline:
         delay = self.synchronise(pg, start, approach.duration_s)
         if isinstance(delay, PlanFailure):
             return delay
-        bad = self._check_collision(Stage.APPROACH, approach, pg)
-        if bad is not None:
-            return bad
-        lift = self.retreat(pg, track.q[-1])
+        lift = self.retreat(pg, track.q[-1], check_collision=False)
         if isinstance(lift, PlanFailure):
             return lift
-        pre = self.pre_place(lift.q[-1], place.q_above, pg)
+        direct = self.direct_pre_place(lift.q[-1], place.q_above)
+        pre = direct if isinstance(direct, JointSamples) else None
+        base = self.lower_bound_s(pg, start)
+        tail = pre.duration_s if pre is not None or isinstance(base, PlanFailure) else \
+            bound - base  # the pre-place bound the planner's path cannot beat
+        duration = (pg.t_s - self.config.descent_duration_s - start.t_s +
+                    track.duration_s + lift.duration_s + tail + place.duration_s)
+        return Draft(pg, start, reach, delay, approach, track, lift, pre, place, duration)
+
+    def verify(self, draft: Draft, rule: str = '') -> ManipulationPlan | PlanFailure:
+        """Collision checks of the draft's motions (approach, tracking, retreat, pre-place;
+        the place motions were checked once per bin); an OMPL pre-place path when the direct
+        one collides."""
+        pg = draft.pg
+        bad = self.reach_collision(pg, draft.reach)
+        if bad is not None:
+            return bad
+        for stage, samples in ((Stage.TRACKING, draft.tracking), (Stage.APPROACH, draft.approach),
+                               (Stage.RETREAT, draft.retreat)):
+            bad = self._check_collision(stage, samples, pg)
+            if bad is not None:
+                return bad
+        pre: JointSamples | PlanFailure
+        if draft.pre_place is not None and \
+                self._check_collision(Stage.PRE_PLACE, draft.pre_place, pg) is None:
+            pre = draft.pre_place
+        else:
+            pre = self.planned_pre_place(draft.retreat.q[-1], draft.place.q_above, pg)
         if isinstance(pre, PlanFailure):
             return pre
-        return self._assemble(pg, start, delay, rule,
-                              (approach, track, lift, pre, place.approach, place.retreat),
-                              place.release_t_s)
+        return self._assemble(pg, draft.start, draft.delay_s, rule,
+                              (draft.approach, draft.tracking, draft.retreat, pre,
+                               draft.place.approach, draft.place.retreat),
+                              draft.place.release_t_s)
+
+    def plan(self, pg: ProjectedGrasp, start: StartState, rule: str = '') -> \
+            ManipulationPlan | PlanFailure:
+        """Every stage for one projected grasp; the plan or the first failure."""
+        draft = self.draft(pg, start)
+        return draft if isinstance(draft, PlanFailure) else self.verify(draft, rule)
 
     def _assemble(self, pg: ProjectedGrasp, start: StartState, delay_s: float, rule: str,
                   parts: tuple[JointSamples | None, ...], release_t_s: float) -> \

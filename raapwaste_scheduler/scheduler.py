@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
@@ -24,7 +24,8 @@ from raapwaste_robots.model import RobotModel
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.errors import SchedulerConfigError, UnknownRuleError
 from raapwaste_scheduler.evaluation import Evaluator, Mapper, ObjectCandidates, serial_map
-from raapwaste_scheduler.pipeline import CollisionChecker, PickPlacePipeline, StartState
+from raapwaste_scheduler.pipeline import (CollisionChecker, PerThreadChecker, PickPlacePipeline,
+                                          StartState)
 from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.queue import GraspQueue, PushResult
 from raapwaste_scheduler.records import (FloatArray, GraspCandidate, ManipulationPlan, NoPlan,
@@ -65,9 +66,23 @@ class Scheduler:
     """Queue Q, projection, pipelines and the active rule, over one robot and its cell."""
 
     def __init__(self, robot: RobotModel, collision: CollisionChecker,
-                 config: SchedulerConfig | None = None, queue: GraspQueue | None = None) -> None:
+                 config: SchedulerConfig | None = None, queue: GraspQueue | None = None,
+                 collision_factory: Callable[[], CollisionChecker] | None = None) -> None:
+        """Args:
+            robot: The robot model (pure, shared).
+            collision: Its collision world, used by the serial evaluation.
+            config: Parameters (defaults when None).
+            queue: The queue to read (a new one when None).
+            collision_factory: Makes one collision world per worker thread when
+                ``parallel`` is 'threads' (fcl worlds are not thread-safe); without it
+                ``collision`` is shared and must be.
+        """
         self.config = config or SchedulerConfig()
+        if self.config.parallel == 'threads' and collision_factory is not None:
+            collision = PerThreadChecker(collision_factory)
         self.pipeline = PickPlacePipeline(robot, collision, self.config)
+        for bin_name in robot.place_configurations:  # once per bin, now rather than mid-decision
+            self.pipeline.place(bin_name)
         self.queue = queue or GraspQueue()
         self.rule: Rule = self._rule(self.config.rule)
         self.downstream_x_m = downstream_limit_x_m(robot) + self.config.downstream_margin_m

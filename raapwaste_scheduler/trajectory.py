@@ -135,6 +135,24 @@ def rest_to_rest_bound_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) ->
     return float(np.max(t))
 
 
+def min_rest_to_rest_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> float:
+    """The shortest rest-to-rest motion any path could make: the slowest joint's own
+    time-optimal (jerk-limited) duration, from Ruckig."""
+    dof = len(q0)
+    otg, inp, traj = _OTG.get(dof)
+    inp.current_position = q0.tolist()
+    inp.current_velocity = inp.current_acceleration = [0.0] * dof
+    inp.target_position = q1.tolist()
+    inp.target_velocity = inp.target_acceleration = [0.0] * dof
+    inp.max_velocity = limits.velocity.tolist()
+    inp.max_acceleration = limits.acceleration.tolist()
+    inp.max_jerk = limits.jerk.tolist()
+    inp.synchronization = Synchronization.Time
+    if otg.calculate(inp, traj) not in (Result.Working, Result.Finished):
+        return rest_to_rest_bound_s(q0, q1, limits)
+    return float(max(traj.independent_min_durations))
+
+
 def from_rest_bound_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> float:
     """A lower bound of any motion from rest at ``q0`` reaching ``q1`` at any velocity."""
     d = np.abs(q1 - q0)
@@ -169,6 +187,16 @@ def differentiate(t_s: FloatArray, q: FloatArray) -> JointSamples:
     qd = np.gradient(q, t_s, axis=0, edge_order=2)
     qdd = np.gradient(qd, t_s, axis=0, edge_order=2)
     return JointSamples(t_s, q, qd, qdd)
+
+
+def time_scale_needed(samples: JointSamples, limits: JointLimits) -> float:
+    """By how much a purely time-scaled path must be slowed down to meet the velocity,
+    acceleration and jerk limits (>= 1): they scale as 1/s, 1/s² and 1/s³."""
+    rv = float(np.max(np.abs(samples.qd) / limits.velocity))
+    ra = float(np.max(np.abs(samples.qdd) / limits.acceleration))
+    jerk = np.gradient(samples.qdd, samples.t_s, axis=0)[1:-1]
+    rj = float(np.max(np.abs(jerk) / limits.jerk)) if len(jerk) else 0.0
+    return max(1.0, rv, math.sqrt(ra), rj ** (1.0 / 3.0))
 
 
 def limit_violation(samples: JointSamples, limits: JointLimits,

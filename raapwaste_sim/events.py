@@ -12,6 +12,7 @@ from the sim state (the hull projected on the belt), not from images.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from enum import Enum
 from typing import Iterable, Mapping, Sequence
 
@@ -83,9 +84,13 @@ class BinRegion:
     half_y_m: float
     height_m: float
 
+    @cached_property
+    def _bin_T_conveyor(self) -> FloatArray:
+        return np.linalg.inv(self.conveyor_T_bin)
+
     def contains(self, position_m: Sequence[float]) -> bool:
         """True when the point lies inside the bin (between its walls, below its rim)."""
-        bin_T_conveyor = np.linalg.inv(self.conveyor_T_bin)
+        bin_T_conveyor = self._bin_T_conveyor
         p = bin_T_conveyor[:3, :3] @ np.asarray(position_m) + bin_T_conveyor[:3, 3]
         return bool(abs(p[0]) <= self.half_x_m and abs(p[1]) <= self.half_y_m
                     and -0.05 <= p[2] <= self.height_m)

@@ -36,7 +36,8 @@ def pose_of(T: FloatArray) -> tuple[list[float], list[float]]:
 def transform_of(position: Sequence[float], quaternion: Sequence[float]) -> FloatArray:
     """4x4 transform from a position and an xyzw quaternion."""
     T = np.eye(4)
-    T[:3, :3] = Rotation.from_quat(quaternion).as_matrix()
+    # pybullet's C helper: ~30x faster than scipy for one quaternion, and this runs per step.
+    T[:3, :3] = np.reshape(pybullet.getMatrixFromQuaternion(quaternion), (3, 3))
     T[:3, 3] = position
     return T
 

@@ -439,7 +439,7 @@ class SimWorld:
         for oid, body in self._bodies.items():
             if body.finished_at_s is not None:
                 continue
-            p = self.object_pose(oid)[:3, 3]
+            p = self._pb.getBasePositionAndOrientation(body.body_id)[0]
             r_old = float(np.linalg.norm(body.spec.shape.vertices_m, axis=1).max())
             if np.hypot(p[0] - x0, p[1] - y0) < r_new + r_old + 0.005:
                 return True
@@ -458,8 +458,9 @@ class SimWorld:
             self._events.append(monitor.released(self._t_s, object_id, position))
 
     def _observe(self) -> None:
-        positions = {oid: self.object_pose(oid)[:3, 3] for oid, b in self._bodies.items()
-                     if b.finished_at_s is None}
+        pb = self._pb
+        positions = {oid: pb.getBasePositionAndOrientation(b.body_id)[0]
+                     for oid, b in self._bodies.items() if b.finished_at_s is None}
         new = self.monitor.update(self._t_s, positions)
         for event in new:
             if event.kind in (EventKind.PLACED, EventKind.DROPPED, EventKind.LEFT_BELT):

@@ -6,6 +6,7 @@
       name: ur5e
       model: 'raapwaste_robots.ur5e:UR5eModel'
       urdf: ur5e.urdf
+      flange_link: tool0            # URDF link = DH frame 6, the flange the tool offsets start at
       joint_names: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint,
                     wrist_2_joint, wrist_3_joint]
       limits:

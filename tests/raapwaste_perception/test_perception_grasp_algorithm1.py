@@ -148,8 +148,10 @@ def test_unknown_material_goes_to_the_default_bin() -> None:
 def test_generate_many_counts_refusals() -> None:
     class D:
         def __init__(self, contour):
-            self.object_id, self.material, self.contour_m, self.stamp_s = 1, Material.WOOD, contour, 0.0
-    cands, refused = FINGERS.generate_many([D(rectangle(0.1, 0.05)), D([]), D(rectangle(0.2, 0.1))])
+            self.object_id, self.material, self.stamp_s = 1, Material.WOOD, 0.0
+            self.contour_m = contour
+    dets = [D(rectangle(0.1, 0.05)), D([]), D(rectangle(0.2, 0.1))]
+    cands, refused = FINGERS.generate_many(dets)
     assert len(cands) == 1
     assert refused == {GraspRefusal.EMPTY_CONTOUR: 1, GraspRefusal.TOO_WIDE: 1}
 

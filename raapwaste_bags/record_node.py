@@ -1,0 +1,185 @@
+"""The recorder node: writes the graph's topics, exactly as received, to a rosbag2 MCAP bag.
+
+Messages are taken with ``raw=True`` subscriptions and written byte for byte: re-serialising in
+rclpy would pad with bytes that vary run to run (and that ``rosbags`` rejects). Each message is
+stamped with its receive time on the node's clock: sim time under ``use_sim_time`` (messages that
+arrive before the first ``/clock`` are held, then stamped with it), else wall time.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Sequence
+from dataclasses import dataclass
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+from rclpy.node import Node
+
+from raapwaste_bags.conversions import message_class, qos_from_rclpy, qos_to_rclpy
+from raapwaste_bags.errors import BagError
+from raapwaste_bags.metadata import BagMetadata
+from raapwaste_bags.qos import adapt_to_offers
+from raapwaste_bags.writer import BagWriter, Compression
+from raapwaste_runtime.node_main import ConfigurationError
+from raapwaste_runtime.parameters import ParamSpec, declare_parameters
+
+NODE_NAME = 'recorder'
+DEFAULT_TOPICS = (
+    '/camera/image_raw', '/camera/camera_info', '/raapwaste/detections', '/raapwaste/grasps',
+    '/raapwaste/sim/events', '/raapwaste/metrics', '/joint_states', '/clock',
+)
+# Topics of the ROS machinery, never recorded by --all.
+SKIPPED_BY_ALL = ('/rosout', '/parameter_events')
+MAX_HELD = 10_000
+COMPRESSIONS = {'zstd': Compression.ZSTD, 'lz4': Compression.LZ4, 'none': Compression.NONE}
+
+PARAMS = (
+    ParamSpec('topics', list(DEFAULT_TOPICS),
+              'Topics to record; their types are discovered from the graph.'),
+    ParamSpec('all_topics', False, 'Record every topic of the graph (but /rosout and '
+              '/parameter_events) instead of `topics`.'),
+    ParamSpec('output', '', 'Bag folder to create; must not exist. Empty: '
+              'bags/raapwaste_<date>-<time> in the working directory.', read_only=True),
+    ParamSpec('compression', 'zstd', 'MCAP chunk compression.', choices=tuple(COMPRESSIONS),
+              read_only=True),
+    ParamSpec('chunk_size_bytes', 1 << 20, 'Uncompressed MCAP chunk size, bytes.',
+              min_value=1024, max_value=1 << 30, read_only=True),
+    ParamSpec('queue_depth', 100, 'Depth of each subscription queue, messages.', min_value=1,
+              max_value=100_000, read_only=True),
+    ParamSpec('discovery_period_s', 0.2, 'How often the graph is searched for the topics, s.',
+              min_value=0.01, max_value=60.0, read_only=True),
+)
+
+
+@dataclass(frozen=True)
+class RecorderConfig:
+    """The recorder's parameters, checked."""
+
+    topics: tuple[str, ...]
+    all_topics: bool
+    output: Path
+    compression: Compression
+    chunk_size_bytes: int
+    queue_depth: int
+    discovery_period_s: float
+
+    @classmethod
+    def from_values(cls, values: dict[str, Any]) -> RecorderConfig:
+        topics = tuple(str(t) for t in values['topics'])
+        bad = [t for t in topics if not t.startswith('/')]
+        if bad:
+            raise ConfigurationError(f'parameter \'topics\': {bad} are not absolute topic names '
+                                     '(allowed: names starting with "/")')
+        if not topics and not values['all_topics']:
+            raise ConfigurationError('parameter \'topics\' is empty and all_topics is false: '
+                                     'nothing to record')
+        output = Path(values['output'] or default_output())
+        return cls(topics, bool(values['all_topics']), output,
+                   COMPRESSIONS[values['compression']],
+                   int(values['chunk_size_bytes']), int(values['queue_depth']),
+                   float(values['discovery_period_s']))
+
+
+def default_output() -> str:
+    """``bags/raapwaste_YYYY_MM_DD-HH_MM_SS`` (rosbag2's naming, with the project's prefix)."""
+    return str(Path('bags') / datetime.now().strftime('raapwaste_%Y_%m_%d-%H_%M_%S'))
+
+
+class RecorderNode(Node):
+    """Records topics of the graph to a bag folder.
+
+    Node name: ``recorder``.
+    Subscriptions: every topic of ``topics`` (or every topic, ``all_topics``), raw CDR, with a
+        QoS adapted to what its publishers offer (best effort if any is, transient local if all
+        are), subscribed as soon as the topic's type shows up in the graph.
+    Publishers, services, actions: none.
+    Parameters: ``topics`` (string[], the graph's topics), ``all_topics`` (bool, false),
+        ``output`` (string, bag folder; default ``bags/raapwaste_<date>-<time>``),
+        ``compression`` (zstd | lz4 | none), ``chunk_size_bytes`` (int, 1 MiB, >= 1024),
+        ``queue_depth`` (int, 100), ``discovery_period_s`` (double, 0.2 s), ``use_sim_time``.
+
+    The bag is created at construction and closed (summary, indexes, ``metadata.yaml``) by
+    ``close_bag()``, which ``destroy_node()`` calls: on Ctrl-C or SIGTERM the bag is complete.
+    """
+
+    def __init__(self, parameter_overrides: Sequence[Any] = ()) -> None:
+        super().__init__(NODE_NAME, parameter_overrides=list(parameter_overrides))
+        self.config = RecorderConfig.from_values(declare_parameters(self, PARAMS))
+        self._lock = threading.Lock()
+        self._held: list[tuple[str, bytes]] = []
+        self._warned: set[str] = set()
+        self._subscriptions: dict[str, Any] = {}
+        self.writer = BagWriter(self.config.output, compression=self.config.compression,
+                                chunk_size_bytes=self.config.chunk_size_bytes)
+        try:
+            self.writer.open()
+        except (BagError, OSError) as err:
+            raise ConfigurationError(f'parameter \'output\': {err}') from err
+        self._sim_time = bool(self.get_parameter('use_sim_time').value)
+        self.get_logger().info(f'recording to {self.config.output} '
+                               f'({"sim" if self._sim_time else "wall"} time)')
+        self._discover()
+        self.create_timer(self.config.discovery_period_s, self._discover)
+
+    def _wanted(self, topic: str) -> bool:
+        if self.config.all_topics:
+            return topic not in SKIPPED_BY_ALL
+        return topic in self.config.topics
+
+    def _discover(self) -> None:
+        if not self.writer.is_open:
+            return
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self._subscriptions or not self._wanted(topic):
+                continue
+            if len(types) != 1:
+                self._warn_once(topic, f'{topic}: published with {len(types)} types {types}; '
+                                       'not recorded')
+                continue
+            self._subscribe(topic, types[0])
+
+    def _subscribe(self, topic: str, type_name: str) -> None:
+        offers = [qos_from_rclpy(i.qos_profile)
+                  for i in self.get_publishers_info_by_topic(topic)]
+        try:
+            msg_type = message_class(type_name)
+            self.writer.add_topic(topic, type_name, offers)
+        except (BagError, ValueError) as err:
+            self._warn_once(topic, f'{topic}: not recorded: {err}')
+            return
+        qos = qos_to_rclpy(adapt_to_offers(offers, self.config.queue_depth))
+        self._subscriptions[topic] = self.create_subscription(
+            msg_type, topic, lambda data, t=topic: self._on_message(t, data), qos, raw=True)
+        self.get_logger().info(f'recording {topic} [{type_name}]')
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        stamp_ns = self.get_clock().now().nanoseconds
+        with self._lock:
+            if self._sim_time and stamp_ns == 0:
+                # No /clock yet: hold (bounded) and stamp with the first sim time seen.
+                if len(self._held) < MAX_HELD:
+                    self._held.append((topic, data))
+                return
+            held, self._held = self._held, []
+            try:
+                for held_topic, held_data in held:
+                    self.writer.write(held_topic, stamp_ns, held_data)
+                self.writer.write(topic, stamp_ns, data)
+            except BagError:
+                pass  # the bag was closed during shutdown; later messages are not recorded
+
+    def _warn_once(self, key: str, text: str) -> None:
+        if key not in self._warned:
+            self._warned.add(key)
+            self.get_logger().warning(text)
+
+    def close_bag(self) -> BagMetadata | None:
+        """Finish the bag (idempotent); returns its metadata."""
+        with self._lock:
+            return self.writer.close()
+
+    def destroy_node(self) -> None:
+        self.close_bag()
+        super().destroy_node()

@@ -1,0 +1,335 @@
+"""``raapwaste-executor``: the ExecutePlan action server, a thin adapter on PlanExecution.
+
+Safety note: the protective stop here is a supervisory, software stop for the sorting logic.
+Real safety — emergency stop, protective stop, speed and separation monitoring — belongs to the
+certified robot controller and its safety functions; this node never replaces them.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import rclpy
+from action_msgs.msg import GoalStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.node import Node
+from raapwaste_msgs.action import ExecutePlan, FollowJointTrajectory
+from raapwaste_msgs.srv import CommandGripper
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool
+from std_srvs.srv import Trigger
+
+from raapwaste_executor.config import PARAMS, ExecutorConfig
+from raapwaste_executor.conversions import (
+    feedback_msg, gripper_command_to_msg, hold_trajectory, joint_state_from_msg, plan_from_msg,
+    result_msg)
+from raapwaste_executor.errors import InvalidPlanError
+from raapwaste_executor.machine import (
+    Command, CommandGripper as GripperStep, Finished, PlanExecution, SendSegment, StopMotion)
+from raapwaste_executor.records import GripperCommand, GripperReply, JointStateSample, Outcome
+from raapwaste_executor.stop import ProtectiveStopLatch
+from raapwaste_executor.tracking import is_standstill
+from raapwaste_runtime.node_main import run_node
+from raapwaste_runtime.parameters import declare_parameters
+
+CONTROLLER_ACTION = '/joint_trajectory_controller/follow_joint_trajectory'
+EXECUTE_ACTION = '/raapwaste/execute_plan'
+GRIPPER_SERVICE = '/gripper/command'
+STOP_NAME = '/raapwaste/protective_stop'
+RESET_SERVICE = '/raapwaste/reset_protective_stop'
+POLL_PERIOD_S = 0.02
+"""Wall-clock period the action thread checks for cancel; every deadline is in node time."""
+FEEDBACK_PERIOD_S = 0.1
+
+
+class ServiceGripper:
+    """The common gripper interface over the ``/gripper/command`` service."""
+
+    def __init__(self, node: Node, callback_group: Any) -> None:
+        self._client = node.create_client(CommandGripper, GRIPPER_SERVICE,
+                                          callback_group=callback_group)
+
+    def command(self, command: GripperCommand,
+                on_done: Callable[[GripperReply], None]) -> None:
+        if not self._client.service_is_ready():
+            on_done(GripperReply(False, message=f'{GRIPPER_SERVICE} not available'))
+            return
+        future = self._client.call_async(
+            CommandGripper.Request(command=gripper_command_to_msg(command)))
+
+        def done(f: Any) -> None:
+            response = f.result()
+            if response is None:
+                on_done(GripperReply(False, message=f'{GRIPPER_SERVICE} call failed'))
+            else:
+                on_done(GripperReply(response.success, response.state.object_held,
+                                     response.message))
+        future.add_done_callback(done)
+
+
+class _Active:
+    """The goal being executed and what the node keeps for it."""
+
+    def __init__(self, execution: PlanExecution, plan_msg: Any) -> None:
+        self.execution = execution
+        self.plan_msg = plan_msg
+        self.finished = threading.Event()
+        self.controller_goal: Any = None
+
+
+class ExecutorNode(Node):
+    """Executes ManipulationPlans: waits, forwards, grips, monitors, stops.
+
+    Node name: ``raapwaste_executor``.
+
+    Action server: ``/raapwaste/execute_plan`` (ExecutePlan), one goal at a time (a second goal
+    while one runs is rejected); honours cancel. Every accepted goal ends with an outcome code.
+    Action client: ``/joint_trajectory_controller/follow_joint_trajectory``
+    (FollowJointTrajectory): each segment's trajectory is sent unchanged; a stop cancels the goal
+    and sends a one-point hold at the measured position.
+    Service client: ``/gripper/command`` (CommandGripper), at the plan start and segment ends.
+    Subscriptions: ``/joint_states`` (JointState, tracking), ``/raapwaste/protective_stop``
+    (Bool, true = stop).
+    Services: ``/raapwaste/protective_stop`` and ``/raapwaste/reset_protective_stop`` (Trigger).
+    Publisher: ``/diagnostics`` (DiagnosticArray): the latch, standstill, outcome counts.
+    Parameters: see ``raapwaste_executor.config.PARAMS`` (``config/executor.yaml``).
+
+    The protective stop is a software latch; real safety belongs to the certified robot
+    controller.
+    """
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('raapwaste_executor', **kwargs)
+        self.config = ExecutorConfig.from_values(declare_parameters(self, PARAMS))
+        self._lock = threading.RLock()
+        self._latch = ProtectiveStopLatch()
+        self._active: _Active | None = None
+        self._state: JointStateSample | None = None
+        self._outcomes: dict[str, int] = {}
+        self._last_controller_goal: Any = None
+        group = ReentrantCallbackGroup()
+        self._controller = ActionClient(self, FollowJointTrajectory, CONTROLLER_ACTION,
+                                        callback_group=group)
+        self._gripper = ServiceGripper(self, group)
+        self._server = ActionServer(
+            self, ExecutePlan, EXECUTE_ACTION, execute_callback=self._execute,
+            goal_callback=self._on_goal, cancel_callback=lambda _h: CancelResponse.ACCEPT,
+            callback_group=group)
+        self.create_subscription(JointState, '/joint_states', self._on_joint_state, 10,
+                                 callback_group=group)
+        self.create_subscription(Bool, STOP_NAME, self._on_stop_topic, 10, callback_group=group)
+        self.create_service(Trigger, STOP_NAME, self._on_stop_service, callback_group=group)
+        self.create_service(Trigger, RESET_SERVICE, self._on_reset, callback_group=group)
+        self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_timer(1.0 / self.config.monitor_rate_hz, self._on_tick, callback_group=group)
+        self.create_timer(self.config.diagnostics_period_s, self._publish_diagnostics,
+                          callback_group=group)
+
+    def _now_s(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    # --- the action ---------------------------------------------------------------------
+
+    def _on_goal(self, _request: Any) -> GoalResponse:
+        with self._lock:
+            if self._active is not None:
+                self.get_logger().warning('goal rejected: a plan is already executing')
+                return GoalResponse.REJECT
+        return GoalResponse.ACCEPT
+
+    def _execute(self, goal_handle: Any) -> ExecutePlan.Result:
+        with self._lock:
+            if self._latch.latched:
+                return self._end(goal_handle, Outcome.PROTECTIVELY_STOPPED,
+                                 f'protective stop latched ({self._latch.reason}); reset first')
+            try:
+                plan = plan_from_msg(goal_handle.request.plan)
+            except InvalidPlanError as err:
+                return self._end(goal_handle, Outcome.INVALID_PLAN, str(err))
+            active = _Active(PlanExecution(plan, self.config), goal_handle.request.plan)
+            self._active = active
+            self._run(active, active.execution.begin(self._now_s(), self._state))
+        next_feedback = 0.0
+        while not active.finished.wait(POLL_PERIOD_S):
+            if not rclpy.ok(context=self.context):
+                with self._lock:
+                    self._run(active, active.execution.cancel('executor shutting down'))
+                break
+            if goal_handle.is_cancel_requested:
+                with self._lock:
+                    self._run(active, active.execution.cancel())
+            elif time.monotonic() >= next_feedback:
+                next_feedback = time.monotonic() + FEEDBACK_PERIOD_S
+                goal_handle.publish_feedback(feedback_msg(active.execution.feedback()))
+        execution = active.execution
+        with self._lock:
+            self._active = None
+        assert execution.outcome is not None  # finished is only set by a Finished command
+        return self._end(goal_handle, execution.outcome, execution.message, execution)
+
+    def _end(self, goal_handle: Any, outcome: Outcome, message: str,
+             execution: PlanExecution | None = None) -> ExecutePlan.Result:
+        self._outcomes[outcome.name] = self._outcomes.get(outcome.name, 0) + 1
+        if outcome is Outcome.SUCCEEDED:
+            goal_handle.succeed()
+        elif outcome is Outcome.CANCELLED and goal_handle.is_cancel_requested:
+            goal_handle.canceled()
+        else:
+            goal_handle.abort()
+        log = self.get_logger().info if outcome is Outcome.SUCCEEDED else \
+            self.get_logger().warning
+        log(f'plan ended {outcome.name}: {message}')
+        return result_msg(outcome, message, execution)
+
+    # --- carrying out the machine's commands (under the lock) ---------------------------
+
+    def _run(self, active: _Active, commands: Sequence[Command]) -> None:
+        for command in commands:
+            if isinstance(command, SendSegment):
+                self._send_segment(active, command.index)
+            elif isinstance(command, GripperStep):
+                self._gripper.command(command.command, lambda reply, a=active: self._feed(
+                    a, lambda e: e.on_gripper_result(reply, self._now_s())))
+            elif isinstance(command, StopMotion):
+                self._stop_motion(command.joint_names, command.hold_positions, command.reason)
+            elif isinstance(command, Finished):
+                active.finished.set()
+
+    def _feed(self, active: _Active, event: Callable[[PlanExecution], list[Command]]) -> None:
+        """Feed an event to ``active`` if it is still the running execution."""
+        with self._lock:
+            if self._active is active and not active.execution.done:
+                self._run(active, event(active.execution))
+
+    def _send_segment(self, active: _Active, index: int) -> None:
+        if not self._controller.server_is_ready():
+            self._run(active, active.execution.on_controller_result(
+                index, False, f'{CONTROLLER_ACTION} not available', self._now_s()))
+            return
+        # The segment's trajectory goes to the controller exactly as the planner made it.
+        goal = FollowJointTrajectory.Goal(trajectory=active.plan_msg.segments[index].trajectory)
+        future = self._controller.send_goal_async(goal)
+        future.add_done_callback(lambda f: self._on_goal_response(active, index, f))
+
+    def _on_goal_response(self, active: _Active, index: int, future: Any) -> None:
+        handle = future.result()
+        if handle is None or not handle.accepted:
+            self._feed(active, lambda e: e.on_controller_result(
+                index, False, 'controller rejected the segment', self._now_s()))
+            return
+        with self._lock:
+            active.controller_goal = handle
+            self._last_controller_goal = handle
+            if active.execution.done:  # stopped while the goal was in flight
+                handle.cancel_goal_async()
+                return
+        handle.get_result_async().add_done_callback(
+            lambda f: self._on_controller_result(active, index, f))
+
+    def _on_controller_result(self, active: _Active, index: int, future: Any) -> None:
+        wrapped = future.result()
+        success = (wrapped is not None and wrapped.status == GoalStatus.STATUS_SUCCEEDED
+                   and wrapped.result.error_code == FollowJointTrajectory.Result.SUCCESSFUL)
+        message = 'no result' if wrapped is None else (
+            f'status {wrapped.status}, error_code {wrapped.result.error_code}: '
+            f'{wrapped.result.error_string}')
+        self._feed(active, lambda e: e.on_controller_result(index, success, message,
+                                                            self._now_s()))
+
+    def _stop_motion(self, joint_names: tuple[str, ...], positions: tuple[float, ...] | None,
+                     reason: str) -> None:
+        """Cancel the controller goal and hold the measured position, at once."""
+        if self._last_controller_goal is not None:
+            self._last_controller_goal.cancel_goal_async()
+        if positions is not None and self._controller.server_is_ready():
+            self._controller.send_goal_async(FollowJointTrajectory.Goal(
+                trajectory=hold_trajectory(joint_names, positions, self.config.hold_time_s)))
+        self.get_logger().warning(f'robot stopped: {reason}')
+
+    # --- inputs -------------------------------------------------------------------------
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        now_s = self._now_s()
+        state = joint_state_from_msg(msg, now_s)
+        with self._lock:
+            self._state = state
+            if self._active is not None:
+                self._feed(self._active, lambda e: e.on_joint_state(state, now_s))
+
+    def _on_tick(self) -> None:
+        with self._lock:
+            if self._active is not None:
+                now_s = self._now_s()
+                self._feed(self._active, lambda e: e.tick(now_s))
+
+    def _protective_stop(self, reason: str) -> bool:
+        with self._lock:
+            newly = self._latch.trigger(reason, self._now_s())
+            if self._active is not None:
+                self._feed(self._active, lambda e: e.protective_stop(reason))
+            elif newly and self._state is not None:
+                self._stop_motion(self._state.names, self._state.positions,
+                                  f'protective stop: {reason}')
+        if newly:
+            self.get_logger().error(f'protective stop latched: {reason}')
+            self._publish_diagnostics()
+        return newly
+
+    def _on_stop_topic(self, msg: Bool) -> None:
+        if msg.data:
+            self._protective_stop(f'{STOP_NAME} topic')
+
+    def _on_stop_service(self, _request: Any, response: Trigger.Response) -> Trigger.Response:
+        newly = self._protective_stop(f'{STOP_NAME} service')
+        response.success = True
+        response.message = 'protective stop latched' if newly else 'already latched'
+        return response
+
+    def _on_reset(self, _request: Any, response: Trigger.Response) -> Trigger.Response:
+        with self._lock:
+            was = self._latch.reset()
+        response.success = True
+        response.message = 'protective stop reset' if was else 'no protective stop was latched'
+        self.get_logger().info(response.message)
+        self._publish_diagnostics()
+        return response
+
+    def _publish_diagnostics(self) -> None:
+        with self._lock:
+            latch, state, active = self._latch, self._state, self._active
+            standstill = None if state is None else is_standstill(
+                state, self.config.standstill_speed_rps)
+            values = {
+                'protective_stop_latched': str(latch.latched),
+                'protective_stop_reason': latch.reason,
+                'protective_stop_since_s': f'{latch.since_s:.3f}' if latch.latched else '',
+                'protective_stops': str(latch.stops),
+                'resets': str(latch.resets),
+                'standstill': 'unknown' if standstill is None else str(standstill),
+                'executing_object_id': '' if active is None else str(
+                    active.execution.plan.object_id),
+                **{f'outcome_{name.lower()}': str(n) for name, n in self._outcomes.items()},
+            }
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.ERROR if latch.latched else DiagnosticStatus.OK,
+            name='raapwaste_executor: protective stop', hardware_id='raapwaste_executor',
+            message=('PROTECTIVE STOP latched: ' + latch.reason) if latch.latched else 'ready',
+            values=[KeyValue(key=k, value=v) for k, v in values.items()])
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self._diagnostics.publish(array)
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Run the executor node until shutdown."""
+    return run_node(ExecutorNode, args, threads=8)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,196 @@
+"""The executor's state machine, event by event, without ROS."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from raapwaste_executor.config import ExecutorConfig
+from raapwaste_executor.machine import (
+    CommandGripper, Finished, Phase, PlanExecution, SendSegment, StopMotion)
+from raapwaste_executor.records import GripperReply, Outcome, Plan, TrajectoryPoint
+from raapwaste_executor.stop import ProtectiveStopLatch
+from tests.raapwaste_executor.plans import GRASP, JOINTS, segment, state, two_segment_plan
+
+CONFIG = ExecutorConfig()
+
+
+def started(plan: Plan | None = None, now_s: float = 9.0) -> PlanExecution:
+    execution = PlanExecution(plan or two_segment_plan(), CONFIG)
+    assert execution.begin(now_s, state(0.0)) == []
+    return execution
+
+
+def moving_first_segment() -> PlanExecution:
+    execution = started()
+    assert execution.tick(10.0) == [SendSegment(0)]
+    return execution
+
+
+def test_a_plan_runs_segment_gripper_segment_and_succeeds() -> None:
+    execution = started()
+    assert execution.phase is Phase.WAITING
+    assert execution.tick(9.99) == []
+    assert execution.feedback().segment == 'waiting'
+    assert execution.tick(10.0) == [SendSegment(0)]
+    assert execution.on_joint_state(state(0.25), 10.5) == []
+    assert execution.on_controller_result(0, True, '', 11.0) == [CommandGripper(GRASP)]
+    assert execution.on_gripper_result(GripperReply(True, object_held=True), 11.0) == \
+        [SendSegment(1)]
+    assert execution.on_controller_result(1, True, '', 12.0) == \
+        [Finished(Outcome.SUCCEEDED, '2 segments executed')]
+    assert execution.object_held and execution.segments_completed == 2
+
+
+def test_next_segment_waits_for_its_t_offset() -> None:
+    execution = moving_first_segment()
+    execution.on_controller_result(0, True, '', 10.6)
+    assert execution.on_gripper_result(GripperReply(True), 10.7) == []
+    assert execution.tick(10.99) == []
+    assert execution.tick(11.0) == [SendSegment(1)]
+
+
+@pytest.mark.parametrize('now_s, outcome', [
+    (10.001, Outcome.LATE),
+    (10.0, None),
+    (9.0, None),
+])
+def test_a_plan_whose_start_time_passed_is_late(now_s: float, outcome: Outcome | None) -> None:
+    execution = PlanExecution(two_segment_plan(), CONFIG)
+    commands = execution.begin(now_s, state(0.0))
+    assert (commands[-1].outcome if commands and isinstance(commands[-1], Finished)
+            else None) is outcome
+
+
+@pytest.mark.parametrize('measured_rad, names, outcome', [
+    (0.009, JOINTS, None),
+    (0.011, JOINTS, Outcome.START_STATE_MISMATCH),
+    (-0.02, JOINTS, Outcome.START_STATE_MISMATCH),
+    (0.0, ('j1',), Outcome.START_STATE_MISMATCH),
+    (0.0, ('j2', 'j1', 'j3'), None),
+])
+def test_first_point_beyond_start_tolerance_is_a_mismatch(
+        measured_rad: float, names: tuple[str, ...], outcome: Outcome | None) -> None:
+    execution = PlanExecution(two_segment_plan(), CONFIG)
+    commands = execution.begin(5.0, state(measured_rad, names=names))
+    assert (commands[0].outcome if commands else None) is outcome
+
+
+def test_no_joint_state_is_a_mismatch() -> None:
+    commands = PlanExecution(two_segment_plan(), CONFIG).begin(5.0, None)
+    assert commands == [Finished(Outcome.START_STATE_MISMATCH, 'no joint state received yet')]
+
+
+def _with_points(*points: TrajectoryPoint) -> Plan:
+    plan = two_segment_plan()
+    first = plan.segments[0]
+    bad = dataclasses.replace(first, trajectory=dataclasses.replace(first.trajectory,
+                                                                    points=points))
+    return dataclasses.replace(plan, segments=(bad,) + plan.segments[1:])
+
+
+@pytest.mark.parametrize('plan, words', [
+    (dataclasses.replace(two_segment_plan(), segments=()), 'no segments'),
+    (_with_points(), 'no points'),
+    (_with_points(TrajectoryPoint(0.0, (0.0,))), '1 positions for 2 joints'),
+    (_with_points(TrajectoryPoint(0.0, (0.0, math.nan))), 'non-finite'),
+    (_with_points(TrajectoryPoint(1.0, (0.0, 0.0)), TrajectoryPoint(1.0, (0.0, 0.0))),
+     'strictly increase'),
+    (dataclasses.replace(two_segment_plan(), start_time_s=math.inf), 'not finite'),
+    (dataclasses.replace(two_segment_plan(), segments=(
+        segment('a', 1.0, 0.0, 0.1), segment('b', 0.5, 0.1, 0.2))), 't_offset'),
+])
+def test_malformed_plans_are_invalid_with_a_reason(plan: Plan, words: str) -> None:
+    commands = PlanExecution(plan, CONFIG).begin(0.0, state(0.0))
+    assert len(commands) == 1 and commands[0].outcome is Outcome.INVALID_PLAN
+    assert words in commands[0].message
+
+
+def test_segment_past_scaled_duration_plus_margin_times_out_and_stops() -> None:
+    execution = moving_first_segment()
+    execution.on_joint_state(state(0.5), 11.0)
+    assert execution.tick(10.0 + 1.1 * 1.0 + 0.5) == []  # exactly at the limit: still fine
+    commands = execution.tick(10.0 + 1.1 * 1.0 + 0.5 + 0.01)
+    assert isinstance(commands[0], StopMotion) and commands[0].hold_positions == (0.5, 0.5)
+    assert commands[1].outcome is Outcome.TIMED_OUT
+
+
+def test_tracking_error_beyond_threshold_aborts_on_disturbance_and_holds() -> None:
+    execution = moving_first_segment()
+    assert execution.on_joint_state(state(0.25 + 0.19), 10.5) == []  # within 0.2 rad
+    commands = execution.on_joint_state(state(0.25 + 0.3), 10.5)
+    assert commands[0] == StopMotion(JOINTS, (0.55, 0.55), commands[1].message)
+    assert commands[1].outcome is Outcome.ABORTED_ON_DISTURBANCE
+    assert 'tracking error' in commands[1].message
+
+
+def test_a_robot_slightly_behind_in_time_is_not_disturbed() -> None:
+    execution = moving_first_segment()
+    # 0.5 rad/s: 40 ms behind is 0.02 rad, absorbed by the 50 ms slack window.
+    execution.on_joint_state(state(0.25 - 0.02), 10.5)
+    assert execution.feedback().tracking_error_rad == pytest.approx(0.0, abs=1e-9)
+
+
+def test_controller_failure_ends_controller_failed() -> None:
+    execution = moving_first_segment()
+    commands = execution.on_controller_result(0, False, 'PATH_TOLERANCE_VIOLATED', 10.5)
+    assert commands[-1].outcome is Outcome.CONTROLLER_FAILED
+    assert 'PATH_TOLERANCE_VIOLATED' in commands[-1].message
+
+
+def test_stale_controller_answers_are_ignored() -> None:
+    execution = moving_first_segment()
+    assert execution.on_controller_result(3, True, '', 10.5) == []
+    execution.cancel()
+    assert execution.on_controller_result(0, False, 'cancelled', 10.6) == []
+    assert execution.outcome is Outcome.CANCELLED
+
+
+@pytest.mark.parametrize('event', ['refused', 'silent'])
+def test_gripper_failure_ends_gripper_failed(event: str) -> None:
+    execution = moving_first_segment()
+    execution.on_controller_result(0, True, '', 11.0)
+    if event == 'refused':
+        commands = execution.on_gripper_result(GripperReply(False, message='no air'), 11.1)
+    else:
+        commands = execution.tick(11.0 + CONFIG.gripper_timeout_s + 0.01)
+    assert commands[-1].outcome is Outcome.GRIPPER_FAILED
+
+
+def test_cancel_while_moving_stops_and_ends_cancelled() -> None:
+    execution = moving_first_segment()
+    execution.on_joint_state(state(0.1), 10.2)
+    commands = execution.cancel()
+    assert isinstance(commands[0], StopMotion) and commands[1].outcome is Outcome.CANCELLED
+    assert execution.cancel() == []  # idempotent
+
+
+def test_cancel_while_waiting_needs_no_stop() -> None:
+    execution = started()
+    assert execution.cancel() == [Finished(Outcome.CANCELLED, 'cancelled by the client')]
+
+
+def test_protective_stop_ends_the_execution_stopped() -> None:
+    execution = moving_first_segment()
+    commands = execution.protective_stop('topic')
+    assert isinstance(commands[0], StopMotion)
+    assert commands[1].outcome is Outcome.PROTECTIVELY_STOPPED
+
+
+def test_protective_stop_latches_until_reset() -> None:
+    latch = ProtectiveStopLatch()
+    assert latch.trigger('button', 1.0) and latch.latched
+    assert not latch.trigger('again', 2.0)
+    assert latch.reason == 'button' and latch.since_s == 1.0
+    assert latch.reset() and not latch.latched
+    assert not latch.reset()
+    assert (latch.stops, latch.resets) == (1, 1)
+
+
+def test_config_refuses_out_of_range_values_naming_them() -> None:
+    with pytest.raises(ValueError, match='disturbance_threshold_rad'):
+        ExecutorConfig.from_values({'disturbance_threshold_rad': -1.0})
+    assert ExecutorConfig.from_values({'timeout_margin_s': 1}).timeout_margin_s == 1.0
+    assert CONFIG.segment_deadline_s(2.0) == pytest.approx(2.7)

@@ -1,0 +1,191 @@
+"""The executor node across processes, against a fake controller and gripper (fake_cell)."""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from tests.ros_helpers import NodeProcess
+
+pytestmark = pytest.mark.graph
+
+TIMEOUT_S = 30.0
+
+
+def spin_until(node: Any, done: Callable[[], Any], timeout_s: float = TIMEOUT_S) -> bool:
+    import rclpy
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and not done():
+        rclpy.spin_once(node, timeout_sec=0.02)
+    return bool(done())
+
+
+class Harness:
+    """The test's side: an ExecutePlan client on sim time, and what the fake cell echoes."""
+
+    def __init__(self, context: Any, processes: list[NodeProcess]) -> None:
+        from rclpy.action import ActionClient
+        from rclpy.node import Node
+        from rclpy.parameter import Parameter
+        from raapwaste_msgs.action import ExecutePlan
+        from std_msgs.msg import Float64
+        from std_srvs.srv import Trigger
+        from trajectory_msgs.msg import JointTrajectory
+
+        from tests.raapwaste_executor.fake_cell import LATCHED
+
+        self.processes = processes
+        self.node = Node('executor_test_client', context=context,
+                         parameter_overrides=[Parameter('use_sim_time', value=True)])
+        self.client = ActionClient(self.node, ExecutePlan, '/raapwaste/execute_plan')
+        self.received: list[Any] = []
+        self.node.create_subscription(JointTrajectory, '/fake/received', self.received.append,
+                                      LATCHED)
+        self.push = self.node.create_publisher(Float64, '/fake/push', 10)
+        self.stop = self.node.create_client(Trigger, '/raapwaste/protective_stop')
+        self.reset = self.node.create_client(Trigger, '/raapwaste/reset_protective_stop')
+        assert spin_until(self.node, lambda: self.client.server_is_ready() and
+                          self.now_s() > 100.0), self.logs()
+
+    def logs(self) -> str:
+        return '\n'.join(f'--- {p.name}\n{p.output()}' for p in self.processes)
+
+    def now_s(self) -> float:
+        return self.node.get_clock().now().nanoseconds * 1e-9
+
+    def send(self, plan: Any) -> Any:
+        from raapwaste_msgs.action import ExecutePlan
+
+        self.feedback: list[Any] = []
+        future = self.client.send_goal_async(ExecutePlan.Goal(plan=plan),
+                                             feedback_callback=self.feedback.append)
+        assert spin_until(self.node, future.done), self.logs()
+        handle = future.result()
+        assert handle.accepted, self.logs()
+        return handle
+
+    def result(self, handle: Any) -> Any:
+        future = handle.get_result_async()
+        assert spin_until(self.node, future.done), self.logs()
+        return future.result()
+
+    def call(self, client: Any) -> Any:
+        from std_srvs.srv import Trigger
+
+        assert spin_until(self.node, client.service_is_ready), self.logs()
+        future = client.call_async(Trigger.Request())
+        assert spin_until(self.node, future.done), self.logs()
+        return future.result()
+
+
+def make_plan(start_s: float, durations_s: tuple[float, ...] = (0.5, 0.5)) -> Any:
+    """A plan from q = 0: each segment moves both joints by +0.1 rad, then grasp at the first."""
+    from raapwaste_msgs.msg import GripperCommand, ManipulationPlan, PlanSegment
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    from raapwaste_executor.conversions import s_to_duration, s_to_time
+
+    plan = ManipulationPlan(object_id=3, start_time=s_to_time(start_s))
+    offset_s, q = 0.0, 0.0
+    for i, duration_s in enumerate(durations_s):
+        points = [JointTrajectoryPoint(positions=[q + 0.1 * k / 4] * 2,
+                                       velocities=[0.0] * 2 if k in (0, 4) else [0.2] * 2,
+                                       time_from_start=s_to_duration(duration_s * k / 4))
+                  for k in range(5)]
+        command = GripperCommand(action=GripperCommand.ACTION_GRASP if i == 0 else 0,
+                                 pressure_pa=-6e4)
+        plan.segments.append(PlanSegment(
+            name='approach' if i == 0 else 'retreat', t_offset=s_to_duration(offset_s),
+            trajectory=JointTrajectory(joint_names=['j1', 'j2'], points=points),
+            gripper_command_at_end=command))
+        offset_s += duration_s
+        q += 0.1
+    return plan
+
+
+@pytest.fixture
+def harness(ros_domain: int, rclpy_context: Any, tmp_path: Path) -> Iterator[Harness]:
+    cell = NodeProcess([sys.executable, '-m', 'tests.raapwaste_executor.fake_cell'],
+                       'fake_cell', tmp_path)
+    executor = NodeProcess(
+        [sys.executable, '-m', 'raapwaste_executor.node', '--ros-args',
+         '--params-file', 'config/executor.yaml', '-p', 'use_sim_time:=true'],
+        'raapwaste_executor', tmp_path)
+    test_harness = Harness(rclpy_context, [cell, executor])
+    yield test_harness
+    test_harness.node.destroy_node()
+    assert executor.stop() == 0, test_harness.logs()
+    cell.stop()
+
+
+def test_a_late_plan_is_refused_without_moving(harness: Harness) -> None:
+    from raapwaste_msgs.action import ExecutePlan
+
+    result = harness.result(harness.send(make_plan(harness.now_s() - 1.0))).result
+    assert result.outcome == ExecutePlan.Result.LATE, result.message
+    assert harness.received == []
+
+
+def test_segments_are_forwarded_unchanged_and_the_plan_succeeds(harness: Harness) -> None:
+    from raapwaste_msgs.action import ExecutePlan
+
+    plan = make_plan(harness.now_s() + 1.0)
+    result = harness.result(harness.send(plan)).result
+    assert result.outcome == ExecutePlan.Result.SUCCEEDED, result.message + harness.logs()
+    assert result.segments_completed == 2 and result.object_held
+    assert spin_until(harness.node, lambda: len(harness.received) == 2)
+    assert harness.received == [s.trajectory for s in plan.segments]
+    assert any(f.feedback.segment == 'waiting' for f in harness.feedback)
+
+
+def test_cancel_stops_the_robot_and_ends_cancelled(harness: Harness) -> None:
+    from action_msgs.msg import GoalStatus
+    from raapwaste_msgs.action import ExecutePlan
+
+    handle = harness.send(make_plan(harness.now_s() + 0.5, durations_s=(20.0,)))
+    assert spin_until(harness.node, lambda: harness.received), harness.logs()
+    cancel = handle.cancel_goal_async()
+    assert spin_until(harness.node, cancel.done)
+    wrapped = harness.result(handle)
+    assert wrapped.result.outcome == ExecutePlan.Result.CANCELLED, wrapped.result.message
+    assert wrapped.status == GoalStatus.STATUS_CANCELED
+    # After the segment, a one-point hold at the measured position.
+    assert spin_until(harness.node, lambda: len(harness.received) == 2), harness.logs()
+    assert len(harness.received[1].points) == 1
+
+
+def test_a_push_aborts_on_disturbance(harness: Harness) -> None:
+    from std_msgs.msg import Float64
+    from raapwaste_msgs.action import ExecutePlan
+
+    handle = harness.send(make_plan(harness.now_s() + 0.5, durations_s=(20.0,)))
+    assert spin_until(harness.node, lambda: harness.received), harness.logs()
+    harness.push.publish(Float64(data=0.5))
+    result = harness.result(handle).result
+    assert result.outcome == ExecutePlan.Result.ABORTED_ON_DISTURBANCE, result.message
+
+
+def test_protective_stop_latches_until_reset(harness: Harness) -> None:
+    from diagnostic_msgs.msg import DiagnosticArray
+    from raapwaste_msgs.action import ExecutePlan
+
+    diagnostics: list[Any] = []
+    harness.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
+    handle = harness.send(make_plan(harness.now_s() + 0.5, durations_s=(20.0,)))
+    assert spin_until(harness.node, lambda: harness.received), harness.logs()
+    assert harness.call(harness.stop).success
+    result = harness.result(handle).result
+    assert result.outcome == ExecutePlan.Result.PROTECTIVELY_STOPPED, result.message
+    refused = harness.result(harness.send(make_plan(harness.now_s() + 0.5))).result
+    assert refused.outcome == ExecutePlan.Result.PROTECTIVELY_STOPPED
+    assert spin_until(harness.node, lambda: any(
+        s.level == s.ERROR for d in diagnostics for s in d.status))
+    assert harness.call(harness.reset).success
+    after = harness.result(harness.send(make_plan(harness.now_s() - 1.0))).result
+    assert after.outcome == ExecutePlan.Result.LATE  # checked again, no longer latched
