@@ -1,4 +1,5 @@
 # raapwaste-grasp-generator: detections in, grasp candidates out.
+# The material -> bin map is the cell's: pass config/cell.yaml too (cell.material_bins.*).
 raapwaste_grasp_generator:
   ros__parameters:
     gripper: two_finger          # two_finger | vacuum
@@ -7,7 +8,5 @@ raapwaste_grasp_generator:
     min_size_m: 0.025
     vacuum_height_m: 0.02
     finger_height_m: 0.015
-    bins.stone: bin_stone
-    bins.wood: bin_wood
-    bins.plastic: bin_plastic
     default_bin: bin_reject
+    diagnostics_period_s: 1.0

@@ -1,21 +1,25 @@
 # raapwaste-perception: camera model, segmentation, tracking and classification.
-# Units SI (m, s, rad) unless the name says px.
+# Units SI (m, s, rad) unless the name says px. Every name is declared (with its range) in
+# raapwaste_perception.config.PERCEPTION_PARAMS; the defaults there describe the sim's camera.
 raapwaste_perception:
   ros__parameters:
-    # camera looking straight down at the belt; intrinsics from CameraInfo when it arrives,
-    # else from the field of view and resolution below (fx = fy, principal point at centre)
+    # camera looking straight down at the belt; intrinsics from CameraInfo when it arrives
+    # (camera.use_camera_info), else from fx..cy, else from the field of view (fx = fy,
+    # principal point at the centre)
     camera.width_px: 640
     camera.height_px: 480
-    camera.hfov_rad: 0.9
-    camera.fx: 0.0            # 0 = derive from hfov_rad
+    camera.hfov_rad: 0.9036       # the sim's 40 deg vertical FOV at 640x480
+    camera.fx: 0.0                # 0 = derive from hfov_rad
     camera.fy: 0.0
     camera.cx: 0.0
     camera.cy: 0.0
-    camera.x_m: 0.0           # optical centre in the conveyor frame
+    camera.use_camera_info: true
+    camera.x_m: -1.2              # optical centre in the conveyor frame (raapwaste_sim camera)
     camera.y_m: 0.0
-    camera.z_m: 0.9
-    camera.yaw_rad: 0.0       # 0: image u along +x (travel), image v along -y
-    projection_plane_z_m: 0.0
+    camera.z_m: 1.0
+    camera.yaw_rad: -1.5707963267948966  # image top = downstream (+x), image right = -y
+    projection_plane_z_m: 0.012   # mean centre height of the sim's pieces: removes parallax
+    belt.width_m: 0.6             # pixels beside the belt (the floor) are never objects
     segmentation.diff_threshold: 40.0
     segmentation.dark_threshold: 0.0     # 12.0 finds dark rubber on the real belt (see bench)
     segmentation.blur_px: 5
@@ -27,10 +31,10 @@ raapwaste_perception:
     segmentation.peak_ratio: 0.7
     segmentation.min_peak_px: 6.0
     segmentation.border_margin_px: 2
-    segmentation.background_history: 15  # frames in the running-median belt model
     tracking.speed_mps: 0.35
     tracking.gate_m: 0.04
     tracking.max_missed_frames: 3
     tracking.exit_x_m: 10.0
-    classifier.model_path: ''            # .npz from raapwaste_perception.classification
+    classifier.model_path: default       # default = raapwaste_perception/data/material_classifier.npz
     classifier.min_confidence: 0.6
+    diagnostics_period_s: 1.0

@@ -19,3 +19,4 @@ recorder:
     chunk_size_bytes: 1048576  # uncompressed chunk size, bytes
     queue_depth: 100           # subscription queue depth, messages
     discovery_period_s: 0.2    # how often the graph is searched for the topics, s
+    status_period_s: 10.0      # how often the message count is logged, s (0: never)

@@ -159,3 +159,17 @@ def replay_main(argv: Sequence[str] | None = None) -> int:
     if code == EXIT_OK and nodes and nodes[0].result is None and nodes[0].done.is_set():
         return EXIT_FAILED  # the playback thread failed; it logged why
     return code
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m raapwaste_bags.cli record|replay ...`` (the same as ``raapwaste record``)."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    commands = {'record': record_main, 'replay': replay_main}
+    if not args or args[0] not in commands:
+        print('usage: python -m raapwaste_bags.cli {record,replay} ...', file=sys.stderr)
+        return EXIT_BAD_CONFIG
+    return commands[args[0]](args[1:])
+
+
+if __name__ == '__main__':
+    sys.exit(main())

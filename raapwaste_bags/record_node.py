@@ -8,8 +8,10 @@ arrive before the first ``/clock`` are held, then stamped with it), else wall ti
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import threading
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from datetime import datetime
 from pathlib import Path
@@ -50,6 +52,8 @@ PARAMS = (
               max_value=100_000, read_only=True),
     ParamSpec('discovery_period_s', 0.2, 'How often the graph is searched for the topics, s.',
               min_value=0.01, max_value=60.0, read_only=True),
+    ParamSpec('status_period_s', 10.0, 'How often the message count is logged, s (0: never).',
+              min_value=0.0, max_value=3600.0, read_only=True),
 )
 
 
@@ -64,6 +68,7 @@ class RecorderConfig:
     chunk_size_bytes: int
     queue_depth: int
     discovery_period_s: float
+    status_period_s: float
 
     @classmethod
     def from_values(cls, values: dict[str, Any]) -> RecorderConfig:
@@ -79,12 +84,26 @@ class RecorderConfig:
         return cls(topics, bool(values['all_topics']), output,
                    COMPRESSIONS[values['compression']],
                    int(values['chunk_size_bytes']), int(values['queue_depth']),
-                   float(values['discovery_period_s']))
+                   float(values['discovery_period_s']), float(values['status_period_s']))
 
 
 def default_output() -> str:
     """``bags/raapwaste_YYYY_MM_DD-HH_MM_SS`` (rosbag2's naming, with the project's prefix)."""
     return str(Path('bags') / datetime.now().strftime('raapwaste_%Y_%m_%d-%H_%M_%S'))
+
+
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Ignore SIGINT and SIGTERM inside the block (main thread only), then restore them."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
 
 
 class RecorderNode(Node):
@@ -98,19 +117,21 @@ class RecorderNode(Node):
     Parameters: ``topics`` (string[], the graph's topics), ``all_topics`` (bool, false),
         ``output`` (string, bag folder; default ``bags/raapwaste_<date>-<time>``),
         ``compression`` (zstd | lz4 | none), ``chunk_size_bytes`` (int, 1 MiB, >= 1024),
-        ``queue_depth`` (int, 100), ``discovery_period_s`` (double, 0.2 s), ``use_sim_time``.
+        ``queue_depth`` (int, 100), ``discovery_period_s`` (double, 0.2 s),
+        ``status_period_s`` (double, 10 s; logs the message count), ``use_sim_time``.
 
     The bag is created at construction and closed (summary, indexes, ``metadata.yaml``) by
     ``close_bag()``, which ``destroy_node()`` calls: on Ctrl-C or SIGTERM the bag is complete.
     """
 
-    def __init__(self, parameter_overrides: Sequence[Any] = ()) -> None:
-        super().__init__(NODE_NAME, parameter_overrides=list(parameter_overrides))
+    def __init__(self, parameter_overrides: Sequence[Any] = (), context: Any = None) -> None:
+        super().__init__(NODE_NAME, parameter_overrides=list(parameter_overrides),
+                         context=context)
         self.config = RecorderConfig.from_values(declare_parameters(self, PARAMS))
         self._lock = threading.Lock()
         self._held: list[tuple[str, bytes]] = []
         self._warned: set[str] = set()
-        self._subscriptions: dict[str, Any] = {}
+        self._recorded: dict[str, Any] = {}
         self.writer = BagWriter(self.config.output, compression=self.config.compression,
                                 chunk_size_bytes=self.config.chunk_size_bytes)
         try:
@@ -122,6 +143,9 @@ class RecorderNode(Node):
                                f'({"sim" if self._sim_time else "wall"} time)')
         self._discover()
         self.create_timer(self.config.discovery_period_s, self._discover)
+        self._logged_count = 0
+        if self.config.status_period_s > 0.0:
+            self.create_timer(self.config.status_period_s, self._log_status)
 
     def _wanted(self, topic: str) -> bool:
         if self.config.all_topics:
@@ -132,7 +156,7 @@ class RecorderNode(Node):
         if not self.writer.is_open:
             return
         for topic, types in self.get_topic_names_and_types():
-            if topic in self._subscriptions or not self._wanted(topic):
+            if topic in self._recorded or not self._wanted(topic):
                 continue
             if len(types) != 1:
                 self._warn_once(topic, f'{topic}: published with {len(types)} types {types}; '
@@ -150,7 +174,7 @@ class RecorderNode(Node):
             self._warn_once(topic, f'{topic}: not recorded: {err}')
             return
         qos = qos_to_rclpy(adapt_to_offers(offers, self.config.queue_depth))
-        self._subscriptions[topic] = self.create_subscription(
+        self._recorded[topic] = self.create_subscription(
             msg_type, topic, lambda data, t=topic: self._on_message(t, data), qos, raw=True)
         self.get_logger().info(f'recording {topic} [{type_name}]')
 
@@ -170,14 +194,28 @@ class RecorderNode(Node):
             except BagError:
                 pass  # the bag was closed during shutdown; later messages are not recorded
 
+    def _log_status(self) -> None:
+        count = sum(t.message_count for t in self.writer.topics())
+        if count != self._logged_count:
+            self._logged_count = count
+            self.get_logger().info(f'recorded {count} messages')
+
     def _warn_once(self, key: str, text: str) -> None:
         if key not in self._warned:
             self._warned.add(key)
             self.get_logger().warning(text)
 
     def close_bag(self) -> BagMetadata | None:
-        """Finish the bag (idempotent); returns its metadata."""
-        with self._lock:
+        """Finish the bag (idempotent); returns its metadata.
+
+        A second Ctrl-C or SIGTERM while the bag is being finished waits until it is done.
+        """
+        with self._lock, signals_deferred():
+            if self._held:
+                self.get_logger().warning(
+                    f'{len(self._held)} messages arrived before any /clock and are not '
+                    'recorded (no sim time to stamp them with; record with --wall-time?)')
+                self._held = []
             return self.writer.close()
 
     def destroy_node(self) -> None:

@@ -108,7 +108,7 @@ class ReplayNode(Node):
         selected = self.config.topics or tuple(self._reader.topics)
         if self.config.publish_clock:
             selected = tuple(t for t in selected if t != CLOCK_TOPIC)
-        self._publishers: dict[str, Any] = {}
+        self._played: dict[str, Any] = {}
         for topic in selected:
             info = self._reader.topics[topic]
             offered = info.offered_qos_profiles
@@ -118,7 +118,7 @@ class ReplayNode(Node):
             except BagError as err:
                 self.get_logger().warning(f'{topic}: not played: {err}')
                 continue
-            self._publishers[topic] = self.create_publisher(msg_type, topic, qos)
+            self._played[topic] = self.create_publisher(msg_type, topic, qos)
         self._clock_pub = (self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
                            if self.config.publish_clock else None)
         self._stop = threading.Event()
@@ -134,17 +134,17 @@ class ReplayNode(Node):
 
     def _wait_for_subscribers(self) -> None:
         deadline = time.monotonic() + self.config.wait_for_subscribers_s
-        publishers = list(self._publishers.values())
+        publishers = list(self._played.values())
         while time.monotonic() < deadline and not self._stop.is_set():
             if all(p.get_subscription_count() > 0 for p in publishers):
                 return
             self._stop.wait(0.05)
-        missing = [t for t, p in self._publishers.items() if p.get_subscription_count() == 0]
+        missing = [t for t, p in self._played.items() if p.get_subscription_count() == 0]
         if missing and not self._stop.is_set():
             self.get_logger().warning(f'playing with no subscriber on {missing}')
 
     def _publish(self, message: BagMessage) -> None:
-        publisher = self._publishers.get(message.topic)
+        publisher = self._played.get(message.topic)
         if publisher is not None:
             publisher.publish(message.data)
 
@@ -158,13 +158,13 @@ class ReplayNode(Node):
                 self._wait_for_subscribers()
             start_ns = self._reader.start_ns + round(self.config.start_offset_s * 1e9)
             playback = Playback(
-                self._reader.messages(topics=list(self._publishers), start_ns=start_ns),
+                self._reader.messages(topics=list(self._played), start_ns=start_ns),
                 rate=self.config.rate,
                 clock_period_s=1.0 / self.config.clock_rate_hz if self._clock_pub else 0.0,
                 now=time.monotonic, wait=self._stop.wait)
             self.get_logger().info(f'playing {self.config.bag} at rate {self.config.rate:g}')
             self.result = playback.run(self._publish, self._publish_clock)
-            for publisher in self._publishers.values():
+            for publisher in self._played.values():
                 publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
             self.get_logger().info(f'played {self.result.messages} messages, '
                                    f'{self.result.clock_ticks} clock ticks')

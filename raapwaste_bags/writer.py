@@ -205,17 +205,21 @@ class BagWriter:
         Idempotent; returns the metadata written, or None when the writer was never opened.
         """
         with self._lock:
-            if self._mcap is None or self._stream is None:
+            mcap, stream = self._mcap, self._stream
+            if mcap is None or stream is None:
                 return None
+            # No second attempt: a close cut short leaves no metadata.yaml, never a bag that
+            # looks complete but is not.
+            self._mcap = self._stream = None
+            self._closed = True
             metadata = self._metadata()
             info_yaml = metadata.to_yaml().split('\n', 1)[1]  # the inner mapping, as rosbag2
-            self._mcap.add_metadata('rosbag2', {'serialized_metadata': info_yaml})
-            self._mcap.finish()
-            self._stream.flush()
-            self._stream.close()
-            self._mcap = None
-            self._stream = None
-            self._closed = True
+            try:
+                mcap.add_metadata('rosbag2', {'serialized_metadata': info_yaml})
+                mcap.finish()
+                stream.flush()
+            finally:
+                stream.close()
             write_metadata(self.path, metadata)
             return metadata
 

@@ -4,9 +4,29 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, TypeVar
 
 from raapwaste_runtime.parameters import ParamSpec, check_value
+
+C = TypeVar('C')
+
+
+def config_from_values(cls: type[C], specs: tuple[ParamSpec, ...],
+                       values: Mapping[str, Any]) -> C:
+    """Fill the frozen dataclass ``cls`` from parameter values, checking each by its spec.
+
+    Only the dataclass's fields are taken (a node may declare more); ints become floats where
+    the spec's default is a float.
+    """
+    by_name = {spec.name: spec for spec in specs}
+    kwargs: dict[str, Any] = {}
+    for f in fields(cls):  # type: ignore[arg-type]
+        if f.name in values:
+            spec = by_name[f.name]
+            check_value(spec, values[f.name])
+            kwargs[f.name] = float(values[f.name]) if isinstance(spec.default, float) \
+                else values[f.name]
+    return cls(**kwargs)
 
 
 @dataclass(frozen=True)
@@ -30,14 +50,8 @@ class ExecutorConfig:
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]) -> ExecutorConfig:
-        """Build from checked parameter values; unknown keys are ignored."""
-        by_name = {spec.name: spec for spec in PARAMS}
-        kwargs = {}
-        for f in fields(cls):
-            if f.name in values:
-                check_value(by_name[f.name], values[f.name])
-                kwargs[f.name] = float(values[f.name])
-        return cls(**kwargs)
+        """Build from parameter values, checking each; unknown keys are ignored."""
+        return config_from_values(cls, PARAMS, values)
 
 
 PARAMS: tuple[ParamSpec, ...] = (

@@ -259,3 +259,21 @@ def evaluate(classifier: SoftmaxClassifier, features: FloatArray,
     n = len(labels)
     return Evaluation(accuracy=correct / n if n else 0.0, unknown_share=unknown / n if n else 0.0,
                       classes=classes, confusion=conf, n=n)
+
+
+DEFAULT_MODEL_PATH = Path(__file__).resolve().parent / 'data' / 'material_classifier.npz'
+"""The shipped model (trained on the simulator's images by ``train_classifier``)."""
+
+
+def load_classifier(path: str | Path, min_confidence: float = 0.6) -> SoftmaxClassifier | None:
+    """The classifier at ``path``; ``'default'`` is :data:`DEFAULT_MODEL_PATH`, ``'none'`` or
+    ``''`` is no classifier (None).
+
+    Raises:
+        ModelError: When the file is missing or unreadable.
+    """
+    name = str(path).strip()
+    if name.lower() in ('', 'none'):
+        return None
+    file = DEFAULT_MODEL_PATH if name.lower() == 'default' else Path(name)
+    return SoftmaxClassifier(SoftmaxModel.load(file), min_confidence)

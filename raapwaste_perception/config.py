@@ -1,7 +1,10 @@
 """Reading ``config/perception.yaml`` and ``config/grasp_generator.yaml`` into frozen configs.
 
-The ROS nodes declare the same names as parameters; this module maps a flat
-``{name: value}`` dict (from YAML or from the node's parameters) onto the library's configs.
+The ROS nodes declare the parameters listed in :data:`PERCEPTION_PARAMS` and
+:data:`GRASP_PARAMS` (name, default, description, range; pure data, no rclpy); this module maps
+a flat ``{name: value}`` dict (from YAML or from the node's parameters) onto the library's
+configs. The defaults describe the simulator's camera (``raapwaste_sim.config.CameraConfig``:
+1 m above the belt at x = -1.2 m, 40 deg vertical field of view, image top = downstream).
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import numpy as np
 import yaml
 
 from raapwaste_perception.errors import PerceptionConfigError
+from raapwaste_runtime.parameters import ParamSpec
 from raapwaste_perception.grasp import GraspConfig, GripperKind
 from raapwaste_perception.projection import CameraIntrinsics, downward_camera_pose
 from raapwaste_perception.segmentation import SegmenterConfig
@@ -37,6 +41,7 @@ class PerceptionSettings:
     tracker: TrackerConfig
     model_path: str
     min_confidence: float
+    belt_half_width_m: float = 0.3
 
 
 def read_ros_params(path: Path, node_name: str) -> dict[str, Any]:
@@ -79,7 +84,8 @@ def perception_settings(p: Mapping[str, Any]) -> PerceptionSettings:
                               plane_z_m=float(p.get('projection_plane_z_m', 0.0)), segmenter=seg,
                               background_history=int(p.get('segmentation.background_history', 15)),
                               tracker=trk, model_path=str(p.get('classifier.model_path', '')),
-                              min_confidence=float(p.get('classifier.min_confidence', 0.6)))
+                              min_confidence=float(p.get('classifier.min_confidence', 0.6)),
+                              belt_half_width_m=0.5 * float(p.get('belt.width_m', 0.6)))
 
 
 def grasp_config(p: Mapping[str, Any]) -> GraspConfig:
@@ -90,7 +96,10 @@ def grasp_config(p: Mapping[str, Any]) -> GraspConfig:
     except ValueError as exc:
         raise PerceptionConfigError(
             f'gripper must be one of {[g.value for g in GripperKind]}, got {kind!r}') from exc
-    bins = {k.split('.', 1)[1]: str(v) for k, v in p.items() if k.startswith('bins.')}
+    # the cell's map (config/cell.yaml, cell.material_bins.*) is the one source of truth;
+    # bins.* is kept for parameter files written before it existed
+    bins = {k.rsplit('.', 1)[1]: str(v) for k, v in p.items()
+            if k.startswith(('bins.', 'cell.material_bins.'))}
     return GraspConfig(gripper=gripper, max_opening_m=float(p.get('max_opening_m', 0.085)),
                        finger_clearance_m=float(p.get('finger_clearance_m', 0.0)),
                        min_size_m=float(p.get('min_size_m', 0.025)),
@@ -98,3 +107,84 @@ def grasp_config(p: Mapping[str, Any]) -> GraspConfig:
                        finger_height_m=float(p.get('finger_height_m', 0.015)),
                        material_bins=bins or GraspConfig().material_bins,
                        default_bin=str(p.get('default_bin', 'bin_reject')))
+
+
+DEFAULT_MODEL = 'default'
+"""``classifier.model_path`` value naming the model shipped in ``raapwaste_perception/data``."""
+NO_MODEL = 'none'
+"""``classifier.model_path`` value that turns classification off (every object 'unknown')."""
+
+PERCEPTION_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec('camera.width_px', 640, 'Image width the camera is calibrated for, px; frames '
+              'of another size are refused.', 1, 100_000),
+    ParamSpec('camera.height_px', 480, 'Image height, px.', 1, 100_000),
+    ParamSpec('camera.hfov_rad', 0.9036, 'Horizontal field of view, used when camera.fx = 0 '
+              'and no CameraInfo has arrived, rad.', 1e-3, 3.14),
+    ParamSpec('camera.fx', 0.0, 'Focal length in x, px (0 = from hfov_rad).', 0.0, 1e7),
+    ParamSpec('camera.fy', 0.0, 'Focal length in y, px.', 0.0, 1e7),
+    ParamSpec('camera.cx', 0.0, 'Principal point u, px.', -1e5, 1e5),
+    ParamSpec('camera.cy', 0.0, 'Principal point v, px.', -1e5, 1e5),
+    ParamSpec('camera.use_camera_info', True, 'Take the intrinsics from /camera/camera_info '
+              'once it arrives (else only from the parameters).'),
+    ParamSpec('camera.x_m', -1.2, 'Optical centre x in the conveyor frame, m.', -100.0, 100.0),
+    ParamSpec('camera.y_m', 0.0, 'Optical centre y in the conveyor frame, m.', -100.0, 100.0),
+    ParamSpec('camera.z_m', 1.0, 'Optical centre height above the belt top, m.', 0.01, 100.0),
+    ParamSpec('camera.yaw_rad', -1.5707963267948966, 'Camera rotation about z; 0: image u '
+              'along +x, v along -y; -pi/2: image top = downstream (+x), u along -y, rad.',
+              -6.3, 6.3),
+    ParamSpec('projection_plane_z_m', 0.012, 'Height of the plane outlines and centroids are '
+              'projected onto: about the pieces\' mean centre height, which removes most '
+              'parallax, m.', -1.0, 1.0),
+    ParamSpec('belt.width_m', 0.6, 'Belt width; pixels beside it are never objects, m.',
+              0.01, 100.0),
+    ParamSpec('segmentation.diff_threshold', 40.0, 'Colour distance to the belt that counts '
+              'as object (max over B, G, R).', 1.0, 255.0),
+    ParamSpec('segmentation.dark_threshold', 0.0, 'Grey levels darker than the belt that '
+              'count as object (0 = off).', 0.0, 255.0),
+    ParamSpec('segmentation.blur_px', 5, 'Box blur before differencing, px (odd).', 1, 101),
+    ParamSpec('segmentation.open_px', 5, 'Opening against speckle, px.', 1, 101),
+    ParamSpec('segmentation.close_px', 7, 'Closing of gaps inside objects, px.', 1, 101),
+    ParamSpec('segmentation.min_area_px', 150, 'Smallest region kept, px.', 1, 10**8),
+    ParamSpec('segmentation.max_area_fraction', 0.5, 'Largest region kept, share of the '
+              'image.', 1e-6, 1.0),
+    ParamSpec('segmentation.split_touching', True, 'Separate touching objects (distance '
+              'transform seeds + marker partition).'),
+    ParamSpec('segmentation.peak_ratio', 0.7, 'Share of the largest distance-transform value '
+              'a seed must reach.', 0.05, 1.0),
+    ParamSpec('segmentation.min_peak_px', 6.0, 'Smallest object half-width that seeds its own '
+              'object, px.', 0.0, 1e4),
+    ParamSpec('segmentation.border_margin_px', 2, 'Frame width in which a mask counts as not '
+              'fully in view, px.', 0, 1000),
+    ParamSpec('tracking.speed_mps', 0.35, 'Belt speed along +x, m/s.', -10.0, 10.0),
+    ParamSpec('tracking.gate_m', 0.04, 'Largest prediction-to-observation distance of a '
+              'match, m.', 1e-4, 10.0),
+    ParamSpec('tracking.max_missed_frames', 3, 'Frames a track survives unseen.', 0, 10_000),
+    ParamSpec('tracking.exit_x_m', 10.0, 'Tracks predicted beyond this x are dropped, m.',
+              -1e4, 1e4),
+    ParamSpec('classifier.model_path', DEFAULT_MODEL, "Material classifier .npz; 'default' = "
+              "the shipped model, 'none' = no classification."),
+    ParamSpec('classifier.min_confidence', 0.6, "Below this top probability the material is "
+              "'unknown'.", 0.0, 1.0),
+    ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics, s of wall time (so it '
+              'reports even while /clock is missing).', 0.05, 3600.0),
+)
+
+GRASP_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec('gripper', 'two_finger', 'End effector the grasps are made for.',
+              choices=tuple(g.value for g in GripperKind)),
+    ParamSpec('max_opening_m', 0.085, 'Largest finger opening, m.', 1e-3, 1.0),
+    ParamSpec('finger_clearance_m', 0.0, 'Added to the object width for the opening, m.',
+              0.0, 0.1),
+    ParamSpec('min_size_m', 0.025, 'Objects whose longer side is shorter are refused, m.',
+              0.0, 1.0),
+    ParamSpec('vacuum_height_m', 0.02, 'TCP height of a vacuum grasp above the belt top, m.',
+              -0.1, 1.0),
+    ParamSpec('finger_height_m', 0.015, 'TCP height of a finger grasp above the belt top, m.',
+              -0.1, 1.0),
+    ParamSpec('cell.material_bins.stone', 'bin_stone', 'Bin of stone (config/cell.yaml).'),
+    ParamSpec('cell.material_bins.wood', 'bin_wood', 'Bin of wood (config/cell.yaml).'),
+    ParamSpec('cell.material_bins.plastic', 'bin_plastic', 'Bin of plastic (config/cell.yaml).'),
+    ParamSpec('default_bin', 'bin_reject', "Bin of materials without an entry ('unknown')."),
+    ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics, s of wall time.',
+              0.05, 3600.0),
+)

@@ -148,3 +148,20 @@ class BeltProjector:
         c = np.array([self.intrinsics.cx, self.intrinsics.cy])
         p = self.pixels_to_belt(np.array([c, c + [1.0, 0.0], c + [0.0, 1.0]]), plane_z_m)
         return 0.5 * float(np.linalg.norm(p[1] - p[0]) + np.linalg.norm(p[2] - p[0]))
+
+
+def belt_roi(projector: BeltProjector, half_width_m: float, plane_z_m: float = 0.0,
+             ) -> NDArray[np.bool_]:
+    """Boolean ``(H, W)`` mask of the pixels whose ray meets the belt, ``|y| <= half_width_m``.
+
+    Keeps the floor and machinery beside the belt out of the segmentation: they do not move
+    with the belt and would otherwise be found as large objects at the image border.
+    """
+    require_range('half_width_m', half_width_m, 1e-3, 100.0)
+    k = projector.intrinsics
+    uu, vv = np.meshgrid(np.arange(k.width_px, dtype=np.float64),
+                         np.arange(k.height_px, dtype=np.float64))
+    xy = projector.pixels_to_belt(np.stack([uu.ravel(), vv.ravel()], axis=1), plane_z_m)
+    with np.errstate(invalid='ignore'):
+        inside = np.abs(xy[:, 1]) <= half_width_m
+    return inside.reshape(k.height_px, k.width_px)

@@ -186,12 +186,18 @@ class BeltSegmenter:
     Args:
         config: Thresholds and sizes.
         background: Belt model; None uses the frame's median colour as the belt.
+        roi: Boolean ``(H, W)`` mask of the pixels that show the belt (see
+            :func:`raapwaste_perception.projection.belt_roi`); pixels outside it (the floor
+            beside the belt, the frame) are never foreground. None = the whole image.
     """
 
     def __init__(self, config: SegmenterConfig | None = None,
-                 background: BeltBackground | None = None) -> None:
+                 background: BeltBackground | None = None,
+                 roi: NDArray[np.bool_] | None = None) -> None:
         self.config = config or SegmenterConfig()
         self.background = background
+        self.roi = None if roi is None else np.asarray(roi, dtype=bool)
+        self._roi_u8 = None if self.roi is None else self.roi.astype(np.uint8) * 255
 
     def foreground(self, image: UInt8Image) -> NDArray[np.uint8]:
         """Binary (0/255) foreground mask after threshold, morphology and hole filling."""
@@ -199,7 +205,10 @@ class BeltSegmenter:
         img = cv2.blur(image, (cfg.blur_px, cfg.blur_px)) if cfg.blur_px > 1 else image
         model = self.background.model if self.background is not None else None
         if model is None:
-            belt = np.median(img[::8, ::8].reshape(-1, 3), axis=0)
+            sample = img[::8, ::8] if self.roi is None else img[::8, ::8][self.roi[::8, ::8]]
+            if sample.size == 0:
+                sample = img[::8, ::8]
+            belt = np.median(sample.reshape(-1, 3), axis=0)
             diff = cv2.absdiff(img, (float(belt[0]), float(belt[1]), float(belt[2]), 0.0))
         else:
             bg = cv2.blur(model, (cfg.blur_px, cfg.blur_px)) if cfg.blur_px > 1 else model
@@ -222,6 +231,8 @@ class BeltSegmenter:
             # shadows next to bright pieces are thin rims; a wide opening keeps only bulk
             dark = cv2.morphologyEx(dark, cv2.MORPH_OPEN, _kernel(cfg.dark_open_px))
             fg = cv2.bitwise_or(fg, dark)
+        if self._roi_u8 is not None:
+            fg = cv2.bitwise_and(fg, self._roi_u8)
         fg = cv2.morphologyEx(fg, cv2.MORPH_OPEN, _kernel(cfg.open_px))
         fg = cv2.morphologyEx(fg, cv2.MORPH_CLOSE, _kernel(cfg.close_px))
         # fill holes: a dark knot in wood or a shadow inside a stone belongs to the object
@@ -256,7 +267,8 @@ class BeltSegmenter:
         img = np.asarray(image)
         bg = self.background.model if self.background is not None else None
         if (img.ndim != 3 or img.shape[2] != 3 or img.dtype != np.uint8 or img.size == 0
-                or (bg is not None and bg.shape != img.shape)):
+                or (bg is not None and bg.shape != img.shape)
+                or (self.roi is not None and self.roi.shape != img.shape[:2])):
             dropped[DropReason.BAD_IMAGE] += 1
             return SegmentationResult((), dropped)
         cfg = self.config

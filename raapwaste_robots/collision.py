@@ -27,7 +27,13 @@ import fcl
 import numpy as np
 
 from raapwaste_robots.base import body_of
-from raapwaste_robots.model import CellDescription, CollisionShape, FloatArray, RobotModel, ShapeKind
+from raapwaste_robots.model import (
+    CellDescription,
+    CollisionShape,
+    FloatArray,
+    RobotModel,
+    ShapeKind,
+)
 
 Pair = tuple[str, str]
 """Two body names."""

@@ -16,7 +16,7 @@ from typing import Any
 
 from raapwaste_scheduler.errors import SchedulerConfigError
 
-PARALLEL_MODES = ('serial', 'threads', 'processes')
+PARALLEL_MODES = ('serial', 'threads')
 PLANNERS = ('rrtconnect', 'rrtstar', 'bitstar', 'prm')
 
 # name -> (low, high) of the numeric parameters; inclusive.
@@ -69,7 +69,7 @@ class SchedulerConfig:
         collision_dt_s: Collision checks are made on samples at most this far apart.
         planner: OMPL planner used when the direct pre-place motion collides.
         planner_time_limit_s: Time limit of one OMPL query.
-        parallel: 'serial', 'threads' or 'processes' evaluation of candidates.
+        parallel: 'serial' or 'threads' evaluation of candidates.
         workers: Worker count for the parallel modes.
         downstream_margin_m: Candidates whose x passed the workspace's downstream end by more
             than this are pruned.
@@ -78,7 +78,7 @@ class SchedulerConfig:
 
     rule: str = 'spt'
     belt_speed_mps: float = 0.35
-    projection_count: int = 10
+    projection_count: int = 20
     projection_step_s: float = 0.1
     min_lead_s: float = 0.3
     max_age_s: float = 20.0

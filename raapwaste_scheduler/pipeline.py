@@ -141,6 +141,10 @@ class PickPlacePipeline:
         self._place: dict[str, PlaceMotion | PlanFailure] = {}
         self._cache: dict[tuple[object, ...], object] = {}
 
+    def clear_cache(self) -> None:
+        """Forget the cached stage-1 results (the per-bin place motions are kept)."""
+        self._cache.clear()
+
     # -- fixed durations ----------------------------------------------------------------------
 
     @property
@@ -326,8 +330,12 @@ class PickPlacePipeline:
             return _fail(Stage.PLACE_POSE, f'place configuration of {bin_name!r} in collision')
         above = self.robot.fk(q_above)
         drop = _lifted(above, 0.0, -c.place_drop_height_m)
-        if not self.robot.workspace(drop).inside:
-            return _fail(Stage.PLACE_POSE, f'drop pose of {bin_name!r} outside the workspace')
+        if c.place_drop_height_m <= 0.0 or not self.robot.workspace(drop).inside:
+            # the robot cannot go lower here (a delta at its floor): release from above
+            hold = tj.phase_times((self.release_s,), c.cartesian_dt_s)
+            still = np.repeat(q_above[None, :], len(hold), axis=0)
+            return PlaceMotion(q_above, JointSamples(hold, still, np.zeros_like(still),
+                                                     np.zeros_like(still)), 0.0, None)
         down, descent_s = self._place_descent(above, q_above, c.place_descent_duration_s)
         if isinstance(down, PlanFailure):
             return down
@@ -381,14 +389,20 @@ class PickPlacePipeline:
         c = self.config
         from raapwaste_scheduler.planning import plan_joint_path, time_path  # OMPL: lazy
 
-        path = plan_joint_path(self.robot.limits, self.collision.is_free, q_from, q_to,
-                               c.planner, c.planner_time_limit_s)
-        if isinstance(path, str):
-            return _fail(Stage.PRE_PLACE, f'direct motion collides; {path}', pg)
-        timed = time_path(path, self.robot.limits, c.cartesian_dt_s)
-        if isinstance(timed, str):
-            return _fail(Stage.PRE_PLACE, timed, pg)
-        return self._check_collision(Stage.PRE_PLACE, timed, pg) or timed
+        failure = _fail(Stage.PRE_PLACE, 'no path', pg)
+        for _ in range(3):  # a path validated at other points than our samples may graze
+            path = plan_joint_path(self.robot.limits, self.collision.is_free, q_from, q_to,
+                                   c.planner, c.planner_time_limit_s)
+            if isinstance(path, str):
+                return _fail(Stage.PRE_PLACE, f'direct motion collides; {path}', pg)
+            timed = time_path(path, self.robot.limits, c.cartesian_dt_s)
+            if isinstance(timed, str):
+                return _fail(Stage.PRE_PLACE, timed, pg)
+            bad = self._check_collision(Stage.PRE_PLACE, timed, pg)
+            if bad is None:
+                return timed
+            failure = bad
+        return failure
 
     # -- bounds and the whole pipeline ---------------------------------------------------------
 

@@ -28,7 +28,7 @@ _PLANNERS: dict[str, Callable[[ob.SpaceInformation], ob.Planner]] = {
     'prm': og.PRM,
 }
 
-VALIDITY_STEP_RAD = 0.02
+VALIDITY_STEP_RAD = 0.01
 """Largest joint-space step between two validity checks along an edge."""
 
 

@@ -4,10 +4,12 @@
 active rule search the pick and place pipeline, claims the chosen object and returns its plan.
 Planning the next object while one executes: call ``decide(plan.q_end, plan.t_end_s)``.
 
-Parallel evaluation: ``parallel`` = 'serial' (default), 'threads' (a ThreadPoolExecutor; batches
-of ``workers`` candidates). Measured on the 2-core machine (bench_scheduler.py --parallel),
-serial wins: the pipeline is mostly Python holding the GIL, so threads only add overhead, and a
-process pool pays pickling of every plan for no gain at millisecond decisions.
+Parallel evaluation: ``parallel`` = 'serial' (default) or 'threads' (a ThreadPoolExecutor,
+batches of ``workers`` candidates, one collision world per thread). Measured on this 2-core
+machine (``bench/bench_scheduler.py``, 60 full pipelines on the UR5e): serial 197 ms, threads
+189 ms (the pipeline is Python holding the GIL), a process pool of 2 workers 104 ms. Processes
+only pay off for batches of many full evaluations, which the lazy rules avoid; a decision
+typically runs ~10-20 pipelines, so serial stays the default and no process mode is wired in.
 """
 
 from __future__ import annotations

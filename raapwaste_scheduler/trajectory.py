@@ -13,7 +13,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from ruckig import InputParameter, Result, Ruckig, Synchronization, Trajectory
+from ruckig import InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
 
 from raapwaste_robots.model import JointLimits, RobotModel
 from raapwaste_scheduler.records import FloatArray
@@ -102,7 +102,7 @@ def ruckig_motion(q0: FloatArray, q1: FloatArray, limits: JointLimits, dt_s: flo
     inp.synchronization = Synchronization.Phase if straight else Synchronization.Time
     try:
         result = otg.calculate(inp, traj)
-    except RuntimeError as exc:  # Ruckig raises on invalid input (target beyond limits)
+    except (RuckigError, RuntimeError) as exc:  # invalid input, or a numerical failure
         return f'ruckig rejected the input: {exc}'
     if result not in (Result.Working, Result.Finished):
         return f'ruckig failed: {result.name}'
@@ -148,7 +148,10 @@ def min_rest_to_rest_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> f
     inp.max_acceleration = limits.acceleration.tolist()
     inp.max_jerk = limits.jerk.tolist()
     inp.synchronization = Synchronization.Time
-    if otg.calculate(inp, traj) not in (Result.Working, Result.Finished):
+    try:
+        if otg.calculate(inp, traj) not in (Result.Working, Result.Finished):
+            return rest_to_rest_bound_s(q0, q1, limits)
+    except (RuckigError, RuntimeError):  # a rare numerical failure: the weaker bound holds
         return rest_to_rest_bound_s(q0, q1, limits)
     return float(max(traj.independent_min_durations))
 

@@ -1,10 +1,10 @@
-"""A camera above the belt, looking straight down, rendered with pybullet's TinyRenderer.
+"""A camera above the belt, rendered with pybullet's TinyRenderer.
 
-Geometry (pure, computed in ``__init__``): the optical frame has z along the view (-z of the
-conveyor frame), x to the image right (-y of the conveyor), y to the image bottom (-x of the
-conveyor), so the image's top edge is downstream (+x). Intrinsics follow ROS/OpenCV: pixel
-centres at integer coordinates, ``cx = (width - 1) / 2``; fx = fy (square pixels, as the OpenGL
-projection renders them).
+Geometry (pure, computed in ``__init__``): ``conveyor_T_camera`` is the optical frame (z along
+the view, x to the image right, y to the image bottom); by default it looks straight down with
+image-right = +y and image-down = +x (objects travel down the image), as config/cell.yaml's
+camera. Intrinsics follow ROS/OpenCV: pixel centres at integer coordinates,
+``cx = (width - 1) / 2``; fx = fy (square pixels, as the OpenGL projection renders them).
 
 Rendering costs tens of milliseconds a frame (software rasteriser), so the world renders at
 ``rate_hz`` of sim time, not every step.
@@ -19,6 +19,7 @@ from typing import Any, Mapping
 import numpy as np
 import pybullet
 from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
 
 from raapwaste_sim.config import CameraConfig
 
@@ -68,22 +69,21 @@ class BeltCamera:
     """
 
     def __init__(self, config: CameraConfig) -> None:
-        self._config = config
-        c = config
-        fy = (c.height_px / 2.0) / math.tan(math.radians(c.fov_vertical_deg) / 2.0)
-        self._intrinsics = CameraIntrinsics(c.width_px, c.height_px, fy, fy,
+        self._config = c = config
+        fx = (c.width_px / 2.0) / math.tan(c.horizontal_fov_rad / 2.0)
+        self._intrinsics = CameraIntrinsics(c.width_px, c.height_px, fx, fx,
                                             (c.width_px - 1) / 2.0, (c.height_px - 1) / 2.0)
         T = np.eye(4)
-        T[:3, 0] = (0.0, -1.0, 0.0)
-        T[:3, 1] = (-1.0, 0.0, 0.0)
-        T[:3, 2] = (0.0, 0.0, -1.0)
+        T[:3, :3] = Rotation.from_euler('xyz', [c.roll_rad, c.pitch_rad, c.yaw_rad]).as_matrix()
         T[:3, 3] = (c.x_m, c.y_m, c.z_m)
         self._conveyor_T_camera = T
+        eye = T[:3, 3]
         self._view = pybullet.computeViewMatrix(
-            cameraEyePosition=[c.x_m, c.y_m, c.z_m], cameraTargetPosition=[c.x_m, c.y_m, 0.0],
-            cameraUpVector=[1.0, 0.0, 0.0])
+            cameraEyePosition=eye.tolist(), cameraTargetPosition=(eye + T[:3, 2]).tolist(),
+            cameraUpVector=(-T[:3, 1]).tolist())
+        fov_vertical = 2.0 * math.atan((c.height_px / 2.0) / fx)
         self._projection = pybullet.computeProjectionMatrixFOV(
-            fov=c.fov_vertical_deg, aspect=c.width_px / c.height_px, nearVal=c.near_m,
+            fov=math.degrees(fov_vertical), aspect=c.width_px / c.height_px, nearVal=c.near_m,
             farVal=c.far_m)
 
     @property
@@ -100,9 +100,21 @@ class BeltCamera:
         return self._conveyor_T_camera.copy()
 
     def belt_x_range_m(self) -> tuple[float, float]:
-        """The x interval of the belt surface (z = 0) the image covers."""
-        half = self._config.z_m * (self._intrinsics.height_px / 2.0) / self._intrinsics.fy
-        return self._config.x_m - half, self._config.x_m + half
+        """The x interval of the belt surface (z = 0) the image covers (on y = camera y)."""
+        k = self._intrinsics
+        corners = np.array([[u, v] for u in (0.0, k.width_px - 1.0)
+                            for v in (0.0, k.height_px - 1.0)])
+        xs = self.pixels_to_belt(corners)[:, 0]
+        return float(xs.min()), float(xs.max())
+
+    def pixels_to_belt(self, uv: FloatArray) -> FloatArray:
+        """Conveyor-frame (x, y) where the rays of (N, 2) pixels meet the belt plane z = 0."""
+        k = self._intrinsics
+        rays = np.column_stack([(uv[:, 0] - k.cx) / k.fx, (uv[:, 1] - k.cy) / k.fy,
+                                np.ones(len(uv))]) @ self._conveyor_T_camera[:3, :3].T
+        origin = self._conveyor_T_camera[:3, 3]
+        scale = -origin[2] / rays[:, 2]
+        return origin[:2] + rays[:, :2] * scale[:, None]
 
     def project(self, points_m: FloatArray) -> FloatArray:
         """Pixel coordinates (u, v) of (N, 3) conveyor-frame points."""

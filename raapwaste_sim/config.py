@@ -12,6 +12,10 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Mapping
 
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from raapwaste_robots.model import CellDescription
 from raapwaste_sim.errors import SimConfigError
 from raapwaste_sim.materials import Material
 
@@ -103,23 +107,34 @@ class SpawnConfig:
 
 @dataclass(frozen=True)
 class CameraConfig:
-    """A pinhole camera above the belt looking straight down; image top = +x (downstream)."""
+    """A pinhole camera above the belt.
+
+    The pose is the optical frame's (z along the view axis, x right and y down in the image)
+    in the conveyor frame, as extrinsic roll-pitch-yaw about fixed x, y, z. The default,
+    rpy = (pi, 0, pi/2), looks straight down with image-right = +y and image-down = +x, so
+    objects travel down the image (as config/cell.yaml's camera).
+    """
 
     x_m: float = -1.2
     y_m: float = 0.0
     z_m: float = 1.0
+    roll_rad: float = math.pi
+    pitch_rad: float = 0.0
+    yaw_rad: float = math.pi / 2.0
     width_px: int = 640
     height_px: int = 480
-    fov_vertical_deg: float = 40.0
+    horizontal_fov_rad: float = 0.8
     near_m: float = 0.05
     far_m: float = 3.0
     rate_hz: float = 5.0
 
     def __post_init__(self) -> None:
         check_range('camera.z_m', self.z_m, 0.1, 10.0)
+        for name in ('roll_rad', 'pitch_rad', 'yaw_rad'):
+            check_range(f'camera.{name}', getattr(self, name), -2 * math.pi, 2 * math.pi)
         check_range('camera.width_px', self.width_px, 8, 4096)
         check_range('camera.height_px', self.height_px, 8, 4096)
-        check_range('camera.fov_vertical_deg', self.fov_vertical_deg, 1.0, 170.0)
+        check_range('camera.horizontal_fov_rad', self.horizontal_fov_rad, 0.02, 3.0)
         check_range('camera.near_m', self.near_m, 1e-3, self.z_m)
         check_range('camera.far_m', self.far_m, self.z_m, 100.0)
         check_range('camera.rate_hz', self.rate_hz, 0.0, 100.0)
@@ -151,18 +166,18 @@ class GripperSimConfig:
 
 @dataclass(frozen=True)
 class BinConfig:
-    """Bin geometry; the cell gives each bin's pose (frame at the centre of the bin floor)."""
+    """Default bin geometry for bins the cell gives a pose but no size (frame: rim centre)."""
 
-    inner_size_x_m: float = 0.4
-    inner_size_y_m: float = 0.3
-    wall_height_m: float = 0.25
-    wall_thickness_m: float = 0.01
+    size_x_m: float = 0.3
+    size_y_m: float = 0.3
+    depth_m: float = 0.4
+    wall_m: float = 0.01
 
     def __post_init__(self) -> None:
-        check_range('bins.inner_size_x_m', self.inner_size_x_m, 0.05, 5.0)
-        check_range('bins.inner_size_y_m', self.inner_size_y_m, 0.05, 5.0)
-        check_range('bins.wall_height_m', self.wall_height_m, 0.01, 2.0)
-        check_range('bins.wall_thickness_m', self.wall_thickness_m, 0.001, 0.2)
+        check_range('bins.size_x_m', self.size_x_m, 0.05, 5.0)
+        check_range('bins.size_y_m', self.size_y_m, 0.05, 5.0)
+        check_range('bins.depth_m', self.depth_m, 0.01, 2.0)
+        check_range('bins.wall_m', self.wall_m, 0.001, min(self.size_x_m, self.size_y_m) / 4)
 
 
 @dataclass(frozen=True)
@@ -182,3 +197,35 @@ class SimConfig:
     def __post_init__(self) -> None:
         check_range('time_step_s', self.time_step_s, 1e-4, 0.05)
         check_range('gravity_mps2', self.gravity_mps2, 0.0, 100.0)
+
+
+def belt_config_from_cell(cell: CellDescription, **overrides: float) -> BeltConfig:
+    """The belt of ``cell`` (length, width, speed, upstream end); ``overrides`` win."""
+    values: dict[str, float] = {'length_m': cell.belt_length_m, 'width_m': cell.belt_width_m,
+                                'speed_mps': cell.belt_speed_mps,
+                                'start_x_m': cell.belt_x_min_m}
+    values.update(overrides)
+    return BeltConfig(**values)
+
+
+def camera_config_from_cell(cell: CellDescription, **overrides: float) -> CameraConfig:
+    """The camera of ``cell`` (optical-frame pose, field of view, resolution), or the default."""
+    if cell.camera is None:
+        return CameraConfig(**overrides)
+    T = np.asarray(cell.camera.conveyor_T_camera, dtype=np.float64)
+    roll, pitch, yaw = Rotation.from_matrix(T[:3, :3]).as_euler('xyz')
+    values: dict[str, float] = {
+        'x_m': T[0, 3], 'y_m': T[1, 3], 'z_m': T[2, 3], 'roll_rad': roll, 'pitch_rad': pitch,
+        'yaw_rad': yaw, 'width_px': cell.camera.width_px, 'height_px': cell.camera.height_px,
+        'horizontal_fov_rad': cell.camera.horizontal_fov_rad}
+    values.update(overrides)
+    return CameraConfig(**values)  # type: ignore[arg-type]
+
+
+def material_bins_of(config: SimConfig, cell: CellDescription) -> dict[Material, str]:
+    """The right bin per material: ``config.material_bins``, else the cell's, else the name."""
+    bins: dict[Material, str] = {}
+    for material in Material:
+        name = config.material_bins.get(material) or cell.material_bins.get(material.value)
+        bins[material] = name or material.value
+    return bins

@@ -76,13 +76,21 @@ class ObjectPhase(Enum):
 
 @dataclass(frozen=True)
 class BinRegion:
-    """A bin's inner volume: the frame sits at the centre of the bin floor, z up."""
+    """A bin's inner volume; the frame is the centre of the bin's rim, z up (cell.yaml)."""
 
     name: str
     conveyor_T_bin: FloatArray
     half_x_m: float
     half_y_m: float
-    height_m: float
+    depth_m: float
+
+    @cached_property
+    def top_z_m(self) -> float:
+        """Highest point of the rim in the conveyor frame."""
+        corners = np.array([[sx * self.half_x_m, sy * self.half_y_m, 0.0]
+                            for sx in (-1, 1) for sy in (-1, 1)])
+        world = corners @ self.conveyor_T_bin[:3, :3].T + self.conveyor_T_bin[:3, 3]
+        return float(world[:, 2].max())
 
     @cached_property
     def _bin_T_conveyor(self) -> FloatArray:
@@ -93,7 +101,7 @@ class BinRegion:
         bin_T_conveyor = self._bin_T_conveyor
         p = bin_T_conveyor[:3, :3] @ np.asarray(position_m) + bin_T_conveyor[:3, 3]
         return bool(abs(p[0]) <= self.half_x_m and abs(p[1]) <= self.half_y_m
-                    and -0.05 <= p[2] <= self.height_m)
+                    and -self.depth_m - 0.05 <= p[2] <= 0.0)
 
 
 @dataclass(frozen=True)
@@ -120,6 +128,9 @@ class EventMonitor:
     def __init__(self, regions: CellRegions) -> None:
         self._regions = regions
         self._objects: dict[int, _Tracked] = {}
+        # Highest rim point over all bins: anything above cannot be inside a bin (cheap test
+        # first, this runs for every object at every step).
+        self._bins_top_z = max((b.top_z_m for b in regions.bins), default=-np.inf)
 
     def phase(self, object_id: int) -> ObjectPhase | None:
         tracked = self._objects.get(object_id)
@@ -161,7 +172,8 @@ class EventMonitor:
             if tracked is None or tracked.phase.terminal or tracked.phase is ObjectPhase.HELD:
                 continue
             x, y, z = float(p[0]), float(p[1]), float(p[2])
-            bin_region = next((b for b in r.bins if b.contains(p)), None)
+            bin_region = None if z > self._bins_top_z else next(
+                (b for b in r.bins if b.contains(p)), None)
             if bin_region is not None:
                 tracked.phase = ObjectPhase.IN_BIN
                 events.append(self._event(t_s, EventKind.PLACED, object_id, p,

@@ -12,7 +12,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from raapwaste_robots.model import GripperModel, RobotModel
+from raapwaste_robots.model import CollisionShape, GripperModel, RobotModel
 from raapwaste_sim.trajectory import FloatArray
 
 UrdfJointMap = Callable[[FloatArray], Mapping[str, float]]
@@ -32,6 +32,7 @@ class RobotMount:
         gripper: The mounted gripper (its ``flange_T_tcp`` places the TCP).
         urdf_joint_map: Maps model joints onto URDF joints when they differ (the delta's
             open-chain stand-in); None = same names, same values.
+        stand: The robot's static stand, conveyor frame; empty = the world adds a default one.
     """
 
     urdf_path: Path
@@ -41,17 +42,26 @@ class RobotMount:
     gripper: GripperModel
     tool_link: str = ''
     urdf_joint_map: UrdfJointMap | None = field(default=None, compare=False)
+    stand: tuple[CollisionShape, ...] = ()
 
 
-def mount_from_model(model: RobotModel, urdf_path: Path, tool_link: str = '') -> RobotMount:
-    """Mount a ``raapwaste_robots`` model.
+def mount_from_model(model: RobotModel, urdf_path: Path | None = None,
+                     tool_link: str | None = None) -> RobotMount:
+    """Mount a ``raapwaste_robots`` model (a ``DisplayableRobot``).
 
-    The model may offer ``urdf_joint_positions(q) -> {urdf joint: value}`` (the delta's
-    stand-in mapping); when it does, it is used as the joint map.
+    The URDF, the flange link, the stand and the stand-in joint mapping come from the model
+    (``urdf_path``, ``spec.flange_link``, ``spec.stand``, ``stand_in_joint_positions``) unless
+    given here.
     """
-    joint_map = getattr(model, 'urdf_joint_positions', None)
+    spec = getattr(model, 'spec', None)
+    path = urdf_path if urdf_path is not None else getattr(model, 'urdf_path', None)
+    if path is None:
+        raise ValueError(f'robot {model.name}: give urdf_path (the model names no URDF)')
+    link = tool_link if tool_link is not None else getattr(spec, 'flange_link', '')
+    joint_map = getattr(model, 'stand_in_joint_positions', None)
     return RobotMount(
-        urdf_path=Path(urdf_path), joint_names=tuple(model.joint_names),
+        urdf_path=Path(path), joint_names=tuple(model.joint_names),
         conveyor_T_base=np.asarray(model.conveyor_T_base, dtype=np.float64),
         home=np.asarray(model.home, dtype=np.float64), gripper=model.gripper,
-        tool_link=tool_link, urdf_joint_map=joint_map if callable(joint_map) else None)
+        tool_link=str(link or ''), urdf_joint_map=joint_map if callable(joint_map) else None,
+        stand=tuple(getattr(spec, 'stand', ()) or ()))

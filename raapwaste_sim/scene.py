@@ -18,7 +18,7 @@ import pybullet
 from scipy.spatial.transform import Rotation
 
 from raapwaste_robots.model import CollisionShape, ShapeKind
-from raapwaste_sim.config import BeltConfig, BinConfig
+from raapwaste_sim.config import BeltConfig
 from raapwaste_sim.events import BinRegion
 from raapwaste_sim.trajectory import FloatArray
 
@@ -55,11 +55,11 @@ def add_box(client: Any, half_extents: Sequence[float], position: Sequence[float
     return int(body)
 
 
-def add_shape(client: Any, shape: CollisionShape) -> int:
+def add_shape(client: Any, shape: CollisionShape, rgba: Sequence[float] = STEEL_RGBA) -> int:
     """A static body for one of the cell's collision primitives (its frame in the conveyor)."""
     position, quaternion = pose_of(shape.conveyor_T_shape)
     if shape.kind is ShapeKind.BOX:
-        return add_box(client, [p / 2.0 for p in shape.params], position, quaternion)
+        return add_box(client, [p / 2.0 for p in shape.params], position, quaternion, rgba)
     if shape.kind is ShapeKind.SPHERE:
         kwargs: dict[str, Any] = {'radius': shape.params[0]}
         geom = pybullet.GEOM_SPHERE
@@ -71,7 +71,7 @@ def add_shape(client: Any, shape: CollisionShape) -> int:
     vis_kwargs = dict(kwargs)
     if 'height' in vis_kwargs:
         vis_kwargs['length'] = vis_kwargs.pop('height')
-    vis = client.createVisualShape(geom, rgbaColor=list(STEEL_RGBA), **vis_kwargs)
+    vis = client.createVisualShape(geom, rgbaColor=list(rgba), **vis_kwargs)
     return int(client.createMultiBody(0.0, col, vis, basePosition=position,
                                       baseOrientation=quaternion))
 
@@ -127,24 +127,32 @@ def add_floor(client: Any, belt: BeltConfig) -> int:
     return int(client.createMultiBody(0.0, col, vis, basePosition=[0.0, 0.0, belt.floor_z_m]))
 
 
-def add_bin(client: Any, name: str, conveyor_T_bin: FloatArray, config: BinConfig,
-            ) -> tuple[BinRegion, list[int]]:
-    """An open box whose frame is the centre of its floor; returns its region and bodies."""
-    hx, hy = config.inner_size_x_m / 2.0, config.inner_size_y_m / 2.0
-    t, h = config.wall_thickness_m, config.wall_height_m
+def add_bin(client: Any, name: str, conveyor_T_bin: FloatArray, size_m: Sequence[float],
+            wall_m: float, build: bool = True) -> tuple[BinRegion, list[int]]:
+    """An open box: frame at the rim centre, ``size_m`` = outer (x, y, depth).
+
+    Args:
+        build: False when the cell's static shapes already hold the bin's floor and walls;
+            only the region is returned then.
+    """
+    hx, hy, depth = size_m[0] / 2.0, size_m[1] / 2.0, size_m[2]
+    region = BinRegion(name, conveyor_T_bin.copy(), hx - wall_m, hy - wall_m, depth - wall_m)
+    if not build:
+        return region, []
+    t = wall_m
     parts = [  # (half extents, centre in the bin frame)
-        ((hx + t, hy + t, t / 2.0), (0.0, 0.0, -t / 2.0)),
-        ((t / 2.0, hy + t, h / 2.0), (hx + t / 2.0, 0.0, h / 2.0)),
-        ((t / 2.0, hy + t, h / 2.0), (-hx - t / 2.0, 0.0, h / 2.0)),
-        ((hx, t / 2.0, h / 2.0), (0.0, hy + t / 2.0, h / 2.0)),
-        ((hx, t / 2.0, h / 2.0), (0.0, -hy - t / 2.0, h / 2.0)),
+        ((hx, hy, t / 2.0), (0.0, 0.0, -depth + t / 2.0)),
+        ((t / 2.0, hy, depth / 2.0), (hx - t / 2.0, 0.0, -depth / 2.0)),
+        ((t / 2.0, hy, depth / 2.0), (-hx + t / 2.0, 0.0, -depth / 2.0)),
+        ((hx - t, t / 2.0, depth / 2.0), (0.0, hy - t / 2.0, -depth / 2.0)),
+        ((hx - t, t / 2.0, depth / 2.0), (0.0, -hy + t / 2.0, -depth / 2.0)),
     ]
     _, quaternion = pose_of(conveyor_T_bin)
     bodies = []
     for half, centre in parts:
         position = conveyor_T_bin[:3, :3] @ np.array(centre) + conveyor_T_bin[:3, 3]
         bodies.append(add_box(client, half, position, quaternion, BIN_RGBA))
-    return BinRegion(name, conveyor_T_bin.copy(), hx, hy, h), bodies
+    return region, bodies
 
 
 def add_stand(client: Any, conveyor_T_base: FloatArray, belt: BeltConfig) -> list[int]:

@@ -29,13 +29,13 @@ from scipy.spatial.transform import Rotation
 
 from raapwaste_robots.model import CellDescription
 from raapwaste_sim.camera import BeltCamera, CameraFrame
-from raapwaste_sim.config import SimConfig
+from raapwaste_sim.config import SimConfig, material_bins_of
 from raapwaste_sim.controller import ControllerConfig, JointTrajectoryController
 from raapwaste_sim.errors import SimConfigError, SimNotConnectedError, SimSetupError
 from raapwaste_sim.events import (
     CellRegions, EventKind, EventMonitor, ObjectSnapshot, SimEvent)
 from raapwaste_sim.gripper import GripperEventKind, SimGripper
-from raapwaste_sim.materials import MATERIALS
+from raapwaste_sim.materials import MATERIALS, Material
 from raapwaste_sim.mount import RobotMount
 from raapwaste_sim.objects import ObjectGenerator, ObjectSpec
 from raapwaste_sim import scene
@@ -44,6 +44,7 @@ from raapwaste_sim.trajectory import FloatArray
 ClientFactory = Callable[[], Any]
 
 _FINISHED_LINGER_S = 1.0
+_KINEMATIC_FORCE = 1e5
 
 
 class DriveMode(Enum):
@@ -129,6 +130,7 @@ class SimWorld:
         self._tool_link = -1
         self._next_render_t_s = 0.0
         self._probe_shape = -1
+        self._after_step: list[tuple[int, float, float]] = []
 
     # -- lifecycle -----------------------------------------------------------------------------
 
@@ -147,15 +149,27 @@ class SimWorld:
         pb.setGravity(0.0, 0.0, -cfg.gravity_mps2)
         pb.setTimeStep(cfg.time_step_s)
         scene.add_floor(pb, cfg.belt)
-        scene.add_conveyor_frame(pb, cfg.belt)
         self._belt = scene.SlatBelt(pb, cfg.belt)
+        cell = self._cell
+        static_names = {shape.name for shape in cell.static}
+        # The cell's 'belt' slab is replaced by the moving slats; the rest is built as given.
+        for shape in cell.static:
+            if shape.name != 'belt':
+                scene.add_shape(pb, shape, scene.BIN_RGBA if '#' in shape.name
+                                else scene.STEEL_RGBA)
+        if not cell.static:
+            scene.add_conveyor_frame(pb, cfg.belt)
         regions = []
-        for name, conveyor_T_bin in self._cell.bins.items():
-            region, _ = scene.add_bin(pb, name, np.asarray(conveyor_T_bin), cfg.bins)
+        for name, conveyor_T_bin in cell.bins.items():
+            default = (cfg.bins.size_x_m, cfg.bins.size_y_m, cfg.bins.depth_m)
+            size = tuple(cell.bin_sizes_m.get(name, default))
+            built = any(n.startswith(f'{name}#') for n in static_names)
+            region, _ = scene.add_bin(pb, name, np.asarray(conveyor_T_bin), size,
+                                      cfg.bins.wall_m, build=not built)
             regions.append(region)
-        for shape in self._cell.static:
+        for shape in self._robot.stand:
             scene.add_shape(pb, shape)
-        if not self._cell.static:
+        if not self._robot.stand:
             scene.add_stand(pb, self._robot.conveyor_T_base, cfg.belt)
         self._monitor = EventMonitor(CellRegions(
             cfg.belt.start_x_m, cfg.belt.end_x_m, cfg.belt.width_m / 2.0, cfg.belt.floor_z_m,
@@ -186,6 +200,11 @@ class SimWorld:
     @property
     def config(self) -> SimConfig:
         return self._config
+
+    @property
+    def material_bins(self) -> dict[Material, str]:
+        """The right bin for each material (for metrics)."""
+        return material_bins_of(self._config, self._cell)
 
     @property
     def controller(self) -> JointTrajectoryController:
@@ -267,6 +286,8 @@ class SimWorld:
             for event in self._gripper.update(dt, self):
                 self._on_gripper_event(event.kind, event.object_id, event.detail)
             pb.stepSimulation()
+            for index, value, velocity in self._after_step:
+                pb.resetJointState(self._robot_id, index, value, velocity)
             self._steps += 1
             self._t_s = self._steps * dt
             if self._belt is not None:
@@ -300,7 +321,7 @@ class SimWorld:
                                                  (x, spec.y_m, z)))
         return spec.object_id
 
-    def make_object(self, material: Any, y_m: float = 0.0, yaw_rad: float = 0.0) -> ObjectSpec:
+    def make_object(self, material: Material, y_m: float = 0.0, yaw_rad: float = 0.0) -> ObjectSpec:
         """A piece from the trial's generator, placed as asked (for scripted tests)."""
         return self._generator.make(material, self._t_s, y_m, yaw_rad)
 
@@ -407,8 +428,19 @@ class SimWorld:
         target = positions + (self._disturbance if self._t_s < self._disturbance_until_s
                               else 0.0)
         if self._drive_mode is DriveMode.KINEMATIC:
-            for name, value in self._urdf_positions(target).items():
-                pb.resetJointState(self._robot_id, self._joint_index[name], value)
+            dt = self._config.time_step_s
+            now = self._urdf_positions(target)
+            ahead = self._urdf_positions(target + np.asarray(velocities) * dt)
+            indices = [self._joint_index[name] for name in now]
+            urdf_velocities = [(ahead[name] - value) / dt for name, value in now.items()]
+            for index, value, velocity in zip(indices, now.values(), urdf_velocities):
+                pb.resetJointState(self._robot_id, index, value, velocity)
+            # Stiff velocity motors carry the commanded velocity through the step (so contacts
+            # see a moving robot); after the step the joints are put exactly at q + qd dt.
+            pb.setJointMotorControlArray(self._robot_id, indices, pybullet.VELOCITY_CONTROL,
+                                         targetVelocities=urdf_velocities,
+                                         forces=[_KINEMATIC_FORCE] * len(indices))
+            self._after_step = list(zip(indices, ahead.values(), urdf_velocities))
             self._qd = np.array(velocities, dtype=np.float64)
             self._q = np.array(target, dtype=np.float64)
             return

@@ -9,6 +9,7 @@ what it sent; ``/fake/push`` (Float64, rad) pushes joint ``j1`` to inject a dist
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from typing import Any
@@ -18,7 +19,6 @@ import rclpy
 from builtin_interfaces.msg import Time
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
 from raapwaste_msgs.action import FollowJointTrajectory
@@ -28,6 +28,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from trajectory_msgs.msg import JointTrajectory
+
+from raapwaste_runtime.node_main import run_node
 
 JOINTS = ('j1', 'j2')
 START_S = 100.0
@@ -128,19 +130,9 @@ class FakeCell(Node):
         return result
 
 
-def main() -> None:
-    rclpy.init()
-    node = FakeCell()
-    executor = MultiThreadedExecutor(num_threads=6)
-    executor.add_node(node)
-    try:
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+def main() -> int:
+    return run_node(FakeCell, threads=6)
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

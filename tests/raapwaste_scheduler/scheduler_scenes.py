@@ -47,3 +47,25 @@ def scheduler(name: str, **config: object) -> Scheduler:
     assert loaded is not None
     robot, world = loaded
     return Scheduler(robot, world, SchedulerConfig(**config))  # type: ignore[arg-type]
+
+
+def upstream_limit_x_m(robot: RobotModel, y_m: float = 0.0, z_m: float = 0.05) -> float:
+    """The smallest belt x the tool reaches pointing down (scan along the belt)."""
+    import numpy as np
+
+    from raapwaste_scheduler.records import top_down_pose
+
+    x0 = float(robot.conveyor_T_base[0, 3])
+    for x in np.arange(x0 - 3.0, x0 + 3.0, 0.01):
+        if robot.workspace(top_down_pose(float(x), y_m, z_m, 0.0)).inside:
+            return float(x)
+    raise ValueError(f'{robot.name} reaches no belt position')
+
+
+def available(names: tuple[str, ...] = ('fake',) + REAL_ROBOTS) -> list[object]:
+    """pytest params of the robots, the ones that do not load yet marked skip."""
+    import pytest
+
+    return [pytest.param(n, marks=pytest.mark.skipif(robot_and_world(n) is None,
+                                                      reason=f'{n} model not available yet'))
+            for n in names]

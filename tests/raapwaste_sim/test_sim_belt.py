@@ -13,7 +13,7 @@ from raapwaste_sim.events import EventKind
 from raapwaste_sim.materials import Material
 from raapwaste_sim.world import SimWorld
 
-from conftest import make_world
+from sim_testing import make_world
 
 
 @pytest.mark.parametrize('speed_mps', [0.35, 0.2])

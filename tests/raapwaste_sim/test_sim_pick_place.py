@@ -14,7 +14,7 @@ from raapwaste_sim.materials import Material
 from raapwaste_sim.trajectory import TrajectoryPoint
 from raapwaste_sim.world import SimWorld
 
-from conftest import BASE_Z_M, CELL, finger_model, make_world
+from sim_testing import BASE_Z_M, CELL, finger_model, make_world
 
 V = 0.35
 

@@ -1,0 +1,28 @@
+# raapwaste-scheduler: queue Q, projection, pick and place pipelines, scheduling rules.
+# Read by raapwaste_scheduler.config.SchedulerConfig (ranges there); SI units in the names.
+raapwaste_scheduler:
+  ros__parameters:
+    rule: spt                     # fifo | lifo | spt | sspt | lpt | sd | ld (changeable at run time)
+    belt_speed_mps: 0.35          # conveyor speed along +x of the conveyor frame
+    projection_count: 20          # k projections per grasp
+    projection_step_s: 0.1        # between projections (on a global grid of this step)
+    min_lead_s: 0.3               # first projection at least this long after the start time
+    max_age_s: 20.0               # prune candidates detected longer ago
+    downstream_margin_m: 0.0      # prune once past the workspace's downstream end + this
+    approach_height_m: 0.05       # pre-grasp above the grasp
+    descent_duration_s: 0.45      # descent onto the moving object
+    tracking_duration_s: 0.15     # tracking at grasp height while the gripper closes (>= close time)
+    retreat_height_m: 0.08        # lift after the grasp
+    retreat_duration_s: 0.5
+    place_drop_height_m: 0.05     # release below the bin's place configuration
+    place_descent_duration_s: 0.25  # slowed down automatically when a robot's limits need it
+    release_duration_s: 0.1       # dwell while the gripper opens (>= open time)
+    place_retreat: true
+    cartesian_dt_s: 0.02          # sampling of every trajectory
+    collision_dt_s: 0.05          # collision checks at most this far apart along a motion
+    planner: rrtconnect           # OMPL fallback of the pre-place motion: rrtconnect | rrtstar | bitstar | prm
+    planner_time_limit_s: 0.2
+    parallel: serial              # serial | threads (threads ~= serial here: GIL-bound)
+    workers: 2
+    materials: [stone, wood, plastic]
+    bins: [bin_stone, bin_wood, bin_plastic]

@@ -1,0 +1,20 @@
+# raapwaste-sorting-controller (raapwaste_bt/node.py). Times are sim seconds; ranges in
+# raapwaste_bt/config.py and raapwaste_bt/node.py.
+raapwaste_sorting_controller:
+  ros__parameters:
+    tick_rate_hz: 20.0
+    plan_lead_s: 0.5            # fresh plan: start this long after now
+    handover_margin_s: 0.3      # pipelined plan: start this long after the current plan's end
+    min_start_lead_s: 0.05
+    request_timeout_s: 5.0
+    retry_period_s: 0.5
+    max_attempts: 2             # failed attempts at one object before it is skipped
+    grasp_verify_delay_s: 0.1
+    execute_margin_s: 5.0
+    release_timeout_s: 3.0
+    home_timeout_s: 20.0
+    robot: ur5e
+    gripper: vacuum
+    release_opening_m: 0.1
+    home_lead_s: 0.3
+    snapshot_every_n_ticks: 5

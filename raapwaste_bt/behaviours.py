@@ -1,0 +1,359 @@
+"""The sorting tree's behaviours. Each update returns at once; slow work goes through ports.
+
+Data first: the ``*ToBlackboard`` behaviours copy the ports' latest data onto the blackboard
+(namespace ``/sorting``) every tick; the deciding behaviours read that snapshot and register the
+keys they read and write.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import py_trees
+from py_trees.common import Access, Status
+
+from raapwaste_bt.config import SortingConfig
+from raapwaste_bt.ports import ExecutionHandle, Pending, PlanReply, Ports
+from raapwaste_executor.records import Outcome
+
+NAMESPACE = '/sorting'
+NO_MOTION_OUTCOMES = frozenset({Outcome.LATE, Outcome.START_STATE_MISMATCH,
+                                Outcome.INVALID_PLAN})
+"""Outcomes refused before the robot moved: nothing to undo but the plan."""
+AFTER_GRASP_SEGMENTS = frozenset({'retreat', 'pre_place', 'place_approach', 'place_retreat'})
+"""Segments that run once the tracking segment (and its grasp) are over."""
+
+
+def blackboard_defaults() -> dict[str, Any]:
+    """Every key of the tree and its value at the start."""
+    return {
+        'now_s': 0.0, 'joint_state': None, 'gripper': None,
+        'plan': None, 'plan_serial': 0, 'execution': None, 'report': None, 'failure': '',
+        'last_succeeded': -1, 'next_plan': None, 'next_for': -1, 'next_request': None,
+        'attempts': {}, 'excluded': (), 'stats': {'sorted': 0, 'failed': 0, 'skipped': 0,
+                                                  'missed_grasps': 0, 'pipelined': 0},
+    }
+
+
+class _Behaviour(py_trees.behaviour.Behaviour):
+    """A behaviour with a blackboard client on the tree's namespace."""
+
+    def __init__(self, name: str, ports: Ports, config: SortingConfig,
+                 reads: tuple[str, ...] = (), writes: tuple[str, ...] = ()) -> None:
+        super().__init__(name)
+        self.ports = ports
+        self.config = config
+        self.bb = self.attach_blackboard_client(name=name, namespace=NAMESPACE)
+        for key in reads:
+            self.bb.register_key(key=key, access=Access.READ)
+        for key in writes:
+            self.bb.register_key(key=key, access=Access.WRITE)
+
+
+class DataToBlackboard(_Behaviour):
+    """Copies the clock, the joint state and the gripper state onto the blackboard."""
+
+    def __init__(self, ports: Ports, config: SortingConfig) -> None:
+        super().__init__('Data to blackboard', ports, config,
+                         writes=('now_s', 'joint_state', 'gripper'))
+
+    def update(self) -> Status:
+        self.bb.now_s = self.ports.clock.now_s()
+        self.bb.joint_state = self.ports.robot.joint_state()
+        self.bb.gripper = self.ports.gripper.status()
+        return Status.SUCCESS
+
+
+class PrefetchNextPlan(_Behaviour):
+    """While a plan runs, asks for the next one: from its end state, at its end time.
+
+    Always SUCCESS: it only starts requests and files their answers on the blackboard.
+    """
+
+    def __init__(self, ports: Ports, config: SortingConfig) -> None:
+        super().__init__('Prefetch next plan', ports, config,
+                         reads=('now_s', 'plan', 'plan_serial', 'execution', 'excluded'),
+                         writes=('next_plan', 'next_for', 'next_request'))
+        self._asked_for = -1
+        self._retry_at_s = 0.0
+
+    def update(self) -> Status:
+        request = self.bb.next_request
+        if request is not None and request[1].done():
+            serial, pending = request
+            self.bb.next_request = None
+            reply: PlanReply = pending.result()
+            if reply.plan is not None:
+                self.bb.next_plan, self.bb.next_for = reply.plan, serial
+                self.feedback_message = f'next plan: object {reply.plan.object_id}'
+            else:
+                self._retry_at_s = self.bb.now_s + self.config.retry_period_s
+                self.feedback_message = f'no next plan: {reply.reason}'
+        running = self.bb.execution is not None and not self.bb.execution.done()
+        serial = self.bb.plan_serial
+        if running and self.bb.next_request is None and self.bb.next_for != serial and \
+                (self._asked_for != serial or self.bb.now_s >= self._retry_at_s):
+            plan = self.bb.plan
+            self._asked_for = serial
+            self._retry_at_s = float('inf')
+            exclude = tuple(sorted({*self.bb.excluded, plan.object_id}))
+            self.bb.next_request = (serial, self.ports.planner.request(
+                plan.end_state, plan.end_time_s + self.config.handover_margin_s, exclude))
+            self.feedback_message = f'asked for the plan after object {plan.object_id}'
+        return Status.SUCCESS
+
+
+class ObtainPlan(_Behaviour):
+    """Takes the pipelined plan when it is still in time, else asks for a fresh one.
+
+    RUNNING until a plan that starts in the future is on the blackboard; retries (after
+    ``retry_period_s``) when the scheduler has none, and re-asks after ``request_timeout_s``.
+    """
+
+    def __init__(self, ports: Ports, config: SortingConfig) -> None:
+        super().__init__('Obtain plan', ports, config,
+                         reads=('now_s', 'joint_state', 'excluded', 'last_succeeded',
+                                'next_request'),
+                         writes=('plan', 'plan_serial', 'next_plan', 'next_for', 'stats'))
+        self._pending: Pending[PlanReply] | None = None
+        self._asked_s = 0.0
+        self._retry_at_s = 0.0
+
+    def initialise(self) -> None:
+        self._pending = None
+        self._retry_at_s = 0.0
+
+    def update(self) -> Status:
+        now_s = self.bb.now_s
+        if self._take_pipelined(now_s):
+            return Status.SUCCESS
+        request = self.bb.next_request
+        if request is not None and request[0] == self.bb.last_succeeded:
+            self.feedback_message = 'waiting for the pipelined plan'
+            return Status.RUNNING
+        if self._pending is not None and self._pending.done():
+            reply = self._pending.result()
+            self._pending = None
+            if reply.plan is not None and reply.plan.start_time_s > now_s:
+                self._accept(reply.plan)
+                return Status.SUCCESS
+            self.feedback_message = f'no plan: {reply.reason or "it starts in the past"}'
+            self._retry_at_s = now_s + self.config.retry_period_s
+        if self._pending is not None and now_s - self._asked_s > self.config.request_timeout_s:
+            self.feedback_message = 'the scheduler did not answer; asking again'
+            self._pending = None
+        if self._pending is None and now_s >= self._retry_at_s and \
+                self.bb.joint_state is not None:
+            self._asked_s = now_s
+            self._pending = self.ports.planner.request(
+                self.bb.joint_state, now_s + self.config.plan_lead_s, tuple(self.bb.excluded))
+        return Status.RUNNING
+
+    def _take_pipelined(self, now_s: float) -> bool:
+        plan, made_for = self.bb.next_plan, self.bb.next_for
+        if plan is None:
+            return False
+        self.bb.next_plan, self.bb.next_for = None, -1
+        if made_for != self.bb.last_succeeded or \
+                plan.start_time_s - now_s < self.config.min_start_lead_s or \
+                plan.object_id in self.bb.excluded:
+            self.feedback_message = 'dropped a pipelined plan that no longer fits'
+            return False
+        self.bb.stats['pipelined'] += 1
+        self._accept(plan)
+        return True
+
+    def _accept(self, plan: Any) -> None:
+        self.bb.plan = plan
+        self.bb.plan_serial += 1
+        self.feedback_message = f'plan for object {plan.object_id} at {plan.start_time_s:.2f} s'
+
+
+class ExecutePlan(_Behaviour):
+    """Runs the plan on the executor; SUCCESS when it SUCCEEDED, FAILURE with the outcome.
+
+    Cancels the execution when stopped from outside (e.g. a failed grasp check) or when it has
+    not ended ``execute_margin_s`` after the plan's end.
+    """
+
+    def __init__(self, ports: Ports, config: SortingConfig) -> None:
+        super().__init__('Execute plan', ports, config, reads=('now_s', 'plan'),
+                         writes=('execution', 'report', 'failure'))
+
+    def initialise(self) -> None:
+        self.bb.report = None
+        self.bb.execution = self.ports.executor.execute(self.bb.plan)
+
+    def update(self) -> Status:
+        execution: ExecutionHandle = self.bb.execution
+        if not execution.done():
+            if self.bb.now_s > self.bb.plan.end_time_s + self.config.execute_margin_s:
+                execution.cancel()
+                self.bb.failure = 'execution overdue'
+                self.feedback_message = self.bb.failure
+                return Status.FAILURE
+            self.feedback_message = f'segment {execution.segment() or "?"}'
+            return Status.RUNNING
+        report = execution.result()
+        self.bb.report = report
+        self.feedback_message = f'{report.outcome.name}: {report.message}'
+        if report.outcome is Outcome.SUCCEEDED:
+            return Status.SUCCESS
+        self.bb.failure = report.outcome.name
+        return Status.FAILURE
+
+    def terminate(self, new_status: Status) -> None:
+        execution = self.bb.execution
+        if new_status is Status.INVALID and execution is not None and not execution.done():
+            execution.cancel()
+
+
+class VerifyGrasp(_Behaviour):
+    """After the tracking segment, the gripper must hold the object: else FAILURE.
+
+    RUNNING until the execution is past the grasp by ``grasp_verify_delay_s``; then SUCCESS
+    when the gripper state shows the object held, FAILURE (a missed grasp) otherwise.
+    """
+
+    def __init__(self, ports: Ports, config: SortingConfig) -> None:
+        super().__init__('Verify grasp', ports, config,
+                         reads=('now_s', 'execution', 'gripper'),
+                         writes=('failure', 'stats'))
+        self._since_s: float | None = None
+
+    def initialise(self) -> None:
+        self._since_s = None
+
+    def update(self) -> Status:
+        execution = self.bb.execution
+        if execution is None or execution.segment() not in AFTER_GRASP_SEGMENTS:
+            self.feedback_message = 'waiting for the grasp'
+            return Status.RUNNING
+        if self._since_s is None:
+            self._since_s = self.bb.now_s
+        if self.bb.now_s - self._since_s < self.config.grasp_verify_delay_s:
+            return Status.RUNNING
+        gripper = self.bb.gripper
+        if gripper is not None and gripper.object_held:
+            self.feedback_message = 'object held'
+            return Status.SUCCESS
+        self.bb.failure = 'missed grasp'
+        self.bb.stats['missed_grasps'] += 1
+        self.feedback_message = 'missed grasp: the gripper holds nothing'
+        return Status.FAILURE
+
+
+class VerifyPlaced(_Behaviour):
+    """The plan succeeded and the gripper let go: the object is placed."""
+
+    def __init__(self, ports: Ports, config: SortingConfig) -> None:
+        super().__init__('Verify placed', ports, config,
+                         reads=('plan', 'plan_serial', 'report', 'gripper'),
+                         writes=('failure', 'stats', 'attempts', 'last_succeeded'))
+
+    def update(self) -> Status:
+        gripper = self.bb.gripper
+        if gripper is not None and gripper.object_held:
+            self.bb.failure = 'object still held after the place'
+            self.feedback_message = self.bb.failure
+            return Status.FAILURE
+        self.bb.stats['sorted'] += 1
+        self.bb.attempts.pop(self.bb.plan.object_id, None)
+        self.bb.last_succeeded = self.bb.plan_serial
+        self.feedback_message = f'object {self.bb.plan.object_id} placed'
+        return Status.SUCCESS
+
+
+class AwaitStopped(_Behaviour):
+    """Waits until the failed execution has really ended (the executor is free again)."""
+
+    def __init__(self, ports: Ports, config: SortingConfig) -> None:
+        super().__init__('Await stopped', ports, config, reads=('execution',),
+                         writes=('report',))
+
+    def update(self) -> Status:
+        execution = self.bb.execution
+        if execution is not None and not execution.done():
+            return Status.RUNNING
+        if execution is not None:
+            self.bb.report = execution.result()
+        return Status.SUCCESS
+
+
+class NoteFailure(_Behaviour):
+    """Counts the failed attempt; past ``max_attempts`` the object is skipped (excluded)."""
+
+    def __init__(self, ports: Ports, config: SortingConfig) -> None:
+        super().__init__('Note failure', ports, config, reads=('plan', 'failure'),
+                         writes=('attempts', 'excluded', 'stats', 'next_plan', 'next_for'))
+
+    def update(self) -> Status:
+        # A pipelined plan starts where the failed one should have ended: worthless now.
+        self.bb.next_plan, self.bb.next_for = None, -1
+        self.bb.stats['failed'] += 1
+        plan = self.bb.plan
+        if plan is None:
+            return Status.SUCCESS
+        attempts = self.bb.attempts.get(plan.object_id, 0) + 1
+        self.bb.attempts[plan.object_id] = attempts
+        if attempts >= self.config.max_attempts and plan.object_id not in self.bb.excluded:
+            self.bb.excluded = (*self.bb.excluded, plan.object_id)
+            self.bb.stats['skipped'] += 1
+            self.feedback_message = f'skipping object {plan.object_id} after {attempts} tries'
+        else:
+            self.feedback_message = f'object {plan.object_id}: attempt {attempts} failed'
+        return Status.SUCCESS
+
+
+class Release(_Behaviour):
+    """Opens the gripper / vents the vacuum, so nothing half-grasped is carried along."""
+
+    def __init__(self, ports: Ports, config: SortingConfig) -> None:
+        super().__init__('Release', ports, config)
+        self._pending: Pending[bool] | None = None
+
+    def initialise(self) -> None:
+        self._pending = self.ports.gripper.release()
+
+    def update(self) -> Status:
+        if self._pending is None or not self._pending.done():
+            return Status.RUNNING
+        ok = self._pending.result()
+        self.feedback_message = 'released' if ok else 'release refused'
+        return Status.SUCCESS if ok else Status.FAILURE
+
+
+class ReturnHome(_Behaviour):
+    """Moves the robot home after a failure that moved it; SUCCESS at once otherwise."""
+
+    def __init__(self, ports: Ports, config: SortingConfig) -> None:
+        super().__init__('Return home', ports, config, reads=('joint_state', 'report'),
+                         writes=('execution',))
+        self._handle: ExecutionHandle | None = None
+        self._needed = True
+
+    def initialise(self) -> None:
+        self._handle = None
+        report = self.bb.report
+        self._needed = report is None or report.outcome not in NO_MOTION_OUTCOMES
+        if self._needed and self.bb.joint_state is not None:
+            self._handle = self.ports.executor.go_home(self.bb.joint_state)
+            self.bb.execution = self._handle
+
+    def update(self) -> Status:
+        if not self._needed:
+            self.feedback_message = 'the robot did not move'
+            return Status.SUCCESS
+        if self._handle is None:
+            self.feedback_message = 'no joint state to plan the way home from'
+            return Status.FAILURE
+        if not self._handle.done():
+            return Status.RUNNING
+        report = self._handle.result()
+        self.feedback_message = f'home: {report.outcome.name}'
+        return Status.SUCCESS if report.outcome is Outcome.SUCCEEDED else Status.FAILURE
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status is Status.INVALID and self._handle is not None and \
+                not self._handle.done():
+            self._handle.cancel()

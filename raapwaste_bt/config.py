@@ -1,0 +1,54 @@
+"""The sorting controller's parameters: specs (declared by the node) and the frozen config."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from raapwaste_executor.config import config_from_values
+from raapwaste_runtime.parameters import ParamSpec
+
+
+@dataclass(frozen=True)
+class SortingConfig:
+    """Timing and recovery of the sorting tree. Times are sim seconds."""
+
+    tick_rate_hz: float = 20.0
+    plan_lead_s: float = 0.5
+    handover_margin_s: float = 0.3
+    min_start_lead_s: float = 0.05
+    request_timeout_s: float = 5.0
+    retry_period_s: float = 0.5
+    max_attempts: int = 2
+    grasp_verify_delay_s: float = 0.1
+    execute_margin_s: float = 5.0
+    release_timeout_s: float = 3.0
+    home_timeout_s: float = 20.0
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any]) -> SortingConfig:
+        """Build from parameter values, checking each; unknown keys are ignored."""
+        return config_from_values(cls, PARAMS, values)
+
+
+PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec('tick_rate_hz', 20.0, 'Tree tick rate, Hz of sim time.', 1.0, 1000.0),
+    ParamSpec('plan_lead_s', 0.5, 'Start time of a fresh plan after now (covers planning and '
+              'acceptance), s.', 0.0, 30.0),
+    ParamSpec('handover_margin_s', 0.3, 'Pause between a plan\'s end and the next pipelined '
+              'plan\'s start, s.', 0.0, 10.0),
+    ParamSpec('min_start_lead_s', 0.05, 'A prefetched plan starting sooner than this is '
+              'dropped and a fresh one requested, s.', 0.0, 10.0),
+    ParamSpec('request_timeout_s', 5.0, 'Longest wait for the scheduler\'s answer, s.',
+              0.01, 600.0),
+    ParamSpec('retry_period_s', 0.5, 'Wait before asking again when there is no plan, s.',
+              0.0, 60.0),
+    ParamSpec('max_attempts', 2, 'Failed attempts at one object before it is skipped.', 1, 100),
+    ParamSpec('grasp_verify_delay_s', 0.1, 'Delay after the tracking segment before the '
+              'gripper state must show the object held, s.', 0.0, 5.0),
+    ParamSpec('execute_margin_s', 5.0, 'An execution not ended this long after the plan\'s end '
+              'is cancelled, s.', 0.0, 600.0),
+    ParamSpec('release_timeout_s', 3.0, 'Longest wait for a release, s.', 0.01, 60.0),
+    ParamSpec('home_timeout_s', 20.0, 'Longest wait for the return home, s.', 0.01, 600.0),
+)

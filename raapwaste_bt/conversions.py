@@ -1,0 +1,71 @@
+"""Messages ⇄ the sorting tree's plain records. Only this module and node.py know ROS."""
+
+from __future__ import annotations
+
+from raapwaste_msgs.action import ExecutePlan
+from raapwaste_msgs.msg import GripperState, ManipulationPlan, PlanSegment
+from raapwaste_msgs.srv import GetPlan
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from raapwaste_bt.ports import ExecutionReport, GripperStatus, PlanReply, PlanTicket
+from raapwaste_executor.conversions import s_to_duration, s_to_time, time_to_s
+from raapwaste_executor.records import JointStateSample, Outcome, Trajectory
+
+
+def ticket_from_plan(msg: ManipulationPlan) -> PlanTicket:
+    """Start, end and end state of a plan; the message rides along as the payload."""
+    start_s = time_to_s(msg.start_time)
+    if not msg.segments or not msg.segments[-1].trajectory.points:
+        return PlanTicket(int(msg.object_id), start_s, start_s, JointStateSample((), ()), msg)
+    last = msg.segments[-1]
+    end_point = last.trajectory.points[-1]
+    end_s = start_s + time_to_s(last.t_offset) + time_to_s(end_point.time_from_start)
+    end_state = JointStateSample(tuple(last.trajectory.joint_names),
+                                 tuple(end_point.positions),
+                                 tuple(0.0 for _ in end_point.positions), end_s)
+    return PlanTicket(int(msg.object_id), start_s, end_s, end_state, msg)
+
+
+def plan_request(start_state: JointStateSample, start_time_s: float,
+                 exclude_object_ids: tuple[int, ...]) -> GetPlan.Request:
+    state = JointState(name=list(start_state.names), position=list(start_state.positions),
+                       velocity=list(start_state.velocities))
+    state.header.stamp = s_to_time(start_time_s)
+    return GetPlan.Request(start_state=state, start_time=s_to_time(start_time_s),
+                           exclude_object_ids_csv=','.join(str(i) for i in exclude_object_ids))
+
+
+def plan_reply(response: GetPlan.Response | None) -> PlanReply:
+    if response is None:
+        return PlanReply(None, 'the GetPlan call failed')
+    if not response.has_plan:
+        return PlanReply(None, f'stage {response.failed_stage}: {response.reason}')
+    return PlanReply(ticket_from_plan(response.plan))
+
+
+def execution_report(result: ExecutePlan.Result | None) -> ExecutionReport:
+    if result is None:
+        return ExecutionReport(Outcome.CONTROLLER_FAILED, 'no result from the executor')
+    try:
+        outcome = Outcome(result.outcome)
+    except ValueError:
+        return ExecutionReport(Outcome.CONTROLLER_FAILED, f'unknown outcome {result.outcome}')
+    return ExecutionReport(outcome, result.message, result.segments_completed,
+                           result.object_held)
+
+
+def gripper_status(msg: GripperState) -> GripperStatus:
+    return GripperStatus(msg.object_held, int(msg.held_object_id), time_to_s(msg.header.stamp))
+
+
+def single_segment_plan(name: str, trajectory: Trajectory, start_time_s: float
+                        ) -> ManipulationPlan:
+    """A one-segment plan (e.g. the way home) for the executor."""
+    points = [JointTrajectoryPoint(positions=list(p.positions), velocities=list(p.velocities),
+                                   time_from_start=s_to_duration(p.time_from_start_s))
+              for p in trajectory.points]
+    segment = PlanSegment(name=name, trajectory=JointTrajectory(
+        joint_names=list(trajectory.joint_names), points=points))
+    return ManipulationPlan(start_time=s_to_time(start_time_s), segments=[segment],
+                            total_duration=s_to_duration(trajectory.duration_s), rule=name)

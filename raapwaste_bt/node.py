@@ -1,0 +1,249 @@
+"""``raapwaste-sorting-controller``: the sorting tree, connected to the ROS graph.
+
+The node implements the tree's ports (``raapwaste_bt.ports``) over the scheduler's GetPlan
+service, the executor's ExecutePlan action and the gripper, and ticks the tree on a timer of
+the node's clock (sim time under ``use_sim_time``).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any, Generic, TypeVar
+
+import py_trees
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.action import ActionClient
+from rclpy.node import Node
+from raapwaste_msgs.action import ExecutePlan
+from raapwaste_msgs.msg import GripperState
+from raapwaste_msgs.srv import CommandGripper, GetPlan
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from raapwaste_bt.config import PARAMS, SortingConfig
+from raapwaste_bt.conversions import (
+    execution_report, gripper_status, plan_reply, plan_request, single_segment_plan)
+from raapwaste_bt.errors import HomeMotionError
+from raapwaste_bt.home import home_trajectory
+from raapwaste_bt.ports import (
+    ExecutionReport, GripperStatus, PlanReply, PlanTicket, Ports)
+from raapwaste_bt.tree import create_root, snapshot
+from raapwaste_executor.conversions import gripper_command_to_msg, joint_state_from_msg
+from raapwaste_executor.gripper import GripperKind, release_command
+from raapwaste_executor.records import JointStateSample, Outcome
+from raapwaste_robots.loader import load_robot
+from raapwaste_runtime.node_main import ConfigurationError, run_node
+from raapwaste_runtime.parameters import ParamSpec, declare_parameters
+
+T = TypeVar('T')
+
+NODE_PARAMS: tuple[ParamSpec, ...] = PARAMS + (
+    ParamSpec('robot', 'ur5e', 'Robot model (config/robots/<robot>.yaml), for the way home.'),
+    ParamSpec('gripper', 'vacuum', 'Gripper kind.', choices=('vacuum', 'finger')),
+    ParamSpec('release_opening_m', 0.1, 'Finger opening of a release, m.', 0.0, 1.0),
+    ParamSpec('home_lead_s', 0.3, 'Start of the way home after now, s.', 0.0, 10.0),
+    ParamSpec('snapshot_every_n_ticks', 5, 'Publish the tree snapshot every n ticks.', 1, 10000),
+)
+
+
+class Done(Generic[T]):
+    """An answer known at once (e.g. the server is not there)."""
+
+    def __init__(self, value: T) -> None:
+        self._value = value
+
+    def done(self) -> bool:
+        return True
+
+    def result(self) -> T:
+        return self._value
+
+
+class FuturePending(Generic[T]):
+    """An rclpy future whose result is converted on the way out."""
+
+    def __init__(self, future: Any, convert: Callable[[Any], T]) -> None:
+        self._future = future
+        self._convert = convert
+
+    def done(self) -> bool:
+        return bool(self._future.done())
+
+    def result(self) -> T:
+        return self._convert(self._future.result())
+
+
+class ActionExecution:
+    """One ExecutePlan goal in flight, seen through the tree's ExecutionHandle."""
+
+    def __init__(self, client: ActionClient, plan_msg: Any) -> None:
+        self._segment = ''
+        self._handle: Any = None
+        self._report: ExecutionReport | None = None
+        self._cancel_wanted = False
+        future = client.send_goal_async(ExecutePlan.Goal(plan=plan_msg),
+                                        feedback_callback=self._on_feedback)
+        future.add_done_callback(self._on_goal_response)
+
+    def _on_feedback(self, msg: Any) -> None:
+        self._segment = msg.feedback.segment
+
+    def _on_goal_response(self, future: Any) -> None:
+        handle = future.result()
+        if handle is None or not handle.accepted:
+            self._report = ExecutionReport(Outcome.INVALID_PLAN,
+                                           'the executor rejected the goal (busy?)')
+            return
+        self._handle = handle
+        if self._cancel_wanted:
+            handle.cancel_goal_async()
+        handle.get_result_async().add_done_callback(self._on_result)
+
+    def _on_result(self, future: Any) -> None:
+        wrapped = future.result()
+        self._report = execution_report(None if wrapped is None else wrapped.result)
+
+    def done(self) -> bool:
+        return self._report is not None
+
+    def result(self) -> ExecutionReport:
+        return self._report or ExecutionReport(Outcome.CONTROLLER_FAILED, 'not done')
+
+    def segment(self) -> str:
+        return self._segment
+
+    def cancel(self) -> None:
+        self._cancel_wanted = True
+        if self._handle is not None:
+            self._handle.cancel_goal_async()
+
+
+class _Finished(Done[ExecutionReport]):
+    """An ExecutionHandle that ended before it began (no server, no way home)."""
+
+    def segment(self) -> str:
+        return ''
+
+    def cancel(self) -> None:
+        pass
+
+
+class SortingControllerNode(Node):
+    """The behavior-tree sorting controller.
+
+    Node name: ``raapwaste_sorting_controller``.
+
+    Service client: ``/raapwaste/get_plan`` (GetPlan): plans, pipelined while one runs.
+    Action client: ``/raapwaste/execute_plan`` (ExecutePlan): plans and the way home.
+    Service client: ``/gripper/command`` (CommandGripper): release during recovery.
+    Subscriptions: ``/joint_states`` (JointState), ``/gripper/state`` (GripperState).
+    Publishers: ``/raapwaste/bt/snapshot`` (String, the tree with statuses), ``/diagnostics``.
+    Parameters: ``raapwaste_bt.config.PARAMS`` plus robot, gripper, release_opening_m,
+    home_lead_s, snapshot_every_n_ticks (``config/sorting_controller.yaml``).
+    """
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('raapwaste_sorting_controller', **kwargs)
+        values = declare_parameters(self, NODE_PARAMS)
+        self.config = SortingConfig.from_values(values)
+        self._values = values
+        try:
+            self._robot = load_robot(values['robot'], values['gripper'])
+        except Exception as err:  # the loader's errors name the file and key
+            raise ConfigurationError(f'parameter robot = {values["robot"]!r}: {err}') from err
+        self._kind = GripperKind(values['gripper'])
+        self._joint_state: JointStateSample | None = None
+        self._gripper_status: GripperStatus | None = None
+        self._ticks = 0
+        self._plan_client = self.create_client(GetPlan, '/raapwaste/get_plan')
+        self._gripper_client = self.create_client(CommandGripper, '/gripper/command')
+        self._execute_client = ActionClient(self, ExecutePlan, '/raapwaste/execute_plan')
+        self.create_subscription(JointState, '/joint_states', self._on_joint_state, 10)
+        self.create_subscription(GripperState, '/gripper/state', self._on_gripper_state, 10)
+        self._snapshot_pub = self.create_publisher(String, '/raapwaste/bt/snapshot', 10)
+        self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.root = create_root(Ports(self, self, self, self, self), self.config)
+        self.create_timer(1.0 / self.config.tick_rate_hz, self._tick)
+
+    # --- ports --------------------------------------------------------------------------
+
+    def now_s(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def joint_state(self) -> JointStateSample | None:
+        return self._joint_state
+
+    def status(self) -> GripperStatus | None:
+        return self._gripper_status
+
+    def request(self, start_state: JointStateSample, start_time_s: float,
+                exclude_object_ids: tuple[int, ...]) -> Any:
+        if not self._plan_client.service_is_ready():
+            return Done(PlanReply(None, 'the scheduler (/raapwaste/get_plan) is not available'))
+        return FuturePending(self._plan_client.call_async(
+            plan_request(start_state, start_time_s, exclude_object_ids)), plan_reply)
+
+    def execute(self, plan: PlanTicket) -> Any:
+        if not self._execute_client.server_is_ready():
+            return _Finished(ExecutionReport(Outcome.INVALID_PLAN, 'executor not available'))
+        return ActionExecution(self._execute_client, plan.payload)
+
+    def go_home(self, start_state: JointStateSample) -> Any:
+        robot = self._robot
+        try:
+            trajectory = home_trajectory(start_state, tuple(robot.joint_names), robot.home,
+                                         robot.limits)
+        except HomeMotionError as err:
+            return _Finished(ExecutionReport(Outcome.INVALID_PLAN, str(err)))
+        plan = single_segment_plan('home', trajectory,
+                                   self.now_s() + self._values['home_lead_s'])
+        return self.execute(PlanTicket(0, 0.0, 0.0, start_state, plan))
+
+    def release(self) -> Any:
+        if not self._gripper_client.service_is_ready():
+            return Done(False)
+        command = release_command(self._kind, self._values['release_opening_m'])
+        return FuturePending(self._gripper_client.call_async(
+            CommandGripper.Request(command=gripper_command_to_msg(command))),
+            lambda response: bool(response is not None and response.success))
+
+    # --- inputs and the tick ------------------------------------------------------------
+
+    def _on_joint_state(self, msg: JointState) -> None:
+        self._joint_state = joint_state_from_msg(msg, self.now_s())
+
+    def _on_gripper_state(self, msg: GripperState) -> None:
+        self._gripper_status = gripper_status(msg)
+
+    def _tick(self) -> None:
+        self.root.tick_once()
+        self._ticks += 1
+        if self._ticks % self._values['snapshot_every_n_ticks'] == 0:
+            self._snapshot_pub.publish(String(data=snapshot(self.root)))
+            self._publish_diagnostics()
+
+    def _publish_diagnostics(self) -> None:
+        board = py_trees.blackboard.Blackboard
+        stats = board.get('/sorting/stats')
+        values = {**{k: str(v) for k, v in stats.items()},
+                  'excluded': ','.join(str(i) for i in board.get('/sorting/excluded')),
+                  'last_failure': str(board.get('/sorting/failure')),
+                  'tip': self.root.tip().name if self.root.tip() else ''}
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.OK, name='raapwaste_sorting_controller: tree',
+            hardware_id='raapwaste_sorting_controller',
+            message=f'{self.root.status.name}; {stats["sorted"]} sorted',
+            values=[KeyValue(key=k, value=v) for k, v in values.items()])
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self._diagnostics.publish(array)
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Run the sorting controller until shutdown."""
+    return run_node(SortingControllerNode, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,147 @@
+"""Fake ports for the sorting tree: a scripted cell on a fake clock, logging every call."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Generic, TypeVar
+
+from raapwaste_bt.ports import (
+    ExecutionReport, GripperStatus, PlanReply, PlanTicket, Ports)
+from raapwaste_executor.records import JointStateSample, Outcome
+
+T = TypeVar('T')
+HOME = JointStateSample(('j1', 'j2'), (0.0, 0.0))
+PLAN_DURATION_S = 2.0
+"""Each fake plan: tracking for the first quarter, then retreat and the place."""
+
+
+class FakeClock:
+    def __init__(self, now_s: float = 100.0) -> None:
+        self.t_s = now_s
+
+    def now_s(self) -> float:
+        return self.t_s
+
+
+@dataclass
+class FakePending(Generic[T]):
+    value: T
+    ready: bool = True
+
+    def done(self) -> bool:
+        return self.ready
+
+    def result(self) -> T:
+        return self.value
+
+
+@dataclass
+class FakeExecution:
+    cell: FakeCell
+    plan: PlanTicket
+    home: bool = False
+    cancelled: bool = False
+
+    def _t(self) -> float:
+        return self.cell.clock.now_s() - self.plan.start_time_s
+
+    def done(self) -> bool:
+        return self.cancelled or self._t() >= self.plan.end_time_s - self.plan.start_time_s
+
+    def result(self) -> ExecutionReport:
+        if self.cancelled:
+            return ExecutionReport(Outcome.CANCELLED, 'cancelled')
+        outcome = self.cell.outcome_of(self.plan)
+        if outcome is Outcome.SUCCEEDED:
+            self.cell.done_object(self.plan.object_id)
+        return ExecutionReport(outcome)
+
+    def segment(self) -> str:
+        t_s = self._t()
+        if t_s < 0.0:
+            return 'waiting'
+        if self.home:
+            return 'home'
+        return 'tracking' if t_s < PLAN_DURATION_S / 4 else 'retreat'
+
+    def cancel(self) -> None:
+        if not self.done():
+            self.cancelled = True
+            self.cell.log.append('cancel')
+
+
+@dataclass
+class FakeCell:
+    """Objects 1, 2, 3... in the queue; ``unreachable`` ones are always missed."""
+
+    clock: FakeClock = field(default_factory=FakeClock)
+    unreachable: set[int] = field(default_factory=set)
+    outcomes: dict[int, Outcome] = field(default_factory=dict)
+    queue: list[int] = field(default_factory=lambda: [1, 2, 3, 4])
+    log: list[str] = field(default_factory=list)
+    requests: list[tuple[JointStateSample, float, tuple[int, ...]]] = field(default_factory=list)
+    executions: list[FakeExecution] = field(default_factory=list)
+    released: int = 0
+
+    def ports(self) -> Ports:
+        return Ports(self.clock, self, self, self, self)  # type: ignore[arg-type]
+
+    # PlanRequester
+    def request(self, start_state: JointStateSample, start_time_s: float,
+                exclude_object_ids: tuple[int, ...]) -> FakePending[PlanReply]:
+        self.requests.append((start_state, start_time_s, exclude_object_ids))
+        kind = 'request' if start_state == HOME else 'prefetch'  # prefetch: from a plan's end
+        self.log.append(f'{kind} exclude={list(exclude_object_ids)}')
+        for object_id in self.queue:
+            if object_id not in exclude_object_ids:
+                end = JointStateSample(('j1', 'j2'), (0.1 * object_id, 0.0))
+                return FakePending(PlanReply(PlanTicket(
+                    object_id, start_time_s, start_time_s + PLAN_DURATION_S, end)))
+        return FakePending(PlanReply(None, 'queue empty'))
+
+    # PlanExecutor
+    def execute(self, plan: PlanTicket) -> FakeExecution:
+        self.log.append(f'execute {plan.object_id}')
+        execution = FakeExecution(self, plan)
+        self.executions.append(execution)
+        return execution
+
+    def go_home(self, start_state: JointStateSample) -> FakeExecution:
+        self.log.append('home')
+        now_s = self.clock.now_s()
+        return FakeExecution(self, PlanTicket(0, now_s + 0.1, now_s + 0.6, HOME), home=True)
+
+    def outcome_of(self, plan: PlanTicket) -> Outcome:
+        return self.outcomes.get(plan.object_id, Outcome.SUCCEEDED)
+
+    def done_object(self, object_id: int) -> None:
+        if object_id in self.queue:
+            self.queue.remove(object_id)
+
+    # Gripper
+    def status(self) -> GripperStatus:
+        for execution in self.executions:
+            if not execution.done() and execution.segment() == 'retreat' and \
+                    execution.plan.object_id not in self.unreachable:
+                return GripperStatus(True, execution.plan.object_id)
+        return GripperStatus(False)
+
+    def release(self) -> FakePending[bool]:
+        self.released += 1
+        self.log.append('release')
+        return FakePending(True)
+
+    # RobotState
+    def joint_state(self) -> JointStateSample:
+        return HOME
+
+
+def run(root: Any, cell: FakeCell, seconds: float, dt_s: float = 0.05,
+        until: Any = None) -> None:
+    """Tick ``root`` every ``dt_s`` of fake time for ``seconds`` (or until ``until()``)."""
+    steps = int(round(seconds / dt_s))
+    for _ in range(steps):
+        root.tick_once()
+        if until is not None and until():
+            return
+        cell.clock.t_s += dt_s

@@ -1,0 +1,88 @@
+"""The sorting tree with fake ports: sorting, pipelining, recovery from a missed grasp."""
+
+from __future__ import annotations
+
+import py_trees
+import pytest
+
+from raapwaste_bt.config import SortingConfig
+from raapwaste_bt.tree import create_root, snapshot
+from raapwaste_executor.records import Outcome
+from tests.raapwaste_bt.fakes import PLAN_DURATION_S, FakeCell, run
+
+CONFIG = SortingConfig(max_attempts=2)
+
+
+def stats() -> dict[str, int]:
+    return py_trees.blackboard.Blackboard.get('/sorting/stats')
+
+
+def test_objects_are_sorted_one_after_another() -> None:
+    cell = FakeCell()
+    root = create_root(cell.ports(), CONFIG)
+    run(root, cell, 10.0, until=lambda: stats()['sorted'] >= 3)
+    assert stats()['sorted'] == 3 and stats()['failed'] == 0
+    assert [e.plan.object_id for e in cell.executions[:3]] == [1, 2, 3]
+
+
+def test_the_next_plan_is_requested_while_the_current_one_runs() -> None:
+    cell = FakeCell()
+    root = create_root(cell.ports(), CONFIG)
+    run(root, cell, 5.0, until=lambda: len(cell.requests) >= 2)
+    first = cell.executions[0]
+    assert not first.done(), 'the second request must come while the first plan runs'
+    start_state, start_time_s, exclude = cell.requests[1]
+    assert start_state == first.plan.end_state
+    assert start_time_s == pytest.approx(first.plan.end_time_s + CONFIG.handover_margin_s)
+    assert 1 in exclude
+    # The pipelined plan is the one executed next, with no fresh request in between.
+    run(root, cell, 10.0, until=lambda: len(cell.executions) >= 2)
+    assert cell.executions[1].plan.start_time_s == pytest.approx(start_time_s)
+    assert len(cell.requests) == 2
+    assert stats()['pipelined'] == 1
+
+
+def test_a_missed_grasp_releases_goes_home_replans_and_skips_after_n_tries() -> None:
+    cell = FakeCell(unreachable={1})
+    root = create_root(cell.ports(), CONFIG)
+    run(root, cell, 30.0, until=lambda: any(e.plan.object_id == 2 for e in cell.executions))
+    log = [entry for entry in cell.log if not entry.startswith('prefetch')]
+    attempt = ['execute 1', 'cancel', 'release', 'home']
+    assert log[:10] == ['request exclude=[]', *attempt, 'request exclude=[]', *attempt]
+    assert log[10:12] == ['request exclude=[1]', 'execute 2']
+    assert stats()['missed_grasps'] == 2 and stats()['skipped'] == 1
+    assert py_trees.blackboard.Blackboard.get('/sorting/excluded') == (1,)
+
+
+def test_a_failed_execution_is_recovered_and_retried() -> None:
+    cell = FakeCell(outcomes={1: Outcome.CONTROLLER_FAILED})
+    root = create_root(cell.ports(), CONFIG)
+    run(root, cell, 30.0, until=lambda: stats()['sorted'] >= 1)
+    assert cell.log.count('execute 1') == 2 and cell.log.count('home') == 2
+    assert cell.executions[-1].plan.object_id == 2
+
+
+def test_a_late_plan_needs_no_return_home() -> None:
+    cell = FakeCell(outcomes={1: Outcome.LATE})
+    root = create_root(cell.ports(), CONFIG)
+    run(root, cell, 30.0, until=lambda: stats()['sorted'] >= 1)
+    assert 'home' not in cell.log and cell.released == 2
+
+
+def test_an_empty_queue_is_asked_again_after_the_retry_period() -> None:
+    cell = FakeCell(queue=[])
+    root = create_root(cell.ports(), CONFIG)
+    run(root, cell, 2.0)
+    assert 3 <= len(cell.requests) <= 2.0 / CONFIG.retry_period_s + 1
+    assert stats()['failed'] == 0
+
+
+def test_the_snapshot_shows_each_behaviour_and_its_status() -> None:
+    cell = FakeCell()
+    root = create_root(cell.ports(), CONFIG)
+    run(root, cell, 1.0)
+    text = snapshot(root)
+    for name in ('Sorting controller', 'Obtain plan', 'Execute plan', 'Verify grasp',
+                 'Return home'):
+        assert name in text
+    assert PLAN_DURATION_S > 0

@@ -1,0 +1,54 @@
+"""The real robots and cell of raapwaste_robots in the sim: poses agree with the models."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from raapwaste_robots import load_cell, load_robot
+from raapwaste_sim.camera import BeltCamera
+from raapwaste_sim.config import (
+    SimConfig, SpawnConfig, belt_config_from_cell, camera_config_from_cell)
+from raapwaste_sim.controller import GoalStatus, TrajectoryGoal
+from raapwaste_sim.materials import Material
+from raapwaste_sim.mount import mount_from_model
+from raapwaste_sim.trajectory import TrajectoryPoint
+from raapwaste_sim.world import SimWorld
+
+
+@pytest.fixture(scope='module')
+def cell():
+    return load_cell()
+
+
+@pytest.mark.parametrize('gripper', ['vacuum', 'finger'])
+def test_ur5e_tcp_in_the_sim_matches_the_model_fk(cell, gripper: str) -> None:
+    model = load_robot('ur5e', gripper)
+    config = SimConfig(belt=belt_config_from_cell(cell), spawn=SpawnConfig(rate_per_min=0.0))
+    with SimWorld(config, mount_from_model(model), cell, np.random.default_rng(0)) as world:
+        np.testing.assert_allclose(world.tcp_pose(), model.fk(model.home), atol=1e-6)
+        for name, q in model.place_configurations.items():
+            goal = TrajectoryGoal(model.joint_names, (TrajectoryPoint(tuple(q), 2.5),))
+            handle = world.controller.submit(goal, world.t_s, world.joint_state().positions)
+            world.run_until(world.t_s + 2.6)
+            assert handle.status is GoalStatus.SUCCEEDED
+            np.testing.assert_allclose(world.tcp_pose(), model.fk(q), atol=1e-6)
+            assert world.tcp_pose()[2, 3] > cell.bins[name][2, 3]  # above the rim
+
+
+def test_cell_camera_and_bins_are_used(cell) -> None:
+    cam = BeltCamera(camera_config_from_cell(cell))
+    np.testing.assert_allclose(cam.conveyor_T_camera, cell.camera.conveyor_T_camera, atol=1e-9)
+    model = load_robot('ur5e', 'vacuum')
+    with SimWorld(SimConfig(spawn=SpawnConfig(rate_per_min=0.0)), mount_from_model(model), cell,
+                  np.random.default_rng(0)) as world:
+        assert world.material_bins[Material.STONE] == 'bin_stone'
+        # Drop a piece into bin_wood from above the rim: ground truth says placed there.
+        spec = world.make_object(Material.WOOD)
+        rim = cell.bins['bin_wood'][:3, 3]
+        world.spawn(spec, x_m=float(rim[0]))
+        world.client.resetBasePositionAndOrientation(
+            world.client.getNumBodies() - 1, [rim[0], rim[1], rim[2] + 0.1], [0, 0, 0, 1])
+        world.step(240)
+        placed = [(e.object_id, e.bin_name) for e in world.events if e.kind.value == 'placed']
+        assert placed == [(spec.object_id, 'bin_wood')]

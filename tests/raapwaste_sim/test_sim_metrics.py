@@ -1,0 +1,85 @@
+"""ST, SR and GS on hand-made event lists."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from raapwaste_sim.events import EventKind, SimEvent
+from raapwaste_sim.materials import Material
+from raapwaste_sim.metrics import MetricsAccumulator, compute_metrics
+
+S, W, P = Material.STONE, Material.WOOD, Material.PLASTIC
+
+
+def ev(t: float, kind: EventKind, oid: int, material: Material | None = None,
+       bin_name: str = '') -> SimEvent:
+    return SimEvent(t, kind, oid, material, bin_name=bin_name)
+
+
+def trial() -> list[SimEvent]:
+    """6 objects: 0 sorted, 1 wrong bin, 2 missed then grasped and sorted, 3 missed only,
+    4 grasped then dropped, 5 never approached (left the belt)."""
+    mats = {0: S, 1: W, 2: P, 3: S, 4: W, 5: P}
+    events = [ev(0.0, EventKind.SPAWNED, i, m) for i, m in mats.items()]
+    events += [
+        ev(10, EventKind.GRASPED, 0, S), ev(12, EventKind.PLACED, 0, S, 'stone'),
+        ev(20, EventKind.GRASPED, 1, W), ev(22, EventKind.PLACED, 1, W, 'stone'),
+        ev(30, EventKind.MISSED, 2, P), ev(31, EventKind.GRASPED, 2, P),
+        ev(33, EventKind.PLACED, 2, P, 'plastic'),
+        ev(40, EventKind.MISSED, 3, S),
+        ev(50, EventKind.GRASPED, 4, W), ev(51, EventKind.DROPPED, 4, W),
+        ev(60, EventKind.LEFT_BELT, 5, P),
+        ev(70, EventKind.MISSED, -1, None),
+    ]
+    return events
+
+
+def test_metrics_follow_the_paper_definitions() -> None:
+    report = compute_metrics(trial(), detected_ids=[0, 1, 2, 3, 4], duration_s=120.0)
+    t = report.totals
+    assert (t.spawned, t.detected, t.approached, t.grasped) == (6, 5, 6, 4)
+    assert (t.placed_correct, t.placed_wrong, t.missed, t.dropped, t.left_belt) == (2, 1, 2, 1, 1)
+    assert report.st_per_min == pytest.approx(2 / 2.0)  # 2 sorted in 2 min
+    assert report.sr_percent == pytest.approx(100.0 * 3 / 5)  # 0, 1, 2 went into a bin
+    assert report.gs_percent == pytest.approx(100.0 * 4 / 6)  # incl. the unattributed miss
+
+
+def test_counts_per_material() -> None:
+    report = compute_metrics(trial(), detected_ids=[0, 1, 2, 3, 4], duration_s=120.0)
+    stone, wood = report.by_material['stone'], report.by_material['wood']
+    assert (stone.approached, stone.grasped, stone.missed, stone.placed_correct) == (2, 1, 1, 1)
+    assert (wood.placed_wrong, wood.dropped, wood.grasped) == (1, 1, 2)
+    assert report.by_material['plastic'].left_belt == 1
+
+
+def test_material_bins_mapping_decides_correctness() -> None:
+    report = compute_metrics(trial(), [0, 1, 2], 60.0,
+                             material_bins={W: 'stone', S: 'stone', P: 'plastic'})
+    assert report.totals.placed_correct == 3 and report.totals.placed_wrong == 0
+
+
+def test_knocked_off_objects_are_not_drops() -> None:
+    events = [ev(0, EventKind.SPAWNED, 0, S), ev(5, EventKind.DROPPED, 0, S)]
+    report = compute_metrics(events, [0], 60.0)
+    assert report.totals.dropped == 0 and report.totals.fell_off_belt == 1
+
+
+def test_empty_trial_reports_zeros_not_errors() -> None:
+    report = MetricsAccumulator().report(0.0)
+    assert (report.st_per_min, report.sr_percent, report.gs_percent) == (0.0, 0.0, 0.0)
+
+
+def test_live_report_grows_and_final_json_round_trips() -> None:
+    acc = MetricsAccumulator()
+    events = trial()
+    acc.add_events(events[:8])
+    acc.add_detection(0)
+    live = acc.report(30.0)
+    assert live.totals.placed_correct == 1 and live.sr_percent == 100.0
+    acc.add_events(events[8:])
+    final = json.loads(acc.report(120.0).to_json())
+    assert final['totals']['placed_correct'] == 2
+    assert set(final['by_material']) == {'stone', 'wood', 'plastic'}
+    assert {'st_per_min', 'sr_percent', 'gs_percent', 'duration_s'} <= set(final)
