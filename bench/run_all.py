@@ -30,10 +30,12 @@ def main(argv: list[str] | None = None) -> int:
     results: dict[str, object] = {}
     failed = []
     for name in chosen:
-        cmd = [sys.executable, str(available[name])] + (['--json'] if args.json else [])
+        cmd = [sys.executable, '-m', f'bench.{available[name].stem}'] + (
+            ['--json'] if args.json else [])
         if not args.json:
             print(f'== {name} ==', flush=True)
-        done = subprocess.run(cmd, stdout=subprocess.PIPE if args.json else None, text=True)
+        done = subprocess.run(cmd, stdout=subprocess.PIPE if args.json else None, text=True,
+                              cwd=BENCH.parent)
         if done.returncode != 0:
             failed.append(name)
             continue

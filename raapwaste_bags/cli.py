@@ -19,6 +19,8 @@ DEFAULT_RECORD_CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'record
 
 def _split_ros_args(argv: Sequence[str] | None) -> tuple[list[str], list[str]]:
     args = list(sys.argv[1:] if argv is None else argv)
+    if args[:1] == ['--']:
+        args = args[1:]  # `raapwaste record -- -o out`: options after the separator are ours
     if '--ros-args' in args:
         i = args.index('--ros-args')
         return args[:i], args[i + 1:]

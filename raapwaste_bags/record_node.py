@@ -17,6 +17,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from raapwaste_bags.conversions import message_class, qos_from_rclpy, qos_to_rclpy
@@ -142,10 +143,13 @@ class RecorderNode(Node):
         self.get_logger().info(f'recording to {self.config.output} '
                                f'({"sim" if self._sim_time else "wall"} time)')
         self._discover()
-        self.create_timer(self.config.discovery_period_s, self._discover)
+        # Steady timers: under use_sim_time, node-clock timers stand still until a /clock comes,
+        # and the recorder must find topics (and report) before that.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(self.config.discovery_period_s, self._discover, clock=steady)
         self._logged_count = 0
         if self.config.status_period_s > 0.0:
-            self.create_timer(self.config.status_period_s, self._log_status)
+            self.create_timer(self.config.status_period_s, self._log_status, clock=steady)
 
     def _wanted(self, topic: str) -> bool:
         if self.config.all_topics:

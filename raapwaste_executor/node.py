@@ -170,8 +170,9 @@ class ExecutorNode(Node):
         execution = active.execution
         with self._lock:
             self._active = None
-        assert execution.outcome is not None  # finished is only set by a Finished command
-        return self._end(goal_handle, execution.outcome, execution.message, execution)
+        # Only a Finished command sets `finished`; the fallback covers a shutdown mid-way.
+        outcome = execution.outcome if execution.outcome is not None else Outcome.CANCELLED
+        return self._end(goal_handle, outcome, execution.message, execution)
 
     def _end(self, goal_handle: Any, outcome: Outcome, message: str,
              execution: PlanExecution | None = None) -> ExecutePlan.Result:

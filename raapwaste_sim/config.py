@@ -111,8 +111,11 @@ class CameraConfig:
 
     The pose is the optical frame's (z along the view axis, x right and y down in the image)
     in the conveyor frame, as extrinsic roll-pitch-yaw about fixed x, y, z. The default,
-    rpy = (pi, 0, pi/2), looks straight down with image-right = +y and image-down = +x, so
-    objects travel down the image (as config/cell.yaml's camera).
+    rpy = (pi, 0, -pi/2), looks straight down with image-top = +x (downstream) and
+    image-right = -y, so objects travel up the image; its field of view is 40 deg vertical at
+    640x480 (raapwaste_perception's defaults describe exactly this camera). config/cell.yaml's
+    placeholder camera (rpy (pi, 0, pi/2), objects travelling down) is available through
+    :func:`camera_config_from_cell`.
     """
 
     x_m: float = -1.2
@@ -120,10 +123,10 @@ class CameraConfig:
     z_m: float = 1.0
     roll_rad: float = math.pi
     pitch_rad: float = 0.0
-    yaw_rad: float = math.pi / 2.0
+    yaw_rad: float = -math.pi / 2.0
     width_px: int = 640
     height_px: int = 480
-    horizontal_fov_rad: float = 0.8
+    horizontal_fov_rad: float = 2.0 * math.atan(640.0 / 480.0 * math.tan(math.radians(20.0)))
     near_m: float = 0.05
     far_m: float = 3.0
     rate_hz: float = 5.0

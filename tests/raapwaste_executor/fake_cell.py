@@ -4,7 +4,8 @@ It owns a sim clock (``/clock``, real-time factor 1, starting at 100 s), a kinem
 robot (``/joint_states``), a FollowJointTrajectory server at the controller's name that follows
 trajectories by linear interpolation (preempts, honours cancel), and the gripper service.
 Every trajectory goal received is echoed on ``/fake/received`` so a test can compare it with
-what it sent; ``/fake/push`` (Float64, rad) pushes joint ``j1`` to inject a disturbance.
+what it sent; ``/fake/push`` (Float64, rad) pushes joint ``j1`` to inject a disturbance; after
+``/fake/fail_next`` (Bool) the next goal aborts with PATH_TOLERANCE_VIOLATED.
 """
 
 from __future__ import annotations
@@ -26,12 +27,15 @@ from raapwaste_msgs.msg import GripperCommand, GripperState
 from raapwaste_msgs.srv import CommandGripper
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64
+from std_msgs.msg import Bool, Float64
 from trajectory_msgs.msg import JointTrajectory
 
 from raapwaste_runtime.node_main import run_node
 
 JOINTS = ('j1', 'j2')
+COMMAND = [sys.executable, '-m', 'tests.raapwaste_executor.fake_cell']
+EXECUTOR_COMMAND = [sys.executable, '-m', 'raapwaste_executor.node', '--ros-args',
+                    '--params-file', 'config/executor.yaml', '-p', 'use_sim_time:=true']
 START_S = 100.0
 LATCHED = QoSProfile(depth=100, reliability=QoSReliabilityPolicy.RELIABLE,
                      durability=QoSDurabilityPolicy.TRANSIENT_LOCAL)
@@ -51,7 +55,10 @@ class FakeCell(Node):
         self._joints = self.create_publisher(JointState, '/joint_states', 10)
         self._received = self.create_publisher(JointTrajectory, '/fake/received', LATCHED)
         self._gripper_state = self.create_publisher(GripperState, '/gripper/state', 10)
+        self._fail_next = False
         self.create_subscription(Float64, '/fake/push', self._on_push, 10)
+        self.create_subscription(Bool, '/fake/fail_next',
+                                 lambda m: setattr(self, '_fail_next', m.data), 10)
         self.create_service(CommandGripper, '/gripper/command', self._on_gripper,
                             callback_group=group)
         ActionServer(self, FollowJointTrajectory,
@@ -98,6 +105,13 @@ class FakeCell(Node):
     def _follow(self, handle: Any) -> Any:
         trajectory = handle.request.trajectory
         self._received.publish(trajectory)
+        result = FollowJointTrajectory.Result()
+        if self._fail_next:
+            self._fail_next = False
+            result.error_code = FollowJointTrajectory.Result.PATH_TOLERANCE_VIOLATED
+            result.error_string = 'injected failure'
+            handle.abort()
+            return result
         with self._lock:
             self._goal_id = bytes(handle.goal_id.uuid)
             q0 = self._q.copy()
@@ -107,7 +121,6 @@ class FakeCell(Node):
                                   for p in trajectory.points])
         points = np.array([q0] + [np.array(p.positions)[order] for p in trajectory.points])
         start_s = self.sim_s()
-        result = FollowJointTrajectory.Result()
         while rclpy.ok(context=self.context):
             with self._lock:
                 if self._goal_id != bytes(handle.goal_id.uuid):

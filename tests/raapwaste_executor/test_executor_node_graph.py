@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -34,7 +33,7 @@ class Harness:
         from rclpy.node import Node
         from rclpy.parameter import Parameter
         from raapwaste_msgs.action import ExecutePlan
-        from std_msgs.msg import Float64
+        from std_msgs.msg import Bool, Float64
         from std_srvs.srv import Trigger
         from trajectory_msgs.msg import JointTrajectory
 
@@ -48,6 +47,7 @@ class Harness:
         self.node.create_subscription(JointTrajectory, '/fake/received', self.received.append,
                                       LATCHED)
         self.push = self.node.create_publisher(Float64, '/fake/push', 10)
+        self.fail_next = self.node.create_publisher(Bool, '/fake/fail_next', 10)
         self.stop = self.node.create_client(Trigger, '/raapwaste/protective_stop')
         self.reset = self.node.create_client(Trigger, '/raapwaste/reset_protective_stop')
         assert spin_until(self.node, lambda: self.client.server_is_ready() and
@@ -111,12 +111,10 @@ def make_plan(start_s: float, durations_s: tuple[float, ...] = (0.5, 0.5)) -> An
 
 @pytest.fixture
 def harness(ros_domain: int, rclpy_context: Any, tmp_path: Path) -> Iterator[Harness]:
-    cell = NodeProcess([sys.executable, '-m', 'tests.raapwaste_executor.fake_cell'],
-                       'fake_cell', tmp_path)
-    executor = NodeProcess(
-        [sys.executable, '-m', 'raapwaste_executor.node', '--ros-args',
-         '--params-file', 'config/executor.yaml', '-p', 'use_sim_time:=true'],
-        'raapwaste_executor', tmp_path)
+    from tests.raapwaste_executor.fake_cell import COMMAND, EXECUTOR_COMMAND
+
+    cell = NodeProcess(COMMAND, 'fake_cell', tmp_path)
+    executor = NodeProcess(EXECUTOR_COMMAND, 'raapwaste_executor', tmp_path)
     test_harness = Harness(rclpy_context, [cell, executor])
     yield test_harness
     test_harness.node.destroy_node()
@@ -169,6 +167,18 @@ def test_a_push_aborts_on_disturbance(harness: Harness) -> None:
     harness.push.publish(Float64(data=0.5))
     result = harness.result(handle).result
     assert result.outcome == ExecutePlan.Result.ABORTED_ON_DISTURBANCE, result.message
+
+
+def test_a_controller_failure_ends_controller_failed(harness: Harness) -> None:
+    from raapwaste_msgs.action import ExecutePlan
+    from std_msgs.msg import Bool
+
+    assert spin_until(harness.node, lambda: harness.fail_next.get_subscription_count() > 0)
+    harness.fail_next.publish(Bool(data=True))
+    spin_until(harness.node, lambda: False, timeout_s=0.5)  # let the flag arrive first
+    result = harness.result(harness.send(make_plan(harness.now_s() + 0.5))).result
+    assert result.outcome == ExecutePlan.Result.CONTROLLER_FAILED, result.message
+    assert 'injected failure' in result.message and result.segments_completed == 0
 
 
 def test_protective_stop_latches_until_reset(harness: Harness) -> None:

@@ -13,20 +13,20 @@ from raapwaste_sim.world import SimWorld
 
 
 def test_intrinsics_match_the_field_of_view() -> None:
-    cam = BeltCamera(CameraConfig(width_px=640, height_px=480, horizontal_fov_rad=0.8))
+    cam = BeltCamera(CameraConfig(width_px=640, height_px=480))
     k = cam.intrinsics
-    assert k.fx == pytest.approx(320.0 / np.tan(0.4))
+    assert k.fy == pytest.approx(240.0 / np.tan(np.radians(20.0)))  # 40 deg vertical
     assert (k.fy, k.cx, k.cy) == (k.fx, 319.5, 239.5)
     assert k.k[0] == k.fx and k.k[8] == 1.0
 
 
-def test_objects_travel_down_the_image_and_pixels_map_back_to_the_belt() -> None:
+def test_objects_travel_up_the_image_and_pixels_map_back_to_the_belt() -> None:
     cam = BeltCamera(CameraConfig(x_m=-1.2, z_m=1.0))
     points = np.array([[-1.2, 0.0, 0.0], [-1.1, 0.0, 0.0], [-1.2, 0.1, 0.0]])
     uv = cam.project(points)
     np.testing.assert_allclose(uv[0], [319.5, 239.5])
-    assert uv[1][1] > uv[0][1]  # downstream (+x) is down in the image
-    assert uv[2][0] > uv[0][0]  # +y is to the right
+    assert uv[1][1] < uv[0][1]  # downstream (+x) is up in the image
+    assert uv[2][0] < uv[0][0]  # +y is to the left
     np.testing.assert_allclose(cam.pixels_to_belt(uv), points[:, :2], atol=1e-12)
     low, high = cam.belt_x_range_m()
     assert low < -1.2 < high

@@ -1,0 +1,104 @@
+"""The closed loop across processes: sorting controller → executor → fake cell, with a fake
+scheduler in the test process. Objects are sorted, and plans are pipelined over ROS."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from tests.ros_helpers import NodeProcess
+
+pytestmark = pytest.mark.graph
+
+OBJECTS = 3
+SEGMENT_S = 0.5
+
+
+def make_plan(object_id: int, request: Any) -> Any:
+    """tracking (+0.05 rad on j1, grasp) then retreat (back, release), from the start state."""
+    from raapwaste_msgs.msg import GripperCommand, ManipulationPlan, PlanSegment
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+    from raapwaste_executor.conversions import s_to_duration
+
+    state = request.start_state
+    q0 = dict(zip(state.name, state.position, strict=True))
+    names = ['j1', 'j2']
+    plan = ManipulationPlan(object_id=object_id, start_time=request.start_time)
+    for i, (name, action, dq) in enumerate([('tracking', GripperCommand.ACTION_GRASP, 0.05),
+                                            ('retreat', GripperCommand.ACTION_RELEASE, 0.0)]):
+        start = [q0['j1'] + (0.05 if i else 0.0), q0['j2']]
+        end = [q0['j1'] + dq, q0['j2']]
+        points = [JointTrajectoryPoint(positions=start, velocities=[0.0, 0.0]),
+                  JointTrajectoryPoint(positions=end, velocities=[0.0, 0.0],
+                                       time_from_start=s_to_duration(SEGMENT_S))]
+        plan.segments.append(PlanSegment(
+            name=name, t_offset=s_to_duration(i * SEGMENT_S),
+            trajectory=JointTrajectory(joint_names=names, points=points),
+            gripper_command_at_end=GripperCommand(action=action, pressure_pa=-6e4)))
+    return plan
+
+
+def test_objects_are_sorted_with_pipelined_plans(ros_domain: int, rclpy_context: Any,
+                                                 tmp_path: Path) -> None:
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from raapwaste_msgs.srv import GetPlan
+
+    from tests.raapwaste_executor.fake_cell import COMMAND, EXECUTOR_COMMAND
+
+    processes = [
+        NodeProcess(COMMAND, 'fake_cell', tmp_path),
+        NodeProcess(EXECUTOR_COMMAND, 'raapwaste_executor', tmp_path),
+        NodeProcess([sys.executable, '-m', 'raapwaste_bt.node', '--ros-args', '--params-file',
+                     'config/sorting_controller.yaml', '-p', 'use_sim_time:=true'],
+                    'sorting_controller', tmp_path)]
+    node = rclpy.create_node('fake_scheduler', context=rclpy_context)
+    planned: list[tuple[Any, Any]] = []
+    sorted_count = [0]
+
+    def on_get_plan(request: Any, response: Any) -> Any:
+        excluded = {int(i) for i in request.exclude_object_ids_csv.split(',') if i}
+        done = {int(p.object_id) for _, p in planned} - excluded
+        free = [i for i in range(1, OBJECTS + 1) if i not in excluded and i not in done]
+        if not free or len(planned) >= OBJECTS:
+            response.has_plan, response.reason = False, 'queue empty'
+            return response
+        response.has_plan, response.plan = True, make_plan(free[0], request)
+        planned.append((request, response.plan))
+        return response
+
+    def on_diagnostics(msg: Any) -> None:
+        for status in msg.status:
+            if status.name.startswith('raapwaste_sorting_controller'):
+                values = {kv.key: kv.value for kv in status.values}
+                sorted_count[0] = int(values.get('sorted', 0))
+
+    node.create_service(GetPlan, '/raapwaste/get_plan', on_get_plan)
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
+
+    def logs() -> str:
+        return '\n'.join(f'--- {p.name}\n{p.output()}' for p in processes)
+
+    try:
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and sorted_count[0] < OBJECTS:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        assert sorted_count[0] == OBJECTS, logs()
+        # Plans 2 and 3 were asked for from the previous plan's end state, at its end time.
+        for (_, previous), (request, _) in zip(planned, planned[1:], strict=False):
+            last = previous.segments[-1]
+            end_s = (previous.start_time.sec + previous.start_time.nanosec * 1e-9
+                     + last.t_offset.sec + last.t_offset.nanosec * 1e-9 + SEGMENT_S)
+            start_s = request.start_time.sec + request.start_time.nanosec * 1e-9
+            assert start_s == pytest.approx(end_s + 0.3, abs=1e-6), logs()
+            assert list(request.start_state.position) == \
+                list(last.trajectory.points[-1].positions)
+    finally:
+        node.destroy_node()
+        for process in processes:
+            process.stop()
