@@ -1,9 +1,9 @@
 """The replay clock: bag time against wall time at a rate, and the playback loop (no rclpy).
 
 ``Playback.run`` walks log-time-ordered messages and calls ``on_message`` for each when its
-time comes on the wall clock (scaled by ``rate``) and ``on_clock`` with the current bag time every
-``clock_period_s`` — the ``/clock`` the rest of the graph runs on. The wall clock and the wait are
-injected, so the loop is tested without sleeping; ``wait`` returns True when playback must stop.
+time comes on the wall clock (scaled by ``rate``) and ``on_clock`` with the current bag time
+every ``clock_period_s``: the ``/clock`` the rest of the graph runs on. The wall clock and the
+wait are injected, so the loop is tested without sleeping; ``wait`` returns True to stop.
 """
 
 from __future__ import annotations

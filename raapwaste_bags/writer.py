@@ -45,8 +45,8 @@ class Compression(Enum):
     LZ4 = 'lz4'
 
 
-_MCAP_COMPRESSION = {Compression.NONE: CompressionType.NONE, Compression.ZSTD: CompressionType.ZSTD,
-                     Compression.LZ4: CompressionType.LZ4}
+_MCAP_COMPRESSION = {Compression.NONE: CompressionType.NONE,
+                     Compression.ZSTD: CompressionType.ZSTD, Compression.LZ4: CompressionType.LZ4}
 
 
 @dataclass

@@ -14,6 +14,7 @@ A description is YAML (see ``config/launch/*.yaml``)::
         required: true        # when it dies, the whole graph is shut down
         respawn: false        # restart it when it dies (required nodes are never respawned)
         ends_launch: false    # when it exits with 0, the launch is over (e.g. a trial runner)
+        only_if: {detector: perception}   # started only when these settings have these values
 
 Pure code: no rclpy, no processes.
 """
@@ -30,7 +31,7 @@ import yaml
 
 _SUBSTITUTION = re.compile(r'\$\{([A-Za-z_][A-Za-z0-9_]*)\}')
 _NODE_KEYS = {'name', 'executable', 'params_files', 'parameters', 'remaps', 'required',
-              'respawn', 'respawn_delay_s', 'max_respawns', 'ends_launch', 'args'}
+              'respawn', 'respawn_delay_s', 'max_respawns', 'ends_launch', 'args', 'only_if'}
 
 
 class LaunchDescriptionError(ValueError):
@@ -130,6 +131,19 @@ def _node(raw: Any, index: int, base: Path, settings: Mapping[str, Any],
         ends_launch=bool(raw.get('ends_launch', False)))
 
 
+def _included(raw: Any, index: int, settings: Mapping[str, Any], source: str) -> bool:
+    condition = raw.get('only_if') if isinstance(raw, dict) else None
+    if condition is None:
+        return True
+    if not isinstance(condition, dict):
+        raise LaunchDescriptionError(f'{source}: nodes[{index}].only_if: expected a mapping '
+                                     'of setting names to values')
+    for name, value in condition.items():
+        if _setting(name, settings, f'{source}: nodes[{index}].only_if') != value:
+            return False
+    return True
+
+
 def load_description(path: Path, overrides: Mapping[str, Any] | None = None,
                      base: Path | None = None) -> LaunchDescription:
     """Read a launch description; ``overrides`` replace its settings before substitution.
@@ -150,7 +164,8 @@ def load_description(path: Path, overrides: Mapping[str, Any] | None = None,
                 f'{path}: no setting {key!r} to override; settings: {", ".join(sorted(settings))}')
         settings[key] = value
     root = base if base is not None else path.resolve().parent.parent.parent
-    nodes = tuple(_node(n, i, root, settings, str(path)) for i, n in enumerate(raw['nodes']))
+    nodes = tuple(_node(n, i, root, settings, str(path)) for i, n in enumerate(raw['nodes'])
+                  if _included(n, i, settings, str(path)))
     names = [n.name for n in nodes]
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:

@@ -32,7 +32,11 @@ def default_discovery_env() -> None:
 
 def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None,
              threads: int = 2) -> int:
-    """Initialise rclpy, build the node, spin it until shutdown; return the exit code."""
+    """Initialise rclpy, build the node, spin it until shutdown; return the exit code.
+
+    A node that ends by itself (a trial runner, a player) has a ``done`` attribute, an
+    ``rclpy.task.Future``: spinning stops when it completes, and an int result is the exit code.
+    """
     default_discovery_env()
     import rclpy
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
@@ -48,7 +52,13 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None,
             return EXIT_BAD_CONFIG
         executor = MultiThreadedExecutor(num_threads=threads)
         executor.add_node(node)
-        executor.spin()
+        done = getattr(node, 'done', None)
+        if done is None:
+            executor.spin()
+        else:
+            executor.spin_until_future_complete(done)
+            result = done.result()
+            return int(result) if isinstance(result, int) else EXIT_OK
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

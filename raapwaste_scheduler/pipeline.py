@@ -500,9 +500,7 @@ class PickPlacePipeline:
         if isinstance(pre, PlanFailure):
             return pre
         return self._assemble(pg, draft.start, draft.delay_s, rule,
-                              (draft.approach, draft.tracking, draft.retreat, pre,
-                               draft.place.approach, draft.place.retreat),
-                              draft.place.release_t_s)
+                              (draft.approach, draft.tracking, draft.retreat, pre), draft.place)
 
     def plan(self, pg: ProjectedGrasp, start: StartState, rule: str = '') -> \
             ManipulationPlan | PlanFailure:
@@ -511,33 +509,61 @@ class PickPlacePipeline:
         return draft if isinstance(draft, PlanFailure) else self.verify(draft, rule)
 
     def _assemble(self, pg: ProjectedGrasp, start: StartState, delay_s: float, rule: str,
-                  parts: tuple[JointSamples | None, ...], release_t_s: float) -> \
-            ManipulationPlan:
+                  motions: tuple[JointSamples, JointSamples, JointSamples, JointSamples],
+                  place: PlaceMotion) -> ManipulationPlan:
+        """Cut the stage motions into the plan's segments so that every gripper command falls
+        on a segment end: tracking ends at contact (the hold after it opens the retreat), the
+        place approach ends at the release (the dwell after it opens the place retreat)."""
         c = self.config
         cand = pg.candidate
         opening = cand.opening_m if cand.opening_m > 0.0 else self.robot.gripper.opening_max_m
-        names = (SegmentName.APPROACH, SegmentName.TRACKING, SegmentName.RETREAT,
-                 SegmentName.PRE_PLACE, SegmentName.PLACE_APPROACH, SegmentName.PLACE_RETREAT)
+        approach, track, lift, pre = motions
+        place_up = place.retreat
+        contact = _split(track, c.descent_duration_s)
+        release = _split(place.approach, place.release_t_s)
+        pieces: list[tuple[SegmentName, tuple[JointSamples, ...], GripperAction]] = [
+            (SegmentName.APPROACH, (approach,), GripperAction.NONE),
+            (SegmentName.TRACKING, (contact[0],), GripperAction.CLOSE),
+            (SegmentName.RETREAT, (contact[1], lift), GripperAction.NONE)]
+        dwell_and_up = (release[1],) if place_up is None else (release[1], place_up)
+        if release[0].duration_s > 0.0:
+            pieces += [(SegmentName.PRE_PLACE, (pre,), GripperAction.NONE),
+                       (SegmentName.PLACE_APPROACH, (release[0],), GripperAction.OPEN)]
+        else:  # released from above the bin: no descent, the release ends the pre-place
+            pieces.append((SegmentName.PRE_PLACE, (pre,), GripperAction.OPEN))
+        pieces.append((SegmentName.PLACE_RETREAT, dwell_and_up, GripperAction.NONE))
         segments: list[Segment] = []
         t0 = 0.0
-        for name, part in zip(names, parts):
-            if part is None:
+        for name, chain, action in pieces:
+            part = tj.concatenate(chain)
+            if part.duration_s <= 0.0:
                 continue
+            t_end = t0 + part.duration_s
             grip = None
-            if name is SegmentName.TRACKING:
-                grip = GripperCommand(GripperAction.CLOSE, t0 + c.descent_duration_s)
-            elif name is SegmentName.PLACE_APPROACH:
-                grip = GripperCommand(GripperAction.OPEN, t0 + release_t_s, opening)
-            elif name is SegmentName.APPROACH:
-                grip = GripperCommand(GripperAction.OPEN, t0, opening)  # pre-open on the way
+            if action is GripperAction.CLOSE:
+                grip = GripperCommand(action, t_end)
+            elif action is GripperAction.OPEN:
+                grip = GripperCommand(action, t_end, opening)
             segments.append(Segment(name, part.t_s + t0, part.q, part.qd, part.qdd, grip))
-            t0 += part.duration_s
+            t0 = t_end
         t_start = start.t_s + delay_s
+        initial = GripperCommand(GripperAction.OPEN, 0.0, opening) \
+            if self.robot.gripper.kind == 'finger' else None  # a cup has nothing to pre-shape
         return ManipulationPlan(
             object_id=cand.object_id, target_bin=self.bin_for(pg), t_request_s=start.t_s,
             t_start_s=t_start, segments=tuple(segments), t_pick_s=pg.t_s,
             conveyor_T_pick=pg.conveyor_T_grasp, duration_s=t_start + t0 - start.t_s,
-            rule=rule, projection_index=pg.index)
+            rule=rule, projection_index=pg.index, initial_gripper=initial)
+
+
+def _split(samples: JointSamples, t_s: float) -> tuple[JointSamples, JointSamples]:
+    """The samples up to and from ``t_s`` (a sample time; both parts keep that sample)."""
+    i = int(np.searchsorted(samples.t_s, t_s - 1e-9))
+    i = min(i, len(samples.t_s) - 1)
+    t_i = samples.t_s[i]
+    return (JointSamples(samples.t_s[:i + 1], samples.q[:i + 1], samples.qd[:i + 1],
+                         samples.qdd[:i + 1]),
+            JointSamples(samples.t_s[i:] - t_i, samples.q[i:], samples.qd[i:], samples.qdd[i:]))
 
 
 def plan_violation(plan: ManipulationPlan, robot: RobotModel, collision: CollisionChecker,
@@ -552,7 +578,9 @@ def plan_violation(plan: ManipulationPlan, robot: RobotModel, collision: Collisi
         if prev is not None and (not math.isclose(prev.t_s[-1], seg.t_s[0], abs_tol=1e-9) or
                                  float(np.max(np.abs(prev.q[-1] - seg.q[0]))) > 1e-6):
             return f'{seg.name.value}: does not continue {prev.name.value}'
-        allowed = GRASP_CONTACT if seg.name is SegmentName.TRACKING else ()
+        # the retreat opens with the hold at grasp height, which the tracking stage checked
+        allowed = GRASP_CONTACT if seg.name in (SegmentName.TRACKING, SegmentName.RETREAT) \
+            else ()
         hit = tj.first_collision(lambda q: collision.is_free(q, allowed), seg.t_s, seg.q,
                                  collision_dt_s)
         if hit is not None:

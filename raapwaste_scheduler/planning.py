@@ -75,10 +75,4 @@ def time_path(waypoints: list[FloatArray], limits: JointLimits,
         parts.append(motion)
     if not parts:
         return 'empty path'
-    t_parts, offset = [parts[0].t_s], parts[0].duration_s
-    for part in parts[1:]:
-        t_parts.append(part.t_s[1:] + offset)
-        offset += part.duration_s
-    cat = [np.concatenate([getattr(parts[0], a)] + [getattr(p, a)[1:] for p in parts[1:]])
-           for a in ('q', 'qd', 'qdd')]
-    return JointSamples(np.concatenate(t_parts), cat[0], cat[1], cat[2])
+    return tj.concatenate(parts)

@@ -54,15 +54,16 @@ class SegmentName(Enum):
     APPROACH = 'approach'
     """Time-optimal joint motion from the start state to above the moving grasp."""
     TRACKING = 'tracking'
-    """Descent onto the object and tracking at belt speed while the gripper closes."""
+    """Descent onto the moving object, ending at contact: the grasp command is at its end."""
     RETREAT = 'retreat'
-    """Lift from the belt, decelerating along it to rest."""
+    """Tracking at belt speed while the gripper closes, then the lift from the belt,
+    decelerating along it to rest."""
     PRE_PLACE = 'pre_place'
     """Joint motion from the end of the retreat to above the bin."""
     PLACE_APPROACH = 'place_approach'
-    """Descent into the bin; the gripper opens at its end."""
+    """Descent into the bin; the release command is at its end."""
     PLACE_RETREAT = 'place_retreat'
-    """Lift back out of the bin (may be skipped)."""
+    """Dwell while the gripper opens, then (unless skipped) the lift back out of the bin."""
 
 
 class GripperAction(Enum):
@@ -138,7 +139,8 @@ class ProjectedGrasp:
 
 @dataclass(frozen=True)
 class GripperCommand:
-    """A gripper command issued at ``t_s`` (from the plan start)."""
+    """A gripper command issued at ``t_s`` (from the plan start): the end of the segment that
+    carries it, or the plan start for ``ManipulationPlan.initial_gripper``."""
 
     action: GripperAction
     t_s: float
@@ -150,8 +152,11 @@ class Segment:
     """A sampled joint trajectory.
 
     ``t_s`` (shape (n,)) is from the plan start; ``q``, ``qd``, ``qdd`` have shape (n, dof).
-    The gripper command is issued at the segment's end unless its own time says otherwise
-    (tracking closes at the contact time, while the tool still follows the object).
+    The gripper command, if any, is issued at the segment's end (an executor commands the
+    gripper at segment boundaries): tracking ends at contact, so the grasp command falls where
+    the tool meets the object and the motion after contact belongs to the retreat; the release
+    falls at the end of the place approach (of the pre-place motion when a robot releases from
+    above the bin without a descent).
     """
 
     name: SegmentName
@@ -187,6 +192,9 @@ class ManipulationPlan:
         duration_s: From ``t_request_s`` to the end of the last segment (the SPT cost).
         rule: Name of the rule that chose it ('' when planned directly).
         projection_index: Which of the k projections it was planned for.
+        initial_gripper: Issued at ``t_start_s`` before the first segment (pre-shape the
+            fingers to the grasp opening); None when nothing needs preparing.
+        candidates_evaluated: Projected candidates the rule ran through the pipeline.
     """
 
     object_id: int
@@ -199,6 +207,8 @@ class ManipulationPlan:
     duration_s: float
     rule: str = ''
     projection_index: int = 0
+    initial_gripper: GripperCommand | None = None
+    candidates_evaluated: int = 0
 
     @property
     def t_end_s(self) -> float:
@@ -223,6 +233,17 @@ class PlanFailure:
     t_s: float = math.nan
 
 
+class NoPlanKind(Enum):
+    """Why a decision has no plan, in the broad."""
+
+    BAD_REQUEST = 'bad_request'
+    """The start state or time is unusable (NaN, wrong size, outside the limits)."""
+    QUEUE_EMPTY = 'queue_empty'
+    """No candidate left to plan for (after pruning and exclusions)."""
+    INFEASIBLE = 'infeasible'
+    """Every candidate failed a pipeline stage; see ``failures_by_stage``."""
+
+
 @dataclass(frozen=True)
 class NoPlan:
     """The answer of a decision that found no plan."""
@@ -231,3 +252,11 @@ class NoPlan:
     failures_by_stage: dict[Stage, int] = field(default_factory=dict)
     failures: tuple[PlanFailure, ...] = ()
     """A few example failures (the first per object), for diagnostics."""
+    kind: NoPlanKind = NoPlanKind.INFEASIBLE
+
+    @property
+    def main_stage(self) -> Stage | None:
+        """The stage most candidates failed at (None when none was evaluated)."""
+        if not self.failures_by_stage:
+            return None
+        return max(self.failures_by_stage.items(), key=lambda item: item[1])[0]

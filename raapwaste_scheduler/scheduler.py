@@ -16,7 +16,8 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+import dataclasses
+from collections.abc import Callable, Collection, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
@@ -31,7 +32,7 @@ from raapwaste_scheduler.pipeline import (CollisionChecker, PerThreadChecker, Pi
 from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.queue import GraspQueue, PushResult
 from raapwaste_scheduler.records import (FloatArray, GraspCandidate, ManipulationPlan, NoPlan,
-                                         Stage, top_down_pose)
+                                         NoPlanKind, Stage, top_down_pose)
 from raapwaste_scheduler.rules import Rule, get_rule
 
 
@@ -136,37 +137,44 @@ class Scheduler:
         return None
 
     def decide(self, start_q: Sequence[float] | FloatArray, t_start_s: float,
-               claim: bool = True) -> ManipulationPlan | NoPlan:
+               claim: bool = True, exclude: Collection[int] = ()) -> ManipulationPlan | NoPlan:
         """The active rule's plan for the robot at rest at ``start_q`` from ``t_start_s``.
 
         Never raises on bad input: an unusable start state, an empty queue or no feasible
-        candidate is a NoPlan with the reason and the failures by stage.
+        candidate is a NoPlan with the kind, the reason and the failures by stage.
 
         Args:
             claim: Take the chosen object out of the queue (later updates of it ignored).
+            exclude: Object ids not to plan for (they stay queued).
         """
         t0 = time.perf_counter()
         c = self.config
+        rule = self.rule  # read once: set_rule may switch it from another thread meanwhile
         q0 = np.asarray(start_q, dtype=float)
         bad = self._bad_start(q0, t_start_s)
         if bad is not None:
-            self._stats(0, 0, None, t0)
-            return NoPlan(bad)
+            self._stats(rule, 0, 0, None, t0)
+            return NoPlan(bad, kind=NoPlanKind.BAD_REQUEST)
         pruned = self.queue.prune(t_start_s, c.max_age_s, c.belt_speed_mps, self.downstream_x_m)
-        queued = self.queue.snapshot()
+        queued = [(rank, cand) for rank, cand in self.queue.snapshot()
+                  if cand.object_id not in exclude]
         if not queued:
-            self._stats(len(pruned), 0, None, t0)
-            return NoPlan('queue empty' + (f' ({len(pruned)} stale pruned)' if pruned else ''))
+            self._stats(rule, len(pruned), 0, None, t0)
+            why = [f'{len(pruned)} stale pruned'] if pruned else []
+            if exclude:
+                why.append(f'{len(exclude)} excluded')
+            return NoPlan('queue empty' + (f' ({", ".join(why)})' if why else ''),
+                          kind=NoPlanKind.QUEUE_EMPTY)
         times = projection_times(t_start_s + c.min_lead_s, c.projection_count,
                                  c.projection_step_s)
         objects = [ObjectCandidates(rank, cand,
                                     tuple(project(cand, times, c.belt_speed_mps, rank)))
                    for rank, cand in queued]
         mapper, batch = self._mapper()
-        ev = Evaluator(self.pipeline, StartState(q0, t_start_s), objects, self.rule.name,
+        ev = Evaluator(self.pipeline, StartState(q0, t_start_s), objects, rule.name,
                        mapper, batch)
-        plan = self.rule.choose(ev)
-        self._stats(len(pruned), len(queued), ev, t0,
+        plan = rule.choose(ev)
+        self._stats(rule, len(pruned), len(queued), ev, t0,
                     None if plan is None else plan.object_id)
         if plan is None:
             return NoPlan(f'no feasible plan for {len(queued)} objects x '
@@ -174,12 +182,12 @@ class Scheduler:
                           tuple(ev.first_failures.values()))
         if claim:
             self.queue.claim(plan.object_id)
-        return plan
+        return dataclasses.replace(plan, candidates_evaluated=ev.candidates_evaluated)
 
-    def _stats(self, pruned: int, queued: int, ev: Evaluator | None, t0: float,
+    def _stats(self, rule: Rule, pruned: int, queued: int, ev: Evaluator | None, t0: float,
                chosen: int | None = None) -> None:
         self.last_stats = DecisionStats(
-            rule=self.rule.name, queue_size=queued, pruned=pruned,
+            rule=rule.name, queue_size=queued, pruned=pruned,
             projections=0 if ev is None else sum(len(o.projections) for o in ev.objects),
             bounds_evaluated=0 if ev is None else ev.bounds_evaluated,
             candidates_evaluated=0 if ev is None else ev.candidates_evaluated,

@@ -38,6 +38,20 @@ class JointSamples:
         return float(self.t_s[-1])
 
 
+def concatenate(parts: Sequence[JointSamples]) -> JointSamples:
+    """Consecutive motions as one: each starts where the previous one ends, and that joint
+    sample is kept once."""
+    if len(parts) == 1:
+        return parts[0]
+    t_parts, offset = [parts[0].t_s], parts[0].duration_s
+    for part in parts[1:]:
+        t_parts.append(part.t_s[1:] + offset)
+        offset += part.duration_s
+    q, qd, qdd = (np.concatenate([getattr(parts[0], a)] + [getattr(p, a)[1:] for p in parts[1:]])
+                  for a in ('q', 'qd', 'qdd'))
+    return JointSamples(np.concatenate(t_parts), q, qd, qdd)
+
+
 def smoothstep5(u: FloatArray) -> FloatArray:
     """Quintic 0→1 with zero first and second derivatives at both ends."""
     return u * u * u * (10.0 + u * (-15.0 + 6.0 * u))

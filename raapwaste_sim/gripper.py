@@ -190,20 +190,21 @@ class SimGripper:
         """
         if self._kind is GripperKind.VACUUM:
             value = command.pressure_pa
-            if value is None or not math.isfinite(value) or not -101_325.0 <= value <= 0.0:
+            # Positive pressure is a blow-off: a release, as venting to ambient.
+            if value is None or not math.isfinite(value) or value < -101_325.0:
                 raise GripperCommandError(
-                    f'vacuum gripper needs pressure_pa in [-101325, 0], got {command!r}')
-            self._pressure_target = value
+                    f'vacuum gripper needs a finite pressure_pa >= -101325 Pa, got {command!r}')
+            self._pressure_target = min(value, 0.0)
             if value <= self._config.vacuum_on_below_pa:
                 self._start_episode()
             else:
                 self._release_timer_s = self._model.open_time_s
             return
         value = command.opening_m
-        hi = self._model.opening_max_m
-        if value is None or not math.isfinite(value) or not 0.0 <= value <= hi + 1e-9:
+        if value is None or not math.isfinite(value) or value < 0.0:
             raise GripperCommandError(
-                f'finger gripper needs opening_m in [0, {hi}], got {command!r}')
+                f'finger gripper needs a finite opening_m >= 0, got {command!r}')
+        value = min(value, self._model.opening_max_m)  # the stroke saturates, as a real one
         if value < self._opening - 1e-9 and self._held < 0:
             self._start_episode()
         self._opening_target = value

@@ -11,7 +11,7 @@ Definitions (DESIGN.md, the paper), read on ground truth only:
   *approached* when a grasp attempt ended on it (GRASPED or MISSED event); a miss the sim could
   not attribute to any object (id -1) counts as one approached, not grasped, object.
 
-Counts behind each number: spawned, detected, approached, grasped, placed correctly, placed in
+Counts behind each number: spawned, detected, plan executed, approached, grasped, placed correctly, placed in
 the wrong bin, missed (approached, never grasped), dropped (fell after a grasp), fell off the
 belt (never grasped), left the belt.
 """
@@ -34,6 +34,8 @@ class Counts:
 
     spawned: int = 0
     detected: int = 0
+    plan_executed: int = 0
+    """Detected objects that were picked and released into a bin (SR's numerator)."""
     approached: int = 0
     grasped: int = 0
     placed_correct: int = 0
@@ -122,12 +124,11 @@ class MetricsAccumulator:
         """The metrics over a trial of ``duration_s`` sim seconds so far."""
         totals = self._counts(None)
         by_material = {m.value: self._counts(m) for m in Material}
-        sorted_in_bin = [oid for oid in self._detected if oid in self._placed]
         minutes = duration_s / 60.0
         return MetricsReport(
             duration_s=duration_s,
             st_per_min=totals.placed_correct / minutes if minutes > 0.0 else 0.0,
-            sr_percent=_percent(len(sorted_in_bin), len(self._detected)),
+            sr_percent=_percent(totals.plan_executed, totals.detected),
             gs_percent=_percent(totals.grasped, totals.approached),
             totals=totals, by_material=by_material)
 
@@ -140,6 +141,7 @@ class MetricsAccumulator:
         grasped = count(self._grasped)
         return Counts(
             spawned=count(self._spawned), detected=count(self._detected),
+            plan_executed=count(o for o in self._detected if o in self._placed),
             approached=approached, grasped=grasped,
             placed_correct=count(o for o, ok in self._placed.items() if ok),
             placed_wrong=count(o for o, ok in self._placed.items() if not ok),

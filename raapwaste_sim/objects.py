@@ -54,7 +54,7 @@ class ObjectSpec:
     """Everything needed to spawn one piece, decided before it exists in the physics engine.
 
     Attributes:
-        object_id: Stable id of the piece in this trial (0, 1, 2, ...).
+        object_id: Stable id of the piece in this trial (1, 2, 3, ...; 0 = no object).
         material: Its material class.
         shape: Its geometry.
         mass_kg: density × volume.
@@ -140,7 +140,7 @@ class ObjectGenerator:
         self._config = config
         self._rng = rng
         self._t_s = start_t_s
-        self._next_id = 0
+        self._next_id = 1  # 0 is left free: messages use it for 'no object'
         materials = [m for m, p in config.material_probs.items() if p > 0.0]
         probs = np.array([config.material_probs[m] for m in materials], dtype=np.float64)
         self._materials = materials

@@ -57,8 +57,8 @@ class FakeCell(Node):
         self._gripper_state = self.create_publisher(GripperState, '/gripper/state', 10)
         self._fail_next = False
         self.create_subscription(Float64, '/fake/push', self._on_push, 10)
-        self.create_subscription(Bool, '/fake/fail_next',
-                                 lambda m: setattr(self, '_fail_next', m.data), 10)
+        self._armed = self.create_publisher(Bool, '/fake/fail_armed', LATCHED)
+        self.create_subscription(Bool, '/fake/fail_next', self._on_fail_next, 10)
         self.create_service(CommandGripper, '/gripper/command', self._on_gripper,
                             callback_group=group)
         ActionServer(self, FollowJointTrajectory,
@@ -81,6 +81,10 @@ class FakeCell(Node):
         msg.header.stamp = stamp
         self._joints.publish(msg)
         self._gripper_state.publish(GripperState(object_held=held))
+
+    def _on_fail_next(self, msg: Bool) -> None:
+        self._fail_next = msg.data
+        self._armed.publish(msg)  # tells the test the failure is armed
 
     def _on_push(self, msg: Float64) -> None:
         with self._lock:

@@ -173,9 +173,13 @@ def test_a_controller_failure_ends_controller_failed(harness: Harness) -> None:
     from raapwaste_msgs.action import ExecutePlan
     from std_msgs.msg import Bool
 
+    from tests.raapwaste_executor.fake_cell import LATCHED
+
+    armed: list[Any] = []
+    harness.node.create_subscription(Bool, '/fake/fail_armed', armed.append, LATCHED)
     assert spin_until(harness.node, lambda: harness.fail_next.get_subscription_count() > 0)
     harness.fail_next.publish(Bool(data=True))
-    spin_until(harness.node, lambda: False, timeout_s=0.5)  # let the flag arrive first
+    assert spin_until(harness.node, lambda: armed), harness.logs()
     result = harness.result(harness.send(make_plan(harness.now_s() + 0.5))).result
     assert result.outcome == ExecutePlan.Result.CONTROLLER_FAILED, result.message
     assert 'injected failure' in result.message and result.segments_completed == 0

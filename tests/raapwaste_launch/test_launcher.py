@@ -140,3 +140,25 @@ def test_bad_descriptions_are_refused_with_the_key(tmp_path: Path, text: str,
         load_description(path, base=tmp_path)
     for word in words:
         assert word in str(err.value)
+
+
+def test_only_if_includes_a_node_by_setting(tmp_path: Path) -> None:
+    path = tmp_path / 'd.yaml'
+    path.write_text('''
+settings: {detector: ground_truth}
+nodes:
+  - {name: sim, executable: s}
+  - {name: perception, executable: p, only_if: {detector: perception}}
+''')
+    assert [n.name for n in load_description(path, base=tmp_path).nodes] == ['sim']
+    both = load_description(path, {'detector': 'perception'}, base=tmp_path)
+    assert [n.name for n in both.nodes] == ['sim', 'perception']
+
+
+def test_shipped_trial_description_loads() -> None:
+    from raapwaste_launch.trial import TRIAL_DESCRIPTION
+
+    description = load_description(TRIAL_DESCRIPTION, {'robot': 'delta'})
+    names = [n.name for n in description.nodes]
+    assert 'raapwaste_sim' in names and 'raapwaste_perception' not in names
+    assert [n for n in description.nodes if n.ends_launch]

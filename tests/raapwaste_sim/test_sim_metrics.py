@@ -40,6 +40,7 @@ def test_metrics_follow_the_paper_definitions() -> None:
     report = compute_metrics(trial(), detected_ids=[0, 1, 2, 3, 4], duration_s=120.0)
     t = report.totals
     assert (t.spawned, t.detected, t.approached, t.grasped) == (6, 5, 6, 4)
+    assert t.plan_executed == 3
     assert (t.placed_correct, t.placed_wrong, t.missed, t.dropped, t.left_belt) == (2, 1, 2, 1, 1)
     assert report.st_per_min == pytest.approx(2 / 2.0)  # 2 sorted in 2 min
     assert report.sr_percent == pytest.approx(100.0 * 3 / 5)  # 0, 1, 2 went into a bin

@@ -1,0 +1,62 @@
+# The default sorting trial: the whole RaapWaste graph, one process per node.
+# `raapwaste run` fills the settings from its options; `raapwaste launch` takes --set name=value.
+name: sorting_trial
+settings:
+  robot: ur5e                   # ur5e | delta | gantry
+  gripper: vacuum               # vacuum | finger
+  rule: SPT                     # FIFO | SPT | LIFO | SSPT | LPT | SD | LD
+  placement_rate_per_min: 20.0  # Poisson arrivals on the belt, objects/min
+  duration_s: 600.0             # trial length, sim seconds
+  seed: 1
+  real_time_factor: 1.0         # 0 = as fast as the machine allows
+  detector: ground_truth        # ground_truth | perception
+  report_dir: runs/latest
+
+nodes:
+  - name: raapwaste_sim
+    executable: raapwaste-sim
+    params_files: [config/common.yaml, config/sim.yaml]
+    parameters:
+      robot: ${robot}
+      gripper: ${gripper}
+      placement_rate_per_min: ${placement_rate_per_min}
+      seed: ${seed}
+      real_time_factor: ${real_time_factor}
+      detector: ${detector}
+  - name: raapwaste_perception
+    executable: raapwaste-perception
+    params_files: [config/common.yaml, config/perception.yaml]
+    only_if: {detector: perception}
+  - name: raapwaste_grasp_generator
+    executable: raapwaste-grasp-generator
+    params_files: [config/common.yaml, config/grasp_generator.yaml]
+    parameters:
+      gripper: ${gripper}
+  - name: raapwaste_scheduler
+    executable: raapwaste-scheduler
+    params_files: [config/common.yaml, config/scheduler.yaml]
+    parameters:
+      robot: ${robot}
+      gripper: ${gripper}
+      rule: ${rule}
+  - name: raapwaste_executor
+    executable: raapwaste-executor
+    params_files: [config/common.yaml, config/executor.yaml]
+    parameters:
+      robot: ${robot}
+  - name: raapwaste_sorting_controller
+    executable: raapwaste-sorting-controller
+    params_files: [config/common.yaml, config/sorting_controller.yaml]
+    parameters:
+      robot: ${robot}
+  - name: raapwaste_metrics
+    executable: raapwaste-metrics
+    params_files: [config/common.yaml]
+    parameters:
+      duration_s: ${duration_s}
+      report_dir: ${report_dir}
+      robot: ${robot}
+      rule: ${rule}
+      placement_rate_per_min: ${placement_rate_per_min}
+      seed: ${seed}
+    ends_launch: true

@@ -1,0 +1,177 @@
+"""The sim node's parameters, declared once, and the pure factory that builds its world.
+
+``SIM_PARAMS`` is the complete list (name, default, description with unit, range); the node
+declares them with descriptors, :meth:`SimSettings.from_values` turns the checked values into
+frozen records, and :func:`build_world` makes the (unconnected) :class:`SimWorld`. No rclpy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Mapping
+
+import numpy as np
+
+from raapwaste_robots import load_cell, load_robot
+from raapwaste_robots.model import RobotConfigError
+from raapwaste_runtime.parameters import ParamSpec
+from raapwaste_sim.config import (
+    CameraConfig, GripperSimConfig, SimConfig, SpawnConfig, belt_config_from_cell)
+from raapwaste_sim.controller import ControllerConfig
+from raapwaste_sim.errors import SimConfigError
+from raapwaste_sim.materials import Material
+from raapwaste_sim.mount import mount_from_model
+from raapwaste_sim.world import SimWorld
+
+NODE_NAME = 'raapwaste_sim'
+_CAM = CameraConfig()
+
+SIM_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec('robot', 'ur5e', 'Robot of config/robots/<name>.yaml.', read_only=True),
+    ParamSpec('gripper', 'vacuum', 'Gripper mounted on the robot.',
+              choices=('vacuum', 'finger'), read_only=True),
+    ParamSpec('config_dir', '', 'config/ directory; empty = the repository\'s.',
+              read_only=True),
+    ParamSpec('seed', 1, 'Seed of the trial\'s random generator (arrivals, shapes).', 0,
+              2**31 - 1, read_only=True),
+    ParamSpec('real_time_factor', 1.0, 'Sim time per wall time; 0 = as fast as possible.',
+              0.0, 1000.0),
+    ParamSpec('placement_rate_per_min', 20.0, 'PR: Poisson arrivals, objects per minute.',
+              0.0, 600.0, read_only=True),
+    ParamSpec('belt.speed_mps', 0.35, 'Belt speed along +x, m/s.', 0.0, 5.0, read_only=True),
+    ParamSpec('spawn.x_m', -2.0, 'Where objects are placed on the belt, m (conveyor x).',
+              -100.0, 100.0, read_only=True),
+    ParamSpec('spawn.lateral_sigma_m', 0.08, 'Std dev of the lateral position, m.', 0.0, 5.0,
+              read_only=True),
+    ParamSpec('spawn.lateral_limit_m', 0.22, 'Lateral positions are clipped to +-this, m.',
+              0.0, 5.0, read_only=True),
+    ParamSpec('spawn.size_min_m', 0.025, 'Smallest largest-dimension of a piece, m.', 0.005,
+              1.0, read_only=True),
+    ParamSpec('spawn.size_max_m', 0.15, 'Largest largest-dimension of a piece, m.', 0.005,
+              1.0, read_only=True),
+    ParamSpec('spawn.material_probs', [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0],
+              'Probabilities of stone, wood, plastic (normalised).', 0.0, 1.0,
+              read_only=True),
+    ParamSpec('camera.enabled', True, 'Render and publish camera images.', read_only=True),
+    ParamSpec('camera.rate_hz', 5.0, 'Camera frames per sim second (~0.1 s wall each).',
+              0.0, 100.0, read_only=True),
+    ParamSpec('camera.x_m', _CAM.x_m, 'Optical centre x, m.', -100.0, 100.0, read_only=True),
+    ParamSpec('camera.y_m', _CAM.y_m, 'Optical centre y, m.', -10.0, 10.0, read_only=True),
+    ParamSpec('camera.z_m', _CAM.z_m, 'Optical centre height over the belt, m.', 0.1, 10.0,
+              read_only=True),
+    ParamSpec('camera.yaw_rad', _CAM.yaw_rad, 'Yaw of the downward optical frame, rad '
+              '(-pi/2: image top = downstream).', -2 * math.pi, 2 * math.pi, read_only=True),
+    ParamSpec('camera.width_px', _CAM.width_px, 'Image width, px.', 8, 4096, read_only=True),
+    ParamSpec('camera.height_px', _CAM.height_px, 'Image height, px.', 8, 4096,
+              read_only=True),
+    ParamSpec('camera.horizontal_fov_rad', _CAM.horizontal_fov_rad, 'Horizontal FOV, rad.',
+              0.02, 3.0, read_only=True),
+    ParamSpec('ground_truth_detections', False, 'Publish detections made from the sim state '
+              '(NOT perception) on /raapwaste/detections.', read_only=True),
+    ParamSpec('ground_truth.rate_hz', 5.0, 'Ground-truth detector updates per sim second.',
+              0.1, 240.0, read_only=True),
+    ParamSpec('clock.rate_hz', 100.0, '/clock messages per sim second (<= 240).', 1.0, 240.0,
+              read_only=True),
+    ParamSpec('joint_states.rate_hz', 100.0, '/joint_states per sim second.', 1.0, 240.0,
+              read_only=True),
+    ParamSpec('gripper_state.rate_hz', 50.0, '/gripper/state per sim second.', 1.0, 240.0,
+              read_only=True),
+    ParamSpec('controller.path_position_tolerance', -1.0, 'Default path tolerance, rad or m; '
+              '-1 = unlimited.', -1.0, 100.0, read_only=True),
+    ParamSpec('controller.goal_position_tolerance', 0.01, 'Default goal tolerance, rad or m; '
+              '-1 = unlimited.', -1.0, 100.0, read_only=True),
+    ParamSpec('controller.goal_time_tolerance_s', 0.5, 'Default goal time tolerance, s; '
+              '-1 = unlimited.', -1.0, 100.0, read_only=True),
+    ParamSpec('gripper.vacuum_centre_tolerance_m', 0.02, 'Vacuum attaches when the cup and '
+              'object centres are this close in xy, m.', 0.0, 0.2, read_only=True),
+    ParamSpec('gripper.contact_margin_m', 0.006, 'TCP-to-surface distance that counts as '
+              'touching, m.', 1e-4, 0.1, read_only=True),
+)
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """The node's configuration as plain records."""
+
+    robot: str
+    gripper: str
+    config_dir: Path | None
+    seed: int
+    real_time_factor: float
+    sim: SimConfig
+    controller: ControllerConfig
+    ground_truth_detections: bool
+    ground_truth_rate_hz: float
+    camera_enabled: bool
+    clock_rate_hz: float
+    joint_states_rate_hz: float
+    gripper_state_rate_hz: float
+
+    @staticmethod
+    def from_values(values: Mapping[str, Any]) -> SimSettings:
+        """Records from checked parameter values (names as in ``SIM_PARAMS``).
+
+        Raises:
+            SimConfigError: A combination is invalid (e.g. size_min_m > size_max_m).
+        """
+        v = {spec.name: spec.default for spec in SIM_PARAMS}
+        v.update(values)
+        probs = list(v['spawn.material_probs'])
+        if len(probs) != len(Material):
+            raise SimConfigError(f'spawn.material_probs needs {len(Material)} values (stone, '
+                                 f'wood, plastic), got {probs}')
+        config_dir = Path(v['config_dir']) if v['config_dir'] else None
+        try:
+            cell = load_cell(config_dir)
+        except RobotConfigError as exc:
+            raise SimConfigError(f'config_dir: {exc}') from exc
+        try:
+            sim = SimConfig(
+                belt=belt_config_from_cell(cell, speed_mps=float(v['belt.speed_mps'])),
+                spawn=SpawnConfig(
+                    rate_per_min=float(v['placement_rate_per_min']), spawn_x_m=v['spawn.x_m'],
+                    lateral_sigma_m=v['spawn.lateral_sigma_m'],
+                    lateral_limit_m=v['spawn.lateral_limit_m'],
+                    size_min_m=v['spawn.size_min_m'], size_max_m=v['spawn.size_max_m'],
+                    material_probs=MappingProxyType(dict(zip(Material, map(float, probs))))),
+                camera=CameraConfig(
+                    x_m=v['camera.x_m'], y_m=v['camera.y_m'], z_m=v['camera.z_m'],
+                    yaw_rad=v['camera.yaw_rad'], width_px=int(v['camera.width_px']),
+                    height_px=int(v['camera.height_px']),
+                    horizontal_fov_rad=v['camera.horizontal_fov_rad'],
+                    rate_hz=v['camera.rate_hz'] if v['camera.enabled'] else 0.0),
+                gripper=GripperSimConfig(
+                    vacuum_centre_tolerance_m=v['gripper.vacuum_centre_tolerance_m'],
+                    contact_margin_m=v['gripper.contact_margin_m']))
+            controller = ControllerConfig(
+                path_position_tolerance=v['controller.path_position_tolerance'],
+                goal_position_tolerance=v['controller.goal_position_tolerance'],
+                goal_time_tolerance_s=v['controller.goal_time_tolerance_s'])
+        except ValueError as exc:
+            raise SimConfigError(str(exc)) from exc
+        return SimSettings(
+            robot=v['robot'], gripper=v['gripper'], config_dir=config_dir, seed=int(v['seed']),
+            real_time_factor=float(v['real_time_factor']), sim=sim, controller=controller,
+            ground_truth_detections=bool(v['ground_truth_detections']),
+            ground_truth_rate_hz=float(v['ground_truth.rate_hz']),
+            camera_enabled=bool(v['camera.enabled']), clock_rate_hz=float(v['clock.rate_hz']),
+            joint_states_rate_hz=float(v['joint_states.rate_hz']),
+            gripper_state_rate_hz=float(v['gripper_state.rate_hz']))
+
+
+def build_world(settings: SimSettings) -> SimWorld:
+    """The trial's world (not yet connected): robot, cell and config from the settings.
+
+    Raises:
+        SimConfigError: The robot or gripper is unknown or its files are bad.
+    """
+    try:
+        model = load_robot(settings.robot, settings.gripper, settings.config_dir)
+        cell = load_cell(settings.config_dir)
+    except RobotConfigError as exc:
+        raise SimConfigError(f'robot/gripper: {exc}') from exc
+    return SimWorld(settings.sim, mount_from_model(model), cell,
+                    np.random.default_rng(settings.seed), settings.controller)

@@ -1,0 +1,65 @@
+"""The metrics node turns ground-truth events into live metrics and a final report."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from tests.ros_helpers import NodeProcess
+
+pytestmark = pytest.mark.graph
+
+
+def test_report_written_and_node_exits_at_trial_end(ros_domain: int, rclpy_context: Any,
+                                                    tmp_path: Path) -> None:
+    import rclpy
+    from builtin_interfaces.msg import Time
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, QoSReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    from raapwaste_msgs.msg import DetectedObject, DetectedObjectArray, SimEvent, SortingMetrics
+
+    node = NodeProcess(
+        [sys.executable, '-m', 'raapwaste_sim.metrics_node', '--ros-args',
+         '-p', 'use_sim_time:=true', '-p', 'duration_s:=5.0', '-p', f'report_dir:={tmp_path}',
+         '-p', 'publish_period_s:=0.1', '-p', 'robot:=ur5e'], 'metrics', tmp_path)
+    peer = Node('metrics_test_peer')
+    qos = QoSProfile(depth=100, reliability=QoSReliabilityPolicy.RELIABLE)
+    clock = peer.create_publisher(Clock, '/clock', 10)
+    events = peer.create_publisher(SimEvent, '/raapwaste/sim/events', qos)
+    detections = peer.create_publisher(DetectedObjectArray, '/raapwaste/detections', qos)
+    live: list[SortingMetrics] = []
+    peer.create_subscription(SortingMetrics, '/raapwaste/metrics', live.append, 10)
+    deadline = time.monotonic() + 30
+    while events.get_subscription_count() == 0 and time.monotonic() < deadline:
+        rclpy.spin_once(peer, timeout_sec=0.05)
+    for oid, material, bin_name in ((1, 'stone', 'bin_stone'), (2, 'wood', 'bin_stone')):
+        events.publish(SimEvent(event=SimEvent.SPAWNED, object_id=oid, material=material))
+        events.publish(SimEvent(event=SimEvent.GRASPED, object_id=oid, material=material))
+        events.publish(SimEvent(event=SimEvent.PLACED, object_id=oid, material=material,
+                                bin=bin_name))
+        detections.publish(DetectedObjectArray(objects=[DetectedObject(id=oid)]))
+    events.publish(SimEvent(event=SimEvent.MISSED, object_id=3, material='plastic'))
+    events.publish(SimEvent(event=99, object_id=4))
+    t_s = 100.0
+    while node.alive() and time.monotonic() < deadline:
+        clock.publish(Clock(clock=Time(sec=int(t_s), nanosec=int((t_s % 1) * 1e9))))
+        t_s += 0.05
+        rclpy.spin_once(peer, timeout_sec=0.01)
+    assert node.stop() == 0, node.output()
+    report = json.loads((tmp_path / 'report.json').read_text())
+    assert report['counts']['placed_correct'] == 1
+    assert report['counts']['placed_wrong'] == 1
+    assert report['counts']['approached'] == 3 and report['counts']['grasped'] == 2
+    assert report['metrics']['sorting_ratio_pct'] == pytest.approx(100.0)
+    assert report['metrics']['grasping_success_pct'] == pytest.approx(200 / 3)
+    assert report['ignored_events'] == 1
+    assert report['trial']['robot'] == 'ur5e'
+    assert live and live[-1].total.placed_correct == 1
+    peer.destroy_node()
