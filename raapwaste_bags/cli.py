@@ -157,10 +157,7 @@ def replay_main(argv: Sequence[str] | None = None) -> int:
         nodes[-1].start()
         return nodes[-1]
 
-    code = run_node(make_node, ros_args, threads=2)
-    if code == EXIT_OK and nodes and nodes[0].result is None and nodes[0].done.is_set():
-        return EXIT_FAILED  # the playback thread failed; it logged why
-    return code
+    return run_node(make_node, ros_args, threads=2)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -20,13 +20,14 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
+from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 
 from raapwaste_bags.conversions import clock_message, message_class, qos_to_rclpy
 from raapwaste_bags.errors import BagError
 from raapwaste_bags.reader import BagMessage, BagReader
 from raapwaste_bags.timeline import Playback, PlaybackResult
-from raapwaste_runtime.node_main import ConfigurationError
+from raapwaste_runtime.node_main import EXIT_FAILED, EXIT_OK, ConfigurationError
 from raapwaste_runtime.parameters import ParamSpec, declare_parameters
 
 NODE_NAME = 'replay'
@@ -48,7 +49,7 @@ PARAMS = (
     ParamSpec('wait_for_subscribers_s', 0.0, 'Before playing, wait up to this long until every '
               'topic has a subscriber, s (0: do not wait).', min_value=0.0, max_value=3600.0,
               read_only=True),
-    ParamSpec('exit_when_done', True, 'Shut the process down when the bag has been played.',
+    ParamSpec('exit_when_done', True, 'End the process when the bag has been played.',
               read_only=True),
 )
 
@@ -88,7 +89,8 @@ class ReplayNode(Node):
         100 Hz), ``start_offset_s`` (double, 0 s), ``wait_for_subscribers_s`` (double, 0 s),
         ``exit_when_done`` (bool, true). ``use_sim_time`` is forced false: this node is the clock.
 
-    Playback runs in its own thread, started by ``start()``; ``destroy_node()`` stops it.
+    Playback runs in its own thread, started by ``start()``; ``destroy_node()`` stops it. With
+    ``exit_when_done``, ``done`` (a Future) completes with the exit code when playback ends.
     """
 
     def __init__(self, parameter_overrides: Sequence[Any] = ()) -> None:
@@ -124,7 +126,8 @@ class ReplayNode(Node):
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.result: PlaybackResult | None = None
-        self.done = threading.Event()
+        # run_node() spins until this completes and exits with its int result.
+        self.done = Future() if self.config.exit_when_done else None
 
     def start(self) -> None:
         """Start playing in a thread (once)."""
@@ -164,17 +167,17 @@ class ReplayNode(Node):
                 now=time.monotonic, wait=self._stop.wait)
             self.get_logger().info(f'playing {self.config.bag} at rate {self.config.rate:g}')
             self.result = playback.run(self._publish, self._publish_clock)
+            code = EXIT_OK
             for publisher in self._played.values():
                 publisher.wait_for_all_acked(Duration(seconds=ACK_TIMEOUT_S))
             self.get_logger().info(f'played {self.result.messages} messages, '
                                    f'{self.result.clock_ticks} clock ticks')
         except Exception as err:  # noqa: BLE001 - the thread must report, not die silently
+            code = EXIT_FAILED
             if not self._stop.is_set():
                 self.get_logger().error(f'playback failed: {err!r}')
-        finally:
-            self.done.set()
-            if self.config.exit_when_done and not self._stop.is_set():
-                self.context.try_shutdown()
+        if self.done is not None and not self.done.done():
+            self.done.set_result(code)
 
     def destroy_node(self) -> None:
         self._stop.set()

@@ -110,6 +110,7 @@ class ExecutorNode(Node):
         self._lock = threading.RLock()
         self._latch = ProtectiveStopLatch()
         self._active: _Active | None = None
+        self._busy = False
         self._state: JointStateSample | None = None
         self._outcomes: dict[str, int] = {}
         self._last_controller_goal: Any = None
@@ -138,12 +139,20 @@ class ExecutorNode(Node):
 
     def _on_goal(self, _request: Any) -> GoalResponse:
         with self._lock:
-            if self._active is not None:
+            if self._busy:
                 self.get_logger().warning('goal rejected: a plan is already executing')
                 return GoalResponse.REJECT
+            self._busy = True  # from acceptance to result: one goal at a time
         return GoalResponse.ACCEPT
 
     def _execute(self, goal_handle: Any) -> ExecutePlan.Result:
+        try:
+            return self._execute_one(goal_handle)
+        finally:
+            with self._lock:
+                self._busy = False
+
+    def _execute_one(self, goal_handle: Any) -> ExecutePlan.Result:
         with self._lock:
             if self._latch.latched:
                 return self._end(goal_handle, Outcome.PROTECTIVELY_STOPPED,
@@ -152,6 +161,8 @@ class ExecutorNode(Node):
                 plan = plan_from_msg(goal_handle.request.plan)
             except InvalidPlanError as err:
                 return self._end(goal_handle, Outcome.INVALID_PLAN, str(err))
+        self._await_first_joint_state()
+        with self._lock:
             active = _Active(PlanExecution(plan, self.config), goal_handle.request.plan)
             self._active = active
             self._run(active, active.execution.begin(self._now_s(), self._state))
@@ -173,6 +184,14 @@ class ExecutorNode(Node):
         # Only a Finished command sets `finished`; the fallback covers a shutdown mid-way.
         outcome = execution.outcome if execution.outcome is not None else Outcome.CANCELLED
         return self._end(goal_handle, outcome, execution.message, execution)
+
+    def _await_first_joint_state(self) -> None:
+        """Right after start-up the first /joint_states may still be on its way: wait a little."""
+        deadline_s = self._now_s() + self.config.joint_state_wait_s
+        wall_deadline = time.monotonic() + 10.0 * self.config.joint_state_wait_s + 1.0
+        while self._state is None and self._now_s() < deadline_s and \
+                time.monotonic() < wall_deadline and rclpy.ok(context=self.context):
+            time.sleep(POLL_PERIOD_S)
 
     def _end(self, goal_handle: Any, outcome: Outcome, message: str,
              execution: PlanExecution | None = None) -> ExecutePlan.Result:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 import yaml
@@ -48,13 +48,19 @@ def cmd_run(args: argparse.Namespace) -> int:
     return run_trial(TrialOptions.from_args(args))
 
 
-def _delegate(module: str, function: str) -> Callable[[argparse.Namespace], int]:
-    def run(args: argparse.Namespace) -> int:
-        import importlib
+# Commands whose own parser takes every argument after the command's name.
+DELEGATED = {
+    'record': ('raapwaste_bags.cli', 'record_main', 'record topics to an MCAP bag'),
+    'replay': ('raapwaste_bags.cli', 'replay_main', 'replay an MCAP bag into the graph'),
+    'sweep': ('raapwaste_launch.sweep', 'sweep_main', 'run a grid of trials, CSV and plots'),
+}
 
-        entry = getattr(importlib.import_module(module), function)
-        return int(entry(list(args.rest)))
-    return run
+
+def _delegate(command: str, argv: Sequence[str]) -> int:
+    import importlib
+
+    module, function, _ = DELEGATED[command]
+    return int(getattr(importlib.import_module(module), function)(list(argv)))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -73,17 +79,18 @@ def build_parser() -> argparse.ArgumentParser:
                         help='override a setting of the description')
     launch.set_defaults(func=cmd_launch)
 
-    for name, module, function, text in (
-            ('record', 'raapwaste_bags.cli', 'record_main', 'record topics to an MCAP bag'),
-            ('replay', 'raapwaste_bags.cli', 'replay_main', 'replay an MCAP bag into the graph'),
-            ('sweep', 'raapwaste_launch.sweep', 'sweep_main', 'run a grid of trials')):
-        cmd = sub.add_parser(name, help=text, add_help=False)
-        cmd.add_argument('rest', nargs=argparse.REMAINDER)
-        cmd.set_defaults(func=_delegate(module, function))
+    for name, (_, _, text) in DELEGATED.items():
+        sub.add_parser(name, help=text, add_help=False)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in DELEGATED:
+        try:
+            return _delegate(argv[0], argv[1:])
+        except KeyboardInterrupt:
+            return 130
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:

@@ -19,7 +19,7 @@ belt (never grasped), left the belt.
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Iterable, Mapping
 
 from raapwaste_sim.events import EventKind, SimEvent
@@ -88,10 +88,18 @@ class MetricsAccumulator:
         self._fell: set[int] = set()
         self._left: set[int] = set()
         self._unattributed_misses = 0
+        self._foreign_detections: set[int] = set()
 
-    def add_detection(self, object_id: int) -> None:
-        """Record that perception (or the ground-truth detector) reported ``object_id``."""
-        self._detected.add(object_id)
+    def add_detection(self, object_id: int, is_sim_id: bool = True) -> None:
+        """Record that ``object_id`` was detected.
+
+        Args:
+            object_id: The detection's id.
+            is_sim_id: True when the id is the sim's object id (the ground-truth detector);
+                False for a perception tracker's own ids, which count towards ``detected``
+                (totals only) and let SR credit placed objects no sim-id detection covers.
+        """
+        (self._detected if is_sim_id else self._foreign_detections).add(object_id)
 
     def add_events(self, events: Iterable[SimEvent]) -> None:
         for event in events:
@@ -123,6 +131,11 @@ class MetricsAccumulator:
     def report(self, duration_s: float) -> MetricsReport:
         """The metrics over a trial of ``duration_s`` sim seconds so far."""
         totals = self._counts(None)
+        if self._foreign_detections:
+            uncovered = sum(1 for oid in self._placed if oid not in self._detected)
+            foreign = len(self._foreign_detections)
+            totals = replace(totals, detected=totals.detected + foreign,
+                             plan_executed=totals.plan_executed + min(foreign, uncovered))
         by_material = {m.value: self._counts(m) for m in Material}
         minutes = duration_s / 60.0
         return MetricsReport(

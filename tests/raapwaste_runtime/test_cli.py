@@ -27,3 +27,10 @@ def test_launch_of_a_missing_description_is_refused(tmp_path: Path) -> None:
     assert done.returncode == 2
     assert 'cannot read' in done.stderr
     assert 'Traceback' not in done.stderr
+
+
+def test_record_takes_its_own_options() -> None:
+    done = subprocess.run([sys.executable, '-m', 'raapwaste_runtime', 'record', '--help'],
+                          capture_output=True, text=True, cwd=REPO, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert '--topics' in done.stdout

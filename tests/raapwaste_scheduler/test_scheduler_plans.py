@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from raapwaste_scheduler.pipeline import plan_violation
-from raapwaste_scheduler.records import GraspCandidate, ManipulationPlan, SegmentName
+from raapwaste_scheduler.records import (GraspCandidate, GripperAction, ManipulationPlan,
+                                         SegmentName)
 from raapwaste_scheduler.rules import RULES
 from raapwaste_scheduler.scheduler import Scheduler
 from tests.raapwaste_scheduler.scheduler_scenes import (available, grasp, reach_x_m,
@@ -49,15 +50,37 @@ def test_tool_meets_the_moving_object_within_2_mm(name: str) -> None:
 @pytest.mark.parametrize('name', ROBOTS)
 def test_tool_tracks_at_belt_speed_while_the_gripper_closes(name: str) -> None:
     plan, sched, cands = _plan(name)
-    track = plan.segment(SegmentName.TRACKING)
-    assert track is not None
+    track, lift = plan.segment(SegmentName.TRACKING), plan.segment(SegmentName.RETREAT)
+    assert track is not None and lift is not None
+    assert track.t_s[-1] == pytest.approx(plan.t_pick_s - plan.t_start_s)  # ends at contact
+    assert lift.t_s[0] == track.t_s[-1] and lift.gripper is None
     v = sched.config.belt_speed_mps
-    pos = np.array([sched.robot.fk(q)[:3, 3] for q in track.q])
-    vel = np.diff(pos, axis=0) / np.diff(track.t_s)[:, None]
-    assert np.allclose(vel[:, 0], v, atol=2e-3)  # along the belt, descent included
-    hold = track.t_s[1:] > plan.t_pick_s - plan.t_start_s + 1e-9
-    assert hold.sum() >= 2
+    pos = np.array([sched.robot.fk(q)[:3, 3] for q in np.concatenate([track.q, lift.q])])
+    t_s = np.concatenate([track.t_s, lift.t_s])
+    keep = np.r_[True, np.diff(t_s) > 0]  # the contact sample is in both segments
+    pos, t_s = pos[keep], t_s[keep]
+    vel = np.diff(pos, axis=0) / np.diff(t_s)[:, None]
+    t_contact = track.t_s[-1]
+    descent = t_s[1:] <= t_contact + 1e-9
+    assert np.allclose(vel[descent, 0], v, atol=2e-3)  # along the belt during the descent
+    hold = (t_s[1:] > t_contact + 1e-9) & (t_s[1:] <= t_contact + sched.pipeline.hold_s + 1e-9)
+    assert hold.sum() >= 2  # the gripper closes while the tool follows the object
     assert np.allclose(vel[hold], [v, 0.0, 0.0], atol=2e-3)
+
+
+@pytest.mark.parametrize('name', ROBOTS)
+def test_gripper_commands_fall_on_segment_ends(name: str) -> None:
+    plan, sched, _ = _plan(name)
+    commands = [(s.name, s.gripper.action) for s in plan.segments if s.gripper is not None]
+    assert commands == [(SegmentName.TRACKING, GripperAction.CLOSE),
+                        (SegmentName.PLACE_APPROACH, GripperAction.OPEN)]
+    for seg in plan.segments:
+        if seg.gripper is not None:
+            assert seg.gripper.t_s == pytest.approx(float(seg.t_s[-1]))
+    release = plan.segment(SegmentName.PLACE_RETREAT)
+    assert release is not None  # the dwell while the gripper opens comes first
+    dwell = release.t_s <= release.t_s[0] + sched.pipeline.release_s + 1e-9
+    assert np.allclose(release.q[dwell], release.q[0])
 
 
 @pytest.mark.parametrize('rule', sorted(RULES))

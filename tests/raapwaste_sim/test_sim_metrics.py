@@ -84,3 +84,13 @@ def test_live_report_grows_and_final_json_round_trips() -> None:
     assert final['totals']['placed_correct'] == 2
     assert set(final['by_material']) == {'stone', 'wood', 'plastic'}
     assert {'st_per_min', 'sr_percent', 'gs_percent', 'duration_s'} <= set(final)
+
+
+def test_perception_ids_count_as_detections_and_credit_placed_objects() -> None:
+    acc = MetricsAccumulator()
+    acc.add_events(trial())
+    for tracker_id in (101, 102, 103, 104):
+        acc.add_detection(tracker_id, is_sim_id=False)
+    report = acc.report(120.0)
+    assert report.totals.detected == 4 and report.totals.plan_executed == 3
+    assert report.sr_percent == pytest.approx(75.0)

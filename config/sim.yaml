@@ -1,0 +1,38 @@
+# raapwaste-sim: the pybullet sorting cell (raapwaste_sim.node.SimNode).
+# Every name is declared, with description and range, in raapwaste_sim.settings.SIM_PARAMS.
+# Units SI (m, s, rad, Pa) unless the name says px. The belt geometry, bins and frames come from
+# config/cell.yaml, the robot from config/robots/<robot>.yaml.
+raapwaste_sim:
+  ros__parameters:
+    robot: ur5e                       # config/robots/<robot>.yaml
+    gripper: vacuum                   # vacuum | finger
+    config_dir: ''                    # '' = the repository's config/
+    seed: 1                           # one seed, one reproducible trial
+    real_time_factor: 1.0             # sim s per wall s; 0 = as fast as the machine allows
+    placement_rate_per_min: 20.0      # PR, Poisson arrivals
+    belt.speed_mps: 0.35
+    spawn.x_m: -2.0                   # placement line, 0.8 m upstream of the camera centre
+    spawn.lateral_sigma_m: 0.08       # lateral position ~ N(0, sigma), clipped to +-limit
+    spawn.lateral_limit_m: 0.22
+    spawn.size_min_m: 0.025           # largest dimension of a piece in [min, max]
+    spawn.size_max_m: 0.15
+    spawn.material_probs: [0.3333333333, 0.3333333333, 0.3333333334]  # stone, wood, plastic
+    camera.enabled: true              # false: no images (e.g. trials with ground_truth detections)
+    camera.rate_hz: 5.0               # frames per sim second; a frame costs ~0.1 s of wall time
+    camera.x_m: -1.2                  # optical centre, looking straight down
+    camera.y_m: 0.0
+    camera.z_m: 1.0
+    camera.yaw_rad: -1.5707963267948966  # image top = downstream (+x), image right = -y
+    camera.width_px: 640
+    camera.height_px: 480
+    camera.horizontal_fov_rad: 0.9036269198  # 40 deg vertical at 640x480
+    ground_truth_detections: false    # detections from the sim state (NOT perception)
+    ground_truth.rate_hz: 5.0
+    clock.rate_hz: 100.0              # /clock per sim second
+    joint_states.rate_hz: 100.0
+    gripper_state.rate_hz: 50.0
+    controller.path_position_tolerance: -1.0  # default per joint; -1 = unlimited
+    controller.goal_position_tolerance: 0.01
+    controller.goal_time_tolerance_s: 0.5
+    gripper.vacuum_centre_tolerance_m: 0.02   # cup and object centres this close (xy) to attach
+    gripper.contact_margin_m: 0.006           # TCP this close to the surface counts as touching

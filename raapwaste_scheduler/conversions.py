@@ -1,0 +1,225 @@
+"""Messages ⇄ the scheduler's plain records. The only module here, with ``node.py``, that knows
+``raapwaste_msgs``.
+
+Segment times: the library's :class:`~raapwaste_scheduler.records.Segment` counts ``t_s`` from
+the plan start; a ``PlanSegment`` carries ``t_offset`` (its start after the plan start) and
+points whose ``time_from_start`` counts from the segment's own start. The library already cuts
+its segments so that every gripper command falls on a segment end (tracking ends at contact,
+the place approach at the release), so the conversion is one to one: a segment's command is
+its ``gripper_command_at_end``, the plan's ``initial_gripper`` its ``initial_gripper_command``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Sequence
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Pose
+from raapwaste_msgs.msg import GraspCandidate as GraspCandidateMsg
+from raapwaste_msgs.msg import GripperCommand as GripperCommandMsg
+from raapwaste_msgs.msg import ManipulationPlan as ManipulationPlanMsg
+from raapwaste_msgs.msg import PlanSegment
+from raapwaste_msgs.srv import GetPlan
+from scipy.spatial.transform import Rotation
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from raapwaste_executor.conversions import s_to_duration, s_to_time, time_to_s
+from raapwaste_scheduler.records import (FloatArray, GraspCandidate, GripperAction,
+                                         GripperCommand, GripperKind, ManipulationPlan, NoPlan,
+                                         NoPlanKind, Segment, SegmentName, Stage)
+from raapwaste_scheduler.scheduler import DecisionStats
+
+DOWN_TOLERANCE = 0.05
+"""Largest tilt (1 - |cos|) of a grasp's tool z from straight down that is accepted."""
+
+STAGE_CODES: dict[Stage, int] = {
+    Stage.INPUT: GetPlan.Response.STAGE_BAD_REQUEST,
+    Stage.WORKSPACE: GetPlan.Response.STAGE_WORKSPACE,
+    Stage.TRACKING: GetPlan.Response.STAGE_APPROACH,  # stage (2): approach and tracking
+    Stage.APPROACH: GetPlan.Response.STAGE_APPROACH,
+    Stage.SYNCHRONISATION: GetPlan.Response.STAGE_SYNCHRONISATION,
+    Stage.RETREAT: GetPlan.Response.STAGE_RETREAT,
+    Stage.PLACE_POSE: GetPlan.Response.STAGE_PLACE_POSE,
+    Stage.PLACE_APPROACH: GetPlan.Response.STAGE_PLACE_MOTION,
+    Stage.PRE_PLACE: GetPlan.Response.STAGE_PRE_PLACE,
+}
+"""Library stage -> GetPlan failed_stage code."""
+
+
+# -- grasps in -----------------------------------------------------------------------------------
+
+def grasp_from_msg(msg: GraspCandidateMsg) -> GraspCandidate | str:
+    """The grasp as a plain record, or why it is unusable (the queue rejects NaN numbers)."""
+    try:
+        kind = (GripperKind.VACUUM, GripperKind.FINGER)[msg.gripper_type]
+    except IndexError:
+        return f'object {msg.object_id}: unknown gripper_type {msg.gripper_type}'
+    o = msg.pose.orientation
+    quat = np.array([o.x, o.y, o.z, o.w])
+    norm = float(np.linalg.norm(quat))
+    if not math.isfinite(norm) or norm < 1e-6:
+        return f'object {msg.object_id}: invalid orientation quaternion'
+    rot = Rotation.from_quat(quat / norm).as_matrix()
+    if rot[2, 2] > -1.0 + DOWN_TOLERANCE:
+        return f'object {msg.object_id}: tool z does not point down (z.z = {rot[2, 2]:.3f})'
+    p = msg.pose.position
+    return GraspCandidate(
+        object_id=int(msg.object_id), material=msg.material, gripper_kind=kind,
+        x_m=float(p.x), y_m=float(p.y), z_m=float(p.z),
+        yaw_rad=math.atan2(rot[1, 0], rot[0, 0]), t_detect_s=time_to_s(msg.header.stamp),
+        opening_m=float(msg.opening_width_m), target_bin=msg.target_bin)
+
+
+# -- the request ---------------------------------------------------------------------------------
+
+def start_from_request(request: GetPlan.Request, joint_names: Sequence[str],
+                       now_s: float) -> tuple[FloatArray, float] | str:
+    """Joint positions in the robot's order and the start time, or why the request is bad.
+
+    The state may list the joints in any order (and more joints); a zero start time means now.
+    Finite values and the joint limits are the scheduler's checks.
+    """
+    state: JointState = request.start_state
+    if len(state.name) != len(state.position):
+        return f'start_state has {len(state.name)} names but {len(state.position)} positions'
+    by_name = dict(zip(state.name, state.position))
+    missing = [n for n in joint_names if n not in by_name]
+    if missing:
+        return f'start_state lacks joints {missing} (robot joints {list(joint_names)})'
+    q = np.array([float(by_name[n]) for n in joint_names])
+    t_s = time_to_s(request.start_time)
+    return q, (t_s if t_s > 0.0 else now_s)
+
+
+def exclusions(csv: str) -> tuple[int, ...] | str:
+    """Object ids of ``exclude_object_ids_csv``, or why they do not parse."""
+    try:
+        return tuple(int(part) for part in csv.split(',') if part.strip())
+    except ValueError:
+        return f'exclude_object_ids_csv {csv!r}: not comma-separated integers'
+
+
+# -- the answer ----------------------------------------------------------------------------------
+
+def gripper_msg(command: GripperCommand | None, kind: GripperKind, grip_pressure_pa: float,
+                initial: bool = False) -> GripperCommandMsg:
+    """The common gripper command: the finger gets an opening, the cup a pressure."""
+    if command is None or command.action is GripperAction.NONE:
+        return GripperCommandMsg(action=GripperCommandMsg.ACTION_NONE)
+    finger = kind is GripperKind.FINGER
+    if command.action is GripperAction.CLOSE:
+        return GripperCommandMsg(action=GripperCommandMsg.ACTION_GRASP, opening_m=0.0,
+                                 pressure_pa=0.0 if finger else grip_pressure_pa)
+    action = GripperCommandMsg.ACTION_PREPARE if initial else GripperCommandMsg.ACTION_RELEASE
+    return GripperCommandMsg(action=action, opening_m=command.opening_m if finger else 0.0,
+                             pressure_pa=0.0)
+
+
+def segment_msg(segment: Segment, joint_names: Sequence[str], kind: GripperKind,
+                grip_pressure_pa: float) -> PlanSegment:
+    """One segment; its points' times from its own start."""
+    t0 = float(segment.t_s[0])
+    points = [JointTrajectoryPoint(positions=segment.q[i].tolist(),
+                                   velocities=segment.qd[i].tolist(),
+                                   accelerations=segment.qdd[i].tolist(),
+                                   time_from_start=s_to_duration(float(segment.t_s[i]) - t0))
+              for i in range(len(segment.t_s))]
+    return PlanSegment(name=segment.name.value, t_offset=s_to_duration(t0),
+                       trajectory=JointTrajectory(joint_names=list(joint_names), points=points),
+                       gripper_command_at_end=gripper_msg(segment.gripper, kind,
+                                                          grip_pressure_pa))
+
+
+def pose_msg(conveyor_T_tcp: FloatArray) -> Pose:
+    pose = Pose()
+    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in conveyor_T_tcp[:3, 3])
+    x, y, z, w = Rotation.from_matrix(conveyor_T_tcp[:3, :3]).as_quat()
+    pose.orientation.x, pose.orientation.y = float(x), float(y)
+    pose.orientation.z, pose.orientation.w = float(z), float(w)
+    return pose
+
+
+def plan_msg(plan: ManipulationPlan, joint_names: Sequence[str], kind: GripperKind,
+             grip_pressure_pa: float, material: str, stamp_s: float) -> ManipulationPlanMsg:
+    """The library plan as a ``ManipulationPlan`` message."""
+    msg = ManipulationPlanMsg(
+        object_id=plan.object_id, material=material, target_bin=plan.target_bin,
+        start_time=s_to_time(plan.t_start_s),
+        segments=[segment_msg(s, joint_names, kind, grip_pressure_pa) for s in plan.segments],
+        initial_gripper_command=gripper_msg(plan.initial_gripper, kind, grip_pressure_pa,
+                                            initial=True),
+        predicted_pick_time=s_to_time(plan.t_pick_s),
+        predicted_pick_pose=pose_msg(plan.conveyor_T_pick),
+        total_duration=s_to_duration(plan.t_end_s - plan.t_start_s),
+        rule=plan.rule.upper(), candidates_evaluated=plan.candidates_evaluated)
+    msg.header.stamp = s_to_time(stamp_s)
+    msg.header.frame_id = 'conveyor'
+    return msg
+
+
+def segments_from_msg(msg: ManipulationPlanMsg) -> tuple[Segment, ...]:
+    """The plan's segments back as records (times from the plan start; gripper actions only:
+    the message's opening/pressure setpoints are gripper-specific)."""
+    actions = {GripperCommandMsg.ACTION_GRASP: GripperAction.CLOSE,
+               GripperCommandMsg.ACTION_RELEASE: GripperAction.OPEN}
+    segments = []
+    for seg in msg.segments:
+        t0 = time_to_s(seg.t_offset)
+        pts = seg.trajectory.points
+        t_s = np.array([t0 + time_to_s(p.time_from_start) for p in pts])
+        grip = None
+        action = actions.get(seg.gripper_command_at_end.action)
+        if action is not None:
+            grip = GripperCommand(action, float(t_s[-1]), seg.gripper_command_at_end.opening_m)
+        segments.append(Segment(SegmentName(seg.name), t_s,
+                                np.array([p.positions for p in pts]),
+                                np.array([p.velocities for p in pts]),
+                                np.array([p.accelerations for p in pts]), grip))
+    return tuple(segments)
+
+
+def no_plan_response(answer: NoPlan | str, latency_s: float) -> GetPlan.Response:
+    """A reply without a plan: a bad request (a plain reason) or the library's NoPlan."""
+    if isinstance(answer, str):
+        return GetPlan.Response(has_plan=False, failed_stage=GetPlan.Response.STAGE_BAD_REQUEST,
+                                reason=answer, decision_latency_s=latency_s)
+    if answer.kind is NoPlanKind.BAD_REQUEST:
+        code = GetPlan.Response.STAGE_BAD_REQUEST
+    elif answer.kind is NoPlanKind.QUEUE_EMPTY:
+        code = GetPlan.Response.STAGE_QUEUE_EMPTY
+    else:
+        stage = answer.main_stage
+        code = GetPlan.Response.STAGE_NONE if stage is None else STAGE_CODES[stage]
+    reason = answer.reason
+    if answer.failures_by_stage:
+        counts = ', '.join(f'{s.value} {n}' for s, n in answer.failures_by_stage.items())
+        reason += f'; failures by stage: {counts}'
+    if answer.failures:
+        reason += f'; e.g. {answer.failures[0].reason}'
+    return GetPlan.Response(has_plan=False, failed_stage=code, reason=reason,
+                            decision_latency_s=latency_s)
+
+
+def diagnostics_msg(name: str, stamp_s: float, queue_size: int, stats: DecisionStats | None,
+                    failures_total: Counter[str], counters: Counter[str]) -> DiagnosticArray:
+    """One status of the scheduler: queue, the last decision, failures by stage, counters."""
+    values = {'queue_size': queue_size, **{f'count.{k}': v for k, v in sorted(counters.items())},
+              **{f'failures.{k}': v for k, v in sorted(failures_total.items())}}
+    if stats is not None:
+        values.update({
+            'rule': stats.rule, 'last.queue_size': stats.queue_size,
+            'last.candidates_evaluated': stats.candidates_evaluated,
+            'last.bounds_evaluated': stats.bounds_evaluated,
+            'last.decision_latency_s': f'{stats.latency_s:.6f}',
+            'last.pruned': stats.pruned,
+            **{f'last.failures.{s.value}': n for s, n in stats.failures_by_stage.items()}})
+    status = DiagnosticStatus(level=DiagnosticStatus.OK, name=name, hardware_id='scheduler',
+                              message=f'{queue_size} candidates queued',
+                              values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
+    array = DiagnosticArray(status=[status])
+    array.header.stamp = s_to_time(stamp_s)
+    return array

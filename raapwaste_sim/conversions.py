@@ -1,0 +1,183 @@
+"""Messages to and from raapwaste_sim's plain types; the only module besides node.py that
+imports ROS message packages.
+"""
+
+from __future__ import annotations
+
+from builtin_interfaces.msg import Duration, Time
+from geometry_msgs.msg import Point, Point32, Polygon, Pose, Vector3
+from raapwaste_msgs.action import FollowJointTrajectory
+from raapwaste_msgs.msg import (
+    DetectedObject, DetectedObjectArray, GripperCommand as GripperCommandMsg, GripperState as
+    GripperStateMsg, MaterialCounts, SimEvent as SimEventMsg, SortingMetrics)
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import Header
+from trajectory_msgs.msg import JointTrajectoryPoint
+
+from raapwaste_sim.camera import CameraFrame, CameraIntrinsics
+from raapwaste_sim.controller import ControllerFeedback, JointTolerance, TrajectoryGoal
+from raapwaste_sim.events import EventKind, GroundTruthDetection, SimEvent
+from raapwaste_sim.gripper import GripperCommand, GripperKind, GripperState
+from raapwaste_sim.metrics import Counts, MetricsReport
+from raapwaste_sim.trajectory import TrajectoryPoint
+from raapwaste_sim.world import JointStateSample
+
+CONVEYOR_FRAME = 'conveyor'
+CAMERA_FRAME = 'camera_optical'
+
+EVENT_CODES = {
+    EventKind.SPAWNED: SimEventMsg.SPAWNED, EventKind.GRASPED: SimEventMsg.GRASPED,
+    EventKind.PLACED: SimEventMsg.PLACED, EventKind.DROPPED: SimEventMsg.DROPPED,
+    EventKind.LEFT_BELT: SimEventMsg.LEFT_BELT, EventKind.MISSED: SimEventMsg.MISSED,
+    EventKind.RELEASED: SimEventMsg.RELEASED,
+}
+EVENT_KINDS = {code: kind for kind, code in EVENT_CODES.items()}
+
+
+def time_msg(t_s: float) -> Time:
+    nanoseconds = int(round(t_s * 1e9))
+    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def seconds(stamp: Time | Duration) -> float:
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+
+
+def duration_msg(t_s: float) -> Duration:
+    nanoseconds = int(round(t_s * 1e9))
+    return Duration(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def header(t_s: float, frame_id: str = CONVEYOR_FRAME) -> Header:
+    return Header(stamp=time_msg(t_s), frame_id=frame_id)
+
+
+def clock_msg(t_s: float) -> Clock:
+    return Clock(clock=time_msg(t_s))
+
+
+def joint_state_msg(sample: JointStateSample) -> JointState:
+    return JointState(header=header(sample.stamp_s, ''), name=list(sample.names),
+                      position=[float(q) for q in sample.positions],
+                      velocity=[float(v) for v in sample.velocities])
+
+
+def image_msg(frame: CameraFrame) -> Image:
+    height, width = frame.rgb.shape[:2]
+    return Image(header=header(frame.stamp_s, CAMERA_FRAME), height=height, width=width,
+                 encoding='rgb8', is_bigendian=0, step=3 * width, data=frame.rgb.tobytes())
+
+
+def camera_info_msg(intrinsics: CameraIntrinsics, t_s: float) -> CameraInfo:
+    k = intrinsics
+    return CameraInfo(
+        header=header(t_s, CAMERA_FRAME), height=k.height_px, width=k.width_px,
+        distortion_model='plumb_bob', d=[0.0] * 5, k=list(k.k),
+        r=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        p=[k.fx, 0.0, k.cx, 0.0, 0.0, k.fy, k.cy, 0.0, 0.0, 0.0, 1.0, 0.0])
+
+
+def sim_event_msg(event: SimEvent) -> SimEventMsg:
+    x, y, z = event.position_m
+    pose = Pose()
+    pose.position = Point(x=x, y=y, z=z)
+    return SimEventMsg(header=header(event.t_s), event=EVENT_CODES[event.kind],
+                       object_id=max(event.object_id, 0),  # -1 (no object) -> 0
+                       material=event.material.value if event.material else '',
+                       bin=event.bin_name, pose=pose)
+
+
+def detection_array_msg(t_s: float, detections: list[GroundTruthDetection],
+                        belt_speed_mps: float) -> DetectedObjectArray:
+    objects = []
+    for d in detections:
+        objects.append(DetectedObject(
+            header=header(d.stamp_s), id=d.object_id, material=d.material.value,
+            confidence=1.0,
+            contour=Polygon(points=[Point32(x=float(x), y=float(y), z=0.0)
+                                    for x, y in d.contour_m]),
+            centroid=Point(x=d.centroid_m[0], y=d.centroid_m[1], z=0.0), height_m=d.top_z_m,
+            conveyor_velocity=Vector3(x=belt_speed_mps, y=0.0, z=0.0)))
+    return DetectedObjectArray(header=header(t_s), objects=objects)
+
+
+def gripper_state_msg(state: GripperState, t_s: float) -> GripperStateMsg:
+    return GripperStateMsg(
+        header=header(t_s, ''),
+        gripper_type=(GripperStateMsg.GRIPPER_VACUUM if state.kind is GripperKind.VACUUM
+                      else GripperStateMsg.GRIPPER_FINGER),
+        opening_m=state.opening_m if state.kind is GripperKind.FINGER else 0.0,
+        pressure_pa=state.pressure_pa if state.kind is GripperKind.VACUUM else 0.0,
+        object_held=state.held_object_id >= 0, held_object_id=max(state.held_object_id, 0))
+
+
+def gripper_command_from_msg(msg: GripperCommandMsg, kind: GripperKind,
+                             default_vacuum_pa: float = -60_000.0) -> GripperCommand | None:
+    """The common-interface command, or None for ACTION_NONE / a vacuum's PREPARE.
+
+    Vacuum GRASP with pressure 0 uses ``default_vacuum_pa``; RELEASE vents (0 Pa, or the given
+    blow-off pressure). Finger: every action but NONE sets the opening to ``opening_m``.
+    """
+    action = msg.action
+    if action == GripperCommandMsg.ACTION_NONE:
+        return None
+    if kind is GripperKind.VACUUM:
+        if action == GripperCommandMsg.ACTION_GRASP:
+            return GripperCommand.vacuum(msg.pressure_pa or default_vacuum_pa)
+        if action == GripperCommandMsg.ACTION_RELEASE:
+            return GripperCommand.vacuum(max(msg.pressure_pa, 0.0))
+        return None
+    return GripperCommand.finger(msg.opening_m)
+
+
+def trajectory_goal_from_msg(goal: FollowJointTrajectory.Goal) -> TrajectoryGoal:
+    """The controller's goal; a zero header stamp means "start now" (start_time_s = 0)."""
+    trajectory = goal.trajectory
+    points = tuple(
+        TrajectoryPoint(positions=tuple(p.positions),
+                        time_from_start_s=seconds(p.time_from_start),
+                        velocities=tuple(p.velocities) if len(p.velocities) else None,
+                        accelerations=tuple(p.accelerations) if len(p.accelerations) else None)
+        for p in trajectory.points)
+
+    def tolerances(items: list) -> tuple[JointTolerance, ...]:
+        return tuple(JointTolerance(t.name, t.position, t.velocity) for t in items)
+
+    return TrajectoryGoal(
+        joint_names=tuple(trajectory.joint_names), points=points,
+        start_time_s=seconds(trajectory.header.stamp),
+        path_tolerance=tolerances(goal.path_tolerance),
+        goal_tolerance=tolerances(goal.goal_tolerance),
+        goal_time_tolerance_s=seconds(goal.goal_time_tolerance))
+
+
+def feedback_msg(feedback: ControllerFeedback,
+                 joint_names: tuple[str, ...]) -> FollowJointTrajectory.Feedback:
+    d = feedback.desired
+    return FollowJointTrajectory.Feedback(
+        header=header(feedback.t_s, ''), joint_names=list(joint_names),
+        desired=JointTrajectoryPoint(positions=d.positions.tolist(),
+                                     velocities=d.velocities.tolist(),
+                                     accelerations=d.accelerations.tolist()),
+        actual=JointTrajectoryPoint(positions=feedback.actual_positions.tolist()),
+        error=JointTrajectoryPoint(positions=feedback.error_positions.tolist()))
+
+
+def _counts_msg(name: str, c: Counts) -> MaterialCounts:
+    return MaterialCounts(
+        material=name, spawned=c.spawned, detected=c.detected, planned=c.plan_executed,
+        approached=c.approached, grasped=c.grasped, placed_correct=c.placed_correct,
+        placed_wrong_bin=c.placed_wrong, missed=c.missed, dropped=c.dropped,
+        left_belt=c.left_belt)
+
+
+def metrics_msg(report: MetricsReport, t_s: float) -> SortingMetrics:
+    minutes = report.duration_s / 60.0
+    return SortingMetrics(
+        header=header(t_s, ''), elapsed_s=report.duration_s,
+        sorting_throughput_per_min=report.st_per_min,
+        sorting_ratio_pct=report.sr_percent, grasping_success_pct=report.gs_percent,
+        placement_rate_per_min=report.totals.spawned / minutes if minutes > 0 else 0.0,
+        total=_counts_msg('all', report.totals),
+        per_material=[_counts_msg(name, c) for name, c in report.by_material.items()])

@@ -1,0 +1,203 @@
+"""raapwaste-sim: the pybullet sorting cell as a ROS 2 node (a thin adapter on SimWorld)."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Sequence
+
+import rclpy
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.action.server import ServerGoalHandle
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, qos_profile_sensor_data
+
+from raapwaste_msgs.action import FollowJointTrajectory
+from raapwaste_msgs.msg import DetectedObjectArray, GripperState, SimEvent
+from raapwaste_msgs.srv import CommandGripper
+from raapwaste_runtime.node_main import ConfigurationError, run_node
+from raapwaste_runtime.parameters import declare_parameters
+from raapwaste_sim import conversions as conv
+from raapwaste_sim.controller import GoalStatus
+from raapwaste_sim.errors import SimConfigError
+from raapwaste_sim.events import ground_truth_detections
+from raapwaste_sim.gripper import GripperCommandError
+from raapwaste_sim.settings import NODE_NAME, SIM_PARAMS, SimSettings, build_world
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, JointState
+
+CONTROLLER_ACTION = '/joint_trajectory_controller/follow_joint_trajectory'
+GRIPPER_SERVICE = '/gripper/command'
+_STEPS_PER_LOCK = 4  # physics steps per lock hold: service/action callbacks get a turn between
+_FEEDBACK_PERIOD_S = 0.05  # wall time between action feedback messages
+_POLL_S = 0.002
+
+
+class SimNode(Node):
+    """Node ``raapwaste_sim``: runs the cell and owns the simulation clock.
+
+    The physics runs in its own thread at ``real_time_factor`` (the node itself runs on wall
+    time: ``use_sim_time`` is forced false, it is the clock's source).
+
+    Publishers: ``/clock`` (rosgraph_msgs/Clock, at ``clock.rate_hz`` of sim time),
+    ``/joint_states`` (sensor_msgs/JointState), ``/camera/image_raw`` (sensor_msgs/Image, rgb8)
+    and ``/camera/camera_info`` (CameraInfo) at ``camera.rate_hz``, ``/raapwaste/sim/events``
+    (SimEvent, ground truth, reliable, depth 1000), ``/gripper/state`` (GripperState), and with
+    ``ground_truth_detections`` ``/raapwaste/detections`` (DetectedObjectArray from the sim
+    state, each object once, when its centre enters the camera's view).
+    Action server: ``/joint_trajectory_controller/follow_joint_trajectory``
+    (raapwaste_msgs/FollowJointTrajectory) with joint_trajectory_controller's semantics: every
+    goal is accepted and rejected ones end *aborted* with their error code (so clients see it).
+    Service: ``/gripper/command`` (CommandGripper) through the common gripper interface.
+    Parameters: see ``raapwaste_sim.settings.SIM_PARAMS`` and config/sim.yaml.
+    """
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__(NODE_NAME, **kwargs)  # type: ignore[arg-type]
+        self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, False)])
+        values = declare_parameters(self, SIM_PARAMS)
+        try:
+            self._settings = SimSettings.from_values(values)
+            self._world = build_world(self._settings)
+            self._world.setup()
+        except SimConfigError as exc:
+            raise ConfigurationError(str(exc)) from exc
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        group = ReentrantCallbackGroup()
+        self._clock_pub = self.create_publisher(Clock, '/clock', 10)
+        self._joint_pub = self.create_publisher(JointState, '/joint_states', 10)
+        self._image_pub = self.create_publisher(Image, '/camera/image_raw',
+                                                qos_profile_sensor_data)
+        self._info_pub = self.create_publisher(CameraInfo, '/camera/camera_info', 10)
+        self._event_pub = self.create_publisher(SimEvent, '/raapwaste/sim/events',
+                                                QoSProfile(depth=1000))
+        self._gripper_pub = self.create_publisher(GripperState, '/gripper/state', 10)
+        self._detection_pub = (
+            self.create_publisher(DetectedObjectArray, '/raapwaste/detections', 10)
+            if self._settings.ground_truth_detections else None)
+        self._reported: set[int] = set()
+        self._action = ActionServer(
+            self, FollowJointTrajectory, CONTROLLER_ACTION, self._execute,
+            goal_callback=lambda _goal: GoalResponse.ACCEPT,
+            cancel_callback=lambda _goal: CancelResponse.ACCEPT, callback_group=group)
+        self.create_service(CommandGripper, GRIPPER_SERVICE, self._on_gripper_command,
+                            callback_group=group)
+        self._thread = threading.Thread(target=self._run, name='sim-loop', daemon=True)
+        self._thread.start()
+        self.get_logger().info(
+            f'sim running: {self._settings.robot} + {self._settings.gripper}, PR '
+            f'{self._settings.sim.spawn.rate_per_min:g}/min, seed {self._settings.seed}, '
+            f'real-time factor {self._settings.real_time_factor:g}')
+
+    # -- the loop ------------------------------------------------------------------------------
+
+    def _run(self) -> None:
+        world, s = self._world, self._settings
+        due = {name: 0.0 for name in ('clock', 'joints', 'gripper', 'truth')}
+        periods = {'clock': 1.0 / s.clock_rate_hz, 'joints': 1.0 / s.joint_states_rate_hz,
+                   'gripper': 1.0 / s.gripper_state_rate_hz,
+                   'truth': 1.0 / s.ground_truth_rate_hz}
+        wall0, sim0 = time.monotonic(), world.t_s
+        while not self._stop.is_set():
+            with self._lock:
+                for _ in range(_STEPS_PER_LOCK):
+                    events = world.step()
+                    t = world.t_s
+                    for event in events:
+                        self._event_pub.publish(conv.sim_event_msg(event))
+                    for name in due:
+                        if t + 1e-9 >= due[name]:
+                            due[name] = t + periods[name]
+                            self._publish(name, t)
+                    if world.camera_due():
+                        frame = world.render()
+                        self._image_pub.publish(conv.image_msg(frame))
+                        self._info_pub.publish(conv.camera_info_msg(world.camera.intrinsics,
+                                                                    frame.stamp_s))
+            if s.real_time_factor > 0.0:
+                ahead = wall0 + (t - sim0) / s.real_time_factor - time.monotonic()
+                if ahead > 0.0:
+                    self._stop.wait(ahead)
+            else:
+                time.sleep(0)  # hand the GIL to the callback threads
+
+    def _publish(self, name: str, t: float) -> None:
+        world = self._world
+        if name == 'clock':
+            self._clock_pub.publish(conv.clock_msg(t))
+        elif name == 'joints':
+            self._joint_pub.publish(conv.joint_state_msg(world.joint_state()))
+        elif name == 'gripper':
+            self._gripper_pub.publish(conv.gripper_state_msg(world.gripper.state(), t))
+        elif name == 'truth' and self._detection_pub is not None:
+            view = world.camera.belt_x_range_m()
+            new = [d for d in ground_truth_detections(t, world.object_snapshots(), view)
+                   if d.object_id not in self._reported]
+            if new:
+                self._reported.update(d.object_id for d in new)
+                self._detection_pub.publish(conv.detection_array_msg(
+                    t, new, world.config.belt.speed_mps))
+
+    # -- action and service --------------------------------------------------------------------
+
+    def _execute(self, goal_handle: ServerGoalHandle) -> FollowJointTrajectory.Result:
+        world = self._world
+        goal = conv.trajectory_goal_from_msg(goal_handle.request)
+        with self._lock:
+            handle = world.controller.submit(goal, world.t_s, world.joint_state().positions)
+        result = FollowJointTrajectory.Result()
+        last_feedback = 0.0
+        while handle.status is GoalStatus.ACTIVE and rclpy.ok() and not self._stop.is_set():
+            if goal_handle.is_cancel_requested:
+                with self._lock:
+                    world.controller.cancel(handle, world.joint_state().positions)
+                break
+            now = time.monotonic()
+            if handle.feedback is not None and now - last_feedback >= _FEEDBACK_PERIOD_S:
+                last_feedback = now
+                goal_handle.publish_feedback(conv.feedback_msg(handle.feedback,
+                                                               world.controller.joint_names))
+            time.sleep(_POLL_S)
+        if handle.result is None:  # shutting down
+            goal_handle.abort()
+            result.error_code, result.error_string = -1, 'sim shutting down'
+            return result
+        result.error_code = int(handle.result.error_code)
+        result.error_string = handle.result.error_string
+        if handle.status is GoalStatus.SUCCEEDED:
+            goal_handle.succeed()
+        elif handle.status is GoalStatus.CANCELED:
+            goal_handle.canceled()
+        else:
+            goal_handle.abort()
+        return result
+
+    def _on_gripper_command(self, request: CommandGripper.Request,
+                            response: CommandGripper.Response) -> CommandGripper.Response:
+        world = self._world
+        with self._lock:
+            gripper = world.gripper
+            try:
+                command = conv.gripper_command_from_msg(request.command, gripper.kind)
+                if command is not None:
+                    gripper.command(command)
+                response.success, response.message = True, ''
+            except GripperCommandError as exc:
+                response.success, response.message = False, str(exc)
+            response.state = conv.gripper_state_msg(gripper.state(), world.t_s)
+        return response
+
+    def destroy_node(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=2.0)
+        self._world.close()
+        super().destroy_node()
+
+
+def main(args: Sequence[str] | None = None) -> int:
+    """Console script ``raapwaste-sim``."""
+    return run_node(SimNode, args, threads=6)
