@@ -1,6 +1,11 @@
-"""Perception benchmark: real CDW (cdw_stacked) scores and synthetic closed-loop figures.
+"""Perception benchmark: real CDW (cdw_stacked), the simulator's ground truth, synthetic scenes.
 
-Usage: ``python bench/bench_perception.py [--json] [--frames N]``. Prints a table; with
+The sim part renders raapwaste_sim's camera (pybullet DIRECT) on a belt fed by its Poisson
+spawner and scores the node's default pipeline (shipped classifier) against the segmentation
+buffer and object poses (see ``raapwaste_perception.sim_eval``).
+
+Usage: ``python bench/bench_perception.py [--json] [--frames N] [--sim-frames N]``. Prints a
+table; with
 ``--json`` exactly one JSON object on stdout. The real-data part is skipped (and says so) when
 the dataset folder is absent.
 """
@@ -17,12 +22,15 @@ from raapwaste_perception.errors import DatasetError
 from raapwaste_perception.evaluation import (
     cdw_classification, cdw_grasps, cdw_segmentation, synthetic_run)
 from raapwaste_perception.segmentation import SegmenterConfig
+from raapwaste_perception.sim_eval import sim_sequence_run
+
+SIM_SEEDS = (5, 11)
 
 # the real images are 1024x960 px at ~1 mm/px: objects span 10^4 px, belt specks are small
 CDW_SEGMENTER = dict(diff_threshold=40.0, min_area_px=800, min_peak_px=15.0)
 
 
-def run(frames: int) -> dict[str, object]:
+def run(frames: int, sim_frames: int) -> dict[str, object]:
     out: dict[str, object] = {}
     try:
         images = load_cdw_stacked()
@@ -43,6 +51,8 @@ def run(frames: int) -> dict[str, object]:
             'classification': dataclasses.asdict(cls),
             'grasp_algorithm1': dataclasses.asdict(cdw_grasps(images, mm_per_px=CDW_MM_PER_PX)),
         }
+    out['sim_ground_truth'] = {str(seed): dataclasses.asdict(sim_sequence_run(
+        frames=sim_frames, seed=seed)) for seed in SIM_SEEDS}
     out['synthetic_640x480'] = dataclasses.asdict(synthetic_run(frames=frames))
     return out
 
@@ -66,6 +76,18 @@ def _table(r: dict) -> str:
         lines.append(f'  Algorithm 1 on {g["n"]} polygons @ {g["mm_per_px"]} mm/px, opening '
                      f'{g["max_opening_m"]} m: centre inside {100 * g["centre_inside"]:.0f} %, '
                      f'width fits {100 * g["width_fits"]:.0f} %, both {100 * g["both"]:.0f} %')
+    lines += ['', 'raapwaste_sim camera 640x480 (pybullet TinyRenderer), moving belt, 5 Hz:']
+    for seed, m in r['sim_ground_truth'].items():
+        lines += [f'  seed {seed}: {m["frames"]} frames, {m["objects_seen"]} pieces fully seen, '
+                  f'{m["reported"]} reported, {m["duplicates"]} duplicates, {m["missed"]} '
+                  f'missed, {m["false_positives"]} false positives',
+                  f'    mask IoU mean {m["mean_iou"]:.3f} (min {m["min_iou"]:.2f}); centroid '
+                  f'error mean {m["centroid_error_mm_mean"]:.2f} mm, p95 '
+                  f'{m["centroid_error_mm_p95"]:.2f}, max {m["centroid_error_mm_max"]:.2f} mm; '
+                  f'material accuracy {100 * m["accuracy"]:.1f} %',
+                  f'    latency perception median {m["perception_ms_median"]:.2f} ms, p95 '
+                  f'{m["perception_ms_p95"]:.2f} ms; grasps {m["grasp_ms_median"]:.3f} ms; '
+                  f'{m["grasps"]} grasps, {m["grasps_refused"]} refused']
     s = r['synthetic_640x480']
     lines += ['', f'synthetic 640x480, {s["frames"]} frames: {s["objects"]} objects fully seen, '
               f'{s["reported"]} reported, {s["duplicates"]} duplicates, {s["missed"]} missed',
@@ -81,8 +103,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--json', action='store_true', help='one JSON object on stdout')
     ap.add_argument('--frames', type=int, default=90, help='synthetic frames (default 90)')
+    ap.add_argument('--sim-frames', type=int, default=100, help='sim frames per seed')
     args = ap.parse_args(argv)
-    result = run(args.frames)
+    result = run(args.frames, args.sim_frames)
     print(json.dumps(result) if args.json else _table(result))
     return 0
 

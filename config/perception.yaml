@@ -20,7 +20,7 @@ raapwaste_perception:
     camera.yaw_rad: -1.5707963267948966  # image top = downstream (+x), image right = -y
     projection_plane_z_m: 0.012   # mean centre height of the sim's pieces: removes parallax
     belt.width_m: 0.6             # pixels beside the belt (the floor) are never objects
-    segmentation.diff_threshold: 40.0
+    segmentation.diff_threshold: 25.0    # sim: keeps shaded rims (see bench, sim_sequence)
     segmentation.dark_threshold: 0.0     # 12.0 finds dark rubber on the real belt (see bench)
     segmentation.blur_px: 5
     segmentation.open_px: 5

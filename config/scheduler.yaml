@@ -4,9 +4,13 @@ raapwaste_scheduler:
   ros__parameters:
     rule: spt                     # fifo | lifo | spt | sspt | lpt | sd | ld (changeable at run time)
     belt_speed_mps: 0.35          # conveyor speed along +x of the conveyor frame
-    projection_count: 20          # k projections per grasp
-    projection_step_s: 0.1        # between projections (on a global grid of this step)
-    min_lead_s: 0.3               # first projection at least this long after the start time
+    # Horizon: contact 0.6 .. 5.2 s after the start time. An object seen by the camera
+    # (x = -1.2 m) reaches the robots' upstream reach (x = -0.5 .. -0.8 m) 1.2 .. 3.2 s later
+    # at 0.35 m/s, and the UR5e's approach from a bin takes up to 1.5 s: a 1 s horizon
+    # (k = 10 x 0.1 s) found no plan for an object just detected.
+    projection_count: 24          # k projections per grasp
+    projection_step_s: 0.2        # between projections (on a global grid of this step)
+    min_lead_s: 0.6               # first contact at least this long after the start (>= descent)
     max_age_s: 20.0               # prune candidates detected longer ago
     downstream_margin_m: 0.0      # prune once past the workspace's downstream end + this
     approach_height_m: 0.05       # pre-grasp above the grasp

@@ -26,7 +26,8 @@ raapwaste_sim:
     camera.width_px: 640
     camera.height_px: 480
     camera.horizontal_fov_rad: 0.9036269198  # 40 deg vertical at 640x480
-    ground_truth_detections: false    # detections from the sim state (NOT perception)
+    detector: perception              # ground_truth: this node publishes /raapwaste/detections
+    ground_truth_detections: false    # true: ground-truth detections whatever the detector
     ground_truth.rate_hz: 5.0
     clock.rate_hz: 100.0              # /clock per sim second
     joint_states.rate_hz: 100.0
@@ -34,5 +35,7 @@ raapwaste_sim:
     controller.path_position_tolerance: -1.0  # default per joint; -1 = unlimited
     controller.goal_position_tolerance: 0.01
     controller.goal_time_tolerance_s: 0.5
+    disturbance.offset: [0.2]         # /raapwaste/sim/push: joint offsets (missing joints: 0)
+    disturbance.duration_s: 0.5
     gripper.vacuum_centre_tolerance_m: 0.02   # cup and object centres this close (xy) to attach
     gripper.contact_margin_m: 0.006           # TCP this close to the surface counts as touching

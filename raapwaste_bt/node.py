@@ -156,6 +156,8 @@ class SortingControllerNode(Node):
         self._joint_state: JointStateSample | None = None
         self._gripper_status: GripperStatus | None = None
         self._ticks = 0
+        self._logged_counts = (0, 0)
+        self._logged_feedback = ''
         self._plan_client = self.create_client(GetPlan, '/raapwaste/get_plan')
         self._gripper_client = self.create_client(CommandGripper, '/gripper/command')
         self._execute_client = ActionClient(self, ExecutePlan, '/raapwaste/execute_plan')
@@ -219,9 +221,29 @@ class SortingControllerNode(Node):
     def _tick(self) -> None:
         self.root.tick_once()
         self._ticks += 1
+        self._log_changes()
         if self._ticks % self._values['snapshot_every_n_ticks'] == 0:
             self._snapshot_pub.publish(String(data=snapshot(self.root)))
             self._publish_diagnostics()
+
+    def _log_changes(self) -> None:
+        """One log line per sorted object and per failed attempt, with the reason."""
+        board = py_trees.blackboard.Blackboard
+        stats = board.get('/sorting/stats')
+        counts = (stats['sorted'], stats['failed'])
+        if counts != self._logged_counts:
+            if counts[1] != self._logged_counts[1]:
+                self.get_logger().warning(
+                    f'attempt failed: {board.get("/sorting/failure")} '
+                    f'({board.get("/sorting/report")})')
+            else:
+                self.get_logger().info(f'object sorted ({counts[0]} so far)')
+            self._logged_counts = counts
+        tip = self.root.tip()
+        feedback = f'{tip.name}: {tip.feedback_message}' if tip is not None else ''
+        if feedback != self._logged_feedback:
+            self.get_logger().info(feedback)
+            self._logged_feedback = feedback
 
     def _publish_diagnostics(self) -> None:
         board = py_trees.blackboard.Blackboard

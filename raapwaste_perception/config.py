@@ -137,8 +137,9 @@ PERCEPTION_PARAMS: tuple[ParamSpec, ...] = (
               'parallax, m.', -1.0, 1.0),
     ParamSpec('belt.width_m', 0.6, 'Belt width; pixels beside it are never objects, m.',
               0.01, 100.0),
-    ParamSpec('segmentation.diff_threshold', 40.0, 'Colour distance to the belt that counts '
-              'as object (max over B, G, R).', 1.0, 255.0),
+    ParamSpec('segmentation.diff_threshold', 25.0, 'Colour distance to the belt that counts '
+              'as object (max over B, G, R); 25 keeps the shaded rims of the sim\'s pieces '
+              '(40 lost a small dark piece and 10 % of IoU).', 1.0, 255.0),
     ParamSpec('segmentation.dark_threshold', 0.0, 'Grey levels darker than the belt that '
               'count as object (0 = off).', 0.0, 255.0),
     ParamSpec('segmentation.blur_px', 5, 'Box blur before differencing, px (odd).', 1, 101),

@@ -53,7 +53,14 @@ class SchedulerConfig:
         projection_count: k, the number of projections per grasp.
         projection_step_s: Time between two projections; they sit on a global grid of this
             step so the IK of a projected pose can be reused across decisions.
-        min_lead_s: The first projection's contact time is at least this long after the start.
+        min_lead_s: The first projection's contact time is at least this long after the start
+            (at least the descent: an earlier contact is never feasible).
+
+        The default horizon, contact 0.6 to 5.2 s ahead (k = 24 x 0.2 s), covers an object
+        from the camera of ``config/cell.yaml`` (x = -1.2 m, its view from about -1.6 m) to
+        the robots' upstream reach (x = -0.5 to -0.8 m) at 0.35 m/s, 1.2 to 3.2 s, and a long
+        approach from a bin (up to 1.5 s on the UR5e) after it: with 1 s (k = 10 x 0.1 s) the
+        UR5e found no plan for an object just detected.
         max_age_s: Candidates detected longer ago than this are pruned.
         approach_height_m: Pre-grasp height above the grasp.
         descent_duration_s: Time to descend from the pre-grasp onto the object while tracking.
@@ -79,9 +86,9 @@ class SchedulerConfig:
 
     rule: str = 'spt'
     belt_speed_mps: float = 0.35
-    projection_count: int = 20
-    projection_step_s: float = 0.1
-    min_lead_s: float = 0.3
+    projection_count: int = 24
+    projection_step_s: float = 0.2
+    min_lead_s: float = 0.6
     max_age_s: float = 20.0
     approach_height_m: float = 0.05
     descent_duration_s: float = 0.45

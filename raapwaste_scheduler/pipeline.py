@@ -225,18 +225,35 @@ class PickPlacePipeline:
 
     # -- stage 2 ------------------------------------------------------------------------------
 
+    def _tracking_path(self, pg: ProjectedGrasp,
+                       count: int | None = None) -> tuple[FloatArray, list[FloatArray]]:
+        c = self.config
+        t_s = tj.phase_times((c.descent_duration_s, self.hold_s), c.cartesian_dt_s)[:count]
+        u = np.clip(t_s / c.descent_duration_s, 0.0, 1.0)
+        dx = c.belt_speed_mps * (t_s - c.descent_duration_s)
+        dz = c.approach_height_m * (1.0 - tj.smoothstep5(u))
+        return t_s, [_lifted(pg.conveyor_T_grasp, float(x), float(z)) for x, z in zip(dx, dz)]
+
     def tracking(self, pg: ProjectedGrasp, reach: Reach,
                  check_collision: bool = True) -> JointSamples | PlanFailure:
         """(2) Descent from the pre-grasp onto the moving object, then tracking at belt speed
         while the gripper closes: the Cartesian path along the object through nearest IK."""
-        c = self.config
-        t_s = tj.phase_times((c.descent_duration_s, self.hold_s), c.cartesian_dt_s)
-        grasp = pg.conveyor_T_grasp
-        u = np.clip(t_s / c.descent_duration_s, 0.0, 1.0)
-        dx = c.belt_speed_mps * (t_s - c.descent_duration_s)
-        dz = c.approach_height_m * (1.0 - tj.smoothstep5(u))
-        poses = [_lifted(grasp, float(x), float(z)) for x, z in zip(dx, dz)]
+        t_s, poses = self._tracking_path(pg)
         return self._cartesian(Stage.TRACKING, t_s, poses, reach.q_pre, pg, check_collision)
+
+    def tracking_start(self, pg: ProjectedGrasp, reach: Reach) -> JointSamples | PlanFailure:
+        """The tracking's first state (position, velocity, acceleration) from its first four
+        samples only: second-order differences at the first sample use no others, so it equals
+        the full path's. Lets the approach and the exact synchronisation test run before the
+        whole Cartesian path is solved (most drafts that fail, fail there)."""
+        t_s, poses = self._tracking_path(pg, 4)
+        qs = tj.ik_path(self.robot, poses, reach.q_pre)
+        if isinstance(qs, str):
+            return _fail(Stage.TRACKING, qs, pg)
+        head = tj.differentiate(t_s, qs)
+        first = JointSamples(head.t_s[:1], head.q[:1], head.qd[:1], head.qdd[:1])
+        why = tj.limit_violation(first, self.robot.limits)  # only the first state is exact
+        return head if why is None else _fail(Stage.TRACKING, why, pg)
 
     def approach(self, start_q: FloatArray, first: JointSamples,
                  pg: ProjectedGrasp | None = None) -> JointSamples | PlanFailure:
@@ -439,12 +456,29 @@ class PickPlacePipeline:
         place = self.place(self.bin_for(pg))
         if isinstance(place, PlanFailure):  # not reached: lower_bound_s saw it first
             return place
+        pre = self._cached('pre_place_bound', pg, start.q,
+                           lambda: self._pre_place_bound_s(reach, place.q_above))
+        return base + pre
+
+    def _pre_place_bound_s(self, reach: Reach, q_above: FloatArray) -> float:
+        """The shortest rest-to-rest motion from any IK solution of the retreat's end to above
+        the bin: Ruckig's per-joint minimum, run lazily in the order of the (weaker, but
+        vectorised) velocity/acceleration bound, only while that bound could still be lower
+        than the best found (same value as running it on every solution)."""
+        if not reach.retreat_bound_q:
+            return 0.0
+        limits = self.robot.limits
         # a multi-turn joint may end a turn away from this solution: use the wrapped distance
         turn = (limits.upper - limits.lower) >= 2.0 * math.pi
-        pre = min((tj.min_rest_to_rest_s(
-            np.where(turn, place.q_above + _wrap(q - place.q_above), q), place.q_above, limits)
-            for q in reach.retreat_bound_q), default=0.0)
-        return base + pre
+        qs = np.array(reach.retreat_bound_q)
+        qs = np.where(turn, q_above + _wrap(qs - q_above), qs)
+        cheap = tj.rest_to_rest_bounds_s(qs, q_above, limits)
+        best = math.inf
+        for i in np.argsort(cheap):
+            if cheap[i] >= best:
+                break
+            best = min(best, tj.min_rest_to_rest_s(qs[i], q_above, limits))
+        return best
 
     def draft(self, pg: ProjectedGrasp, start: StartState) -> Draft | PlanFailure:
         """Stages 1-6 and the direct pre-place motion with every limit checked, but the
@@ -457,15 +491,18 @@ class PickPlacePipeline:
         place = self.place(self.bin_for(pg))
         if isinstance(reach, PlanFailure) or isinstance(place, PlanFailure):
             return reach if isinstance(reach, PlanFailure) else place
-        track = self.tracking(pg, reach, check_collision=False)
-        if isinstance(track, PlanFailure):
-            return track
-        approach = self.approach(start.q, track, pg)
+        head = self.tracking_start(pg, reach)
+        if isinstance(head, PlanFailure):
+            return head
+        approach = self.approach(start.q, head, pg)
         if isinstance(approach, PlanFailure):
             return approach
         delay = self.synchronise(pg, start, approach.duration_s)
         if isinstance(delay, PlanFailure):
             return delay
+        track = self.tracking(pg, reach, check_collision=False)
+        if isinstance(track, PlanFailure):
+            return track
         lift = self.retreat(pg, track.q[-1], check_collision=False)
         if isinstance(lift, PlanFailure):
             return lift

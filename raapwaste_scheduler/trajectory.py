@@ -143,10 +143,15 @@ def _extrema(traj: Trajectory) -> tuple[FloatArray, FloatArray]:
 def rest_to_rest_bound_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> float:
     """A lower bound of any rest-to-rest motion's duration (velocity and acceleration limits,
     jerk ignored, each joint alone): max over joints of the bang-coast-bang time."""
-    d = np.abs(q1 - q0)
+    return float(rest_to_rest_bounds_s(q0[None, :], q1, limits)[0])
+
+
+def rest_to_rest_bounds_s(q0s: FloatArray, q1: FloatArray, limits: JointLimits) -> FloatArray:
+    """:func:`rest_to_rest_bound_s` from each row of ``q0s`` (shape (m, dof)) at once."""
+    d = np.abs(q1[None, :] - q0s)
     v, a = limits.velocity, limits.acceleration
     t = np.where(d <= v * v / a, 2.0 * np.sqrt(d / a), d / v + v / a)
-    return float(np.max(t))
+    return np.max(t, axis=1)
 
 
 def min_rest_to_rest_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> float:

@@ -19,6 +19,7 @@ from raapwaste_sim.camera import CameraFrame, CameraIntrinsics
 from raapwaste_sim.controller import ControllerFeedback, JointTolerance, TrajectoryGoal
 from raapwaste_sim.events import EventKind, GroundTruthDetection, SimEvent
 from raapwaste_sim.gripper import GripperCommand, GripperKind, GripperState
+from raapwaste_sim.materials import Material
 from raapwaste_sim.metrics import Counts, MetricsReport
 from raapwaste_sim.trajectory import TrajectoryPoint
 from raapwaste_sim.world import JointStateSample
@@ -33,6 +34,7 @@ EVENT_CODES = {
     EventKind.RELEASED: SimEventMsg.RELEASED,
 }
 EVENT_KINDS = {code: kind for kind, code in EVENT_CODES.items()}
+_MATERIAL_NAMES = {m.value for m in Material}
 
 
 def time_msg(t_s: float) -> Time:
@@ -181,3 +183,13 @@ def metrics_msg(report: MetricsReport, t_s: float) -> SortingMetrics:
         placement_rate_per_min=report.totals.spawned / minutes if minutes > 0 else 0.0,
         total=_counts_msg('all', report.totals),
         per_material=[_counts_msg(name, c) for name, c in report.by_material.items()])
+
+
+def sim_event_from_msg(msg: SimEventMsg) -> SimEvent:
+    """The plain event of a SimEvent message (object id 0 of a MISSED event = no object)."""
+    kind = EVENT_KINDS[msg.event]
+    material = Material(msg.material) if msg.material in _MATERIAL_NAMES else None
+    object_id = -1 if kind is EventKind.MISSED and msg.object_id == 0 else int(msg.object_id)
+    p = msg.pose.position
+    return SimEvent(seconds(msg.header.stamp), kind, object_id, material,
+                    (p.x, p.y, p.z), msg.bin)

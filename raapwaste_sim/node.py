@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from collections.abc import Sequence
@@ -27,9 +28,11 @@ from raapwaste_sim.gripper import GripperCommandError
 from raapwaste_sim.settings import NODE_NAME, SIM_PARAMS, SimSettings, build_world
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_srvs.srv import Trigger
 
 CONTROLLER_ACTION = '/joint_trajectory_controller/follow_joint_trajectory'
 GRIPPER_SERVICE = '/gripper/command'
+PUSH_SERVICE = '/raapwaste/sim/push'
 _STEPS_PER_LOCK = 4  # physics steps per lock hold: service/action callbacks get a turn between
 _FEEDBACK_PERIOD_S = 0.05  # wall time between action feedback messages
 _POLL_S = 0.002
@@ -50,7 +53,9 @@ class SimNode(Node):
     Action server: ``/joint_trajectory_controller/follow_joint_trajectory``
     (raapwaste_msgs/FollowJointTrajectory) with joint_trajectory_controller's semantics: every
     goal is accepted and rejected ones end *aborted* with their error code (so clients see it).
-    Service: ``/gripper/command`` (CommandGripper) through the common gripper interface.
+    Services: ``/gripper/command`` (CommandGripper) through the common gripper interface;
+    ``/raapwaste/sim/push`` (std_srvs/Trigger) injects a disturbance: the joints are pushed by
+    ``disturbance.offset`` for ``disturbance.duration_s`` (for executor tests).
     Parameters: see ``raapwaste_sim.settings.SIM_PARAMS`` and config/sim.yaml.
     """
 
@@ -85,6 +90,7 @@ class SimNode(Node):
             cancel_callback=lambda _goal: CancelResponse.ACCEPT, callback_group=group)
         self.create_service(CommandGripper, GRIPPER_SERVICE, self._on_gripper_command,
                             callback_group=group)
+        self.create_service(Trigger, PUSH_SERVICE, self._on_push, callback_group=group)
         self._thread = threading.Thread(target=self._run, name='sim-loop', daemon=True)
         self._thread.start()
         self.get_logger().info(
@@ -190,6 +196,17 @@ class SimNode(Node):
             response.state = conv.gripper_state_msg(gripper.state(), world.t_s)
         return response
 
+    def _on_push(self, _request: Trigger.Request,
+                 response: Trigger.Response) -> Trigger.Response:
+        s, world = self._settings, self._world
+        n = len(world.controller.joint_names)
+        offset = (list(s.disturbance_offset) + [0.0] * n)[:n]
+        with self._lock:
+            world.disturb(offset, s.disturbance_duration_s)
+        response.success = True
+        response.message = f'pushed by {offset} for {s.disturbance_duration_s:g} s'
+        return response
+
     def destroy_node(self) -> None:
         self._stop.set()
         if self._thread.is_alive():
@@ -201,3 +218,7 @@ class SimNode(Node):
 def main(args: Sequence[str] | None = None) -> int:
     """Console script ``raapwaste-sim``."""
     return run_node(SimNode, args, threads=6)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

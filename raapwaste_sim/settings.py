@@ -69,8 +69,12 @@ SIM_PARAMS: tuple[ParamSpec, ...] = (
               read_only=True),
     ParamSpec('camera.horizontal_fov_rad', _CAM.horizontal_fov_rad, 'Horizontal FOV, rad.',
               0.02, 3.0, read_only=True),
-    ParamSpec('ground_truth_detections', False, 'Publish detections made from the sim state '
-              '(NOT perception) on /raapwaste/detections.', read_only=True),
+    ParamSpec('detector', 'perception', 'Who publishes /raapwaste/detections: ground_truth = '
+              'this node, from the sim state (NOT perception); perception = the perception '
+              'node, from the images.', choices=('ground_truth', 'perception'),
+              read_only=True),
+    ParamSpec('ground_truth_detections', False, 'Publish ground-truth detections whatever '
+              'the detector (e.g. to evaluate perception under a remap).', read_only=True),
     ParamSpec('ground_truth.rate_hz', 5.0, 'Ground-truth detector updates per sim second.',
               0.1, 240.0, read_only=True),
     ParamSpec('clock.rate_hz', 100.0, '/clock messages per sim second (<= 240).', 1.0, 240.0,
@@ -85,6 +89,9 @@ SIM_PARAMS: tuple[ParamSpec, ...] = (
               '-1 = unlimited.', -1.0, 100.0, read_only=True),
     ParamSpec('controller.goal_time_tolerance_s', 0.5, 'Default goal time tolerance, s; '
               '-1 = unlimited.', -1.0, 100.0, read_only=True),
+    ParamSpec('disturbance.offset', [0.2], 'Joint offsets of the push injected by '
+              '/raapwaste/sim/push, rad or m, in joint order (missing joints: 0).', -3.2, 3.2),
+    ParamSpec('disturbance.duration_s', 0.5, 'How long the push lasts, sim s.', 0.0, 60.0),
     ParamSpec('gripper.vacuum_centre_tolerance_m', 0.02, 'Vacuum attaches when the cup and '
               'object centres are this close in xy, m.', 0.0, 0.2, read_only=True),
     ParamSpec('gripper.contact_margin_m', 0.006, 'TCP-to-surface distance that counts as '
@@ -109,6 +116,8 @@ class SimSettings:
     clock_rate_hz: float
     joint_states_rate_hz: float
     gripper_state_rate_hz: float
+    disturbance_offset: tuple[float, ...] = ()
+    disturbance_duration_s: float = 0.5
 
     @staticmethod
     def from_values(values: Mapping[str, Any]) -> SimSettings:
@@ -155,11 +164,14 @@ class SimSettings:
         return SimSettings(
             robot=v['robot'], gripper=v['gripper'], config_dir=config_dir, seed=int(v['seed']),
             real_time_factor=float(v['real_time_factor']), sim=sim, controller=controller,
-            ground_truth_detections=bool(v['ground_truth_detections']),
+            ground_truth_detections=(bool(v['ground_truth_detections'])
+                                     or v['detector'] == 'ground_truth'),
             ground_truth_rate_hz=float(v['ground_truth.rate_hz']),
             camera_enabled=bool(v['camera.enabled']), clock_rate_hz=float(v['clock.rate_hz']),
             joint_states_rate_hz=float(v['joint_states.rate_hz']),
-            gripper_state_rate_hz=float(v['gripper_state.rate_hz']))
+            gripper_state_rate_hz=float(v['gripper_state.rate_hz']),
+            disturbance_offset=tuple(float(x) for x in v['disturbance.offset']),
+            disturbance_duration_s=float(v['disturbance.duration_s']))
 
 
 def build_world(settings: SimSettings) -> SimWorld:

@@ -108,13 +108,16 @@ class CameraFeed:
     def objects(self) -> list[Any]:
         return [o for a in self.arrays for o in a.objects]
 
-    def send_until_detected(self, timeout_s: float = TIMEOUT_S) -> bool:
+    def send_good_until(self, done: Any, timeout_s: float = TIMEOUT_S) -> bool:
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             self.send(self.good_image())
-            if spin_until(self.node, lambda: bool(self.objects()), 0.3):
+            if spin_until(self.node, done, 0.3):
                 return True
         return False
+
+    def send_until_detected(self) -> bool:
+        return self.send_good_until(lambda: bool(self.objects()))
 
 
 def test_image_in_detections_out_with_the_right_count_and_centroids(
@@ -150,11 +153,7 @@ def test_malformed_images_are_counted_and_the_node_goes_on(
            Image(height=480, width=640, encoding='rgb8', step=1920, data=bytes(100)),
            Image(height=10, width=10, encoding='rgb8', step=30, data=bytes(300)),
            Image()]
-    for msg in bad:
-        feed.send(msg)
-        spin_until(client, lambda: False, 0.1)
-    assert feed.send_until_detected(), perception.output()
-    assert perception.alive()
+    assert feed.send_until_detected(), perception.output()  # the image path is up
 
     def counted() -> bool:
         for arr in feed.diagnostics:
@@ -166,7 +165,19 @@ def test_malformed_images_are_counted_and_the_node_goes_on(
                         return True
         return False
 
-    assert spin_until(client, counted), perception.output()
+    def send_bad_until_counted() -> bool:
+        for _ in range(int(TIMEOUT_S)):  # best-effort QoS: a frame may be lost, send again
+            for msg in bad:
+                feed.send(msg)
+            if spin_until(client, counted, 1.0):
+                return True
+        return False
+
+    assert send_bad_until_counted(), perception.output()
+    assert perception.alive()
+    assert len(feed.objects()) == len(OBJECTS)
+    feed.arrays.clear()
+    assert feed.send_good_until(lambda: bool(feed.arrays)), perception.output()  # still working
     assert 'image skipped' in perception.output()
 
 

@@ -26,6 +26,7 @@ from raapwaste_runtime.parameters import check_value  # noqa: E402
 from raapwaste_sim.settings import SIM_PARAMS  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import CameraInfo, Image, JointState  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
 from trajectory_msgs.msg import JointTrajectoryPoint  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
@@ -48,7 +49,7 @@ def graph(rclpy_context: object) -> Iterator[tuple[Node, dict[str, list]]]:
         Parameter('real_time_factor', Parameter.Type.DOUBLE, 0.0),
         Parameter('placement_rate_per_min', Parameter.Type.DOUBLE, 120.0),
         Parameter('camera.rate_hz', Parameter.Type.DOUBLE, 2.0),
-        Parameter('ground_truth_detections', Parameter.Type.BOOL, True)])
+        Parameter('detector', Parameter.Type.STRING, 'ground_truth')])
     client = Node('sim_test_client')
     got: dict[str, list] = {k: [] for k in ('clock', 'joints', 'events', 'image', 'info',
                                             'detections')}
@@ -142,3 +143,14 @@ def test_gripper_service_drives_the_common_interface(
     future = service.call_async(request)
     assert wait_for(future.done)
     assert not future.result().success and 'pressure_pa' in future.result().message
+
+
+def test_push_service_disturbs_the_joints(graph: tuple[Node, dict[str, list]]) -> None:
+    client, got = graph
+    service = client.create_client(Trigger, '/raapwaste/sim/push')
+    assert service.wait_for_service(timeout_sec=10.0)
+    assert wait_for(lambda: bool(got['joints']))
+    before = got['joints'][-1].position[0]
+    future = service.call_async(Trigger.Request())
+    assert wait_for(future.done) and future.result().success
+    assert wait_for(lambda: abs(got['joints'][-1].position[0] - before - 0.2) < 1e-6)

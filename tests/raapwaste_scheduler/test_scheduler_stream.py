@@ -1,0 +1,37 @@
+"""A realistic stream with the default parameters: objects seen by the cell's camera every ~3 s,
+each robot planning one plan after another from the previous plan's end state and time."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from raapwaste_scheduler.config import SchedulerConfig
+from raapwaste_scheduler.pipeline import plan_violation
+from raapwaste_scheduler.records import ManipulationPlan
+from raapwaste_scheduler.scheduler import Scheduler
+from tests.raapwaste_scheduler.scheduler_scenes import (REAL_ROBOTS, available, robot_and_world,
+                                                         run_stream)
+
+COUNT = 8
+# The UR5e's cycle (~4.5 s: a long transfer to the bins) is longer than the 3 s arrival period,
+# so it picks about two objects in three; the delta and the gantry keep up.
+MIN_PICKED = {'ur5e': 4, 'delta': COUNT - 1, 'gantry': COUNT - 1}
+
+
+@pytest.mark.parametrize('name', available(REAL_ROBOTS))
+def test_defaults_keep_planning_a_camera_fed_stream(name: str) -> None:
+    loaded = robot_and_world(name)
+    assert loaded is not None
+    robot, world = loaded
+    config = SchedulerConfig()
+    plans = run_stream(Scheduler(robot, world, config), COUNT)
+    assert len(plans) >= MIN_PICKED[name], [getattr(p, 'object_id') for p in plans]
+    assert len({p.object_id for p in plans}) == len(plans)  # type: ignore[attr-defined]
+    q, t_s = robot.home, 0.0
+    for plan in plans:
+        assert isinstance(plan, ManipulationPlan)
+        assert plan.t_request_s >= t_s - 1e-9 and plan.t_start_s >= plan.t_request_s
+        assert np.allclose(plan.segments[0].q[0], q)  # from where the previous plan ended
+        assert plan_violation(plan, robot, world, config.collision_dt_s) is None
+        q, t_s = plan.q_end, plan.t_end_s

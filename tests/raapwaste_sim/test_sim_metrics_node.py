@@ -1,0 +1,79 @@
+"""The metrics node: counts ground-truth events on sim time, writes the report at the end."""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import QoSProfile  # noqa: E402
+
+from raapwaste_msgs.msg import (  # noqa: E402
+    DetectedObject, DetectedObjectArray, SimEvent, SortingMetrics)
+from raapwaste_sim import conversions as conv  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+
+
+def event(t: float, code: int, oid: int, material: str, bin_name: str = '') -> SimEvent:
+    return SimEvent(header=conv.header(t), event=code, object_id=oid, material=material,
+                    bin=bin_name)
+
+
+def test_report_is_written_when_the_trial_time_is_over(rclpy_context: object,
+                                                       tmp_path: Path) -> None:
+    from raapwaste_sim.metrics_node import MetricsNode
+
+    metrics = MetricsNode(parameter_overrides=[
+        Parameter('duration_s', Parameter.Type.DOUBLE, 60.0),
+        Parameter('report_dir', Parameter.Type.STRING, str(tmp_path))])
+    feeder = Node('metrics_test_feeder')
+    clock = feeder.create_publisher(Clock, '/clock', 10)
+    events = feeder.create_publisher(SimEvent, '/raapwaste/sim/events', QoSProfile(depth=1000))
+    detections = feeder.create_publisher(DetectedObjectArray, '/raapwaste/detections', 10)
+    live: list[SortingMetrics] = []
+    feeder.create_subscription(SortingMetrics, '/raapwaste/metrics', live.append, 10)
+    executor = MultiThreadedExecutor(num_threads=2)
+    executor.add_node(metrics)
+    executor.add_node(feeder)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        deadline = time.monotonic() + 10.0
+        while metrics.count_publishers('/raapwaste/sim/events') == 0 or (
+                feeder.count_subscribers('/raapwaste/sim/events') == 0):
+            assert time.monotonic() < deadline
+            time.sleep(0.05)
+        time.sleep(0.5)
+        for msg in [event(1, SimEvent.SPAWNED, 1, 'stone'), event(2, SimEvent.SPAWNED, 2, 'wood'),
+                    event(5, SimEvent.GRASPED, 1, 'stone'),
+                    event(7, SimEvent.PLACED, 1, 'stone', 'bin_stone'),
+                    event(9, SimEvent.MISSED, 2, 'wood')]:
+            events.publish(msg)
+        detections.publish(DetectedObjectArray(objects=[DetectedObject(id=1),
+                                                        DetectedObject(id=2)]))
+        report_path = tmp_path / 'report.json'
+        t = 0.0
+        while not report_path.exists():
+            assert time.monotonic() < deadline + 20.0
+            t += 1.0
+            clock.publish(conv.clock_msg(t))
+            time.sleep(0.05)
+        report = json.loads(report_path.read_text())
+        assert report['metrics']['sorting_throughput_per_min'] == pytest.approx(1.0)
+        assert report['metrics']['sorting_ratio_pct'] == pytest.approx(50.0)
+        assert report['metrics']['grasping_success_pct'] == pytest.approx(50.0)
+        assert report['by_material']['stone']['placed_correct'] == 1
+        assert live and live[-1].total.spawned == 2
+    finally:
+        executor.shutdown()
+        metrics.destroy_node()
+        feeder.destroy_node()
+        thread.join(timeout=5.0)
