@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import sys
 
 from raapwaste_perception.datasets import CDW_MM_PER_PX, cdw_stacked_path, load_cdw_stacked
@@ -105,7 +106,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--frames', type=int, default=90, help='synthetic frames (default 90)')
     ap.add_argument('--sim-frames', type=int, default=100, help='sim frames per seed')
     args = ap.parse_args(argv)
-    result = run(args.frames, args.sim_frames)
+    # pybullet's C library prints to file descriptor 1 on connect; keep stdout for the JSON
+    sys.stdout.flush()
+    saved = os.dup(1)
+    os.dup2(2, 1)
+    try:
+        result = run(args.frames, args.sim_frames)
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
     print(json.dumps(result) if args.json else _table(result))
     return 0
 

@@ -1,11 +1,13 @@
 """Benchmark of the pybullet cell: real-time factor of stepping with N objects, render time.
 
-Usage: python bench/bench_sim.py [--objects 0 10 30 60] [--sim-s 10] [--frames 20] [--json]
+Usage: python bench/bench_sim.py [--objects 0 10 30 60] [--sim-s 10] [--frames 20]
+       [--trial-s 60] [--json]
 
 The real-time factor is sim seconds per wall second of ``SimWorld.step`` at 240 Hz with N
 objects spread along the belt (the UR5e with the vacuum gripper mounted, holding home), camera
 off. Render time is the mean and 95th percentile of ``SimWorld.render`` (640x480 TinyRenderer)
-with objects under the camera.
+with objects under the camera. The trial rows run the sim node's loop without ROS: Poisson
+arrivals at PR 20/min, camera at 5 Hz or off.
 """
 
 from __future__ import annotations
@@ -27,9 +29,10 @@ from raapwaste_sim.mount import mount_from_model
 from raapwaste_sim.world import SimWorld
 
 
-def make_world(seed: int) -> SimWorld:
+def make_world(seed: int, rate_per_min: float = 0.0) -> SimWorld:
     cell = load_cell()
-    config = SimConfig(belt=belt_config_from_cell(cell), spawn=SpawnConfig(rate_per_min=0.0),
+    config = SimConfig(belt=belt_config_from_cell(cell),
+                       spawn=SpawnConfig(rate_per_min=rate_per_min),
                        remove_finished_objects=True)
     return SimWorld(config, mount_from_model(load_robot('ur5e', 'vacuum')), cell,
                     np.random.default_rng(seed))
@@ -88,18 +91,38 @@ def quiet_stdout() -> Iterator[None]:
             os.close(saved)
 
 
+def bench_trial(rate_per_min: float, sim_s: float, camera: bool) -> dict[str, float]:
+    """The node's loop without ROS: Poisson arrivals, stepping, camera at its rate or off."""
+    with make_world(1, rate_per_min) as world:
+        steps = int(sim_s / world.config.time_step_s)
+        frames = 0
+        start = time.perf_counter()
+        for _ in range(steps):
+            world.step()
+            if world.camera_due() and camera:
+                world.render()
+                frames += 1
+        wall = time.perf_counter() - start
+        on_belt = len(world.object_ids())
+    return {'placement_rate_per_min': rate_per_min, 'camera': camera, 'frames': frames,
+            'sim_s': sim_s, 'wall_s': wall, 'rtf': sim_s / wall, 'objects_at_end': on_belt}
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--objects', type=int, nargs='+', default=[0, 10, 30, 60])
     parser.add_argument('--sim-s', type=float, default=10.0)
     parser.add_argument('--frames', type=int, default=20)
+    parser.add_argument('--trial-s', type=float, default=60.0,
+                        help='sim seconds of the PR 20/min loop (camera on and off)')
     parser.add_argument('--json', action='store_true', help='one JSON object on stdout')
     args = parser.parse_args(argv)
     with quiet_stdout():  # pybullet's C code prints URDF warnings on fd 1
         steps = [bench_step(n, args.sim_s) for n in args.objects]
         render = bench_render(args.frames)
+        trials = [bench_trial(20.0, args.trial_s, camera) for camera in (False, True)]
     if args.json:
-        print(json.dumps({'step': steps, 'render': render}))
+        print(json.dumps({'step': steps, 'render': render, 'trial': trials}))
         return 0
     print(f"{'objects':>8} {'sim s':>7} {'wall s':>7} {'RTF':>7} {'us/step':>8}")
     for row in steps:
@@ -108,6 +131,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"render {render['width_px']}x{render['height_px']} TinyRenderer: "
           f"mean {render['mean_ms']:.1f} ms, p95 {render['p95_ms']:.1f} ms "
           f"over {render['frames']} frames")
+    for row in trials:
+        print(f"PR {row['placement_rate_per_min']:g}/min loop, camera "
+              f"{'5 Hz' if row['camera'] else 'off'}: RTF {row['rtf']:.1f} over "
+              f"{row['sim_s']:g} sim s ({row['frames']} frames)")
     return 0
 
 

@@ -5,7 +5,7 @@ raapwaste_sorting_controller:
     tick_rate_hz: 20.0
     plan_lead_s: 0.5            # fresh plan: start this long after now
     handover_margin_s: 0.3      # pipelined plan: start this long after the current plan's end
-    min_start_lead_s: 0.05
+    min_start_lead_s: 0.02     # a pipelined plan starting sooner is dropped
     request_timeout_s: 5.0
     retry_period_s: 0.5
     max_attempts: 2             # failed attempts at one object before it is skipped

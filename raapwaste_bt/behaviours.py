@@ -147,6 +147,9 @@ class ObtainPlan(_Behaviour):
             self._asked_s = now_s
             self._pending = self.ports.planner.request(
                 self.bb.joint_state, now_s + self.config.plan_lead_s, tuple(self.bb.excluded))
+            self.feedback_message = 'asked for a plan'
+        elif self._pending is None:
+            self.feedback_message = 'waiting to ask again'
         return Status.RUNNING
 
     def _take_pipelined(self, now_s: float) -> bool:
@@ -154,10 +157,12 @@ class ObtainPlan(_Behaviour):
         if plan is None:
             return False
         self.bb.next_plan, self.bb.next_for = None, -1
-        if made_for != self.bb.last_succeeded or \
-                plan.start_time_s - now_s < self.config.min_start_lead_s or \
-                plan.object_id in self.bb.excluded:
-            self.feedback_message = 'dropped a pipelined plan that no longer fits'
+        if made_for != self.bb.last_succeeded or plan.object_id in self.bb.excluded:
+            self.feedback_message = 'dropped a pipelined plan made for another plan'
+            return False
+        if plan.start_time_s - now_s < self.config.min_start_lead_s:
+            self.feedback_message = (f'dropped a pipelined plan starting in '
+                                     f'{plan.start_time_s - now_s:.3f} s: too late')
             return False
         self.bb.stats['pipelined'] += 1
         self._accept(plan)
@@ -252,8 +257,12 @@ class VerifyPlaced(_Behaviour):
                          writes=('failure', 'stats', 'attempts', 'last_succeeded'))
 
     def update(self) -> Status:
-        gripper = self.bb.gripper
-        if gripper is not None and gripper.object_held:
+        # The executor's result carries the gripper's answer to the last command (the
+        # release), which is newer than any /gripper/state the tree may have seen.
+        report = self.bb.report
+        held = report.object_held if report is not None else bool(
+            self.bb.gripper is not None and self.bb.gripper.object_held)
+        if held:
             self.bb.failure = 'object still held after the place'
             self.feedback_message = self.bb.failure
             return Status.FAILURE

@@ -17,7 +17,7 @@ class SortingConfig:
     tick_rate_hz: float = 20.0
     plan_lead_s: float = 0.5
     handover_margin_s: float = 0.3
-    min_start_lead_s: float = 0.05
+    min_start_lead_s: float = 0.02
     request_timeout_s: float = 5.0
     retry_period_s: float = 0.5
     max_attempts: int = 2
@@ -38,7 +38,7 @@ PARAMS: tuple[ParamSpec, ...] = (
               'acceptance), s.', 0.0, 30.0),
     ParamSpec('handover_margin_s', 0.3, 'Pause between a plan\'s end and the next pipelined '
               'plan\'s start, s.', 0.0, 10.0),
-    ParamSpec('min_start_lead_s', 0.05, 'A prefetched plan starting sooner than this is '
+    ParamSpec('min_start_lead_s', 0.02, 'A prefetched plan starting sooner than this is '
               'dropped and a fresh one requested, s.', 0.0, 10.0),
     ParamSpec('request_timeout_s', 5.0, 'Longest wait for the scheduler\'s answer, s.',
               0.01, 600.0),

@@ -157,6 +157,7 @@ class SortingControllerNode(Node):
         self._gripper_status: GripperStatus | None = None
         self._ticks = 0
         self._logged_counts = (0, 0)
+        self._was_connected = False
         self._logged_feedback = ''
         self._plan_client = self.create_client(GetPlan, '/raapwaste/get_plan')
         self._gripper_client = self.create_client(CommandGripper, '/gripper/command')
@@ -218,7 +219,21 @@ class SortingControllerNode(Node):
     def _on_gripper_state(self, msg: GripperState) -> None:
         self._gripper_status = gripper_status(msg)
 
+    def _connected(self) -> bool:
+        """The tree only runs once the executor and the scheduler are there (setup)."""
+        if self._execute_client.server_is_ready() and self._plan_client.service_is_ready():
+            if not self._was_connected:
+                self.get_logger().info('executor and scheduler found: sorting')
+            self._was_connected = True
+        elif self._ticks % int(5 * self.config.tick_rate_hz) == 0:
+            self.get_logger().info('waiting for /raapwaste/execute_plan and '
+                                   '/raapwaste/get_plan')
+        return self._was_connected
+
     def _tick(self) -> None:
+        if not self._connected():
+            self._ticks += 1
+            return
         self.root.tick_once()
         self._ticks += 1
         self._log_changes()
@@ -242,7 +257,7 @@ class SortingControllerNode(Node):
         tip = self.root.tip()
         feedback = f'{tip.name}: {tip.feedback_message}' if tip is not None else ''
         if feedback != self._logged_feedback:
-            self.get_logger().info(feedback)
+            self.get_logger().debug(feedback)
             self._logged_feedback = feedback
 
     def _publish_diagnostics(self) -> None:

@@ -54,13 +54,43 @@ class NodeSpec:
     max_respawns: int = 3
     ends_launch: bool = False
 
-    def ros_args(self) -> list[str]:
-        """The node's command-line arguments in rclpy's ``--ros-args`` syntax."""
-        out = list(self.args) + ['--ros-args', '-r', f'__node:={self.name}']
+    def merged_parameters(self) -> dict[str, Any]:
+        """This node's parameters: its files' ``/**`` and own sections in order, then overrides.
+
+        One merged file is what the node gets, because rclpy does not let a ``-p`` value on the
+        command line reliably beat the same parameter in a ``--params-file``.
+        """
+        merged: dict[str, Any] = {}
         for path in self.params_files:
+            try:
+                content = yaml.safe_load(path.read_text()) or {}
+            except (OSError, yaml.YAMLError) as err:
+                raise LaunchDescriptionError(f'node {self.name}: cannot read {path}: {err}') from err
+            if not isinstance(content, dict):
+                raise LaunchDescriptionError(f'node {self.name}: {path} is not a parameter file')
+            for section in ('/**', self.name, '/' + self.name):
+                params = (content.get(section) or {}).get('ros__parameters') or {}
+                merged.update(params)
+        merged.update(self.parameters)
+        return merged
+
+    def ros_args(self, params_dir: Path | None = None) -> list[str]:
+        """The node's command-line arguments in rclpy's ``--ros-args`` syntax.
+
+        With ``params_dir`` the merged parameters go to ``<params_dir>/<name>.yaml`` and only
+        that file is passed; without it, the files and ``-p`` overrides are passed as given.
+        """
+        out = list(self.args) + ['--ros-args', '-r', f'__node:={self.name}']
+        if params_dir is not None:
+            path = params_dir / f'{self.name}.yaml'
+            path.write_text(yaml.safe_dump({self.name: {'ros__parameters':
+                                                        self.merged_parameters()}}))
             out += ['--params-file', str(path)]
-        for key, value in self.parameters.items():
-            out += ['-p', f'{key}:={format_value(value)}']
+        else:
+            for file in self.params_files:
+                out += ['--params-file', str(file)]
+            for key, value in self.parameters.items():
+                out += ['-p', f'{key}:={format_value(value)}']
         for source, target in self.remaps.items():
             out += ['-r', f'{source}:={target}']
         return out

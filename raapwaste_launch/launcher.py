@@ -14,9 +14,11 @@ times.
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable
@@ -83,6 +85,7 @@ class Launcher:
         self._env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
         self._shutdown_timeout_s = shutdown_timeout_s
         self._running: dict[str, _Running] = {}
+        self._params_dir = Path(tempfile.mkdtemp(prefix=f'raapwaste-{description.name}-'))
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._width = max(len(n.name) for n in description.nodes)
@@ -110,11 +113,11 @@ class Launcher:
 
     # -- processes --------------------------------------------------------------------------
     def _start(self, spec: NodeSpec, respawns: int = 0) -> None:
-        cmd = [executable_path(spec.executable)] + spec.ros_args()
         try:
+            cmd = [executable_path(spec.executable)] + spec.ros_args(self._params_dir)
             proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                     env=self._env, start_new_session=True)
-        except OSError as err:
+        except (OSError, ValueError) as err:
             self.say(spec.name, f'cannot start {spec.executable}: {err}')
             raise
         self._running[spec.name] = _Running(spec, proc, respawns)
@@ -161,12 +164,13 @@ class Launcher:
             for spec in self.description.nodes:
                 try:
                     self._start(spec)
-                except OSError:
+                except (OSError, ValueError):
                     self.shutdown()
                     return LaunchExit.REQUIRED_NODE_DIED if spec.required else (
                         LaunchExit.NODE_FAILED)
             return self._watch(poll_s)
         finally:
+            shutil.rmtree(self._params_dir, ignore_errors=True)
             if in_main:
                 for sig, handler in previous.items():
                     signal.signal(sig, handler)

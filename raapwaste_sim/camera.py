@@ -2,7 +2,8 @@
 
 Geometry (pure, computed in ``__init__``): ``conveyor_T_camera`` is the optical frame (z along
 the view, x to the image right, y to the image bottom); by default it looks straight down with
-image-top = +x (downstream) and image-right = -y (see :class:`CameraConfig`). Intrinsics follow ROS/OpenCV: pixel centres at integer coordinates,
+image-top = +x (downstream) and image-right = -y (see :class:`CameraConfig`).
+Intrinsics follow ROS/OpenCV: pixel centres at integer coordinates,
 ``cx = (width - 1) / 2``; fx = fy (square pixels, as the OpenGL projection renders them).
 
 Rendering costs tens of milliseconds a frame (software rasteriser), so the world renders at

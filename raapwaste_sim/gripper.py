@@ -150,7 +150,8 @@ class SimGripper:
         try:
             self._kind = GripperKind(model.kind)
         except ValueError as exc:
-            raise GripperCommandError(f'gripper kind {model.kind!r}: use vacuum or finger') from exc
+            raise GripperCommandError(
+                f'gripper kind {model.kind!r}: use vacuum or finger') from exc
         self._model = model
         self._config = config
         self._opening = model.opening_max_m

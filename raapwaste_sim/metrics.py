@@ -11,9 +11,9 @@ Definitions (DESIGN.md, the paper), read on ground truth only:
   *approached* when a grasp attempt ended on it (GRASPED or MISSED event); a miss the sim could
   not attribute to any object (id -1) counts as one approached, not grasped, object.
 
-Counts behind each number: spawned, detected, plan executed, approached, grasped, placed correctly, placed in
-the wrong bin, missed (approached, never grasped), dropped (fell after a grasp), fell off the
-belt (never grasped), left the belt.
+Counts behind each number: spawned, detected, plan executed, approached, grasped, placed
+correctly, placed in the wrong bin, missed (approached, never grasped), dropped (fell after a
+grasp), fell off the belt (never grasped), left the belt.
 """
 
 from __future__ import annotations

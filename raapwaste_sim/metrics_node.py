@@ -119,7 +119,7 @@ class MetricsNode(Node):
         self.get_logger().info(
             f'trial over at {self._duration_s:.1f} s: ST {report.st_per_min:.2f}/min, SR '
             f'{report.sr_percent:.1f} %, GS {report.gs_percent:.1f} %')
-        rclpy.try_shutdown()
+        rclpy.try_shutdown(context=self.context)  # this node's context, not whatever is default
 
     def _write(self, report: MetricsReport) -> None:
         if not self._report_dir:

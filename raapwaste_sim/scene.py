@@ -10,7 +10,6 @@ slat conveyor's return run.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
@@ -64,9 +63,11 @@ def add_shape(client: Any, shape: CollisionShape, rgba: Sequence[float] = STEEL_
         kwargs: dict[str, Any] = {'radius': shape.params[0]}
         geom = pybullet.GEOM_SPHERE
     elif shape.kind is ShapeKind.CYLINDER:
-        kwargs, geom = {'radius': shape.params[0], 'height': shape.params[1]}, pybullet.GEOM_CYLINDER
+        kwargs = {'radius': shape.params[0], 'height': shape.params[1]}
+        geom = pybullet.GEOM_CYLINDER
     else:
-        kwargs, geom = {'radius': shape.params[0], 'height': shape.params[1]}, pybullet.GEOM_CAPSULE
+        kwargs = {'radius': shape.params[0], 'height': shape.params[1]}
+        geom = pybullet.GEOM_CAPSULE
     col = client.createCollisionShape(geom, **kwargs)
     vis_kwargs = dict(kwargs)
     if 'height' in vis_kwargs:

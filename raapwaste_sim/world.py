@@ -321,7 +321,8 @@ class SimWorld:
                                                  (x, spec.y_m, z)))
         return spec.object_id
 
-    def make_object(self, material: Material, y_m: float = 0.0, yaw_rad: float = 0.0) -> ObjectSpec:
+    def make_object(self, material: Material, y_m: float = 0.0,
+                    yaw_rad: float = 0.0) -> ObjectSpec:
         """A piece from the trial's generator, placed as asked (for scripted tests)."""
         return self._generator.make(material, self._t_s, y_m, yaw_rad)
 

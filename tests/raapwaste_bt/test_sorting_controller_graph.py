@@ -1,4 +1,8 @@
-"""The sorting-controller node in its own process: it asks for plans and shows its tree."""
+"""The sorting-controller node in its own process: it asks for plans and shows its tree.
+
+The node only ticks once the executor and the scheduler are there; the test stands in for both
+(an ExecutePlan server that is never used: the scheduler has no plan).
+"""
 
 from __future__ import annotations
 
@@ -18,6 +22,8 @@ def test_the_node_asks_the_scheduler_and_publishes_its_tree(
         ros_domain: int, rclpy_context: Any, tmp_path: Path) -> None:
     import rclpy
     from builtin_interfaces.msg import Time
+    from rclpy.action import ActionServer
+    from raapwaste_msgs.action import ExecutePlan
     from raapwaste_msgs.srv import GetPlan
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
@@ -39,6 +45,8 @@ def test_the_node_asks_the_scheduler_and_publishes_its_tree(
         return response
 
     node.create_service(GetPlan, '/raapwaste/get_plan', on_get_plan)
+    ActionServer(node, ExecutePlan, '/raapwaste/execute_plan',
+                 lambda handle: (handle.abort(), ExecutePlan.Result())[1])
     node.create_subscription(String, '/raapwaste/bt/snapshot',
                              lambda m: snapshots.append(m.data), 10)
     clock = node.create_publisher(Clock, '/clock', 10)

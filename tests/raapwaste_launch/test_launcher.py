@@ -45,7 +45,7 @@ def test_interrupt_stops_every_node(tmp_path: Path) -> None:
     code, log = launch([NodeSpec('a', sleeper), NodeSpec('b', sleeper)], stop_after_s=1.5)
     assert code == LaunchExit.INTERRUPTED
     assert '[a] up' in log and '[b] up' in log
-    assert "'--ros-args', '-r', '__node:=a'" in log
+    assert "'--ros-args', '-r', '__node:=a', '--params-file'" in log
     assert '[a] exited with code 0' in log and '[b] exited' not in log or True
 
 
@@ -162,3 +162,16 @@ def test_shipped_trial_description_loads() -> None:
     names = [n.name for n in description.nodes]
     assert 'raapwaste_sim' in names and 'raapwaste_perception' not in names
     assert [n for n in description.nodes if n.ends_launch]
+
+
+def test_merged_parameters_override_files_in_order(tmp_path: Path) -> None:
+    first = tmp_path / 'common.yaml'
+    first.write_text("/**: {ros__parameters: {use_sim_time: true, k: 1}}\n")
+    second = tmp_path / 'node.yaml'
+    second.write_text('sched: {ros__parameters: {k: 2, rule: FIFO}}\nother: {ros__parameters: '
+                      '{k: 9}}\n')
+    spec = NodeSpec('sched', 'x', params_files=(first, second), parameters={'rule': 'SPT'})
+    assert spec.merged_parameters() == {'use_sim_time': True, 'k': 2, 'rule': 'SPT'}
+    args = spec.ros_args(tmp_path)
+    assert args[-2:] == ['--params-file', str(tmp_path / 'sched.yaml')]
+    assert 'sched' in (tmp_path / 'sched.yaml').read_text()

@@ -28,7 +28,8 @@ def test_pieces_are_25_to_150_mm_with_a_grippable_dimension() -> None:
 
 def test_piece_frame_is_its_centroid_and_mass_is_density_times_volume() -> None:
     for spec in draw(20):
-        assert np.linalg.norm(spec.shape.vertices_m.mean(axis=0)) < 0.3 * spec.shape.extents_m.max()
+        size = spec.shape.extents_m.max()
+        assert np.linalg.norm(spec.shape.vertices_m.mean(axis=0)) < 0.3 * size
         assert spec.mass_kg == pytest.approx(
             MATERIALS[spec.material].density_kg_m3 * spec.shape.volume_m3)
 

@@ -148,7 +148,8 @@ def test_released_over_the_belt_falls_back_and_drop_off_the_side_counts(
     assert last.kind is EventKind.DROPPED and last.detail == 'dropped after a grasp'
 
 
-@pytest.mark.parametrize('command', [GripperCommand.finger(0.05), GripperCommand.vacuum(-200_000.0),
+@pytest.mark.parametrize('command', [GripperCommand.finger(0.05),
+                                     GripperCommand.vacuum(-200_000.0),
                                      GripperCommand.vacuum(float('nan'))])
 def test_vacuum_rejects_commands_that_do_not_fit(world: SimWorld,
                                                  command: GripperCommand) -> None:
