@@ -8,6 +8,7 @@ Ctrl-C or an external shutdown.
 
 from __future__ import annotations
 
+import inspect
 import os
 import sys
 from collections.abc import Callable, Sequence
@@ -30,6 +31,15 @@ def default_discovery_env() -> None:
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 
+def node_help(make_node: Callable[[], Node]) -> str:
+    """The node's interface contract (its docstring) and how to pass ROS arguments."""
+    doc = inspect.getdoc(make_node) or ''
+    module_doc = inspect.getdoc(sys.modules.get(getattr(make_node, '__module__', ''), None))
+    text = doc if len(doc) > len(module_doc or '') else (module_doc or doc)
+    return (f'{text}\n\nusage: <executable> [--ros-args -p name:=value '
+            '--params-file file.yaml -r from:=to ...]')
+
+
 def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None,
              threads: int = 2) -> int:
     """Initialise rclpy, build the node, spin it until shutdown; return the exit code.
@@ -37,12 +47,17 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None,
     A node that ends by itself (a trial runner, a player) has a ``done`` attribute, an
     ``rclpy.task.Future``: spinning stops when it completes, and an int result is the exit code.
     """
+    argv = list(args) if args is not None else sys.argv
+    own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
+    if '-h' in own or '--help' in own:
+        print(node_help(make_node))
+        return EXIT_OK
     default_discovery_env()
     import rclpy
     from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
     from rclpy.exceptions import InvalidParameterValueException, ParameterException
 
-    rclpy.init(args=list(args) if args is not None else sys.argv)
+    rclpy.init(args=argv)
     node = None
     try:
         try:
