@@ -10,6 +10,16 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>raapwaste_msgs</exec_depend>
 
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>py_trees</exec_depend>
+  <exec_depend>raapwaste_executor</exec_depend>
+  <exec_depend>raapwaste_robots</exec_depend>
+  <exec_depend>raapwaste_scheduler</exec_depend>
+  <exec_depend>raapwaste_runtime</exec_depend>
+
   <export>
     <build_type>ament_python</build_type>
   </export>

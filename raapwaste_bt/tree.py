@@ -13,7 +13,7 @@
         │   │   └── Verify grasp           gripper must hold after the tracking segment
         │   └── Verify placed
         ├── Recover                        (sequence with memory)
-        │   ├── Await stopped / Note failure (skip after max_attempts) / Release / Return home
+        │   └── Await stopped, Note failure (skip after max_attempts), Release, Return home
         └── Back off                       sim-time pause when recovery itself failed
 """
 

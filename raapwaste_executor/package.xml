@@ -10,6 +10,15 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>raapwaste_msgs</exec_depend>
 
+  <exec_depend>action_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>raapwaste_runtime</exec_depend>
+
   <export>
     <build_type>ament_python</build_type>
   </export>

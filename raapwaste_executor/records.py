@@ -7,7 +7,7 @@ are seconds on the node's clock (sim time), angles radians, openings metres, pre
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum, IntEnum
+from enum import IntEnum
 
 
 class Outcome(IntEnum):

@@ -91,7 +91,8 @@ def run_trial(options: TrialOptions, description: Path = TRIAL_DESCRIPTION) -> i
 
     try:
         options.check()
-        overrides = {k: v for k, v in asdict(options).items()}
+        overrides = dict(asdict(options))
+        overrides['camera_enabled'] = options.detector == 'perception'
         graph = load_description(description, overrides)
     except (LaunchDescriptionError, ValueError) as err:
         print(f'error: {err}', file=sys.stderr)

@@ -32,8 +32,8 @@ from raapwaste_robots.transforms import (
     compose12,
     from_affine12,
     inverse,
-    is_valid_pose,
     to_affine12,
+    valid_pose12,
 )
 from raapwaste_robots.urdf import UrdfChain, UrdfShape
 
@@ -97,6 +97,8 @@ class BaseRobotModel:
         named = _unique_names(spec.urdf.shapes)
         self._base12 = to_affine12(self._base)
         self._tcp12 = to_affine12(self._tcp)
+        self._base_inv12 = to_affine12(self._base_inv)
+        self._tcp_inv12 = to_affine12(self._tcp_inv)
         self._shape_table = [(s.link, to_affine12(s.link_T_shape)) for _, s in named]
         self._gripper_table = [to_affine12(s.conveyor_T_shape) for s in spec.gripper.collision]
         self._shape_meta = [(name, s.kind, s.params) for name, s in named] + [
@@ -186,41 +188,89 @@ class BaseRobotModel:
                             f'q_ref must be {len(self._lower)} finite values')
         return self._ik(conveyor_T_tcp, ref)
 
+    def _flange12(self, conveyor_T_tcp12: Affine12) -> Affine12:
+        """``base_T_flange`` of a tool pose, both in the 12-float format (hot path)."""
+        return compose12(compose12(self._base_inv12, conveyor_T_tcp12), self._tcp_inv12)
+
+    def _solve12(self, base_T_flange12: Affine12, hint: Sequence[float] | None
+                 ) -> SolveOutcome:
+        """:meth:`solve_flange` of a flange pose in the 12-float format; robots with a
+        plain-float solver override this to skip the array round trip."""
+        return self.solve_flange(from_affine12(base_T_flange12), hint)
+
     def _ik(self, conveyor_T_tcp: FloatArray, ref: list[float] | None) -> IKResult:
-        if not is_valid_pose(conveyor_T_tcp):
+        pose12 = valid_pose12(conveyor_T_tcp)
+        if pose12 is None:
             return IKResult((), UnreachableReason.INVALID_POSE,
                             'pose is not a finite 4x4 rigid transform')
-        outcome = self.solve_flange(self._base_inv @ conveyor_T_tcp @ self._tcp_inv, ref)
+        outcome = self._solve12(self._flange12(pose12), ref)
         if not outcome.solutions:
             return IKResult((), outcome.reason or UnreachableReason.OUTSIDE_ENVELOPE,
                             outcome.detail)
-        kept = [sol for sol in (self._into_limits(s, ref) for s in outcome.solutions)
-                if sol is not None]
+        if ref is not None:
+            best = self._nearest_within_limits(outcome.solutions, ref)
+            if best is not None:
+                return IKResult((np.array(best),))
+            kept = []
+        else:
+            kept = [sol for sol in (self._into_limits(s, None) for s in outcome.solutions)
+                    if sol is not None]
         if not kept:
             return IKResult((), UnreachableReason.JOINT_LIMITS,
                             f'{len(outcome.solutions)} solutions, none within the joint limits')
-        if ref is not None:
-            best = min(kept, key=lambda s: self._distance(s, ref))
-            return IKResult((np.array(best),))
         return IKResult(tuple(np.array(s) for s in kept))
+
+    def _nearest_within_limits(self, solutions: Solutions, ref: list[float]
+                               ) -> list[float] | None:
+        """The solution (moved into the limits as :meth:`_into_limits`) with the least
+        :meth:`_distance` to ``ref``, the first of equals; None if none fits the limits.
+
+        The same result as filtering then ``min``, fused into one pass that drops a solution
+        as soon as its partial distance reaches the best one's: this runs for every sample of
+        every Cartesian path the scheduler solves."""
+        best: list[float] | None = None
+        best_d = math.inf
+        rows = tuple(zip(ref, self._lower_tol, self._upper_tol, self._wraps, self._weights))
+        for sol in solutions:
+            out: list[float] | None = []
+            d = 0.0
+            for value, (r, lo, hi, wrap, w) in zip(sol, rows):
+                if wrap:
+                    value += TWO_PI * round((r - value) / TWO_PI)
+                if value < lo or value > hi:
+                    if not wrap:
+                        out = None
+                        break
+                    value += TWO_PI if value < lo else -TWO_PI
+                    if value < lo or value > hi:
+                        out = None
+                        break
+                d += w * (value - r) ** 2
+                if d >= best_d:  # partial sums only grow: this one cannot be nearer
+                    out = None
+                    break
+                out.append(value)
+            if out is not None:
+                best, best_d = out, d
+        return best
 
     def _into_limits(self, sol: list[float], ref: list[float] | None) -> list[float] | None:
         """The solution moved into the limits by whole turns (nearest ``ref``), or None."""
-        out = sol[:]
-        lower, upper, wraps = self._lower_tol, self._upper_tol, self._wraps
-        for i, value in enumerate(sol):
+        out = []
+        for i, (value, lo, hi, wrap) in enumerate(zip(sol, self._lower_tol, self._upper_tol,
+                                                      self._wraps)):
             # With a reference, take the whole-turn variant nearest it; without one keep the
             # solver's value (it may enumerate variants itself) unless it is out of limits.
-            if ref is not None and wraps[i]:
+            if ref is not None and wrap:
                 value += TWO_PI * round((ref[i] - value) / TWO_PI)
-            if value < lower[i] or value > upper[i]:
-                if not wraps[i]:
+            if value < lo or value > hi:
+                if not wrap:
                     return None
                 # The nearest whole-turn variant may lie just outside; one turn back inside.
-                value += TWO_PI if value < lower[i] else -TWO_PI
-                if value < lower[i] or value > upper[i]:
+                value += TWO_PI if value < lo else -TWO_PI
+                if value < lo or value > hi:
                     return None
-            out[i] = value
+            out.append(value)
         return out
 
     def _distance(self, sol: list[float], ref: list[float]) -> float:

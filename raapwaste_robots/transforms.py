@@ -55,30 +55,39 @@ def rot_z(angle: float) -> FloatArray:
     return out
 
 
+Affine12 = list[float]
+"""A rigid transform as the 12 floats of its top 3x4 block, row-major (hot-path format)."""
+
+
 def is_valid_pose(pose: object) -> bool:
     """True for a finite 4x4 rigid transform (orthonormal, det +1, last row 0 0 0 1)."""
+    return valid_pose12(pose) is not None
+
+
+def valid_pose12(pose: object) -> Affine12 | None:
+    """The top 3x4 block of ``pose`` as 12 floats when it is a valid pose (see
+    :func:`is_valid_pose`), else None: one conversion serves the check and the hot path."""
     if not isinstance(pose, np.ndarray) or pose.shape != (4, 4):
-        return False
+        return None
     # Plain floats: ~4x faster than the numpy checks at this size, and IK calls it every time.
     (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz), last = pose.tolist()
     if not math.isfinite(r00 + r01 + r02 + r10 + r11 + r12 + r20 + r21 + r22 + px + py + pz):
-        return False
+        return None
     tol = ORTHONORMAL_TOL
     if (abs(last[0]) > tol or abs(last[1]) > tol or abs(last[2]) > tol
             or abs(last[3] - 1.0) > tol):
-        return False
-    checks = (
-        r00 * r00 + r10 * r10 + r20 * r20 - 1.0,
-        r01 * r01 + r11 * r11 + r21 * r21 - 1.0,
-        r02 * r02 + r12 * r12 + r22 * r22 - 1.0,
-        r00 * r01 + r10 * r11 + r20 * r21,
-        r00 * r02 + r10 * r12 + r20 * r22,
-        r01 * r02 + r11 * r12 + r21 * r22,
-        # det = (col0 x col1) . col2 must be +1 (a reflection is not a pose).
-        (r10 * r21 - r20 * r11) * r02 + (r20 * r01 - r00 * r21) * r12
-        + (r00 * r11 - r10 * r01) * r22 - 1.0,
-    )
-    return all(abs(c) <= tol for c in checks)
+        return None
+    if (abs(r00 * r00 + r10 * r10 + r20 * r20 - 1.0) > tol
+            or abs(r01 * r01 + r11 * r11 + r21 * r21 - 1.0) > tol
+            or abs(r02 * r02 + r12 * r12 + r22 * r22 - 1.0) > tol
+            or abs(r00 * r01 + r10 * r11 + r20 * r21) > tol
+            or abs(r00 * r02 + r10 * r12 + r20 * r22) > tol
+            or abs(r01 * r02 + r11 * r12 + r21 * r22) > tol
+            # det = (col0 x col1) . col2 must be +1 (a reflection is not a pose).
+            or abs((r10 * r21 - r20 * r11) * r02 + (r20 * r01 - r00 * r21) * r12
+                   + (r00 * r11 - r10 * r01) * r22 - 1.0) > tol):
+        return None
+    return [r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz]
 
 
 def rotation_angle_between(rot_a: FloatArray, rot_b: FloatArray) -> float:
@@ -105,10 +114,6 @@ def tool_tilt(rot: FloatArray) -> float:
 def wrap_to_pi(angle: float) -> float:
     """Angle wrapped into [-pi, pi)."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
-Affine12 = list[float]
-"""A rigid transform as the 12 floats of its top 3x4 block, row-major (hot-path format)."""
 
 
 def to_affine12(pose: FloatArray) -> Affine12:

@@ -22,7 +22,7 @@ import numpy as np
 
 from raapwaste_robots.base import BaseRobotModel, RobotSpec, SolveOutcome
 from raapwaste_robots.model import FloatArray, UnreachableReason, WorkspaceCheck
-from raapwaste_robots.transforms import is_valid_pose, tool_tilt
+from raapwaste_robots.transforms import Affine12, is_valid_pose, tool_tilt
 
 SINGULAR_EPS = 1e-10
 """|sin theta5| below which the wrist counts as singular and theta6 is taken from the hint."""
@@ -83,8 +83,11 @@ class UR5eModel(BaseRobotModel):
     def solve_flange(self, base_T_flange: FloatArray, hint: Sequence[float] | None
                      ) -> SolveOutcome:
         """All (up to 8) principal solutions in [-pi, pi] for ``base_T_flange``."""
-        (r00, r01, r02, px), (r10, r11, r12, py), (r20, r21, r22, pz) = \
-            base_T_flange[:3].tolist()
+        return self._solve12([v for row in base_T_flange[:3].tolist() for v in row], hint)
+
+    def _solve12(self, base_T_flange12: Affine12, hint: Sequence[float] | None
+                 ) -> SolveOutcome:
+        r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz = base_T_flange12
         d1, a2, a3, d4, d5, d6 = self.d1, self.a2, self.a3, self.d4, self.d5, self.d6
         # Wrist centre (origin of frame 5): back along the tool axis by d6.
         x5, y5 = px - d6 * r02, py - d6 * r12

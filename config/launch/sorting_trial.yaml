@@ -10,6 +10,7 @@ settings:
   seed: 1
   real_time_factor: 1.0         # 0 = as fast as the machine allows
   detector: ground_truth        # ground_truth | perception
+  camera_enabled: false         # render camera images (needed by perception; ~90 ms a frame)
   report_dir: runs/latest
 
 nodes:
@@ -23,6 +24,7 @@ nodes:
       seed: ${seed}
       real_time_factor: ${real_time_factor}
       detector: ${detector}
+      camera.enabled: ${camera_enabled}
   - name: raapwaste_perception
     executable: raapwaste-perception
     params_files: [config/common.yaml, config/perception.yaml]
@@ -59,4 +61,6 @@ nodes:
       rule: ${rule}
       placement_rate_per_min: ${placement_rate_per_min}
       seed: ${seed}
+      detector: ${detector}
+      gripper: ${gripper}
     ends_launch: true

@@ -21,9 +21,11 @@ def cell():
     return load_cell()
 
 
-@pytest.mark.parametrize('gripper', ['vacuum', 'finger'])
-def test_ur5e_tcp_in_the_sim_matches_the_model_fk(cell, gripper: str) -> None:
-    model = load_robot('ur5e', gripper)
+@pytest.mark.parametrize(('robot', 'gripper'), [('ur5e', 'vacuum'), ('ur5e', 'finger'),
+                                                 ('delta', 'vacuum'), ('gantry', 'finger')])
+def test_robot_tcp_in_the_sim_matches_the_model_fk(cell, robot: str, gripper: str) -> None:
+    """The URDF in pybullet (the delta through its stand-in mapping) agrees with the model."""
+    model = load_robot(robot, gripper)
     config = SimConfig(belt=belt_config_from_cell(cell), spawn=SpawnConfig(rate_per_min=0.0))
     with SimWorld(config, mount_from_model(model), cell, np.random.default_rng(0)) as world:
         np.testing.assert_allclose(world.tcp_pose(), model.fk(model.home), atol=1e-6)
