@@ -12,4 +12,4 @@ raapwaste_executor:
     monitor_rate_hz: 100.0           # deadline checks, on the (sim) clock
     standstill_speed_rps: 0.01
     diagnostics_period_s: 1.0
-    joint_state_wait_s: 1.0          # a goal before the first /joint_states waits this long
+    joint_state_wait_s: 2.0          # a goal before the first /joint_states waits this long

@@ -35,6 +35,7 @@ raapwaste_sim:
     controller.path_position_tolerance: -1.0  # default per joint; -1 = unlimited
     controller.goal_position_tolerance: 0.01
     controller.goal_time_tolerance_s: 0.5
+    controller.allow_nonzero_velocity_at_trajectory_end: true  # tracking ends at belt speed
     disturbance.offset: [0.2]         # /raapwaste/sim/push: joint offsets (missing joints: 0)
     disturbance.duration_s: 0.5
     gripper.vacuum_centre_tolerance_m: 0.02   # cup and object centres this close (xy) to attach

@@ -217,7 +217,8 @@ class VerifyGrasp(_Behaviour):
     """After the tracking segment, the gripper must hold the object: else FAILURE.
 
     RUNNING until the execution is past the grasp by ``grasp_verify_delay_s``; then SUCCESS
-    when the gripper state shows the object held, FAILURE (a missed grasp) otherwise.
+    when the gripper state shows the object held, FAILURE (a missed grasp) when a gripper state
+    stamped after the grasp was seen shows nothing held.
     """
 
     def __init__(self, ports: Ports, config: SortingConfig) -> None:
@@ -242,6 +243,10 @@ class VerifyGrasp(_Behaviour):
         if gripper is not None and gripper.object_held:
             self.feedback_message = 'object held'
             return Status.SUCCESS
+        if gripper is None or gripper.stamp_s < self._since_s:
+            # Only a state from after the grasp can say it missed: topics lag the action.
+            self.feedback_message = 'waiting for a gripper state newer than the grasp'
+            return Status.RUNNING
         self.bb.failure = 'missed grasp'
         self.bb.stats['missed_grasps'] += 1
         self.feedback_message = 'missed grasp: the gripper holds nothing'

@@ -55,8 +55,10 @@ def execution_report(result: ExecutePlan.Result | None) -> ExecutionReport:
                            result.object_held)
 
 
-def gripper_status(msg: GripperState) -> GripperStatus:
-    return GripperStatus(msg.object_held, int(msg.held_object_id), time_to_s(msg.header.stamp))
+def gripper_status(msg: GripperState, now_s: float) -> GripperStatus:
+    """The gripper state; a zero stamp counts as ``now_s`` (the time it was received)."""
+    return GripperStatus(msg.object_held, int(msg.held_object_id),
+                         time_to_s(msg.header.stamp) or now_s)
 
 
 def single_segment_plan(name: str, trajectory: Trajectory, start_time_s: float

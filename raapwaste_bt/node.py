@@ -217,7 +217,7 @@ class SortingControllerNode(Node):
         self._joint_state = joint_state_from_msg(msg, self.now_s())
 
     def _on_gripper_state(self, msg: GripperState) -> None:
-        self._gripper_status = gripper_status(msg)
+        self._gripper_status = gripper_status(msg, self.now_s())
 
     def _connected(self) -> bool:
         """The tree only runs once the executor and the scheduler are there (setup)."""
@@ -279,7 +279,8 @@ class SortingControllerNode(Node):
 
 def main(args: Sequence[str] | None = None) -> int:
     """Run the sorting controller until shutdown."""
-    return run_node(SortingControllerNode, args)
+    # One thread: the tree, the timers and the clients' future callbacks never run at once.
+    return run_node(SortingControllerNode, args, threads=1)
 
 
 if __name__ == '__main__':

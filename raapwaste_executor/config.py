@@ -43,7 +43,7 @@ class ExecutorConfig:
     monitor_rate_hz: float = 100.0
     standstill_speed_rps: float = 0.01
     diagnostics_period_s: float = 1.0
-    joint_state_wait_s: float = 1.0
+    joint_state_wait_s: float = 2.0
 
     def segment_deadline_s(self, expected_s: float) -> float:
         """Longest a segment may take: scaling × expected + margin (MoveIt: 1.1 × + 0.5 s)."""
@@ -74,6 +74,6 @@ PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('standstill_speed_rps', 0.01, 'Joint speed below which the robot counts as at '
               'standstill, rad/s.', 0.0, 1.0),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics, s.', 0.05, 60.0),
-    ParamSpec('joint_state_wait_s', 1.0, 'Longest wait for a first joint state when a goal '
+    ParamSpec('joint_state_wait_s', 2.0, 'Longest wait for a first joint state when a goal '
               'arrives before any (start-up), s.', 0.0, 60.0),
 )

@@ -169,6 +169,12 @@ class PlanExecution:
                 f'{self.config.disturbance_threshold_rad} rad'))
         return []
 
+    def on_controller_accepted(self, index: int, now_s: float) -> list[Command]:
+        """The controller accepted segment ``index``: its duration counts from now."""
+        if self.phase is Phase.MOVING and index == self._index:
+            self._segment_start_s = max(self._segment_start_s, now_s)
+        return []
+
     def on_controller_result(self, index: int, success: bool, message: str,
                              now_s: float) -> list[Command]:
         """The controller finished (or rejected) segment ``index``."""

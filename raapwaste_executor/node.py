@@ -10,6 +10,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -17,7 +18,7 @@ import rclpy
 from action_msgs.msg import GoalStatus
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
-from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from raapwaste_msgs.action import ExecutePlan, FollowJointTrajectory
 from raapwaste_msgs.srv import CommandGripper
@@ -54,6 +55,9 @@ class ServiceGripper:
     def __init__(self, node: Node, callback_group: Any) -> None:
         self._client = node.create_client(CommandGripper, GRIPPER_SERVICE,
                                           callback_group=callback_group)
+
+    def available(self) -> bool:
+        return bool(self._client.service_is_ready())
 
     def command(self, command: GripperCommand,
                 on_done: Callable[[GripperReply], None]) -> None:
@@ -114,14 +118,17 @@ class ExecutorNode(Node):
         self._state: JointStateSample | None = None
         self._outcomes: dict[str, int] = {}
         self._last_controller_goal: Any = None
-        group = ReentrantCallbackGroup()
+        # rclpy's clients are not thread-safe: every call on them happens in callbacks of one
+        # mutually exclusive group; future callbacks and the action thread only post events.
+        self._events: deque[Callable[[], None]] = deque()
+        group = MutuallyExclusiveCallbackGroup()
         self._controller = ActionClient(self, FollowJointTrajectory, CONTROLLER_ACTION,
                                         callback_group=group)
         self._gripper = ServiceGripper(self, group)
         self._server = ActionServer(
             self, ExecutePlan, EXECUTE_ACTION, execute_callback=self._execute,
             goal_callback=self._on_goal, cancel_callback=lambda _h: CancelResponse.ACCEPT,
-            callback_group=group)
+            callback_group=ReentrantCallbackGroup())
         self.create_subscription(JointState, '/joint_states', self._on_joint_state, 10,
                                  callback_group=group)
         self.create_subscription(Bool, STOP_NAME, self._on_stop_topic, 10, callback_group=group)
@@ -165,16 +172,17 @@ class ExecutorNode(Node):
         with self._lock:
             active = _Active(PlanExecution(plan, self.config), goal_handle.request.plan)
             self._active = active
-            self._run(active, active.execution.begin(self._now_s(), self._state))
+        self._post(lambda: self._feed(active, lambda e: e.begin(self._now_s(), self._state)))
         next_feedback = 0.0
+        cancel_posted = False
         while not active.finished.wait(POLL_PERIOD_S):
             if not rclpy.ok(context=self.context):
-                with self._lock:
-                    self._run(active, active.execution.cancel('executor shutting down'))
+                with self._lock:  # nothing will carry out commands any more: just end
+                    active.execution.cancel('executor shutting down')
                 break
-            if goal_handle.is_cancel_requested:
-                with self._lock:
-                    self._run(active, active.execution.cancel())
+            if goal_handle.is_cancel_requested and not cancel_posted:
+                cancel_posted = True
+                self._post(lambda: self._feed(active, lambda e: e.cancel()))
             elif time.monotonic() >= next_feedback:
                 next_feedback = time.monotonic() + FEEDBACK_PERIOD_S
                 goal_handle.publish_feedback(feedback_msg(active.execution.feedback()))
@@ -192,6 +200,15 @@ class ExecutorNode(Node):
         while self._state is None and self._now_s() < deadline_s and \
                 time.monotonic() < wall_deadline and rclpy.ok(context=self.context):
             time.sleep(POLL_PERIOD_S)
+
+    def _post(self, event: Callable[[], None]) -> None:
+        """Queue ``event`` for the monitor group (deque appends are thread-safe)."""
+        self._events.append(event)
+
+    def _drain(self) -> None:
+        """Run the queued events; only called from the monitor group's callbacks."""
+        while self._events:
+            self._events.popleft()()
 
     def _end(self, goal_handle: Any, outcome: Outcome, message: str,
              execution: PlanExecution | None = None) -> ExecutePlan.Result:
@@ -214,8 +231,8 @@ class ExecutorNode(Node):
             if isinstance(command, SendSegment):
                 self._send_segment(active, command.index)
             elif isinstance(command, GripperStep):
-                self._gripper.command(command.command, lambda reply, a=active: self._feed(
-                    a, lambda e: e.on_gripper_result(reply, self._now_s())))
+                self._gripper.command(command.command, lambda reply, a=active: self._post(
+                    lambda: self._feed(a, lambda e: e.on_gripper_result(reply, self._now_s()))))
             elif isinstance(command, StopMotion):
                 self._stop_motion(command.joint_names, command.hold_positions, command.reason)
             elif isinstance(command, Finished):
@@ -235,7 +252,8 @@ class ExecutorNode(Node):
         # The segment's trajectory goes to the controller exactly as the planner made it.
         goal = FollowJointTrajectory.Goal(trajectory=active.plan_msg.segments[index].trajectory)
         future = self._controller.send_goal_async(goal)
-        future.add_done_callback(lambda f: self._on_goal_response(active, index, f))
+        future.add_done_callback(lambda f: self._post(
+            lambda: self._on_goal_response(active, index, f)))
 
     def _on_goal_response(self, active: _Active, index: int, future: Any) -> None:
         handle = future.result()
@@ -249,8 +267,10 @@ class ExecutorNode(Node):
             if active.execution.done:  # stopped while the goal was in flight
                 handle.cancel_goal_async()
                 return
-        handle.get_result_async().add_done_callback(
-            lambda f: self._on_controller_result(active, index, f))
+            # The controller runs the segment from acceptance: time and track from there.
+            active.execution.on_controller_accepted(index, self._now_s())
+        handle.get_result_async().add_done_callback(lambda f: self._post(
+            lambda: self._on_controller_result(active, index, f)))
 
     def _on_controller_result(self, active: _Active, index: int, future: Any) -> None:
         wrapped = future.result()
@@ -275,14 +295,19 @@ class ExecutorNode(Node):
     # --- inputs -------------------------------------------------------------------------
 
     def _on_joint_state(self, msg: JointState) -> None:
+        self._drain()
         now_s = self._now_s()
         state = joint_state_from_msg(msg, now_s)
         with self._lock:
+            first = self._state is None
             self._state = state
             if self._active is not None:
                 self._feed(self._active, lambda e: e.on_joint_state(state, now_s))
+        if first:
+            self._publish_diagnostics()  # readiness: the robot's state is known
 
     def _on_tick(self) -> None:
+        self._drain()
         with self._lock:
             if self._active is not None:
                 now_s = self._now_s()
@@ -331,6 +356,9 @@ class ExecutorNode(Node):
                 'protective_stop_since_s': f'{latch.since_s:.3f}' if latch.latched else '',
                 'protective_stops': str(latch.stops),
                 'resets': str(latch.resets),
+                'joint_state_received': str(state is not None),
+                'controller_available': str(self._controller.server_is_ready()),
+                'gripper_available': str(self._gripper.available()),
                 'standstill': 'unknown' if standstill is None else str(standstill),
                 'executing_object_id': '' if active is None else str(
                     active.execution.plan.object_id),

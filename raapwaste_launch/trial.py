@@ -28,7 +28,7 @@ class TrialOptions:
 
     robot: str = 'ur5e'
     gripper: str = 'vacuum'
-    rule: str = 'SPT'
+    rule: str = 'spt'
     placement_rate_per_min: float = 20.0
     duration_s: float = 600.0
     seed: int = 1
@@ -61,8 +61,8 @@ def add_trial_arguments(parser: argparse.ArgumentParser) -> None:
     default = TrialOptions()
     parser.add_argument('--robot', choices=ROBOTS, default=default.robot)
     parser.add_argument('--gripper', choices=GRIPPERS, default=default.gripper)
-    parser.add_argument('--rule', default=default.rule,
-                        help='scheduling rule: FIFO, SPT, LIFO, SSPT, LPT, SD, LD')
+    parser.add_argument('--rule', default=default.rule, type=str.lower,
+                        help='scheduling rule: fifo, spt, lifo, sspt, lpt, sd, ld (any case)')
     parser.add_argument('--placement-rate', type=float, default=default.placement_rate_per_min,
                         help='objects placed on the belt per minute (Poisson), default 20')
     parser.add_argument('--duration-s', type=float, default=default.duration_s,

@@ -203,7 +203,8 @@ class BaseRobotModel:
         if pose12 is None:
             return IKResult((), UnreachableReason.INVALID_POSE,
                             'pose is not a finite 4x4 rigid transform')
-        outcome = self._solve12(self._flange12(pose12), ref)
+        flange12 = self._flange12(pose12)
+        outcome = self._solve12(flange12, ref)
         if not outcome.solutions:
             return IKResult((), outcome.reason or UnreachableReason.OUTSIDE_ENVELOPE,
                             outcome.detail)

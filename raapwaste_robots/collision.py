@@ -208,9 +208,11 @@ class CollisionWorld:
             poses = np.array(fast(q)).reshape(-1, 3, 4)
         else:
             poses = np.array([s.conveyor_T_shape[:3] for s in self.robot.collision_shapes(q)])
+        # contiguous copies once: fcl converts a contiguous block faster than a strided view
+        rotations = np.ascontiguousarray(poses[:, :, :3])
+        translations = np.ascontiguousarray(poses[:, :, 3])
         for obj, index in zip(self._robot, self._moving):
-            pose = poses[index]
-            obj.setTransform(fcl.Transform(pose[:, :3], pose[:, 3]))
+            obj.setTransform(fcl.Transform(rotations[index], translations[index]))
         self._robot_manager.update()
 
     def _collide(self, q: FloatArray, allowed: Sequence[Pair]) -> Pair | None:

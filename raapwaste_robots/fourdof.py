@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from raapwaste_robots.model import FloatArray
+from raapwaste_robots.transforms import Affine12
 
 FLIP_X = np.diag([1.0, -1.0, -1.0, 1.0])
 """Rx(pi): a frame z up turned into a tool frame z down."""
@@ -27,6 +28,11 @@ def down_pose(x: float, y: float, z: float, yaw: float) -> FloatArray:
 
 def split_down_pose(base_T_flange: FloatArray) -> tuple[float, float, float, float, float]:
     """(x, y, z, yaw, tilt) of a flange pose; yaw of its x axis about the base z, tilt in rad."""
-    (r00, _, r02, x), (r10, _, r12, y), (_, _, r22, z) = base_T_flange[:3].tolist()
+    return split_down_pose12([v for row in base_T_flange[:3].tolist() for v in row])
+
+
+def split_down_pose12(base_T_flange12: Affine12) -> tuple[float, float, float, float, float]:
+    """:func:`split_down_pose` of a pose in the 12-float format."""
+    r00, _, r02, x, r10, _, r12, y, _, _, r22, z = base_T_flange12
     tilt = math.atan2(math.hypot(r02, r12), -r22)
     return x, y, z, math.atan2(r10, r00), tilt

@@ -15,9 +15,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from raapwaste_robots.base import TWO_PI, BaseRobotModel, RobotSpec, SolveOutcome
-from raapwaste_robots.fourdof import down_pose, split_down_pose
+from raapwaste_robots.fourdof import down_pose, split_down_pose12
 from raapwaste_robots.model import FloatArray, UnreachableReason, WorkspaceCheck
-from raapwaste_robots.transforms import is_valid_pose
+from raapwaste_robots.transforms import Affine12, valid_pose12
 
 
 class GantryModel(BaseRobotModel):
@@ -35,7 +35,11 @@ class GantryModel(BaseRobotModel):
     def solve_flange(self, base_T_flange: FloatArray, hint: Sequence[float] | None
                      ) -> SolveOutcome:
         """The prismatic positions and both whole-turn variants of the yaw."""
-        x, y, z, yaw, tilt = split_down_pose(base_T_flange)
+        return self._solve12([v for row in base_T_flange[:3].tolist() for v in row], hint)
+
+    def _solve12(self, base_T_flange12: Affine12, hint: Sequence[float] | None
+                 ) -> SolveOutcome:
+        x, y, z, yaw, tilt = split_down_pose12(base_T_flange12)
         if tilt > self.max_tilt_rad:
             return SolveOutcome([], UnreachableReason.ORIENTATION_NOT_ALLOWED,
                                 f'tool tilted {tilt:.3g} rad; a gantry only turns about z')
@@ -50,9 +54,10 @@ class GantryModel(BaseRobotModel):
 
     def workspace(self, conveyor_T_tcp: FloatArray) -> WorkspaceCheck:
         """The box of the axis strokes, tool pointing down."""
-        if not is_valid_pose(conveyor_T_tcp):
+        pose12 = valid_pose12(conveyor_T_tcp)
+        if pose12 is None:
             return WorkspaceCheck(False, UnreachableReason.INVALID_POSE, 'not a rigid transform')
-        outcome = self.solve_flange(self._base_inv @ conveyor_T_tcp @ self._tcp_inv, None)
+        outcome = self._solve12(self._flange12(pose12), None)
         if not outcome.solutions:
             return WorkspaceCheck(False, outcome.reason, outcome.detail)
         return WorkspaceCheck(True)

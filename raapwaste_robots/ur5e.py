@@ -22,7 +22,7 @@ import numpy as np
 
 from raapwaste_robots.base import BaseRobotModel, RobotSpec, SolveOutcome
 from raapwaste_robots.model import FloatArray, UnreachableReason, WorkspaceCheck
-from raapwaste_robots.transforms import Affine12, is_valid_pose, tool_tilt
+from raapwaste_robots.transforms import Affine12, tool_tilt, valid_pose12
 
 SINGULAR_EPS = 1e-10
 """|sin theta5| below which the wrist counts as singular and theta6 is taken from the hint."""
@@ -102,6 +102,7 @@ class UR5eModel(BaseRobotModel):
         elbow_fail = False
         for t1 in (phi + psi + math.pi / 2, phi - psi + math.pi / 2):
             s1, c1 = math.sin(t1), math.cos(t1)
+            t1w = _wrap(t1)
             c5 = (px * s1 - py * c1 - d4) / d6
             # |sin t5| from the other two components of the tool axis in frame 1: exact near
             # the wrist singularity where acos(c5) would lose half the digits.
@@ -114,6 +115,7 @@ class UR5eModel(BaseRobotModel):
                 else:
                     t6 = math.atan2(sign5 * (-r01 * s1 + r11 * c1), sign5 * (r00 * s1 - r10 * c1))
                 s6, c6 = math.sin(t6), math.cos(t6)
+                t6w = _wrap(t6)
                 c5e = math.cos(t5)
                 # Rows 0, 1 of inv(A1) @ T06, times inv(A5 A6) (closed form, see docstring).
                 b00, b01, b02 = c1 * r00 + s1 * r10, c1 * r01 + s1 * r11, c1 * r02 + s1 * r12
@@ -134,8 +136,8 @@ class UR5eModel(BaseRobotModel):
                 for t3 in ((t3a, -t3a) if t3a > DUPLICATE_TOL else (t3a,)):
                     t2 = base_angle - math.atan2(a3 * math.sin(t3), a2 + a3 * math.cos(t3))
                     t4 = sum234 - t2 - t3
-                    sols.append([_wrap(t1), _wrap(t2), _wrap(t3), _wrap(t4), _wrap(t5),
-                                 _wrap(t6)])
+                    # t3 (acos) and t5 (atan2) already lie in [-pi, pi]
+                    sols.append([t1w, _wrap(t2), t3, _wrap(t4), t5, t6w])
             if psi < DUPLICATE_TOL:
                 break  # both shoulder branches coincide
         if not sols:
@@ -150,22 +152,24 @@ class UR5eModel(BaseRobotModel):
         This is the scheduler's cheap pre-filter (tool pointing down within
         ``max_tool_tilt_rad``); :meth:`ik` itself accepts any orientation.
         """
-        if not is_valid_pose(conveyor_T_tcp):
+        pose12 = valid_pose12(conveyor_T_tcp)
+        if pose12 is None:
             return WorkspaceCheck(False, UnreachableReason.INVALID_POSE, 'not a rigid transform')
         tilt = tool_tilt(conveyor_T_tcp[:3, :3])
         if tilt > self.max_tilt_rad:
             return WorkspaceCheck(False, UnreachableReason.ORIENTATION_NOT_ALLOWED,
                                   f'tool tilted {tilt:.3f} rad > {self.max_tilt_rad} rad')
-        if conveyor_T_tcp[2, 3] < self.z_min_m:
+        if pose12[11] < self.z_min_m:
             return WorkspaceCheck(False, UnreachableReason.OUTSIDE_ENVELOPE,
-                                  f'tcp z {conveyor_T_tcp[2, 3]:.3f} m < {self.z_min_m} m')
-        flange = self._base_inv @ conveyor_T_tcp @ self._tcp_inv
-        wrist = flange[:3, 3] - self.d6 * flange[:3, 2]
-        dist = float(np.linalg.norm(wrist - (0.0, 0.0, self.d1)))
+                                  f'tcp z {pose12[11]:.3f} m < {self.z_min_m} m')
+        # plain floats: the scheduler tests two poses per candidate projection
+        f = self._flange12(pose12)
+        wx, wy, wz = f[3] - self.d6 * f[2], f[7] - self.d6 * f[6], f[11] - self.d6 * f[10]
+        dist = math.sqrt(wx * wx + wy * wy + (wz - self.d1) ** 2)
         if dist > self.reach_m:
             return WorkspaceCheck(False, UnreachableReason.OUTSIDE_ENVELOPE,
                                   f'wrist {dist:.3f} m from the shoulder > reach {self.reach_m} m')
-        if math.hypot(wrist[0], wrist[1]) < self.d4:
+        if math.hypot(wx, wy) < self.d4:
             return WorkspaceCheck(False, UnreachableReason.OUTSIDE_ENVELOPE,
                                   'wrist inside the shoulder offset cylinder')
         return WorkspaceCheck(True)

@@ -25,6 +25,7 @@ from raapwaste_msgs.msg import PlanSegment
 from raapwaste_msgs.srv import GetPlan
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from raapwaste_executor.conversions import s_to_duration, s_to_time, time_to_s
@@ -120,8 +121,14 @@ def gripper_msg(command: GripperCommand | None, kind: GripperKind, grip_pressure
 
 
 def segment_msg(segment: Segment, joint_names: Sequence[str], kind: GripperKind,
-                grip_pressure_pa: float) -> PlanSegment:
-    """One segment; its points' times from its own start."""
+                grip_pressure_pa: float, plan_start_s: float = 0.0) -> PlanSegment:
+    """One segment; its points' times from its own start.
+
+    The trajectory's ``header.stamp`` is the segment's absolute start time (plan start +
+    offset), so a controller that starts a trajectory at its stamp, as
+    joint_trajectory_controller does, keeps the segments on the plan's timeline even when a
+    goal arrives a little late.
+    """
     t0 = float(segment.t_s[0])
     points = [JointTrajectoryPoint(positions=segment.q[i].tolist(),
                                    velocities=segment.qd[i].tolist(),
@@ -129,7 +136,8 @@ def segment_msg(segment: Segment, joint_names: Sequence[str], kind: GripperKind,
                                    time_from_start=s_to_duration(float(segment.t_s[i]) - t0))
               for i in range(len(segment.t_s))]
     return PlanSegment(name=segment.name.value, t_offset=s_to_duration(t0),
-                       trajectory=JointTrajectory(joint_names=list(joint_names), points=points),
+                       trajectory=JointTrajectory(header=Header(stamp=s_to_time(plan_start_s + t0)),
+                                                  joint_names=list(joint_names), points=points),
                        gripper_command_at_end=gripper_msg(segment.gripper, kind,
                                                           grip_pressure_pa))
 
@@ -149,7 +157,8 @@ def plan_msg(plan: ManipulationPlan, joint_names: Sequence[str], kind: GripperKi
     msg = ManipulationPlanMsg(
         object_id=plan.object_id, material=material, target_bin=plan.target_bin,
         start_time=s_to_time(plan.t_start_s),
-        segments=[segment_msg(s, joint_names, kind, grip_pressure_pa) for s in plan.segments],
+        segments=[segment_msg(s, joint_names, kind, grip_pressure_pa, plan.t_start_s)
+                  for s in plan.segments],
         initial_gripper_command=gripper_msg(plan.initial_gripper, kind, grip_pressure_pa,
                                             initial=True),
         predicted_pick_time=s_to_time(plan.t_pick_s),

@@ -2,8 +2,9 @@
 the pipeline (first feasible in a given order; plans by increasing duration, best-first).
 
 The best-first search keeps every projected grasp in a heap keyed by a lower bound of its plan
-duration, refined in levels (0: free bound; 1: after stage 1, with pre-place and approach
-bounds; 2: a draft, every motion timed within limits but not collision-checked; 3: the
+duration, refined in levels (free bound; plus the pre-place bound from the retreat end's IK,
+which dominates the duration's spread and needs no IK of the pick; after stage 1 and the cheap
+synchronisation test; a draft, every motion timed within limits but not collision-checked; the
 verified plan). A plan popped from the heap is no longer than anything left, so the search is
 exact while running the costly stages only for candidates that could still win.
 """
@@ -23,6 +24,18 @@ import numpy as np
 from raapwaste_scheduler.pipeline import Draft, PickPlacePipeline, StartState
 from raapwaste_scheduler.records import (GraspCandidate, ManipulationPlan, PlanFailure,
                                          ProjectedGrasp, Stage)
+
+# Levels of an entry of the best-first heap, each bound tighter than the one before.
+FREE = 0
+"""The free bound: wait until the object is there, fixed pick tail, the bin's place motions."""
+PLACED = 1
+"""Plus the pre-place bound, from the retreat end's IK alone."""
+REFINED = 2
+"""Stage 1 passed (pick IK) and the cheap synchronisation test."""
+DRAFTED = 3
+"""Every motion timed within limits, not yet collision-checked."""
+PLANNED = 4
+"""The verified plan."""
 
 T = TypeVar('T')
 R = TypeVar('R')
@@ -112,13 +125,22 @@ class Evaluator:
                 if isinstance(bound, PlanFailure):
                     self._failed(bound)
                 else:
-                    heap.append((bound, 0, next(seq), pg))
+                    heap.append((bound, FREE, next(seq), pg))
         heapq.heapify(heap)
         self.stage_time_s['bound'] += time.perf_counter() - t0
+
+        def refine(pg: ProjectedGrasp, value: float) -> None:
+            self.bounds_evaluated += 1
+            refined = self._timed('refine', lambda: pipe.refined_bound_s(pg, start))
+            if isinstance(refined, PlanFailure):
+                self._failed(refined)
+            else:
+                heapq.heappush(heap, (max(refined, value), REFINED, next(seq), pg))
+
         done: set[int] = set()
         while heap:
             value, level, _, item = heapq.heappop(heap)
-            if level == 3:
+            if level == PLANNED:
                 assert isinstance(item, ManipulationPlan)
                 if item.object_id not in done:
                     done.add(item.object_id)
@@ -128,16 +150,17 @@ class Evaluator:
             assert isinstance(pg, ProjectedGrasp)
             if pg.candidate.object_id in done:
                 continue
-            if level == 0:
-                self.bounds_evaluated += 1
-                refined = self._timed('refine', lambda: pipe.refined_bound_s(pg, start))
-                if isinstance(refined, PlanFailure):
-                    self._failed(refined)
+            if level == FREE:
+                placed = self._timed('place_bound', lambda: pipe.placement_bound_s(pg, start))
+                if placed is None:  # a failure in sight: the refinement reports it
+                    refine(pg, value)
                 else:
-                    heapq.heappush(heap, (max(refined, value), 1, next(seq), pg))
-            elif level == 1:
+                    heapq.heappush(heap, (max(placed, value), PLACED, next(seq), pg))
+            elif level == PLACED:
+                refine(pg, value)
+            elif level == REFINED:
                 batch = [pg]
-                while heap and len(batch) < self.batch and heap[0][1] == 1:
+                while heap and len(batch) < self.batch and heap[0][1] == REFINED:
                     batch.append(heapq.heappop(heap)[3])  # type: ignore[arg-type]
                 self.candidates_evaluated += len(batch)
                 drafts = self._timed('draft', lambda: self._map(
@@ -146,11 +169,12 @@ class Evaluator:
                     if isinstance(draft, PlanFailure):
                         self._failed(draft)
                     else:
-                        heapq.heappush(heap, (max(draft.duration_s, value), 2, next(seq), draft))
+                        heapq.heappush(heap, (max(draft.duration_s, value), DRAFTED, next(seq),
+                                              draft))
             else:
                 assert isinstance(item, Draft)
                 plan = self._timed('verify', lambda: pipe.verify(item, self.rule))
                 if isinstance(plan, PlanFailure):
                     self._failed(plan)
                 else:
-                    heapq.heappush(heap, (plan.duration_s, 3, next(seq), plan))
+                    heapq.heappush(heap, (plan.duration_s, PLANNED, next(seq), plan))

@@ -26,7 +26,7 @@ from typing import Protocol, TypeVar
 import numpy as np
 
 from raapwaste_robots.collision import GRASP_CONTACT, Pair
-from raapwaste_robots.model import RobotModel
+from raapwaste_robots.model import IKResult, RobotModel
 from raapwaste_scheduler import trajectory as tj
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.records import (FloatArray, GripperAction, GripperCommand,
@@ -35,6 +35,8 @@ from raapwaste_scheduler.records import (FloatArray, GripperAction, GripperComma
 from raapwaste_scheduler.trajectory import JointSamples
 
 T = TypeVar('T')
+_MISS = object()
+"""A cache miss (None is a valid cached value)."""
 
 
 class CollisionChecker(Protocol):
@@ -116,10 +118,6 @@ def _fail(stage: Stage, reason: str, pg: ProjectedGrasp | None = None) -> PlanFa
     return PlanFailure(stage, reason, pg.candidate.object_id, pg.t_s)
 
 
-def _wrap(angle: FloatArray) -> FloatArray:
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
 def _lifted(pose: FloatArray, dx_m: float, dz_m: float) -> FloatArray:
     out = pose.copy()
     out[0, 3] += dx_m
@@ -138,6 +136,10 @@ class PickPlacePipeline:
         grip = robot.gripper
         self.hold_s = max(config.tracking_duration_s, grip.close_time_s)
         self.release_s = max(config.release_duration_s, grip.open_time_s)
+        self._track_offsets = self._tracking_offsets()
+        limits = robot.limits
+        self._multi_turn = (limits.upper - limits.lower) >= 2.0 * math.pi
+        self._lift_offsets = self._retreat_offsets()
         self._place: dict[str, PlaceMotion | PlanFailure] = {}
         self._cache: dict[tuple[object, ...], object] = {}
 
@@ -160,12 +162,13 @@ class PickPlacePipeline:
 
     # -- stage 1 ------------------------------------------------------------------------------
 
-    def _cached(self, kind: str, pg: ProjectedGrasp, q_ref: FloatArray,
+    def _cached(self, kind: str, pg: ProjectedGrasp, q_ref: FloatArray | None,
                 compute: Callable[[], T]) -> T:
+        """``compute()`` once per projected pose (and reference state, unless None)."""
         key = (kind, pg.candidate, round(pg.t_s / self.config.projection_step_s),
-               q_ref.tobytes())
-        hit = self._cache.get(key)
-        if hit is None:
+               b'' if q_ref is None else q_ref.tobytes())
+        hit = self._cache.get(key, _MISS)
+        if hit is _MISS:
             hit = compute()
             if len(self._cache) > 50_000:  # bound memory on long runs
                 self._cache.clear()
@@ -180,27 +183,48 @@ class PickPlacePipeline:
         """
         return self._cached('pre', pg, q_ref, lambda: self._pre_grasp(pg, q_ref))
 
-    def _pre_grasp(self, pg: ProjectedGrasp, q_ref: FloatArray) -> FloatArray | PlanFailure:
+    def _pre_pose(self, pg: ProjectedGrasp) -> FloatArray:
         c = self.config
+        return _lifted(pg.conveyor_T_grasp, -c.belt_speed_mps * c.descent_duration_s,
+                       c.approach_height_m)
+
+    def _outside(self, pg: ProjectedGrasp) -> PlanFailure | None:
+        """The grasp's first failure before any IK: non-finite, or the pre-grasp or grasp
+        outside the workspace (cached per projected pose)."""
+        return self._cached('outside', pg, None, lambda: self._outside_uncached(pg))
+
+    def _outside_uncached(self, pg: ProjectedGrasp) -> PlanFailure | None:
         grasp = pg.conveyor_T_grasp
         if not np.all(np.isfinite(grasp)):
             return _fail(Stage.INPUT, 'non-finite grasp pose', pg)
-        pre = _lifted(grasp, -c.belt_speed_mps * c.descent_duration_s, c.approach_height_m)
-        for label, pose in (('pre-grasp', pre), ('grasp', grasp)):
+        for label, pose in (('pre-grasp', self._pre_pose(pg)), ('grasp', grasp)):
             check = self.robot.workspace(pose)
             if not check.inside:
                 why = check.reason.value if check.reason else 'outside'
                 return _fail(Stage.WORKSPACE, f'{label} outside workspace: {why} '
                              f'{check.detail}'.rstrip(), pg)
-        pre_ik = self.robot.nearest_ik(pre, q_ref)
+        return None
+
+    def _retreat_end_ik(self, pg: ProjectedGrasp) -> IKResult:
+        """Every IK solution of the retreat's end pose (cached per projected pose)."""
+        return self._cached('retreat_end', pg, None, lambda: self.robot.ik(
+            self._retreat_poses(pg, end_only=True)[-1]))
+
+    def _pre_grasp(self, pg: ProjectedGrasp, q_ref: FloatArray) -> FloatArray | PlanFailure:
+        outside = self._outside(pg)
+        if outside is not None:
+            return outside
+        pre_ik = self.robot.nearest_ik(self._pre_pose(pg), q_ref)
         if not pre_ik.reachable:
             return _fail(Stage.WORKSPACE, 'no IK for the pre-grasp: '
                          f'{pre_ik.reason.value if pre_ik.reason else ""}', pg)
         return pre_ik.solutions[0]
 
     def reach(self, pg: ProjectedGrasp, q_ref: FloatArray) -> Reach | PlanFailure:
-        """(1) Grasp and pre-grasp inside the workspace, with IK within limits. Cached like
-        :meth:`pre_grasp`. Their collision test is :meth:`reach_collision` (run lazily)."""
+        """(1) Grasp and pre-grasp inside the workspace, with IK within limits (and the
+        retreat's end pose with IK, or the retreat is bound to fail: reported as a retreat
+        failure). Cached like :meth:`pre_grasp`. Their collision test is
+        :meth:`reach_collision` (run lazily)."""
         return self._cached('reach', pg, q_ref, lambda: self._reach(pg, q_ref))
 
     def _reach(self, pg: ProjectedGrasp, q_ref: FloatArray) -> Reach | PlanFailure:
@@ -212,8 +236,14 @@ class PickPlacePipeline:
             return _fail(Stage.WORKSPACE, 'no IK for the grasp: '
                          f'{grasp_ik.reason.value if grasp_ik.reason else ""}', pg)
         q_grasp = grasp_ik.solutions[0]
-        retreat_end = self._retreat_poses(pg, end_only=True)[-1]
-        return Reach(q_pre, q_grasp, self.robot.ik(retreat_end).solutions)
+        end_ik = self._retreat_end_ik(pg)
+        if not end_ik.reachable:
+            # The retreat's path ends on this pose: it would fail there, after the costly
+            # tracking and retreat paths; say so now.
+            why = end_ik.reason.value if end_ik.reason else 'unreachable'
+            return _fail(Stage.RETREAT, f'no IK for the retreat end: {why} '
+                         f'{end_ik.detail}'.rstrip(), pg)
+        return Reach(q_pre, q_grasp, end_ik.solutions)
 
     def reach_collision(self, pg: ProjectedGrasp, reach: Reach) -> PlanFailure | None:
         """(1) The grasp (gripper allowed on the belt) and pre-grasp configurations are free."""
@@ -225,14 +255,21 @@ class PickPlacePipeline:
 
     # -- stage 2 ------------------------------------------------------------------------------
 
-    def _tracking_path(self, pg: ProjectedGrasp,
-                       count: int | None = None) -> tuple[FloatArray, list[FloatArray]]:
+    def _tracking_offsets(self) -> tuple[FloatArray, list[float], list[float]]:
+        """Sample times of the descent and tracking, and the tool's offsets from the grasp
+        (x along the belt, z up) at each: fixed by the parameters, so computed once."""
         c = self.config
-        t_s = tj.phase_times((c.descent_duration_s, self.hold_s), c.cartesian_dt_s)[:count]
+        t_s = tj.phase_times((c.descent_duration_s, self.hold_s), c.cartesian_dt_s)
         u = np.clip(t_s / c.descent_duration_s, 0.0, 1.0)
         dx = c.belt_speed_mps * (t_s - c.descent_duration_s)
         dz = c.approach_height_m * (1.0 - tj.smoothstep5(u))
-        return t_s, [_lifted(pg.conveyor_T_grasp, float(x), float(z)) for x, z in zip(dx, dz)]
+        return t_s, dx.tolist(), dz.tolist()
+
+    def _tracking_path(self, pg: ProjectedGrasp,
+                       count: int | None = None) -> tuple[FloatArray, list[FloatArray]]:
+        t_s, dx, dz = self._track_offsets
+        grasp = pg.conveyor_T_grasp
+        return t_s[:count].copy(), [_lifted(grasp, x, z) for x, z in zip(dx[:count], dz[:count])]
 
     def tracking(self, pg: ProjectedGrasp, reach: Reach,
                  check_collision: bool = True) -> JointSamples | PlanFailure:
@@ -277,19 +314,28 @@ class PickPlacePipeline:
 
     # -- stage 3 ------------------------------------------------------------------------------
 
-    def _retreat_times(self) -> FloatArray:
-        return tj.phase_times((self.config.retreat_duration_s,), self.config.cartesian_dt_s)
-
-    def _retreat_poses(self, pg: ProjectedGrasp, end_only: bool = False) -> list[FloatArray]:
+    def _retreat_offsets(self) -> tuple[FloatArray, list[float], list[float]]:
+        """Sample times of the retreat and the tool's offsets from the grasp at each (fixed by
+        the parameters, so computed once)."""
         c = self.config
-        t_s = self._retreat_times()[-1:] if end_only else self._retreat_times()
+        t_s = tj.phase_times((c.retreat_duration_s,), c.cartesian_dt_s)
         u = t_s / c.retreat_duration_s
         # The tool leaves at belt speed and decelerates to rest while it lifts: no jump in
         # velocity at the end of the tracking.
         dx = c.belt_speed_mps * (self.hold_s + c.retreat_duration_s *
                                  tj.smoothstep5_complement_integral(u))
         dz = c.retreat_height_m * tj.smoothstep5(u)
-        return [_lifted(pg.conveyor_T_grasp, float(x), float(z)) for x, z in zip(dx, dz)]
+        return t_s, dx.tolist(), dz.tolist()
+
+    def _retreat_times(self) -> FloatArray:
+        return self._lift_offsets[0].copy()
+
+    def _retreat_poses(self, pg: ProjectedGrasp, end_only: bool = False) -> list[FloatArray]:
+        _, dx, dz = self._lift_offsets
+        grasp = pg.conveyor_T_grasp
+        if end_only:
+            return [_lifted(grasp, dx[-1], dz[-1])]
+        return [_lifted(grasp, x, z) for x, z in zip(dx, dz)]
 
     def retreat(self, pg: ProjectedGrasp, q_from: FloatArray,
                 check_collision: bool = True) -> JointSamples | PlanFailure:
@@ -456,28 +502,53 @@ class PickPlacePipeline:
         place = self.place(self.bin_for(pg))
         if isinstance(place, PlanFailure):  # not reached: lower_bound_s saw it first
             return place
-        pre = self._cached('pre_place_bound', pg, start.q,
-                           lambda: self._pre_place_bound_s(reach, place.q_above))
-        return base + pre
+        return base + self._pre_place_bound_cached(pg, reach.retreat_bound_q, place)
 
-    def _pre_place_bound_s(self, reach: Reach, q_above: FloatArray) -> float:
+    def placement_bound_s(self, pg: ProjectedGrasp, start: StartState) -> float | None:
+        """A lower bound of the plan duration between :meth:`lower_bound_s` and
+        :meth:`refined_bound_s`: the free bound plus the pre-place bound, from the retreat end's
+        IK alone (no IK of the pick, no synchronisation test). It lets a search rank the
+        candidates by what dominates their duration before paying for stage 1.
+
+        None when a failure is already in sight (input, workspace, retreat end or place):
+        :meth:`refined_bound_s` then finds and reports it in the pipeline's order."""
+        base = self.lower_bound_s(pg, start)
+        if isinstance(base, PlanFailure) or self._outside(pg) is not None:
+            return None
+        end = self._retreat_end_ik(pg)
+        place = self.place(self.bin_for(pg))
+        if not end.reachable or isinstance(place, PlanFailure):
+            return None
+        return base + self._pre_place_bound_cached(pg, end.solutions, place)
+
+    def _pre_place_bound_cached(self, pg: ProjectedGrasp, retreat_qs: tuple[FloatArray, ...],
+                                place: PlaceMotion) -> float:
+        return self._cached('pre_place_bound', pg, None,
+                            lambda: self._pre_place_bound_s(retreat_qs, place.q_above))
+
+    def _pre_place_bound_s(self, retreat_qs: tuple[FloatArray, ...],
+                           q_above: FloatArray) -> float:
         """The shortest rest-to-rest motion from any IK solution of the retreat's end to above
         the bin: Ruckig's per-joint minimum, run lazily in the order of the (weaker, but
-        vectorised) velocity/acceleration bound, only while that bound could still be lower
+        cheap) velocity/acceleration bound, only while that bound could still be lower
         than the best found (same value as running it on every solution)."""
-        if not reach.retreat_bound_q:
+        if not retreat_qs:
             return 0.0
         limits = self.robot.limits
         # a multi-turn joint may end a turn away from this solution: use the wrapped distance
-        turn = (limits.upper - limits.lower) >= 2.0 * math.pi
-        qs = np.array(reach.retreat_bound_q)
-        qs = np.where(turn, q_above + _wrap(qs - q_above), qs)
-        cheap = tj.rest_to_rest_bounds_s(qs, q_above, limits)
+        qs = np.array(retreat_qs)
+        qs = np.where(self._multi_turn, q_above + ((qs - q_above + math.pi) % (2.0 * math.pi) -
+                                                   math.pi), qs)
+        cheap = tj.rest_to_rest_bounds_s(qs, q_above, limits).tolist()
         best = math.inf
-        for i in np.argsort(cheap):
+        seen: set[bytes] = set()
+        for i in sorted(range(len(cheap)), key=cheap.__getitem__):
             if cheap[i] >= best:
                 break
-            best = min(best, tj.min_rest_to_rest_s(qs[i], q_above, limits))
+            row = qs[i].tobytes()
+            if row not in seen:  # whole-turn variants of a wrist coincide once wrapped
+                seen.add(row)
+                best = min(best, tj.min_rest_to_rest_s(qs[i], q_above, limits))
         return best
 
     def draft(self, pg: ProjectedGrasp, start: StartState) -> Draft | PlanFailure:
@@ -494,6 +565,15 @@ class PickPlacePipeline:
         head = self.tracking_start(pg, reach)
         if isinstance(head, PlanFailure):
             return head
+        # The exact synchronisation test needs only the approach's duration: a late projection
+        # (most failing drafts) is rejected before its approach is sampled. Same Ruckig input,
+        # so the same duration and the same outcome as testing after the approach.
+        approach_s = tj.ruckig_duration_s(start.q, head.q[0], self.robot.limits, head.qd[0],
+                                          head.qdd[0])
+        if not isinstance(approach_s, str):
+            late = self.synchronise(pg, start, approach_s)
+            if isinstance(late, PlanFailure):
+                return late
         approach = self.approach(start.q, head, pg)
         if isinstance(approach, PlanFailure):
             return approach

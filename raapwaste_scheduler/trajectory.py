@@ -102,6 +102,35 @@ def ruckig_motion(q0: FloatArray, q1: FloatArray, limits: JointLimits, dt_s: flo
     Returns:
         The sampled motion, or a reason string when Ruckig cannot make it within limits.
     """
+    traj = _calculate(q0, q1, limits, qd1, qdd1, straight)
+    if isinstance(traj, str):
+        return traj
+    dof = len(q0)
+    duration = traj.duration
+    n = max(2, math.ceil(duration / dt_s - 1e-9))
+    t_s = np.linspace(0.0, duration, n + 1)
+    q = np.empty((n + 1, dof))
+    qd = np.empty((n + 1, dof))
+    qdd = np.empty((n + 1, dof))
+    for i, t in enumerate(t_s.tolist()):
+        q[i], qd[i], qdd[i] = traj.at_time(t)
+    return JointSamples(t_s, q, qd, qdd)
+
+
+def ruckig_duration_s(q0: FloatArray, q1: FloatArray, limits: JointLimits,
+                      qd1: FloatArray | None = None, qdd1: FloatArray | None = None,
+                      straight: bool = False) -> float | str:
+    """The duration of :func:`ruckig_motion` (same arguments, same reasons) without sampling
+    it: lets a caller reject a motion that is too slow before paying for its samples."""
+    traj = _calculate(q0, q1, limits, qd1, qdd1, straight)
+    return traj if isinstance(traj, str) else float(traj.duration)
+
+
+def _calculate(q0: FloatArray, q1: FloatArray, limits: JointLimits, qd1: FloatArray | None,
+               qdd1: FloatArray | None, straight: bool) -> Trajectory | str:
+    """The calculated Ruckig trajectory of :func:`ruckig_motion`, or the reason it fails.
+
+    The trajectory is the thread's reusable instance: read it before the next call."""
     dof = len(q0)
     otg, inp, traj = _OTG.get(dof)
     inp.current_position = q0.tolist()
@@ -124,15 +153,7 @@ def ruckig_motion(q0: FloatArray, q1: FloatArray, limits: JointLimits, dt_s: flo
     if np.any(low < limits.lower - LIMIT_TOLERANCE) or np.any(high > limits.upper +
                                                               LIMIT_TOLERANCE):
         return 'time-optimal motion leaves the joint position limits'
-    duration = traj.duration
-    n = max(2, math.ceil(duration / dt_s - 1e-9))
-    t_s = np.linspace(0.0, duration, n + 1)
-    q = np.empty((n + 1, dof))
-    qd = np.empty((n + 1, dof))
-    qdd = np.empty((n + 1, dof))
-    for i, t in enumerate(t_s):
-        q[i], qd[i], qdd[i] = traj.at_time(float(t))
-    return JointSamples(t_s, q, qd, qdd)
+    return traj
 
 
 def _extrema(traj: Trajectory) -> tuple[FloatArray, FloatArray]:
@@ -140,10 +161,22 @@ def _extrema(traj: Trajectory) -> tuple[FloatArray, FloatArray]:
     return np.array([e.min for e in ext]), np.array([e.max for e in ext])
 
 
-def rest_to_rest_bound_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> float:
+def _floats(q: FloatArray | Sequence[float]) -> list[float]:
+    return q.tolist() if isinstance(q, np.ndarray) else [float(v) for v in q]
+
+
+def rest_to_rest_bound_s(q0: FloatArray | Sequence[float], q1: FloatArray | Sequence[float],
+                         limits: JointLimits) -> float:
     """A lower bound of any rest-to-rest motion's duration (velocity and acceleration limits,
     jerk ignored, each joint alone): max over joints of the bang-coast-bang time."""
-    return float(rest_to_rest_bounds_s(q0[None, :], q1, limits)[0])
+    # plain floats: the scheduler's bounds call this for every IK solution of every candidate
+    worst = 0.0
+    for a, b, v, acc in zip(_floats(q0), _floats(q1), limits.velocity.tolist(),
+                            limits.acceleration.tolist()):
+        d = abs(b - a)
+        t = 2.0 * math.sqrt(d / acc) if d <= v * v / acc else d / v + v / acc
+        worst = max(worst, t)
+    return worst
 
 
 def rest_to_rest_bounds_s(q0s: FloatArray, q1: FloatArray, limits: JointLimits) -> FloatArray:
@@ -177,10 +210,13 @@ def min_rest_to_rest_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> f
 
 def from_rest_bound_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> float:
     """A lower bound of any motion from rest at ``q0`` reaching ``q1`` at any velocity."""
-    d = np.abs(q1 - q0)
-    v, a = limits.velocity, limits.acceleration
-    t = np.where(d <= v * v / (2.0 * a), np.sqrt(2.0 * d / a), d / v + v / (2.0 * a))
-    return float(np.max(t))
+    worst = 0.0
+    for a, b, v, acc in zip(_floats(q0), _floats(q1), limits.velocity.tolist(),
+                            limits.acceleration.tolist()):
+        d = abs(b - a)
+        t = math.sqrt(2.0 * d / acc) if d <= v * v / (2.0 * acc) else d / v + v / (2.0 * acc)
+        worst = max(worst, t)
+    return worst
 
 
 def ik_path(robot: RobotModel, poses: Sequence[FloatArray], q_ref: FloatArray,

@@ -124,6 +124,10 @@ class ControllerConfig:
     goal_position_tolerance: float = 0.01
     goal_velocity_tolerance: float = -1.0
     goal_time_tolerance_s: float = 0.5
+    allow_nonzero_velocity_at_trajectory_end: bool = False
+    """JTC's parameter of that name: accept a trajectory that ends moving. Plans are cut into
+    segments at the gripper commands, and the tracking segment ends at belt speed; the next
+    segment, stamped with its absolute start time, continues from there."""
 
     def __post_init__(self) -> None:
         for name in ('path_position_tolerance', 'path_velocity_tolerance',
@@ -293,7 +297,8 @@ class JointTrajectoryController:
             final = plan.states[-1]
             goal_err = q - final.positions
             if (np.all(np.abs(goal_err) <= plan.goal_position_tol)
-                    and np.all(np.abs(qd - final.velocities) <= plan.goal_velocity_tol)):
+                    and (np.all(np.abs(qd - final.velocities) <= plan.goal_velocity_tol)
+                         or self._config.allow_nonzero_velocity_at_trajectory_end)):
                 handle._finish(GoalStatus.SUCCEEDED, ErrorCode.SUCCESSFUL, '')
                 self._active, self._plan = None, None
                 self._hold = JointState(final.positions.copy(), np.zeros_like(q),
@@ -374,7 +379,8 @@ class JointTrajectoryController:
             orders.append(min(order, previous_order))
             previous_order = order
         last = goal.points[-1]
-        if last.velocities is not None and any(v != 0.0 for v in last.velocities):
+        if (not self._config.allow_nonzero_velocity_at_trajectory_end
+                and last.velocities is not None and any(v != 0.0 for v in last.velocities)):
             raise _GoalRejected(ErrorCode.INVALID_GOAL,
                                 f'the last point has non-zero velocities {list(last.velocities)}')
         start_time = now_s if goal.start_time_s == 0.0 else float(goal.start_time_s)

@@ -11,6 +11,7 @@ import rclpy
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
@@ -101,6 +102,14 @@ class SimNode(Node):
     # -- the loop ------------------------------------------------------------------------------
 
     def _run(self) -> None:
+        try:
+            self._loop()
+        except RCLError:
+            if self.context.ok():
+                raise
+            # rclpy shut down under the loop (Ctrl-C, end of trial): nothing left to publish.
+
+    def _loop(self) -> None:
         world, s = self._world, self._settings
         due = {name: 0.0 for name in ('clock', 'joints', 'gripper', 'truth')}
         periods = {'clock': 1.0 / s.clock_rate_hz, 'joints': 1.0 / s.joint_states_rate_hz,

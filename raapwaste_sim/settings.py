@@ -89,6 +89,9 @@ SIM_PARAMS: tuple[ParamSpec, ...] = (
               '-1 = unlimited.', -1.0, 100.0, read_only=True),
     ParamSpec('controller.goal_time_tolerance_s', 0.5, 'Default goal time tolerance, s; '
               '-1 = unlimited.', -1.0, 100.0, read_only=True),
+    ParamSpec('controller.allow_nonzero_velocity_at_trajectory_end', True, 'Accept '
+              "trajectories that end moving (JTC's parameter of that name): a plan's tracking "
+              'segment ends at belt speed.', read_only=True),
     ParamSpec('disturbance.offset', [0.2], 'Joint offsets of the push injected by '
               '/raapwaste/sim/push, rad or m, in joint order (missing joints: 0).', -3.2, 3.2),
     ParamSpec('disturbance.duration_s', 0.5, 'How long the push lasts, sim s.', 0.0, 60.0),
@@ -158,7 +161,9 @@ class SimSettings:
             controller = ControllerConfig(
                 path_position_tolerance=v['controller.path_position_tolerance'],
                 goal_position_tolerance=v['controller.goal_position_tolerance'],
-                goal_time_tolerance_s=v['controller.goal_time_tolerance_s'])
+                goal_time_tolerance_s=v['controller.goal_time_tolerance_s'],
+                allow_nonzero_velocity_at_trajectory_end=v[
+                    'controller.allow_nonzero_velocity_at_trajectory_end'])
         except ValueError as exc:
             raise SimConfigError(str(exc)) from exc
         return SimSettings(

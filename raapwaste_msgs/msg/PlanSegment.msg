@@ -10,5 +10,5 @@ string PLACE_RETREAT = "place_retreat"
 
 string name                             # one of the names above
 builtin_interfaces/Duration t_offset    # segment start after plan start
-trajectory_msgs/JointTrajectory trajectory
+trajectory_msgs/JointTrajectory trajectory  # header.stamp: the segment's absolute start time
 GripperCommand gripper_command_at_end   # command issued when the segment ends (ACTION_NONE: none)

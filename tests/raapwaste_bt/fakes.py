@@ -123,8 +123,8 @@ class FakeCell:
         for execution in self.executions:
             if not execution.done() and execution.segment() == 'retreat' and \
                     execution.plan.object_id not in self.unreachable:
-                return GripperStatus(True, execution.plan.object_id)
-        return GripperStatus(False)
+                return GripperStatus(True, execution.plan.object_id, self.clock.now_s())
+        return GripperStatus(False, stamp_s=self.clock.now_s())
 
     def release(self) -> FakePending[bool]:
         self.released += 1

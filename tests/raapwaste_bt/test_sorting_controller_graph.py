@@ -67,7 +67,8 @@ def test_the_node_asks_the_scheduler_and_publishes_its_tree(
         assert snapshots and 'Obtain plan' in snapshots[-1]
     finally:
         node.destroy_node()
-        assert process.stop() == 0, process.output()
+        code = process.stop()
+        assert code == 0, process.log_path.read_text()
 
 
 def test_a_bad_parameter_is_refused_naming_it(ros_domain: int, tmp_path: Path) -> None:

@@ -86,3 +86,14 @@ def test_the_snapshot_shows_each_behaviour_and_its_status() -> None:
                  'Return home'):
         assert name in text
     assert PLAN_DURATION_S > 0
+
+
+def test_a_gripper_state_older_than_the_grasp_is_no_evidence_of_a_miss() -> None:
+    from raapwaste_bt.ports import GripperStatus
+
+    cell = FakeCell(unreachable={1})
+    stale = GripperStatus(False, stamp_s=0.0)
+    cell.status = lambda: stale  # type: ignore[method-assign]
+    root = create_root(cell.ports(), CONFIG)
+    run(root, cell, 2.0 * PLAN_DURATION_S, until=lambda: stats()['sorted'] >= 1)
+    assert stats()['missed_grasps'] == 0 and 'cancel' not in cell.log

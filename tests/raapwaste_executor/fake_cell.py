@@ -80,7 +80,9 @@ class FakeCell(Node):
             held = self._held
         msg.header.stamp = stamp
         self._joints.publish(msg)
-        self._gripper_state.publish(GripperState(object_held=held))
+        gripper = GripperState(object_held=held)
+        gripper.header.stamp = stamp
+        self._gripper_state.publish(gripper)
 
     def _on_fail_next(self, msg: Bool) -> None:
         self._fail_next = msg.data

@@ -126,6 +126,13 @@ def test_tracking_error_beyond_threshold_aborts_on_disturbance_and_holds() -> No
     assert 'tracking error' in commands[1].message
 
 
+def test_segment_time_counts_from_the_controller_accepting_it() -> None:
+    execution = moving_first_segment()
+    execution.on_controller_accepted(0, 10.4)  # the goal took 0.4 s to be accepted
+    assert execution.tick(10.4 + 1.6) == []
+    assert execution.tick(10.4 + 1.61)[-1].outcome is Outcome.TIMED_OUT
+
+
 def test_a_robot_slightly_behind_in_time_is_not_disturbed() -> None:
     execution = moving_first_segment()
     # 0.5 rad/s: 40 ms behind is 0.02 rad, absorbed by the 50 ms slack window.

@@ -29,6 +29,7 @@ class Harness:
     """The test's side: an ExecutePlan client on sim time, and what the fake cell echoes."""
 
     def __init__(self, context: Any, processes: list[NodeProcess]) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.action import ActionClient
         from rclpy.node import Node
         from rclpy.parameter import Parameter
@@ -50,8 +51,17 @@ class Harness:
         self.fail_next = self.node.create_publisher(Bool, '/fake/fail_next', 10)
         self.stop = self.node.create_client(Trigger, '/raapwaste/protective_stop')
         self.reset = self.node.create_client(Trigger, '/raapwaste/reset_protective_stop')
+        # Ready: the action is there, the sim clock runs, the executor knows the joint state.
+        self.ready = False
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
         assert spin_until(self.node, lambda: self.client.server_is_ready() and
-                          self.now_s() > 100.0), self.logs()
+                          self.now_s() > 100.0 and self.ready), self.logs()
+
+    def _on_diagnostics(self, msg: Any) -> None:
+        for status in msg.status:
+            values = {kv.key: kv.value for kv in status.values}
+            self.ready = self.ready or all(values.get(key) == 'True' for key in (
+                'joint_state_received', 'controller_available', 'gripper_available'))
 
     def logs(self) -> str:
         return '\n'.join(f'--- {p.name}\n{p.output()}' for p in self.processes)
@@ -115,11 +125,14 @@ def harness(ros_domain: int, rclpy_context: Any, tmp_path: Path) -> Iterator[Har
 
     cell = NodeProcess(COMMAND, 'fake_cell', tmp_path)
     executor = NodeProcess(EXECUTOR_COMMAND, 'raapwaste_executor', tmp_path)
-    test_harness = Harness(rclpy_context, [cell, executor])
-    yield test_harness
-    test_harness.node.destroy_node()
-    assert executor.stop() == 0, test_harness.logs()
-    cell.stop()
+    try:
+        test_harness = Harness(rclpy_context, [cell, executor])
+        yield test_harness
+        test_harness.node.destroy_node()
+    finally:
+        code = executor.stop()
+        cell.stop()
+    assert code == 0, f'exit code {code}\n' + executor.log_path.read_text()
 
 
 def test_a_late_plan_is_refused_without_moving(harness: Harness) -> None:

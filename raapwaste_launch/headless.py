@@ -1,0 +1,288 @@
+"""A sorting trial in one process without DDS: the graph's library objects on the sim clock.
+
+What runs is what the nodes of ``config/launch/sorting_trial.yaml`` run, built from the same
+merged parameters each node would get (:func:`node_parameters`), without their messages:
+
+- ``raapwaste_sim``: :class:`~raapwaste_sim.world.SimWorld` (camera off), stepped as fast as
+  the machine allows; ``/joint_states``, ``/gripper/state`` and the ground-truth detector at
+  their configured rates of sim time;
+- ``raapwaste_grasp_generator``: :class:`~raapwaste_perception.grasp.GraspGenerator`;
+- ``raapwaste_scheduler``: :class:`~raapwaste_scheduler.scheduler.Scheduler` (push, decide);
+- ``raapwaste_executor``: :class:`~raapwaste_executor.machine.PlanExecution` driven as the node
+  drives it (:class:`~raapwaste_launch.headless_ports.InProcessExecutor`), on the sim's
+  controller and gripper;
+- ``raapwaste_sorting_controller``: the tree of :func:`raapwaste_bt.tree.create_root` on
+  in-process ports (:class:`~raapwaste_launch.headless_ports.HeadlessPorts`), ticked at its rate;
+- ``raapwaste_metrics``: :class:`~raapwaste_sim.metrics.MetricsAccumulator`, and the report in
+  the shape of the metrics node's ``report.json`` plus ``mode`` and ``run``.
+
+Planning time: in the graph, the sim keeps running while the scheduler thinks. Here the sim waits
+for the decision and the answer is due ``planning_time_scale`` x its wall time later in sim time
+(1: as a graph at real-time factor 1; 0: planning takes no sim time, fully reproducible).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from raapwaste_bt.behaviours import NAMESPACE
+from raapwaste_bt.config import SortingConfig
+from raapwaste_bt.ports import GripperStatus, Ports
+from raapwaste_bt.tree import create_root
+from raapwaste_executor.config import ExecutorConfig
+from raapwaste_launch import inprocess
+from raapwaste_launch.headless_ports import HeadlessPorts, InProcessExecutor, measured_state
+from raapwaste_launch.trial import TRIAL_DESCRIPTION, TrialOptions, add_trial_arguments, summary
+from raapwaste_perception.config import grasp_config
+from raapwaste_perception.grasp import GraspGenerator
+from raapwaste_robots.collision import CollisionWorld
+from raapwaste_robots.loader import load_cell, load_robot
+from raapwaste_scheduler.config import SchedulerConfig, parameter_specs
+from raapwaste_scheduler.queue import PushOutcome
+from raapwaste_scheduler.scheduler import Scheduler
+from raapwaste_sim.events import ground_truth_detections
+from raapwaste_sim.materials import Material
+from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport
+from raapwaste_sim.settings import SimSettings, build_world
+from raapwaste_sim.world import SimWorld
+
+MODE = 'headless (one process, no DDS)'
+SIM_NODE = 'raapwaste_sim'
+TRIAL_KEYS = ('robot', 'gripper', 'rule', 'placement_rate_per_min', 'seed', 'duration_s',
+              'detector')
+"""The metrics node's ``trial`` entries, in its order."""
+
+
+class HeadlessError(ValueError):
+    """A trial the headless mode cannot run (the message names the option)."""
+
+
+def node_parameters(options: TrialOptions,
+                    description: Path = TRIAL_DESCRIPTION) -> dict[str, dict[str, Any]]:
+    """Each node's merged parameters, as the launcher writes them for the graph's trial."""
+    from raapwaste_launch.description import load_description
+
+    overrides = dict(asdict(options))
+    overrides['real_time_factor'] = 0.0
+    overrides['camera_enabled'] = False
+    graph = load_description(description, overrides)
+    return {node.name: node.merged_parameters() for node in graph.nodes}
+
+
+def headline(report: MetricsReport) -> dict[str, float]:
+    """The ``SortingMetrics`` headline of ``report.json`` (``sim.conversions.metrics_msg``)."""
+    minutes = report.duration_s / 60.0
+    return {'elapsed_s': report.duration_s, 'sorting_throughput_per_min': report.st_per_min,
+            'sorting_ratio_pct': report.sr_percent, 'grasping_success_pct': report.gs_percent,
+            'placement_rate_per_min': report.totals.spawned / minutes if minutes > 0 else 0.0}
+
+
+def report_dict(report: MetricsReport, trial: Mapping[str, Any],
+                run: Mapping[str, Any]) -> dict[str, Any]:
+    """The metrics node's ``report.json`` content, plus ``mode`` and ``run`` (how it ran)."""
+    full = report.to_dict()
+    return {'metrics': headline(report), 'counts': full['totals'],
+            'by_material': full['by_material'], 'ignored_events': 0, 'trial': dict(trial),
+            'mode': MODE, 'run': dict(run)}
+
+
+class _Rate:
+    """Due every ``1 / rate_hz`` of sim time from 0, as the sim node's publishers."""
+
+    def __init__(self, rate_hz: float) -> None:
+        self._period_s = 1.0 / rate_hz
+        self._due_s = 0.0
+
+    def due(self, t_s: float) -> bool:
+        if t_s + 1e-9 < self._due_s:
+            return False
+        self._due_s = t_s + self._period_s
+        return True
+
+
+@dataclass
+class _Cell:
+    """Everything one trial is made of."""
+
+    world: SimWorld
+    settings: SimSettings
+    generator: GraspGenerator
+    scheduler: Scheduler
+    executor: InProcessExecutor
+    ports: HeadlessPorts
+    sorting: SortingConfig
+    metrics: MetricsAccumulator
+
+
+def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
+    if options.detector != 'ground_truth':
+        raise HeadlessError(f'--detector {options.detector!r}: headless mode runs the '
+                            "ground-truth detector only (no camera); use --mode graph")
+    options.check()
+    params = node_parameters(options)
+    settings = SimSettings.from_values(params[SIM_NODE])
+    world = build_world(settings)
+    grasp_params = dict(params['raapwaste_grasp_generator'])
+    # The launch passes the robot's gripper name; the generator calls the finger 'two_finger'.
+    if grasp_params.get('gripper') == 'finger':
+        grasp_params['gripper'] = 'two_finger'
+    generator = GraspGenerator(grasp_config(grasp_params))
+    sched_params = params['raapwaste_scheduler']
+    names = {spec.name for spec in parameter_specs()}
+    library = {k: v for k, v in sched_params.items() if k in names}
+    library['rule'] = str(library.get('rule', options.rule)).lower()
+    robot = load_robot(str(sched_params['robot']), str(sched_params['gripper']))
+    cell = load_cell()
+    scheduler = Scheduler(robot, CollisionWorld(cell, robot),
+                          SchedulerConfig.from_parameters(library),
+                          collision_factory=lambda: CollisionWorld(cell, robot))
+    executor = InProcessExecutor(world, ExecutorConfig.from_values(
+        params['raapwaste_executor']))
+    bt_params = params['raapwaste_sorting_controller']
+    ports = HeadlessPorts(
+        world, scheduler, executor, robot,
+        float(sched_params.get('vacuum_grip_pressure_pa', -60_000.0)),
+        float(bt_params.get('release_opening_m', 0.1)), float(bt_params.get('home_lead_s', 0.3)),
+        planning_time_scale)
+    bins = {m: cell.material_bins.get(m.value, m.value) for m in Material}
+    return _Cell(world, settings, generator, scheduler, executor, ports,
+                 SortingConfig.from_values(bt_params), MetricsAccumulator(bins))
+
+
+def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:
+    """The sim's ground-truth detector → the grasp generator → the scheduler's queue."""
+    world = cell.world
+    new = [d for d in ground_truth_detections(world.t_s, world.object_snapshots(),
+                                              world.camera.belt_x_range_m())
+           if d.object_id not in reported]
+    kind = cell.ports.kind
+    for detection in new:
+        reported.add(detection.object_id)
+        cell.metrics.add_detection(detection.object_id, True)
+        outcome = cell.generator.generate(
+            detection.contour_m, object_id=detection.object_id,
+            material=inprocess.perception_material(detection), stamp_s=detection.stamp_s)
+        if outcome.candidate is None:
+            counts['grasps_refused'] += 1
+            continue
+        grasp = inprocess.scheduler_grasp(outcome.candidate)
+        if grasp.gripper_kind is not kind:
+            counts['grasps_rejected'] += 1
+            continue
+        result = cell.scheduler.push(grasp)
+        counts['grasps_rejected' if result.outcome is PushOutcome.REJECTED
+               else 'grasps_queued'] += 1
+
+
+def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
+                       out: IO[str] | None = None) -> dict[str, Any]:
+    """Run one trial headless; the report (see :func:`report_dict`).
+
+    Args:
+        options: The trial (as ``raapwaste run`` takes it; ``real_time_factor`` is ignored:
+            as fast as possible). With ``report_dir`` set, ``report.json`` is written there.
+        planning_time_scale: Sim seconds per wall second of each scheduler decision.
+        out: Where the progress lines go (None: nowhere).
+
+    Raises:
+        HeadlessError: The detector is not ``ground_truth``.
+        ValueError: A bad option or parameter (the message names it).
+    """
+    if not planning_time_scale >= 0.0:
+        raise HeadlessError(f'planning_time_scale must be >= 0, got {planning_time_scale}')
+    wall0 = time.perf_counter()
+    cell = _build(options, planning_time_scale)
+    if out is not None:
+        print(f'RaapWaste trial, {MODE}: {options.robot} + {options.gripper}, rule '
+              f'{options.rule}, PR {options.placement_rate_per_min:g}/min, '
+              f'{options.duration_s:g} s sim time, seed {options.seed}', file=out, flush=True)
+    world, ports, executor, s = cell.world, cell.ports, cell.executor, cell.settings
+    counts = {'grasps_queued': 0, 'grasps_rejected': 0, 'grasps_refused': 0}
+    reported: set[int] = set()
+    rates = {name: _Rate(hz) for name, hz in (
+        ('joints', s.joint_states_rate_hz), ('gripper', s.gripper_state_rate_hz),
+        ('truth', s.ground_truth_rate_hz), ('monitor', executor.config.monitor_rate_hz),
+        ('tree', cell.sorting.tick_rate_hz))}
+    root = create_root(Ports(ports, ports, ports, ports, ports), cell.sorting)
+    world.setup()
+    try:
+        world_wall0 = time.perf_counter()
+        while world.t_s < options.duration_s - 1e-9:
+            cell.metrics.add_events(world.step())
+            t = world.t_s
+            executor.poll_controller()
+            if rates['joints'].due(t):
+                state = measured_state(world)
+                ports.latest_state = state
+                executor.on_joint_state(state)
+            if rates['gripper'].due(t):
+                held = world.gripper.held_object_id
+                ports.latest_gripper = GripperStatus(held >= 0, max(held, 0), t)
+            if rates['truth'].due(t):
+                _detect(cell, reported, counts)
+            if rates['monitor'].due(t):
+                executor.on_tick()
+            if rates['tree'].due(t):
+                root.tick_once()
+        loop_wall_s = time.perf_counter() - world_wall0
+    finally:
+        world.close()
+        cell.scheduler.close()
+    report = cell.metrics.report(options.duration_s)
+    import py_trees  # the tree's statistics live on its blackboard
+    tree_stats = dict(py_trees.blackboard.Blackboard.get(f'{NAMESPACE}/stats'))
+    wall_s = time.perf_counter() - wall0
+    run = {'wall_s': wall_s, 'real_time_factor': options.duration_s / max(loop_wall_s, 1e-9),
+           'planning_time_scale': planning_time_scale, 'plan_requests': ports.stats.requests,
+           'plans': ports.stats.plans, 'decision_wall_s': ports.stats.decision_wall_s,
+           'executor_outcomes': dict(executor.outcomes), 'tree': tree_stats,
+           'workaround_end_velocities_zeroed': executor.end_velocities_zeroed, **counts}
+    trial = {k: asdict(options)[k] for k in TRIAL_KEYS}
+    result = report_dict(report, trial, run)
+    if options.report_dir:
+        path = Path(options.report_dir) / 'report.json'
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(result, indent=2, sort_keys=True))
+    if out is not None:
+        print(f'result ({MODE}): {summary(result)}   [{wall_s:.1f} s wall, real-time factor '
+              f"{run['real_time_factor']:.1f}]" + (f'\nreport: {options.report_dir}/report.json'
+                                                   if options.report_dir else ''),
+              file=out, flush=True)
+    return result
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m raapwaste_launch.headless [raapwaste run options]``: one headless trial."""
+    parser = argparse.ArgumentParser(prog='raapwaste-headless', description=__doc__.split(
+        '\n')[0])
+    add_trial_arguments(parser)
+    parser.add_argument('--planning-time-scale', type=float, default=1.0,
+                        help='sim s per wall s of planning (0 = planning takes no sim time)')
+    parser.add_argument('--json', action='store_true', help='print the report as JSON')
+    args = parser.parse_args(argv)
+    options = TrialOptions(
+        robot=args.robot, gripper=args.gripper, rule=args.rule,
+        placement_rate_per_min=args.placement_rate, duration_s=args.duration_s, seed=args.seed,
+        real_time_factor=0.0, detector=args.detector, report_dir=args.report_dir)
+    try:
+        result = run_headless_trial(options, args.planning_time_scale,
+                                    out=sys.stderr if args.json else sys.stdout)
+    except ValueError as err:
+        print(f'error: {err}', file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(result, sort_keys=True))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

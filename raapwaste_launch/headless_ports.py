@@ -1,0 +1,320 @@
+"""The sorting tree's ports and the executor, in process, on one :class:`SimWorld`.
+
+Each class mirrors one node's adapter on its library, with the world's calls where the node
+has a message: :class:`InProcessExecutor` drives :class:`~raapwaste_executor.machine.
+PlanExecution` as ``raapwaste_executor.node`` does (one goal at a time, segments to the sim's
+controller, gripper commands at segment ends, stop = cancel and hold), and
+:class:`HeadlessPorts` is the tree's :class:`~raapwaste_bt.ports.Ports` as
+``raapwaste_bt.node`` implements them (plans from the :class:`Scheduler`, the way home,
+release). Everything runs on the sim clock; nothing blocks.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Generic, TypeVar
+
+import numpy as np
+
+from raapwaste_bt.errors import HomeMotionError
+from raapwaste_bt.home import home_trajectory
+from raapwaste_bt.ports import ExecutionReport, GripperStatus, PlanReply, PlanTicket
+from raapwaste_executor.config import ExecutorConfig
+from raapwaste_executor.gripper import GripperKind as ExecutorGripperKind, release_command
+from raapwaste_executor.machine import (
+    Command, CommandGripper, Finished, PlanExecution, SendSegment, StopMotion)
+from raapwaste_executor.records import GripperCommand, GripperReply, JointStateSample, Outcome
+from raapwaste_launch import inprocess
+from raapwaste_robots.model import RobotModel
+from raapwaste_scheduler.records import GripperKind as SchedulerGripperKind, ManipulationPlan
+from raapwaste_scheduler.scheduler import Scheduler
+from raapwaste_sim.controller import ErrorCode, GoalHandle, GoalStatus
+from raapwaste_sim.gripper import GripperCommandError
+from raapwaste_sim.world import SimWorld
+
+T = TypeVar('T')
+
+
+class Ready(Generic[T]):
+    """An answer that is due at ``due_s`` on the sim clock (``Pending`` of the ports)."""
+
+    def __init__(self, value: T, clock: Callable[[], float], due_s: float = -np.inf) -> None:
+        self._value = value
+        self._clock = clock
+        self._due_s = due_s
+
+    def done(self) -> bool:
+        return self._clock() >= self._due_s
+
+    def result(self) -> T:
+        return self._value
+
+
+def measured_state(world: SimWorld) -> JointStateSample:
+    """``/joint_states`` as the executor and the tree read it."""
+    sample = world.joint_state()
+    return JointStateSample(sample.names, tuple(map(float, sample.positions)),
+                            tuple(map(float, sample.velocities)), sample.stamp_s)
+
+
+class _Execution:
+    """One plan in the executor; the tree's ``ExecutionHandle`` on it."""
+
+    def __init__(self, owner: InProcessExecutor, payload: inprocess.InProcessPlan | None,
+                 report: ExecutionReport | None = None) -> None:
+        self._owner = owner
+        self.payload = payload
+        self.machine = None if payload is None else PlanExecution(payload.plan, owner.config)
+        self.report = report
+        self.controller_goal: GoalHandle | None = None
+        self.controller_index = -1
+
+    def done(self) -> bool:
+        return self.report is not None
+
+    def result(self) -> ExecutionReport:
+        return self.report or ExecutionReport(Outcome.CONTROLLER_FAILED, 'not done')
+
+    def segment(self) -> str:
+        return '' if self.machine is None else self.machine.feedback().segment
+
+    def cancel(self) -> None:
+        if self.machine is not None and not self.done():
+            self._owner.feed(self, self.machine.cancel())
+
+
+class InProcessExecutor:
+    """``raapwaste_executor.node.ExecutorNode`` without the action: the machine on the world.
+
+    Args:
+        world: The sim (its controller and gripper stand for the action and the service).
+        config: The executor's parameters (``config/executor.yaml``).
+        zero_end_velocity: Apply the workaround :func:`~raapwaste_launch.inprocess.end_at_rest`
+            to every segment (counted in ``end_velocities_zeroed``).
+    """
+
+    def __init__(self, world: SimWorld, config: ExecutorConfig,
+                 zero_end_velocity: bool = True) -> None:
+        self.world = world
+        self.config = config
+        self.zero_end_velocity = zero_end_velocity
+        self.end_velocities_zeroed = 0
+        self.state: JointStateSample | None = None
+        self.outcomes: dict[str, int] = {}
+        self._active: _Execution | None = None
+        self._last_goal: GoalHandle | None = None
+
+    def execute(self, payload: inprocess.InProcessPlan) -> _Execution:
+        """Accept a plan (one at a time, as the action server) and begin it."""
+        if self._active is not None and not self._active.done():
+            return _Execution(self, None, ExecutionReport(
+                Outcome.INVALID_PLAN, 'the executor rejected the goal (busy?)'))
+        execution = _Execution(self, payload)
+        self._active = execution
+        assert execution.machine is not None  # made with a payload just above
+        self.feed(execution, execution.machine.begin(self.world.t_s, self.state))
+        return execution
+
+    # -- events of the sim, in the order the node would see them -----------------------------
+
+    def on_joint_state(self, state: JointStateSample) -> None:
+        self.state = state
+        active = self._running()
+        if active is not None and active.machine is not None:
+            self.feed(active, active.machine.on_joint_state(state, self.world.t_s))
+
+    def on_tick(self) -> None:
+        active = self._running()
+        if active is not None and active.machine is not None:
+            self.feed(active, active.machine.tick(self.world.t_s))
+
+    def poll_controller(self) -> None:
+        """The controller's result for the running segment, once it has one."""
+        active = self._running()
+        if active is None or active.machine is None or active.controller_goal is None:
+            return
+        goal = active.controller_goal
+        if not goal.done or goal.result is None:
+            return
+        active.controller_goal = None
+        success = goal.status is GoalStatus.SUCCEEDED and \
+            goal.result.error_code is ErrorCode.SUCCESSFUL
+        message = (f'status {goal.status.value}, error_code {int(goal.result.error_code)}: '
+                   f'{goal.result.error_string}')
+        self.feed(active, active.machine.on_controller_result(
+            active.controller_index, success, message, self.world.t_s))
+
+    # -- carrying out the machine's commands -------------------------------------------------
+
+    def _running(self) -> _Execution | None:
+        active = self._active
+        return None if active is None or active.done() else active
+
+    def feed(self, execution: _Execution, commands: list[Command]) -> None:
+        """Carry out ``commands``; answers given at once feed the machine again, in order."""
+        queue: deque[Command] = deque(commands)
+        machine = execution.machine
+        while queue and machine is not None:
+            command = queue.popleft()
+            if isinstance(command, SendSegment):
+                queue.extend(self._send_segment(execution, command.index))
+            elif isinstance(command, CommandGripper):
+                reply = self.command_gripper(command.command)
+                if not machine.done:
+                    queue.extend(machine.on_gripper_result(reply, self.world.t_s))
+            elif isinstance(command, StopMotion):
+                self._stop_motion(command)
+            elif isinstance(command, Finished):
+                self.outcomes[command.outcome.name] = \
+                    self.outcomes.get(command.outcome.name, 0) + 1
+                execution.report = ExecutionReport(command.outcome, command.message,
+                                                   machine.segments_completed,
+                                                   machine.object_held)
+
+    def _send_segment(self, execution: _Execution, index: int) -> list[Command]:
+        assert execution.payload is not None and execution.machine is not None
+        world = self.world
+        trajectory = execution.payload.goals[index]
+        if self.zero_end_velocity:
+            at_rest = inprocess.end_at_rest(trajectory)
+            if at_rest is not None:
+                trajectory = at_rest
+                self.end_velocities_zeroed += 1
+        goal = world.controller.submit(trajectory, world.t_s, world.joint_state().positions)
+        self._last_goal = goal
+        if goal.status is GoalStatus.REJECTED and goal.result is not None:
+            # The sim's action accepts every goal and aborts a rejected one with its code.
+            return execution.machine.on_controller_result(
+                index, False, f'error_code {int(goal.result.error_code)}: '
+                f'{goal.result.error_string}', world.t_s)
+        execution.controller_goal, execution.controller_index = goal, index
+        return []
+
+    def _stop_motion(self, command: StopMotion) -> None:
+        world = self.world
+        measured = world.joint_state().positions
+        if self._last_goal is not None:
+            world.controller.cancel(self._last_goal, measured)
+        if command.hold_positions is not None:
+            world.controller.submit(inprocess.hold_goal(
+                command.joint_names, command.hold_positions, self.config.hold_time_s),
+                world.t_s, measured)
+
+    def command_gripper(self, command: GripperCommand) -> GripperReply:
+        """``/gripper/command``: the common command on the sim's gripper, answered at once."""
+        gripper = self.world.gripper
+        try:
+            sim_command = inprocess.sim_gripper_command(command, gripper.kind)
+            if sim_command is not None:
+                gripper.command(sim_command)
+            success, message = True, ''
+        except GripperCommandError as err:
+            success, message = False, str(err)
+        return GripperReply(success, gripper.state().held_object_id >= 0, message)
+
+
+@dataclass
+class PlannerStats:
+    """What the in-process planner port did."""
+
+    requests: int = 0
+    plans: int = 0
+    decision_wall_s: float = 0.0
+
+
+class HeadlessPorts:
+    """The tree's ports (clock, planner, executor, gripper, robot) over the in-process cell.
+
+    Args:
+        world: The sim.
+        scheduler: The scheduler library object (the GetPlan service's).
+        executor: The in-process executor.
+        robot: The robot model (the way home).
+        grip_pressure_pa: Vacuum grasp pressure of the scheduler's plans.
+        release_opening_m: Finger opening of a release.
+        home_lead_s: Start of the way home after now.
+        planning_time_scale: Sim seconds a plan request takes per wall second of the decision
+            (0: instantly; 1: as a graph running at real-time factor 1).
+    """
+
+    def __init__(self, world: SimWorld, scheduler: Scheduler, executor: InProcessExecutor,
+                 robot: RobotModel, grip_pressure_pa: float, release_opening_m: float,
+                 home_lead_s: float, planning_time_scale: float) -> None:
+        self.world = world
+        self.scheduler = scheduler
+        self.executor_core = executor
+        self.robot_model = robot
+        self.kind = SchedulerGripperKind(robot.gripper.kind)
+        self.grip_pressure_pa = grip_pressure_pa
+        self.release_opening_m = release_opening_m
+        self.home_lead_s = home_lead_s
+        self.planning_time_scale = planning_time_scale
+        self.stats = PlannerStats()
+        self.joint_names = tuple(robot.joint_names)
+        self.latest_state: JointStateSample | None = None
+        self.latest_gripper: GripperStatus | None = None
+
+    # Clock, RobotState, Gripper.status: the latest samples, updated by the trial's loop.
+    def now_s(self) -> float:
+        return self.world.t_s
+
+    def joint_state(self) -> JointStateSample | None:
+        return self.latest_state
+
+    def status(self) -> GripperStatus | None:
+        return self.latest_gripper
+
+    # PlanRequester
+    def request(self, start_state: JointStateSample, start_time_s: float,
+                exclude_object_ids: tuple[int, ...]) -> Ready[PlanReply]:
+        """``GetPlan``: the scheduler decides now; the answer is due after the decision's wall
+        time times ``planning_time_scale`` of sim time."""
+        self.stats.requests += 1
+        t0 = time.perf_counter()
+        reply = self._decide(start_state, start_time_s, exclude_object_ids)
+        wall_s = time.perf_counter() - t0
+        self.stats.decision_wall_s += wall_s
+        return Ready(reply, self.now_s, self.now_s() + self.planning_time_scale * wall_s)
+
+    def _decide(self, start_state: JointStateSample, start_time_s: float,
+                exclude: tuple[int, ...]) -> PlanReply:
+        by_name = start_state.position_of()
+        missing = [n for n in self.joint_names if n not in by_name]
+        if missing:
+            return PlanReply(None, f'start_state lacks joints {missing}')
+        q = np.array([by_name[n] for n in self.joint_names])
+        t_s = start_time_s if start_time_s > 0.0 else self.now_s()
+        try:
+            result = self.scheduler.decide(q, t_s, exclude=exclude)
+        except Exception as err:  # noqa: BLE001 - as the node: a bug must not end the trial
+            return PlanReply(None, f'internal error: {err!r}')
+        if not isinstance(result, ManipulationPlan):
+            return PlanReply(None, result.reason)
+        self.stats.plans += 1
+        return PlanReply(inprocess.ticket(inprocess.executor_plan(
+            result, self.joint_names, self.kind, self.grip_pressure_pa)))
+
+    # PlanExecutor
+    def execute(self, plan: PlanTicket) -> _Execution:
+        return self.executor_core.execute(plan.payload)
+
+    def go_home(self, start_state: JointStateSample) -> _Execution:
+        robot = self.robot_model
+        try:
+            trajectory = home_trajectory(start_state, self.joint_names, robot.home,
+                                         robot.limits)
+        except HomeMotionError as err:
+            return _Execution(self.executor_core, None,
+                              ExecutionReport(Outcome.INVALID_PLAN, str(err)))
+        return self.executor_core.execute(inprocess.single_segment_plan(
+            'home', trajectory, self.now_s() + self.home_lead_s))
+
+    # Gripper.release
+    def release(self) -> Ready[bool]:
+        kind = ExecutorGripperKind(self.kind.value)
+        reply = self.executor_core.command_gripper(
+            release_command(kind, self.release_opening_m))
+        return Ready(reply.success, self.now_s)

@@ -1,0 +1,163 @@
+"""Sweep results as rows, their CSV, means per grid cell, and headless-vs-graph agreement.
+
+Pure code: rows are flat dicts (one trial each, the CSV's columns); cells group them by robot,
+rule and placement rate over the seeds.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections import defaultdict
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+COUNT_KEYS = ('spawned', 'detected', 'plan_executed', 'approached', 'grasped',
+              'placed_correct', 'placed_wrong', 'missed', 'dropped', 'fell_off_belt',
+              'left_belt')
+COLUMNS = ('robot', 'gripper', 'rule', 'placement_rate_per_min', 'seed', 'duration_s', 'mode',
+           'st_per_min', 'sr_pct', 'gs_pct', *COUNT_KEYS, 'wall_s', 'real_time_factor',
+           'error')
+
+
+def row_from_report(report: Mapping[str, Any], wall_s: float, error: str = '') -> dict[str, Any]:
+    """One CSV row from a trial's report (headless or the metrics node's ``report.json``)."""
+    trial, metrics, counts = report['trial'], report['metrics'], report['counts']
+    run = report.get('run', {})
+    return {'robot': trial['robot'], 'gripper': trial['gripper'], 'rule': trial['rule'],
+            'placement_rate_per_min': float(trial['placement_rate_per_min']),
+            'seed': int(trial['seed']), 'duration_s': float(trial['duration_s']),
+            'mode': report.get('mode', 'graph'),
+            'st_per_min': float(metrics['sorting_throughput_per_min']),
+            'sr_pct': float(metrics['sorting_ratio_pct']),
+            'gs_pct': float(metrics['grasping_success_pct']),
+            **{k: int(counts[k]) for k in COUNT_KEYS}, 'wall_s': wall_s,
+            'real_time_factor': float(run.get('real_time_factor', math.nan)), 'error': error}
+
+
+def failed_row(trial: Mapping[str, Any], mode: str, wall_s: float, error: str) -> dict[str, Any]:
+    """A row for a trial that produced no report."""
+    row: dict[str, Any] = {k: trial.get(k, '') for k in COLUMNS}
+    row.update({'mode': mode, 'st_per_min': math.nan, 'sr_pct': math.nan, 'gs_pct': math.nan,
+                'wall_s': wall_s, 'real_time_factor': math.nan, 'error': error})
+    for key in COUNT_KEYS:
+        row[key] = 0
+    return row
+
+
+def write_csv(rows: Iterable[Mapping[str, Any]], path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open('w', newline='') as handle:
+        writer = csv.DictWriter(handle, fieldnames=COLUMNS)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: row.get(k, '') for k in COLUMNS})
+
+
+def read_csv(path: Path) -> list[dict[str, Any]]:
+    """Rows back from :func:`write_csv` (numbers as numbers)."""
+    rows = []
+    with path.open(newline='') as handle:
+        for raw in csv.DictReader(handle):
+            row: dict[str, Any] = dict(raw)
+            for key in ('placement_rate_per_min', 'duration_s', 'st_per_min', 'sr_pct',
+                        'gs_pct', 'wall_s', 'real_time_factor'):
+                row[key] = float(raw[key]) if raw[key] not in ('', None) else math.nan
+            for key in ('seed', *COUNT_KEYS):
+                row[key] = int(raw[key]) if raw[key] not in ('', None) else 0
+            rows.append(row)
+    return rows
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One grid cell (robot, rule, PR) over its seeds: means and sample standard deviations.
+
+    With a single seed, ``*_sd`` is the counting noise of that trial instead: Poisson on the
+    placed count for ST, binomial on the detected objects for SR.
+    """
+
+    robot: str
+    rule: str
+    placement_rate_per_min: float
+    n: int
+    st_mean: float
+    st_sd: float
+    sr_mean: float
+    sr_sd: float
+    gs_mean: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return dict(self.__dict__)
+
+
+def _mean_sd(values: Sequence[float]) -> tuple[float, float]:
+    n = len(values)
+    mean = sum(values) / n
+    sd = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1)) if n > 1 else math.nan
+    return mean, sd
+
+
+def cells(rows: Iterable[Mapping[str, Any]]) -> list[Cell]:
+    """Rows without an error, grouped by robot, rule and PR (sorted)."""
+    groups: dict[tuple[str, str, float], list[Mapping[str, Any]]] = defaultdict(list)
+    for row in rows:
+        if not row.get('error'):
+            groups[(str(row['robot']), str(row['rule']),
+                    float(row['placement_rate_per_min']))].append(row)
+    out = []
+    for (robot, rule, pr), group in sorted(groups.items()):
+        st_mean, st_sd = _mean_sd([float(r['st_per_min']) for r in group])
+        sr_mean, sr_sd = _mean_sd([float(r['sr_pct']) for r in group])
+        gs_mean, _ = _mean_sd([float(r['gs_pct']) for r in group])
+        if len(group) == 1:
+            only = group[0]
+            minutes = float(only['duration_s']) / 60.0
+            st_sd = math.sqrt(max(int(only['placed_correct']), 1)) / minutes
+            detected = max(int(only['detected']), 1)
+            p = min(max(sr_mean / 100.0, 0.5 / detected), 1.0 - 0.5 / detected)
+            sr_sd = 100.0 * math.sqrt(p * (1.0 - p) / detected)
+        out.append(Cell(robot, rule, pr, len(group), st_mean, st_sd, sr_mean, sr_sd, gs_mean))
+    return out
+
+
+def agreement(a_rows: Iterable[Mapping[str, Any]], b_rows: Iterable[Mapping[str, Any]],
+              z: float = 2.0) -> list[dict[str, Any]]:
+    """Per common cell, the difference of ST and SR between two sets of trials (e.g. headless
+    and the full graph on the same seeds), and whether it lies within ``z`` combined standard
+    errors (``within_noise``)."""
+    b_by_key = {(c.robot, c.rule, c.placement_rate_per_min): c for c in cells(b_rows)}
+    out = []
+    for a in cells(a_rows):
+        b = b_by_key.get((a.robot, a.rule, a.placement_rate_per_min))
+        if b is None:
+            continue
+        row: dict[str, Any] = {'robot': a.robot, 'rule': a.rule,
+                               'placement_rate_per_min': a.placement_rate_per_min,
+                               'n_a': a.n, 'n_b': b.n}
+        ok = True
+        for name in ('st', 'sr'):
+            ma, sa = getattr(a, f'{name}_mean'), getattr(a, f'{name}_sd')
+            mb, sb = getattr(b, f'{name}_mean'), getattr(b, f'{name}_sd')
+            se = math.sqrt((sa if math.isfinite(sa) else 0.0) ** 2 / a.n
+                           + (sb if math.isfinite(sb) else 0.0) ** 2 / b.n)
+            row.update({f'{name}_a': ma, f'{name}_b': mb, f'{name}_diff': ma - mb,
+                        f'{name}_se': se})
+            ok = ok and abs(ma - mb) <= z * se + 1e-9
+        row['within_noise'] = ok
+        out.append(row)
+    return out
+
+
+def table(cell_list: Sequence[Cell]) -> str:
+    """The ST/SR/GS table, one line per cell."""
+    lines = [f"{'robot':<7}{'rule':<6}{'PR/min':>7}{'n':>3}{'ST/min':>9}{'±':>6}"
+             f"{'SR %':>8}{'±':>6}{'GS %':>8}"]
+    for c in cell_list:
+        sd = (lambda v: f'{v:6.2f}' if math.isfinite(v) else '     -')
+        lines.append(f'{c.robot:<7}{c.rule:<6}{c.placement_rate_per_min:>7g}{c.n:>3}'
+                     f'{c.st_mean:>9.2f}{sd(c.st_sd)}{c.sr_mean:>8.1f}{sd(c.sr_sd)}'
+                     f'{c.gs_mean:>8.1f}')
+    return '\n'.join(lines)

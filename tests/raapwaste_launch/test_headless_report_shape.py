@@ -1,0 +1,54 @@
+"""The headless report has the keys of the metrics node's report.json (plus mode and run)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip('rclpy')
+
+from raapwaste_launch.headless import MODE, report_dict  # noqa: E402
+from raapwaste_sim.events import EventKind, SimEvent  # noqa: E402
+from raapwaste_sim.materials import Material  # noqa: E402
+from raapwaste_sim.metrics import compute_metrics  # noqa: E402
+
+TRIAL = {'robot': 'delta', 'gripper': 'vacuum', 'rule': 'SPT', 'placement_rate_per_min': 20.0,
+         'seed': 1, 'duration_s': 60.0, 'detector': 'ground_truth'}
+
+
+def keys(value: object, prefix: str = '') -> set[str]:
+    if not isinstance(value, dict):
+        return {prefix}
+    return {k for name, v in value.items() for k in keys(v, f'{prefix}/{name}')}
+
+
+def test_headless_report_matches_the_metrics_nodes_file(rclpy_context: object,
+                                                        tmp_path: Path) -> None:
+    from rclpy.parameter import Parameter
+
+    from raapwaste_sim.conversions import metrics_msg
+    from raapwaste_sim.metrics_node import MetricsNode
+
+    events = [SimEvent(1.0, EventKind.SPAWNED, 1, Material.STONE),
+              SimEvent(5.0, EventKind.GRASPED, 1, Material.STONE),
+              SimEvent(7.0, EventKind.PLACED, 1, Material.STONE, bin_name='bin_stone')]
+    report = compute_metrics(events, [1], 60.0, {Material.STONE: 'bin_stone'})
+    node = MetricsNode(parameter_overrides=[
+        Parameter(name, value=value) for name, value in TRIAL.items()] + [
+        Parameter('report_dir', value=str(tmp_path))])
+    try:
+        node._write(report)  # the node's own writer, on the same report
+    finally:
+        node.destroy_node()
+    graph = json.loads((tmp_path / 'report.json').read_text())
+    headless = json.loads(json.dumps(report_dict(report, TRIAL, {'wall_s': 1.0})))
+    assert keys(headless) - keys(graph) == {'/mode', '/run/wall_s'}
+    assert keys(graph) <= keys(headless)
+    assert headless['mode'] == MODE
+    for name in ('metrics', 'counts', 'by_material', 'trial'):
+        assert headless[name] == graph[name]
+    msg = metrics_msg(report, 0.0)
+    assert headless['metrics']['placement_rate_per_min'] == pytest.approx(
+        msg.placement_rate_per_min)
