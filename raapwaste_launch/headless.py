@@ -145,8 +145,11 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     scheduler = Scheduler(robot, CollisionWorld(cell, robot),
                           SchedulerConfig.from_parameters(library),
                           collision_factory=lambda: CollisionWorld(cell, robot))
+    # The sim's controller now accepts a moving end (as JTC's parameter of the same name); only
+    # an older sim without it needs the workaround (docs/REQUESTS_sweep.md, item 1).
+    allows = getattr(settings.controller, 'allow_nonzero_velocity_at_trajectory_end', False)
     executor = InProcessExecutor(world, ExecutorConfig.from_values(
-        params['raapwaste_executor']))
+        params['raapwaste_executor']), zero_end_velocity=not allows)
     bt_params = params['raapwaste_sorting_controller']
     ports = HeadlessPorts(
         world, scheduler, executor, robot,

@@ -97,7 +97,7 @@ class InProcessExecutor:
     """
 
     def __init__(self, world: SimWorld, config: ExecutorConfig,
-                 zero_end_velocity: bool = True) -> None:
+                 zero_end_velocity: bool = False) -> None:
         self.world = world
         self.config = config
         self.zero_end_velocity = zero_end_velocity

@@ -138,9 +138,9 @@ def single_segment_plan(name: str, trajectory: ex.Trajectory,
 def end_at_rest(goal: TrajectoryGoal) -> TrajectoryGoal | None:
     """The goal with its last point's velocities set to zero, or None when they already are.
 
-    A WORKAROUND (docs/REQUESTS_sweep.md): the scheduler's approach segment ends moving with the
-    belt (the tracking segment continues it), and the sim's controller, as JTC with
-    ``allow_nonzero_velocity_at_trajectory_end: false``, rejects such a goal, so no plan can run.
+    A WORKAROUND for a sim without ``controller.allow_nonzero_velocity_at_trajectory_end``
+    (docs/REQUESTS_sweep.md, item 1): the scheduler's approach segment ends moving with the belt
+    (the tracking segment continues it), and such a controller rejects that goal.
     Zeroing that one velocity changes only the last sampling interval (``cartesian_dt_s``, by
     about ``|v| dt / 4``); the next segment starts from the controller's last command.
     """

@@ -84,7 +84,8 @@ class SweepConfig:
 
     def trials(self) -> list[TrialOptions]:
         """Every trial of the grid (robot, rule, PR, seed order)."""
-        return [TrialOptions(robot=robot, gripper=self.gripper, rule=rule,
+        # Rule names in lower case: the scheduler node's parameter choices are (get_rule is not).
+        return [TrialOptions(robot=robot, gripper=self.gripper, rule=rule.lower(),
                              placement_rate_per_min=float(pr), duration_s=self.duration_s,
                              seed=int(seed), real_time_factor=0.0)
                 for robot in self.robots for rule in self.rules

@@ -94,6 +94,8 @@ class BaseRobotModel:
         self._upper_tol = [v + 1e-9 for v in self._upper]
         # Joints whose range spans more than 2*pi get the k*2*pi variant nearest to a reference.
         self._wraps = [kind in ('revolute', 'continuous') for kind in self._joint_kinds()]
+        self._joint_rows = tuple(zip(self._lower_tol, self._upper_tol, self._wraps,
+                                     self._weights))
         named = _unique_names(spec.urdf.shapes)
         self._base12 = to_affine12(self._base)
         self._tcp12 = to_affine12(self._tcp)
@@ -231,11 +233,10 @@ class BaseRobotModel:
         every Cartesian path the scheduler solves."""
         best: list[float] | None = None
         best_d = math.inf
-        rows = tuple(zip(ref, self._lower_tol, self._upper_tol, self._wraps, self._weights))
         for sol in solutions:
             out: list[float] | None = []
             d = 0.0
-            for value, (r, lo, hi, wrap, w) in zip(sol, rows):
+            for value, r, (lo, hi, wrap, w) in zip(sol, ref, self._joint_rows):
                 if wrap:
                     value += TWO_PI * round((r - value) / TWO_PI)
                 if value < lo or value > hi:

@@ -23,6 +23,14 @@ def projection_times(t_earliest_s: float, count: int, step_s: float) -> list[flo
 def project(candidate: GraspCandidate, times_s: Sequence[float], belt_speed_mps: float,
             arrival: int = 0) -> list[ProjectedGrasp]:
     """The candidate's grasp pose at each of ``times_s``."""
-    return [ProjectedGrasp(candidate, j, t, candidate.conveyor_T_grasp(t, belt_speed_mps),
-                           arrival)
-            for j, t in enumerate(times_s)]
+    if len(times_s) == 0:
+        return []
+    # Only x changes along the belt: one pose built, then copied with its x moved (the same
+    # values as building each; every decision projects all n x k of them).
+    first = candidate.conveyor_T_grasp(times_s[0], belt_speed_mps)
+    out = []
+    for j, t in enumerate(times_s):
+        pose = first.copy()
+        pose[0, 3] = candidate.x_at(t, belt_speed_mps)
+        out.append(ProjectedGrasp(candidate, j, t, pose, arrival))
+    return out

@@ -227,16 +227,20 @@ def ik_path(robot: RobotModel, poses: Sequence[FloatArray], q_ref: FloatArray,
     """
     qs = np.empty((len(poses), len(q_ref)))
     q_prev = q_ref
+    prev: list[float] = []
     for i, pose in enumerate(poses):
         result = robot.nearest_ik(pose, q_prev)
         if not result.reachable:
             why = result.reason.value if result.reason else 'unreachable'
             return f'no IK at sample {i}/{len(poses)}: {why} {result.detail}'.rstrip()
         q = result.solutions[0]
-        if i > 0 and float(np.max(np.abs(q - q_prev))) > max_step_rad:
-            return f'IK jumps {float(np.max(np.abs(q - q_prev))):.2f} at sample {i}'
+        values = q.tolist()
+        if i > 0:  # plain floats: this runs for every sample of every Cartesian path
+            step = max(abs(a - b) for a, b in zip(values, prev))
+            if step > max_step_rad:
+                return f'IK jumps {step:.2f} at sample {i}'
         qs[i] = q
-        q_prev = q
+        q_prev, prev = q, values
     return qs
 
 

@@ -31,7 +31,7 @@ def test_tiny_headless_grid_writes_csv_plots_and_json(tmp_path: Path,
     assert len(rows) == summary['trials'] == 1
     row = rows[0]
     assert (row['robot'], row['rule'], row['placement_rate_per_min'], row['seed']) == (
-        'delta', 'SPT', 20.0, 1)
+        'delta', 'spt', 20.0, 1)
     assert row['error'] == ''
     assert row['st_per_min'] > 0.0 and row['placed_correct'] > 0
     assert row['st_per_min'] == pytest.approx(row['placed_correct'] / (40.0 / 60.0))
@@ -48,6 +48,7 @@ def test_config_file_then_options(tmp_path: Path) -> None:
     config = config_from_args(build_parser().parse_args(
         ['--config', str(path), '--rules', 'SPT', 'LIFO']))
     assert config.robots == ('ur5e',) and config.rules == ('SPT', 'LIFO')
+    assert {t.rule for t in config.trials()} == {'spt', 'lifo'}
     assert config.seeds == (4, 5) and config.duration_s == 30.0
     trials = config.trials()
     assert len(trials) == 1 * 2 * len(SweepConfig().placement_rates_per_min) * 2
