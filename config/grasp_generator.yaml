@@ -2,7 +2,7 @@
 # The material -> bin map is the cell's: pass config/cell.yaml too (cell.material_bins.*).
 raapwaste_grasp_generator:
   ros__parameters:
-    gripper: two_finger          # two_finger | vacuum
+    gripper: vacuum              # finger | vacuum (the names of config/robots/grippers.yaml)
     max_opening_m: 0.085
     finger_clearance_m: 0.0
     min_size_m: 0.025

@@ -6,10 +6,21 @@ gripper answers, cancel and protective stop — and carries out the returned com
 :class:`CommandGripper`, :class:`StopMotion` (cancel the controller goal and hold) and, last,
 :class:`Finished`. Nothing here blocks or reads a clock, so every path is a plain unit test.
 
-Phases: WAITING for the start time → MOVING a segment → GRIPPING at its end (when the segment
-has a gripper command) → the next segment, each sent no earlier than start + its t_offset →
-DONE. A segment past ``scaling × expected + margin`` is TIMED_OUT; a tracking error beyond the
-threshold is ABORTED_ON_DISTURBANCE; both stop the robot at once.
+Phases: WAITING for the start time → MOVING a segment → the next segment, each sent no
+earlier than start + its t_offset → (VERIFYING) → DONE. A segment's gripper command is issued
+when the controller reports the segment done, *together with* the next segment: the plan's
+timeline does not wait for the gripper's answer (the tracking segment ends at contact and the
+retreat opens with the hold at belt speed while the gripper closes, so waiting would stop the
+tool while the object rides on). The answer is awaited in the background, within
+``gripper_timeout_s``; a refusal or silence is GRIPPER_FAILED. A segment past
+``scaling × expected + margin`` is TIMED_OUT; a tracking error beyond the threshold is
+ABORTED_ON_DISTURBANCE; both stop the robot at once.
+
+Whether the object is still held at the end: a gripper's answer to a command is its state right
+after the command, before it has actuated (a vented cup still holds for its release time). With
+``verify_held`` the execution therefore ends in VERIFYING until a gripper state (fed with
+:meth:`PlanExecution.on_gripper_state`) stamped at or after the last segment's end says what is
+held; without one within ``gripper_timeout_s`` the last answer stands.
 """
 
 from __future__ import annotations
@@ -35,8 +46,8 @@ class Phase(Enum):
     """Accepted, waiting for the plan's start time."""
     MOVING = 'moving'
     """A segment is with the controller."""
-    GRIPPING = 'gripping'
-    """A gripper command is out; motion waits for its answer."""
+    VERIFYING = 'verifying'
+    """All segments done; waiting for a gripper state stamped after the end."""
     DONE = 'done'
     """Finished; the outcome is set."""
 
@@ -88,9 +99,10 @@ class Feedback:
 class PlanExecution:
     """One plan from acceptance to outcome."""
 
-    def __init__(self, plan: Plan, config: ExecutorConfig) -> None:
+    def __init__(self, plan: Plan, config: ExecutorConfig, verify_held: bool = False) -> None:
         self.plan = plan
         self.config = config
+        self.verify_held = verify_held
         self.phase = Phase.NEW
         self.outcome: Outcome | None = None
         self.message = ''
@@ -99,7 +111,9 @@ class PlanExecution:
         self.max_tracking_error_rad = 0.0
         self._index = 0
         self._segment_start_s = 0.0
+        self._grip_pending: GripperCommand | None = None
         self._grip_start_s = 0.0
+        self._verify_after_s = math.inf
         self._state: JointStateSample | None = None
         self._error_rad = 0.0
         self._now_s = -math.inf
@@ -144,17 +158,26 @@ class PlanExecution:
                     f'{now_s - self._segment_start_s:.3f} s, allowed {limit_s:.3f} s '
                     f'({self.config.timeout_scaling} x {expected_s:.3f} s + '
                     f'{self.config.timeout_margin_s} s)'))
-        if self.phase is Phase.GRIPPING and \
+        if self._grip_pending is not None and \
                 now_s - self._grip_start_s > self.config.gripper_timeout_s:
             return self._stop(Outcome.GRIPPER_FAILED, (
-                f'gripper did not answer within {self.config.gripper_timeout_s} s'))
+                f'gripper did not answer {self._grip_pending.action.name} within '
+                f'{self.config.gripper_timeout_s} s'))
+        if self.phase is Phase.VERIFYING and \
+                now_s - self._verify_after_s > self.config.gripper_timeout_s:
+            return self._finish(Outcome.SUCCEEDED, (
+                f'{self.segments_completed} segments executed (no gripper state after the '
+                'end: object_held from the last gripper answer)'))
         return self._advance(now_s)
 
     def on_joint_state(self, state: JointStateSample, now_s: float) -> list[Command]:
         """A measured joint state: check the tracking error against the reference."""
         self._state = state
         self._now_s = max(self._now_s, now_s)
-        reference = self._reference()
+        # Compare with the desired state at the time the state was *measured* (its stamp, sim
+        # time), not at its receipt: a state that travelled 50 ms is 50 ms old.
+        measured_s = state.stamp_s if state.stamp_s > 0.0 else now_s
+        reference = self._reference(measured_s)
         if reference is None:
             return []
         trajectory, t_s = reference
@@ -187,20 +210,27 @@ class PlanExecution:
         self.segments_completed = index + 1
         command = self._segment().gripper_command_at_end
         self._index += 1
-        if command.action != GripperAction.NONE:
-            return self._grip(command, now_s)
         self.phase = Phase.WAITING
-        return self._advance(now_s)
+        grip = self._grip(command, now_s) if command.action != GripperAction.NONE else []
+        return grip + self._advance(now_s)
 
     def on_gripper_result(self, reply: GripperReply, now_s: float) -> list[Command]:
         """The gripper answered the outstanding command."""
-        if self.phase is not Phase.GRIPPING:
+        if self._grip_pending is None or self.done:
             return []
+        self._grip_pending = None
         self.object_held = reply.object_held
         if not reply.success:
             return self._stop(Outcome.GRIPPER_FAILED, f'gripper refused: {reply.message}')
-        self.phase = Phase.WAITING
         return self._advance(now_s)
+
+    def on_gripper_state(self, object_held: bool, stamp_s: float) -> list[Command]:
+        """A gripper state (``/gripper/state``) measured at ``stamp_s``: once every segment is
+        done, the first one stamped at or after the end says whether the object is held."""
+        if self.phase is not Phase.VERIFYING or stamp_s < self._verify_after_s:
+            return []
+        self.object_held = object_held
+        return self._finish(Outcome.SUCCEEDED, f'{self.segments_completed} segments executed')
 
     def cancel(self, reason: str = 'cancelled by the client') -> list[Command]:
         """The client cancelled: stop and end CANCELLED."""
@@ -215,13 +245,13 @@ class PlanExecution:
     def _segment(self) -> Segment:
         return self.plan.segments[min(self._index, len(self.plan.segments) - 1)]
 
-    def _reference(self) -> tuple[Trajectory, float] | None:
-        """The trajectory the robot should follow now and the time along it."""
+    def _reference(self, t_s: float) -> tuple[Trajectory, float] | None:
+        """The trajectory the robot should follow at ``t_s`` and the time along it."""
         if self.phase is Phase.MOVING:
             trajectory = self._segment().trajectory
             origin_s = trajectory.start_time_s or self._segment_start_s
-            return trajectory, self._now_s - origin_s
-        if self.phase in (Phase.GRIPPING, Phase.WAITING) and self._index > 0:
+            return trajectory, t_s - origin_s
+        if self.phase in (Phase.WAITING, Phase.VERIFYING) and self._index > 0:
             # Between segments the robot must stay at the last segment's end.
             trajectory = self.plan.segments[self._index - 1].trajectory
             return trajectory, trajectory.duration_s
@@ -233,29 +263,42 @@ class PlanExecution:
             return []
         if self._index == 0 and now_s < self.plan.start_time_s:
             return []
+        commands: list[Command] = []
         if not self._initial_sent:
-            self._initial_sent = True  # issued once, at the start time, before segment 0
+            self._initial_sent = True  # issued once, at the start time, with segment 0
             if self.plan.initial_gripper_command.action != GripperAction.NONE:
-                return self._grip(self.plan.initial_gripper_command, now_s)
+                commands += self._grip(self.plan.initial_gripper_command, now_s)
         if self._index >= len(self.plan.segments):
-            return self._finish(Outcome.SUCCEEDED,
-                                f'{self.segments_completed} segments executed')
+            if self._grip_pending is not None:
+                return commands  # the last gripper answer is still out
+            if self.verify_held:
+                self.phase = Phase.VERIFYING
+                self._verify_after_s = now_s
+                return commands
+            return commands + self._finish(Outcome.SUCCEEDED,
+                                           f'{self.segments_completed} segments executed')
         due_s = self.plan.start_time_s + self.plan.segments[self._index].t_offset_s
         if now_s < due_s:
-            return []
+            return commands
         self.phase = Phase.MOVING
         self._segment_start_s = now_s
-        return [SendSegment(self._index)]
+        return commands + [SendSegment(self._index)]
 
     def _grip(self, command: GripperCommand, now_s: float) -> list[Command]:
-        self.phase = Phase.GRIPPING
+        if self._grip_pending is not None:
+            # Segments are far longer than a gripper answer; a second command while one is
+            # unanswered means the gripper hangs.
+            return self._stop(Outcome.GRIPPER_FAILED, (
+                f'gripper still silent on {self._grip_pending.action.name} when '
+                f'{command.action.name} was due'))
+        self._grip_pending = command
         self._grip_start_s = now_s
         return [CommandGripper(command)]
 
     def _stop(self, outcome: Outcome, message: str) -> list[Command]:
         if self.done:
             return []
-        moving = self.phase in (Phase.MOVING, Phase.GRIPPING) or self._index > 0
+        moving = self.phase is Phase.MOVING or self._index > 0
         commands: list[Command] = []
         if moving:
             names = self.plan.segments[0].trajectory.joint_names

@@ -17,10 +17,12 @@ from typing import Any
 import rclpy
 from action_msgs.msg import GoalStatus
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from raapwaste_msgs.action import ExecutePlan, FollowJointTrajectory
+from raapwaste_msgs.msg import GripperState
 from raapwaste_msgs.srv import CommandGripper
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
@@ -29,7 +31,7 @@ from std_srvs.srv import Trigger
 from raapwaste_executor.config import PARAMS, ExecutorConfig
 from raapwaste_executor.conversions import (
     feedback_msg, gripper_command_to_msg, hold_trajectory, joint_state_from_msg, plan_from_msg,
-    result_msg)
+    result_msg, time_to_s)
 from raapwaste_executor.errors import InvalidPlanError
 from raapwaste_executor.machine import (
     Command, CommandGripper as GripperStep, Finished, PlanExecution, SendSegment, StopMotion)
@@ -98,8 +100,10 @@ class ExecutorNode(Node):
     (FollowJointTrajectory): each segment's trajectory is sent unchanged; a stop cancels the goal
     and sends a one-point hold at the measured position.
     Service client: ``/gripper/command`` (CommandGripper), at the plan start and segment ends.
-    Subscriptions: ``/joint_states`` (JointState, tracking), ``/raapwaste/protective_stop``
-    (Bool, true = stop).
+    Subscriptions: ``/joint_states`` (JointState, tracking; compared with the desired state at
+    each message's stamp), ``/gripper/state`` (GripperState: the result's ``object_held`` is
+    the first state stamped after the plan's end, as a command's answer predates actuation),
+    ``/raapwaste/protective_stop`` (Bool, true = stop).
     Services: ``/raapwaste/protective_stop`` and ``/raapwaste/reset_protective_stop`` (Trigger).
     Publisher: ``/diagnostics`` (DiagnosticArray): the latch, standstill, outcome counts.
     Parameters: see ``raapwaste_executor.config.PARAMS`` (``config/executor.yaml``).
@@ -131,7 +135,12 @@ class ExecutorNode(Node):
             callback_group=ReentrantCallbackGroup())
         self.create_subscription(JointState, '/joint_states', self._on_joint_state, 10,
                                  callback_group=group)
+        self.create_subscription(GripperState, '/gripper/state', self._on_gripper_state, 10,
+                                 callback_group=group)
         self.create_subscription(Bool, STOP_NAME, self._on_stop_topic, 10, callback_group=group)
+        # Answers posted from other threads are carried out at once (not at the next tick):
+        # every hop between a segment's end and the next goal is time the tool stands still.
+        self._wake = self.create_guard_condition(self._drain, callback_group=group)
         self.create_service(Trigger, STOP_NAME, self._on_stop_service, callback_group=group)
         self.create_service(Trigger, RESET_SERVICE, self._on_reset, callback_group=group)
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -170,7 +179,8 @@ class ExecutorNode(Node):
                 return self._end(goal_handle, Outcome.INVALID_PLAN, str(err))
         self._await_first_joint_state()
         with self._lock:
-            active = _Active(PlanExecution(plan, self.config), goal_handle.request.plan)
+            active = _Active(PlanExecution(plan, self.config, verify_held=True),
+                             goal_handle.request.plan)
             self._active = active
         self._post(lambda: self._feed(active, lambda e: e.begin(self._now_s(), self._state)))
         next_feedback = 0.0
@@ -202,8 +212,9 @@ class ExecutorNode(Node):
             time.sleep(POLL_PERIOD_S)
 
     def _post(self, event: Callable[[], None]) -> None:
-        """Queue ``event`` for the monitor group (deque appends are thread-safe)."""
+        """Queue ``event`` for the monitor group (deque appends are thread-safe) and wake it."""
         self._events.append(event)
+        self._wake.trigger()
 
     def _drain(self) -> None:
         """Run the queued events; only called from the monitor group's callbacks."""
@@ -213,15 +224,23 @@ class ExecutorNode(Node):
     def _end(self, goal_handle: Any, outcome: Outcome, message: str,
              execution: PlanExecution | None = None) -> ExecutePlan.Result:
         self._outcomes[outcome.name] = self._outcomes.get(outcome.name, 0) + 1
+        try:
+            if outcome is Outcome.SUCCEEDED:
+                goal_handle.succeed()
+            elif outcome is Outcome.CANCELLED and goal_handle.is_cancel_requested:
+                goal_handle.canceled()
+            else:
+                goal_handle.abort()
+        except RCLError:
+            if self.context.ok():
+                raise
+            return result_msg(outcome, message, execution)  # shutting down: nobody listens
+        # One call site per severity: rclpy refuses a call site whose severity changes.
+        text = f'plan ended {outcome.name}: {message}'
         if outcome is Outcome.SUCCEEDED:
-            goal_handle.succeed()
-        elif outcome is Outcome.CANCELLED and goal_handle.is_cancel_requested:
-            goal_handle.canceled()
+            self.get_logger().info(text)
         else:
-            goal_handle.abort()
-        log = self.get_logger().info if outcome is Outcome.SUCCEEDED else \
-            self.get_logger().warning
-        log(f'plan ended {outcome.name}: {message}')
+            self.get_logger().warning(text)
         return result_msg(outcome, message, execution)
 
     # --- carrying out the machine's commands (under the lock) ---------------------------
@@ -305,6 +324,14 @@ class ExecutorNode(Node):
                 self._feed(self._active, lambda e: e.on_joint_state(state, now_s))
         if first:
             self._publish_diagnostics()  # readiness: the robot's state is known
+
+    def _on_gripper_state(self, msg: GripperState) -> None:
+        self._drain()
+        stamp_s = time_to_s(msg.header.stamp) or self._now_s()
+        with self._lock:
+            if self._active is not None:
+                self._feed(self._active,
+                           lambda e: e.on_gripper_state(bool(msg.object_held), stamp_s))
 
     def _on_tick(self) -> None:
         self._drain()

@@ -132,9 +132,6 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     settings = SimSettings.from_values(params[SIM_NODE])
     world = build_world(settings)
     grasp_params = dict(params['raapwaste_grasp_generator'])
-    # The launch passes the robot's gripper name; the generator calls the finger 'two_finger'.
-    if grasp_params.get('gripper') == 'finger':
-        grasp_params['gripper'] = 'two_finger'
     generator = GraspGenerator(grasp_config(grasp_params))
     sched_params = params['raapwaste_scheduler']
     names = {spec.name for spec in parameter_specs()}

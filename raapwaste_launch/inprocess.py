@@ -81,16 +81,18 @@ def _gripper(command: sc.GripperCommand | None, kind: sc.GripperKind, grip_press
     return ex.GripperCommand(action, command.opening_m if finger else 0.0, 0.0)
 
 
-def _goal(segment: sc.Segment, joint_names: tuple[str, ...]) -> TrajectoryGoal:
-    """``segment_msg`` → ``trajectory_goal_from_msg``: times from the segment's own start,
-    header stamp zero (start on receipt)."""
+def _goal(segment: sc.Segment, joint_names: tuple[str, ...],
+          plan_start_s: float) -> TrajectoryGoal:
+    """``segment_msg`` → ``trajectory_goal_from_msg``: times from the segment's own start, the
+    start time stamped absolute (plan start + offset), so the controller starts it on time."""
     t0 = float(segment.t_s[0])
     points = tuple(SimPoint(positions=tuple(map(float, segment.q[i])),
                             time_from_start_s=float(segment.t_s[i]) - t0,
                             velocities=tuple(map(float, segment.qd[i])),
                             accelerations=tuple(map(float, segment.qdd[i])))
                    for i in range(len(segment.t_s)))
-    return TrajectoryGoal(joint_names=joint_names, points=points)
+    return TrajectoryGoal(joint_names=joint_names, points=points,
+                          start_time_s=plan_start_s + t0)
 
 
 def executor_plan(plan: sc.ManipulationPlan, joint_names: tuple[str, ...],
@@ -103,11 +105,13 @@ def executor_plan(plan: sc.ManipulationPlan, joint_names: tuple[str, ...],
                                           tuple(map(float, segment.q[i])),
                                           tuple(map(float, segment.qd[i])))
                        for i in range(len(segment.t_s)))
-        segments.append(ex.Segment(segment.name.value, t0, ex.Trajectory(joint_names, points),
+        trajectory = ex.Trajectory(joint_names, points, float(plan.t_start_s) + t0)
+        segments.append(ex.Segment(segment.name.value, t0, trajectory,
                                    _gripper(segment.gripper, kind, grip_pressure_pa)))
     record = ex.Plan(int(plan.object_id), float(plan.t_start_s), tuple(segments),
                      _gripper(plan.initial_gripper, kind, grip_pressure_pa, initial=True))
-    return InProcessPlan(record, tuple(_goal(s, joint_names) for s in plan.segments))
+    return InProcessPlan(record, tuple(_goal(s, joint_names, float(plan.t_start_s))
+                                       for s in plan.segments))
 
 
 def ticket(payload: InProcessPlan) -> PlanTicket:

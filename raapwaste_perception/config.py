@@ -90,7 +90,7 @@ def perception_settings(p: Mapping[str, Any]) -> PerceptionSettings:
 
 def grasp_config(p: Mapping[str, Any]) -> GraspConfig:
     """Build the grasp config from a flat parameter dict (names as in the YAML)."""
-    kind = str(p.get('gripper', 'two_finger'))
+    kind = str(p.get('gripper', 'finger'))
     try:
         gripper = GripperKind(kind)
     except ValueError as exc:
@@ -171,7 +171,7 @@ PERCEPTION_PARAMS: tuple[ParamSpec, ...] = (
 )
 
 GRASP_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec('gripper', 'two_finger', 'End effector the grasps are made for.',
+    ParamSpec('gripper', 'finger', 'End effector the grasps are made for.',
               choices=tuple(g.value for g in GripperKind)),
     ParamSpec('max_opening_m', 0.085, 'Largest finger opening, m.', 1e-3, 1.0),
     ParamSpec('finger_clearance_m', 0.0, 'Added to the object width for the opening, m.',

@@ -34,7 +34,7 @@ class GripperKind(Enum):
 
     VACUUM = 'vacuum'
     """Suction cup, approached along -z at the mask centre."""
-    TWO_FINGER = 'two_finger'
+    TWO_FINGER = 'finger'
     """Antipodal parallel gripper, closing across the rectangle's shorter side."""
 
 

@@ -41,7 +41,7 @@ class GraspGeneratorNode(Node):
         ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) every ``diagnostics_period_s`` of
         wall time: detections seen, grasps published, refusals counted by reason.
     Parameters: :data:`raapwaste_perception.config.GRASP_PARAMS`
-        (``config/grasp_generator.yaml``): ``gripper`` (two_finger | vacuum),
+        (``config/grasp_generator.yaml``): ``gripper`` (finger | vacuum),
         ``max_opening_m``, ``finger_clearance_m``, ``min_size_m``, ``vacuum_height_m``,
         ``finger_height_m``, ``default_bin``, and the cell's material -> bin map
         ``cell.material_bins.{stone,wood,plastic}`` (pass ``config/cell.yaml``).

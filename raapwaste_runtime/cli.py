@@ -3,6 +3,7 @@
     raapwaste run [--robot ur5e|delta|gantry] [--rule SPT] [--duration-s 600] ...
     raapwaste launch config/launch/sorting_trial.yaml [--set robot=delta ...]
     raapwaste record ... / raapwaste replay ...   (MCAP bags)
+    raapwaste sweep ... / raapwaste headless ...   (grids of trials; one trial without DDS)
 
 Each command returns an exit code and reports an error in one line, not a traceback.
 """
@@ -53,6 +54,8 @@ DELEGATED = {
     'record': ('raapwaste_bags.cli', 'record_main', 'record topics to an MCAP bag'),
     'replay': ('raapwaste_bags.cli', 'replay_main', 'replay an MCAP bag into the graph'),
     'sweep': ('raapwaste_launch.sweep', 'sweep_main', 'run a grid of trials, CSV and plots'),
+    'headless': ('raapwaste_launch.headless', 'main',
+                 'run one trial in one process without DDS (same libraries, for speed)'),
 }
 
 

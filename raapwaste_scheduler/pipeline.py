@@ -9,7 +9,10 @@ state to the tracking's first state; (3) :meth:`~PickPlacePipeline.retreat`; (4)
 :meth:`~PickPlacePipeline.pre_place` — direct Ruckig if collision-free, else OMPL.
 
 Evaluation order is cheapest-first: the exact synchronisation test needs the approach duration,
-but a cheap bound of it rejects the too-early projections right after stage 1.
+but a cheap bound of it rejects the too-early projections right after stage 1; a retreat whose
+end pose has no IK is rejected there too, before its paths are solved; and
+:meth:`~PickPlacePipeline.placement_bound_s` bounds a plan from the retreat end's IK alone
+(the pre-place motion dominates the spread of plan durations), before stage 1.
 
 Thread-safety: the pipeline holds only caches of immutable values (a dict store or lookup is
 atomic in CPython); the robot model is pure and the collision checker must be re-entrant.

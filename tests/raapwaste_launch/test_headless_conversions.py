@@ -53,6 +53,7 @@ def test_executor_plan_equals_plan_msg_then_plan_from_msg() -> None:
         assert (a.name, a.gripper_command_at_end) == (b.name, b.gripper_command_at_end)
         assert a.t_offset_s == pytest.approx(b.t_offset_s, abs=1e-8)
         assert a.trajectory.joint_names == b.trajectory.joint_names
+        assert a.trajectory.start_time_s == pytest.approx(b.trajectory.start_time_s, abs=1e-8)
         for p, q in zip(a.trajectory.points, b.trajectory.points, strict=True):
             assert p.time_from_start_s == pytest.approx(q.time_from_start_s, abs=1e-8)
             np.testing.assert_allclose(p.positions, q.positions)
@@ -71,7 +72,7 @@ def test_controller_goals_equal_the_forwarded_segment_messages() -> None:
         expected = trajectory_goal_from_msg(FollowJointTrajectory.Goal(
             trajectory=segment.trajectory))
         assert goal.joint_names == expected.joint_names
-        assert goal.start_time_s == expected.start_time_s == 0.0
+        assert goal.start_time_s == pytest.approx(expected.start_time_s, abs=1e-8)
         for p, q in zip(goal.points, expected.points, strict=True):
             assert p.time_from_start_s == pytest.approx(q.time_from_start_s, abs=1e-8)
             np.testing.assert_allclose(p.positions, q.positions)
