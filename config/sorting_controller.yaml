@@ -2,9 +2,9 @@
 # raapwaste_bt/config.py and raapwaste_bt/node.py.
 raapwaste_sorting_controller:
   ros__parameters:
-    tick_rate_hz: 20.0
+    tick_rate_hz: 50.0
     plan_lead_s: 0.5            # fresh plan: start this long after now
-    handover_margin_s: 0.3      # pipelined plan: start this long after the current plan's end
+    handover_margin_s: 0.15     # pipelined plan: start this long after the current plan's end
     min_start_lead_s: 0.02     # a pipelined plan starting sooner is dropped
     request_timeout_s: 5.0
     retry_period_s: 0.5

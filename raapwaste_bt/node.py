@@ -77,11 +77,13 @@ class FuturePending(Generic[T]):
 class ActionExecution:
     """One ExecutePlan goal in flight, seen through the tree's ExecutionHandle."""
 
-    def __init__(self, client: ActionClient, plan_msg: Any) -> None:
+    def __init__(self, client: ActionClient, plan_msg: Any,
+                 on_done: Callable[[], None] = lambda: None) -> None:
         self._segment = ''
         self._handle: Any = None
         self._report: ExecutionReport | None = None
         self._cancel_wanted = False
+        self._on_done = on_done
         future = client.send_goal_async(ExecutePlan.Goal(plan=plan_msg),
                                         feedback_callback=self._on_feedback)
         future.add_done_callback(self._on_goal_response)
@@ -103,6 +105,7 @@ class ActionExecution:
     def _on_result(self, future: Any) -> None:
         wrapped = future.result()
         self._report = execution_report(None if wrapped is None else wrapped.result)
+        self._on_done()
 
     def done(self) -> bool:
         return self._report is not None
@@ -190,7 +193,7 @@ class SortingControllerNode(Node):
     def execute(self, plan: PlanTicket) -> Any:
         if not self._execute_client.server_is_ready():
             return _Finished(ExecutionReport(Outcome.INVALID_PLAN, 'executor not available'))
-        return ActionExecution(self._execute_client, plan.payload)
+        return ActionExecution(self._execute_client, plan.payload, self._tick_now)
 
     def go_home(self, start_state: JointStateSample) -> Any:
         robot = self._robot
@@ -229,6 +232,19 @@ class SortingControllerNode(Node):
             self.get_logger().info('waiting for /raapwaste/execute_plan and '
                                    '/raapwaste/get_plan')
         return self._was_connected
+
+    def _tick_now(self) -> None:
+        """An execution ended: decide at once, not at the next tick of the timer.
+
+        The next plan is due ``handover_margin_s`` after this one's end; a tick period of
+        waiting would eat into it. When the tree finished its round (the object placed), a
+        second tick starts the next one, so the pipelined plan goes out now.
+        """
+        if not self._was_connected:
+            return
+        self._tick()
+        if self.root.status is not py_trees.common.Status.RUNNING:
+            self._tick()
 
     def _tick(self) -> None:
         if not self._connected():

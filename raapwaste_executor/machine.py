@@ -149,6 +149,11 @@ class PlanExecution:
     def tick(self, now_s: float) -> list[Command]:
         """The clock moved: start when due, check deadlines."""
         self._now_s = max(self._now_s, now_s)
+        if self._grip_pending is not None and \
+                now_s - self._grip_start_s > self.config.gripper_timeout_s:
+            return self._stop(Outcome.GRIPPER_FAILED, (
+                f'gripper did not answer {self._grip_pending.action.name} within '
+                f'{self.config.gripper_timeout_s} s'))
         if self.phase is Phase.MOVING:
             expected_s = self._segment().trajectory.duration_s
             limit_s = self.config.segment_deadline_s(expected_s)
@@ -158,11 +163,6 @@ class PlanExecution:
                     f'{now_s - self._segment_start_s:.3f} s, allowed {limit_s:.3f} s '
                     f'({self.config.timeout_scaling} x {expected_s:.3f} s + '
                     f'{self.config.timeout_margin_s} s)'))
-        if self._grip_pending is not None and \
-                now_s - self._grip_start_s > self.config.gripper_timeout_s:
-            return self._stop(Outcome.GRIPPER_FAILED, (
-                f'gripper did not answer {self._grip_pending.action.name} within '
-                f'{self.config.gripper_timeout_s} s'))
         if self.phase is Phase.VERIFYING and \
                 now_s - self._verify_after_s > self.config.gripper_timeout_s:
             return self._finish(Outcome.SUCCEEDED, (

@@ -176,18 +176,23 @@ class SimNode(Node):
                 goal_handle.publish_feedback(conv.feedback_msg(handle.feedback,
                                                                world.controller.joint_names))
             time.sleep(_POLL_S)
-        if handle.result is None:  # shutting down
-            goal_handle.abort()
-            result.error_code, result.error_string = -1, 'sim shutting down'
-            return result
-        result.error_code = int(handle.result.error_code)
-        result.error_string = handle.result.error_string
-        if handle.status is GoalStatus.SUCCEEDED:
-            goal_handle.succeed()
-        elif handle.status is GoalStatus.CANCELED:
-            goal_handle.canceled()
-        else:
-            goal_handle.abort()
+        try:
+            if handle.result is None:  # shutting down
+                result.error_code, result.error_string = -1, 'sim shutting down'
+                goal_handle.abort()
+                return result
+            result.error_code = int(handle.result.error_code)
+            result.error_string = handle.result.error_string
+            if handle.status is GoalStatus.SUCCEEDED:
+                goal_handle.succeed()
+            elif handle.status is GoalStatus.CANCELED:
+                goal_handle.canceled()
+            else:
+                goal_handle.abort()
+        except RCLError:
+            # rclpy shut down under the goal (end of trial): nobody is listening any more.
+            if self.context.ok():
+                raise
         return result
 
     def _on_gripper_command(self, request: CommandGripper.Request,

@@ -36,17 +36,62 @@ def test_a_plan_runs_segment_gripper_segment_and_succeeds() -> None:
     assert execution.feedback().segment == 'waiting'
     assert execution.tick(10.0) == [SendSegment(0)]
     assert execution.on_joint_state(state(0.25), 10.5) == []
-    assert execution.on_controller_result(0, True, '', 11.0) == [CommandGripper(GRASP)]
-    assert execution.on_gripper_result(GripperReply(True, object_held=True), 11.0) == \
-        [SendSegment(1)]
+    # The grasp goes out with the next segment: the timeline does not wait for the answer.
+    assert execution.on_controller_result(0, True, '', 11.0) == \
+        [CommandGripper(GRASP), SendSegment(1)]
+    assert execution.on_gripper_result(GripperReply(True, object_held=True), 11.01) == []
     assert execution.on_controller_result(1, True, '', 12.0) == \
         [Finished(Outcome.SUCCEEDED, '2 segments executed')]
     assert execution.object_held and execution.segments_completed == 2
 
 
+def test_the_plan_ends_only_when_the_last_gripper_answer_is_in() -> None:
+    execution = moving_first_segment()
+    execution.on_controller_result(0, True, '', 11.0)
+    assert execution.on_controller_result(1, True, '', 11.005) == []
+    assert execution.on_gripper_result(GripperReply(True, object_held=True), 11.01) == \
+        [Finished(Outcome.SUCCEEDED, '2 segments executed')]
+
+
+def test_held_is_verified_by_a_gripper_state_stamped_after_the_end() -> None:
+    # The answer to a release is the state right after the command: still held while the
+    # cup vents. Only a state measured after the plan's end tells.
+    execution = PlanExecution(two_segment_plan(), CONFIG, verify_held=True)
+    execution.begin(9.0, state(0.0))
+    execution.tick(10.0)
+    execution.on_controller_result(0, True, '', 11.0)
+    execution.on_gripper_result(GripperReply(True, object_held=True), 11.01)
+    assert execution.on_controller_result(1, True, '', 12.0) == []
+    assert execution.phase is Phase.VERIFYING
+    assert execution.on_gripper_state(True, 11.99) == []  # measured before the end
+    assert execution.on_gripper_state(False, 12.0) == \
+        [Finished(Outcome.SUCCEEDED, '2 segments executed')]
+    assert not execution.object_held
+
+
+def test_without_a_later_gripper_state_the_last_answer_stands() -> None:
+    execution = PlanExecution(two_segment_plan(), CONFIG, verify_held=True)
+    execution.begin(9.0, state(0.0))
+    execution.tick(10.0)
+    execution.on_controller_result(0, True, '', 11.0)
+    execution.on_gripper_result(GripperReply(True, object_held=True), 11.01)
+    execution.on_controller_result(1, True, '', 12.0)
+    assert execution.tick(12.0 + CONFIG.gripper_timeout_s) == []
+    commands = execution.tick(12.0 + CONFIG.gripper_timeout_s + 0.01)
+    assert commands[-1].outcome is Outcome.SUCCEEDED and execution.object_held
+    assert 'no gripper state' in commands[-1].message
+
+
+def test_tracking_compares_with_the_desired_state_at_the_measurement_stamp() -> None:
+    execution = moving_first_segment()
+    # Measured at 10.5 s (0.25 rad on the path), received 0.3 s later: no error.
+    execution.on_joint_state(state(0.25, stamp_s=10.5), 10.8)
+    assert execution.feedback().tracking_error_rad == pytest.approx(0.0, abs=1e-9)
+
+
 def test_next_segment_waits_for_its_t_offset() -> None:
     execution = moving_first_segment()
-    execution.on_controller_result(0, True, '', 10.6)
+    assert execution.on_controller_result(0, True, '', 10.6) == [CommandGripper(GRASP)]
     assert execution.on_gripper_result(GripperReply(True), 10.7) == []
     assert execution.tick(10.99) == []
     assert execution.tick(11.0) == [SendSegment(1)]
