@@ -161,6 +161,22 @@ class BaseRobotModel:
         """Cheap test of the envelope, reach and allowed tool orientations."""
         raise NotImplementedError
 
+    def partial_ik(self, conveyor_T_tcp: FloatArray) -> FloatArray | None:
+        """Optional, for cheap bounds: the joints a robot fixes in closed form for many tool
+        poses (shape (m, 4, 4)) without solving the whole IK.
+
+        Returns:
+            Rows of shape (m, b, dof) such that every IK solution of pose i within limits
+            agrees, up to whole turns of its joints, with some row ``[i, r]`` on that row's
+            finite entries (NaN: not fixed); or None when the robot offers none (this
+            default). Solutions that do not exist need no row: a row promises nothing.
+        """
+        return None
+
+    def _flanges(self, conveyor_T_tcp: FloatArray) -> FloatArray:
+        """``base_T_flange`` of many tool poses (m, 4, 4) at once."""
+        return self._base_inv @ np.asarray(conveyor_T_tcp, dtype=float) @ self._tcp_inv
+
     def stand_in_joint_positions(self, q: Sequence[float]) -> dict[str, float]:
         """Positions of the URDF's joints, by name, that display joint state ``q``.
 

@@ -172,6 +172,13 @@ class DeltaModel(BaseRobotModel):
         other = yaw - TWO_PI if yaw > 0.0 else yaw + TWO_PI
         return SolveOutcome([arms + [yaw], arms + [other]])
 
+    def partial_ik(self, conveyor_T_tcp: FloatArray) -> FloatArray | None:
+        """The wrist angle of each pose (up to whole turns); the arms need their IK."""
+        f = self._flanges(conveyor_T_tcp)
+        rows = np.full((len(f), 1, 4), math.nan)
+        rows[:, 0, 3] = np.arctan2(f[:, 1, 0], f[:, 0, 0])
+        return rows
+
     def _outside_cylinder(self, x: float, y: float, z: float) -> str:
         radius = math.hypot(x, y)
         if radius > self.envelope_radius_m + ENVELOPE_TOL_M:

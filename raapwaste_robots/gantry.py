@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
+
 from raapwaste_robots.base import TWO_PI, BaseRobotModel, RobotSpec, SolveOutcome
 from raapwaste_robots.fourdof import down_pose, split_down_pose12
 from raapwaste_robots.model import FloatArray, UnreachableReason, WorkspaceCheck
@@ -51,6 +53,12 @@ class GantryModel(BaseRobotModel):
                                     f'[{self._lower[i]}, {self._upper[i]}] m')
         other = yaw - TWO_PI if yaw > 0.0 else yaw + TWO_PI
         return SolveOutcome([q + [yaw], q + [other]])
+
+    def partial_ik(self, conveyor_T_tcp: FloatArray) -> FloatArray | None:
+        """The whole solution of each pose (one row; the yaw up to whole turns)."""
+        f = self._flanges(conveyor_T_tcp)
+        return np.stack([f[:, 0, 3], f[:, 1, 3], -f[:, 2, 3] - self.column_m,
+                         np.arctan2(f[:, 1, 0], f[:, 0, 0])], axis=-1)[:, None, :]
 
     def workspace(self, conveyor_T_tcp: FloatArray) -> WorkspaceCheck:
         """The box of the axis strokes, tool pointing down."""

@@ -145,6 +145,58 @@ class UR5eModel(BaseRobotModel):
                                 'beyond the reach of the elbow' if elbow_fail else 'no solution')
         return SolveOutcome(sols)
 
+    def partial_ik(self, conveyor_T_tcp: FloatArray) -> FloatArray | None:
+        """:meth:`_solve12` in numpy for many poses at once: 8 rows per pose, NaN where the
+        scalar solver might find no solution (inside the shoulder offset cylinder, beyond the
+        elbow's reach, with a margin for round-off) and, near the wrist singularity, on the
+        joints the hint fixes. Angles are not wrapped: a row holds them up to whole turns."""
+        f = self._flanges(conveyor_T_tcp)
+        r00, r01, r02, px = f[:, 0, 0], f[:, 0, 1], f[:, 0, 2], f[:, 0, 3]
+        r10, r11, r12, py = f[:, 1, 0], f[:, 1, 1], f[:, 1, 2], f[:, 1, 3]
+        r20, r21, r22, pz = f[:, 2, 0], f[:, 2, 1], f[:, 2, 2], f[:, 2, 3]
+        d1, a2, a3, d4, d5, d6 = self.d1, self.a2, self.a3, self.d4, self.d5, self.d6
+        x5, y5 = px - d6 * r02, py - d6 * r12
+        rad5 = np.hypot(x5, y5)
+        rows = np.full((len(f), 8, 6), math.nan)
+        with np.errstate(invalid='ignore', divide='ignore'):
+            psi = np.arccos(np.minimum(1.0, d4 / rad5))
+            phi = np.arctan2(y5, x5) + math.pi / 2
+            for b, t1 in enumerate((phi + psi, phi - psi)):
+                s1, c1 = np.sin(t1), np.cos(t1)
+                c5 = np.clip((px * s1 - py * c1 - d4) / d6, -1.0, 1.0)
+                s5_abs = np.hypot(c1 * r02 + s1 * r12, r22)
+                b00, b01, b02 = c1 * r00 + s1 * r10, c1 * r01 + s1 * r11, c1 * r02 + s1 * r12
+                for w, sign5 in enumerate((1.0, -1.0)):
+                    t5 = np.arctan2(sign5 * s5_abs, c5)
+                    t6 = np.arctan2(sign5 * (-r01 * s1 + r11 * c1),
+                                    sign5 * (r00 * s1 - r10 * c1))
+                    s6, c6 = np.sin(t6), np.cos(t6)
+                    c5e, s5e = np.cos(t5), np.sin(t5)
+                    cpx, cpy = d5 * s6, d5 * c6
+                    cxx, cxy = c5e * c6, -c5e * s6
+                    p14x = b00 * cpx + b01 * cpy - b02 * d6 + c1 * px + s1 * py
+                    p14y = r20 * cpx + r21 * cpy - r22 * d6 + pz - d1
+                    x14x = b00 * cxx + b01 * cxy - b02 * s5e
+                    x14y = r20 * cxx + r21 * cxy - r22 * s5e
+                    c3 = (p14x * p14x + p14y * p14y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3)
+                    t3a = np.arccos(np.clip(c3, -1.0, 1.0))
+                    base_angle = np.arctan2(p14y, p14x)
+                    sum234 = np.arctan2(x14y, x14x)
+                    for e, t3 in enumerate((t3a, -t3a)):
+                        t2 = base_angle - np.arctan2(a3 * np.sin(t3), a2 + a3 * np.cos(t3))
+                        row = rows[:, 4 * b + 2 * w + e]
+                        row[:, 0], row[:, 1], row[:, 2] = t1, t2, t3
+                        row[:, 3], row[:, 4], row[:, 5] = sum234 - t2 - t3, t5, t6
+                    pair = slice(4 * b + 2 * w, 4 * b + 2 * w + 2)
+                    # theta2..4 unknown beyond the elbow's reach (less a margin: the scalar
+                    # solver may find none), and near the wrist singularity, where theta6 is
+                    # free (the solver takes the hint's) and they follow it
+                    singular = s5_abs < 1e-6
+                    rows[(np.abs(c3) > 1.0 + 1e-6) | singular, pair, 1:4] = math.nan
+                    rows[singular, pair, 5] = math.nan
+        rows[~(rad5 >= d4 - 1e-9)] = math.nan
+        return rows
+
     # -- workspace ------------------------------------------------------------------------------
     def workspace(self, conveyor_T_tcp: FloatArray) -> WorkspaceCheck:
         """Reach sphere about the shoulder, a floor height, and the tool within the tilt cone.
@@ -180,3 +232,4 @@ def _wrap(angle: float) -> float:
     if -math.pi <= angle <= math.pi:
         return angle
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
+

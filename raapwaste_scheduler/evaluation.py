@@ -2,11 +2,13 @@
 the pipeline (first feasible in a given order; plans by increasing duration, best-first).
 
 The best-first search keeps every projected grasp in a heap keyed by a lower bound of its plan
-duration, refined in levels (free bound; plus the pre-place bound from the retreat end's IK,
-which dominates the duration's spread and needs no IK of the pick; after stage 1 and the cheap
-synchronisation test; a draft, every motion timed within limits but not collision-checked; the
-verified plan). A plan popped from the heap is no longer than anything left, so the search is
-exact while running the costly stages only for candidates that could still win.
+duration, refined in levels (free bound, with the pre-place bound of what the robot's closed
+forms give for all projections at once; plus the pre-place bound from the retreat end's IK,
+which dominates the duration's spread and needs no IK of the pick, skipped where the closed
+forms gave it already; after stage 1 and the cheap synchronisation test; a draft, every
+motion timed within limits but not collision-checked; the verified plan). A plan popped from
+the heap is no longer than anything left, so the search is exact while running the costly
+stages only for candidates that could still win.
 """
 
 from __future__ import annotations
@@ -27,9 +29,11 @@ from raapwaste_scheduler.records import (GraspCandidate, ManipulationPlan, PlanF
 
 # Levels of an entry of the best-first heap, each bound tighter than the one before.
 FREE = 0
-"""The free bound: wait until the object is there, fixed pick tail, the bin's place motions."""
+"""The free bound: wait until the object is there, fixed pick tail, the bin's place motions;
+plus the pre-place motion of the joints the robot fixes in closed form (vectorised over all
+projections: a delta's wrist, the UR5e's whole IK)."""
 PLACED = 1
-"""Plus the pre-place bound, from the retreat end's IK alone."""
+"""Plus the pre-place bound, from the retreat end's IK alone (or the robot's closed form)."""
 REFINED = 2
 """Stage 1 passed (pick IK) and the cheap synchronisation test."""
 DRAFTED = 3
@@ -115,17 +119,23 @@ class Evaluator:
     def by_duration(self, objects: Iterable[ObjectCandidates] | None = None) -> \
             Iterator[ManipulationPlan]:
         """Each object's shortest plan, in increasing duration, computed lazily (exact)."""
-        heap: list[tuple[float, int, int, object]] = []
         seq = itertools.count()
         start, pipe = self.start, self.pipeline
         t0 = time.perf_counter()
+        bounded: list[tuple[float, ProjectedGrasp]] = []
         for obj in self.objects if objects is None else objects:
             for pg in obj.projections:
                 bound = pipe.lower_bound_s(pg, start)
                 if isinstance(bound, PlanFailure):
                     self._failed(bound)
                 else:
-                    heap.append((bound, FREE, next(seq), pg))
+                    bounded.append((bound, pg))
+        # all at once: the IK-free pre-place bound is a few numpy passes; where it is the
+        # placement bound already, the entry starts at that level
+        floors, exact = pipe.pre_place_floors_s([pg for _, pg in bounded])
+        heap: list[tuple[float, int, int, object]] = [
+            (bound + floor, PLACED if whole else FREE, next(seq), pg)
+            for (bound, pg), floor, whole in zip(bounded, floors.tolist(), exact.tolist())]
         heapq.heapify(heap)
         self.stage_time_s['bound'] += time.perf_counter() - t0
 

@@ -12,7 +12,9 @@ Evaluation order is cheapest-first: the exact synchronisation test needs the app
 but a cheap bound of it rejects the too-early projections right after stage 1; a retreat whose
 end pose has no IK is rejected there too, before its paths are solved; and
 :meth:`~PickPlacePipeline.placement_bound_s` bounds a plan from the retreat end's IK alone
-(the pre-place motion dominates the spread of plan durations), before stage 1.
+(the pre-place motion dominates the spread of plan durations), before stage 1;
+:meth:`~PickPlacePipeline.pre_place_floors_s` gives that bound (or part of it) for all
+projections at once from the robot's optional vectorised ``partial_ik``.
 
 Thread-safety: the pipeline holds only caches of immutable values (a dict store or lookup is
 atomic in CPython); the robot model is pure and the collision checker must be re-entrant.
@@ -27,6 +29,7 @@ from dataclasses import dataclass
 from typing import Protocol, TypeVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from raapwaste_robots.collision import GRASP_CONTACT, Pair
 from raapwaste_robots.model import IKResult, RobotModel
@@ -532,27 +535,59 @@ class PickPlacePipeline:
     def _pre_place_bound_s(self, retreat_qs: tuple[FloatArray, ...],
                            q_above: FloatArray) -> float:
         """The shortest rest-to-rest motion from any IK solution of the retreat's end to above
-        the bin: Ruckig's per-joint minimum, run lazily in the order of the (weaker, but
-        cheap) velocity/acceleration bound, only while that bound could still be lower
-        than the best found (same value as running it on every solution)."""
+        the bin: the slowest joint's own time-optimal duration (Ruckig's per-joint minimum, in
+        closed form for all solutions at once), least over the solutions."""
         if not retreat_qs:
             return 0.0
-        limits = self.robot.limits
-        # a multi-turn joint may end a turn away from this solution: use the wrapped distance
         qs = np.array(retreat_qs)
-        qs = np.where(self._multi_turn, q_above + ((qs - q_above + math.pi) % (2.0 * math.pi) -
-                                                   math.pi), qs)
-        cheap = tj.rest_to_rest_bounds_s(qs, q_above, limits).tolist()
-        best = math.inf
-        seen: set[bytes] = set()
-        for i in sorted(range(len(cheap)), key=cheap.__getitem__):
-            if cheap[i] >= best:
-                break
-            row = qs[i].tobytes()
-            if row not in seen:  # whole-turn variants of a wrist coincide once wrapped
-                seen.add(row)
-                best = min(best, tj.min_rest_to_rest_s(qs[i], q_above, limits))
-        return best
+        # a multi-turn joint may end a turn away from this solution: use the wrapped distance
+        d = np.where(self._multi_turn, (qs - q_above + math.pi) % (2.0 * math.pi) - math.pi,
+                     qs - q_above)
+        times = tj.min_rest_to_rest_joint_s(d, self.robot.limits)
+        return float(np.min(np.max(times, axis=1)))
+
+    def pre_place_floors_s(self, pgs: Sequence[ProjectedGrasp]
+                           ) -> tuple[FloatArray, NDArray[np.bool_]]:
+        """IK-free lower bounds of the pre-place motion of many projections at once, from the
+        joints the robot fixes in closed form at the retreat's end (its optional, vectorised
+        ``partial_ik``: the UR5e's whole IK, a delta's wrist) to above each object's bin; 0
+        where it says nothing (a robot without ``partial_ik``, an unknown bin, a bad pose).
+
+        Returns:
+            The bounds, never above the pre-place bound of :meth:`placement_bound_s` (each IK
+            solution agrees with a row on its known joints, and no whole turn is counted);
+            and per projection whether the bound is that one already (its best row is a whole
+            joint state), so computing it again would add nothing.
+        """
+        out, exact = np.zeros(len(pgs)), np.zeros(len(pgs), dtype=bool)
+        partial = getattr(self.robot, 'partial_ik', None)
+        if partial is None or not pgs:
+            return out, exact
+        _, dx, dz = self._lift_offsets
+        poses = np.array([pg.conveyor_T_grasp for pg in pgs], dtype=float)
+        poses[:, 0, 3] += dx[-1]
+        poses[:, 2, 3] += dz[-1]
+        rows = partial(poses)
+        if rows is None or rows.shape[1] == 0:
+            return out, exact
+        names = [self.bin_for(pg) for pg in pgs]
+        q_above = {}
+        for name in set(names):
+            place = self.place(name)
+            q_above[name] = np.full(rows.shape[2], math.nan) \
+                if isinstance(place, PlanFailure) else place.q_above
+        d = rows - np.array([q_above[name] for name in names])[:, None, :]
+        with np.errstate(invalid='ignore'):
+            # the wrapped distance: never more than any whole-turn variant's travel, less a
+            # micro-unit: closed forms agree with the IK's to round-off, which the cube root
+            # of a short move's time would magnify
+            d = np.abs(d - (2.0 * math.pi) * np.round(d * (0.5 / math.pi)))
+            times = tj.min_rest_to_rest_joint_s(np.maximum(d - 1e-6, 0.0), self.robot.limits)
+        known = ~np.isnan(times)
+        per_row = np.max(np.where(known, times, 0.0), axis=2)  # unknown joint: no bound
+        best = np.argmin(per_row, axis=1)
+        index = np.arange(len(pgs))
+        return per_row[index, best], np.all(known[index, best], axis=1)
 
     def draft(self, pg: ProjectedGrasp, start: StartState) -> Draft | PlanFailure:
         """Stages 1-6 and the direct pre-place motion with every limit checked, but the

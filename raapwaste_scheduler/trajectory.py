@@ -208,6 +208,26 @@ def min_rest_to_rest_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> f
     return float(max(traj.independent_min_durations))
 
 
+def min_rest_to_rest_joint_s(distance: FloatArray, limits: JointLimits) -> FloatArray:
+    """Each joint's own time-optimal jerk-limited rest-to-rest duration over ``|distance|``
+    (shape (..., dof)), in closed form: Ruckig's independent minimum durations (the terms of
+    :func:`min_rest_to_rest_s`, equal to round-off) for many motions at once, no call each.
+
+    The symmetric profile accelerates to a peak velocity and back; below the velocity limit
+    the peak solves ``d = v_peak * t_acc(v_peak)``, with ``t_acc(v) = 2 sqrt(v / j)`` while the
+    acceleration limit is not reached (``v <= a^2 / j``), else ``v / a + a / j``.
+    """
+    d = np.abs(distance)
+    v, a, j = limits.velocity, limits.acceleration, limits.jerk
+    t_acc = np.where(v * j >= a * a, v / a + a / j, 2.0 * np.sqrt(v / j))  # up to full speed
+    cruise = d / v + t_acc
+    short = 4.0 * np.cbrt(d / (2.0 * j))  # acceleration limit never reached
+    v_peak = 0.5 * a * (np.sqrt((a / j) ** 2 + 4.0 * d / a) - a / j)
+    middle = 2.0 * (v_peak / a + a / j)
+    return np.where(d >= v * t_acc, cruise, np.where(d <= 2.0 * a ** 3 / (j * j), short,
+                                                     middle))
+
+
 def from_rest_bound_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> float:
     """A lower bound of any motion from rest at ``q0`` reaching ``q1`` at any velocity."""
     worst = 0.0

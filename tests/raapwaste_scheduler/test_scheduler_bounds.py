@@ -34,9 +34,16 @@ def test_each_bound_level_bounds_the_next_and_spt_equals_brute_force(name: str) 
     start = StartState(sched.robot.home, 0.0)
     plans = []
     for _, cand in sched.queue.snapshot():
-        for pg in project(cand, times, c.belt_speed_mps):
+        pgs = project(cand, times, c.belt_speed_mps)
+        floors, exact = pipe.pre_place_floors_s(pgs)
+        for pg, floor, whole in zip(pgs, floors.tolist(), exact.tolist()):
             free = pipe.lower_bound_s(pg, start)
             placed = pipe.placement_bound_s(pg, start)
+            assert isinstance(free, float)
+            if placed is not None:  # the closed forms' bound: below the IK's, or it
+                assert free + floor <= placed + SLACK_S
+                if whole:
+                    assert free + floor == pytest.approx(placed, abs=1e-5)
             refined = pipe.refined_bound_s(pg, start)
             draft = pipe.draft(pg, start)
             plan = pipe.plan(pg, start)
