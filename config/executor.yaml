@@ -6,10 +6,12 @@ raapwaste_executor:
     timeout_scaling: 1.1             # MoveIt allowed_execution_duration_scaling
     timeout_margin_s: 0.5            # MoveIt allowed_goal_duration_margin
     disturbance_threshold_rad: 0.2   # tracking error that stops the robot as disturbed
-    tracking_time_slack_s: 0.05      # latency allowance of the tracking comparison
+    tracking_time_slack_s: 0.05      # latency allowance of the tracking comparison, sim s
+    tracking_latency_wall_s: 0.08    # ... at least this wall time x the measured real-time factor
     gripper_timeout_s: 2.0
     hold_time_s: 0.1                 # time_from_start of the hold point after a stop
     monitor_rate_hz: 100.0           # deadline checks, on the (sim) clock
     standstill_speed_rps: 0.01
     diagnostics_period_s: 1.0
     joint_state_wait_s: 2.0          # a goal before the first /joint_states waits this long
+    send_ahead_s: 0.2                # a stamped first segment goes out this early (waits for its stamp)

@@ -5,6 +5,8 @@ raapwaste_sorting_controller:
     tick_rate_hz: 50.0
     plan_lead_s: 0.5            # fresh plan: start this long after now
     handover_margin_s: 0.15     # pipelined plan: start this long after the current plan's end
+    handover_lag_factor: 2.5    # ... or this times the measured end-to-result lag, if more
+    handover_lag_decay: 0.9
     min_start_lead_s: 0.02     # a pipelined plan starting sooner is dropped
     request_timeout_s: 5.0
     retry_period_s: 0.5

@@ -6,7 +6,7 @@ rclpy: ``msgdef`` (full ``ros2msg`` definitions from the installed ``.msg`` file
 ``metadata``, ``writer`` (``BagWriter``), ``reader`` (``BagReader``, ``recover_bag``) and
 ``timeline`` (the replay clock). The nodes are ``record_node`` and ``replay_node`` (with
 ``conversions``); ``cli`` holds ``record_main`` and ``replay_main``; ``sample`` makes the small
-CDW stream the project ships.
+CDW stream the project ships (``data/cdw_stream``) and ``stream`` describes and checks one.
 """
 
 from raapwaste_bags.errors import (
@@ -16,6 +16,7 @@ from raapwaste_bags.errors import (
     BagIncompleteError,
     BagWriteError,
     MessageDefinitionError,
+    StreamError,
 )
 from raapwaste_bags.metadata import BagMetadata, TopicInfo
 from raapwaste_bags.msgdef import message_definition, type_hash
@@ -26,6 +27,6 @@ from raapwaste_bags.writer import BagWriter, Compression
 __all__ = [
     'BagError', 'BagExistsError', 'BagFormatError', 'BagIncompleteError', 'BagMessage',
     'BagMetadata', 'BagReader', 'BagWriteError', 'BagWriter', 'Compression',
-    'MessageDefinitionError', 'QosProfile', 'TopicInfo', 'message_definition', 'recover_bag',
-    'type_hash',
+    'MessageDefinitionError', 'QosProfile', 'StreamError', 'TopicInfo', 'message_definition',
+    'recover_bag', 'type_hash',
 ]

@@ -46,6 +46,9 @@ def record_parser() -> argparse.ArgumentParser:
                         help='ROS parameter file of the recorder (default: %(default)s)')
     parser.add_argument('--no-config', action='store_true', help='use no parameter file')
     parser.add_argument('--compression', choices=('zstd', 'lz4', 'none'))
+    parser.add_argument('--max-duration-s', type=float, metavar='S',
+                        help='stop once the bag spans this long (recording clock); '
+                             'default: until Ctrl-C')
     clock = parser.add_mutually_exclusive_group()
     clock.add_argument('--sim-time', dest='sim_time', action='store_true', default=None,
                        help='stamp messages with /clock (the graph\'s sim time)')
@@ -76,6 +79,8 @@ def record_main(argv: Sequence[str] | None = None) -> int:
         overrides.append(('compression', args.compression))
     if args.sim_time is not None:
         overrides.append(('use_sim_time', args.sim_time))
+    if args.max_duration_s is not None:
+        overrides.append(('max_duration_s', args.max_duration_s))
     nodes: list[Any] = []
 
     def make_node() -> Any:

@@ -25,3 +25,7 @@ class BagWriteError(BagError):
 
 class MessageDefinitionError(BagError):
     """A message type's ``.msg`` file (or one of its dependencies) is not installed."""
+
+
+class StreamError(BagError):
+    """A recorded CDW stream is unreadable or not whole (frames or detections lost)."""

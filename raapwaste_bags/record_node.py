@@ -19,13 +19,14 @@ from typing import Any
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.task import Future
 
 from raapwaste_bags.conversions import message_class, qos_from_rclpy, qos_to_rclpy
 from raapwaste_bags.errors import BagError
 from raapwaste_bags.metadata import BagMetadata
 from raapwaste_bags.qos import adapt_to_offers
 from raapwaste_bags.writer import BagWriter, Compression
-from raapwaste_runtime.node_main import ConfigurationError
+from raapwaste_runtime.node_main import EXIT_OK, ConfigurationError
 from raapwaste_runtime.parameters import ParamSpec, declare_parameters
 
 NODE_NAME = 'recorder'
@@ -55,6 +56,9 @@ PARAMS = (
               min_value=0.01, max_value=60.0, read_only=True),
     ParamSpec('status_period_s', 10.0, 'How often the message count is logged, s (0: never).',
               min_value=0.0, max_value=3600.0, read_only=True),
+    ParamSpec('max_duration_s', 0.0, 'Close the bag and end the process once the bag spans '
+              'this long, s on the recording clock (0: record until stopped).',
+              min_value=0.0, max_value=1e6, read_only=True),
 )
 
 
@@ -70,6 +74,7 @@ class RecorderConfig:
     queue_depth: int
     discovery_period_s: float
     status_period_s: float
+    max_duration_s: float = 0.0
 
     @classmethod
     def from_values(cls, values: dict[str, Any]) -> RecorderConfig:
@@ -85,7 +90,8 @@ class RecorderConfig:
         return cls(topics, bool(values['all_topics']), output,
                    COMPRESSIONS[values['compression']],
                    int(values['chunk_size_bytes']), int(values['queue_depth']),
-                   float(values['discovery_period_s']), float(values['status_period_s']))
+                   float(values['discovery_period_s']), float(values['status_period_s']),
+                   float(values['max_duration_s']))
 
 
 def default_output() -> str:
@@ -113,16 +119,20 @@ class RecorderNode(Node):
     Node name: ``recorder``.
     Subscriptions: every topic of ``topics`` (or every topic, ``all_topics``), raw CDR, with a
         QoS adapted to what its publishers offer (best effort if any is, transient local if all
-        are), subscribed as soon as the topic's type shows up in the graph.
+        are), subscribed as soon as the topic has a publisher in the graph.
     Publishers, services, actions: none.
     Parameters: ``topics`` (string[], the graph's topics), ``all_topics`` (bool, false),
         ``output`` (string, bag folder; default ``bags/raapwaste_<date>-<time>``),
         ``compression`` (zstd | lz4 | none), ``chunk_size_bytes`` (int, 1 MiB, >= 1024),
         ``queue_depth`` (int, 100), ``discovery_period_s`` (double, 0.2 s),
-        ``status_period_s`` (double, 10 s; logs the message count), ``use_sim_time``.
+        ``status_period_s`` (double, 10 s; logs the message count), ``max_duration_s``
+        (double, 0 s = unlimited), ``use_sim_time``.
 
     The bag is created at construction and closed (summary, indexes, ``metadata.yaml``) by
     ``close_bag()``, which ``destroy_node()`` calls: on Ctrl-C or SIGTERM the bag is complete.
+    With ``max_duration_s``, the bag is closed once it spans that long and ``done`` (a Future,
+    else None) completes with exit code 0, so ``run_node`` ends the process (and a launch
+    description can end the launch with it).
     """
 
     def __init__(self, parameter_overrides: Sequence[Any] = (), context: Any = None) -> None:
@@ -133,6 +143,10 @@ class RecorderNode(Node):
         self._held: list[tuple[str, bytes]] = []
         self._warned: set[str] = set()
         self._recorded: dict[str, Any] = {}
+        # run_node() spins until this completes and exits with its int result.
+        self.done: Future | None = Future() if self.config.max_duration_s > 0.0 else None
+        self._max_duration_ns = round(self.config.max_duration_s * 1e9)
+        self._finishing = False
         self.writer = BagWriter(self.config.output, compression=self.config.compression,
                                 chunk_size_bytes=self.config.chunk_size_bytes)
         try:
@@ -171,6 +185,11 @@ class RecorderNode(Node):
     def _subscribe(self, topic: str, type_name: str) -> None:
         offers = [qos_from_rclpy(i.qos_profile)
                   for i in self.get_publishers_info_by_topic(topic)]
+        if not offers:
+            # Known only from a subscription (or its publisher is not fully discovered yet):
+            # without an offer the QoS cannot be matched (a reliable subscription never hears a
+            # best-effort camera), so wait for the next discovery round.
+            return
         try:
             msg_type = message_class(type_name)
             self.writer.add_topic(topic, type_name, offers)
@@ -196,7 +215,21 @@ class RecorderNode(Node):
                     self.writer.write(held_topic, stamp_ns, held_data)
                 self.writer.write(topic, stamp_ns, data)
             except BagError:
-                pass  # the bag was closed during shutdown; later messages are not recorded
+                return  # the bag was closed during shutdown; later messages are not recorded
+            long_enough = (self.done is not None and not self._finishing
+                           and self.writer.metadata().duration_ns >= self._max_duration_ns)
+            self._finishing = self._finishing or long_enough
+        if long_enough:
+            self._finish()
+
+    def _finish(self) -> None:
+        """The bag spans ``max_duration_s``: close it and let the process end."""
+        metadata = self.close_bag()
+        if metadata is not None:
+            self.get_logger().info(f'recorded {metadata.duration_ns * 1e-9:.3f} s, '
+                                   f'{metadata.message_count} messages: done')
+        if self.done is not None:
+            self.done.set_result(EXIT_OK)
 
     def _log_status(self) -> None:
         count = sum(t.message_count for t in self.writer.topics())

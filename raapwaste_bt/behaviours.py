@@ -30,6 +30,7 @@ def blackboard_defaults() -> dict[str, Any]:
         'now_s': 0.0, 'joint_state': None, 'gripper': None,
         'plan': None, 'plan_serial': 0, 'execution': None, 'report': None, 'failure': '',
         'last_succeeded': -1, 'next_plan': None, 'next_for': -1, 'next_request': None,
+        'handover_lag_s': 0.0,
         'attempts': {}, 'excluded': (), 'stats': {'sorted': 0, 'failed': 0, 'skipped': 0,
                                                   'missed_grasps': 0, 'pipelined': 0},
     }
@@ -72,7 +73,8 @@ class PrefetchNextPlan(_Behaviour):
 
     def __init__(self, ports: Ports, config: SortingConfig) -> None:
         super().__init__('Prefetch next plan', ports, config,
-                         reads=('now_s', 'plan', 'plan_serial', 'execution', 'excluded'),
+                         reads=('now_s', 'plan', 'plan_serial', 'execution', 'excluded',
+                                'handover_lag_s'),
                          writes=('next_plan', 'next_for', 'next_request'))
         self._asked_for = -1
         self._retry_at_s = 0.0
@@ -98,9 +100,17 @@ class PrefetchNextPlan(_Behaviour):
             self._retry_at_s = float('inf')
             exclude = tuple(sorted({*self.bb.excluded, plan.object_id}))
             self.bb.next_request = (serial, self.ports.planner.request(
-                plan.end_state, plan.end_time_s + self.config.handover_margin_s, exclude))
+                plan.end_state, plan.end_time_s + self.handover_s(), exclude))
             self.feedback_message = f'asked for the plan after object {plan.object_id}'
         return Status.SUCCESS
+
+
+    def handover_s(self) -> float:
+        """Start of the next plan after this one's end: the configured margin, or more when
+        the measured handover lag (result to next goal, sim time) needs it. The lag is wall
+        time on the graph's round trips, so in sim time it grows with the real-time factor."""
+        return max(self.config.handover_margin_s,
+                   self.config.handover_lag_factor * self.bb.handover_lag_s)
 
 
 class ObtainPlan(_Behaviour):
@@ -258,8 +268,9 @@ class VerifyPlaced(_Behaviour):
 
     def __init__(self, ports: Ports, config: SortingConfig) -> None:
         super().__init__('Verify placed', ports, config,
-                         reads=('plan', 'plan_serial', 'report', 'gripper'),
-                         writes=('failure', 'stats', 'attempts', 'last_succeeded'))
+                         reads=('now_s', 'plan', 'plan_serial', 'report', 'gripper'),
+                         writes=('failure', 'stats', 'attempts', 'last_succeeded',
+                                 'handover_lag_s'))
 
     def update(self) -> Status:
         # The executor's result carries the gripper's answer to the last command (the
@@ -272,6 +283,12 @@ class VerifyPlaced(_Behaviour):
             self.feedback_message = self.bb.failure
             return Status.FAILURE
         self.bb.stats['sorted'] += 1
+        # How late after the plan's end the tree learns of it: the next pipelined plan's
+        # goal goes out now and needs as long again to arrive. A decaying maximum follows
+        # the graph's speed without forgetting one slow round trip at once.
+        lag_s = max(0.0, self.bb.now_s - self.bb.plan.end_time_s)
+        self.bb.handover_lag_s = max(lag_s, self.config.handover_lag_decay *
+                                     self.bb.handover_lag_s)
         self.bb.attempts.pop(self.bb.plan.object_id, None)
         self.bb.last_succeeded = self.bb.plan_serial
         self.feedback_message = f'object {self.bb.plan.object_id} placed'

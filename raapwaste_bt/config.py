@@ -17,6 +17,8 @@ class SortingConfig:
     tick_rate_hz: float = 20.0
     plan_lead_s: float = 0.5
     handover_margin_s: float = 0.3
+    handover_lag_factor: float = 2.5
+    handover_lag_decay: float = 0.9
     min_start_lead_s: float = 0.02
     request_timeout_s: float = 5.0
     retry_period_s: float = 0.5
@@ -38,6 +40,11 @@ PARAMS: tuple[ParamSpec, ...] = (
               'acceptance), s.', 0.0, 30.0),
     ParamSpec('handover_margin_s', 0.3, 'Pause between a plan\'s end and the next pipelined '
               'plan\'s start, s.', 0.0, 10.0),
+    ParamSpec('handover_lag_factor', 2.5, 'The pause between plans is at least this times '
+              'the measured lag from a plan\'s end to its result reaching the tree (the next '
+              'goal travels as long).', 0.0, 100.0),
+    ParamSpec('handover_lag_decay', 0.9, 'Per sorted object, the measured lag decays by this '
+              'factor unless a new one is larger.', 0.0, 1.0),
     ParamSpec('min_start_lead_s', 0.02, 'A prefetched plan starting sooner than this is '
               'dropped and a fresh one requested, s.', 0.0, 10.0),
     ParamSpec('request_timeout_s', 5.0, 'Longest wait for the scheduler\'s answer, s.',

@@ -160,6 +160,7 @@ class SortingControllerNode(Node):
         self._gripper_status: GripperStatus | None = None
         self._ticks = 0
         self._logged_counts = (0, 0)
+        self._logged_serial = 0
         self._was_connected = False
         self._logged_feedback = ''
         self._plan_client = self.create_client(GetPlan, '/raapwaste/get_plan')
@@ -270,6 +271,15 @@ class SortingControllerNode(Node):
             else:
                 self.get_logger().info(f'object sorted ({counts[0]} so far)')
             self._logged_counts = counts
+        serial = board.get('/sorting/plan_serial')
+        if serial != self._logged_serial:
+            self._logged_serial = serial
+            plan = board.get('/sorting/plan')
+            self.get_logger().info(
+                f'plan {serial}: object {plan.object_id}, starts in '
+                f'{plan.start_time_s - self.now_s():.3f} s, lasts '
+                f'{plan.end_time_s - plan.start_time_s:.2f} s '
+                f'({stats["pipelined"]} pipelined so far)')
         tip = self.root.tip()
         feedback = f'{tip.name}: {tip.feedback_message}' if tip is not None else ''
         if feedback != self._logged_feedback:

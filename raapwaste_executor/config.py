@@ -38,12 +38,14 @@ class ExecutorConfig:
     timeout_margin_s: float = 0.5
     disturbance_threshold_rad: float = 0.2
     tracking_time_slack_s: float = 0.05
+    tracking_latency_wall_s: float = 0.08
     gripper_timeout_s: float = 2.0
     hold_time_s: float = 0.1
     monitor_rate_hz: float = 100.0
     standstill_speed_rps: float = 0.01
     diagnostics_period_s: float = 1.0
     joint_state_wait_s: float = 2.0
+    send_ahead_s: float = 0.2
 
     def segment_deadline_s(self, expected_s: float) -> float:
         """Longest a segment may take: scaling × expected + margin (MoveIt: 1.1 × + 0.5 s)."""
@@ -66,6 +68,9 @@ PARAMS: tuple[ParamSpec, ...] = (
               'stopped as disturbed, rad.', 0.001, 3.2),
     ParamSpec('tracking_time_slack_s', 0.05, 'Time window either side of the nominal time '
               'within which the measured state may match the desired one, s.', 0.0, 1.0),
+    ParamSpec('tracking_latency_wall_s', 0.08, 'Wall-time latency of the graph (a goal\'s '
+              'round trip), s: the slack is at least this x the measured real-time factor, as a '
+              'late goal leaves the robot standing that long in sim time.', 0.0, 1.0),
     ParamSpec('gripper_timeout_s', 2.0, 'Longest wait for a gripper answer, s.', 0.01, 60.0),
     ParamSpec('hold_time_s', 0.1, 'time_from_start of the single point of a hold goal, s.',
               0.001, 5.0),
@@ -76,4 +81,7 @@ PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics, s.', 0.05, 60.0),
     ParamSpec('joint_state_wait_s', 2.0, 'Longest wait for a first joint state when a goal '
               'arrives before any (start-up), s.', 0.0, 60.0),
+    ParamSpec('send_ahead_s', 0.2, 'A plan\'s first segment, when stamped with its start time, '
+              'goes to the controller this long before it (the controller waits for the stamp; '
+              'the goal\'s round trip is then off the timeline), s.', 0.0, 5.0),
 )

@@ -37,7 +37,7 @@ from raapwaste_executor.machine import (
     Command, CommandGripper as GripperStep, Finished, PlanExecution, SendSegment, StopMotion)
 from raapwaste_executor.records import GripperCommand, GripperReply, JointStateSample, Outcome
 from raapwaste_executor.stop import ProtectiveStopLatch
-from raapwaste_executor.tracking import is_standstill
+from raapwaste_executor.tracking import RealTimeFactor, is_standstill
 from raapwaste_runtime.node_main import run_node
 from raapwaste_runtime.parameters import declare_parameters
 
@@ -122,6 +122,7 @@ class ExecutorNode(Node):
         self._state: JointStateSample | None = None
         self._outcomes: dict[str, int] = {}
         self._last_controller_goal: Any = None
+        self._rate = RealTimeFactor()
         # rclpy's clients are not thread-safe: every call on them happens in callbacks of one
         # mutually exclusive group; future callbacks and the action thread only post events.
         self._events: deque[Callable[[], None]] = deque()
@@ -335,9 +336,14 @@ class ExecutorNode(Node):
 
     def _on_tick(self) -> None:
         self._drain()
+        now_s = self._now_s()
+        factor = self._rate.update(now_s, time.monotonic())
         with self._lock:
             if self._active is not None:
-                now_s = self._now_s()
+                # The graph's round trips are wall time: in sim time they grow with the factor.
+                self._active.execution.time_slack_s = max(
+                    self.config.tracking_time_slack_s,
+                    self.config.tracking_latency_wall_s * factor)
                 self._feed(self._active, lambda e: e.tick(now_s))
 
     def _protective_stop(self, reason: str) -> bool:

@@ -6,8 +6,11 @@ are seconds on the node's clock (sim time), angles radians, openings metres, pre
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from enum import IntEnum
+
+import numpy as np
 
 
 class Outcome(IntEnum):
@@ -87,6 +90,13 @@ class Trajectory:
     @property
     def duration_s(self) -> float:
         return self.points[-1].time_from_start_s if self.points else 0.0
+
+    @functools.cached_property
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(times (n,), positions (n, joints)), built once: the tracking check samples the
+        trajectory at every joint state."""
+        return (np.array([p.time_from_start_s for p in self.points], dtype=np.float64),
+                np.array([p.positions for p in self.points], dtype=np.float64))
 
 
 @dataclass(frozen=True)

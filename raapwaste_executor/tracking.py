@@ -14,14 +14,17 @@ import numpy as np
 
 from raapwaste_executor.records import JointStateSample, Trajectory
 
-_WINDOW_SAMPLES = 11  # 10 ms steps over the default 50 ms slack
+_WINDOW_STEP_S = 0.01  # the window is sampled every 10 ms (11 samples over +-50 ms)
 
 
-def desired_positions(trajectory: Trajectory, t_s: float) -> np.ndarray:
-    """Positions at ``t_s`` after the trajectory's start, held at the ends."""
-    times = np.array([p.time_from_start_s for p in trajectory.points])
-    positions = np.array([p.positions for p in trajectory.points])
-    return np.array([np.interp(t_s, times, positions[:, j]) for j in range(positions.shape[1])])
+def desired_positions(trajectory: Trajectory, t_s: float | np.ndarray) -> np.ndarray:
+    """Positions at ``t_s`` after the trajectory's start, held at the ends.
+
+    ``t_s`` may be an array of times: the result is then (times, joints).
+    """
+    times, positions = trajectory.arrays
+    columns = [np.interp(t_s, times, positions[:, j]) for j in range(positions.shape[1])]
+    return np.stack(columns, axis=-1)
 
 
 def tracking_error_rad(trajectory: Trajectory, t_s: float, state: JointStateSample,
@@ -34,10 +37,11 @@ def tracking_error_rad(trajectory: Trajectory, t_s: float, state: JointStateSamp
     if any(name not in measured_by_name for name in trajectory.joint_names):
         return math.inf
     measured = np.array([measured_by_name[name] for name in trajectory.joint_names])
-    offsets = np.linspace(-time_slack_s, time_slack_s, _WINDOW_SAMPLES) if time_slack_s > 0 \
+    samples = 2 * max(1, math.ceil(time_slack_s / _WINDOW_STEP_S)) + 1
+    offsets = np.linspace(-time_slack_s, time_slack_s, samples) if time_slack_s > 0 \
         else np.zeros(1)
-    return float(min(np.max(np.abs(measured - desired_positions(trajectory, t_s + dt)))
-                     for dt in offsets))
+    desired = desired_positions(trajectory, t_s + offsets)  # (offsets, joints)
+    return float(np.min(np.max(np.abs(desired - measured), axis=1)))
 
 
 def is_standstill(state: JointStateSample, max_speed_rps: float) -> bool | None:
@@ -45,3 +49,24 @@ def is_standstill(state: JointStateSample, max_speed_rps: float) -> bool | None:
     if not state.velocities:
         return None
     return bool(max(abs(v) for v in state.velocities) <= max_speed_rps)
+
+
+class RealTimeFactor:
+    """Sim time per wall time, measured over windows of about ``window_s`` wall seconds.
+
+    The executor's latency allowance is wall time (DDS round trips) and its checks are in sim
+    time: the factor converts one into the other.
+    """
+
+    def __init__(self, window_s: float = 1.0) -> None:
+        self._window_s = window_s
+        self._since: tuple[float, float] | None = None
+        self.factor = 1.0
+
+    def update(self, sim_s: float, wall_s: float) -> float:
+        if self._since is None or sim_s < self._since[0]:
+            self._since = (sim_s, wall_s)
+        elif wall_s - self._since[1] >= self._window_s:
+            self.factor = (sim_s - self._since[0]) / (wall_s - self._since[1])
+            self._since = (sim_s, wall_s)
+        return self.factor

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import IO
 
 from raapwaste_launch.description import LaunchDescription, NodeSpec
+from raapwaste_runtime.node_main import default_discovery_env
 
 COLOURS = ('\033[36m', '\033[32m', '\033[33m', '\033[35m', '\033[34m', '\033[91m', '\033[96m',
            '\033[92m')
@@ -82,7 +83,7 @@ class Launcher:
         self._out = out or sys.stdout
         self._colour = self._out.isatty() if colour is None else colour
         self._env = {**os.environ, 'PYTHONUNBUFFERED': '1', **(env or {})}
-        self._env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+        default_discovery_env(self._env)
         self._shutdown_timeout_s = shutdown_timeout_s
         self._running: dict[str, _Running] = {}
         self._params_dir = Path(tempfile.mkdtemp(prefix=f'raapwaste-{description.name}-'))

@@ -11,7 +11,8 @@ from __future__ import annotations
 import inspect
 import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, MutableMapping, Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -26,9 +27,18 @@ class ConfigurationError(ValueError):
     """A node's parameters were refused at start-up; the message names the parameter."""
 
 
-def default_discovery_env() -> None:
-    """Keep discovery on this host unless the user set a range (DESIGN: localhost default)."""
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+DDS_PROFILE = Path(__file__).resolve().parent.parent / 'config' / 'fastdds.xml'
+
+
+def default_discovery_env(env: MutableMapping[str, str] = os.environ) -> None:
+    """Keep discovery on this host and use the project's DDS profile, unless the user chose.
+
+    The profile (``config/fastdds.xml``) lets a camera frame through shared memory (the
+    default segment is smaller than one 640x480 frame, and frames over UDP got lost).
+    """
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    if DDS_PROFILE.exists():
+        env.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(DDS_PROFILE))
 
 
 def node_help(make_node: Callable[[], Node]) -> str:

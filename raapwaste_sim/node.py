@@ -163,6 +163,10 @@ class SimNode(Node):
         goal = conv.trajectory_goal_from_msg(goal_handle.request)
         with self._lock:
             handle = world.controller.submit(goal, world.t_s, world.joint_state().positions)
+            late_s = world.t_s - goal.start_time_s if goal.start_time_s > 0.0 else 0.0
+        if late_s > 0.0:  # a stamped goal after its start: the controller catches up (jumps)
+            self.get_logger().debug(f'trajectory goal arrived {1e3 * late_s:.1f} ms after its '
+                                    'stamp')
         result = FollowJointTrajectory.Result()
         last_feedback = 0.0
         while handle.status is GoalStatus.ACTIVE and rclpy.ok() and not self._stop.is_set():

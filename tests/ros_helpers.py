@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import IO, Any
 
 REPO = Path(__file__).resolve().parent.parent
+DDS_PROFILE = REPO / 'config' / 'fastdds.xml'
 LOCK_DIR = Path(tempfile.gettempdir()) / 'raapwaste-ros-domains'
 # Fast DDS maps a domain id to UDP ports; ids 1..100 stay below the port range's end.
 DOMAIN_IDS = range(1, 101)
@@ -38,9 +39,11 @@ def private_domain() -> Iterator[int]:
         except OSError:
             handle.close()
             continue
-        saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
+        keys = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'FASTRTPS_DEFAULT_PROFILES_FILE')
+        saved = {k: os.environ.get(k) for k in keys}
         os.environ['ROS_DOMAIN_ID'] = str(domain)
         os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+        os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(DDS_PROFILE)
         try:
             yield domain
         finally:

@@ -102,3 +102,60 @@ def test_an_interrupted_recording_has_valid_metadata(tmp_path: Path, peer_factor
     assert sum(t.message_count for t in metadata.topics) == len(messages)
     assert metadata.starting_time_ns == messages[0].log_time_ns
     assert metadata.starting_time_ns + metadata.duration_ns == messages[-1].log_time_ns
+
+
+def test_a_recording_with_a_max_duration_ends_by_itself(tmp_path: Path,
+                                                        peer_factory: Any) -> None:
+    output = tmp_path / 'timed'
+    rec = NodeProcess(
+        [sys.executable, '-m', 'raapwaste_bags.cli', 'record', '-o', str(output), '--wall-time',
+         '--max-duration-s', '0.5', '--topics', *TOPICS], 'recorder', tmp_path)
+    peer_factory('stream')
+    assert wait_for(lambda: not rec.alive(), DEADLINE_S), rec.output()
+    assert rec.stop() == 0, rec.output()
+    with BagReader(output) as reader:
+        assert reader.metadata.duration_ns >= 0.5e9
+        assert reader.metadata.message_count == len(list(reader.messages())) > 0
+
+
+def test_a_topic_known_from_a_subscription_is_recorded_once_published(
+        tmp_path: Path, rclpy_context: Any) -> None:
+    """A best-effort camera whose subscriber (perception) came first is still recorded."""
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+    from rclpy.qos import qos_profile_sensor_data
+
+    from raapwaste_bags.record_node import RecorderNode
+
+    image_type = message_type(TOPICS['/camera/image_raw'])
+    peer = Node('camera_peer', context=rclpy_context)
+    peer.create_subscription(image_type, '/camera/image_raw', lambda _: None,
+                             qos_profile_sensor_data)
+    rec = RecorderNode([Parameter('output', value=str(tmp_path / 'camera')),
+                        Parameter('topics', value=['/camera/image_raw']),
+                        Parameter('discovery_period_s', value=0.05)], context=rclpy_context)
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(peer)
+    executor.add_node(rec)
+
+    def spin_for(predicate: Any) -> bool:
+        return wait_for(lambda: executor.spin_once(timeout_sec=0.02) or predicate(), DEADLINE_S)
+
+    try:
+        # The topic is in the graph (a subscription), with no publisher: nothing to match yet.
+        assert spin_for(lambda: any(t == '/camera/image_raw'
+                                    for t, _ in rec.get_topic_names_and_types()))
+        camera = peer.create_publisher(image_type, '/camera/image_raw', qos_profile_sensor_data)
+
+        def published_and_recorded() -> bool:
+            camera.publish(samples()[0][1])
+            return rec.writer.metadata().message_count > 0
+
+        assert spin_for(published_and_recorded)
+    finally:
+        metadata = rec.close_bag()
+        rec.destroy_node()
+        peer.destroy_node()
+    assert metadata is not None and metadata.topics[0].offered_qos_profiles[0].reliability.value \
+        == 'best_effort'

@@ -246,3 +246,37 @@ def test_config_refuses_out_of_range_values_naming_them() -> None:
         ExecutorConfig.from_values({'disturbance_threshold_rad': -1.0})
     assert ExecutorConfig.from_values({'timeout_margin_s': 1}).timeout_margin_s == 1.0
     assert CONFIG.segment_deadline_s(2.0) == pytest.approx(2.7)
+
+
+def stamped_plan(start_time_s: float = 10.0) -> Plan:
+    """two_segment_plan with each trajectory stamped with its absolute start (the scheduler's)."""
+    plan = two_segment_plan(start_time_s)
+    return dataclasses.replace(plan, segments=tuple(
+        dataclasses.replace(s, trajectory=dataclasses.replace(
+            s.trajectory, start_time_s=start_time_s + s.t_offset_s)) for s in plan.segments))
+
+
+def test_a_stamped_first_segment_goes_out_ahead_and_waits_for_its_stamp() -> None:
+    execution = PlanExecution(stamped_plan(), CONFIG)
+    assert execution.begin(9.0, state(0.0)) == []
+    assert execution.tick(10.0 - CONFIG.send_ahead_s - 0.01) == []
+    assert execution.tick(10.0 - CONFIG.send_ahead_s) == [SendSegment(0)]
+    # Before the stamp the robot must still stand at the first point.
+    execution.on_joint_state(state(0.0, stamp_s=9.9), 9.9)
+    assert execution.feedback().tracking_error_rad == pytest.approx(0.0, abs=1e-9)
+
+
+def test_a_stamped_segment_goes_out_at_its_time_without_the_previous_result() -> None:
+    execution = PlanExecution(stamped_plan(), CONFIG)
+    execution.begin(9.0, state(0.0))
+    execution.tick(9.9)
+    assert execution.tick(11.0) == [CommandGripper(GRASP), SendSegment(1)]
+    # The first segment's late result only counts; a state measured before the second
+    # segment's stamp is compared with the first.
+    assert execution.on_controller_result(0, True, '', 11.02) == []
+    execution.on_joint_state(state(0.5, stamp_s=10.999), 11.03)
+    assert execution.feedback().tracking_error_rad == pytest.approx(0.0, abs=1e-2)
+    execution.on_gripper_result(GripperReply(True, object_held=True), 11.03)
+    assert execution.on_controller_result(1, True, '', 12.0) == \
+        [Finished(Outcome.SUCCEEDED, '2 segments executed')]
+    assert execution.segments_completed == 2

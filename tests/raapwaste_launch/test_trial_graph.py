@@ -1,0 +1,113 @@
+"""The whole graph as separate processes: a short trial sorts objects into the right bins.
+
+``raapwaste run`` launches every node of ``config/launch/sorting_trial.yaml`` in its own
+process (sim, grasp generator, scheduler, executor, sorting controller, metrics) on this test's
+ROS_DOMAIN_ID. The test listens to the sim's ground-truth events itself, so what it asserts is
+what physically happened in the sim — not what the planner or the tree believe — and checks
+the metrics report against them.
+
+The real-time factor is the fastest one the graph keeps up with on a loaded 2-core machine
+(see bench/bench_trial.py for the figures): its DDS round trips are wall time, and at a factor
+f every millisecond of them costs f ms of sim time while the object rides on.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from raapwaste_robots import load_cell
+from tests.ros_helpers import NodeProcess, venv_bin
+
+pytestmark = pytest.mark.graph
+
+REAL_TIME_FACTOR = 2.0
+DURATION_S = 45.0
+WALL_LIMIT_S = 240.0  # startup (~15 s) + 45 s sim at f = 2, with room for a loaded machine
+
+
+class EventListener:
+    """Collects /raapwaste/sim/events (reliable, depth 1000, as the sim publishes them)."""
+
+    def __init__(self, context: Any) -> None:
+        from rclpy.node import Node
+        from rclpy.qos import QoSProfile
+        from raapwaste_msgs.msg import SimEvent
+
+        self.events: list[Any] = []
+        self.node = Node('trial_graph_test', context=context)
+        self.node.create_subscription(SimEvent, '/raapwaste/sim/events', self.events.append,
+                                      QoSProfile(depth=1000))
+
+    def spin_while(self, process: NodeProcess, timeout_s: float) -> bool:
+        import rclpy
+
+        deadline = time.monotonic() + timeout_s
+        while process.alive() and time.monotonic() < deadline:
+            rclpy.spin_once(self.node, timeout_sec=0.05)
+        for _ in range(20):  # the last events may still be on their way
+            rclpy.spin_once(self.node, timeout_sec=0.01)
+        return not process.alive()
+
+    def of_kind(self, kind: int) -> list[Any]:
+        return [e for e in self.events if e.event == kind]
+
+
+@pytest.fixture
+def listener(rclpy_context: Any) -> Iterator[EventListener]:
+    events = EventListener(rclpy_context)
+    yield events
+    events.node.destroy_node()
+
+
+def run_trial_process(robot: str, tmp_path: Path, listener: EventListener) -> dict[str, Any]:
+    """``raapwaste run`` for ``robot``; the report, after the ground-truth checks."""
+    cmd = [venv_bin('raapwaste'), 'run', '--robot', robot, '--duration-s', str(DURATION_S),
+           '--real-time-factor', str(REAL_TIME_FACTOR), '--placement-rate', '20',
+           '--report-dir', str(tmp_path / 'report')]
+    trial = NodeProcess(cmd, f'trial_{robot}', tmp_path)
+    try:
+        ended = listener.spin_while(trial, WALL_LIMIT_S)
+    finally:
+        code = trial.stop()
+    output = trial.log_path.read_text(errors='replace')
+    assert ended and code == 0, f'exit code {code}\n{output[-6000:]}'
+    return dict(json.loads((tmp_path / 'report' / 'report.json').read_text()))
+
+
+def assert_sorted_by_ground_truth(report: dict[str, Any], listener: EventListener,
+                                  min_placed: int) -> None:
+    from raapwaste_msgs.msg import SimEvent
+
+    bins = load_cell().material_bins
+    placed = listener.of_kind(SimEvent.PLACED)
+    wrong = [(e.object_id, e.material, e.bin) for e in placed if bins[e.material] != e.bin]
+    assert len(placed) >= min_placed, f'only {len(placed)} objects placed'
+    assert wrong == [], f'objects placed in the wrong bin: {wrong}'
+    assert listener.of_kind(SimEvent.DROPPED) == []
+    counts = report['counts']
+    # The metrics node saw the same ground truth (it may end a few events earlier).
+    assert len(placed) - 1 <= counts['placed_correct'] <= len(placed)
+    assert counts['placed_wrong'] == 0
+    # Below capacity nearly every approach is a grasp, and every grasp ends in a bin.
+    assert counts['grasped'] >= counts['approached'] - 1
+    assert counts['placed_correct'] >= counts['grasped'] - 1
+    assert report['metrics']['sorting_throughput_per_min'] == pytest.approx(
+        counts['placed_correct'] / (DURATION_S / 60.0))
+
+
+def test_ur5e_trial_sorts_objects_into_their_bins(ros_domain: int, listener: EventListener,
+                                                  tmp_path: Path) -> None:
+    report = run_trial_process('ur5e', tmp_path, listener)
+    assert_sorted_by_ground_truth(report, listener, min_placed=4)
+
+
+def test_delta_trial_sorts_objects_into_their_bins(ros_domain: int, listener: EventListener,
+                                                   tmp_path: Path) -> None:
+    report = run_trial_process('delta', tmp_path, listener)
+    assert_sorted_by_ground_truth(report, listener, min_placed=4)
