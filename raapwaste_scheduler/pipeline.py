@@ -143,6 +143,7 @@ class PickPlacePipeline:
         self.hold_s = max(config.tracking_duration_s, grip.close_time_s)
         self.release_s = max(config.release_duration_s, grip.open_time_s)
         self._track_offsets = self._tracking_offsets()
+        self._head_weights = tj.start_derivative_weights(self._track_offsets[0])
         limits = robot.limits
         self._multi_turn = (limits.upper - limits.lower) >= 2.0 * math.pi
         self._lift_offsets = self._retreat_offsets()
@@ -285,18 +286,22 @@ class PickPlacePipeline:
         return self._cartesian(Stage.TRACKING, t_s, poses, reach.q_pre, pg, check_collision)
 
     def tracking_start(self, pg: ProjectedGrasp, reach: Reach) -> JointSamples | PlanFailure:
-        """The tracking's first state (position, velocity, acceleration) from its first four
-        samples only: second-order differences at the first sample use no others, so it equals
-        the full path's. Lets the approach and the exact synchronisation test run before the
+        """The tracking's first state (position, velocity, acceleration; one sample) from its
+        first four samples only: second-order differences at the first sample use no others,
+        so it equals the full path's (to round-off). Lets the approach and the exact synchronisation test run before the
         whole Cartesian path is solved (most drafts that fail, fail there)."""
         t_s, poses = self._tracking_path(pg, 4)
-        qs = tj.ik_path(self.robot, poses, reach.q_pre)
+        # the first pose is the pre-grasp's, whose nearest IK from q_pre is q_pre
+        qs = tj.ik_path(self.robot, poses, reach.q_pre, first_known=True)
         if isinstance(qs, str):
             return _fail(Stage.TRACKING, qs, pg)
-        head = tj.differentiate(t_s, qs)
-        first = JointSamples(head.t_s[:1], head.q[:1], head.qd[:1], head.qdd[:1])
+        # the finite differences of differentiate() at the first sample, written out (two
+        # small products instead of two np.gradient calls, in every draft)
+        w1, w2 = self._head_weights
+        qd = w1 @ qs
+        first = JointSamples(t_s[:1], qs[:1], qd[:1], (w2 @ qd)[None, :])
         why = tj.limit_violation(first, self.robot.limits)  # only the first state is exact
-        return head if why is None else _fail(Stage.TRACKING, why, pg)
+        return first if why is None else _fail(Stage.TRACKING, why, pg)
 
     def approach(self, start_q: FloatArray, first: JointSamples,
                  pg: ProjectedGrasp | None = None) -> JointSamples | PlanFailure:

@@ -240,8 +240,12 @@ def from_rest_bound_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> fl
 
 
 def ik_path(robot: RobotModel, poses: Sequence[FloatArray], q_ref: FloatArray,
-            max_step_rad: float = 0.5) -> FloatArray | str:
+            max_step_rad: float = 0.5, first_known: bool = False) -> FloatArray | str:
     """Joint samples following ``poses``, each the IK solution nearest the previous one.
+
+    Args:
+        first_known: ``q_ref`` is the solution of ``poses[0]`` (its nearest IK from itself),
+            so that sample is taken as it is rather than solved again.
 
     Returns a reason when a pose has no solution or the solution jumps (a branch change).
     """
@@ -249,6 +253,10 @@ def ik_path(robot: RobotModel, poses: Sequence[FloatArray], q_ref: FloatArray,
     q_prev = q_ref
     prev: list[float] = []
     for i, pose in enumerate(poses):
+        if first_known and i == 0:
+            qs[0] = q_ref
+            prev = q_ref.tolist()
+            continue
         result = robot.nearest_ik(pose, q_prev)
         if not result.reachable:
             why = result.reason.value if result.reason else 'unreachable'
@@ -262,6 +270,25 @@ def ik_path(robot: RobotModel, poses: Sequence[FloatArray], q_ref: FloatArray,
         qs[i] = q
         q_prev, prev = q, values
     return qs
+
+
+def start_derivative_weights(t_s: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The weights :func:`differentiate` applies at a path's first sample, written out.
+
+    Returns:
+        ``w1`` (3, 4): ``w1 @ q[:4]`` are the velocities at samples 0, 1, 2 (second-order
+        edge, then central differences on the non-uniform grid of ``t_s``); ``w2`` (3,):
+        ``w2 @ qd[:3]`` is the acceleration at sample 0. Only the first four samples count.
+    """
+    h = np.diff(t_s[:4])
+    d1, d2, d3 = (float(v) for v in h)
+    edge = [-(2.0 * d1 + d2) / (d1 * (d1 + d2)), (d1 + d2) / (d1 * d2), -d1 / (d2 * (d1 + d2))]
+
+    def central(a: float, b: float) -> list[float]:
+        return [-b / (a * (a + b)), (b - a) / (a * b), a / (b * (a + b))]
+
+    w1 = np.array([edge + [0.0], central(d1, d2) + [0.0], [0.0] + central(d2, d3)])
+    return w1, np.array(edge)
 
 
 def differentiate(t_s: FloatArray, q: FloatArray) -> JointSamples:
