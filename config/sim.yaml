@@ -8,7 +8,7 @@ raapwaste_sim:
     gripper: vacuum                   # vacuum | finger
     config_dir: ''                    # '' = the repository's config/
     seed: 1                           # one seed, one reproducible trial
-    real_time_factor: 1.0             # sim s per wall s; 0 = as fast as the machine allows
+    real_time_factor: 1.0             # sim s per wall s; 0 = as fast as possible (open loop only)
     placement_rate_per_min: 20.0      # PR, Poisson arrivals
     belt.speed_mps: 0.35
     spawn.x_m: -2.0                   # placement line, 0.8 m upstream of the camera centre

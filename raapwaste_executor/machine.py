@@ -148,7 +148,8 @@ class PlanExecution:
         return max(0, self._sent - 1) if self._running() else self._sent
 
     def feedback(self) -> Feedback:
-        waiting = self.phase in (Phase.NEW, Phase.WAITING)
+        # 'waiting' only before the first segment: between two segments the plan is under way.
+        waiting = self.phase is Phase.NEW or (self.phase is Phase.WAITING and self._sent == 0)
         index = self.segment_index
         name = 'waiting' if waiting else self.plan.segments[
             min(index, len(self.plan.segments) - 1)].name

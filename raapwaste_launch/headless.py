@@ -127,7 +127,7 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     if options.detector != 'ground_truth':
         raise HeadlessError(f'--detector {options.detector!r}: headless mode runs the '
                             "ground-truth detector only (no camera); use --mode graph")
-    options.check()
+    options.check(graph=False)
     params = node_parameters(options)
     settings = SimSettings.from_values(params[SIM_NODE])
     world = build_world(settings)

@@ -7,7 +7,7 @@
 ``--mode headless`` (default) runs each trial in one process without DDS
 (:mod:`raapwaste_launch.headless`), ``--workers`` of them at a time (a process pool,
 ``os.cpu_count()`` by default). ``--mode graph`` runs the full node graph
-(:func:`raapwaste_launch.trial.run_trial`, real-time factor 0), one trial at a time. A progress
+(:func:`raapwaste_launch.trial.run_trial`, real-time factor 2), one trial at a time. A progress
 line on stderr; into the output folder: ``sweep.csv`` (one row per trial), ``st_vs_pr.png`` and
 ``sr_vs_pr.png`` (the paper's Figures 7 and 8) and ``summary.json``. With ``--json`` that summary
 is the only thing on stdout. Values come from the config file's ``raapwaste_sweep:
@@ -172,12 +172,18 @@ def headless_row(options: Mapping[str, Any], planning_time_scale: float) -> dict
     return row_from_report(report, time.perf_counter() - t0)
 
 
+# What the full graph keeps up with on a loaded 2-core machine (bench/bench_trial.py measures
+# the factor reached); the closed loop's DDS round trips make "as fast as possible" unbounded.
+GRAPH_REAL_TIME_FACTOR = 2.0
+
+
 def graph_row(options: TrialOptions, report_dir: Path) -> dict[str, Any]:
-    """Run one full-graph trial (``run_trial``, real-time factor 0); its CSV row."""
+    """Run one full-graph trial (``run_trial``) at ``GRAPH_REAL_TIME_FACTOR``; its CSV row."""
     from raapwaste_launch.trial import run_trial
 
     t0 = time.perf_counter()
-    options = replace(options, real_time_factor=0.0, report_dir=str(report_dir))
+    options = replace(options, real_time_factor=GRAPH_REAL_TIME_FACTOR,
+                      report_dir=str(report_dir))
     with contextlib.redirect_stdout(sys.stderr):  # the nodes' logs; stdout stays for --json
         code = run_trial(options)
     wall_s = time.perf_counter() - t0

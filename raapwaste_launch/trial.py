@@ -46,14 +46,18 @@ class TrialOptions:
             seed=args.seed, real_time_factor=args.real_time_factor, detector=args.detector,
             report_dir=report_dir)
 
-    def check(self) -> None:
+    def check(self, graph: bool = True) -> None:
+        """Refuse bad values; ``graph`` False skips the real-time factor (headless runs)."""
         if self.duration_s <= 0:
             raise ValueError(f'--duration-s must be > 0 s, got {self.duration_s}')
         if not 0 < self.placement_rate_per_min <= 120:
             raise ValueError('--placement-rate must be in (0, 120] objects/min, got '
                              f'{self.placement_rate_per_min}')
-        if self.real_time_factor < 0:
-            raise ValueError('--real-time-factor must be >= 0 (0 = as fast as possible), got '
+        if graph and not 0 < self.real_time_factor <= 10:
+            # Every DDS round trip of the closed loop costs wall time; "as fast as possible"
+            # would make it unbounded in sim time (the sim's own 0 is for open-loop use).
+            raise ValueError('--real-time-factor must be in (0, 10] for a closed-loop trial '
+                             f'(about 2 is what a loaded 2-core machine keeps up with), got '
                              f'{self.real_time_factor}')
 
 
@@ -69,7 +73,8 @@ def add_trial_arguments(parser: argparse.ArgumentParser) -> None:
                         help='trial length in sim seconds, default 600')
     parser.add_argument('--seed', type=int, default=default.seed)
     parser.add_argument('--real-time-factor', type=float, default=default.real_time_factor,
-                        help='sim time per wall time; 0 = as fast as the machine allows')
+                        help='sim time per wall time, (0, 10]; the graph keeps up to about 2 '
+                             'on a 2-core machine')
     parser.add_argument('--detector', choices=DETECTORS, default=default.detector,
                         help='ground_truth (detections from the sim state) or perception '
                              '(camera images through raapwaste_perception)')

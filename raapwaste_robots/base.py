@@ -105,6 +105,11 @@ class BaseRobotModel:
         self._gripper_table = [to_affine12(s.conveyor_T_shape) for s in spec.gripper.collision]
         self._shape_meta = [(name, s.kind, s.params) for name, s in named] + [
             (s.name, s.kind, s.params) for s in spec.gripper.collision]
+        # the batch form of the tables: link per shape, link_T_shape stacked, tcp_T_shape
+        self._shape_links = [s.link for _, s in named]
+        self._link_T_shapes = np.array([s.link_T_shape for _, s in named]).reshape(-1, 4, 4)
+        self._tcp_T_gripper = np.array([s.conveyor_T_shape for s in spec.gripper.collision]
+                                       ).reshape(-1, 4, 4)
 
     # -- the RobotModel properties -------------------------------------------------------------
     @property
@@ -173,6 +178,13 @@ class BaseRobotModel:
         """
         return None
 
+    def workspace_margins(self, conveyor_T_tcp: FloatArray) -> FloatArray | None:
+        """Optional, for cheap filtering: :meth:`workspace` of many tool poses (m, 4, 4) at
+        once, as a signed margin per pose (> 0 inside, < 0 outside, both but for round-off;
+        NaN: only :meth:`workspace` can tell); or None when the robot offers none (this
+        default)."""
+        return None
+
     def _flanges(self, conveyor_T_tcp: FloatArray) -> FloatArray:
         """``base_T_flange`` of many tool poses (m, 4, 4) at once."""
         return self._base_inv @ np.asarray(conveyor_T_tcp, dtype=float) @ self._tcp_inv
@@ -206,6 +218,42 @@ class BaseRobotModel:
                             f'q_ref must be {len(self._lower)} finite values')
         return self._ik(conveyor_T_tcp, ref)
 
+    def nearest_ik_path(self, poses: Sequence[FloatArray], q_ref: FloatArray,
+                        max_step_rad: float, first_known: bool = False) -> FloatArray | str:
+        """Joint samples following ``poses``, each the :meth:`nearest_ik` solution of its pose
+        from the previous sample (from ``q_ref`` for the first; ``q_ref`` itself when
+        ``first_known``), or the reason: a pose without a solution, or a step of more than
+        ``max_step_rad`` on a joint (a branch change). The scheduler's Cartesian paths: the
+        same answers as :meth:`nearest_ik` per sample, without its per-call conversions."""
+        count = len(poses)
+        try:
+            ref = [float(v) for v in q_ref]
+        except (TypeError, ValueError):
+            ref = []
+        rows: list[list[float]] = []
+        if len(ref) != len(self._lower) or not all(math.isfinite(v) for v in ref):
+            return self._path_failure(poses, 0, q_ref)
+        for i, pose in enumerate(poses):
+            if first_known and i == 0:
+                rows.append(ref)
+                continue
+            pose12 = valid_pose12(pose)
+            best = None if pose12 is None else self._nearest12(self._flange12(pose12), ref)
+            if best is None:
+                return self._path_failure(poses, i, np.array(ref))
+            if i > 0:
+                step = max(abs(a - b) for a, b in zip(best, ref))
+                if step > max_step_rad:
+                    return f'IK jumps {step:.2f} at sample {i}'
+            rows.append(best)
+            ref = best
+        return np.array(rows).reshape(count, len(self._lower))
+
+    def _path_failure(self, poses: Sequence[FloatArray], i: int, q_ref: FloatArray) -> str:
+        result = self.nearest_ik(poses[i], q_ref)
+        why = result.reason.value if result.reason else 'unreachable'
+        return f'no IK at sample {i}/{len(poses)}: {why} {result.detail}'.rstrip()
+
     def _flange12(self, conveyor_T_tcp12: Affine12) -> Affine12:
         """``base_T_flange`` of a tool pose, both in the 12-float format (hot path)."""
         return compose12(compose12(self._base_inv12, conveyor_T_tcp12), self._tcp_inv12)
@@ -222,14 +270,15 @@ class BaseRobotModel:
             return IKResult((), UnreachableReason.INVALID_POSE,
                             'pose is not a finite 4x4 rigid transform')
         flange12 = self._flange12(pose12)
-        outcome = self._solve12(flange12, ref)
+        if ref is not None:
+            best = self._nearest12(flange12, ref)
+            if best is not None:
+                return IKResult((np.array(best),))
+        outcome = self._solve12(flange12, ref)  # (with a reference: only to say why not)
         if not outcome.solutions:
             return IKResult((), outcome.reason or UnreachableReason.OUTSIDE_ENVELOPE,
                             outcome.detail)
         if ref is not None:
-            best = self._nearest_within_limits(outcome.solutions, ref)
-            if best is not None:
-                return IKResult((np.array(best),))
             kept = []
         else:
             kept = [sol for sol in (self._into_limits(s, None) for s in outcome.solutions)
@@ -238,6 +287,13 @@ class BaseRobotModel:
             return IKResult((), UnreachableReason.JOINT_LIMITS,
                             f'{len(outcome.solutions)} solutions, none within the joint limits')
         return IKResult(tuple(np.array(s) for s in kept))
+
+    def _nearest12(self, base_T_flange12: Affine12, ref: list[float]) -> list[float] | None:
+        """The :meth:`nearest_ik` solution of a flange pose (12-float format), or None;
+        robots whose solver can skip branches that cannot be nearer override this."""
+        outcome = self._solve12(base_T_flange12, ref)
+        return self._nearest_within_limits(outcome.solutions, ref) if outcome.solutions \
+            else None
 
     def _nearest_within_limits(self, solutions: Solutions, ref: list[float]
                                ) -> list[float] | None:
@@ -250,27 +306,41 @@ class BaseRobotModel:
         best: list[float] | None = None
         best_d = math.inf
         for sol in solutions:
-            out: list[float] | None = []
-            d = 0.0
-            for value, r, (lo, hi, wrap, w) in zip(sol, ref, self._joint_rows):
-                if wrap:
-                    value += TWO_PI * round((r - value) / TWO_PI)
-                if value < lo or value > hi:
-                    if not wrap:
-                        out = None
-                        break
-                    value += TWO_PI if value < lo else -TWO_PI
-                    if value < lo or value > hi:
-                        out = None
-                        break
-                d += w * (value - r) ** 2
-                if d >= best_d:  # partial sums only grow: this one cannot be nearer
-                    out = None
-                    break
-                out.append(value)
-            if out is not None:
-                best, best_d = out, d
+            fit = self._fit(sol, ref, best_d)
+            if fit is not None:
+                best, best_d = fit
         return best
+
+    def _fit(self, sol: list[float], ref: list[float], best_d: float,
+             rows: Sequence[tuple[float, float, bool, float]] | None = None
+             ) -> tuple[list[float], float] | None:
+        """``sol`` moved into the limits near ``ref`` and its :meth:`_distance`, or None when
+        it does not fit the limits or is not nearer than ``best_d`` (``rows``: the joints'
+        limits, wrapping and weights, all of the model's by default)."""
+        out = []
+        d = 0.0
+        for value, r, (lo, hi, wrap, w) in zip(sol, ref, self._joint_rows if rows is None
+                                               else rows):
+            if wrap:
+                value += TWO_PI * round((r - value) / TWO_PI)
+            if value < lo or value > hi:
+                if not wrap:
+                    return None
+                value += TWO_PI if value < lo else -TWO_PI
+                if value < lo or value > hi:
+                    return None
+            d += w * (value - r) ** 2
+            if d >= best_d:  # partial sums only grow: this one cannot be nearer
+                return None
+            out.append(value)
+        return out, d
+
+    def _joint_term(self, k: int, value: float, r: float) -> float:
+        """Joint ``k``'s term of :meth:`_fit`'s distance (inf when it does not fit the
+        limits): a lower bound of the distance of every solution with that joint value,
+        which lets a solver skip a branch of solutions that cannot be nearer."""
+        fit = self._fit([value], [r], math.inf, self._joint_rows[k:k + 1])
+        return math.inf if fit is None else fit[1]
 
     def _into_limits(self, sol: list[float], ref: list[float] | None) -> list[float] | None:
         """The solution moved into the limits by whole turns (nearest ``ref``), or None."""
@@ -305,6 +375,26 @@ class BaseRobotModel:
         out = [compose12(links[link], link_T_shape) for link, link_T_shape in self._shape_table]
         conveyor_T_tcp = compose12(links[self.spec.flange_link], self._tcp12)
         out += [compose12(conveyor_T_tcp, tcp_T_shape) for tcp_T_shape in self._gripper_table]
+        return out
+
+    def collision_poses_many(self, qs: FloatArray) -> FloatArray | None:
+        """:meth:`collision_poses12` of many joint states (n, dof) at once, as an
+        (n, shapes, 3, 4) array; None for a robot whose URDF stand-in is not driven by its
+        joints directly (it overrides :meth:`stand_in_joint_positions`): ask per state."""
+        if type(self).stand_in_joint_positions is not BaseRobotModel.stand_in_joint_positions \
+                or type(self).collision_poses12 is not BaseRobotModel.collision_poses12:
+            return None
+        qs = np.asarray(qs, dtype=float)
+        count = len(qs)
+        links = self.spec.urdf.link_poses_many(
+            self._base, {name: qs[:, i] for i, name in enumerate(self.spec.joint_names)}, count)
+        out = np.empty((count, len(self._shape_links) + len(self._tcp_T_gripper), 3, 4))
+        for k, (link, link_T_shape) in enumerate(zip(self._shape_links, self._link_T_shapes)):
+            out[:, k] = (links[link] @ link_T_shape)[:, :3]
+        if len(self._tcp_T_gripper):
+            conveyor_T_tcp = links[self.spec.flange_link] @ self._tcp
+            out[:, len(self._shape_links):] = (conveyor_T_tcp[:, None] @
+                                               self._tcp_T_gripper[None])[:, :, :3]
         return out
 
     def collision_shapes(self, q: FloatArray) -> tuple[CollisionShape, ...]:

@@ -186,6 +186,39 @@ class CollisionWorld:
                     return SegmentCheck(False, index, 0.0, hit)
         return SegmentCheck(True, None, best, closest)
 
+    def first_colliding(self, q_samples: Sequence[FloatArray] | FloatArray,
+                        allowed: Sequence[Pair] = ()) -> int | None:
+        """Index of the first sample that is not :meth:`is_free` (same answer per sample), or
+        None when all are free. The robot's shape poses for all samples come from one batch
+        (its optional ``collision_poses_many``) instead of one pass per sample."""
+        qs = np.asarray(q_samples, dtype=float) if len(q_samples) else np.empty((0, 0))
+        if not len(qs):
+            return None
+        many = getattr(self.robot, 'collision_poses_many', None)
+        poses = many(qs) if many is not None and qs.ndim == 2 and \
+            qs.shape[1] == len(self.robot.joint_names) and np.isfinite(qs).all() else None
+        if poses is None:
+            for index, q in enumerate(q_samples):
+                if not self.is_free(q, allowed):
+                    return index
+            return None
+        moving = poses[:, self._moving]
+        rotations = np.ascontiguousarray(moving[..., :3])
+        translations = np.ascontiguousarray(moving[..., 3])
+        query_allowed = self._allowed(allowed)
+        objects = self._robot
+        for index in range(len(qs)):
+            # in place: cheaper than a new fcl.Transform per object
+            for obj, rot, trans in zip(objects, rotations[index], translations[index]):
+                obj.setRotation(rot)
+                obj.setTranslation(trans)
+            self._robot_manager.update()
+            query = _Query(query_allowed)
+            self._static_manager.collide(self._robot_manager, query, self._collide_callback)
+            if query.pair is not None:
+                return index
+        return None
+
     # -- internals ------------------------------------------------------------------------------
     def _valid(self, q: FloatArray) -> bool:
         try:
@@ -212,7 +245,8 @@ class CollisionWorld:
         rotations = np.ascontiguousarray(poses[:, :, :3])
         translations = np.ascontiguousarray(poses[:, :, 3])
         for obj, index in zip(self._robot, self._moving):
-            obj.setTransform(fcl.Transform(rotations[index], translations[index]))
+            obj.setRotation(rotations[index])  # in place: cheaper than a new fcl.Transform
+            obj.setTranslation(translations[index])
         self._robot_manager.update()
 
     def _collide(self, q: FloatArray, allowed: Sequence[Pair]) -> Pair | None:

@@ -22,12 +22,13 @@ import numpy as np
 
 from raapwaste_robots.base import BaseRobotModel, RobotSpec, SolveOutcome
 from raapwaste_robots.model import FloatArray, UnreachableReason, WorkspaceCheck
-from raapwaste_robots.transforms import Affine12, tool_tilt, valid_pose12
+from raapwaste_robots.transforms import ORTHONORMAL_TOL, Affine12, tool_tilt, valid_pose12
 
 SINGULAR_EPS = 1e-10
 """|sin theta5| below which the wrist counts as singular and theta6 is taken from the hint."""
 DUPLICATE_TOL = 1e-9
 """Solutions closer than this (rad, max norm) on a branch boundary are reported once."""
+_PLUS_MINUS = np.array([1.0, -1.0])
 
 
 class UR5eModel(BaseRobotModel):
@@ -87,6 +88,27 @@ class UR5eModel(BaseRobotModel):
 
     def _solve12(self, base_T_flange12: Affine12, hint: Sequence[float] | None
                  ) -> SolveOutcome:
+        outcome = self._enumerate12(base_T_flange12, hint, None)
+        assert isinstance(outcome, SolveOutcome)  # without a reference: every solution
+        return outcome
+
+    def _nearest12(self, base_T_flange12: Affine12, ref: list[float]) -> list[float] | None:
+        """The nearest solution without the branches that cannot be nearer (see
+        :meth:`_enumerate12`): the same answer as solving all and taking the nearest."""
+        best = self._enumerate12(base_T_flange12, ref, ref)
+        return None if isinstance(best, SolveOutcome) else best
+
+    def _enumerate12(self, base_T_flange12: Affine12, hint: Sequence[float] | None,
+                     ref: list[float] | None) -> SolveOutcome | list[float] | None:
+        """All (up to 8) principal solutions in [-pi, pi] for ``base_T_flange12``; or, given
+        ``ref``, the one :meth:`_nearest_within_limits` would pick among them.
+
+        With ``ref`` the solutions are taken in the same order, each against the best so far,
+        and a whole shoulder (or wrist) branch is skipped once its theta1 (and theta5) terms
+        of the distance alone reach the best: its solutions would be dropped on their partial
+        distance anyway (rounding is monotone, so the sum of those terms never exceeds the
+        partial sum), and solving them is most of the cost of a nearest solution.
+        """
         r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz = base_T_flange12
         d1, a2, a3, d4, d5, d6 = self.d1, self.a2, self.a3, self.d4, self.d5, self.d6
         # Wrist centre (origin of frame 5): back along the tool axis by d6.
@@ -99,10 +121,17 @@ class UR5eModel(BaseRobotModel):
         phi = math.atan2(y5, x5)
         psi = math.acos(min(1.0, d4 / rad5))
         sols: list[list[float]] = []
+        best: list[float] | None = None
+        best_d = math.inf
         elbow_fail = False
         for t1 in (phi + psi + math.pi / 2, phi - psi + math.pi / 2):
             s1, c1 = math.sin(t1), math.cos(t1)
             t1w = _wrap(t1)
+            term1 = 0.0 if ref is None else self._joint_term(0, t1w, ref[0])
+            if term1 >= best_d:
+                if psi < DUPLICATE_TOL:
+                    break
+                continue
             c5 = (px * s1 - py * c1 - d4) / d6
             # |sin t5| from the other two components of the tool axis in frame 1: exact near
             # the wrist singularity where acos(c5) would lose half the digits.
@@ -110,6 +139,8 @@ class UR5eModel(BaseRobotModel):
             for sign5 in (1.0, -1.0):
                 s5 = sign5 * s5_abs
                 t5 = math.atan2(s5, max(-1.0, min(1.0, c5)))
+                if ref is not None and term1 + self._joint_term(4, t5, ref[4]) >= best_d:
+                    continue
                 if s5_abs < SINGULAR_EPS:
                     t6 = hint[5] if hint is not None else 0.0
                 else:
@@ -137,9 +168,17 @@ class UR5eModel(BaseRobotModel):
                     t2 = base_angle - math.atan2(a3 * math.sin(t3), a2 + a3 * math.cos(t3))
                     t4 = sum234 - t2 - t3
                     # t3 (acos) and t5 (atan2) already lie in [-pi, pi]
-                    sols.append([t1w, _wrap(t2), t3, _wrap(t4), t5, t6w])
+                    sol = [t1w, _wrap(t2), t3, _wrap(t4), t5, t6w]
+                    if ref is None:
+                        sols.append(sol)
+                        continue
+                    fit = self._fit(sol, ref, best_d)
+                    if fit is not None:
+                        best, best_d = fit
             if psi < DUPLICATE_TOL:
                 break  # both shoulder branches coincide
+        if ref is not None:
+            return best
         if not sols:
             return SolveOutcome([], UnreachableReason.OUTSIDE_ENVELOPE,
                                 'beyond the reach of the elbow' if elbow_fail else 'no solution')
@@ -151,53 +190,82 @@ class UR5eModel(BaseRobotModel):
         elbow's reach, with a margin for round-off) and, near the wrist singularity, on the
         joints the hint fixes. Angles are not wrapped: a row holds them up to whole turns."""
         f = self._flanges(conveyor_T_tcp)
-        r00, r01, r02, px = f[:, 0, 0], f[:, 0, 1], f[:, 0, 2], f[:, 0, 3]
-        r10, r11, r12, py = f[:, 1, 0], f[:, 1, 1], f[:, 1, 2], f[:, 1, 3]
-        r20, r21, r22, pz = f[:, 2, 0], f[:, 2, 1], f[:, 2, 2], f[:, 2, 3]
+        # branches along trailing axes: shoulder (m, 2), wrist (m, 2, 2), elbow (m, 2, 2, 2),
+        # so every step is one pass for all 8 rows (row 4 * shoulder + 2 * wrist + elbow)
+        r00, r01, r02, px = (f[:, 0, k, None] for k in range(4))
+        r10, r11, r12, py = (f[:, 1, k, None] for k in range(4))
+        r20, r21, r22, pz = (f[:, 2, k, None, None] for k in range(4))
         d1, a2, a3, d4, d5, d6 = self.d1, self.a2, self.a3, self.d4, self.d5, self.d6
         x5, y5 = px - d6 * r02, py - d6 * r12
-        rad5 = np.hypot(x5, y5)
-        rows = np.full((len(f), 8, 6), math.nan)
+        rad5 = np.hypot(x5, y5)[:, 0]
+        m = len(f)
         with np.errstate(invalid='ignore', divide='ignore'):
-            psi = np.arccos(np.minimum(1.0, d4 / rad5))
+            psi = np.arccos(np.minimum(1.0, d4 / rad5))[:, None]
             phi = np.arctan2(y5, x5) + math.pi / 2
-            for b, t1 in enumerate((phi + psi, phi - psi)):
-                s1, c1 = np.sin(t1), np.cos(t1)
-                c5 = np.clip((px * s1 - py * c1 - d4) / d6, -1.0, 1.0)
-                s5_abs = np.hypot(c1 * r02 + s1 * r12, r22)
-                b00, b01, b02 = c1 * r00 + s1 * r10, c1 * r01 + s1 * r11, c1 * r02 + s1 * r12
-                for w, sign5 in enumerate((1.0, -1.0)):
-                    t5 = np.arctan2(sign5 * s5_abs, c5)
-                    t6 = np.arctan2(sign5 * (-r01 * s1 + r11 * c1),
-                                    sign5 * (r00 * s1 - r10 * c1))
-                    s6, c6 = np.sin(t6), np.cos(t6)
-                    c5e, s5e = np.cos(t5), np.sin(t5)
-                    cpx, cpy = d5 * s6, d5 * c6
-                    cxx, cxy = c5e * c6, -c5e * s6
-                    p14x = b00 * cpx + b01 * cpy - b02 * d6 + c1 * px + s1 * py
-                    p14y = r20 * cpx + r21 * cpy - r22 * d6 + pz - d1
-                    x14x = b00 * cxx + b01 * cxy - b02 * s5e
-                    x14y = r20 * cxx + r21 * cxy - r22 * s5e
-                    c3 = (p14x * p14x + p14y * p14y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3)
-                    t3a = np.arccos(np.clip(c3, -1.0, 1.0))
-                    base_angle = np.arctan2(p14y, p14x)
-                    sum234 = np.arctan2(x14y, x14x)
-                    for e, t3 in enumerate((t3a, -t3a)):
-                        t2 = base_angle - np.arctan2(a3 * np.sin(t3), a2 + a3 * np.cos(t3))
-                        row = rows[:, 4 * b + 2 * w + e]
-                        row[:, 0], row[:, 1], row[:, 2] = t1, t2, t3
-                        row[:, 3], row[:, 4], row[:, 5] = sum234 - t2 - t3, t5, t6
-                    pair = slice(4 * b + 2 * w, 4 * b + 2 * w + 2)
-                    # theta2..4 unknown beyond the elbow's reach (less a margin: the scalar
-                    # solver may find none), and near the wrist singularity, where theta6 is
-                    # free (the solver takes the hint's) and they follow it
-                    singular = s5_abs < 1e-6
-                    rows[(np.abs(c3) > 1.0 + 1e-6) | singular, pair, 1:4] = math.nan
-                    rows[singular, pair, 5] = math.nan
+            t1 = phi + psi * _PLUS_MINUS  # (m, 2)
+            s1, c1 = np.sin(t1), np.cos(t1)
+            c5 = np.clip((px * s1 - py * c1 - d4) / d6, -1.0, 1.0)[:, :, None]
+            s5_abs = np.hypot(c1 * r02 + s1 * r12, r22[:, :, 0])[:, :, None]
+            b00, b01, b02 = ((c1 * r00 + s1 * r10)[:, :, None], (c1 * r01 + s1 * r11)[:, :, None],
+                             (c1 * r02 + s1 * r12)[:, :, None])
+            t5 = np.arctan2(_PLUS_MINUS * s5_abs, c5)  # (m, 2, 2)
+            t6 = np.arctan2(_PLUS_MINUS * (-r01 * s1 + r11 * c1)[:, :, None],
+                            _PLUS_MINUS * (r00 * s1 - r10 * c1)[:, :, None])
+            s6, c6 = np.sin(t6), np.cos(t6)
+            c5e, s5e = np.cos(t5), np.sin(t5)
+            cpx, cpy = d5 * s6, d5 * c6
+            cxx, cxy = c5e * c6, -c5e * s6
+            p14x = b00 * cpx + b01 * cpy - b02 * d6 + (c1 * px)[:, :, None] + \
+                (s1 * py)[:, :, None]
+            p14y = r20 * cpx + r21 * cpy - r22 * d6 + pz - d1
+            x14x = b00 * cxx + b01 * cxy - b02 * s5e
+            x14y = r20 * cxx + r21 * cxy - r22 * s5e
+            c3 = (p14x * p14x + p14y * p14y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3)
+            t3a = np.arccos(np.clip(c3, -1.0, 1.0))
+            base_angle = np.arctan2(p14y, p14x)
+            sum234 = np.arctan2(x14y, x14x)
+            t3 = t3a[..., None] * _PLUS_MINUS  # (m, 2, 2, 2)
+            t2 = base_angle[..., None] - np.arctan2(a3 * np.sin(t3), a2 + a3 * np.cos(t3))
+            rows = np.empty((m, 2, 2, 2, 6))
+            rows[..., 0] = t1[:, :, None, None]
+            rows[..., 1], rows[..., 2] = t2, t3
+            rows[..., 3] = sum234[..., None] - t2 - t3
+            rows[..., 4], rows[..., 5] = t5[..., None], t6[..., None]
+            # theta2..4 unknown beyond the elbow's reach (less a margin: the scalar solver may
+            # find none), and near the wrist singularity, where theta6 is free (the solver
+            # takes the hint's) and they follow it
+            singular = s5_abs < 1e-6
+            rows[(np.abs(c3) > 1.0 + 1e-6) | singular, :, 1:4] = math.nan
+            rows[np.broadcast_to(singular, c3.shape), :, 5] = math.nan
+        rows = rows.reshape(m, 8, 6)
         rows[~(rad5 >= d4 - 1e-9)] = math.nan
         return rows
 
     # -- workspace ------------------------------------------------------------------------------
+    def workspace_margins(self, conveyor_T_tcp: FloatArray) -> FloatArray | None:
+        """:meth:`workspace` in numpy for many poses (m, 4, 4) at once, as the least margin
+        over its tests (tilt in rad, heights and distances in m): > 0 inside, < 0 outside,
+        NaN for a pose that is not surely a rigid transform (only :meth:`workspace` can
+        tell). The same quantities as :meth:`workspace`, so they agree but for round-off."""
+        poses = np.asarray(conveyor_T_tcp, dtype=float)
+        tol = 0.5 * ORTHONORMAL_TOL
+        with np.errstate(invalid='ignore'):
+            rot = poses[:, :3, :3]
+            gram = np.abs(rot.transpose(0, 2, 1) @ rot - np.eye(3)).max(axis=(1, 2))
+            x, y, z = rot[:, :, 0], rot[:, :, 1], rot[:, :, 2]
+            det = np.einsum('mi,mi->m', np.cross(x, y), z)
+            last = np.abs(poses[:, 3] - (0.0, 0.0, 0.0, 1.0)).max(axis=1)
+            rigid = (gram < tol) & (np.abs(det - 1.0) < tol) & (last < tol)  # NaN: False
+            tilt = np.arctan2(np.hypot(rot[:, 0, 2], rot[:, 1, 2]), -rot[:, 2, 2])
+            f = self._flanges(np.where(rigid[:, None, None], poses, np.eye(4)))
+            wrist = f[:, :3, 3] - self.d6 * f[:, :3, 2]
+            wx, wy, wz = wrist[:, 0], wrist[:, 1], wrist[:, 2]
+            dist = np.sqrt(wx * wx + wy * wy + (wz - self.d1) ** 2)
+            margin = np.minimum(
+                np.minimum(self.max_tilt_rad - tilt, poses[:, 2, 3] - self.z_min_m),
+                np.minimum(self.reach_m - dist, np.hypot(wx, wy) - self.d4))
+        return np.where(rigid, margin, math.nan)
+
     def workspace(self, conveyor_T_tcp: FloatArray) -> WorkspaceCheck:
         """Reach sphere about the shoulder, a floor height, and the tool within the tilt cone.
 

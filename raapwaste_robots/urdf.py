@@ -152,6 +152,36 @@ class UrdfChain:
             poses[child] = pose
         return poses
 
+    def link_poses_many(self, root: FloatArray, positions: dict[str, FloatArray],
+                        count: int) -> dict[str, FloatArray]:
+        """:meth:`link_poses12` for ``count`` joint states at once: ``world_T_link`` of every
+        link as a (count, 4, 4) array, given ``world_T_root`` (4, 4) and each joint's
+        positions (count,) (missing joints at 0). One numpy pass per joint, whatever the
+        count: what checking a whole sampled segment for collisions needs."""
+        poses = {self.root_link: np.broadcast_to(root, (count, 4, 4))}
+        for joint in self.joints:
+            pose = poses[joint.parent] @ joint.origin
+            value = positions.get(joint.name)
+            if joint.kind == 'fixed' or value is None:
+                poses[joint.child] = pose
+                continue
+            value = np.asarray(value, dtype=float)
+            axis = joint.axis
+            if joint.kind == 'prismatic':
+                pose[:, :3, 3] += np.einsum('nij,j->ni', pose[:, :3, :3], axis) * value[:, None]
+            elif axis == (0.0, 0.0, 1.0):
+                c, s = np.cos(value)[:, None], np.sin(value)[:, None]
+                c0, c1 = pose[:, :3, 0].copy(), pose[:, :3, 1]
+                pose[:, :3, 0] = c0 * c + c1 * s
+                pose[:, :3, 1] = c1 * c - c0 * s
+            else:
+                motion = np.zeros((count, 4, 4))
+                motion[:, 3, 3] = 1.0
+                motion[:, :3, :3] = _axis_angles(axis, value)
+                pose = pose @ motion
+            poses[joint.child] = pose
+        return poses
+
     def link_poses(self, positions: dict[str, float]) -> dict[str, FloatArray]:
         """``root_T_link`` of every link at the given joint positions (missing joints at 0)."""
         poses = {self.root_link: np.eye(4)}
@@ -164,6 +194,17 @@ class UrdfChain:
                 motion[:3, 3] = np.asarray(joint.axis) * value
             poses[joint.child] = poses[joint.parent] @ joint.origin @ motion
         return poses
+
+
+def _axis_angles(axis: tuple[float, float, float], angles: FloatArray) -> FloatArray:
+    """:func:`_axis_angle` of many angles (n,) at once: (n, 3, 3)."""
+    x, y, z = axis
+    c, s = np.cos(angles), np.sin(angles)
+    t = 1.0 - c
+    return np.stack([
+        np.stack([t * x * x + c, t * x * y - s * z, t * x * z + s * y], axis=-1),
+        np.stack([t * x * y + s * z, t * y * y + c, t * y * z - s * x], axis=-1),
+        np.stack([t * x * z - s * y, t * y * z + s * x, t * z * z + c], axis=-1)], axis=-2)
 
 
 def _axis_angle(axis: tuple[float, float, float], angle: float) -> FloatArray:

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import heapq
 import itertools
+import math
 import time
 from collections import Counter
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -130,9 +131,20 @@ class Evaluator:
                     self._failed(bound)
                 else:
                     bounded.append((bound, pg))
-        # all at once: the IK-free pre-place bound is a few numpy passes; where it is the
-        # placement bound already, the entry starts at that level
-        floors, exact = pipe.pre_place_floors_s([pg for _, pg in bounded])
+        pgs = [pg for _, pg in bounded]
+        # the vectorised screens: a projection surely outside the workspace, or whose approach
+        # surely cannot make it in time, can never be planned: it goes last (reported only if
+        # the search gets that far); one the workspace screen cannot vouch for goes straight
+        # to the refinement, which tells (no placement bound first)
+        screen = pipe.workspace_screen(pgs)
+        unsure = np.zeros(len(pgs), dtype=bool) if screen is None else screen == 0
+        keep = np.arange(len(pgs)) if screen is None else np.flatnonzero(screen >= 0)
+        keep = keep[~pipe.surely_late([pgs[i] for i in keep], start)]
+        # the IK-free pre-place bound for the others, all at once; where it is the placement
+        # bound already, the entry starts at that level
+        floors, exact = np.full(len(pgs), math.inf), np.ones(len(pgs), dtype=bool)
+        floors[keep], exact[keep] = pipe.pre_place_floors_s([pgs[i] for i in keep.tolist()])
+        exact |= unsure
         heap: list[tuple[float, int, int, object]] = [
             (bound + floor, PLACED if whole else FREE, next(seq), pg)
             for (bound, pg), floor, whole in zip(bounded, floors.tolist(), exact.tolist())]

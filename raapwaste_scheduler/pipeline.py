@@ -66,6 +66,20 @@ class PerThreadChecker:
             world = self._local.world = self._factory()
         return bool(world.is_free(q, allowed))
 
+    def first_colliding(self, q_samples: FloatArray, allowed: Sequence[Pair] = ()
+                        ) -> int | None:
+        """The thread's world's ``first_colliding`` (or its ``is_free`` per sample)."""
+        world = getattr(self._local, 'world', None)
+        if world is None:
+            world = self._local.world = self._factory()
+        batch = getattr(world, 'first_colliding', None)
+        if batch is not None:
+            return batch(q_samples, allowed)  # type: ignore[no-any-return]
+        for index, q in enumerate(q_samples):
+            if not world.is_free(q, allowed):
+                return index
+        return None
+
 
 @dataclass(frozen=True, eq=False)
 class StartState:
@@ -148,7 +162,10 @@ class PickPlacePipeline:
         self._multi_turn = (limits.upper - limits.lower) >= 2.0 * math.pi
         self._lift_offsets = self._retreat_offsets()
         self._place: dict[str, PlaceMotion | PlanFailure] = {}
+        self._place_s: dict[str, float | PlanFailure] = {}
         self._cache: dict[tuple[object, ...], object] = {}
+        self._vouched: tuple[frozenset[int], tuple[ProjectedGrasp, ...]] = (frozenset(), ())
+        """Projections whose workspace test :meth:`surely_inside` passed (by id), and them."""
 
     def clear_cache(self) -> None:
         """Forget the cached stage-1 results (the per-bin place motions are kept)."""
@@ -198,6 +215,8 @@ class PickPlacePipeline:
     def _outside(self, pg: ProjectedGrasp) -> PlanFailure | None:
         """The grasp's first failure before any IK: non-finite, or the pre-grasp or grasp
         outside the workspace (cached per projected pose)."""
+        if id(pg) in self._vouched[0]:
+            return None
         return self._cached('outside', pg, None, lambda: self._outside_uncached(pg))
 
     def _outside_uncached(self, pg: ProjectedGrasp) -> PlanFailure | None:
@@ -211,6 +230,34 @@ class PickPlacePipeline:
                 return _fail(Stage.WORKSPACE, f'{label} outside workspace: {why} '
                              f'{check.detail}'.rstrip(), pg)
         return None
+
+    def workspace_screen(self, pgs: Sequence[ProjectedGrasp]) -> NDArray[np.int8] | None:
+        """The workspace test of stage 1 (grasp and pre-grasp) for many projections at once,
+        from the robot's optional vectorised ``workspace_margins``: 1 where both surely pass
+        (remembered: no scalar test for them later), -1 where one surely fails, 0 where only
+        the scalar test can tell (near a boundary, or not a valid pose). None when the robot
+        offers no such test."""
+        margins = getattr(self.robot, 'workspace_margins', None)
+        if margins is None or not pgs:
+            return None
+        grasps = np.array([pg.conveyor_T_grasp for pg in pgs], dtype=float)
+        pres = grasps.copy()
+        c = self.config
+        pres[:, 0, 3] += -c.belt_speed_mps * c.descent_duration_s  # as _pre_pose
+        pres[:, 2, 3] += c.approach_height_m
+        both = margins(np.concatenate([grasps, pres]))
+        if both is None:
+            return None
+        with np.errstate(invalid='ignore'):
+            least = np.fmin(both[:len(pgs)], both[len(pgs):])  # NaN only where both are
+            unsure = np.isnan(both[:len(pgs)]) | np.isnan(both[len(pgs):])
+            inside = ~unsure & (least > 1e-9)
+            outside = least < -1e-9  # one pose surely outside (the other may be NaN)
+        # by identity: the set holds the projections, so no id is reused while it is in use
+        # (a later decision's set replaces it; the scalar test answers the rest)
+        self._vouched = (frozenset(id(pg) for pg, ok in zip(pgs, inside.tolist()) if ok),
+                         tuple(pgs))
+        return inside.astype(np.int8) - outside.astype(np.int8)
 
     def _retreat_end_ik(self, pg: ProjectedGrasp) -> IKResult:
         """Every IK solution of the retreat's end pose (cached per projected pose)."""
@@ -288,8 +335,9 @@ class PickPlacePipeline:
     def tracking_start(self, pg: ProjectedGrasp, reach: Reach) -> JointSamples | PlanFailure:
         """The tracking's first state (position, velocity, acceleration; one sample) from its
         first four samples only: second-order differences at the first sample use no others,
-        so it equals the full path's (to round-off). Lets the approach and the exact synchronisation test run before the
-        whole Cartesian path is solved (most drafts that fail, fail there)."""
+        so it equals the full path's (to round-off). Lets the approach and the exact
+        synchronisation test run before the whole Cartesian path is solved (most drafts that
+        fail, fail there)."""
         t_s, poses = self._tracking_path(pg, 4)
         # the first pose is the pre-grasp's, whose nearest IK from q_pre is q_pre
         qs = tj.ik_path(self.robot, poses, reach.q_pre, first_known=True)
@@ -317,10 +365,18 @@ class PickPlacePipeline:
     def _check_collision(self, stage: Stage, samples: JointSamples,
                          pg: ProjectedGrasp | None) -> PlanFailure | None:
         allowed = GRASP_CONTACT if stage is Stage.TRACKING else ()
-        hit = tj.first_collision(lambda q: self.collision.is_free(q, allowed), samples.t_s,
-                                 samples.q, self.config.collision_dt_s)
-        if hit is None:
-            return None
+        batch = getattr(self.collision, 'first_colliding', None)
+        if batch is not None:  # all the samples' shape poses in one pass
+            picked = tj.collision_samples(samples.t_s, self.config.collision_dt_s)
+            index = batch(samples.q[picked], allowed)
+            if index is None:
+                return None
+            hit = float(samples.t_s[picked[index]])
+        else:
+            hit = tj.first_collision(lambda q: self.collision.is_free(q, allowed), samples.t_s,
+                                     samples.q, self.config.collision_dt_s)
+            if hit is None:
+                return None
         return _fail(stage, f'collision at {hit:.3f} s into the {stage.value} motion', pg)
 
     # -- stage 3 ------------------------------------------------------------------------------
@@ -482,8 +538,13 @@ class PickPlacePipeline:
 
     def place_duration_s(self, pg: ProjectedGrasp) -> float | PlanFailure:
         """Duration of the bin's place segments, or the failure of stage 5/6."""
-        place = self.place(self.bin_for(pg))
-        return place if isinstance(place, PlanFailure) else place.duration_s
+        name = self.bin_for(pg)
+        hit = self._place_s.get(name)
+        if hit is None:  # once per bin: the free bound asks for every projection
+            place = self.place(name)
+            hit = self._place_s[name] = place if isinstance(place, PlanFailure) else \
+                place.duration_s
+        return hit
 
     def lower_bound_s(self, pg: ProjectedGrasp, start: StartState) -> float | PlanFailure:
         """Free bound of the plan duration: the wait until the object is there, the fixed
@@ -504,7 +565,7 @@ class PickPlacePipeline:
             return q_pre
         limits = self.robot.limits
         # cheapest rejection of the projections the robot cannot reach in time
-        sync = self.synchronise(pg, start, tj.from_rest_bound_s(start.q, q_pre, limits))
+        sync = self.synchronise(pg, start, tj.from_rest_jerk_bound_s(start.q, q_pre, limits))
         if isinstance(sync, PlanFailure):
             return sync
         reach = self.reach(pg, start.q)
@@ -581,18 +642,52 @@ class PickPlacePipeline:
             place = self.place(name)
             q_above[name] = np.full(rows.shape[2], math.nan) \
                 if isinstance(place, PlanFailure) else place.q_above
-        d = rows - np.array([q_above[name] for name in names])[:, None, :]
+        # joints first (dof, m, rows): the per-joint passes and the max over the joints are
+        # then passes over whole contiguous blocks, not over short strided rows
+        d = np.ascontiguousarray(rows.transpose(2, 0, 1)) - \
+            np.array([q_above[name] for name in names]).T[:, :, None]
         with np.errstate(invalid='ignore'):
             # the wrapped distance: never more than any whole-turn variant's travel, less a
             # micro-unit: closed forms agree with the IK's to round-off, which the cube root
             # of a short move's time would magnify
             d = np.abs(d - (2.0 * math.pi) * np.round(d * (0.5 / math.pi)))
-            times = tj.min_rest_to_rest_joint_s(np.maximum(d - 1e-6, 0.0), self.robot.limits)
-        known = ~np.isnan(times)
-        per_row = np.max(np.where(known, times, 0.0), axis=2)  # unknown joint: no bound
+            known = ~np.isnan(d)
+            # fmax drops the NaNs: an unknown joint moves 0, so it bounds nothing
+            times = tj.min_rest_to_rest_joint_s(np.fmax(d - 1e-6, 0.0), self.robot.limits,
+                                                axis=0)
+        per_row = np.max(times, axis=0)
         best = np.argmin(per_row, axis=1)
         index = np.arange(len(pgs))
-        return per_row[index, best], np.all(known[index, best], axis=1)
+        return per_row[index, best], np.all(known[:, index, best], axis=0)
+
+    def surely_late(self, pgs: Sequence[ProjectedGrasp], start: StartState
+                    ) -> NDArray[np.bool_]:
+        """Which projections surely fail the synchronisation test, whatever their IK, from
+        the robot's optional vectorised ``partial_ik`` for all at once: from rest at the start,
+        no joint state it allows at the pre-grasp is within reach (each joint alone,
+        jerk-limited, any end velocity; unknown joints and whole turns not counted) by the
+        time the object is there. False where it says nothing."""
+        out = np.zeros(len(pgs), dtype=bool)
+        partial = getattr(self.robot, 'partial_ik', None)
+        if partial is None or not pgs:
+            return out
+        c = self.config
+        poses = np.array([pg.conveyor_T_grasp for pg in pgs], dtype=float)
+        poses[:, 0, 3] += -c.belt_speed_mps * c.descent_duration_s  # as _pre_pose
+        poses[:, 2, 3] += c.approach_height_m
+        rows = partial(poses)
+        if rows is None or rows.shape[1] == 0:
+            return out
+        lead_s = np.array([pg.t_s for pg in pgs]) - (c.descent_duration_s + start.t_s)
+        # how far each joint gets in that time (a micro-unit more: Ruckig's round-off)
+        reach = tj.from_rest_reach(lead_s[None, :] + 1e-9, self.robot.limits, axis=0)
+        d = np.ascontiguousarray(rows.transpose(2, 0, 1)) - start.q[:, None, None]
+        with np.errstate(invalid='ignore'):
+            d = np.abs(d - (2.0 * math.pi) * np.round(d * (0.5 / math.pi)))
+            # less a micro-unit for the closed forms' round-off (see pre_place_floors_s); NaN
+            # (unknown) is never beyond reach; a pose without rows has no solution at all
+            beyond = d - 1e-6 > reach[:, :, None]
+        return np.all(np.any(beyond, axis=0), axis=1)
 
     def draft(self, pg: ProjectedGrasp, start: StartState) -> Draft | PlanFailure:
         """Stages 1-6 and the direct pre-place motion with every limit checked, but the

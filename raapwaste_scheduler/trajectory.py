@@ -208,22 +208,28 @@ def min_rest_to_rest_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> f
     return float(max(traj.independent_min_durations))
 
 
-def min_rest_to_rest_joint_s(distance: FloatArray, limits: JointLimits) -> FloatArray:
+def min_rest_to_rest_joint_s(distance: FloatArray, limits: JointLimits,
+                             axis: int = -1) -> FloatArray:
     """Each joint's own time-optimal jerk-limited rest-to-rest duration over ``|distance|``
-    (shape (..., dof)), in closed form: Ruckig's independent minimum durations (the terms of
-    :func:`min_rest_to_rest_s`, equal to round-off) for many motions at once, no call each.
+    (joints along ``axis``: shape (..., dof) by default), in closed form: Ruckig's independent
+    minimum durations (the terms of :func:`min_rest_to_rest_s`, equal to round-off) for many
+    motions at once, no call each.
 
     The symmetric profile accelerates to a peak velocity and back; below the velocity limit
     the peak solves ``d = v_peak * t_acc(v_peak)``, with ``t_acc(v) = 2 sqrt(v / j)`` while the
     acceleration limit is not reached (``v <= a^2 / j``), else ``v / a + a / j``.
     """
     d = np.abs(distance)
-    v, a, j = limits.velocity, limits.acceleration, limits.jerk
+    shape = [1] * d.ndim
+    shape[axis] = -1
+    v, a, j = (x.reshape(shape) for x in (limits.velocity, limits.acceleration, limits.jerk))
     t_acc = np.where(v * j >= a * a, v / a + a / j, 2.0 * np.sqrt(v / j))  # up to full speed
-    cruise = d / v + t_acc
-    short = 4.0 * np.cbrt(d / (2.0 * j))  # acceleration limit never reached
-    v_peak = 0.5 * a * (np.sqrt((a / j) ** 2 + 4.0 * d / a) - a / j)
-    middle = 2.0 * (v_peak / a + a / j)
+    # per-joint constants once, so each branch is few passes over the distances:
+    # cruise d / v + t_acc; short 4 cbrt(d / 2j); middle 2 (v_peak / a + a / j) with
+    # v_peak = a / 2 (sqrt((a / j)^2 + 4 d / a) - a / j), i.e. sqrt(...) + a / j
+    cruise = d * (1.0 / v) + t_acc
+    short = np.cbrt(d * (32.0 / j))  # 4 cbrt(d / 2j) = cbrt(64 d / 2j)
+    middle = np.sqrt(d * (4.0 / a) + (a / j) ** 2) + a / j
     return np.where(d >= v * t_acc, cruise, np.where(d <= 2.0 * a ** 3 / (j * j), short,
                                                      middle))
 
@@ -239,6 +245,64 @@ def from_rest_bound_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> fl
     return worst
 
 
+def from_rest_jerk_bound_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> float:
+    """A lower bound of any motion from rest at ``q0`` reaching ``q1`` at any velocity and
+    acceleration, within velocity, acceleration and jerk limits: tighter than
+    :func:`from_rest_bound_s` (which ignores jerk) for the short moves of an approach.
+
+    From rest, a joint's acceleration is at most ``min(j t, a)`` and its velocity at most
+    ``min(v, v_free(t))``, ``v_free`` the velocity of that acceleration; the distance covered
+    by ``t`` is at most the integral of that, so the first time it reaches ``|q1 - q0|``
+    bounds every motion's duration from below (each joint alone; the slowest counts)."""
+    worst = float(np.max(from_rest_jerk_bounds_s(np.asarray(q1) - np.asarray(q0), limits)))
+    # less a micro-unit: the exact test's Ruckig works to round-off, and its target is the
+    # same state solved again
+    return max(0.0, worst - 1e-9)
+
+
+def from_rest_jerk_bounds_s(distance: FloatArray, limits: JointLimits,
+                            axis: int = -1) -> FloatArray:
+    """Each joint's term of :func:`from_rest_jerk_bound_s` over ``|distance|`` (joints along
+    ``axis``), for many motions at once (no margin taken off)."""
+    d = np.abs(distance)
+    shape = [1] * d.ndim
+    shape[axis] = -1
+    v, a, j = (x.reshape(shape) for x in (limits.velocity, limits.acceleration, limits.jerk))
+    t_a = a / j
+    v_a = 0.5 * a * t_a
+    ramp = np.cbrt(d * (6.0 / j))
+    # the velocity limit within the jerk ramp (v <= v_a), or after constant acceleration
+    t_v = np.where(v <= v_a, np.sqrt(2.0 * v / j), t_a + (v - v_a) / a)
+    s_v = t_v - t_a
+    x_a = j * t_a ** 3 / 6.0
+    x_v = np.where(v <= v_a, j * t_v ** 3 / 6.0, x_a + v_a * s_v + 0.5 * a * s_v * s_v)
+    cruise = t_v + (d - x_v) / v
+    with np.errstate(invalid='ignore'):
+        accel = t_a + (np.sqrt(v_a * v_a + 2.0 * a * (d - x_a)) - v_a) / a
+    return np.where(d > x_v, cruise, np.where((v <= v_a) | (d <= x_a), ramp, accel))
+
+
+def from_rest_reach(t_s: FloatArray, limits: JointLimits, axis: int = -1) -> FloatArray:
+    """The inverse of :func:`from_rest_jerk_bounds_s`: how far each joint (along ``axis``)
+    can get from rest within ``t_s`` (shape broadcast against the joints), within its
+    velocity, acceleration and jerk limits; a move longer than that takes longer."""
+    t = np.maximum(np.asarray(t_s, dtype=float), 0.0)
+    shape = [1] * max(t.ndim, 1)
+    shape[axis] = -1
+    v, a, j = (x.reshape(shape) for x in (limits.velocity, limits.acceleration, limits.jerk))
+    t_a = a / j
+    v_a = 0.5 * a * t_a
+    ramp_only = v <= v_a  # the velocity limit comes within the jerk ramp
+    t_r = np.where(ramp_only, np.sqrt(2.0 * v / j), t_a)  # end of the ramp
+    t_v = np.where(ramp_only, t_r, t_a + (v - v_a) / a)  # velocity limit reached
+    x_r = j * t_r ** 3 / 6.0
+    s_v = t_v - t_r
+    x_v = x_r + np.where(ramp_only, 0.0, v_a * s_v + 0.5 * a * s_v * s_v)
+    s = t - t_r
+    return np.where(t <= t_r, j * t ** 3 / 6.0,
+                    np.where(t <= t_v, x_r + v_a * s + 0.5 * a * s * s, x_v + v * (t - t_v)))
+
+
 def ik_path(robot: RobotModel, poses: Sequence[FloatArray], q_ref: FloatArray,
             max_step_rad: float = 0.5, first_known: bool = False) -> FloatArray | str:
     """Joint samples following ``poses``, each the IK solution nearest the previous one.
@@ -249,6 +313,9 @@ def ik_path(robot: RobotModel, poses: Sequence[FloatArray], q_ref: FloatArray,
 
     Returns a reason when a pose has no solution or the solution jumps (a branch change).
     """
+    fast = getattr(robot, 'nearest_ik_path', None)
+    if fast is not None:  # the same, in the robot's own number format
+        return fast(poses, q_ref, max_step_rad, first_known)  # type: ignore[no-any-return]
     qs = np.empty((len(poses), len(q_ref)))
     q_prev = q_ref
     prev: list[float] = []
@@ -330,17 +397,23 @@ def limit_violation(samples: JointSamples, limits: JointLimits,
     return None
 
 
+def collision_samples(t_s: FloatArray, dt_s: float) -> list[int]:
+    """The samples :func:`first_collision` checks: at most ``dt_s`` apart, and the last."""
+    picked = [0]
+    times = t_s.tolist()
+    last = len(times) - 1
+    for i in range(1, last + 1):
+        # keep a sample when skipping it would leave a gap wider than dt_s
+        if i == last or times[i + 1] - times[picked[-1]] > dt_s + 1e-9:
+            picked.append(i)
+    return picked
+
+
 def first_collision(is_free: Callable[[FloatArray], bool], t_s: FloatArray, q: FloatArray,
                     dt_s: float) -> float | None:
     """Time of the first colliding sample, checking samples at most ``dt_s`` apart (and the
     last one), or None when all checked samples are free."""
-    picked = [0]
-    last = len(t_s) - 1
-    for i in range(1, last + 1):
-        # keep a sample when skipping it would leave a gap wider than dt_s
-        if i == last or t_s[i + 1] - t_s[picked[-1]] > dt_s + 1e-9:
-            picked.append(i)
-    for i in picked:
+    for i in collision_samples(t_s, dt_s):
         if not is_free(q[i]):
             return float(t_s[i])
     return None

@@ -37,7 +37,9 @@ SIM_PARAMS: tuple[ParamSpec, ...] = (
               read_only=True),
     ParamSpec('seed', 1, 'Seed of the trial\'s random generator (arrivals, shapes).', 0,
               2**31 - 1, read_only=True),
-    ParamSpec('real_time_factor', 1.0, 'Sim time per wall time; 0 = as fast as possible.',
+    ParamSpec('real_time_factor', 1.0, 'Sim time per wall time; 0 = as fast as possible, '
+              'for open-loop use only (recording, datasets): the closed loop\'s DDS round '
+              'trips are wall time, so a trial needs a finite factor the graph keeps up with.',
               0.0, 1000.0),
     ParamSpec('placement_rate_per_min', 20.0, 'PR: Poisson arrivals, objects per minute.',
               0.0, 600.0, read_only=True),

@@ -8,7 +8,7 @@ settings:
   placement_rate_per_min: 20.0  # Poisson arrivals on the belt, objects/min
   duration_s: 600.0             # trial length, sim seconds
   seed: 1
-  real_time_factor: 1.0         # 0 = as fast as the machine allows
+  real_time_factor: 1.0         # finite: the closed loop keeps up to ~2 on a loaded 2-core box
   detector: ground_truth        # ground_truth | perception
   camera_enabled: false         # render camera images (needed by perception; ~90 ms a frame)
   report_dir: runs/latest

@@ -9,8 +9,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+import yaml
 
-from tests.ros_helpers import NodeProcess
+from tests.ros_helpers import REPO, NodeProcess
 
 pytestmark = pytest.mark.graph
 
@@ -89,14 +90,17 @@ def test_objects_are_sorted_with_pipelined_plans(ros_domain: int, rclpy_context:
             rclpy.spin_once(node, timeout_sec=0.05)
         assert sorted_count[0] == OBJECTS, logs()
         # Later plans were asked for from the previous plan's end state, at its end time
-        # plus the handover margin, while it ran (a loaded machine may drop one in time).
+        # plus the handover margin (or more: the margin grows with the measured lag), while
+        # it ran (a loaded machine may drop one in time).
+        margin_s = yaml.safe_load((REPO / 'config' / 'sorting_controller.yaml').read_text())[
+            'raapwaste_sorting_controller']['ros__parameters']['handover_margin_s']
         pipelined = 0
         for (_, previous), (request, _) in zip(planned, planned[1:], strict=False):
             last = previous.segments[-1]
             end_s = (previous.start_time.sec + previous.start_time.nanosec * 1e-9
                      + last.t_offset.sec + last.t_offset.nanosec * 1e-9 + SEGMENT_S)
             start_s = request.start_time.sec + request.start_time.nanosec * 1e-9
-            if start_s == pytest.approx(end_s + 0.3, abs=1e-6):
+            if end_s + margin_s - 1e-6 <= start_s < end_s + 2.0:
                 assert list(request.start_state.position) == \
                     list(last.trajectory.points[-1].positions)
                 pipelined += 1

@@ -104,7 +104,8 @@ def assert_sorted_by_ground_truth(report: dict[str, Any], listener: EventListene
 def test_ur5e_trial_sorts_objects_into_their_bins(ros_domain: int, listener: EventListener,
                                                   tmp_path: Path) -> None:
     report = run_trial_process('ur5e', tmp_path, listener)
-    assert_sorted_by_ground_truth(report, listener, min_placed=4)
+    # The UR5e's cycle is ~4.7 s and the first object reaches it ~8 s in.
+    assert_sorted_by_ground_truth(report, listener, min_placed=3)
 
 
 def test_delta_trial_sorts_objects_into_their_bins(ros_domain: int, listener: EventListener,
