@@ -10,7 +10,7 @@ raapwaste_executor:
     tracking_latency_wall_s: 0.08    # ... at least this wall time x the measured real-time factor
     gripper_timeout_s: 2.0
     hold_time_s: 0.1                 # time_from_start of the hold point after a stop
-    monitor_rate_hz: 100.0           # deadline checks, on the (sim) clock
+    monitor_rate_hz: 50.0            # deadline checks and timed segment sends, on the (sim) clock
     standstill_speed_rps: 0.01
     diagnostics_period_s: 1.0
     joint_state_wait_s: 2.0          # a goal before the first /joint_states waits this long

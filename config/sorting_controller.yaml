@@ -2,7 +2,7 @@
 # raapwaste_bt/config.py and raapwaste_bt/node.py.
 raapwaste_sorting_controller:
   ros__parameters:
-    tick_rate_hz: 50.0
+    tick_rate_hz: 20.0          # results tick the tree at once (no waiting for the timer)
     plan_lead_s: 0.5            # fresh plan: start this long after now
     handover_margin_s: 0.15     # pipelined plan: start this long after the current plan's end
     handover_lag_factor: 2.5    # ... or this times the measured end-to-result lag, if more

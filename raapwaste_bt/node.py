@@ -157,6 +157,7 @@ class SortingControllerNode(Node):
             raise ConfigurationError(f'parameter robot = {values["robot"]!r}: {err}') from err
         self._kind = GripperKind(values['gripper'])
         self._joint_state: JointStateSample | None = None
+        self._joint_msg: JointState | None = None
         self._gripper_status: GripperStatus | None = None
         self._ticks = 0
         self._logged_counts = (0, 0)
@@ -179,6 +180,11 @@ class SortingControllerNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def joint_state(self) -> JointStateSample | None:
+        # Converted on demand: the tree reads it a few times a second, /joint_states comes
+        # at 100 Hz of sim time (converting each one costs the node a sizeable CPU share).
+        if self._joint_msg is not None:
+            self._joint_state = joint_state_from_msg(self._joint_msg, self.now_s())
+            self._joint_msg = None
         return self._joint_state
 
     def status(self) -> GripperStatus | None:
@@ -218,7 +224,7 @@ class SortingControllerNode(Node):
     # --- inputs and the tick ------------------------------------------------------------
 
     def _on_joint_state(self, msg: JointState) -> None:
-        self._joint_state = joint_state_from_msg(msg, self.now_s())
+        self._joint_msg = msg
 
     def _on_gripper_state(self, msg: GripperState) -> None:
         self._gripper_status = gripper_status(msg, self.now_s())

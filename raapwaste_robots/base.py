@@ -311,16 +311,13 @@ class BaseRobotModel:
                 best, best_d = fit
         return best
 
-    def _fit(self, sol: list[float], ref: list[float], best_d: float,
-             rows: Sequence[tuple[float, float, bool, float]] | None = None
+    def _fit(self, sol: list[float], ref: list[float], best_d: float
              ) -> tuple[list[float], float] | None:
         """``sol`` moved into the limits near ``ref`` and its :meth:`_distance`, or None when
-        it does not fit the limits or is not nearer than ``best_d`` (``rows``: the joints'
-        limits, wrapping and weights, all of the model's by default)."""
+        it does not fit the limits or is not nearer than ``best_d``."""
         out = []
         d = 0.0
-        for value, r, (lo, hi, wrap, w) in zip(sol, ref, self._joint_rows if rows is None
-                                               else rows):
+        for value, r, (lo, hi, wrap, w) in zip(sol, ref, self._joint_rows):
             if wrap:
                 value += TWO_PI * round((r - value) / TWO_PI)
             if value < lo or value > hi:
@@ -336,11 +333,15 @@ class BaseRobotModel:
         return out, d
 
     def _joint_term(self, k: int, value: float, r: float) -> float:
-        """Joint ``k``'s term of :meth:`_fit`'s distance (inf when it does not fit the
-        limits): a lower bound of the distance of every solution with that joint value,
-        which lets a solver skip a branch of solutions that cannot be nearer."""
-        fit = self._fit([value], [r], math.inf, self._joint_rows[k:k + 1])
-        return math.inf if fit is None else fit[1]
+        """A lower bound of joint ``k``'s term in :meth:`_fit`'s distance of any solution
+        with that joint value (its whole-turn variants included, a nanoradian less for
+        round-off): lets a solver skip a branch of solutions that cannot be nearer."""
+        _, _, wrap, w = self._joint_rows[k]
+        d = value - r
+        if wrap:
+            d = (d + math.pi) % TWO_PI - math.pi
+        d = abs(d) - 1e-9
+        return w * d * d if d > 0.0 else 0.0
 
     def _into_limits(self, sol: list[float], ref: list[float] | None) -> list[float] | None:
         """The solution moved into the limits by whole turns (nearest ``ref``), or None."""

@@ -104,10 +104,10 @@ class UR5eModel(BaseRobotModel):
         ``ref``, the one :meth:`_nearest_within_limits` would pick among them.
 
         With ``ref`` the solutions are taken in the same order, each against the best so far,
-        and a whole shoulder (or wrist) branch is skipped once its theta1 (and theta5) terms
-        of the distance alone reach the best: its solutions would be dropped on their partial
-        distance anyway (rounding is monotone, so the sum of those terms never exceeds the
-        partial sum), and solving them is most of the cost of a nearest solution.
+        and a whole shoulder (or wrist) branch is skipped once lower bounds of its theta1 (and
+        theta5) terms of the distance alone reach the best: its solutions would be dropped on
+        their partial distance anyway, and solving them is most of the cost of a nearest
+        solution.
         """
         r00, r01, r02, px, r10, r11, r12, py, r20, r21, r22, pz = base_T_flange12
         d1, a2, a3, d4, d5, d6 = self.d1, self.a2, self.a3, self.d4, self.d5, self.d6

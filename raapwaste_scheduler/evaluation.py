@@ -8,7 +8,10 @@ which dominates the duration's spread and needs no IK of the pick, skipped where
 forms gave it already; after stage 1 and the cheap synchronisation test; a draft, every
 motion timed within limits but not collision-checked; the verified plan). A plan popped from
 the heap is no longer than anything left, so the search is exact while running the costly
-stages only for candidates that could still win.
+stages only for candidates that could still win. Before the heap, vectorised screens of all
+projections at once (the robot's optional ``workspace_margins`` and ``partial_ik``) send the
+ones that surely fail the workspace or the synchronisation test to the end (they can never
+be planned; an exhaustive search still reports them).
 """
 
 from __future__ import annotations

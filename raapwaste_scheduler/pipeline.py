@@ -14,7 +14,9 @@ end pose has no IK is rejected there too, before its paths are solved; and
 :meth:`~PickPlacePipeline.placement_bound_s` bounds a plan from the retreat end's IK alone
 (the pre-place motion dominates the spread of plan durations), before stage 1;
 :meth:`~PickPlacePipeline.pre_place_floors_s` gives that bound (or part of it) for all
-projections at once from the robot's optional vectorised ``partial_ik``.
+projections at once from the robot's optional vectorised ``partial_ik``;
+:meth:`~PickPlacePipeline.workspace_screen` and :meth:`~PickPlacePipeline.surely_late` find,
+as cheaply, the projections that surely fail the workspace or the synchronisation test.
 
 Thread-safety: the pipeline holds only caches of immutable values (a dict store or lookup is
 atomic in CPython); the robot model is pure and the collision checker must be re-entrant.
