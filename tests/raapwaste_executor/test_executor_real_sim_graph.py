@@ -28,9 +28,11 @@ SIM_COMMAND = [sys.executable, '-m', 'raapwaste_sim.node', '--ros-args',
                '-p', 'robot:=ur5e', '-p', 'placement_rate_per_min:=0.0',
                '-p', 'camera.enabled:=false', '-p', 'real_time_factor:=1.0',
                '-p', f'disturbance.offset:=[{PUSH_RAD}]', '-p', 'disturbance.duration_s:=1.0']
+# The declared defaults (config/executor.yaml's values), but a 2 s timeout margin: these tests
+# are not about timeouts, and a loaded machine can stall a result for most of a second.
 EXECUTOR_COMMAND = [sys.executable, '-m', 'raapwaste_executor.node', '--ros-args',
-                    '--params-file', 'config/common.yaml', '--params-file',
-                    'config/executor.yaml', '-p', 'use_sim_time:=true']
+                    '--params-file', 'config/common.yaml', '-p', 'use_sim_time:=true',
+                    '-p', 'timeout_margin_s:=2.0']
 
 
 class Cell:
@@ -53,6 +55,10 @@ class Cell:
         self.node.create_subscription(JointState, '/joint_states', self.states.append, 100)
         assert spin_until(self.node, lambda: self.client.server_is_ready() and self.states and
                           self.now_s() > 1.0, timeout_s=60.0), self.logs()
+        # Warm-up: a plan that does not move. The first goal, result and service answer on a
+        # fresh graph can take a second (discovery of their reply channels on a loaded
+        # machine); the tests are about what follows, so that wait is taken here.
+        self.result(self.send(self.plan(self.now_s() + 3.0, delta_rad=0.0, duration_s=0.4)))
 
     def logs(self) -> str:
         return '\n'.join(f'--- {p.name}\n{p.output()[-4000:]}' for p in self.processes)
