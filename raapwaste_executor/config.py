@@ -38,7 +38,7 @@ class ExecutorConfig:
     timeout_margin_s: float = 0.5
     disturbance_threshold_rad: float = 0.2
     tracking_time_slack_s: float = 0.05
-    tracking_latency_wall_s: float = 0.08
+    tracking_latency_wall_s: float = 0.15
     gripper_timeout_s: float = 2.0
     hold_time_s: float = 0.1
     monitor_rate_hz: float = 100.0
@@ -68,7 +68,7 @@ PARAMS: tuple[ParamSpec, ...] = (
               'stopped as disturbed, rad.', 0.001, 3.2),
     ParamSpec('tracking_time_slack_s', 0.05, 'Time window either side of the nominal time '
               'within which the measured state may match the desired one, s.', 0.0, 1.0),
-    ParamSpec('tracking_latency_wall_s', 0.08, 'Wall-time latency of the graph (a goal\'s '
+    ParamSpec('tracking_latency_wall_s', 0.15, 'Wall-time latency of the graph (a goal\'s '
               'round trip), s: the slack is at least this x the measured real-time factor, as a '
               'late goal leaves the robot standing that long in sim time.', 0.0, 1.0),
     ParamSpec('gripper_timeout_s', 2.0, 'Longest wait for a gripper answer, s.', 0.01, 60.0),
