@@ -131,10 +131,13 @@ class MetricsNode(Node):
         path = Path(self._report_dir) / 'report.json'
         path.parent.mkdir(parents=True, exist_ok=True)
         full = report.to_dict()
-        path.write_text(json.dumps(
+        # Written aside and renamed, so a reader never sees half a report.
+        partial = path.with_suffix('.json.partial')
+        partial.write_text(json.dumps(
             {'metrics': headline, 'counts': full['totals'], 'by_material': full['by_material'],
              'ignored_events': self._ignored_events, 'trial': self._trial},
             indent=2, sort_keys=True))
+        partial.replace(path)
         self.get_logger().info(f'report written to {path}')
 
 

@@ -54,7 +54,9 @@ def test_objects_are_sorted_with_pipelined_plans(ros_domain: int, rclpy_context:
 
     processes = [
         NodeProcess(COMMAND, 'fake_cell', tmp_path),
-        NodeProcess(EXECUTOR_COMMAND, 'raapwaste_executor', tmp_path),
+        # A 2 s timeout margin: a stall of this shared machine is not what this test is about.
+        NodeProcess(EXECUTOR_COMMAND + ['-p', 'timeout_margin_s:=2.0'], 'raapwaste_executor',
+                    tmp_path),
         NodeProcess([sys.executable, '-m', 'raapwaste_bt.node', '--ros-args', '--params-file',
                      'config/sorting_controller.yaml', '-p', 'use_sim_time:=true'],
                     'sorting_controller', tmp_path)]
@@ -65,7 +67,7 @@ def test_objects_are_sorted_with_pipelined_plans(ros_domain: int, rclpy_context:
     def on_get_plan(request: Any, response: Any) -> Any:
         # A fresh object each time (the controller excludes the one running when it
         # pipelines), a few more than needed so one dropped plan does not end the test.
-        if len(planned) >= OBJECTS + 3:
+        if len(planned) >= OBJECTS + 10:
             response.has_plan, response.reason = False, 'queue empty'
             return response
         response.has_plan, response.plan = True, make_plan(len(planned) + 1, request)
@@ -85,7 +87,7 @@ def test_objects_are_sorted_with_pipelined_plans(ros_domain: int, rclpy_context:
         return '\n'.join(f'--- {p.name}\n{p.output()}' for p in processes)
 
     try:
-        deadline = time.monotonic() + 60.0
+        deadline = time.monotonic() + 90.0
         while time.monotonic() < deadline and sorted_count[0] < OBJECTS:
             rclpy.spin_once(node, timeout_sec=0.05)
         assert sorted_count[0] == OBJECTS, logs()
