@@ -15,7 +15,6 @@ the aim is to beat both with SR >= 95 % when PR is below the robot's capacity.
 from __future__ import annotations
 
 import argparse
-import fcntl
 import json
 import os
 import subprocess
@@ -23,35 +22,19 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
+
+from raapwaste_runtime.domains import hold_domain
 
 REPO = Path(__file__).resolve().parent.parent
-LOCK_DIR = Path(tempfile.gettempdir()) / 'raapwaste-ros-domains'  # shared with the tests
-DOMAIN_IDS = range(101, 0, -1)  # from the top: the tests pick at random from 1..100
 PAPER_ST_PER_MIN = {'ur5e': 12.5, 'delta': 22.5}
 
 
-@contextmanager
-def free_domain() -> Iterator[int]:
-    """Hold a ROS_DOMAIN_ID no test or other bench uses (the tests' lock files)."""
-    LOCK_DIR.mkdir(exist_ok=True)
-    for domain in DOMAIN_IDS:
-        handle: IO[str] = open(LOCK_DIR / f'{domain}.lock', 'w')
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            handle.close()
-            continue
-        try:
-            yield domain
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
-            handle.close()
-        return
-    raise RuntimeError('no free ROS_DOMAIN_ID')
+def free_domain() -> AbstractContextManager[int]:
+    """Hold a ROS_DOMAIN_ID no test or other bench uses (from the top: tests pick 1..100)."""
+    return hold_domain(range(101, 0, -1))
 
 
 class ClockWatch:

@@ -29,8 +29,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from raapwaste_robots.base import TWO_PI, BaseRobotModel, RobotSpec, SolveOutcome
-from raapwaste_robots.fourdof import down_pose, split_down_pose12
+from raapwaste_robots.base import TWO_PI, RobotSpec
+from raapwaste_robots.fourdof import FourAxisModel, down_pose
 from raapwaste_robots.model import (
     CollisionShape,
     FloatArray,
@@ -49,8 +49,10 @@ class DeltaAssemblyError(RobotError, ValueError):
     """The three arms cannot close the mechanism at the given arm angles."""
 
 
-class DeltaModel(BaseRobotModel):
+class DeltaModel(FourAxisModel):
     """The delta behind :class:`~raapwaste_robots.model.RobotModel`."""
+
+    kind_name = 'delta'
 
     def __init__(self, spec: RobotSpec) -> None:
         super().__init__(spec)
@@ -149,28 +151,18 @@ class DeltaModel(BaseRobotModel):
             angles.append(t)
         return angles, ''
 
-    def solve_flange(self, base_T_flange: FloatArray, hint: Sequence[float] | None
-                     ) -> SolveOutcome:
-        """The arm angles and both whole-turn variants of the wrist within ±2 pi."""
-        return self._solve12([v for row in base_T_flange[:3].tolist() for v in row], hint)
-
-    def _solve12(self, base_T_flange12: Affine12, hint: Sequence[float] | None
-                 ) -> SolveOutcome:
-        x, y, z, yaw, tilt = split_down_pose12(base_T_flange12)
-        if tilt > self.max_tilt_rad:
-            return SolveOutcome([], UnreachableReason.ORIENTATION_NOT_ALLOWED,
-                                f'tool tilted {tilt:.3g} rad; a delta only turns about z '
-                                f'(tolerance {self.max_tilt_rad} rad)')
+    def solve_down(self, x: float, y: float, z: float
+                   ) -> tuple[list[float], UnreachableReason | None, str]:
+        """The arm angles for the platform at (x, y, z), or the reason there are none."""
         outside = self._outside_cylinder(x, y, z)
         if outside:
-            return SolveOutcome([], UnreachableReason.OUTSIDE_ENVELOPE, outside)
+            return [], UnreachableReason.OUTSIDE_ENVELOPE, outside
         arms, why = self.arm_angles(x, y, z)
         if not arms:
             reason = (UnreachableReason.SINGULAR if 'singular' in why
                       else UnreachableReason.OUTSIDE_ENVELOPE)
-            return SolveOutcome([], reason, why)
-        other = yaw - TWO_PI if yaw > 0.0 else yaw + TWO_PI
-        return SolveOutcome([arms + [yaw], arms + [other]])
+            return [], reason, why
+        return arms, None, ''
 
     def partial_ik(self, conveyor_T_tcp: FloatArray) -> FloatArray | None:
         """The wrist angle of each pose (up to whole turns); the arms need their IK."""

@@ -9,10 +9,12 @@ tilt are not lost; a larger tilt is ``ORIENTATION_NOT_ALLOWED``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
-from raapwaste_robots.model import FloatArray
+from raapwaste_robots.base import TWO_PI, BaseRobotModel, SolveOutcome
+from raapwaste_robots.model import FloatArray, UnreachableReason
 from raapwaste_robots.transforms import Affine12
 
 FLIP_X = np.diag([1.0, -1.0, -1.0, 1.0])
@@ -36,3 +38,37 @@ def split_down_pose12(base_T_flange12: Affine12) -> tuple[float, float, float, f
     r00, _, r02, x, r10, _, r12, y, _, _, r22, z = base_T_flange12
     tilt = math.atan2(math.hypot(r02, r12), -r22)
     return x, y, z, math.atan2(r10, r00), tilt
+
+
+class FourAxisModel(BaseRobotModel):
+    """A robot whose tool points straight down and turns about z (x, y, z, yaw joints last).
+
+    Subclasses set ``max_tilt_rad`` and ``kind_name`` and solve the down-pointing pose in
+    :meth:`solve_down`; the tilt check and both whole-turn variants of the yaw are here.
+    """
+
+    max_tilt_rad: float = 0.0
+    kind_name: str = '4-axis robot'
+
+    def solve_flange(self, base_T_flange: FloatArray, hint: Sequence[float] | None
+                     ) -> SolveOutcome:
+        """The first three joints and both whole-turn variants of the yaw within ±2 pi."""
+        return self._solve12([v for row in base_T_flange[:3].tolist() for v in row], hint)
+
+    def _solve12(self, base_T_flange12: Affine12, hint: Sequence[float] | None
+                 ) -> SolveOutcome:
+        x, y, z, yaw, tilt = split_down_pose12(base_T_flange12)
+        if tilt > self.max_tilt_rad:
+            return SolveOutcome([], UnreachableReason.ORIENTATION_NOT_ALLOWED,
+                                f'tool tilted {tilt:.3g} rad; a {self.kind_name} only turns '
+                                f'about z (tolerance {self.max_tilt_rad} rad)')
+        first, reason, why = self.solve_down(x, y, z)
+        if not first:
+            return SolveOutcome([], reason, why)
+        other = yaw - TWO_PI if yaw > 0.0 else yaw + TWO_PI
+        return SolveOutcome([first + [yaw], first + [other]])
+
+    def solve_down(self, x: float, y: float, z: float
+                   ) -> tuple[list[float], UnreachableReason | None, str]:
+        """The first three joints for the flange at (x, y, z) pointing down, or the reason."""
+        raise NotImplementedError

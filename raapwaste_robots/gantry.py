@@ -2,7 +2,7 @@
 
 Added only through the robot interface (this module, ``config/robots/gantry.yaml`` and
 ``urdf/gantry.urdf``): the loader finds it from its YAML, collision shapes come from its URDF
-through :class:`~raapwaste_robots.base.BaseRobotModel`.
+through :class:`~raapwaste_robots.fourdof.FourAxisModel`.
 
 Joints: ``gantry_x`` (bridge along the belt), ``gantry_y`` (carriage across it), ``gantry_z``
 (the column's extension DOWN from the bridge, m) and ``gantry_rz`` (tool yaw). In the base frame
@@ -16,14 +16,16 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from raapwaste_robots.base import TWO_PI, BaseRobotModel, RobotSpec, SolveOutcome
-from raapwaste_robots.fourdof import down_pose, split_down_pose12
+from raapwaste_robots.base import RobotSpec
+from raapwaste_robots.fourdof import FourAxisModel, down_pose
 from raapwaste_robots.model import FloatArray, UnreachableReason, WorkspaceCheck
-from raapwaste_robots.transforms import Affine12, valid_pose12
+from raapwaste_robots.transforms import valid_pose12
 
 
-class GantryModel(BaseRobotModel):
+class GantryModel(FourAxisModel):
     """The Cartesian gantry behind :class:`~raapwaste_robots.model.RobotModel`."""
+
+    kind_name = 'gantry'
 
     def __init__(self, spec: RobotSpec) -> None:
         super().__init__(spec)
@@ -34,25 +36,16 @@ class GantryModel(BaseRobotModel):
         """``base_T_flange``: the column's end, z down, turned by ``q[3]``."""
         return down_pose(float(q[0]), float(q[1]), -float(q[2]) - self.column_m, float(q[3]))
 
-    def solve_flange(self, base_T_flange: FloatArray, hint: Sequence[float] | None
-                     ) -> SolveOutcome:
-        """The prismatic positions and both whole-turn variants of the yaw."""
-        return self._solve12([v for row in base_T_flange[:3].tolist() for v in row], hint)
-
-    def _solve12(self, base_T_flange12: Affine12, hint: Sequence[float] | None
-                 ) -> SolveOutcome:
-        x, y, z, yaw, tilt = split_down_pose12(base_T_flange12)
-        if tilt > self.max_tilt_rad:
-            return SolveOutcome([], UnreachableReason.ORIENTATION_NOT_ALLOWED,
-                                f'tool tilted {tilt:.3g} rad; a gantry only turns about z')
+    def solve_down(self, x: float, y: float, z: float
+                   ) -> tuple[list[float], UnreachableReason | None, str]:
+        """The prismatic positions for the flange at (x, y, z), or the axis out of its stroke."""
         q = [x, y, -z - self.column_m]
         for i, name in enumerate(('x', 'y', 'z')):
             if not self._lower_tol[i] <= q[i] <= self._upper_tol[i]:
-                return SolveOutcome([], UnreachableReason.OUTSIDE_ENVELOPE,
-                                    f'axis {name} would be at {q[i]:.4f} m, outside '
-                                    f'[{self._lower[i]}, {self._upper[i]}] m')
-        other = yaw - TWO_PI if yaw > 0.0 else yaw + TWO_PI
-        return SolveOutcome([q + [yaw], q + [other]])
+                return [], UnreachableReason.OUTSIDE_ENVELOPE, (
+                    f'axis {name} would be at {q[i]:.4f} m, outside '
+                    f'[{self._lower[i]}, {self._upper[i]}] m')
+        return q, None, ''
 
     def partial_ik(self, conveyor_T_tcp: FloatArray) -> FloatArray | None:
         """The whole solution of each pose (one row; the yaw up to whole turns)."""

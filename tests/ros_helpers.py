@@ -6,39 +6,31 @@ two pytest runs on one machine (a developer's and CI's) never share a domain.
 
 from __future__ import annotations
 
-import fcntl
 import os
 import random
 import signal
 import subprocess
 import sys
-import tempfile
 import time
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
+
+from raapwaste_runtime.domains import hold_domain
 
 REPO = Path(__file__).resolve().parent.parent
 DDS_PROFILE = REPO / 'config' / 'fastdds.xml'
-LOCK_DIR = Path(tempfile.gettempdir()) / 'raapwaste-ros-domains'
-# Fast DDS maps a domain id to UDP ports; ids 1..100 stay below the port range's end.
+# The benchmarks take ids from the top (101 down); tests pick at random from these.
 DOMAIN_IDS = range(1, 101)
 
 
 @contextmanager
 def private_domain() -> Iterator[int]:
     """Hold a free ROS_DOMAIN_ID and set it (and localhost discovery) in os.environ."""
-    LOCK_DIR.mkdir(exist_ok=True)
     candidates = list(DOMAIN_IDS)
     random.shuffle(candidates)
-    for domain in candidates:
-        handle: IO[str] = open(LOCK_DIR / f'{domain}.lock', 'w')
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            handle.close()
-            continue
+    with hold_domain(candidates) as domain:
         keys = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'FASTRTPS_DEFAULT_PROFILES_FILE')
         saved = {k: os.environ.get(k) for k in keys}
         os.environ['ROS_DOMAIN_ID'] = str(domain)
@@ -52,10 +44,6 @@ def private_domain() -> Iterator[int]:
                     os.environ.pop(key, None)
                 else:
                     os.environ[key] = value
-            fcntl.flock(handle, fcntl.LOCK_UN)
-            handle.close()
-        return
-    raise RuntimeError('no free ROS_DOMAIN_ID in 1..100')
 
 
 def venv_bin(name: str) -> str:
