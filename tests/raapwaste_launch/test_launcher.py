@@ -31,22 +31,30 @@ def script(tmp_path: Path, name: str, body: str) -> str:
     return str(path)
 
 
-def launch(nodes: list[NodeSpec], stop_after_s: float | None = None) -> tuple[int, str]:
+def run_launcher(nodes: list[NodeSpec], stop_after_s: float | None = None
+                 ) -> tuple[int, str, Launcher]:
     out = io.StringIO()
     launcher = Launcher(LaunchDescription('t', tuple(nodes)), out=out, colour=False,
                         shutdown_timeout_s=3.0)
     if stop_after_s is not None:
         threading.Timer(stop_after_s, launcher.request_stop).start()
-    return int(launcher.run(poll_s=0.02)), out.getvalue()
+    return int(launcher.run(poll_s=0.02)), out.getvalue(), launcher
+
+
+def launch(nodes: list[NodeSpec], stop_after_s: float | None = None) -> tuple[int, str]:
+    code, log, _ = run_launcher(nodes, stop_after_s)
+    return code, log
 
 
 def test_interrupt_stops_every_node(tmp_path: Path) -> None:
     sleeper = script(tmp_path, 'sleeper', SLEEPER)
-    code, log = launch([NodeSpec('a', sleeper), NodeSpec('b', sleeper)], stop_after_s=1.5)
+    code, log, launcher = run_launcher([NodeSpec('a', sleeper), NodeSpec('b', sleeper)],
+                                       stop_after_s=1.5)
     assert code == LaunchExit.INTERRUPTED
     assert '[a] up' in log and '[b] up' in log
     assert "'--ros-args', '-r', '__node:=a', '--params-file'" in log
-    assert '[a] exited with code 0' in log and '[b] exited' not in log or True
+    # SIGINT reached both: each left through its handler with exit code 0, none was killed.
+    assert launcher.exit_codes() == {'a': 0, 'b': 0}
 
 
 def test_node_ending_the_launch_gives_exit_ok(tmp_path: Path) -> None:
