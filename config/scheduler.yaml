@@ -14,12 +14,15 @@ raapwaste_scheduler:
     max_age_s: 20.0               # prune candidates detected longer ago
     downstream_margin_m: 0.0      # prune once past the workspace's downstream end + this
     approach_height_m: 0.05       # pre-grasp above the grasp
-    descent_duration_s: 0.45      # descent onto the moving object
+    descent_duration_s: 0.45      # descent onto the moving object (per robot: config/scheduler/)
     tracking_duration_s: 0.15     # tracking at grasp height while the gripper closes (>= close time)
     retreat_height_m: 0.08        # lift after the grasp
-    retreat_duration_s: 0.5
-    place_drop_height_m: 0.05     # release below the bin's place configuration
-    place_descent_duration_s: 0.25  # slowed down automatically when a robot's limits need it
+    retreat_duration_s: 0.5       # (per robot: config/scheduler/<robot>.yaml)
+    # Release at the bin's place configuration (TCP 0.2 m above the rim): the piece drops
+    # into the open bin, as into a sorting chute. Descending 5 cm first (and lifting back)
+    # cost the UR5e 0.94 s of a 4.8 s cycle and placed nothing better.
+    place_drop_height_m: 0.0      # release this far below the bin's place configuration
+    place_descent_duration_s: 0.25  # (when > 0) slowed down automatically when the limits need
     release_duration_s: 0.1       # dwell while the gripper opens (>= open time)
     place_retreat: true
     cartesian_dt_s: 0.02          # sampling of every trajectory

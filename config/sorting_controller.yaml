@@ -15,6 +15,7 @@ raapwaste_sorting_controller:
     execute_margin_s: 5.0
     release_timeout_s: 3.0
     home_timeout_s: 20.0
+    wait_at_home: true          # with no plan, wait above the belt at home, not above a bin
     robot: ur5e
     gripper: vacuum
     release_opening_m: 0.1

@@ -32,7 +32,8 @@ def blackboard_defaults() -> dict[str, Any]:
         'last_succeeded': -1, 'next_plan': None, 'next_for': -1, 'next_request': None,
         'handover_lag_s': 0.0,
         'attempts': {}, 'excluded': (), 'stats': {'sorted': 0, 'failed': 0, 'skipped': 0,
-                                                  'missed_grasps': 0, 'pipelined': 0},
+                                                  'missed_grasps': 0, 'pipelined': 0,
+                                                  'waits_at_home': 0},
     }
 
 
@@ -118,6 +119,9 @@ class ObtainPlan(_Behaviour):
 
     RUNNING until a plan that starts in the future is on the blackboard; retries (after
     ``retry_period_s``) when the scheduler has none, and re-asks after ``request_timeout_s``.
+    With ``wait_at_home``, a robot with no plan first moves to its home (above the belt) and
+    waits there: from a bin, the approach to a piece entering the workspace takes most of the
+    piece's time in reach, from home a fraction of it.
     """
 
     def __init__(self, ports: Ports, config: SortingConfig) -> None:
@@ -128,15 +132,29 @@ class ObtainPlan(_Behaviour):
         self._pending: Pending[PlanReply] | None = None
         self._asked_s = 0.0
         self._retry_at_s = 0.0
+        self._homing: ExecutionHandle | None = None
+        self._home_serial = -1
+        """``plan_serial`` when the robot last reached home (it is there until the next plan)."""
 
     def initialise(self) -> None:
         self._pending = None
         self._retry_at_s = 0.0
+        self._homing = None
 
     def update(self) -> Status:
         now_s = self.bb.now_s
         if self._take_pipelined(now_s):
             return Status.SUCCESS
+        if self._homing is not None:
+            if not self._homing.done():
+                self.feedback_message = 'no plan: moving home to wait there'
+                return Status.RUNNING
+            outcome = self._homing.result().outcome
+            self._homing = None
+            if outcome is Outcome.SUCCEEDED:
+                self._home_serial = self.bb.plan_serial
+                self.bb.stats['waits_at_home'] += 1
+            self._retry_at_s = now_s  # ask again at once, from where the robot now is
         request = self.bb.next_request
         if request is not None and request[0] == self.bb.last_succeeded:
             self.feedback_message = 'waiting for the pipelined plan'
@@ -149,6 +167,10 @@ class ObtainPlan(_Behaviour):
                 return Status.SUCCESS
             self.feedback_message = f'no plan: {reply.reason or "it starts in the past"}'
             self._retry_at_s = now_s + self.config.retry_period_s
+            if self.config.wait_at_home and self._home_serial != self.bb.plan_serial and \
+                    self.bb.joint_state is not None:
+                self._homing = self.ports.executor.go_home(self.bb.joint_state)
+                return Status.RUNNING
         if self._pending is not None and now_s - self._asked_s > self.config.request_timeout_s:
             self.feedback_message = 'the scheduler did not answer; asking again'
             self._pending = None
@@ -161,6 +183,11 @@ class ObtainPlan(_Behaviour):
         elif self._pending is None:
             self.feedback_message = 'waiting to ask again'
         return Status.RUNNING
+
+    def terminate(self, new_status: Status) -> None:
+        if new_status is Status.INVALID and self._homing is not None and \
+                not self._homing.done():
+            self._homing.cancel()
 
     def _take_pipelined(self, now_s: float) -> bool:
         plan, made_for = self.bb.next_plan, self.bb.next_for

@@ -27,6 +27,7 @@ class SortingConfig:
     execute_margin_s: float = 5.0
     release_timeout_s: float = 3.0
     home_timeout_s: float = 20.0
+    wait_at_home: bool = True
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]) -> SortingConfig:
@@ -58,4 +59,6 @@ PARAMS: tuple[ParamSpec, ...] = (
               'is cancelled, s.', 0.0, 600.0),
     ParamSpec('release_timeout_s', 3.0, 'Longest wait for a release, s.', 0.01, 60.0),
     ParamSpec('home_timeout_s', 20.0, 'Longest wait for the return home, s.', 0.01, 600.0),
+    ParamSpec('wait_at_home', True, 'With no plan, move home (above the belt) and wait there '
+              'rather than above the last bin.'),
 )

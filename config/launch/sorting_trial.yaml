@@ -36,7 +36,7 @@ nodes:
       gripper: ${gripper}
   - name: raapwaste_scheduler
     executable: raapwaste-scheduler
-    params_files: [config/common.yaml, config/scheduler.yaml]
+    params_files: [config/common.yaml, config/scheduler.yaml, 'config/scheduler/${robot}.yaml']
     parameters:
       robot: ${robot}
       gripper: ${gripper}

@@ -31,11 +31,13 @@
       base: {xyz_m: [0.0, -0.25, 1.29], rpy_rad: [0.0, 0.0, 0.0]}
       # Home: vacuum TCP 0.3 m over the belt centre line at x = 0, wrist 0 (ik, rounded 1e-4).
       home: [0.1333, -0.1918, 0.4331, 0.0]
-      # TCP 0.2 m above each bin's rim centre (vacuum), wrist 0.
+      # TCP 0.4 m above each bin's rim centre (vacuum), wrist 0; the piece is released there.
+      # 0.2 m above the rim, the joint-space approach from a bin to the belt swept the cup
+      # through the belt's edge for a third of the grasps (measured); from 0.4 m, 1 in 20.
       place_configurations:
-        bin_stone: [0.937, 0.5613, 0.0311, 0.0]
-        bin_wood: [0.0514, 0.9502, 0.5232, 0.0]
-        bin_plastic: [0.6634, 1.1321, 0.0156, 0.0]
+        bin_stone: [0.7804, 0.3131, -0.3244, 0.0]
+        bin_wood: [-0.3015, 0.7966, 0.2656, 0.0]
+        bin_plastic: [0.4255, 0.9998, -0.3361, 0.0]
       tool_offsets:
         vacuum: {xyz_m: [0.0, 0.0, 0.0], rpy_rad: [0.0, 0.0, 0.0]}
         finger: {xyz_m: [0.0, 0.0, 0.0], rpy_rad: [0.0, 0.0, 0.0]}

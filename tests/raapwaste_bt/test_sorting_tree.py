@@ -77,6 +77,27 @@ def test_an_empty_queue_is_asked_again_after_the_retry_period() -> None:
     assert stats()['failed'] == 0
 
 
+def test_with_no_plan_the_robot_moves_home_once_and_waits_there() -> None:
+    cell = FakeCell(queue=[])
+    root = create_root(cell.ports(), CONFIG)
+    run(root, cell, 3.0)
+    log = [entry for entry in cell.log if not entry.startswith('prefetch')]
+    assert log[:3] == ['request exclude=[]', 'home', 'request exclude=[]']
+    assert log.count('home') == 1, 'at home it stays until a plan has run'
+    assert stats()['waits_at_home'] == 1
+    cell.queue.append(1)  # a piece arrives: sorted from home, then home again once
+    run(root, cell, 6.0, until=lambda: stats()['sorted'] >= 1)
+    run(root, cell, 3.0)
+    assert cell.log.count('home') == 2 and stats()['waits_at_home'] == 2
+
+
+def test_without_wait_at_home_the_robot_stays_where_it_is() -> None:
+    cell = FakeCell(queue=[])
+    root = create_root(cell.ports(), SortingConfig(wait_at_home=False))
+    run(root, cell, 3.0)
+    assert 'home' not in cell.log and stats()['waits_at_home'] == 0
+
+
 def test_the_snapshot_shows_each_behaviour_and_its_status() -> None:
     cell = FakeCell()
     root = create_root(cell.ports(), CONFIG)
