@@ -6,7 +6,8 @@ raapwaste_grasp_generator:
     max_opening_m: 0.085
     finger_clearance_m: 0.0
     min_size_m: 0.025
-    vacuum_height_m: 0.02
+    vacuum_height_m: 0.02        # vacuum TCP above the belt when the piece's height is unknown
+    vacuum_press_m: 0.004        # ... and below the piece's top when the detection knows it
     finger_height_m: 0.015
     default_bin: bin_reject
     diagnostics_period_s: 1.0

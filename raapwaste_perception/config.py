@@ -104,6 +104,7 @@ def grasp_config(p: Mapping[str, Any]) -> GraspConfig:
                        finger_clearance_m=float(p.get('finger_clearance_m', 0.0)),
                        min_size_m=float(p.get('min_size_m', 0.025)),
                        vacuum_height_m=float(p.get('vacuum_height_m', 0.02)),
+                       vacuum_press_m=float(p.get('vacuum_press_m', 0.004)),
                        finger_height_m=float(p.get('finger_height_m', 0.015)),
                        material_bins=bins or GraspConfig().material_bins,
                        default_bin=str(p.get('default_bin', 'bin_reject')))
@@ -178,8 +179,10 @@ GRASP_PARAMS: tuple[ParamSpec, ...] = (
               0.0, 0.1),
     ParamSpec('min_size_m', 0.025, 'Objects whose longer side is shorter are refused, m.',
               0.0, 1.0),
-    ParamSpec('vacuum_height_m', 0.02, 'TCP height of a vacuum grasp above the belt top, m.',
-              -0.1, 1.0),
+    ParamSpec('vacuum_height_m', 0.02, 'TCP height of a vacuum grasp above the belt top when '
+              "the piece's height is unknown, m.", -0.1, 1.0),
+    ParamSpec('vacuum_press_m', 0.004, "With the piece's height known, the vacuum TCP goes "
+              'this far below its top, m.', 0.0, 0.05),
     ParamSpec('finger_height_m', 0.015, 'TCP height of a finger grasp above the belt top, m.',
               -0.1, 1.0),
     ParamSpec('cell.material_bins.stone', 'bin_stone', 'Bin of stone (config/cell.yaml).'),

@@ -147,7 +147,8 @@ def detection_from_msg(msg: DetectedObject) -> Detection:
                      centroid_m=(float(msg.centroid.x), float(msg.centroid.y)),
                      stamp_s=time_to_s(msg.header.stamp),
                      velocity_mps=(float(msg.conveyor_velocity.x),
-                                   float(msg.conveyor_velocity.y)))
+                                   float(msg.conveyor_velocity.y)),
+                     height_m=float(msg.height_m))
 
 
 def tool_down_quaternion(yaw_rad: float) -> Quaternion:

@@ -1,8 +1,10 @@
 """Grasp pose generator: a detection's contour in the conveyor frame -> one grasp candidate.
 
 - Vacuum: the cup at the centre of the object's mask (its area centroid; the interior point
-  farthest from the outline when the centroid falls outside a concave outline), at a fixed
-  height, tool axis perpendicular to the belt.
+  farthest from the outline when the centroid falls outside a concave outline), tool axis
+  perpendicular to the belt, ``vacuum_press_m`` below the piece's top when the detection
+  knows its height, else at the fixed ``vacuum_height_m`` (a cup at 20 mm never touched a
+  piece lower than 14 mm, and would have had to sink 13 cm into a 15 cm one).
 - Two fingers, the paper's Algorithm 1: convex hull of the contour, the minimum-area bounding
   rectangle over the hull's edge directions (rotating calipers), its centre M, and the yaw of
   its longer side about z; the fingers close across the shorter side. Refused when the shorter
@@ -14,6 +16,7 @@ Bad contours (empty, NaN, degenerate, self-intersecting) are answered with a
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -76,7 +79,10 @@ class GraspConfig:
         max_opening_m: Largest finger opening (two-finger only).
         finger_clearance_m: Added to the object's width to get the commanded opening.
         min_size_m: Objects whose longer side is shorter than this are refused.
-        vacuum_height_m: Fixed tool height for the vacuum cup above the belt top.
+        vacuum_height_m: Tool height of the vacuum cup above the belt top when the piece's
+            height is unknown.
+        vacuum_press_m: With a known piece height, the cup goes this far below its top (the
+            compliance of the cup's bellows).
         finger_height_m: Fixed tool height for the finger grasp above the belt top.
         material_bins: Material value -> bin name; materials not listed go to ``default_bin``.
         default_bin: Bin of materials without an entry (e.g. ``unknown``).
@@ -87,6 +93,7 @@ class GraspConfig:
     finger_clearance_m: float = 0.0
     min_size_m: float = 0.025
     vacuum_height_m: float = 0.02
+    vacuum_press_m: float = 0.004
     finger_height_m: float = 0.015
     material_bins: Mapping[str, str] = field(default_factory=lambda: {
         'stone': 'bin_stone', 'wood': 'bin_wood', 'plastic': 'bin_plastic'})
@@ -100,6 +107,7 @@ class GraspConfig:
         require_range('finger_clearance_m', self.finger_clearance_m, 0.0, 0.1)
         require_range('min_size_m', self.min_size_m, 0.0, 1.0)
         require_range('vacuum_height_m', self.vacuum_height_m, -0.1, 1.0)
+        require_range('vacuum_press_m', self.vacuum_press_m, 0.0, 0.05)
         require_range('finger_height_m', self.finger_height_m, -0.1, 1.0)
 
 
@@ -187,8 +195,11 @@ class GraspGenerator:
         return self.config.material_bins.get(material.value, self.config.default_bin)
 
     def generate(self, contour_m: ArrayLike, *, object_id: int, material: Material,
-                 stamp_s: float) -> GraspOutcome:
-        """A grasp candidate for one object outline in the conveyor frame, or a refusal."""
+                 stamp_s: float, height_m: float = 0.0) -> GraspOutcome:
+        """A grasp candidate for one object outline in the conveyor frame, or a refusal.
+
+        ``height_m``: the piece's top above the belt when known (0, negative or NaN: unknown).
+        """
         if not isinstance(stamp_s, (int, float)) or stamp_s != stamp_s or abs(stamp_s) == float(
                 'inf'):
             return GraspOutcome(None, GraspRefusal.BAD_STAMP, f'stamp_s={stamp_s!r}')
@@ -209,8 +220,11 @@ class GraspGenerator:
             c = centroid(pts)
             if not point_in_polygon(pts, c):
                 c = interior_point(pts)
+            known = isinstance(height_m, (int, float)) and math.isfinite(height_m) and \
+                height_m > cfg.vacuum_press_m
+            z_m = height_m - cfg.vacuum_press_m if known else cfg.vacuum_height_m
             return GraspOutcome(GraspCandidate(
-                gripper=GripperKind.VACUUM, position_m=(c[0], c[1], cfg.vacuum_height_m),
+                gripper=GripperKind.VACUUM, position_m=(c[0], c[1], float(z_m)),
                 yaw_rad=0.0, opening_m=0.0, **common))  # type: ignore[arg-type]
         opening = rect.width + cfg.finger_clearance_m
         if opening > cfg.max_opening_m:

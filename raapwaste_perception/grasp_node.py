@@ -74,7 +74,8 @@ class GraspGeneratorNode(Node):
         grasps = []
         for det in detections:
             outcome = self.generator.generate(det.contour_m, object_id=det.object_id,
-                                              material=det.material, stamp_s=det.stamp_s)
+                                              material=det.material, stamp_s=det.stamp_s,
+                                              height_m=det.height_m)
             if outcome.candidate is not None:
                 grasps.append(outcome.candidate)
             elif outcome.refusal is not None:

@@ -35,6 +35,7 @@ class Detection:
         centroid_m: Mask centroid ``(x, y)``.
         stamp_s: Time of the frame the object was seen in.
         velocity_mps: ``(vx, vy)`` of the object: the belt's, ``(v, 0)``.
+        height_m: The piece's top above the belt (0: unknown, as from one top camera).
     """
 
     object_id: int
@@ -45,6 +46,7 @@ class Detection:
     centroid_m: tuple[float, float]
     stamp_s: float
     velocity_mps: tuple[float, float]
+    height_m: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -129,6 +129,17 @@ def test_vacuum_goes_to_centroid_at_fixed_height_perpendicular() -> None:
     assert g.yaw_rad == 0.0 and g.opening_m == 0.0 and g.gripper is GripperKind.VACUUM
 
 
+@pytest.mark.parametrize('height_m, z_m', [(0.012, 0.008), (0.15, 0.146), (0.0, 0.03),
+                                            (-1.0, 0.03), (math.nan, 0.03), (0.003, 0.03)])
+def test_vacuum_goes_just_below_a_known_top_else_to_the_fixed_height(height_m: float,
+                                                                     z_m: float) -> None:
+    gen = GraspGenerator(GraspConfig(gripper=GripperKind.VACUUM, vacuum_height_m=0.03,
+                                     vacuum_press_m=0.004))
+    g = gen.generate(_rot(rectangle(0.2, 0.12), 0.3, (0.5, 0.0)), object_id=1,
+                     material=Material.STONE, stamp_s=0.0, height_m=height_m).candidate
+    assert g is not None and g.position_m[2] == pytest.approx(z_m, abs=1e-9)
+
+
 def test_vacuum_on_a_concave_piece_stays_on_the_material() -> None:
     # a thin C shape: its centroid lies in the gap
     c_shape = np.array([[0, 0], [0.1, 0], [0.1, 0.01], [0.01, 0.01], [0.01, 0.09],
