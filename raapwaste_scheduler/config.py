@@ -175,6 +175,34 @@ class SchedulerConfig:
         return cls.from_parameters(params)
 
 
+def load_scheduler_config(robot: str, config_dir: Path | None = None,
+                          **overrides: Any) -> SchedulerConfig:
+    """A trial's scheduler parameters for ``robot``, as the launch description merges them:
+    ``config/scheduler.yaml``, then ``config/scheduler/<robot>.yaml`` when it exists (the
+    robot's motion timing), then ``overrides``.
+
+    Raises:
+        SchedulerConfigError: A file without the scheduler's section, or a bad value.
+    """
+    import yaml  # only needed for files
+
+    from raapwaste_robots.config import DEFAULT_CONFIG_DIR
+
+    base = Path(config_dir) if config_dir is not None else DEFAULT_CONFIG_DIR
+    merged: dict[str, Any] = {}
+    for path in (base / 'scheduler.yaml', base / 'scheduler' / f'{robot}.yaml'):
+        if not path.is_file():
+            continue
+        data = yaml.safe_load(path.read_text()) or {}
+        try:
+            merged.update(data['raapwaste_scheduler']['ros__parameters'])
+        except (KeyError, TypeError) as exc:
+            raise SchedulerConfigError(
+                f'{path}: no raapwaste_scheduler: ros__parameters: section') from exc
+    merged.update(overrides)
+    return SchedulerConfig.from_parameters(merged)
+
+
 # -- the node's parameter declarations ----------------------------------------------------------
 
 _DESCRIPTIONS: dict[str, str] = {

@@ -1,5 +1,6 @@
 # The FANUC M-3iA/6S's motion timing for raapwaste-scheduler, over config/scheduler.yaml (the
-# launch description adds config/scheduler/${robot}.yaml after it).
+# launch description adds config/scheduler/${robot}.yaml after it). Measure a change with
+# `.venv/bin/python -m bench.bench_cycle --map` (cycle time, pick windows, the pick map).
 raapwaste_scheduler:
   ros__parameters:
     # A delta's arms accelerate the tool far faster than a serial arm: 0.2 s for the 5 cm

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from raapwaste_scheduler.config import SchedulerConfig
+from raapwaste_scheduler.config import SchedulerConfig, load_scheduler_config
 from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.queue import GraspQueue, PushOutcome
 from tests.raapwaste_scheduler.scheduler_scenes import grasp
@@ -39,6 +39,33 @@ def test_config_from_parameters_maps_materials_to_bins() -> None:
 def test_config_yaml_file_loads() -> None:
     cfg = SchedulerConfig.from_yaml(CONFIG)
     assert cfg.projection_count >= 1 and cfg.material_bins
+
+
+@pytest.mark.parametrize('robot', ['ur5e', 'delta', 'gantry'])
+def test_each_robots_timing_overlays_the_shared_file_as_the_launch_merges_them(
+        robot: str) -> None:
+    from raapwaste_launch.headless import node_parameters
+    from raapwaste_launch.trial import TrialOptions
+    from raapwaste_scheduler.config import parameter_specs
+
+    shared = SchedulerConfig.from_yaml(CONFIG)
+    own = load_scheduler_config(robot)
+    names = {spec.name for spec in parameter_specs()}
+    launched = node_parameters(TrialOptions(robot=robot))['raapwaste_scheduler']
+    merged = SchedulerConfig.from_parameters({k: v for k, v in launched.items() if k in names})
+    assert own.replace(rule=merged.rule) == merged
+    assert (own.descent_duration_s, own.retreat_duration_s) != (
+        shared.descent_duration_s, shared.retreat_duration_s) or robot == 'ur5e'
+    assert load_scheduler_config(robot, rule='fifo').rule == 'fifo'
+
+
+def test_a_robot_without_its_own_timing_gets_the_shared_file(tmp_path: Path) -> None:
+    (tmp_path / 'scheduler.yaml').write_text(CONFIG.read_text())
+    assert load_scheduler_config('ur5e', tmp_path) == SchedulerConfig.from_yaml(CONFIG)
+    (tmp_path / 'scheduler').mkdir()
+    (tmp_path / 'scheduler' / 'ur5e.yaml').write_text('other_node: {}\n')
+    with pytest.raises(ValueError, match='raapwaste_scheduler'):
+        load_scheduler_config('ur5e', tmp_path)
 
 
 def test_queue_update_replaces_but_keeps_arrival_rank() -> None:
