@@ -14,6 +14,10 @@ raapwaste_perception:
     camera.cx: 0.0
     camera.cy: 0.0
     camera.use_camera_info: true
+    # best effort matches every camera publisher (the sim's is best effort); raapwaste replay
+    # offers reliable, so true there (in a later parameter file) gets every frame after a stall
+    camera.reliable: false
+    camera.queue_depth: 30        # frames held while busy (10 s at the sim's 3 Hz)
     camera.x_m: -1.2              # optical centre in the conveyor frame (raapwaste_sim camera)
     camera.y_m: 0.0
     camera.z_m: 1.0

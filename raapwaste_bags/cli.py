@@ -119,6 +119,9 @@ def replay_parser() -> argparse.ArgumentParser:
                         help='start this far into the bag')
     parser.add_argument('--wait-for-subscribers-s', type=float, default=0.0,
                         help='wait up to this long for a subscriber on every topic first')
+    parser.add_argument('--recorded-qos', action='store_true',
+                        help='offer exactly the recorded QoS (default: best-effort topics are '
+                             'offered reliable, so reliable subscribers miss nothing)')
     parser.add_argument('--info', action='store_true', help='print the bag\'s topics and exit')
     return parser
 
@@ -150,7 +153,8 @@ def replay_main(argv: Sequence[str] | None = None) -> int:
     overrides = [('bag', str(args.bag)), ('rate', args.rate),
                  ('publish_clock', not args.no_clock), ('clock_rate_hz', args.clock_rate_hz),
                  ('start_offset_s', args.start_offset_s),
-                 ('wait_for_subscribers_s', args.wait_for_subscribers_s)]
+                 ('wait_for_subscribers_s', args.wait_for_subscribers_s),
+                 ('reliable', not args.recorded_qos)]
     if args.topics:
         overrides.append(('topics', list(args.topics)))
     nodes: list[Any] = []

@@ -2,9 +2,13 @@
 
 Messages are published as the recorded CDR bytes (rclpy's ``Publisher.publish`` takes
 ``bytes`` and publishes them raw), each topic with the QoS its publishers offered when it was
-recorded. ``/clock`` (rosgraph_msgs/Clock) carries the bag time, so nodes with
-``use_sim_time`` run on the bag's timeline; the bag's own ``/clock`` messages are then not
-replayed. Remap topics with ROS remapping (``--ros-args -r /from:=/to``).
+recorded, except that a best-effort topic is offered RELIABLE (``reliable``, the default): that
+still matches every best-effort subscriber, and a reliable subscriber then gets every message
+even after it stalled for a while (what a busy perception node missed is sent again, from a
+history of ``history_depth`` messages), so a replay reproduces its run. ``/clock``
+(rosgraph_msgs/Clock) carries the bag time, so nodes with ``use_sim_time`` run on the bag's
+timeline; the bag's own ``/clock`` messages are then not replayed. Remap topics with ROS
+remapping (``--ros-args -r /from:=/to``).
 """
 
 from __future__ import annotations
@@ -51,6 +55,10 @@ PARAMS = (
               read_only=True),
     ParamSpec('exit_when_done', True, 'End the process when the bag has been played.',
               read_only=True),
+    ParamSpec('reliable', True, 'Offer best-effort topics RELIABLE (matches best-effort and '
+              'reliable subscribers; false: exactly the recorded QoS).', read_only=True),
+    ParamSpec('history_depth', 30, 'Messages kept for resending on a topic offered reliable '
+              'in place of best effort.', min_value=1, max_value=10_000, read_only=True),
 )
 
 
@@ -66,6 +74,8 @@ class ReplayConfig:
     start_offset_s: float
     wait_for_subscribers_s: float
     exit_when_done: bool
+    reliable: bool
+    history_depth: int
 
     @classmethod
     def from_values(cls, values: dict[str, Any]) -> ReplayConfig:
@@ -74,7 +84,8 @@ class ReplayConfig:
         return cls(Path(values['bag']), float(values['rate']),
                    tuple(t for t in values['topics'] if t), bool(values['publish_clock']),
                    float(values['clock_rate_hz']), float(values['start_offset_s']),
-                   float(values['wait_for_subscribers_s']), bool(values['exit_when_done']))
+                   float(values['wait_for_subscribers_s']), bool(values['exit_when_done']),
+                   bool(values['reliable']), int(values['history_depth']))
 
 
 class ReplayNode(Node):
@@ -87,7 +98,8 @@ class ReplayNode(Node):
     Parameters: ``bag`` (string, required), ``rate`` (double, 1.0, [0.01, 1000]), ``topics``
         (string[], empty = all), ``publish_clock`` (bool, true), ``clock_rate_hz`` (double,
         100 Hz), ``start_offset_s`` (double, 0 s), ``wait_for_subscribers_s`` (double, 0 s),
-        ``exit_when_done`` (bool, true). ``use_sim_time`` is forced false: this node is the clock.
+        ``exit_when_done`` (bool, true), ``reliable`` (bool, true), ``history_depth`` (int, 30,
+        [1, 10000]). ``use_sim_time`` is forced false: this node is the clock.
 
     Playback runs in its own thread, started by ``start()``; ``destroy_node()`` stops it. With
     ``exit_when_done``, ``done`` (a Future) completes with the exit code when playback ends.
@@ -115,6 +127,9 @@ class ReplayNode(Node):
             info = self._reader.topics[topic]
             offered = info.offered_qos_profiles
             qos = qos_to_rclpy(offered[0]) if offered else QoSProfile(depth=10)
+            if self.config.reliable and qos.reliability == QoSReliabilityPolicy.BEST_EFFORT:
+                qos.reliability = QoSReliabilityPolicy.RELIABLE
+                qos.depth = max(qos.depth, self.config.history_depth)
             try:
                 msg_type = message_class(info.type_name)
             except BagError as err:

@@ -127,6 +127,11 @@ PERCEPTION_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('camera.cy', 0.0, 'Principal point v, px.', -1e5, 1e5),
     ParamSpec('camera.use_camera_info', True, 'Take the intrinsics from /camera/camera_info '
               'once it arrives (else only from the parameters).'),
+    ParamSpec('camera.reliable', False, 'Subscribe /camera/image_raw RELIABLE, so frames a '
+              'stalled node missed are sent again (needs a reliable publisher: raapwaste '
+              'replay offers one); false: best effort, which matches every camera publisher.'),
+    ParamSpec('camera.queue_depth', 30, 'Frames the image subscription holds while the node '
+              'is busy; older ones are dropped (and counted as frames_lost).', 1, 1000),
     ParamSpec('camera.x_m', -1.2, 'Optical centre x in the conveyor frame, m.', -100.0, 100.0),
     ParamSpec('camera.y_m', 0.0, 'Optical centre y in the conveyor frame, m.', -100.0, 100.0),
     ParamSpec('camera.z_m', 1.0, 'Optical centre height above the belt top, m.', 0.01, 100.0),

@@ -16,7 +16,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from raapwaste_msgs.msg import DetectedObjectArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image
 
 from raapwaste_perception.classification import load_classifier
@@ -24,6 +24,7 @@ from raapwaste_perception.config import PERCEPTION_PARAMS, perception_settings
 from raapwaste_perception.conversions import (
     detections_to_msg, diagnostics_msg, image_to_bgr, intrinsics_from_camera_info, time_to_s)
 from raapwaste_perception.errors import ImageError, ImageIssue, PerceptionError
+from raapwaste_perception.frame_sequence import FrameSequence
 from raapwaste_perception.pipeline import PerceptionPipeline
 from raapwaste_perception.projection import BeltProjector, CameraIntrinsics, belt_roi
 from raapwaste_perception.segmentation import BeltSegmenter
@@ -43,7 +44,8 @@ class PerceptionNode(Node):
 
     Subscriptions:
         ``/camera/image_raw`` (sensor_msgs/Image; rgb8, bgr8, rgba8 or bgra8, any row padding;
-        sensor-data QoS): one pipeline update per frame, at the frame's header stamp.
+        best effort, or reliable with ``camera.reliable``; ``camera.queue_depth`` frames):
+        one pipeline update per frame, at the frame's header stamp.
         ``/camera/camera_info`` (sensor_msgs/CameraInfo): intrinsics (K and size) when
         ``camera.use_camera_info``; until one arrives the parameters are used.
     Publishers:
@@ -51,8 +53,8 @@ class PerceptionNode(Node):
         stamped with the image's stamp): every processed frame, with the objects first
         reported in it (each physical object once, when fully in view; may be empty).
         ``/diagnostics`` (diagnostic_msgs/DiagnosticArray), every ``diagnostics_period_s`` of
-        wall time: frames received/processed, bad frames by reason, dropped regions by
-        reason, tracker issues, objects reported, last latency; WARN after a bad frame.
+        wall time: frames received/processed/lost, bad frames by reason, dropped regions by
+        reason, tracker issues, objects reported, last latency; WARN after a bad or lost frame.
     Parameters: :data:`raapwaste_perception.config.PERCEPTION_PARAMS` (name, default, unit,
         range; ``config/perception.yaml``): camera intrinsics and pose in the conveyor frame,
         projection plane, belt width, segmentation thresholds, belt speed and tracking gate,
@@ -60,7 +62,9 @@ class PerceptionNode(Node):
         ``use_sim_time`` as every node: stamps come from the images, so sim time just works.
 
     A bad frame (empty, unsupported encoding, truncated, wrong size) is logged with its
-    reason, counted and skipped; the node never stops on input.
+    reason, counted and skipped; the node never stops on input. A frame that never arrived (a
+    gap in the camera publisher's sequence numbers: the queue overflowed while the node was
+    busy or stalled, or best effort dropped it) is counted as ``frames_lost`` and logged.
     """
 
     def __init__(self, **kwargs: Any) -> None:
@@ -78,12 +82,19 @@ class PerceptionNode(Node):
         self._classifier = classifier
         self._counts: Counter[str] = Counter()
         self._bad_since_report = 0
+        self._lost_since_report = 0
+        self._sequence = FrameSequence()
         self._last_latency_ms = float('nan')
         self._intrinsics_source = 'parameters'
         self.pipeline = self._make_pipeline(self.settings.intrinsics)
         self._publisher = self.create_publisher(DetectedObjectArray, DETECTIONS_TOPIC, 10)
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(Image, IMAGE_TOPIC, self._on_image, qos_profile_sensor_data)
+        self._queue_depth = int(values['camera.queue_depth'])
+        image_qos = QoSProfile(
+            history=QoSHistoryPolicy.KEEP_LAST, depth=self._queue_depth,
+            reliability=QoSReliabilityPolicy.RELIABLE if values['camera.reliable']
+            else QoSReliabilityPolicy.BEST_EFFORT, durability=QoSDurabilityPolicy.VOLATILE)
+        self.create_subscription(Image, IMAGE_TOPIC, self._on_image, image_qos)
         self.create_subscription(CameraInfo, CAMERA_INFO_TOPIC, self._on_camera_info, 10)
         # wall time, so diagnostics flow even before the sim publishes /clock
         self.create_timer(float(values['diagnostics_period_s']), self._publish_diagnostics,
@@ -120,8 +131,24 @@ class PerceptionNode(Node):
         self.get_logger().warning(f'image skipped ({issue.value}): {reason}',
                                   throttle_duration_sec=2.0)
 
-    def _on_image(self, msg: Image) -> None:
+    def _count_lost(self, info: dict[str, Any], stamp_s: float) -> None:
+        # with two camera publishers their numbers interleave: a gap would mean nothing
+        one_publisher = self.count_publishers(IMAGE_TOPIC) == 1
+        lost = self._sequence.update(info.get('publication_sequence_number')
+                                     if one_publisher else None)
+        if lost:
+            self._counts['frames_lost'] += lost
+            self._lost_since_report += lost
+            self.get_logger().warning(
+                f'{lost} camera frames lost before the frame at {stamp_s:.3f} s '
+                f'({self._sequence.lost} in all): published but never received; the queue of '
+                f'{self._queue_depth} overflowed while this node was busy or stalled, or best '
+                'effort dropped them (camera.reliable with a reliable publisher resends)',
+                throttle_duration_sec=2.0)
+
+    def _on_image(self, msg: Image, info: dict[str, Any]) -> None:
         self._counts['frames_received'] += 1
+        self._count_lost(info, time_to_s(msg.header.stamp))
         try:
             image = image_to_bgr(msg)
         except ImageError as err:
@@ -141,8 +168,10 @@ class PerceptionNode(Node):
         for reason, n in result.dropped.items():
             self._counts[f'dropped.{reason.value}'] += n
         for issue, n in result.issues.items():
+            if n <= 0:
+                continue
             self._counts[f'tracker.{issue.value}'] += n
-            self.get_logger().warning(f'frame at {stamp_s:.3f} s: {issue.value}',
+            self.get_logger().warning(f'frame at {stamp_s:.3f} s: {issue.value} ({n})',
                                       throttle_duration_sec=2.0)
         self._publisher.publish(detections_to_msg(result.detections, stamp_s))
 
@@ -151,12 +180,13 @@ class PerceptionNode(Node):
         values.update(classifier=self._model_name, intrinsics=self._intrinsics_source,
                       last_latency_ms=f'{self._last_latency_ms:.2f}',
                       active_tracks=len(self._tracker.active_ids))
-        bad = self._bad_since_report
-        self._bad_since_report = 0
-        message = f'{bad} bad frames in the last period' if bad else 'ok'
+        bad, lost = self._bad_since_report, self._lost_since_report
+        self._bad_since_report = self._lost_since_report = 0
+        message = (f'{bad} bad and {lost} lost frames in the last period' if bad or lost
+                   else 'ok')
         self._diagnostics.publish(diagnostics_msg(
             'raapwaste_perception: pipeline', self.get_clock().now().to_msg(), message, values,
-            warn=bad > 0, hardware_id='camera'))
+            warn=bad > 0 or lost > 0, hardware_id='camera'))
 
 
 def main(args: Sequence[str] | None = None) -> int:

@@ -132,7 +132,9 @@ class BeltTracker(Generic[P]):
         self._last_t = t_s
         valid = [i for i, o in enumerate(observations)
                  if all(math.isfinite(c) for c in o.centroid_m)]
-        issues[FrameIssue.BAD_OBSERVATION] += len(observations) - len(valid)
+        if len(valid) < len(observations):
+            # only a real count: a zero entry would make a clean frame report an issue
+            issues[FrameIssue.BAD_OBSERVATION] += len(observations) - len(valid)
         pred = self.predicted(t_s)
         tracks = list(self._tracks)  # the tracks alive before this frame
         ids = [-1] * len(observations)

@@ -4,6 +4,9 @@ Two processes on the test's private domain: ``raapwaste-perception`` (the projec
 files, sim time) and ``raapwaste replay`` of ``/camera/image_raw`` and ``/camera/camera_info``
 with ``/clock`` from the bag. Perception's tracker is deterministic for the same frames, so the
 objects come back with the recorded ids, materials and stamps, centroids within a millimetre.
+Perception subscribes the camera reliable (the replay offers it reliable): on this shared machine
+a node stalled for a second or two would otherwise lose the frames sent meanwhile (best effort),
+and its ids and stamps would differ from the trial's.
 """
 
 from __future__ import annotations
@@ -64,17 +67,18 @@ def heard_objects(heard: list[Any]) -> list[StreamObject]:
                          stamp_ns(m.header.stamp)) for m in heard for o in m.objects]
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    'open defect: in fresh clones about 12 of 60 replayed frames go unanswered, the perception '
-    'node logging bad_observation for them; passes in a warm tree. See the closing note.'))
 def test_replayed_camera_gives_the_recorded_detections(listener: Any, tmp_path: Path) -> None:
     node, subscription, heard = listener
     recorded = summarize_stream(SHIPPED_STREAM)
     env = dds_environment()
+    # a later parameter file wins (a -p value would not beat perception.yaml's)
+    reliable = tmp_path / 'reliable_camera.yaml'
+    reliable.write_text('raapwaste_perception:\n  ros__parameters:\n    camera.reliable: true\n')
     perception = NodeProcess(
         [venv_bin('raapwaste-perception'), '--ros-args',
          '--params-file', str(REPO / 'config' / 'common.yaml'),
-         '--params-file', str(REPO / 'config' / 'perception.yaml')],
+         '--params-file', str(REPO / 'config' / 'perception.yaml'),
+         '--params-file', str(reliable)],
         'perception', tmp_path, env)
     replay = None
     try:

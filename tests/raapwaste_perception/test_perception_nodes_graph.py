@@ -182,6 +182,58 @@ def test_malformed_images_are_counted_and_the_node_goes_on(
 
 
 @pytest.fixture
+def one_frame_perception(ros_domain: int, tmp_path: Path) -> Any:
+    """Perception holding a single frame: a burst overflows its queue."""
+    proc = start('raapwaste_perception.perception_node',
+                 [*PERCEPTION_ARGS, '-p', 'camera.reliable:=true', '-p', 'camera.queue_depth:=1'],
+                 tmp_path, 'perception')
+    yield proc
+    proc.stop()
+
+
+def test_frames_the_queue_could_not_hold_are_counted_as_lost(
+        one_frame_perception: NodeProcess, client: Any) -> None:
+    from diagnostic_msgs.msg import DiagnosticArray
+    from raapwaste_msgs.msg import DetectedObjectArray
+    from rclpy.qos import QoSProfile, QoSReliabilityPolicy
+    from sensor_msgs.msg import Image
+
+    from raapwaste_perception.conversions import bgr_to_image
+
+    # reliable: every frame reaches the node's queue, so each is processed or counted lost
+    pub = client.create_publisher(Image, '/camera/image_raw', QoSProfile(
+        depth=50, reliability=QoSReliabilityPolicy.RELIABLE))
+    arrays: list[Any] = []
+    diags: list[Any] = []
+    client.create_subscription(DetectedObjectArray, '/raapwaste/detections', arrays.append, 100)
+    client.create_subscription(DiagnosticArray, '/diagnostics', diags.append, 10)
+    assert spin_until(client, lambda: pub.get_subscription_count() > 0 and client.count_publishers(
+        '/raapwaste/detections') > 0), one_frame_perception.output()
+    image = render(OBJECTS, PROJECTOR, 0.0, 0.0, np.random.default_rng(0)).image
+    pub.publish(bgr_to_image(image, 100.0))  # the first frame counts no gap before it
+    assert spin_until(client, lambda: bool(arrays)), one_frame_perception.output()
+    burst = 20
+    for i in range(1, burst + 1):
+        pub.publish(bgr_to_image(image, 100.0 + 0.2 * i))
+
+    def counts() -> dict[str, int]:
+        for arr in reversed(diags):
+            for st in arr.status:
+                if st.name.startswith('raapwaste_perception'):
+                    return {kv.key: int(kv.value) for kv in st.values if kv.value.isdigit()}
+        return {}
+
+    def all_accounted() -> bool:
+        c = counts()
+        return c.get('frames_received', 0) + c.get('frames_lost', 0) == 1 + burst
+
+    assert spin_until(client, all_accounted), (counts(), one_frame_perception.output())
+    # how many the queue dropped depends on the machine's speed; each one is logged
+    assert counts().get('frames_lost', 0) == 0 or 'camera frames lost' in (
+        one_frame_perception.output())
+
+
+@pytest.fixture
 def grasp_node(ros_domain: int, tmp_path: Path) -> Any:
     proc = start('raapwaste_perception.grasp_node',
                  ['--ros-args', '--params-file', 'config/cell.yaml', '-p',

@@ -98,6 +98,13 @@ def test_nan_observation_is_skipped() -> None:
     assert upd.issues[FrameIssue.BAD_OBSERVATION] == 1
 
 
+def test_a_clean_frame_reports_no_issue() -> None:
+    # a zero count in the Counter made the node log bad_observation for every good frame
+    tr = BeltTracker(TrackerConfig())
+    assert not tr.update([Observation((0.0, 0.0), True, 1)], 0.0).issues
+    assert not tr.update([], 0.1).issues
+
+
 def test_bad_config_raises() -> None:
     with pytest.raises(ValueError, match='gate_m'):
         TrackerConfig(gate_m=0.0)
