@@ -5,7 +5,10 @@ raapwaste_grasp_generator:
     gripper: vacuum              # finger | vacuum (the names of config/robots/grippers.yaml)
     max_opening_m: 0.085
     finger_clearance_m: 0.0
-    min_size_m: 0.025
+    # Outlines whose longer side is shorter are refused. The sim's smallest pieces (25 mm in
+    # their largest dimension, config/sim.yaml) show top outlines down to 19 mm: at 25 mm,
+    # 7 % of the detections of a trial were refused, though the cup picks them.
+    min_size_m: 0.015
     vacuum_height_m: 0.02        # vacuum TCP above the belt when the piece's height is unknown
     vacuum_press_m: 0.004        # ... and below the piece's top when the detection knows it
     finger_height_m: 0.015
