@@ -7,11 +7,11 @@ raapwaste_executor:
     timeout_margin_s: 0.5            # MoveIt allowed_goal_duration_margin
     disturbance_threshold_rad: 0.2   # tracking error that stops the robot as disturbed
     tracking_time_slack_s: 0.05      # latency allowance of the tracking comparison, sim s
-    tracking_latency_wall_s: 0.15    # ... at least this wall time x the measured real-time factor (a goal sent at its stamp arrives up to ~0.1 s late on a loaded 2-core machine)
+    tracking_latency_wall_s: 0.15    # ... at least this x the real-time factor; deadlines grow as much
     gripper_timeout_s: 2.0
     hold_time_s: 0.1                 # time_from_start of the hold point after a stop
     monitor_rate_hz: 50.0            # deadline checks and timed segment sends, on the (sim) clock
     standstill_speed_rps: 0.01
     diagnostics_period_s: 1.0
     joint_state_wait_s: 2.0          # a goal before the first /joint_states waits this long
-    send_ahead_s: 0.2                # a stamped first segment goes out this early (waits for its stamp)
+    segment_send_lead_s: 0.5         # stamped segments go out this early, sim s (see config.py)

@@ -36,6 +36,7 @@ raapwaste_sim:
     controller.goal_position_tolerance: 0.01
     controller.goal_time_tolerance_s: 0.5
     controller.allow_nonzero_velocity_at_trajectory_end: true  # tracking ends at belt speed
+    controller.splice_at_start_time: true  # a segment sent ahead takes over at its stamp
     disturbance.offset: [0.2]         # /raapwaste/sim/push: joint offsets (missing joints: 0)
     disturbance.duration_s: 0.5
     gripper.vacuum_centre_tolerance_m: 0.02   # cup and object centres this close (xy) to attach

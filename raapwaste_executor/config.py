@@ -45,7 +45,7 @@ class ExecutorConfig:
     standstill_speed_rps: float = 0.01
     diagnostics_period_s: float = 1.0
     joint_state_wait_s: float = 2.0
-    send_ahead_s: float = 0.2
+    segment_send_lead_s: float = 0.5
 
     def segment_deadline_s(self, expected_s: float) -> float:
         """Longest a segment may take: scaling × expected + margin (MoveIt: 1.1 × + 0.5 s)."""
@@ -69,8 +69,10 @@ PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('tracking_time_slack_s', 0.05, 'Time window either side of the nominal time '
               'within which the measured state may match the desired one, s.', 0.0, 1.0),
     ParamSpec('tracking_latency_wall_s', 0.15, 'Wall-time latency of the graph (a goal\'s '
-              'round trip), s: the slack is at least this x the measured real-time factor, as a '
-              'late goal leaves the robot standing that long in sim time.', 0.0, 1.0),
+              'round trip), s: the tracking slack is at least this x the measured real-time '
+              'factor, as a late goal leaves the robot standing that long in sim time, and a '
+              'segment\'s deadline grows by as much, as its result comes back that late.',
+              0.0, 1.0),
     ParamSpec('gripper_timeout_s', 2.0, 'Longest wait for a gripper answer, s.', 0.01, 60.0),
     ParamSpec('hold_time_s', 0.1, 'time_from_start of the single point of a hold goal, s.',
               0.001, 5.0),
@@ -81,7 +83,11 @@ PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics, s.', 0.05, 60.0),
     ParamSpec('joint_state_wait_s', 2.0, 'Longest wait for a first joint state when a goal '
               'arrives before any (start-up), s.', 0.0, 60.0),
-    ParamSpec('send_ahead_s', 0.2, 'A plan\'s first segment, when stamped with its start time, '
-              'goes to the controller this long before it (the controller waits for the stamp; '
-              'the goal\'s round trip is then off the timeline), s.', 0.0, 5.0),
+    ParamSpec('segment_send_lead_s', 0.5, 'Each segment stamped with its start time goes to '
+              'the controller this long before it, sim s, while the previous segment still '
+              'runs (the controller takes over at the stamp): the goal\'s round trip is then '
+              'off the timeline; each gripper command goes out as far ahead of its boundary, '
+              'timed for it (the sim applies it then). It must exceed the round trip in sim '
+              'time (wall latency x real-time factor); 0 sends each segment at its stamp and '
+              'each gripper command at its boundary.', 0.0, 2.0),
 )

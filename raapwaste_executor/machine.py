@@ -6,26 +6,41 @@ gripper answers, cancel and protective stop — and carries out the returned com
 :class:`CommandGripper`, :class:`StopMotion` (cancel the controller goal and hold) and, last,
 :class:`Finished`. Nothing here blocks or reads a clock, so every path is a plain unit test.
 
-Phases: WAITING for the start time → MOVING a segment → the next segment, each sent no
-earlier than start + its t_offset → (VERIFYING) → DONE.
+Phases: WAITING for the start time → MOVING a segment → the next segment → (VERIFYING) → DONE.
 
 When the next segment goes out: a segment whose trajectory carries its absolute start time
-(``header.stamp``; the controller starts it there, as joint_trajectory_controller does) is on
-the plan's timeline, so it is sent when the clock reaches that time, without waiting for the
-previous segment's result: the result's round trip would leave the tool standing still while
-the object rides on (the previous segment has ended by then; its late result is only counted).
-The first segment, with nothing before it to cut short, goes out ``send_ahead_s`` early and
-waits in the controller for its stamp. Segments without a stamp start on receipt, so each is
-sent once the previous one's result is in. A segment's gripper command is issued at its end
-(its result, or its nominal end on the timeline) together with the next segment: motion does
-not wait for the gripper's answer (the retreat opens with the hold at belt speed while the
-gripper closes). The answer is awaited in the background, within ``gripper_timeout_s``; a
-refusal or silence is GRIPPER_FAILED. A segment past
-``scaling × expected + margin`` is TIMED_OUT; a tracking error beyond the threshold is
-ABORTED_ON_DISTURBANCE; both stop the robot at once.
+(``header.stamp``) is on the plan's timeline, so it is sent ``segment_send_lead_s`` before that
+time, while the previous segment still runs, without waiting for its result: the controller
+keeps following the running trajectory until the new one's stamp and then continues on it
+(the sim's ``controller.splice_at_start_time``), so the goal's round trip is off the timeline
+instead of leaving the tool standing still while the object rides on. The superseded segment's
+result (preempted) is ignored; it counts as completed once the clock passes its end. One goal
+is in flight at a time: a segment goes out only once the controller has accepted the one
+before (or that one's result is in), so the controller takes them in order. Segments without a
+stamp start on receipt, so each is sent once the previous one's result is in.
+
+Gripper commands are timed on the controller's clock, as a robot controller schedules its tool
+I/O with the motion. A segment's gripper command is for its end on the timeline, the
+*boundary* (the next, stamped segment's start): it goes out ``segment_send_lead_s`` before
+it, just after the goal of the segment that starts there, with ``execute_at_s`` = the
+boundary, and the sim applies it at the step that reaches that time, so the service's round
+trip is off the timeline as the goals' is. The initial command goes out the same lead before
+the plan's start, for the start. With a lead of 0 (or a time already reached) a command goes
+out at its time with ``execute_at_s`` 0: at once, as without timing. Before an unstamped
+segment (it starts on receipt) the boundary is the previous one's result: the command goes out
+then, at once. Motion never waits for the gripper's answers; they are awaited in the
+background, each within ``gripper_timeout_s`` of its sending; a refusal or silence is
+GRIPPER_FAILED. Every stop of a plan that sent a timed command also sends a *clear*
+(:class:`CommandGripper` with ``clear_queued``, action NONE, at once): the commands it queued
+are void, as the triggers of a stopped motion are. A segment running past
+``scaling × expected + margin`` (+ ``result_latency_s``, the way back of its result) from its
+start (its stamp, or its acceptance if later) is TIMED_OUT; a tracking error beyond the
+threshold is ABORTED_ON_DISTURBANCE; both stop the robot at once. Feedback names the segment
+the timeline is in, not the last one sent ahead.
 
 Whether the object is still held at the end: a gripper's answer to a command is its state right
-after the command, before it has actuated (a vented cup still holds for its release time). With
+after the command, before it has actuated (a vented cup still holds for its release time), and
+for a queued command the state before it is even applied (``GripperReply.queued``). With
 ``verify_held`` the execution therefore ends in VERIFYING until a gripper state (fed with
 :meth:`PlanExecution.on_gripper_state`) stamped at or after the last segment's end says what is
 held; without one within ``gripper_timeout_s`` the last answer stands.
@@ -68,9 +83,12 @@ class SendSegment:
 
 @dataclass(frozen=True)
 class CommandGripper:
-    """Send this command to the gripper."""
+    """Send this command to the gripper, to act at ``execute_at_s`` on the controller's clock
+    (0: at once); ``clear_queued`` first drops every command queued before (a stopped plan's)."""
 
     command: GripperCommand
+    execute_at_s: float = 0.0
+    clear_queued: bool = False
 
 
 @dataclass(frozen=True)
@@ -121,15 +139,16 @@ class PlanExecution:
         self.phase = Phase.NEW
         self.outcome: Outcome | None = None
         self.message = ''
-        self.segments_completed = 0
         self.object_held = False
         self.max_tracking_error_rad = 0.0
         self._sent = 0  # segments sent to the controller; the last one sent is the current
+        self._accepted = -1  # the last segment the controller accepted
         self._result_in = False  # the current segment's result arrived (successful)
+        self._completed: set[int] = set()  # segments that reached their end
         self._gripped: set[int] = set()  # segments whose end-of-segment command was issued
         self._segment_start_s = 0.0
-        self._grip_pending: GripperCommand | None = None
-        self._grip_start_s = 0.0
+        self._grips_pending: list[tuple[CommandGripper, float]] = []  # (sent, when), in order
+        self._timed_sent = False  # a command went out for a later time: a stop clears the queue
         self._verify_after_s = math.inf
         self._state: JointStateSample | None = None
         self._error_rad = 0.0
@@ -137,19 +156,35 @@ class PlanExecution:
         self._initial_sent = False
         self.time_slack_s = config.tracking_time_slack_s
         """Slack of the tracking comparison, s; the node widens it with the real-time factor."""
+        self.result_latency_s = 0.0
+        """Allowance for a segment result's way back on top of its deadline, s: the node sets
+        it from the real-time factor (the round trip is wall time; in process it is 0)."""
 
     @property
     def done(self) -> bool:
         return self.phase is Phase.DONE
 
     @property
+    def segments_completed(self) -> int:
+        """Segments that reached their end: their result, or the clock past their end on the
+        timeline with the next one sent."""
+        return len(self._completed)
+
+    @property
     def segment_index(self) -> int:
-        """The segment being executed (the last one sent), or the next to send."""
-        return max(0, self._sent - 1) if self._running() else self._sent
+        """The segment being executed (on the timeline, not the last one sent ahead), or the
+        next to send."""
+        if not self._running():
+            return self._sent
+        index = self._sent - 1
+        while index > 0 and self._now_s < self.plan.segments[index].trajectory.start_time_s:
+            index -= 1
+        return index
 
     def feedback(self) -> Feedback:
-        # 'waiting' only before the first segment: between two segments the plan is under way.
-        waiting = self.phase is Phase.NEW or (self.phase is Phase.WAITING and self._sent == 0)
+        # 'waiting' only before the plan starts: between two segments the plan is under way.
+        waiting = self.phase is Phase.NEW or (self.phase is Phase.WAITING and self._sent == 0) \
+            or self._now_s < self.plan.start_time_s
         index = self.segment_index
         name = 'waiting' if waiting else self.plan.segments[
             min(index, len(self.plan.segments) - 1)].name
@@ -171,21 +206,22 @@ class PlanExecution:
     def tick(self, now_s: float) -> list[Command]:
         """The clock moved: start when due, check deadlines."""
         self._now_s = max(self._now_s, now_s)
-        if self._grip_pending is not None and \
-                now_s - self._grip_start_s > self.config.gripper_timeout_s:
+        if self._grips_pending and \
+                now_s - self._grips_pending[0][1] > self.config.gripper_timeout_s:
             return self._stop(Outcome.GRIPPER_FAILED, (
-                f'gripper did not answer {self._grip_pending.action.name} within '
-                f'{self.config.gripper_timeout_s} s'))
+                f'gripper did not answer {self._grips_pending[0][0].command.action.name} '
+                f'within {self.config.gripper_timeout_s} s'))
         if self._running():
             index = self._sent - 1
             expected_s = self.plan.segments[index].trajectory.duration_s
-            limit_s = self.config.segment_deadline_s(expected_s)
+            limit_s = self.config.segment_deadline_s(expected_s) + self.result_latency_s
             if now_s - self._segment_start_s > limit_s:
                 return self._stop(Outcome.TIMED_OUT, (
                     f'segment {index} ({self.plan.segments[index].name!r}) ran '
                     f'{now_s - self._segment_start_s:.3f} s, allowed {limit_s:.3f} s '
                     f'({self.config.timeout_scaling} x {expected_s:.3f} s + '
-                    f'{self.config.timeout_margin_s} s)'))
+                    f'{self.config.timeout_margin_s} s + {self.result_latency_s:.3f} s '
+                    'latency)'))
         if self.phase is Phase.VERIFYING and \
                 now_s - self._verify_after_s > self.config.gripper_timeout_s:
             return self._finish(Outcome.SUCCEEDED, (
@@ -210,17 +246,22 @@ class PlanExecution:
         if self._error_rad > self.config.disturbance_threshold_rad:
             return self._stop(Outcome.ABORTED_ON_DISTURBANCE, (
                 f'tracking error {self._error_rad:.4f} rad in segment {index} '
-                f'({self.plan.segments[index].name!r}) exceeds '
+                f'({self.plan.segments[index].name!r}, {t_s:.3f} s of '
+                f'{trajectory.duration_s:.3f} s) exceeds '
                 f'{self.config.disturbance_threshold_rad} rad'))
         return []
 
     def on_controller_accepted(self, index: int, now_s: float) -> list[Command]:
         """The controller accepted segment ``index``: its duration counts from its start (its
-        stamp, or now for one that starts on receipt)."""
+        stamp, or now for one that starts on receipt); the next segment may go out."""
+        if self.done or index >= self._sent:
+            return []
+        self._now_s = max(self._now_s, now_s)
+        self._accepted = max(self._accepted, index)
         if self._running() and index == self._sent - 1:
             stamp_s = self.plan.segments[index].trajectory.start_time_s
             self._segment_start_s = max(self._segment_start_s, now_s, stamp_s)
-        return []
+        return self._advance(now_s)
 
     def on_controller_result(self, index: int, success: bool, message: str,
                              now_s: float) -> list[Command]:
@@ -228,11 +269,11 @@ class PlanExecution:
         if self.done or index >= self._sent:
             return []  # an answer for a goal we never sent, or the execution is over
         if index < self._sent - 1:
-            # Superseded on the timeline: the next segment went out at this one's end. Its
-            # late success counts; its failure is the preemption by that very next segment
-            # (the tracking monitor watches the motion itself).
+            # Superseded: the next segment went out ahead of this one's end. Its success
+            # counts; its failure is the preemption by that very next segment (the controller
+            # follows it to its end all the same; the tracking monitor watches the motion).
             if success:
-                self.segments_completed += 1
+                self._completed.add(index)
             return []
         if self._result_in:
             return []
@@ -241,19 +282,22 @@ class PlanExecution:
                               f'controller failed segment {index} '
                               f'({self.plan.segments[index].name!r}): {message}')
         self._result_in = True
-        self.segments_completed += 1
+        self._completed.add(index)
         self.phase = Phase.WAITING
-        return self._end_grip(index, now_s) + self._advance(now_s)
+        return self._end_grip(index, now_s, self._boundary_s(index)) + self._advance(now_s)
 
-    def on_gripper_result(self, reply: GripperReply, now_s: float) -> list[Command]:
-        """The gripper answered the outstanding command."""
-        if self._grip_pending is None or self.done:
+    def on_gripper_result(self, reply: GripperReply, now_s: float,
+                          sent: CommandGripper | None = None) -> list[Command]:
+        """The gripper answered the command ``sent`` (None: the oldest outstanding one)."""
+        if not self._grips_pending or self.done:
             return []
-        command, self._grip_pending = self._grip_pending, None
+        at = next((i for i, (c, _) in enumerate(self._grips_pending) if c == sent), 0)
+        command = self._grips_pending.pop(at)[0].command
         # The answer is the state right after the command, before the gripper has actuated:
-        # after a grasp it is the best evidence there is until a later state; after an
-        # acknowledged release it still reads "held" for the release time, so it is none.
-        if command.action == GripperAction.GRASP:
+        # after a grasp it is the best evidence there is until a later state (after a queued
+        # one, none: it predates the grasp); after an acknowledged release it still reads
+        # "held" for the release time, so it is none.
+        if command.action == GripperAction.GRASP and not reply.queued:
             self.object_held = reply.object_held
         elif reply.success:
             self.object_held = False
@@ -305,65 +349,92 @@ class PlanExecution:
     def _stamped(self, index: int) -> bool:
         return self.plan.segments[index].trajectory.start_time_s > 0.0
 
+    def _due_s(self, index: int) -> float:
+        """Segment ``index``'s start on the plan's timeline."""
+        return self.plan.start_time_s + self.plan.segments[index].t_offset_s
+
     def _send_time_s(self, index: int) -> float:
-        """When segment ``index`` may go out (the previous one's result may be needed too)."""
-        due_s = self.plan.start_time_s + self.plan.segments[index].t_offset_s
-        if index == 0 and self._stamped(0):
-            return due_s - self.config.send_ahead_s
-        return due_s
+        """When segment ``index`` may go out (the previous one's acceptance or result may be
+        needed too): a stamped one ``segment_send_lead_s`` before its start."""
+        due_s = self._due_s(index)
+        return due_s - self.config.segment_send_lead_s if self._stamped(index) else due_s
+
+    def _boundary_s(self, index: int) -> float:
+        """Segment ``index``'s end on the timeline: the next, stamped segment's start (0: none,
+        its result)."""
+        n = len(self.plan.segments)
+        return self._due_s(index + 1) if index + 1 < n and self._stamped(index + 1) else 0.0
 
     def _advance(self, now_s: float) -> list[Command]:
-        """Issue the initial gripper command at the start time and each segment when due."""
+        """Issue each segment when due, and the initial gripper command and each segment's
+        gripper command the send lead before their time, for that time."""
         if self.phase not in (Phase.WAITING, Phase.MOVING):
             return []
         commands: list[Command] = []
-        if not self._initial_sent and now_s >= self.plan.start_time_s:
-            self._initial_sent = True  # issued once, at the start time
+        lead_s = self.config.segment_send_lead_s if self._stamped(0) else 0.0
+        if not self._initial_sent and now_s >= self.plan.start_time_s - lead_s:
+            self._initial_sent = True  # issued once, for the start time
             if self.plan.initial_gripper_command.action != GripperAction.NONE:
-                commands += self._grip(self.plan.initial_gripper_command, now_s)
+                commands += self._grip(self.plan.initial_gripper_command, now_s,
+                                       self.plan.start_time_s)
+        self._boundaries(now_s)
         n = len(self.plan.segments)
-        if self._sent >= n:
-            if self._result_in and self._grip_pending is None and self._initial_sent:
-                if self.verify_held:
-                    self.phase = Phase.VERIFYING
-                    self._verify_after_s = now_s
-                    return commands
-                return commands + self._finish(Outcome.SUCCEEDED,
-                                               f'{self.segments_completed} segments executed')
-            return commands
-        index = self._sent
-        if now_s < self._send_time_s(index):
-            return commands
-        if index > 0 and not self._result_in and not self._stamped(index):
-            return commands  # starts on receipt: only after the previous one has ended
-        if index > 0:
-            commands += self._end_grip(index - 1, now_s)
-            if self.done:
+        while self._sent < n and now_s >= self._send_time_s(self._sent):
+            index = self._sent
+            if index > 0 and not self._result_in and (
+                    not self._stamped(index) or self._accepted < index - 1):
+                # Unstamped: it starts on receipt, so only after the previous one has ended.
+                # Stamped: one goal in flight at a time, so the controller takes them in order.
+                break
+            self._sent += 1
+            self._result_in = False
+            self.phase = Phase.MOVING
+            self._segment_start_s = max(now_s, self.plan.segments[index].trajectory.start_time_s)
+            commands.append(SendSegment(index))
+        commands += self._boundary_grips(now_s)  # after the goal that starts at the boundary
+        if self._sent >= n and self._result_in and not self._grips_pending \
+                and self._initial_sent:
+            if self.verify_held:
+                self.phase = Phase.VERIFYING
+                self._verify_after_s = now_s
                 return commands
-        self._sent += 1
-        self._result_in = False
-        self.phase = Phase.MOVING
-        self._segment_start_s = max(now_s, self.plan.segments[index].trajectory.start_time_s)
-        return commands + [SendSegment(index)]
+            return commands + self._finish(Outcome.SUCCEEDED,
+                                           f'{self.segments_completed} segments executed')
+        return commands
 
-    def _end_grip(self, index: int, now_s: float) -> list[Command]:
+    def _boundaries(self, now_s: float) -> None:
+        """At each sent segment's end on the timeline (the next, stamped segment's start), it
+        is completed once the next one was sent (handed over to it)."""
+        for index in range(min(self._sent, len(self.plan.segments)) - 1):
+            if self._stamped(index + 1) and now_s >= self._due_s(index + 1):
+                self._completed.add(index)
+
+    def _boundary_grips(self, now_s: float) -> list[Command]:
+        """Each sent segment's gripper command, ``segment_send_lead_s`` before its end on the
+        timeline (the next, stamped segment's start), for that time."""
+        commands: list[Command] = []
+        for index in range(self._sent):
+            boundary_s = self._boundary_s(index)
+            if boundary_s > 0.0 and now_s >= boundary_s - self.config.segment_send_lead_s:
+                commands += self._end_grip(index, now_s, boundary_s)
+        return commands
+
+    def _end_grip(self, index: int, now_s: float, execute_at_s: float = 0.0) -> list[Command]:
         """Segment ``index``'s gripper command, once."""
         command = self.plan.segments[index].gripper_command_at_end
         if index in self._gripped or command.action == GripperAction.NONE:
             return []
         self._gripped.add(index)
-        return self._grip(command, now_s)
+        return self._grip(command, now_s, execute_at_s)
 
-    def _grip(self, command: GripperCommand, now_s: float) -> list[Command]:
-        if self._grip_pending is not None:
-            # Segments are far longer than a gripper answer; a second command while one is
-            # unanswered means the gripper hangs.
-            return self._stop(Outcome.GRIPPER_FAILED, (
-                f'gripper still silent on {self._grip_pending.action.name} when '
-                f'{command.action.name} was due'))
-        self._grip_pending = command
-        self._grip_start_s = now_s
-        return [CommandGripper(command)]
+    def _grip(self, command: GripperCommand, now_s: float,
+              execute_at_s: float = 0.0) -> list[Command]:
+        """The command for ``execute_at_s``; one for a time not in the future goes at once."""
+        timed = execute_at_s > now_s
+        self._timed_sent = self._timed_sent or timed
+        step = CommandGripper(command, execute_at_s if timed else 0.0)
+        self._grips_pending.append((step, now_s))
+        return [step]
 
     def _stop(self, outcome: Outcome, message: str) -> list[Command]:
         if self.done:
@@ -377,6 +448,8 @@ class PlanExecution:
                 if all(n in measured for n in names):
                     hold = tuple(measured[n] for n in names)
             commands.append(StopMotion(names, hold, message))
+        if self._timed_sent:  # the commands queued for this plan's later boundaries are void
+            commands.append(CommandGripper(GripperCommand(), clear_queued=True))
         return commands + self._finish(outcome, message)
 
     def _finish(self, outcome: Outcome, message: str) -> list[Command]:

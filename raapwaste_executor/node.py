@@ -31,13 +31,13 @@ from std_srvs.srv import Trigger
 from raapwaste_executor.config import PARAMS, ExecutorConfig
 from raapwaste_executor.conversions import (
     feedback_msg, gripper_command_to_msg, hold_trajectory, joint_state_from_msg, plan_from_msg,
-    result_msg, time_to_s)
+    result_msg, s_to_time, time_to_s)
 from raapwaste_executor.errors import InvalidPlanError
 from raapwaste_executor.machine import (
     Command, CommandGripper as GripperStep, Finished, PlanExecution, SendSegment, StopMotion)
 from raapwaste_executor.records import GripperCommand, GripperReply, JointStateSample, Outcome
 from raapwaste_executor.stop import ProtectiveStopLatch
-from raapwaste_executor.tracking import RealTimeFactor, is_standstill
+from raapwaste_executor.tracking import RealTimeFactor, RoundTrips, is_standstill
 from raapwaste_runtime.node_main import run_node
 from raapwaste_runtime.parameters import declare_parameters
 
@@ -61,13 +61,16 @@ class ServiceGripper:
     def available(self) -> bool:
         return bool(self._client.service_is_ready())
 
-    def command(self, command: GripperCommand,
-                on_done: Callable[[GripperReply], None]) -> None:
+    def command(self, command: GripperCommand, on_done: Callable[[GripperReply], None],
+                execute_at_s: float = 0.0, clear_queued: bool = False) -> None:
+        """Send ``command`` for ``execute_at_s`` (sim time, 0 = at once), ``clear_queued``
+        dropping the queued ones first."""
         if not self._client.service_is_ready():
             on_done(GripperReply(False, message=f'{GRIPPER_SERVICE} not available'))
             return
-        future = self._client.call_async(
-            CommandGripper.Request(command=gripper_command_to_msg(command)))
+        future = self._client.call_async(CommandGripper.Request(
+            command=gripper_command_to_msg(command), execute_at=s_to_time(execute_at_s),
+            clear_queued=clear_queued))
 
         def done(f: Any) -> None:
             response = f.result()
@@ -75,7 +78,7 @@ class ServiceGripper:
                 on_done(GripperReply(False, message=f'{GRIPPER_SERVICE} call failed'))
             else:
                 on_done(GripperReply(response.success, response.state.object_held,
-                                     response.message))
+                                     response.message, response.queued))
         future.add_done_callback(done)
 
 
@@ -87,6 +90,7 @@ class _Active:
         self.plan_msg = plan_msg
         self.finished = threading.Event()
         self.controller_goal: Any = None
+        self.sent_s: dict[int, float] = {}  # when each segment's goal went out
 
 
 class ExecutorNode(Node):
@@ -99,7 +103,9 @@ class ExecutorNode(Node):
     Action client: ``/joint_trajectory_controller/follow_joint_trajectory``
     (FollowJointTrajectory): each segment's trajectory is sent unchanged; a stop cancels the goal
     and sends a one-point hold at the measured position.
-    Service client: ``/gripper/command`` (CommandGripper), at the plan start and segment ends.
+    Service client: ``/gripper/command`` (CommandGripper), for the plan start and segment
+    ends, timed (``execute_at``) and sent ``segment_send_lead_s`` ahead; a stop clears what a
+    plan queued (see ``raapwaste_executor.machine``).
     Subscriptions: ``/joint_states`` (JointState, tracking; compared with the desired state at
     each message's stamp), ``/gripper/state`` (GripperState: the result's ``object_held`` is
     the first state stamped after the plan's end, as a command's answer predates actuation),
@@ -123,6 +129,11 @@ class ExecutorNode(Node):
         self._outcomes: dict[str, int] = {}
         self._last_controller_goal: Any = None
         self._rate = RealTimeFactor()
+        # Sim time from sending a segment goal (a gripper command) to its acceptance (answer),
+        # and the stamped goals accepted after their stamp: is segment_send_lead_s enough?
+        self._goal_trips = RoundTrips()
+        self._gripper_trips = RoundTrips()
+        self._goals_late = 0
         # rclpy's clients are not thread-safe: every call on them happens in callbacks of one
         # mutually exclusive group; future callbacks and the action thread only post events.
         self._events: deque[Callable[[], None]] = deque()
@@ -251,8 +262,7 @@ class ExecutorNode(Node):
             if isinstance(command, SendSegment):
                 self._send_segment(active, command.index)
             elif isinstance(command, GripperStep):
-                self._gripper.command(command.command, lambda reply, a=active: self._post(
-                    lambda: self._feed(a, lambda e: e.on_gripper_result(reply, self._now_s()))))
+                self._command_gripper(active, command)
             elif isinstance(command, StopMotion):
                 self._stop_motion(command.joint_names, command.hold_positions, command.reason)
             elif isinstance(command, Finished):
@@ -271,9 +281,16 @@ class ExecutorNode(Node):
             return
         # The segment's trajectory goes to the controller exactly as the planner made it.
         goal = FollowJointTrajectory.Goal(trajectory=active.plan_msg.segments[index].trajectory)
+        active.sent_s[index] = self._now_s()
         future = self._controller.send_goal_async(goal)
         future.add_done_callback(lambda f: self._post(
             lambda: self._on_goal_response(active, index, f)))
+
+    def _command_gripper(self, active: _Active, step: GripperStep) -> None:
+        sent_s = self._now_s()
+        self._gripper.command(step.command, lambda reply: self._post(
+            lambda: self._on_gripper_reply(active, reply, sent_s, step)),
+            step.execute_at_s, step.clear_queued)
 
     def _on_goal_response(self, active: _Active, index: int, future: Any) -> None:
         handle = future.result()
@@ -287,10 +304,21 @@ class ExecutorNode(Node):
             if active.execution.done:  # stopped while the goal was in flight
                 handle.cancel_goal_async()
                 return
-            # The controller runs the segment from acceptance: time and track from there.
-            active.execution.on_controller_accepted(index, self._now_s())
+            now_s = self._now_s()
+            self._goal_trips.add(now_s - active.sent_s.get(index, now_s))
+            stamp_s = active.execution.plan.segments[index].trajectory.start_time_s
+            self._goals_late += int(0.0 < stamp_s < now_s)
+            # The controller runs the segment from acceptance: time and track from there; the
+            # next segment, which waited for this acceptance, may go out.
+            self._feed(active, lambda e: e.on_controller_accepted(index, now_s))
         handle.get_result_async().add_done_callback(lambda f: self._post(
             lambda: self._on_controller_result(active, index, f)))
+
+    def _on_gripper_reply(self, active: _Active, reply: GripperReply, sent_s: float,
+                          step: GripperStep) -> None:
+        now_s = self._now_s()
+        self._gripper_trips.add(now_s - sent_s)
+        self._feed(active, lambda e: e.on_gripper_result(reply, now_s, step))
 
     def _on_controller_result(self, active: _Active, index: int, future: Any) -> None:
         wrapped = future.result()
@@ -340,10 +368,12 @@ class ExecutorNode(Node):
         factor = self._rate.update(now_s, time.monotonic())
         with self._lock:
             if self._active is not None:
-                # The graph's round trips are wall time: in sim time they grow with the factor.
+                # The graph's round trips are wall time: in sim time they grow with the factor
+                # (a state or a result arrives that much later).
+                latency_s = self.config.tracking_latency_wall_s * factor
                 self._active.execution.time_slack_s = max(
-                    self.config.tracking_time_slack_s,
-                    self.config.tracking_latency_wall_s * factor)
+                    self.config.tracking_time_slack_s, latency_s)
+                self._active.execution.result_latency_s = latency_s
                 self._feed(self._active, lambda e: e.tick(now_s))
 
     def _protective_stop(self, reason: str) -> bool:
@@ -395,6 +425,10 @@ class ExecutorNode(Node):
                 'standstill': 'unknown' if standstill is None else str(standstill),
                 'executing_object_id': '' if active is None else str(
                     active.execution.plan.object_id),
+                'segment_goals_accepted': str(self._goal_trips.count),
+                'segment_goals_accepted_after_stamp': str(self._goals_late),
+                'segment_goal_round_trip_p50_p90_max': self._goal_trips.summary(),
+                'gripper_round_trip_p50_p90_max': self._gripper_trips.summary(),
                 **{f'outcome_{name.lower()}': str(n) for name, n in self._outcomes.items()},
             }
         status = DiagnosticStatus(

@@ -63,11 +63,13 @@ class GripperCommand:
 
 @dataclass(frozen=True)
 class GripperReply:
-    """What the gripper said to a command, and whether it holds an object afterwards."""
+    """What the gripper said to a command, and whether it holds an object afterwards
+    (``queued``: the command waits for its time, so ``object_held`` is from before it)."""
 
     success: bool
     object_held: bool = False
     message: str = ''
+    queued: bool = False
 
 
 @dataclass(frozen=True)

@@ -4,11 +4,14 @@ The desired positions are the trajectory's points linearly interpolated in time.
 moment the controller started the segment is only known to within message latency, the error
 is the smallest over a window of ``time_slack_s`` either side of the nominal time: a robot a
 few milliseconds behind is not disturbed, a robot pushed off its path is.
+
+Also the graph's timing the node watches: the real-time factor and request round trips.
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 
 import numpy as np
 
@@ -70,3 +73,26 @@ class RealTimeFactor:
             self.factor = (sim_s - self._since[0]) / (wall_s - self._since[1])
             self._since = (sim_s, wall_s)
         return self.factor
+
+
+class RoundTrips:
+    """The latest round trips of a request (sim s), for /diagnostics.
+
+    The executor sends each segment ``segment_send_lead_s`` before its stamp; the goal's round
+    trip (send to acceptance, an upper bound on its latency) says whether that lead suffices.
+    """
+
+    def __init__(self, keep: int = 500) -> None:
+        self._samples: deque[float] = deque(maxlen=keep)
+        self.count = 0
+
+    def add(self, round_trip_s: float) -> None:
+        self._samples.append(round_trip_s)
+        self.count += 1
+
+    def summary(self) -> str:
+        """'p50 / p90 / max' in ms over the latest samples ('' before any)."""
+        if not self._samples:
+            return ''
+        p50, p90, top = np.percentile(np.array(self._samples), [50.0, 90.0, 100.0])
+        return f'{1e3 * p50:.0f} / {1e3 * p90:.0f} / {1e3 * top:.0f} ms'

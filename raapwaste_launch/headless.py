@@ -24,10 +24,12 @@ for the decision and the answer is due ``planning_time_scale`` x its wall time l
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import os
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -170,7 +172,8 @@ def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:
         cell.metrics.add_detection(detection.object_id, True)
         outcome = cell.generator.generate(
             detection.contour_m, object_id=detection.object_id,
-            material=inprocess.perception_material(detection), stamp_s=detection.stamp_s)
+            material=inprocess.perception_material(detection), stamp_s=detection.stamp_s,
+            height_m=detection.top_z_m)
         if outcome.candidate is None:
             counts['grasps_refused'] += 1
             continue
@@ -227,6 +230,7 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
             if rates['gripper'].due(t):
                 held = world.gripper.held_object_id
                 ports.latest_gripper = GripperStatus(held >= 0, max(held, 0), t)
+                executor.on_gripper_state(held >= 0, t)
             if rates['truth'].due(t):
                 _detect(cell, reported, counts)
             if rates['monitor'].due(t):
@@ -245,7 +249,8 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
            'planning_time_scale': planning_time_scale, 'plan_requests': ports.stats.requests,
            'plans': ports.stats.plans, 'decision_wall_s': ports.stats.decision_wall_s,
            'executor_outcomes': dict(executor.outcomes), 'tree': tree_stats,
-           'workaround_end_velocities_zeroed': executor.end_velocities_zeroed, **counts}
+           'workaround_end_velocities_zeroed': executor.end_velocities_zeroed,
+           'sim_riding': world.riding_counts, **counts}
     trial = {k: asdict(options)[k] for k in TRIAL_KEYS}
     result = report_dict(report, trial, run)
     if options.report_dir:
@@ -258,6 +263,21 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
                                                    if options.report_dir else ''),
               file=out, flush=True)
     return result
+
+
+@contextlib.contextmanager
+def _stdout_to_stderr() -> Iterator[None]:
+    """Send the C-level stdout to stderr for a while: pybullet prints its build time and URDF
+    warnings there, and with --json stdout must hold the one JSON object only."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    os.dup2(2, 1)
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -274,8 +294,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         placement_rate_per_min=args.placement_rate, duration_s=args.duration_s, seed=args.seed,
         real_time_factor=0.0, detector=args.detector, report_dir=args.report_dir)
     try:
-        result = run_headless_trial(options, args.planning_time_scale,
-                                    out=sys.stderr if args.json else sys.stdout)
+        with _stdout_to_stderr() if args.json else contextlib.nullcontext():
+            result = run_headless_trial(options, args.planning_time_scale,
+                                        out=sys.stderr if args.json else sys.stdout)
     except ValueError as err:
         print(f'error: {err}', file=sys.stderr)
         return 2

@@ -3,7 +3,8 @@
 Each class mirrors one node's adapter on its library, with the world's calls where the node
 has a message: :class:`InProcessExecutor` drives :class:`~raapwaste_executor.machine.
 PlanExecution` as ``raapwaste_executor.node`` does (one goal at a time, segments to the sim's
-controller, gripper commands at segment ends, stop = cancel and hold), and
+controller, gripper commands timed for segment ends and queued as the sim node queues them,
+applied at the step that reaches their time; stop = cancel, hold and clear the queue), and
 :class:`HeadlessPorts` is the tree's :class:`~raapwaste_bt.ports.Ports` as
 ``raapwaste_bt.node`` implements them (plans from the :class:`Scheduler`, the way home,
 release). Everything runs on the sim clock; nothing blocks.
@@ -33,6 +34,7 @@ from raapwaste_scheduler.records import GripperKind as SchedulerGripperKind, Man
 from raapwaste_scheduler.scheduler import Scheduler
 from raapwaste_sim.controller import ErrorCode, GoalHandle, GoalStatus
 from raapwaste_sim.gripper import GripperCommandError
+from raapwaste_sim.gripper_schedule import GripperSchedule
 from raapwaste_sim.world import SimWorld
 
 T = TypeVar('T')
@@ -67,7 +69,10 @@ class _Execution:
                  report: ExecutionReport | None = None) -> None:
         self._owner = owner
         self.payload = payload
-        self.machine = None if payload is None else PlanExecution(payload.plan, owner.config)
+        # As the node: the end waits for a gripper state after it (a release's answer predates
+        # actuation, so it cannot say whether the piece is gone).
+        self.machine = None if payload is None else PlanExecution(payload.plan, owner.config,
+                                                                  verify_held=True)
         self.report = report
         self.controller_goal: GoalHandle | None = None
         self.controller_index = -1
@@ -106,6 +111,7 @@ class InProcessExecutor:
         self.outcomes: dict[str, int] = {}
         self._active: _Execution | None = None
         self._last_goal: GoalHandle | None = None
+        self.gripper_queue = GripperSchedule()  # the sim node's queue of timed commands
 
     def execute(self, payload: inprocess.InProcessPlan) -> _Execution:
         """Accept a plan (one at a time, as the action server) and begin it."""
@@ -126,13 +132,22 @@ class InProcessExecutor:
         if active is not None and active.machine is not None:
             self.feed(active, active.machine.on_joint_state(state, self.world.t_s))
 
+    def on_gripper_state(self, object_held: bool, stamp_s: float) -> None:
+        """``/gripper/state``: what the gripper holds, measured at ``stamp_s``."""
+        active = self._running()
+        if active is not None and active.machine is not None:
+            self.feed(active, active.machine.on_gripper_state(object_held, stamp_s))
+
     def on_tick(self) -> None:
         active = self._running()
         if active is not None and active.machine is not None:
             self.feed(active, active.machine.tick(self.world.t_s))
 
     def poll_controller(self) -> None:
-        """The controller's result for the running segment, once it has one."""
+        """After every step: apply the gripper commands due (so the next step, from ``t_s``,
+        runs with them, as in the sim node), then the controller's result for the running
+        segment, once it has one."""
+        self.gripper_queue.apply_due(self.world.gripper, self.world.t_s)
         active = self._running()
         if active is None or active.machine is None or active.controller_goal is None:
             return
@@ -162,9 +177,10 @@ class InProcessExecutor:
             if isinstance(command, SendSegment):
                 queue.extend(self._send_segment(execution, command.index))
             elif isinstance(command, CommandGripper):
-                reply = self.command_gripper(command.command)
+                reply = self.command_gripper(command.command, command.execute_at_s,
+                                             command.clear_queued)
                 if not machine.done:
-                    queue.extend(machine.on_gripper_result(reply, self.world.t_s))
+                    queue.extend(machine.on_gripper_result(reply, self.world.t_s, command))
             elif isinstance(command, StopMotion):
                 self._stop_motion(command)
             elif isinstance(command, Finished):
@@ -191,7 +207,8 @@ class InProcessExecutor:
                 index, False, f'error_code {int(goal.result.error_code)}: '
                 f'{goal.result.error_string}', world.t_s)
         execution.controller_goal, execution.controller_index = goal, index
-        return []
+        # Accepted at once (the node hears it a round trip later): the next may go out.
+        return execution.machine.on_controller_accepted(index, world.t_s)
 
     def _stop_motion(self, command: StopMotion) -> None:
         world = self.world
@@ -203,17 +220,20 @@ class InProcessExecutor:
                 command.joint_names, command.hold_positions, self.config.hold_time_s),
                 world.t_s, measured)
 
-    def command_gripper(self, command: GripperCommand) -> GripperReply:
-        """``/gripper/command``: the common command on the sim's gripper, answered at once."""
+    def command_gripper(self, command: GripperCommand, execute_at_s: float = 0.0,
+                        clear_queued: bool = False) -> GripperReply:
+        """``/gripper/command``: the common command on the sim's gripper, for ``execute_at_s``
+        (0 = at once), answered at once."""
         gripper = self.world.gripper
+        queued = False
         try:
             sim_command = inprocess.sim_gripper_command(command, gripper.kind)
-            if sim_command is not None:
-                gripper.command(sim_command)
-            success, message = True, ''
+            taken = self.gripper_queue.submit(gripper, sim_command, execute_at_s,
+                                              self.world.t_s, clear=clear_queued)
+            success, message, queued = True, taken.message, taken.queued
         except GripperCommandError as err:
             success, message = False, str(err)
-        return GripperReply(success, gripper.state().held_object_id >= 0, message)
+        return GripperReply(success, gripper.state().held_object_id >= 0, message, queued)
 
 
 @dataclass

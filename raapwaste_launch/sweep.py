@@ -181,10 +181,17 @@ def graph_row(options: TrialOptions, report_dir: Path) -> dict[str, Any]:
     """Run one full-graph trial (``run_trial``) at ``GRAPH_REAL_TIME_FACTOR``; its CSV row."""
     from raapwaste_launch.trial import run_trial
 
+    from raapwaste_runtime.domains import hold_domain
+
     t0 = time.perf_counter()
     options = replace(options, real_time_factor=GRAPH_REAL_TIME_FACTOR,
                       report_dir=str(report_dir))
-    with contextlib.redirect_stdout(sys.stderr):  # the nodes' logs; stdout stays for --json
+    # A ROS domain of its own (held, from the top: tests take them from the bottom), so another
+    # graph on this machine cannot talk into the trial's; the nodes inherit the environment.
+    with hold_domain(range(101, 0, -1)) as domain, _environment(
+            ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE=os.environ.get(
+                'ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')), \
+            contextlib.redirect_stdout(sys.stderr):  # the nodes' logs; stdout stays for --json
         code = run_trial(options)
     wall_s = time.perf_counter() - t0
     path = report_dir / 'report.json'
@@ -192,6 +199,21 @@ def graph_row(options: TrialOptions, report_dir: Path) -> dict[str, Any]:
         return failed_row(asdict(options), 'graph', wall_s, f'exit {code}; no {path}')
     report = json.loads(path.read_text())
     return row_from_report(report, wall_s)
+
+
+@contextlib.contextmanager
+def _environment(**values: str) -> Iterator[None]:
+    """Set environment variables for a while (graph trials run one at a time)."""
+    saved = {name: os.environ.get(name) for name in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
 
 
 class Progress:

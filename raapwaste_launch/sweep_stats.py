@@ -113,12 +113,7 @@ def cells(rows: Iterable[Mapping[str, Any]]) -> list[Cell]:
         sr_mean, sr_sd = _mean_sd([float(r['sr_pct']) for r in group])
         gs_mean, _ = _mean_sd([float(r['gs_pct']) for r in group])
         if len(group) == 1:
-            only = group[0]
-            minutes = float(only['duration_s']) / 60.0
-            st_sd = math.sqrt(max(int(only['placed_correct']), 1)) / minutes
-            detected = max(int(only['detected']), 1)
-            p = min(max(sr_mean / 100.0, 0.5 / detected), 1.0 - 0.5 / detected)
-            sr_sd = 100.0 * math.sqrt(p * (1.0 - p) / detected)
+            st_sd, sr_sd = _counting_noise(group[0])
         out.append(Cell(robot, rule, pr, len(group), st_mean, st_sd, sr_mean, sr_sd, gs_mean))
     return out
 
@@ -149,6 +144,75 @@ def agreement(a_rows: Iterable[Mapping[str, Any]], b_rows: Iterable[Mapping[str,
         row['within_noise'] = ok
         out.append(row)
     return out
+
+
+def _counting_noise(row: Mapping[str, Any]) -> tuple[float, float]:
+    """One trial's counting noise: Poisson on the placed count (ST, /min), binomial on the
+    detected objects (SR, %)."""
+    minutes = float(row['duration_s']) / 60.0
+    st = math.sqrt(max(int(row['placed_correct']), 1)) / minutes
+    detected = max(int(row['detected']), 1)
+    p = min(max(float(row['sr_pct']) / 100.0, 0.5 / detected), 1.0 - 0.5 / detected)
+    return st, 100.0 * math.sqrt(p * (1.0 - p) / detected)
+
+
+def paired(a_rows: Iterable[Mapping[str, Any]], b_rows: Iterable[Mapping[str, Any]],
+           z: float = 2.0) -> dict[str, list[dict[str, Any]]]:
+    """Trial-by-trial differences of two sets of trials on the same seeds (e.g. headless and
+    the full graph), and per cell their mean with a noise estimate.
+
+    ``pairs``: one row per (robot, rule, PR, seed) both sets ran: ST, SR and GS of each, their
+    differences, and the counting noise of a difference (both trials' counting noise
+    combined); ``within_noise`` when ST and SR differ by at most ``z`` of it.
+
+    ``cells``: per cell, the mean differences, the spread across seeds of each set (sample
+    standard deviations: the seed-to-seed noise) and of the paired differences, the standard
+    error of the mean difference from the spreads across seeds (counting noise when a cell has
+    one seed), and ``within_noise`` when both mean differences lie within ``z`` of it.
+    """
+    def key(r: Mapping[str, Any]) -> tuple[str, str, float, int]:
+        return (str(r['robot']), str(r['rule']).lower(), float(r['placement_rate_per_min']),
+                int(r['seed']))
+    good_a = [r for r in a_rows if not r.get('error')]
+    good_b = {key(r): r for r in b_rows if not r.get('error')}
+    pairs = []
+    for a in sorted(good_a, key=key):
+        b = good_b.get(key(a))
+        if b is None:
+            continue
+        (st_na, sr_na), (st_nb, sr_nb) = _counting_noise(a), _counting_noise(b)
+        pair: dict[str, Any] = dict(zip(('robot', 'rule', 'placement_rate_per_min', 'seed'),
+                                        key(a)))
+        for name in ('st_per_min', 'sr_pct', 'gs_pct'):
+            pair.update({f'{name}_a': float(a[name]), f'{name}_b': float(b[name]),
+                         f'{name}_diff': float(a[name]) - float(b[name])})
+        pair['st_noise'] = math.hypot(st_na, st_nb)
+        pair['sr_noise'] = math.hypot(sr_na, sr_nb)
+        pair['within_noise'] = (abs(pair['st_per_min_diff']) <= z * pair['st_noise'] + 1e-9
+                                and abs(pair['sr_pct_diff']) <= z * pair['sr_noise'] + 1e-9)
+        pairs.append(pair)
+    groups: dict[tuple[str, str, float], list[dict[str, Any]]] = defaultdict(list)
+    for pair in pairs:
+        groups[(pair['robot'], pair['rule'], pair['placement_rate_per_min'])].append(pair)
+    cell_rows = []
+    for (robot, rule, pr), group in sorted(groups.items()):
+        n = len(group)
+        cell: dict[str, Any] = {'robot': robot, 'rule': rule, 'placement_rate_per_min': pr,
+                                'n': n}
+        ok = True
+        for name, noise in (('st_per_min', 'st_noise'), ('sr_pct', 'sr_noise')):
+            mean_a, sd_a = _mean_sd([p[f'{name}_a'] for p in group])
+            mean_b, sd_b = _mean_sd([p[f'{name}_b'] for p in group])
+            mean_d, sd_d = _mean_sd([p[f'{name}_diff'] for p in group])
+            se = (math.sqrt((sd_a ** 2 + sd_b ** 2) / n) if n > 1
+                  else group[0][noise])
+            cell.update({f'{name}_a': mean_a, f'{name}_b': mean_b, f'{name}_diff': mean_d,
+                         f'{name}_sd_a': sd_a, f'{name}_sd_b': sd_b, f'{name}_sd_diff': sd_d,
+                         f'{name}_se': se})
+            ok = ok and abs(mean_d) <= z * se + 1e-9
+        cell['within_noise'] = ok
+        cell_rows.append(cell)
+    return {'pairs': pairs, 'cells': cell_rows}
 
 
 def table(cell_list: Sequence[Cell]) -> str:

@@ -12,7 +12,22 @@ Behaviour, as JTC's (Jazzy) with control_msgs FollowJointTrajectory's result cod
   (OLD_HEADER_TIMESTAMP).
 * An accepted goal preempts the active one, which ends ABORTED with INVALID_GOAL. (JTC marks the
   old goal *canceled* with INVALID_GOAL; the error code, which clients act on, is the same.)
-  The new trajectory starts from the last commanded state, so preemption is smooth.
+* Sampling (Jazzy's ``Trajectory::sample``): a trajectory starts at its ``header.stamp``, or,
+  stamp 0, at its first sample (the update at the time of acceptance). Before its first point's
+  time the desired state is a spline from the state at acceptance (JTC's
+  ``state_before_traj_msg_`` at ``time_before_traj_msg_``; here the last command at the time it
+  was made, as JTC with ``open_loop_control`` takes it) to the first point; then the spline
+  between the two points around the time; after the last point, the last point. A spline's order
+  is what both its ends give: positions only linear, with velocities cubic, with velocities and
+  accelerations quintic (the state at acceptance gives all three). A goal accepted after its
+  first point's time starts where its trajectory is by then (a jump, as in JTC).
+* ``splice_at_start_time`` (ROS 1 JTC's trajectory replacement; Jazzy has no such option): a
+  goal stamped to start later, accepted while a trajectory runs, takes over at its start time.
+  Until then (or until the running trajectory ends, if earlier) the running trajectory is still
+  followed, and the spline to the first point starts from its state there. A segment sent ahead
+  of its stamp whose first point is the running trajectory's last one thus continues it exactly,
+  where Jazzy's spline from the state at acceptance (over the whole lead) cuts the corner
+  (measured on the scheduler's plans sent 0.2 s ahead: UR5e up to 2e-3 rad, delta 0.1 rad).
 * While the trajectory runs, each joint's tracking error must stay within its path tolerance,
   else ABORTED with PATH_TOLERANCE_VIOLATED and the controller holds the measured position.
 * After the last point's time the joints must come within the goal tolerance, else, once the
@@ -22,14 +37,12 @@ Behaviour, as JTC's (Jazzy) with control_msgs FollowJointTrajectory's result cod
 
 The tracking error checked is measured − the command of the previous update (the state the
 drive was asked to reach), which in the kinematic drive is exactly zero until disturbed.
-Before the first point the controller interpolates from the state held at goal acceptance
-(as JTC does); before the goal's start time it keeps holding that state.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum, IntEnum
 from typing import Sequence
 
@@ -128,6 +141,9 @@ class ControllerConfig:
     """JTC's parameter of that name: accept a trajectory that ends moving. Plans are cut into
     segments at the gripper commands, and the tracking segment ends at belt speed; the next
     segment, stamped with its absolute start time, continues from there."""
+    splice_at_start_time: bool = False
+    """A goal stamped to start later takes over a running trajectory at its start time (ROS 1
+    JTC's trajectory replacement) instead of at once (Jazzy): see the module docstring."""
 
     def __post_init__(self) -> None:
         for name in ('path_position_tolerance', 'path_velocity_tolerance',
@@ -166,13 +182,24 @@ class _GoalRejected(Exception):
 
 
 @dataclass(frozen=True)
+class _Before:
+    """Where the motion comes from before the first point (JTC's point before the trajectory)."""
+
+    t_s: float  # time_before_traj_msg_ (absolute)
+    state: JointState  # state_before_traj_msg_
+    kept: _Plan | None = None  # spliced: followed until t_s (then ``state`` is its state there)
+
+
+@dataclass(frozen=True)
 class _Plan:
     """An accepted goal compiled into the controller's joint order."""
 
     start_time_s: float
-    times_s: FloatArray  # segment boundary times since start, times_s[0] = 0 (the hold state)
-    states: tuple[JointState, ...]  # one per time, states[0] = state at acceptance
+    times_s: FloatArray  # the points' times since the start
+    states: tuple[JointState, ...]  # one per point
     orders: tuple[int, ...]  # interpolation order of segment i (states[i] -> states[i + 1])
+    first_order: int  # order of the spline from the state before to the first point
+    before: _Before
     path_position_tol: FloatArray
     path_velocity_tol: FloatArray
     goal_position_tol: FloatArray
@@ -199,6 +226,8 @@ class JointTrajectoryController:
         self._plan: _Plan | None = None
         self._hold: JointState | None = None
         self._last_command: JointState | None = None
+        self._last_command_s = 0.0  # the time of the update that made the last command
+        self._now_s = 0.0  # the time of the current (or last) update
 
     @property
     def joint_names(self) -> tuple[str, ...]:
@@ -226,9 +255,8 @@ class JointTrajectoryController:
         """
         handle = GoalHandle(self._next_id, goal)
         self._next_id += 1
-        start = self._last_command or self._state_at_rest(measured_positions)
         try:
-            plan = self._compile(goal, now_s, start)
+            plan = self._compile(goal, now_s, measured_positions)
         except _GoalRejected as rejection:
             handle._finish(GoalStatus.REJECTED, rejection.code, rejection.text)
             return handle
@@ -271,6 +299,7 @@ class JointTrajectoryController:
         Returns:
             The desired state to drive the joints to.
         """
+        self._now_s = now_s
         q = np.asarray(measured_positions, dtype=np.float64)
         qd = (np.zeros_like(q) if measured_velocities is None
               else np.asarray(measured_velocities, dtype=np.float64))
@@ -279,12 +308,12 @@ class JointTrajectoryController:
         handle, plan = self._active, self._plan
         if handle is None or plan is None:
             return self._command(self._hold)
-        reference = self._last_command or plan.states[0]
+        reference = self._last_command or plan.before.state
         error = q - reference.positions
         vel_error = qd - reference.velocities
         t = now_s - plan.start_time_s
         t_end = float(plan.times_s[-1])
-        desired = self._sample(plan, t)
+        desired = self._sample(plan, now_s)
         handle.feedback = ControllerFeedback(now_s, desired, q, error)
         if t <= t_end and (np.any(np.abs(error) > plan.path_position_tol)
                            or np.any(np.abs(vel_error) > plan.path_velocity_tol)):
@@ -316,7 +345,7 @@ class JointTrajectoryController:
     # -- internals -----------------------------------------------------------------------------
 
     def _command(self, state: JointState) -> JointState:
-        self._last_command = state
+        self._last_command, self._last_command_s = state, self._now_s
         return state
 
     def _stop(self, positions: Sequence[float] | FloatArray) -> JointState:
@@ -330,18 +359,40 @@ class JointTrajectoryController:
         return JointState(q, np.zeros_like(q), np.zeros_like(q))
 
     @staticmethod
-    def _sample(plan: _Plan, t: float) -> JointState:
-        if t <= 0.0:
-            first = plan.states[0]
-            return JointState(first.positions, np.zeros_like(first.positions),
-                              np.zeros_like(first.positions))
+    def _sample(plan: _Plan, now_s: float) -> JointState:
+        """The desired state at ``now_s`` (absolute), as JTC's ``Trajectory::sample``."""
+        before = plan.before
+        if before.kept is not None and now_s < before.t_s:
+            return JointTrajectoryController._sample(before.kept, now_s)
+        t = now_s - plan.start_time_s  # one time base for every comparison (rounding)
+        if t < plan.times_s[0]:
+            first_s = plan.start_time_s + float(plan.times_s[0])
+            return sample_segment(now_s - before.t_s, first_s - before.t_s, before.state,
+                                  plan.states[0], plan.first_order)
         if t >= plan.times_s[-1]:
             return plan.states[-1]
         i = int(np.searchsorted(plan.times_s, t, side='right')) - 1
         return sample_segment(t - plan.times_s[i], plan.times_s[i + 1] - plan.times_s[i],
                               plan.states[i], plan.states[i + 1], plan.orders[i])
 
-    def _compile(self, goal: TrajectoryGoal, now_s: float, start: JointState) -> _Plan:
+    def _state_before(self, start_s: float, now_s: float,
+                      measured_positions: Sequence[float]) -> _Before:
+        """JTC's point before the trajectory: the last command at its time (the measured state
+        at rest before any); spliced, the running trajectory until it hands over."""
+        plan = self._plan
+        if self._config.splice_at_start_time and plan is not None and start_s > now_s:
+            hand_over_s = min(start_s, plan.start_time_s + float(plan.times_s[-1]))
+            if hand_over_s > now_s:
+                if plan.before.kept is not None and plan.before.t_s <= now_s:
+                    # the running plan no longer needs its own predecessor: drop the chain
+                    plan = replace(plan, before=replace(plan.before, kept=None))
+                return _Before(hand_over_s, self._sample(plan, hand_over_s), plan)
+        if self._last_command is not None:
+            return _Before(self._last_command_s, self._last_command)
+        return _Before(now_s, self._state_at_rest(measured_positions))
+
+    def _compile(self, goal: TrajectoryGoal, now_s: float,
+                 measured_positions: Sequence[float]) -> _Plan:
         n = len(self._names)
         names = tuple(goal.joint_names)
         unknown = [name for name in names if name not in self._names]
@@ -357,10 +408,9 @@ class JointTrajectoryController:
         if not goal.points:
             raise _GoalRejected(ErrorCode.INVALID_GOAL, 'the trajectory has no points')
         perm = [names.index(name) for name in self._names]
-        times = [0.0]
-        states = [start]
-        orders = []
-        previous_order = 5  # the start state is fully known (position, velocity, acceleration)
+        times: list[float] = []
+        states: list[JointState] = []
+        point_orders: list[int] = []
         previous_t = -math.inf
         for k, point in enumerate(goal.points):
             t = float(point.time_from_start_s)
@@ -370,19 +420,15 @@ class JointTrajectoryController:
                                     f'increase (previous {previous_t} s)')
             previous_t = t
             state, order = self._point_state(k, point, n, perm)
-            if t == 0.0:
-                states[0] = state  # a point at t = 0 replaces the hold state as the start
-                previous_order = order
-                continue
             times.append(t)
             states.append(state)
-            orders.append(min(order, previous_order))
-            previous_order = order
+            point_orders.append(order)
         last = goal.points[-1]
         if (not self._config.allow_nonzero_velocity_at_trajectory_end
                 and last.velocities is not None and any(v != 0.0 for v in last.velocities)):
             raise _GoalRejected(ErrorCode.INVALID_GOAL,
                                 f'the last point has non-zero velocities {list(last.velocities)}')
+        # Stamp 0: JTC starts at the first sample, the next update, which runs at now_s.
         start_time = now_s if goal.start_time_s == 0.0 else float(goal.start_time_s)
         if goal.start_time_s != 0.0 and start_time + times[-1] < now_s:
             raise _GoalRejected(ErrorCode.OLD_HEADER_TIMESTAMP,
@@ -391,7 +437,10 @@ class JointTrajectoryController:
         cfg = self._config
         return _Plan(
             start_time_s=start_time, times_s=np.array(times), states=tuple(states),
-            orders=tuple(orders),
+            # a spline's order is what both its ends give; the state before gives everything
+            orders=tuple(map(min, point_orders[:-1], point_orders[1:])),
+            first_order=point_orders[0],
+            before=self._state_before(start_time, now_s, measured_positions),
             path_position_tol=self._tolerances(goal.path_tolerance, 'position',
                                                cfg.path_position_tolerance),
             path_velocity_tol=self._tolerances(goal.path_tolerance, 'velocity',

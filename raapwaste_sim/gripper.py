@@ -183,8 +183,8 @@ class SimGripper:
         return GripperState(self._kind, self._opening, pressure, self._held,
                             moving=abs(self._opening - self._opening_target) > 1e-6)
 
-    def command(self, command: GripperCommand) -> None:
-        """Set the opening (finger) or target pressure (vacuum).
+    def check(self, command: GripperCommand) -> float:
+        """The command's setpoint (pressure, Pa, or opening, m) if it fits this gripper.
 
         Raises:
             GripperCommandError: The command does not fit this gripper or is out of range.
@@ -195,16 +195,27 @@ class SimGripper:
             if value is None or not math.isfinite(value) or value < -101_325.0:
                 raise GripperCommandError(
                     f'vacuum gripper needs a finite pressure_pa >= -101325 Pa, got {command!r}')
+            return value
+        value = command.opening_m
+        if value is None or not math.isfinite(value) or value < 0.0:
+            raise GripperCommandError(
+                f'finger gripper needs a finite opening_m >= 0, got {command!r}')
+        return value
+
+    def command(self, command: GripperCommand) -> None:
+        """Set the opening (finger) or target pressure (vacuum).
+
+        Raises:
+            GripperCommandError: The command does not fit this gripper or is out of range.
+        """
+        value = self.check(command)
+        if self._kind is GripperKind.VACUUM:
             self._pressure_target = min(value, 0.0)
             if value <= self._config.vacuum_on_below_pa:
                 self._start_episode()
             else:
                 self._release_timer_s = self._model.open_time_s
             return
-        value = command.opening_m
-        if value is None or not math.isfinite(value) or value < 0.0:
-            raise GripperCommandError(
-                f'finger gripper needs a finite opening_m >= 0, got {command!r}')
         value = min(value, self._model.opening_max_m)  # the stroke saturates, as a real one
         if value < self._opening - 1e-9 and self._held < 0:
             self._start_episode()

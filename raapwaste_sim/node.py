@@ -22,10 +22,11 @@ from raapwaste_msgs.srv import CommandGripper
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.parameters import declare_parameters
 from raapwaste_sim import conversions as conv
-from raapwaste_sim.controller import GoalStatus
+from raapwaste_sim.controller import GoalHandle, GoalStatus
 from raapwaste_sim.errors import SimConfigError
 from raapwaste_sim.events import ground_truth_detections
 from raapwaste_sim.gripper import GripperCommandError
+from raapwaste_sim.gripper_schedule import GripperSchedule
 from raapwaste_sim.settings import NODE_NAME, SIM_PARAMS, SimSettings, build_world
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
@@ -54,7 +55,10 @@ class SimNode(Node):
     Action server: ``/joint_trajectory_controller/follow_joint_trajectory``
     (raapwaste_msgs/FollowJointTrajectory) with joint_trajectory_controller's semantics: every
     goal is accepted and rejected ones end *aborted* with their error code (so clients see it).
-    Services: ``/gripper/command`` (CommandGripper) through the common gripper interface;
+    Services: ``/gripper/command`` (CommandGripper) through the common gripper interface,
+    timed: a command with ``execute_at`` in the future is queued and applied at the step whose
+    sim time reaches it, in the stepping loop under the lock (``raapwaste_sim.gripper_schedule``
+    has the rules; ``clear_queued`` drops the queue); the answer comes at once;
     ``/raapwaste/sim/push`` (std_srvs/Trigger) injects a disturbance: the joints are pushed by
     ``disturbance.offset`` for ``disturbance.duration_s`` (for executor tests).
     Parameters: see ``raapwaste_sim.settings.SIM_PARAMS`` and config/sim.yaml.
@@ -85,9 +89,11 @@ class SimNode(Node):
             self.create_publisher(DetectedObjectArray, '/raapwaste/detections', 10)
             if self._settings.ground_truth_detections else None)
         self._reported: set[int] = set()
+        self._submitted: dict[int, GoalHandle] = {}  # by id() of the goal message
+        self._gripper_queue = GripperSchedule()  # timed /gripper/command requests
         self._action = ActionServer(
             self, FollowJointTrajectory, CONTROLLER_ACTION, self._execute,
-            goal_callback=lambda _goal: GoalResponse.ACCEPT,
+            goal_callback=self._on_goal,
             cancel_callback=lambda _goal: CancelResponse.ACCEPT, callback_group=group)
         self.create_service(CommandGripper, GRIPPER_SERVICE, self._on_gripper_command,
                             callback_group=group)
@@ -116,9 +122,11 @@ class SimNode(Node):
                    'gripper': 1.0 / s.gripper_state_rate_hz,
                    'truth': 1.0 / s.ground_truth_rate_hz}
         wall0, sim0 = time.monotonic(), world.t_s
+        queue = self._gripper_queue
         while not self._stop.is_set():
             with self._lock:
                 for _ in range(_STEPS_PER_LOCK):
+                    queue.apply_due(world.gripper, world.t_s)  # the step from t runs with them
                     events = world.step()
                     t = world.t_s
                     for event in events:
@@ -158,15 +166,31 @@ class SimNode(Node):
 
     # -- action and service --------------------------------------------------------------------
 
-    def _execute(self, goal_handle: ServerGoalHandle) -> FollowJointTrajectory.Result:
-        world = self._world
-        goal = conv.trajectory_goal_from_msg(goal_handle.request)
+    def _on_goal(self, goal_msg: FollowJointTrajectory.Goal) -> GoalResponse:
+        """The controller takes the goal here, before the acceptance goes out, as JTC adopts a
+        goal in its goal callbacks: goals reach it in the order they were accepted. (The
+        execute callbacks run in parallel threads, in any order: a client that sends the next
+        segment once the previous one is accepted would otherwise see them swapped.)"""
         with self._lock:
-            handle = world.controller.submit(goal, world.t_s, world.joint_state().positions)
-            late_s = world.t_s - goal.start_time_s if goal.start_time_s > 0.0 else 0.0
+            self._submit(goal_msg)
+        return GoalResponse.ACCEPT
+
+    def _submit(self, goal_msg: FollowJointTrajectory.Goal) -> None:
+        world = self._world
+        goal = conv.trajectory_goal_from_msg(goal_msg)
+        self._submitted[id(goal_msg)] = world.controller.submit(
+            goal, world.t_s, world.joint_state().positions)
+        late_s = world.t_s - goal.start_time_s if goal.start_time_s > 0.0 else 0.0
         if late_s > 0.0:  # a stamped goal after its start: the controller catches up (jumps)
             self.get_logger().debug(f'trajectory goal arrived {1e3 * late_s:.1f} ms after its '
                                     'stamp')
+
+    def _execute(self, goal_handle: ServerGoalHandle) -> FollowJointTrajectory.Result:
+        world = self._world
+        with self._lock:
+            if id(goal_handle.request) not in self._submitted:  # (the goal callback does it)
+                self._submit(goal_handle.request)
+            handle = self._submitted.pop(id(goal_handle.request))
         result = FollowJointTrajectory.Result()
         last_feedback = 0.0
         while handle.status is GoalStatus.ACTIVE and rclpy.ok() and not self._stop.is_set():
@@ -206,9 +230,11 @@ class SimNode(Node):
             gripper = world.gripper
             try:
                 command = conv.gripper_command_from_msg(request.command, gripper.kind)
-                if command is not None:
-                    gripper.command(command)
-                response.success, response.message = True, ''
+                taken = self._gripper_queue.submit(
+                    gripper, command, conv.seconds(request.execute_at), world.t_s,
+                    clear=request.clear_queued)
+                response.success, response.queued = True, taken.queued
+                response.message = taken.message
             except GripperCommandError as exc:
                 response.success, response.message = False, str(exc)
             response.state = conv.gripper_state_msg(gripper.state(), world.t_s)

@@ -89,9 +89,12 @@ class SlatBelt:
         vis = client.createVisualShape(pybullet.GEOM_BOX, halfExtents=half,
                                        rgbaColor=list(BELT_RGBA))
         # Slat 0 starts one slat upstream of the belt start, so the slats always cover it.
-        self._x = config.start_x_m + (np.arange(self._count) - 0.5) * config.slat_length_m
+        # A slat is at x0 + travelled; nothing needs doing until the lead slat runs off the end.
+        self._x0 = config.start_x_m + (np.arange(self._count) - 0.5) * config.slat_length_m
+        self._travelled_m = 0.0
+        self._wrap_at_m = self._next_wrap()
         self._bodies = []
-        for x in self._x:
+        for x in self._x0:
             body = client.createMultiBody(0.0, col, vis,
                                           basePosition=[float(x), 0.0, -SLAT_THICKNESS_M / 2])
             client.changeDynamics(body, -1, lateralFriction=config.friction)
@@ -102,16 +105,38 @@ class SlatBelt:
     def bodies(self) -> tuple[int, ...]:
         return tuple(self._bodies)
 
+    @property
+    def slat_x_m(self) -> FloatArray:
+        """Each slat's centre x now."""
+        return self._x0 + self._travelled_m
+
+    def sync(self) -> None:
+        """Put every slat where it is now (after physics steps were skipped)."""
+        speed = self._config.speed_mps
+        for body, x in zip(self._bodies, self.slat_x_m):
+            self._client.resetBasePositionAndOrientation(
+                body, [float(x), 0.0, -SLAT_THICKNESS_M / 2.0], [0.0, 0.0, 0.0, 1.0])
+            self._client.resetBaseVelocity(body, [speed, 0.0, 0.0])
+
+    def _next_wrap(self) -> float:
+        """The travel at which the lead slat's upstream edge passes the belt's end."""
+        cfg = self._config
+        return cfg.end_x_m + cfg.slat_length_m / 2.0 - float(self._x0.max())
+
     def after_step(self, dt_s: float) -> None:
         """Follow the slats' motion; move a slat that ran past the end back to the start."""
         cfg = self._config
-        self._x += cfg.speed_mps * dt_s
-        for i in np.flatnonzero(self._x - cfg.slat_length_m / 2.0 >= cfg.end_x_m):
-            self._x[i] -= self._count * cfg.slat_length_m
+        self._travelled_m += cfg.speed_mps * dt_s
+        if self._travelled_m < self._wrap_at_m:  # the common case: one float compare a step
+            return
+        x = self._x0 + self._travelled_m
+        for i in np.flatnonzero(x - cfg.slat_length_m / 2.0 >= cfg.end_x_m):
+            self._x0[i] -= self._count * cfg.slat_length_m
             self._client.resetBasePositionAndOrientation(
-                self._bodies[i], [float(self._x[i]), 0.0, -SLAT_THICKNESS_M / 2.0],
-                [0.0, 0.0, 0.0, 1.0])
+                self._bodies[i], [float(self._x0[i] + self._travelled_m), 0.0,
+                                  -SLAT_THICKNESS_M / 2.0], [0.0, 0.0, 0.0, 1.0])
             self._client.resetBaseVelocity(self._bodies[i], [cfg.speed_mps, 0.0, 0.0])
+        self._wrap_at_m = self._next_wrap()
 
 
 def add_conveyor_frame(client: Any, belt: BeltConfig) -> int:

@@ -94,6 +94,11 @@ SIM_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('controller.allow_nonzero_velocity_at_trajectory_end', True, 'Accept '
               "trajectories that end moving (JTC's parameter of that name): a plan's tracking "
               'segment ends at belt speed.', read_only=True),
+    ParamSpec('controller.splice_at_start_time', True, 'A goal stamped to start later takes '
+              'over a running trajectory at its start time, as ROS 1 JTC splices (false: at '
+              "once, as Jazzy's JTC, with a spline from the state at acceptance): the "
+              "executor's segments sent ahead of their stamps then continue the motion "
+              'exactly.', read_only=True),
     ParamSpec('disturbance.offset', [0.2], 'Joint offsets of the push injected by '
               '/raapwaste/sim/push, rad or m, in joint order (missing joints: 0).', -3.2, 3.2),
     ParamSpec('disturbance.duration_s', 0.5, 'How long the push lasts, sim s.', 0.0, 60.0),
@@ -165,7 +170,8 @@ class SimSettings:
                 goal_position_tolerance=v['controller.goal_position_tolerance'],
                 goal_time_tolerance_s=v['controller.goal_time_tolerance_s'],
                 allow_nonzero_velocity_at_trajectory_end=v[
-                    'controller.allow_nonzero_velocity_at_trajectory_end'])
+                    'controller.allow_nonzero_velocity_at_trajectory_end'],
+                splice_at_start_time=v['controller.splice_at_start_time'])
         except ValueError as exc:
             raise SimConfigError(str(exc)) from exc
         return SimSettings(

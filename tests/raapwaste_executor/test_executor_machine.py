@@ -10,7 +10,8 @@ import pytest
 from raapwaste_executor.config import ExecutorConfig
 from raapwaste_executor.machine import (
     CommandGripper, Finished, Phase, PlanExecution, SendSegment, StopMotion)
-from raapwaste_executor.records import GripperReply, Outcome, Plan, TrajectoryPoint
+from raapwaste_executor.records import (
+    GripperAction, GripperCommand, GripperReply, Outcome, Plan, TrajectoryPoint)
 from raapwaste_executor.stop import ProtectiveStopLatch
 from tests.raapwaste_executor.plans import GRASP, JOINTS, segment, state, two_segment_plan
 
@@ -178,6 +179,14 @@ def test_segment_time_counts_from_the_controller_accepting_it() -> None:
     assert execution.tick(10.4 + 1.61)[-1].outcome is Outcome.TIMED_OUT
 
 
+def test_the_result_latency_the_node_measures_extends_the_deadline() -> None:
+    execution = moving_first_segment()
+    execution.result_latency_s = 0.45  # 0.15 s wall at a real-time factor of 3
+    assert execution.tick(10.0 + 1.6 + 0.45) == []
+    commands = execution.tick(10.0 + 1.6 + 0.46)
+    assert commands[-1].outcome is Outcome.TIMED_OUT and '0.450 s latency' in commands[-1].message
+
+
 def test_a_robot_slightly_behind_in_time_is_not_disturbed() -> None:
     execution = moving_first_segment()
     # 0.5 rad/s: 40 ms behind is 0.02 rad, absorbed by the 50 ms slack window.
@@ -256,27 +265,178 @@ def stamped_plan(start_time_s: float = 10.0) -> Plan:
             s.trajectory, start_time_s=start_time_s + s.t_offset_s)) for s in plan.segments))
 
 
-def test_a_stamped_first_segment_goes_out_ahead_and_waits_for_its_stamp() -> None:
+LEAD_S = CONFIG.segment_send_lead_s
+
+
+def test_a_stamped_first_segment_goes_out_its_lead_ahead_and_waits_for_its_stamp() -> None:
     execution = PlanExecution(stamped_plan(), CONFIG)
     assert execution.begin(9.0, state(0.0)) == []
-    assert execution.tick(10.0 - CONFIG.send_ahead_s - 0.01) == []
-    assert execution.tick(10.0 - CONFIG.send_ahead_s) == [SendSegment(0)]
+    assert execution.tick(10.0 - LEAD_S - 0.01) == []
+    assert execution.tick(10.0 - LEAD_S) == [SendSegment(0)]
+    assert execution.feedback().segment == 'waiting'  # the plan starts at 10 s
     # Before the stamp the robot must still stand at the first point.
     execution.on_joint_state(state(0.0, stamp_s=9.9), 9.9)
     assert execution.feedback().tracking_error_rad == pytest.approx(0.0, abs=1e-9)
 
 
-def test_a_stamped_segment_goes_out_at_its_time_without_the_previous_result() -> None:
+def sent_ahead() -> PlanExecution:
+    """The stamped plan with the first segment accepted and the second just sent ahead."""
     execution = PlanExecution(stamped_plan(), CONFIG)
     execution.begin(9.0, state(0.0))
-    execution.tick(9.9)
-    assert execution.tick(11.0) == [CommandGripper(GRASP), SendSegment(1)]
-    # The first segment's late result only counts; a state measured before the second
-    # segment's stamp is compared with the first.
+    execution.tick(10.0 - LEAD_S)
+    assert execution.on_controller_accepted(0, 10.0 - LEAD_S + 0.05) == []
+    assert execution.tick(11.0 - LEAD_S - 0.01) == []
+    # Without the first segment's result; its gripper command goes out with the goal that
+    # starts at its end, for that time (11 s): the sim applies it then.
+    assert execution.tick(11.0 - LEAD_S) == [SendSegment(1), CommandGripper(GRASP, 11.0)]
+    return execution
+
+
+def test_a_stamped_segment_goes_out_its_lead_ahead_while_the_previous_one_runs() -> None:
+    execution = sent_ahead()
+    assert execution.feedback().segment == 'approach'  # the timeline is still in it
+    # The controller preempts the first goal at once (it keeps following it to its end): that
+    # answer is ignored, and a state measured before the second stamp is compared with the
+    # first segment (0.8 s into 0 -> 0.5 rad in 1 s).
+    assert execution.on_controller_result(0, False, 'preempted', 11.0 - LEAD_S + 0.02) == []
+    assert execution.on_controller_accepted(1, 11.0 - LEAD_S + 0.05) == []
+    execution.on_joint_state(state(0.4, stamp_s=10.8), 10.81)
+    assert execution.feedback().tracking_error_rad == pytest.approx(0.0, abs=1e-9)
+    assert execution.on_gripper_result(GripperReply(True, queued=True), 10.6) == []
+    assert execution.tick(10.99) == []
+    assert execution.tick(11.0) == []  # the boundary: the sim applies the queued grasp
+    assert execution.feedback().segment == 'retreat' and execution.segments_completed == 1
+    assert execution.on_controller_result(1, True, '', 12.0) == \
+        [Finished(Outcome.SUCCEEDED, '2 segments executed')]
+
+
+def test_a_segment_sent_ahead_waits_for_the_previous_one_to_be_accepted() -> None:
+    execution = PlanExecution(stamped_plan(), CONFIG)
+    execution.begin(9.0, state(0.0))
+    execution.tick(10.0 - LEAD_S)
+    # One goal in flight at a time; the gripper's timeline does not wait for the goal.
+    assert execution.tick(11.0 - LEAD_S) == [CommandGripper(GRASP, 11.0)]
+    assert execution.on_controller_accepted(0, 11.0 - LEAD_S + 0.01) == [SendSegment(1)]
+
+
+def test_a_segment_sent_ahead_times_out_counting_from_its_stamp() -> None:
+    execution = sent_ahead()
+    execution.on_controller_accepted(1, 11.0 - LEAD_S + 0.05)
+    execution.on_gripper_result(GripperReply(True, queued=True), 11.0 - LEAD_S + 0.06)
+    execution.tick(11.0)
+    execution.on_joint_state(state(0.2), 12.0)
+    assert execution.tick(11.0 + 1.1 * 1.0 + 0.5) == []
+    assert execution.tick(11.0 + 1.1 * 1.0 + 0.51)[-1].outcome is Outcome.TIMED_OUT
+
+
+def test_a_push_while_a_segment_waits_for_its_stamp_aborts_on_disturbance() -> None:
+    execution = sent_ahead()
+    commands = execution.on_joint_state(state(0.4 + 0.3, stamp_s=10.8), 10.81)
+    assert commands[0] == StopMotion(JOINTS, (0.7, 0.7), commands[-1].message)
+    assert commands[-1].outcome is Outcome.ABORTED_ON_DISTURBANCE
+    assert "segment 0 ('approach', 0.800 s of 1.000 s)" in commands[-1].message
+
+
+def test_without_a_lead_a_stamped_segment_goes_out_at_its_stamp_with_the_gripper() -> None:
+    execution = PlanExecution(stamped_plan(), dataclasses.replace(CONFIG,
+                                                                  segment_send_lead_s=0.0))
+    execution.begin(9.0, state(0.0))
+    assert execution.tick(10.0) == [SendSegment(0)]
+    execution.on_controller_accepted(0, 10.02)
+    # The gripper command at its time, at once (execute_at 0): as without timing.
+    assert execution.tick(11.0) == [SendSegment(1), CommandGripper(GRASP)]
+    # The first segment's late result only counts.
     assert execution.on_controller_result(0, True, '', 11.02) == []
-    execution.on_joint_state(state(0.5, stamp_s=10.999), 11.03)
-    assert execution.feedback().tracking_error_rad == pytest.approx(0.0, abs=1e-2)
     execution.on_gripper_result(GripperReply(True, object_held=True), 11.03)
     assert execution.on_controller_result(1, True, '', 12.0) == \
         [Finished(Outcome.SUCCEEDED, '2 segments executed')]
     assert execution.segments_completed == 2
+
+
+# --- gripper commands timed on the controller's clock ---------------------------------------
+
+PREPARE = GripperCommand(GripperAction.PREPARE, opening_m=0.08)
+CLEAR = CommandGripper(GripperCommand(), clear_queued=True)
+
+
+def test_the_grasp_goes_out_the_lead_ahead_carrying_the_boundary_time() -> None:
+    execution = PlanExecution(stamped_plan(), CONFIG)
+    execution.begin(9.0, state(0.0))
+    execution.tick(10.0 - LEAD_S)
+    execution.on_controller_accepted(0, 10.0 - LEAD_S + 0.05)
+    assert execution.tick(11.0 - LEAD_S - 0.01) == []
+    # Just after the goal that starts at the boundary (11 s), for the boundary.
+    assert execution.tick(11.0 - LEAD_S) == [SendSegment(1),
+                                              CommandGripper(GRASP, execute_at_s=11.0)]
+    assert execution.tick(11.0) == []  # issued once
+    assert execution.on_controller_result(0, True, '', 11.0) == []
+
+
+def test_the_initial_command_goes_out_the_lead_before_the_start_for_the_start() -> None:
+    plan = dataclasses.replace(stamped_plan(), initial_gripper_command=PREPARE)
+    execution = PlanExecution(plan, CONFIG)
+    assert execution.begin(9.0, state(0.0)) == []
+    assert execution.tick(10.0 - LEAD_S) == [CommandGripper(PREPARE, 10.0), SendSegment(0)]
+
+
+def test_a_queued_grasps_answer_is_no_evidence_of_holding() -> None:
+    execution = PlanExecution(stamped_plan(), CONFIG, verify_held=True)
+    execution.begin(9.0, state(0.0))
+    execution.tick(10.0 - LEAD_S)
+    execution.on_controller_accepted(0, 10.0 - LEAD_S + 0.05)
+    execution.tick(11.0 - LEAD_S)
+    # The answer is the state before the grasp was applied: says nothing.
+    execution.on_gripper_result(GripperReply(True, object_held=False, queued=True), 10.6)
+    execution.on_controller_accepted(1, 10.6)
+    assert execution.on_controller_result(1, True, '', 12.0) == []
+    assert execution.phase is Phase.VERIFYING
+    assert execution.on_gripper_state(True, 12.0) == \
+        [Finished(Outcome.SUCCEEDED, '2 segments executed')]
+    assert execution.object_held
+
+
+def test_answers_to_several_outstanding_commands_match_what_was_sent() -> None:
+    plan = dataclasses.replace(stamped_plan(), initial_gripper_command=PREPARE)
+    execution = PlanExecution(plan, CONFIG)
+    execution.begin(9.0, state(0.0))
+    execution.tick(10.0 - LEAD_S)  # the initial command goes out
+    execution.on_controller_accepted(0, 10.0 - LEAD_S + 0.01)
+    execution.tick(11.0 - LEAD_S)  # the grasp goes out
+    # The grasp's answer comes first: the initial command's is still awaited.
+    assert execution.on_gripper_result(GripperReply(True, queued=True), 10.6,
+                                       CommandGripper(GRASP, 11.0)) == []
+    commands = execution.tick(10.0 - LEAD_S + CONFIG.gripper_timeout_s + 0.01)
+    assert commands[-1].outcome is Outcome.GRIPPER_FAILED and 'PREPARE' in commands[-1].message
+
+
+def test_each_gripper_answer_is_awaited_from_its_own_sending() -> None:
+    execution = sent_ahead()  # the grasp went out at 11 s - lead
+    limit_s = 11.0 - LEAD_S + CONFIG.gripper_timeout_s
+    execution.on_controller_accepted(1, 11.0 - LEAD_S + 0.05)
+    execution.on_joint_state(state(0.5), 11.0)
+    assert not any(isinstance(c, Finished) for c in execution.tick(limit_s))
+    commands = execution.tick(limit_s + 0.01)
+    assert commands[-1].outcome is Outcome.GRIPPER_FAILED and 'GRASP' in commands[-1].message
+    assert CLEAR in commands  # a stop voids what the plan queued
+
+
+@pytest.mark.parametrize('stop', ['cancel', 'protective_stop', 'disturbance'])
+def test_a_stop_clears_the_queued_gripper_commands(stop: str) -> None:
+    execution = sent_ahead()  # the grasp is queued for 11 s
+    if stop == 'cancel':
+        commands = execution.cancel()
+    elif stop == 'protective_stop':
+        commands = execution.protective_stop('button')
+    else:
+        commands = execution.on_joint_state(state(0.4 + 0.3, stamp_s=10.8), 10.81)
+    assert isinstance(commands[0], StopMotion) and commands[1] == CLEAR
+    assert isinstance(commands[2], Finished) and len(commands) == 3
+    assert CLEAR.command.action is GripperAction.NONE and CLEAR.execute_at_s == 0.0
+
+
+def test_a_stop_before_any_timed_command_sends_no_clear() -> None:
+    execution = PlanExecution(stamped_plan(), dataclasses.replace(CONFIG,
+                                                                  segment_send_lead_s=0.0))
+    execution.begin(9.0, state(0.0))
+    execution.tick(10.0)
+    assert CLEAR not in execution.cancel()

@@ -10,7 +10,7 @@ from typing import Any
 
 import pytest
 
-from raapwaste_launch.headless import MODE, HeadlessError, run_headless_trial
+from raapwaste_launch.headless import MODE, HeadlessError, main, run_headless_trial
 from raapwaste_launch.trial import TrialOptions
 
 SHORT = TrialOptions(robot='delta', rule='SPT', placement_rate_per_min=20.0, duration_s=45.0,
@@ -52,6 +52,8 @@ def test_report_says_headless_and_records_the_trial() -> None:
                                'detector': 'ground_truth'}
     assert report['metrics']['elapsed_s'] == 45.0
     assert report['run']['plans'] > 0
+    riding = report['run']['sim_riding']  # still pieces rode the belt kinematically
+    assert riding['slept'] > 0 and riding['woken'] <= riding['slept']
 
 
 def test_same_seed_same_result_when_planning_takes_no_sim_time() -> None:
@@ -67,6 +69,13 @@ def test_printed_output_and_report_file_say_headless(tmp_path: Path) -> None:
     text = out.getvalue()
     assert 'headless (one process, no DDS)' in text and 'ST ' in text
     assert json.loads((tmp_path / 'report.json').read_text()) == json.loads(json.dumps(report))
+
+
+def test_json_option_prints_one_json_object_on_stdout(capfd: pytest.CaptureFixture[str]) -> None:
+    assert main(['--robot', 'delta', '--duration-s', '5', '--planning-time-scale', '0',
+                 '--json']) == 0
+    out = capfd.readouterr().out  # the file descriptor: pybullet's C-level prints included
+    assert json.loads(out)['mode'] == MODE
 
 
 def test_perception_detector_is_refused_with_the_option_named() -> None:

@@ -11,7 +11,7 @@ import pytest
 
 from raapwaste_launch.sweep import Progress, SweepConfig, config_from_args, build_parser
 from raapwaste_launch.sweep import sweep_main
-from raapwaste_launch.sweep_stats import COLUMNS, agreement, cells, read_csv
+from raapwaste_launch.sweep_stats import COLUMNS, agreement, cells, paired, read_csv
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
 
@@ -101,6 +101,26 @@ def test_single_seed_noise_is_counting_noise() -> None:
     (cell,) = cells([row(10.0, 50.0, 1, placed=10, detected=20)])
     assert cell.st_sd == pytest.approx(math.sqrt(10) / 1.0)
     assert cell.sr_sd == pytest.approx(100.0 * math.sqrt(0.25 / 20))
+
+
+def test_paired_differences_per_seed_and_per_cell() -> None:
+    a = [row(10.0, 50.0, 1), row(12.0, 60.0, 2), row(11.0, 55.0, 3)]
+    b = [row(10.5, 52.0, 1), row(11.0, 58.0, 2), row(30.0, 95.0, 4)]  # seed 4: no pair
+    result = paired(a, b)
+    assert [p['seed'] for p in result['pairs']] == [1, 2]
+    first = result['pairs'][0]
+    assert first['st_per_min_diff'] == pytest.approx(-0.5)
+    assert first['sr_pct_diff'] == pytest.approx(-2.0)
+    assert first['st_noise'] == pytest.approx(math.hypot(math.sqrt(10), math.sqrt(10)))
+    assert first['within_noise']
+    (cell,) = result['cells']
+    assert cell['n'] == 2 and cell['st_per_min_diff'] == pytest.approx(0.25)
+    assert cell['st_per_min_sd_a'] == pytest.approx(math.sqrt(2.0))
+    assert cell['st_per_min_se'] == pytest.approx(math.sqrt((2.0 + 0.125) / 2))
+    assert cell['within_noise']
+    far = paired(a, [row(30.0, 95.0, 1, placed=30), row(31.0, 96.0, 2, placed=31)])
+    assert not far['cells'][0]['within_noise']
+    assert not any(p['within_noise'] for p in far['pairs'])
 
 
 def test_progress_is_one_line_rewritten_in_place() -> None:

@@ -133,9 +133,11 @@ def test_new_goal_preempts_the_old_one_as_invalid_goal(ctrl: JointTrajectoryCont
     assert first.status is GoalStatus.ABORTED
     assert first.result is not None and first.result.error_code is ErrorCode.INVALID_GOAL
     assert second.status is GoalStatus.ACTIVE
-    # Smooth: the new trajectory starts at the last command, not at a jump.
+    # Smooth: the new trajectory starts from the last command at its time (JTC's state before
+    # the trajectory, one step back), not at a jump: linear to the point at t + 1 s.
     next_command = ctrl.update(t, command).positions
-    np.testing.assert_allclose(next_command, command, atol=1e-9)
+    np.testing.assert_allclose(next_command, command + (-1.0 - command) * DT / (1.0 + DT),
+                               atol=1e-9)
     run(ctrl, t, t + 1.2, q=command)
     assert second.status is GoalStatus.SUCCEEDED
 
@@ -203,14 +205,135 @@ def test_cancel_holds_position(ctrl: JointTrajectoryController) -> None:
     assert not ctrl.cancel(handle, command)
 
 
-def test_future_start_time_holds_until_start(ctrl: JointTrajectoryController) -> None:
-    ctrl.submit(goal(point(1.0, 1, 1), start_time_s=2.0), 0.0, [0.0, 0.0])
-    _, command = run(ctrl, 0.0, 1.9)
-    np.testing.assert_allclose(command, [0.0, 0.0])
-    _, command = run(ctrl, 1.9, 3.1, q=command)
+@pytest.mark.parametrize(('first', 'expected_at_1s'), [
+    (point(1.0, 1, 1), 1.0 / 3.0),  # positions only: linear
+    (point(1.0, 1, 1, 0.0, 0.0), 3.0 / 9.0 - 2.0 / 27.0),  # with velocities: cubic
+    (TrajectoryPoint((1.0, 1.0), 1.0, (0.0, 0.0), (0.0, 0.0)),  # and accelerations: quintic
+     10.0 / 27.0 - 15.0 / 81.0 + 6.0 / 243.0),
+])
+def test_before_the_first_point_a_spline_runs_from_the_state_at_acceptance(
+        ctrl: JointTrajectoryController, first: TrajectoryPoint, expected_at_1s: float) -> None:
+    # JTC's Trajectory::sample: accepted at 0 s, start time 2 s, first point 1 s after it: from
+    # the state at acceptance (at rest at 0) to the first point at 3 s, of the order the first
+    # point allows (s = 1/3 of the way at 1 s).
+    ctrl.submit(goal(first, start_time_s=2.0), 0.0, [0.0, 0.0])
+    t, command = run(ctrl, 0.0, 1.0)
+    np.testing.assert_allclose(ctrl.update(t, command).positions, expected_at_1s, atol=1e-9)
+    _, command = run(ctrl, t, 3.1, q=command)
     np.testing.assert_allclose(command, [1.0, 1.0])
+
+
+def test_stamp_zero_starts_at_acceptance(ctrl: JointTrajectoryController) -> None:
+    ctrl.update(5.0, [0.0, 0.0])
+    ctrl.submit(goal(point(1.0, 1, 1)), 5.0, [0.0, 0.0])
+    np.testing.assert_allclose(ctrl.update(5.5, [0.0, 0.0]).positions, [0.5, 0.5], atol=1e-9)
+
+
+def test_a_goal_accepted_after_its_first_point_starts_where_its_trajectory_is(
+        ctrl: JointTrajectoryController) -> None:
+    ctrl.update(2.5, [0.0, 0.0])
+    ctrl.submit(goal(point(0.0, 0, 0), point(1.0, 1, 1), start_time_s=2.0), 2.5, [0.0, 0.0])
+    np.testing.assert_allclose(ctrl.update(2.5, [0.0, 0.0]).positions, [0.5, 0.5], atol=1e-9)
 
 
 def test_config_rejects_tolerance_between_minus_one_and_zero() -> None:
     with pytest.raises(ValueError, match='goal_position_tolerance'):
         ControllerConfig(goal_position_tolerance=-0.5)
+
+
+# -- segments sent ahead of their stamps (the executor's chained segments) ----------------------
+
+def planned(t: np.ndarray | float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A smooth planned motion of both joints: positions, velocities, accelerations at t."""
+    t = np.asarray(t, dtype=np.float64)
+    w = 3.0 * np.pi
+    q = np.stack([0.5 * np.sin(w * t) + 0.3 * t, 0.4 * np.cos(2.0 * t)], axis=-1)
+    qd = np.stack([0.5 * w * np.cos(w * t) + 0.3, -0.8 * np.sin(2.0 * t)], axis=-1)
+    qdd = np.stack([-0.5 * w * w * np.sin(w * t), -1.6 * np.cos(2.0 * t)], axis=-1)
+    return q, qd, qdd
+
+
+def planned_segment(t0: float, t1: float, plan_start_s: float) -> TrajectoryGoal:
+    """The planned motion from t0 to t1 sampled every 20 ms (as the scheduler's segments),
+    stamped with its absolute start; it ends moving."""
+    times = np.linspace(t0, t1, int(round((t1 - t0) / 0.02)) + 1)
+    q, qd, qdd = planned(times)
+    return goal(*(TrajectoryPoint(tuple(q[i]), float(times[i] - t0), tuple(qd[i]), tuple(qdd[i]))
+                  for i in range(len(times))), start_time_s=plan_start_s + t0)
+
+
+BOUNDARIES_S = (0.0, 1.0, 1.5, 2.0)
+
+
+def chained_run(splice: bool, lead_s: float) -> tuple[np.ndarray, np.ndarray, list[object]]:
+    """Three chained segments (0-1, 1-1.5, 1.5-2 s of the plan starting at 10 s), each sent
+    ``lead_s`` before its stamp: the times and commands of the steps from 10 to 12 s, and the
+    handles."""
+    ctrl = JointTrajectoryController(JOINTS, ControllerConfig(
+        allow_nonzero_velocity_at_trajectory_end=True, splice_at_start_time=splice))
+    segments = [planned_segment(t0, t1, 10.0)
+                for t0, t1 in zip(BOUNDARIES_S[:-1], BOUNDARIES_S[1:])]
+    command = planned(0.0)[0]
+    handles, times, commands = [], [], []
+    t = 10.0 - 1.0
+    for k, segment in enumerate(segments):
+        send_s = 10.0 + BOUNDARIES_S[k] - lead_s
+        while t < send_s - 1e-12:
+            command = ctrl.update(t, command).positions
+            if t >= 10.0:
+                times.append(t)
+                commands.append(command)
+            t += DT
+        handles.append(ctrl.submit(segment, t, command))
+    while t < 12.0 + 1.5 * DT:  # a step past the end (12 s): the last goal succeeds
+        command = ctrl.update(t, command).positions
+        times.append(t)
+        commands.append(command)
+        t += DT
+    times_s = np.array(times)
+    keep = times_s <= 12.0
+    return times_s[keep], np.array(commands)[keep], handles
+
+
+@pytest.mark.parametrize('lead_s', [0.3, 0.7])  # 0.7 s: before the previous one started
+def test_chained_segments_sent_ahead_continue_the_motion_exactly(lead_s: float) -> None:
+    times, commands, handles = chained_run(splice=True, lead_s=lead_s)
+    deviation = np.max(np.abs(commands - planned(times - 10.0)[0]))
+    assert deviation < 1e-6  # the planned motion, as if it were one trajectory
+    # Goal semantics stay JTC's: a segment sent ahead preempts the running one at once.
+    *superseded, last = handles
+    for handle in superseded:
+        assert handle.status is GoalStatus.ABORTED
+        assert handle.result is not None and handle.result.error_code is ErrorCode.INVALID_GOAL
+    assert last.status is GoalStatus.SUCCEEDED
+
+
+def test_without_splicing_the_spline_from_the_state_at_acceptance_cuts_the_corner() -> None:
+    # Jazzy's behaviour: the running trajectory is dropped at acceptance; one quintic from the
+    # state there to the first point stands in for the 0.3 s of motion before the stamp.
+    times, commands, _ = chained_run(splice=False, lead_s=0.3)
+    window = (times > 10.7) & (times < 11.0)
+    deviation = np.max(np.abs(commands[window] - planned(times[window] - 10.0)[0]))
+    assert deviation > 1e-3
+    on_time = (times >= 11.0) & (times < 11.2)  # on the second segment, before the third
+    assert np.max(np.abs(commands[on_time] - planned(times[on_time] - 10.0)[0])) < 1e-6
+
+
+def test_a_spliced_goal_takes_over_at_its_start_time_mid_trajectory() -> None:
+    ctrl = JointTrajectoryController(JOINTS, ControllerConfig(splice_at_start_time=True))
+    ctrl.submit(goal(point(2.0, 1, 1)), 0.0, [0.0, 0.0])  # 0 -> 1 rad in 2 s, linear
+    t, command = run(ctrl, 0.0, 0.5)
+    ctrl.submit(goal(point(1.0, 0, 0), start_time_s=1.0), t, command)  # back to 0 from 1 s
+    command = ctrl.update(0.9, command).positions
+    np.testing.assert_allclose(command, [0.45, 0.45], atol=1e-9)  # still the first trajectory
+    # Then from its state at 1 s (0.5 rad) to the first point at 2 s.
+    np.testing.assert_allclose(ctrl.update(1.5, command).positions, [0.25, 0.25], atol=1e-9)
+
+
+def test_a_hold_is_never_delayed_by_splicing() -> None:
+    ctrl = JointTrajectoryController(JOINTS, ControllerConfig(splice_at_start_time=True))
+    ctrl.submit(goal(point(2.0, 1, 1)), 0.0, [0.0, 0.0])
+    t, command = run(ctrl, 0.0, 1.0)
+    ctrl.submit(goal(point(0.1, *command)), t, command)  # stamp 0: starts now
+    _, later = run(ctrl, t, t + 0.5, q=command)
+    np.testing.assert_allclose(later, command, atol=1e-3)

@@ -19,7 +19,9 @@ from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 
 from raapwaste_msgs.action import FollowJointTrajectory  # noqa: E402
-from raapwaste_msgs.msg import DetectedObjectArray, GripperCommand, SimEvent  # noqa: E402
+from builtin_interfaces.msg import Time  # noqa: E402
+from raapwaste_msgs.msg import (  # noqa: E402
+    DetectedObjectArray, GripperCommand, GripperState, SimEvent)
 from raapwaste_msgs.srv import CommandGripper  # noqa: E402
 from raapwaste_robots import load_robot  # noqa: E402
 from raapwaste_runtime.parameters import check_value  # noqa: E402
@@ -154,3 +156,49 @@ def test_push_service_disturbs_the_joints(graph: tuple[Node, dict[str, list]]) -
     future = service.call_async(Trigger.Request())
     assert wait_for(future.done) and future.result().success
     assert wait_for(lambda: abs(got['joints'][-1].position[0] - before - 0.2) < 1e-6)
+
+
+def _s(stamp: Time) -> float:
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+def _time(t_s: float) -> Time:
+    return Time(sec=int(t_s), nanosec=int(t_s % 1 * 1e9))
+
+
+def test_a_timed_gripper_command_acts_when_the_sim_clock_reaches_its_time(
+        graph: tuple[Node, dict[str, list]]) -> None:
+    client, _ = graph
+    states: list[GripperState] = []
+    client.create_subscription(GripperState, '/gripper/state', states.append, 100)
+    service = client.create_client(CommandGripper, '/gripper/command')
+    assert service.wait_for_service(timeout_sec=10.0)
+
+    def call(request: CommandGripper.Request) -> CommandGripper.Response:
+        future = service.call_async(request)
+        assert wait_for(future.done)
+        return future.result()
+
+    now_s = _s(call(CommandGripper.Request()).state.header.stamp)  # NONE: the clock now
+    execute_at_s = now_s + 5.0  # sim s: far beyond the round trip even at full speed
+    grasp = GripperCommand(action=GripperCommand.ACTION_GRASP, pressure_pa=-60000.0)
+    answer = call(CommandGripper.Request(command=grasp, execute_at=_time(execute_at_s)))
+    assert answer.success and answer.queued and 'queued' in answer.message
+    assert answer.state.pressure_pa == 0.0  # the state now, before the grasp
+    assert wait_for(lambda: bool(states) and _s(states[-1].header.stamp) > execute_at_s + 0.2)
+    stamped = [(_s(m.header.stamp), m.pressure_pa) for m in list(states)]
+    # Published after each step: a state stamped t shows the commands applied before the
+    # step that ended at t, so the first one with suction is one step after execute_at.
+    assert all(p == 0.0 for t, p in stamped if t < execute_at_s - 1e-6)
+    assert all(p < 0.0 for t, p in stamped if t >= execute_at_s + 0.01)
+    assert any(t < execute_at_s for t, _ in stamped)
+    # A time already passed: applied at once, and the answer says so.
+    release = GripperCommand(action=GripperCommand.ACTION_RELEASE)
+    answer = call(CommandGripper.Request(command=release, execute_at=_time(now_s + 1.0)))
+    assert answer.success and not answer.queued and 'had passed' in answer.message
+    assert answer.state.pressure_pa == 0.0
+    # A clear (ACTION_NONE, at once) drops what is queued.
+    later_s = _s(answer.state.header.stamp) + 5.0
+    assert call(CommandGripper.Request(command=grasp, execute_at=_time(later_s))).queued
+    answer = call(CommandGripper.Request(clear_queued=True))
+    assert answer.success and '1 queued command(s) dropped' in answer.message
