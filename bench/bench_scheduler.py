@@ -5,13 +5,17 @@ evaluating a batch of candidates.
 Usage: python bench/bench_scheduler.py [--robots ur5e delta gantry] [--rules fifo spt]
        [--n 5 20 50] [--k 10 20] [--repeats 15] [--json]
 Each repeat is a fresh random scene (seeded) with a cold stage-1 cache (the per-bin place
-motions, computed once per scheduler, stay warm). Target: SPT, n = 20, k = 20, median < 10 ms.
+motions, computed once per scheduler, stay warm), with the trial's parameters of each robot
+(``config/scheduler.yaml`` and ``config/scheduler/<robot>.yaml``). Target: SPT, n = 20, k = 20, median < 10 ms;
+the table says per robot whether it is met, and the machine's load (the machine is shared:
+a figure without its load says little).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import sys
 import time
@@ -24,13 +28,15 @@ import numpy as np
 from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.loader import load_cell, load_robot
 from raapwaste_robots.model import RobotModel
-from raapwaste_scheduler.config import SchedulerConfig
+from raapwaste_scheduler.config import load_scheduler_config
 from raapwaste_scheduler.pipeline import PerThreadChecker, PickPlacePipeline, StartState
 from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.records import GraspCandidate, GripperKind, ProjectedGrasp
 from raapwaste_scheduler.scheduler import Scheduler, downstream_limit_x_m
 
 MATERIALS = ('stone', 'wood', 'plastic')
+TARGET = {'rule': 'spt', 'n': 20, 'k': 20}
+TARGET_MEDIAN_MS = 10.0
 
 
 def scene(robot: RobotModel, n: int, rng: np.random.Generator) -> list[GraspCandidate]:
@@ -49,7 +55,8 @@ def percentile(values: list[float], q: float) -> float:
 def bench_decisions(robot_name: str, rule: str, n: int, k: int, repeats: int) -> dict[str, Any]:
     robot = load_robot(robot_name, 'vacuum')
     world = CollisionWorld(load_cell(), robot)
-    sched = Scheduler(robot, world, SchedulerConfig(rule=rule, projection_count=k))
+    sched = Scheduler(robot, world,
+                      load_scheduler_config(robot.name, rule=rule, projection_count=k))
     rng = np.random.default_rng(1)
     latencies: list[float] = []
     stages: Counter[str] = Counter()
@@ -67,10 +74,35 @@ def bench_decisions(robot_name: str, rule: str, n: int, k: int, repeats: int) ->
         planned += int(hasattr(plan, 'segments'))
         evaluated += stats.candidates_evaluated
     total = sum(stages.values()) or 1.0
+    median = statistics.median(latencies)
+    is_target = (rule, n, k) == (TARGET['rule'], TARGET['n'], TARGET['k'])
     return {'robot': robot_name, 'rule': rule, 'n': n, 'k': k, 'repeats': repeats,
-            'median_ms': statistics.median(latencies), 'p95_ms': percentile(latencies, 95),
+            'median_ms': median, 'p95_ms': percentile(latencies, 95),
             'plans': planned, 'pipelines_per_decision': evaluated / repeats,
-            'stage_share': {s: round(t / total, 3) for s, t in sorted(stages.items())}}
+            'stage_share': {s: round(t / total, 3) for s, t in sorted(stages.items())},
+            'target_met': median < TARGET_MEDIAN_MS if is_target else None}
+
+
+def load_average() -> list[float]:
+    """The machine's 1, 5 and 15 minute load averages (empty where the OS has none)."""
+    try:
+        return [round(v, 2) for v in os.getloadavg()]
+    except OSError:
+        return []
+
+
+def target_lines(rows: list[dict[str, Any]]) -> list[str]:
+    """Per robot of the run, whether the target is met (or that the run did not measure it)."""
+    lines = []
+    for robot in dict.fromkeys(r['robot'] for r in rows):
+        hit = [r for r in rows if r['robot'] == robot and r['target_met'] is not None]
+        if not hit:
+            lines.append(f'target {robot}: not measured (needs --rules spt --n 20 --k 20)')
+            continue
+        verdict = 'met' if hit[0]['target_met'] else 'NOT met'
+        lines.append(f'target {robot}: {verdict} (median {hit[0]["median_ms"]:.2f} ms, '
+                     f'target < {TARGET_MEDIAN_MS:g} ms)')
+    return lines
 
 
 # -- parallel evaluation: the same batch of candidates, three ways -----------------------------
@@ -81,7 +113,7 @@ _WORKER: dict[str, Any] = {}
 def _init_worker(robot_name: str) -> None:
     robot = load_robot(robot_name, 'vacuum')
     _WORKER['pipe'] = PickPlacePipeline(robot, CollisionWorld(load_cell(), robot),
-                                        SchedulerConfig())
+                                        load_scheduler_config(robot_name))
     _WORKER['start'] = StartState(robot.home, 0.0)
 
 
@@ -91,7 +123,7 @@ def _plan_in_worker(pg: ProjectedGrasp) -> object:
 
 def bench_parallel(robot_name: str, count: int, workers: int = 2) -> dict[str, Any]:
     robot = load_robot(robot_name, 'vacuum')
-    cfg = SchedulerConfig()
+    cfg = load_scheduler_config(robot_name)
     rng = np.random.default_rng(2)
     times = projection_times(cfg.min_lead_s, 20, cfg.projection_step_s)
     pgs = [pg for cand in scene(robot, 20, rng) for pg in project(cand, times, 0.35)][:count]
@@ -129,14 +161,19 @@ def main(argv: list[str] | None = None) -> int:
                         help='batch size of the serial/threads/processes comparison (0: skip)')
     parser.add_argument('--json', action='store_true', help='one JSON object on stdout')
     args = parser.parse_args(argv)
+    load_before = load_average()
     rows = [bench_decisions(robot, rule, n, k, args.repeats)
             for robot in args.robots for rule in args.rules for n in args.n for k in args.k]
+    load_after = load_average()
     parallel = [bench_parallel(robot, args.parallel_candidates) for robot in args.robots] \
         if args.parallel_candidates > 0 else []
     if args.json:
-        json.dump({'decisions': rows, 'parallel': parallel}, sys.stdout)
+        json.dump({'decisions': rows, 'parallel': parallel, 'target_median_ms': TARGET_MEDIAN_MS,
+                   'load_before': load_before, 'load_after': load_after}, sys.stdout)
         print()
         return 0
+    print(f'load average (1, 5, 15 min): {load_before} before, {load_after} after '
+          f'({os.cpu_count()} cores)')
     print(f'{"robot":7} {"rule":5} {"n":>3} {"k":>3} {"median ms":>10} {"p95 ms":>8} '
           f'{"plans":>6} {"pipelines":>9}  stage share')
     for r in rows:
@@ -144,6 +181,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f'{r["robot"]:7} {r["rule"]:5} {r["n"]:3d} {r["k"]:3d} {r["median_ms"]:10.2f} '
               f'{r["p95_ms"]:8.2f} {r["plans"]:3d}/{r["repeats"]:<2d} '
               f'{r["pipelines_per_decision"]:9.1f}  {share}')
+    for line in target_lines(rows):
+        print(line)
     for p in parallel:
         print(f'parallel {p["robot"]}: {p["candidates"]} candidates, {p["workers"]} workers: '
               f'serial {p["serial_ms"]:.1f} ms, threads {p["threads_ms"]:.1f} ms, '

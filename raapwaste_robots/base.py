@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
 from raapwaste_robots.config import Section
 from raapwaste_robots.model import (
@@ -28,6 +29,7 @@ from raapwaste_robots.model import (
     WorkspaceCheck,
 )
 from raapwaste_robots.transforms import (
+    ORTHONORMAL_TOL,
     Affine12,
     compose12,
     from_affine12,
@@ -173,7 +175,8 @@ class BaseRobotModel:
         Returns:
             Rows of shape (m, b, dof) such that every IK solution of pose i within limits
             agrees, up to whole turns of its joints, with some row ``[i, r]`` on that row's
-            finite entries (NaN: not fixed); or None when the robot offers none (this
+            finite entries (NaN: not fixed) and with no row that is +inf throughout (a
+            branch surely without a solution); or None when the robot offers none (this
             default). Solutions that do not exist need no row: a row promises nothing.
         """
         return None
@@ -403,6 +406,25 @@ class BaseRobotModel:
         return tuple(CollisionShape(name, kind, params, from_affine12(pose))
                      for (name, kind, params), pose in zip(self._shape_meta,
                                                            self.collision_poses12(q)))
+
+
+def surely_rigid(poses: FloatArray) -> NDArray[np.bool_]:
+    """Which of many poses (m, 4, 4) :func:`~raapwaste_robots.transforms.valid_pose12` surely
+    accepts (finite, orthonormal, det +1, last row 0 0 0 1 within half its tolerance): the
+    vectorised helpers leave the others to the scalar tests."""
+    tol = 0.5 * ORTHONORMAL_TOL
+    # columns as rows of 3 x m (a stacked 3x3 matmul costs ~1 us per pose)
+    x, y, z = np.ascontiguousarray(poses[:, :3, :3].transpose(2, 1, 0))
+    with np.errstate(invalid='ignore'):
+        worst = np.abs(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] - 1.0)
+        for a, b, unit in ((y, y, 1.0), (z, z, 1.0), (x, y, 0.0), (x, z, 0.0), (y, z, 0.0)):
+            worst = np.fmax(worst, np.abs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] - unit))
+        det = (x[1] * y[2] - x[2] * y[1]) * z[0] + (x[2] * y[0] - x[0] * y[2]) * z[1] + \
+            (x[0] * y[1] - x[1] * y[0]) * z[2]
+        last = poses[:, 3]  # 0 0 0 1 (each alone: a float max over 4 entries is slow)
+        return (worst < tol) & (np.abs(det - 1.0) < tol) & (np.abs(last[:, 0]) < tol) & \
+            (np.abs(last[:, 1]) < tol) & (np.abs(last[:, 2]) < tol) & \
+            (np.abs(last[:, 3] - 1.0) < tol)  # NaN: False
 
 
 def _unique_names(shapes: Sequence[UrdfShape]) -> list[tuple[str, UrdfShape]]:

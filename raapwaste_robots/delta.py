@@ -70,6 +70,8 @@ class DeltaModel(FourAxisModel):
         self.max_tilt_rad = work.real('max_tool_tilt_rad', 0.0, 0.5)
         self._dr = self.base_radius_m - self.platform_radius_m
         self._axes = [(math.cos(a), math.sin(a)) for a in (0.0, TWO_PI / 3, 2 * TWO_PI / 3)]
+        self._cos_sin = np.array(self._axes).T[:, :, None]  # (cos, sin) x arm x 1
+        self._arm_limits = np.array([self._lower[:3], self._upper[:3]])[:, :, None]
         self._arm_names = [f'{part}_{i + 1}' for part in ('upper_arm', 'lower_arm')
                            for i in range(3)]
         self._shape_meta = (
@@ -164,12 +166,43 @@ class DeltaModel(FourAxisModel):
             return [], reason, why
         return arms, None, ''
 
-    def partial_ik(self, conveyor_T_tcp: FloatArray) -> FloatArray | None:
-        """The wrist angle of each pose (up to whole turns); the arms need their IK."""
-        f = self._flanges(conveyor_T_tcp)
-        rows = np.full((len(f), 1, 4), math.nan)
-        rows[:, 0, 3] = np.arctan2(f[:, 1, 0], f[:, 0, 0])
-        return rows
+    def _arm_planes(self, x: FloatArray, y: FloatArray, z: FloatArray
+                    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """:meth:`arm_angles`' terms for many positions (m,) at once, per arm (3, m): the
+        platform joint in the arm's plane (px, py), K and rho; the same arithmetic."""
+        big_l, ll = self.upper_arm_m, self.lower_arm_m
+        px = self._cos_sin[0] * x + self._cos_sin[1] * y + self.platform_radius_m - \
+            self.base_radius_m
+        py = -self._cos_sin[1] * x + self._cos_sin[0] * y
+        k = (px * px + py * py + z * z + big_l * big_l - ll * ll) / (2.0 * big_l)
+        return px, py, k, np.hypot(px, z)
+
+    def down_joints(self, x: FloatArray, y: FloatArray, z: FloatArray) -> FloatArray:
+        """The arm angles of :meth:`arm_angles` (elbow-out); +inf where an arm surely cannot
+        reach, NaN within a part in 1e9 of that (acos loses digits there)."""
+        px, _, k, rho = self._arm_planes(x, y, z)
+        t = np.arctan2(-z, px) - np.arccos(k / rho)
+        t[~(np.abs(k) < rho * (1.0 - 1e-9))] = math.nan
+        t[np.abs(k) > rho * (1.0 + 1e-9) + 1e-12] = math.inf
+        return t.T
+
+    def down_margins(self, x: FloatArray, y: FloatArray, z: FloatArray) -> FloatArray | None:
+        """:meth:`solve_down`'s and :meth:`workspace`'s tests (working cylinder, each arm's
+        reach, transmission and angle limits) as the least margin (m, sin or rad)."""
+        z_bottom = self.envelope_z_top_m - self.envelope_height_m
+        margin = np.minimum(self.envelope_radius_m + ENVELOPE_TOL_M - np.hypot(x, y),
+                            np.minimum(z - (z_bottom - ENVELOPE_TOL_M),
+                                       self.envelope_z_top_m + ENVELOPE_TOL_M - z))
+        big_l, ll = self.upper_arm_m, self.lower_arm_m
+        px, py, k, rho = self._arm_planes(x, y, z)
+        t = np.arctan2(-z, px) - np.arccos(np.clip(k / rho, -1.0, 1.0))
+        ex, ez = big_l * np.cos(t), -big_l * np.sin(t)
+        lx, lz = px - ex, z - ez
+        cross = np.sqrt((ez * py) ** 2 + (ex * lz - ez * lx) ** 2 + (ex * py) ** 2)
+        arms = np.minimum(np.minimum(rho - np.abs(k), cross / (big_l * ll) -
+                                     self.min_transmission_sin),
+                          np.minimum(t - self._arm_limits[0], self._arm_limits[1] - t))
+        return np.minimum(margin, np.min(arms, axis=0))
 
     def _outside_cylinder(self, x: float, y: float, z: float) -> str:
         radius = math.hypot(x, y)

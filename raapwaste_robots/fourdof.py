@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from raapwaste_robots.base import TWO_PI, BaseRobotModel, SolveOutcome
+from raapwaste_robots.base import TWO_PI, BaseRobotModel, SolveOutcome, surely_rigid
 from raapwaste_robots.model import FloatArray, UnreachableReason
 from raapwaste_robots.transforms import Affine12
 
@@ -72,3 +72,43 @@ class FourAxisModel(BaseRobotModel):
                    ) -> tuple[list[float], UnreachableReason | None, str]:
         """The first three joints for the flange at (x, y, z) pointing down, or the reason."""
         raise NotImplementedError
+
+    # -- the optional vectorised helpers, from the subclass's closed forms --------------------
+    def down_joints(self, x: FloatArray, y: FloatArray, z: FloatArray) -> FloatArray:
+        """:meth:`solve_down`'s first three joints for many flange positions (m,) at once,
+        shape (m, 3); NaN where not known (this default: none known, only the yaw is), +inf
+        where there is surely no solution."""
+        return np.full((len(x), 3), math.nan)
+
+    def down_margins(self, x: FloatArray, y: FloatArray, z: FloatArray) -> FloatArray | None:
+        """:meth:`solve_down`'s tests for many flange positions (m,) at once as the least
+        signed margin (> 0: passes, < 0: fails, both but for round-off); None when the
+        subclass offers none (this default)."""
+        return None
+
+    def partial_ik(self, conveyor_T_tcp: FloatArray) -> FloatArray | None:
+        """One row per pose: :meth:`down_joints` and the yaw (up to whole turns); +inf
+        throughout where :meth:`down_joints` says there is no solution."""
+        f = self._flanges(conveyor_T_tcp)
+        rows = np.empty((len(f), 1, 4))
+        with np.errstate(invalid='ignore'):
+            rows[:, 0, :3] = self.down_joints(f[:, 0, 3], f[:, 1, 3], f[:, 2, 3])
+            rows[:, 0, 3] = np.arctan2(f[:, 1, 0], f[:, 0, 0])
+        rows[np.isposinf(rows).any(axis=2)] = math.inf
+        return rows
+
+    def workspace_margins(self, conveyor_T_tcp: FloatArray) -> FloatArray | None:
+        """:meth:`workspace` (the tilt test, then :meth:`down_margins`) for many poses at
+        once; NaN for a pose that is not surely a rigid transform."""
+        poses = np.asarray(conveyor_T_tcp, dtype=float)
+        rigid = surely_rigid(poses)
+        with np.errstate(invalid='ignore', over='ignore'):
+            # the flange's z axis and origin in the base frame: two columns of base_T_flange,
+            # not the whole product (a pose that is not rigid is masked at the end)
+            (ax, ay, az), (x, y, z) = (self._base_inv[:3] @ (poses @ self._tcp_inv[:, 2:])).T
+            down = self.down_margins(x, y, z)
+            if down is None:
+                return None
+            # the tilt of split_down_pose12
+            margin = np.minimum(self.max_tilt_rad - np.arctan2(np.hypot(ax, ay), -az), down)
+        return np.where(rigid, margin, math.nan)

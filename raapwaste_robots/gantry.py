@@ -31,6 +31,7 @@ class GantryModel(FourAxisModel):
         super().__init__(spec)
         self.column_m = spec.kinematics.real('column_m', 0.0, 3.0)
         self.max_tilt_rad = spec.workspace.real('max_tool_tilt_rad', 0.0, 0.5)
+        self._stroke = np.array([self._lower_tol[:3], self._upper_tol[:3]])[:, :, None]
 
     def flange_in_base(self, q: Sequence[float]) -> FloatArray:
         """``base_T_flange``: the column's end, z down, turned by ``q[3]``."""
@@ -47,11 +48,14 @@ class GantryModel(FourAxisModel):
                     f'[{self._lower[i]}, {self._upper[i]}] m')
         return q, None, ''
 
-    def partial_ik(self, conveyor_T_tcp: FloatArray) -> FloatArray | None:
-        """The whole solution of each pose (one row; the yaw up to whole turns)."""
-        f = self._flanges(conveyor_T_tcp)
-        return np.stack([f[:, 0, 3], f[:, 1, 3], -f[:, 2, 3] - self.column_m,
-                         np.arctan2(f[:, 1, 0], f[:, 0, 0])], axis=-1)[:, None, :]
+    def down_joints(self, x: FloatArray, y: FloatArray, z: FloatArray) -> FloatArray:
+        """The axis positions of :meth:`solve_down` (the whole solution with the yaw)."""
+        return np.stack([x, y, -z - self.column_m], axis=-1)
+
+    def down_margins(self, x: FloatArray, y: FloatArray, z: FloatArray) -> FloatArray | None:
+        """How far inside its stroke (with :meth:`solve_down`'s slack) the nearest axis is."""
+        q = np.stack([x, y, -z - self.column_m])
+        return np.min(np.minimum(q - self._stroke[0], self._stroke[1] - q), axis=0)
 
     def workspace(self, conveyor_T_tcp: FloatArray) -> WorkspaceCheck:
         """The box of the axis strokes, tool pointing down."""

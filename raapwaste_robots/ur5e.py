@@ -20,15 +20,16 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from raapwaste_robots.base import BaseRobotModel, RobotSpec, SolveOutcome
+from raapwaste_robots.base import BaseRobotModel, RobotSpec, SolveOutcome, surely_rigid
 from raapwaste_robots.model import FloatArray, UnreachableReason, WorkspaceCheck
-from raapwaste_robots.transforms import ORTHONORMAL_TOL, Affine12, tool_tilt, valid_pose12
+from raapwaste_robots.transforms import Affine12, tool_tilt, valid_pose12
 
 SINGULAR_EPS = 1e-10
 """|sin theta5| below which the wrist counts as singular and theta6 is taken from the hint."""
 DUPLICATE_TOL = 1e-9
 """Solutions closer than this (rad, max norm) on a branch boundary are reported once."""
 _PLUS_MINUS = np.array([1.0, -1.0])
+_ZERO_PI = np.array([0.0, math.pi])
 
 
 class UR5eModel(BaseRobotModel):
@@ -51,6 +52,8 @@ class UR5eModel(BaseRobotModel):
         self._dh_a = (0.0, self.a2, self.a3, 0.0, 0.0, 0.0)
         self._dh_d = (self.d1, 0.0, 0.0, self.d4, self.d5, self.d6)
         self._sa = tuple(round(math.sin(a)) for a in self._alpha)  # exact 0, +-1
+        # the wrist centre in the tool frame (homogeneous): the flange's origin less d6 along z
+        self._wrist_in_tcp = self._tcp_inv[:, 3] - self.d6 * self._tcp_inv[:, 2]
         self._ca = tuple(round(math.cos(a)) for a in self._alpha)
 
     # -- forward kinematics ---------------------------------------------------------------------
@@ -185,10 +188,11 @@ class UR5eModel(BaseRobotModel):
         return SolveOutcome(sols)
 
     def partial_ik(self, conveyor_T_tcp: FloatArray) -> FloatArray | None:
-        """:meth:`_solve12` in numpy for many poses at once: 8 rows per pose, NaN where the
-        scalar solver might find no solution (inside the shoulder offset cylinder, beyond the
-        elbow's reach, with a margin for round-off) and, near the wrist singularity, on the
-        joints the hint fixes. Angles are not wrapped: a row holds them up to whole turns."""
+        """:meth:`_solve12` in numpy for many poses at once: 8 rows per pose; +inf on the rows
+        the scalar solver surely finds no solution for (the wrist centre inside the shoulder
+        offset cylinder, beyond the elbow's reach, by a margin for round-off), NaN near the
+        wrist singularity on the joints the hint fixes. Angles are not wrapped: a row holds
+        them up to whole turns."""
         f = self._flanges(conveyor_T_tcp)
         # branches along trailing axes: shoulder (m, 2), wrist (m, 2, 2), elbow (m, 2, 2, 2),
         # so every step is one pass for all 8 rows (row 4 * shoulder + 2 * wrist + elbow)
@@ -204,15 +208,17 @@ class UR5eModel(BaseRobotModel):
             phi = np.arctan2(y5, x5) + math.pi / 2
             t1 = phi + psi * _PLUS_MINUS  # (m, 2)
             s1, c1 = np.sin(t1), np.cos(t1)
-            c5 = np.clip((px * s1 - py * c1 - d4) / d6, -1.0, 1.0)[:, :, None]
-            s5_abs = np.hypot(c1 * r02 + s1 * r12, r22[:, :, 0])[:, :, None]
+            c5 = np.clip((px * s1 - py * c1 - d4) / d6, -1.0, 1.0)
+            s5_abs = np.hypot(c1 * r02 + s1 * r12, r22[:, :, 0])
             b00, b01, b02 = ((c1 * r00 + s1 * r10)[:, :, None], (c1 * r01 + s1 * r11)[:, :, None],
                              (c1 * r02 + s1 * r12)[:, :, None])
-            t5 = np.arctan2(_PLUS_MINUS * s5_abs, c5)  # (m, 2, 2)
-            t6 = np.arctan2(_PLUS_MINUS * (-r01 * s1 + r11 * c1)[:, :, None],
-                            _PLUS_MINUS * (r00 * s1 - r10 * c1)[:, :, None])
-            s6, c6 = np.sin(t6), np.cos(t6)
-            c5e, s5e = np.cos(t5), np.sin(t5)
+            # the wrist branch flips sin(theta5) and turns theta6 by pi: the functions once
+            # per shoulder branch, the other wrist branch by symmetry (atan2 is odd in y)
+            t5 = np.arctan2(s5_abs, c5)  # (m, 2)
+            c5e, s5e = np.cos(t5)[:, :, None], np.sin(t5)[:, :, None] * _PLUS_MINUS
+            t6 = np.arctan2(-r01 * s1 + r11 * c1, r00 * s1 - r10 * c1)
+            s6, c6 = np.sin(t6)[:, :, None] * _PLUS_MINUS, np.cos(t6)[:, :, None] * _PLUS_MINUS
+            t5, t6 = t5[:, :, None] * _PLUS_MINUS, t6[:, :, None] - _ZERO_PI  # (m, 2, 2)
             cpx, cpy = d5 * s6, d5 * c6
             cxx, cxy = c5e * c6, -c5e * s6
             p14x = b00 * cpx + b01 * cpy - b02 * d6 + (c1 * px)[:, :, None] + \
@@ -224,22 +230,29 @@ class UR5eModel(BaseRobotModel):
             t3a = np.arccos(np.clip(c3, -1.0, 1.0))
             base_angle = np.arctan2(p14y, p14x)
             sum234 = np.arctan2(x14y, x14x)
+            # the elbow branch flips theta3 and the angle it adds to theta2 (odd in theta3)
+            bend = np.arctan2(a3 * np.sin(t3a), a2 + a3 * np.cos(t3a))[..., None] * _PLUS_MINUS
             t3 = t3a[..., None] * _PLUS_MINUS  # (m, 2, 2, 2)
-            t2 = base_angle[..., None] - np.arctan2(a3 * np.sin(t3), a2 + a3 * np.cos(t3))
-            rows = np.empty((m, 2, 2, 2, 6))
-            rows[..., 0] = t1[:, :, None, None]
-            rows[..., 1], rows[..., 2] = t2, t3
-            rows[..., 3] = sum234[..., None] - t2 - t3
-            rows[..., 4], rows[..., 5] = t5[..., None], t6[..., None]
-            # theta2..4 unknown beyond the elbow's reach (less a margin: the scalar solver may
-            # find none), and near the wrist singularity, where theta6 is free (the solver
-            # takes the hint's) and they follow it
-            singular = s5_abs < 1e-6
-            rows[(np.abs(c3) > 1.0 + 1e-6) | singular, :, 1:4] = math.nan
-            rows[np.broadcast_to(singular, c3.shape), :, 5] = math.nan
-        rows = rows.reshape(m, 8, 6)
-        rows[~(rad5 >= d4 - 1e-9)] = math.nan
-        return rows
+            t2 = base_angle[..., None] - bend
+            # joints first in memory (contiguous writes, and the callers' reductions over the
+            # joints run over whole blocks); returned as the (m, 8, 6) view of it
+            by_joint = np.empty((6, m, 2, 2, 2))
+            by_joint[0] = t1[:, :, None, None]
+            by_joint[1], by_joint[2] = t2, t3
+            by_joint[3] = sum234[..., None] - t2 - t3
+            by_joint[4], by_joint[5] = t5[..., None], t6[..., None]
+            # near the wrist singularity theta6 is free (the solver takes the hint's) and
+            # theta2..4 follow it: unknown; elsewhere, beyond the elbow's reach by more than
+            # round-off, the (shoulder, wrist) branch has no solution; and none at all with
+            # the wrist centre inside the shoulder offset cylinder
+            singular = s5_abs < 1e-6  # (m, 2)
+            by_joint[1:4, singular] = math.nan
+            by_joint[5, singular] = math.nan
+            none = (np.abs(c3) > 1.0 + 1e-6) & ~singular[:, :, None]  # (m, 2, 2)
+            none |= (rad5 < d4 - 1e-9)[:, None, None]
+            by_joint[:, none] = math.inf
+            by_joint[:, np.isnan(rad5)] = math.nan
+        return by_joint.reshape(6, m, 8).transpose(1, 2, 0)
 
     # -- workspace ------------------------------------------------------------------------------
     def workspace_margins(self, conveyor_T_tcp: FloatArray) -> FloatArray | None:
@@ -248,18 +261,13 @@ class UR5eModel(BaseRobotModel):
         NaN for a pose that is not surely a rigid transform (only :meth:`workspace` can
         tell). The same quantities as :meth:`workspace`, so they agree but for round-off."""
         poses = np.asarray(conveyor_T_tcp, dtype=float)
-        tol = 0.5 * ORTHONORMAL_TOL
-        with np.errstate(invalid='ignore'):
-            rot = poses[:, :3, :3]
-            gram = np.abs(rot.transpose(0, 2, 1) @ rot - np.eye(3)).max(axis=(1, 2))
-            x, y, z = rot[:, :, 0], rot[:, :, 1], rot[:, :, 2]
-            det = np.einsum('mi,mi->m', np.cross(x, y), z)
-            last = np.abs(poses[:, 3] - (0.0, 0.0, 0.0, 1.0)).max(axis=1)
-            rigid = (gram < tol) & (np.abs(det - 1.0) < tol) & (last < tol)  # NaN: False
+        rigid = surely_rigid(poses)
+        rot = poses[:, :3, :3]
+        with np.errstate(invalid='ignore', over='ignore'):
             tilt = np.arctan2(np.hypot(rot[:, 0, 2], rot[:, 1, 2]), -rot[:, 2, 2])
-            f = self._flanges(np.where(rigid[:, None, None], poses, np.eye(4)))
-            wrist = f[:, :3, 3] - self.d6 * f[:, :3, 2]
-            wx, wy, wz = wrist[:, 0], wrist[:, 1], wrist[:, 2]
+            # the wrist centre, base_T_flange's origin less d6 along its z, is one point of
+            # the tool frame: a matrix-vector product per pose, not the whole flange
+            wx, wy, wz = (self._base_inv[:3] @ (poses @ self._wrist_in_tcp).T)
             dist = np.sqrt(wx * wx + wy * wy + (wz - self.d1) ** 2)
             margin = np.minimum(
                 np.minimum(self.max_tilt_rad - tilt, poses[:, 2, 3] - self.z_min_m),

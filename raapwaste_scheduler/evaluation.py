@@ -9,9 +9,11 @@ forms gave it already; after stage 1 and the cheap synchronisation test; a draft
 motion timed within limits but not collision-checked; the verified plan). A plan popped from
 the heap is no longer than anything left, so the search is exact while running the costly
 stages only for candidates that could still win. Before the heap, vectorised screens of all
-projections at once (the robot's optional ``workspace_margins`` and ``partial_ik``) send the
-ones that surely fail the workspace or the synchronisation test to the end (they can never
-be planned; an exhaustive search still reports them).
+projections at once (the robot's optional ``workspace_margins`` and ``partial_ik``, the grasp
+poses stacked once) send the ones that surely fail the workspace or the synchronisation test
+(at the speed the tracking starts with) to the end (they can never be planned; an exhaustive
+search still reports them). A drafted entry takes its refined bound along (not computed
+again).
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from typing import TypeVar
 
 import numpy as np
 
-from raapwaste_scheduler.pipeline import Draft, PickPlacePipeline, StartState
+from raapwaste_scheduler.pipeline import Draft, PickPlacePipeline, StartState, stacked_grasps
 from raapwaste_scheduler.records import (GraspCandidate, ManipulationPlan, PlanFailure,
                                          ProjectedGrasp, Stage)
 
@@ -128,25 +130,27 @@ class Evaluator:
         t0 = time.perf_counter()
         bounded: list[tuple[float, ProjectedGrasp]] = []
         for obj in self.objects if objects is None else objects:
-            for pg in obj.projections:
-                bound = pipe.lower_bound_s(pg, start)
-                if isinstance(bound, PlanFailure):
-                    self._failed(bound)
-                else:
-                    bounded.append((bound, pg))
+            free = pipe.lower_bounds_s(obj.projections, start)  # each, or each one's failure
+            if free and isinstance(free[0], PlanFailure):
+                for failure in free:
+                    self._failed(failure)  # type: ignore[arg-type]
+            else:
+                bounded.extend(zip(free, obj.projections))  # type: ignore[arg-type]
         pgs = [pg for _, pg in bounded]
         # the vectorised screens: a projection surely outside the workspace, or whose approach
         # surely cannot make it in time, can never be planned: it goes last (reported only if
         # the search gets that far); one the workspace screen cannot vouch for goes straight
         # to the refinement, which tells (no placement bound first)
-        screen = pipe.workspace_screen(pgs)
+        grasps = stacked_grasps(pgs)  # once for the three screens
+        screen = pipe.workspace_screen(pgs, grasps)
         unsure = np.zeros(len(pgs), dtype=bool) if screen is None else screen == 0
         keep = np.arange(len(pgs)) if screen is None else np.flatnonzero(screen >= 0)
-        keep = keep[~pipe.surely_late([pgs[i] for i in keep], start)]
+        keep = keep[~pipe.surely_late([pgs[i] for i in keep.tolist()], start, grasps[keep])]
         # the IK-free pre-place bound for the others, all at once; where it is the placement
         # bound already, the entry starts at that level
         floors, exact = np.full(len(pgs), math.inf), np.ones(len(pgs), dtype=bool)
-        floors[keep], exact[keep] = pipe.pre_place_floors_s([pgs[i] for i in keep.tolist()])
+        floors[keep], exact[keep] = pipe.pre_place_floors_s([pgs[i] for i in keep.tolist()],
+                                                            grasps[keep])
         exact |= unsure
         heap: list[tuple[float, int, int, object]] = [
             (bound + floor, PLACED if whole else FREE, next(seq), pg)
@@ -159,8 +163,8 @@ class Evaluator:
             refined = self._timed('refine', lambda: pipe.refined_bound_s(pg, start))
             if isinstance(refined, PlanFailure):
                 self._failed(refined)
-            else:
-                heapq.heappush(heap, (max(refined, value), REFINED, next(seq), pg))
+            else:  # the draft takes the refined bound from the entry
+                heapq.heappush(heap, (max(refined, value), REFINED, next(seq), (pg, refined)))
 
         done: set[int] = set()
         while heap:
@@ -171,7 +175,8 @@ class Evaluator:
                     done.add(item.object_id)
                     yield item
                 continue
-            pg = item.pg if isinstance(item, Draft) else item
+            pg = item.pg if isinstance(item, Draft) else item[0] if isinstance(item, tuple) \
+                else item
             assert isinstance(pg, ProjectedGrasp)
             if pg.candidate.object_id in done:
                 continue
@@ -184,12 +189,13 @@ class Evaluator:
             elif level == PLACED:
                 refine(pg, value)
             elif level == REFINED:
-                batch = [pg]
+                batch = [item]
                 while heap and len(batch) < self.batch and heap[0][1] == REFINED:
-                    batch.append(heapq.heappop(heap)[3])  # type: ignore[arg-type]
+                    batch.append(heapq.heappop(heap)[3])
                 self.candidates_evaluated += len(batch)
                 drafts = self._timed('draft', lambda: self._map(
-                    lambda p: pipe.draft(p, start), batch))  # type: ignore[arg-type]
+                    lambda entry: pipe.draft(entry[0], start, entry[1]),  # type: ignore[index]
+                    batch))
                 for draft in drafts:
                     if isinstance(draft, PlanFailure):
                         self._failed(draft)

@@ -16,7 +16,8 @@ end pose has no IK is rejected there too, before its paths are solved; and
 :meth:`~PickPlacePipeline.pre_place_floors_s` gives that bound (or part of it) for all
 projections at once from the robot's optional vectorised ``partial_ik``;
 :meth:`~PickPlacePipeline.workspace_screen` and :meth:`~PickPlacePipeline.surely_late` find,
-as cheaply, the projections that surely fail the workspace or the synchronisation test.
+as cheaply, the projections that surely fail the workspace or the synchronisation test (the
+latter also counting the speed the tracking starts with: :mod:`raapwaste_scheduler.bounds`).
 
 Thread-safety: the pipeline holds only caches of immutable values (a dict store or lookup is
 atomic in CPython); the robot model is pure and the collision checker must be re-entrant.
@@ -24,6 +25,7 @@ atomic in CPython); the robot model is pure and the collision checker must be re
 
 from __future__ import annotations
 
+import itertools
 import math
 import threading
 from collections.abc import Callable, Sequence
@@ -35,6 +37,7 @@ from numpy.typing import NDArray
 
 from raapwaste_robots.collision import GRASP_CONTACT, Pair
 from raapwaste_robots.model import IKResult, RobotModel
+from raapwaste_scheduler import bounds
 from raapwaste_scheduler import trajectory as tj
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.records import (FloatArray, GripperAction, GripperCommand,
@@ -45,6 +48,12 @@ from raapwaste_scheduler.trajectory import JointSamples
 T = TypeVar('T')
 _MISS = object()
 """A cache miss (None is a valid cached value)."""
+_HEAD_STEP_RAD = 0.5
+"""The largest joint step between two IK samples of the tracking's first state (a larger one
+is a branch change: the tracking fails); :meth:`PickPlacePipeline.surely_late` relies on it."""
+_SPEED_WAVE = 3
+"""Projections per object and pass of the tracking-speed test of
+:meth:`PickPlacePipeline.surely_late` (the ones it rejects are an object's first one or two)."""
 
 
 class CollisionChecker(Protocol):
@@ -147,6 +156,19 @@ def _lifted(pose: FloatArray, dx_m: float, dz_m: float) -> FloatArray:
     return out
 
 
+def _shifted(poses: FloatArray, dx_m: float, dz_m: float) -> FloatArray:
+    """:func:`_lifted` of many poses (m, 4, 4) at once (the same arithmetic)."""
+    out = poses.copy()
+    out[:, 0, 3] += dx_m
+    out[:, 2, 3] += dz_m
+    return out
+
+
+def stacked_grasps(pgs: Sequence[ProjectedGrasp]) -> FloatArray:
+    """The projections' grasp poses as one (m, 4, 4) array, for the vectorised screens."""
+    return np.array([pg.conveyor_T_grasp for pg in pgs], dtype=float).reshape(-1, 4, 4)
+
+
 class PickPlacePipeline:
     """The stages over one robot, its collision world and the scheduler parameters."""
 
@@ -203,11 +225,16 @@ class PickPlacePipeline:
 
     def pre_grasp(self, pg: ProjectedGrasp, q_ref: FloatArray) -> FloatArray | PlanFailure:
         """(1, first half) The pre-grasp: above where the object is when the descent starts,
-        in the workspace, with an IK solution (nearest ``q_ref``) within limits.
+        in the workspace, with an IK solution within limits: the one nearest the robot's home,
+        whatever ``q_ref`` (the start state) is. The nearest to the start state put picks
+        made from above a bin in that bin's branch (a UR5e's shoulder turned by up to 160 deg):
+        a third of the belt in reach from home was then refused (measured with
+        ``bench/bench_cycle.py``'s pick map from each bin). Every pick in home's branch also
+        keeps the multi-turn joints on home's turn.
 
-        Cached per projected pose and start state: the grid-aligned projections recur.
+        Cached per projected pose: the grid-aligned projections recur.
         """
-        return self._cached('pre', pg, q_ref, lambda: self._pre_grasp(pg, q_ref))
+        return self._cached('pre', pg, None, lambda: self._pre_grasp(pg, self.robot.home))
 
     def _pre_pose(self, pg: ProjectedGrasp) -> FloatArray:
         c = self.config
@@ -233,20 +260,22 @@ class PickPlacePipeline:
                              f'{check.detail}'.rstrip(), pg)
         return None
 
-    def workspace_screen(self, pgs: Sequence[ProjectedGrasp]) -> NDArray[np.int8] | None:
+    def workspace_screen(self, pgs: Sequence[ProjectedGrasp], grasps: FloatArray | None = None
+                         ) -> NDArray[np.int8] | None:
         """The workspace test of stage 1 (grasp and pre-grasp) for many projections at once,
         from the robot's optional vectorised ``workspace_margins``: 1 where both surely pass
         (remembered: no scalar test for them later), -1 where one surely fails, 0 where only
         the scalar test can tell (near a boundary, or not a valid pose). None when the robot
-        offers no such test."""
+        offers no such test. ``grasps``: :func:`stacked_grasps` of ``pgs``, if the caller has
+        it."""
         margins = getattr(self.robot, 'workspace_margins', None)
         if margins is None or not pgs:
             return None
-        grasps = np.array([pg.conveyor_T_grasp for pg in pgs], dtype=float)
-        pres = grasps.copy()
+        if grasps is None:
+            grasps = stacked_grasps(pgs)
         c = self.config
-        pres[:, 0, 3] += -c.belt_speed_mps * c.descent_duration_s  # as _pre_pose
-        pres[:, 2, 3] += c.approach_height_m
+        pres = _shifted(grasps, -c.belt_speed_mps * c.descent_duration_s,  # as _pre_pose
+                        c.approach_height_m)
         both = margins(np.concatenate([grasps, pres]))
         if both is None:
             return None
@@ -257,7 +286,7 @@ class PickPlacePipeline:
             outside = least < -1e-9  # one pose surely outside (the other may be NaN)
         # by identity: the set holds the projections, so no id is reused while it is in use
         # (a later decision's set replaces it; the scalar test answers the rest)
-        self._vouched = (frozenset(id(pg) for pg, ok in zip(pgs, inside.tolist()) if ok),
+        self._vouched = (frozenset(map(id, itertools.compress(pgs, inside.tolist()))),
                          tuple(pgs))
         return inside.astype(np.int8) - outside.astype(np.int8)
 
@@ -342,7 +371,7 @@ class PickPlacePipeline:
         fail, fail there)."""
         t_s, poses = self._tracking_path(pg, 4)
         # the first pose is the pre-grasp's, whose nearest IK from q_pre is q_pre
-        qs = tj.ik_path(self.robot, poses, reach.q_pre, first_known=True)
+        qs = tj.ik_path(self.robot, poses, reach.q_pre, _HEAD_STEP_RAD, first_known=True)
         if isinstance(qs, str):
             return _fail(Stage.TRACKING, qs, pg)
         # the finite differences of differentiate() at the first sample, written out (two
@@ -556,6 +585,18 @@ class PickPlacePipeline:
             return _fail(place.stage, place.reason, pg)
         return pg.t_s - start.t_s + self.hold_s + self.config.retreat_duration_s + place
 
+    def lower_bounds_s(self, pgs: Sequence[ProjectedGrasp], start: StartState
+                       ) -> list[float] | list[PlanFailure]:
+        """:meth:`lower_bound_s` of projections of one candidate (they share its bin, looked
+        up once): the same values, or each projection's failure."""
+        if not pgs:
+            return []
+        place = self.place_duration_s(pgs[0])
+        if isinstance(place, PlanFailure):
+            return [_fail(place.stage, place.reason, pg) for pg in pgs]
+        t0_s, hold_s, retreat_s = start.t_s, self.hold_s, self.config.retreat_duration_s
+        return [pg.t_s - t0_s + hold_s + retreat_s + place for pg in pgs]
+
     def refined_bound_s(self, pg: ProjectedGrasp, start: StartState) -> float | PlanFailure:
         """Stage 1 plus a bound of the pre-place motion (velocity/acceleration limits to the
         bin from every IK solution of the retreat's end) and of the approach (from rest)."""
@@ -614,12 +655,14 @@ class PickPlacePipeline:
         times = tj.min_rest_to_rest_joint_s(d, self.robot.limits)
         return float(np.min(np.max(times, axis=1)))
 
-    def pre_place_floors_s(self, pgs: Sequence[ProjectedGrasp]
+    def pre_place_floors_s(self, pgs: Sequence[ProjectedGrasp], grasps: FloatArray | None = None
                            ) -> tuple[FloatArray, NDArray[np.bool_]]:
         """IK-free lower bounds of the pre-place motion of many projections at once, from the
         joints the robot fixes in closed form at the retreat's end (its optional, vectorised
-        ``partial_ik``: the UR5e's whole IK, a delta's wrist) to above each object's bin; 0
-        where it says nothing (a robot without ``partial_ik``, an unknown bin, a bad pose).
+        ``partial_ik``: the UR5e's and the delta's whole IK) to above each object's bin; 0
+        where it says nothing (a robot without ``partial_ik``, an unknown bin, a bad pose),
+        +inf where the retreat's end surely has no IK (the plan would fail there).
+        ``grasps``: :func:`stacked_grasps` of ``pgs``, if the caller has it.
 
         Returns:
             The bounds, never above the pre-place bound of :meth:`placement_bound_s` (each IK
@@ -632,71 +675,125 @@ class PickPlacePipeline:
         if partial is None or not pgs:
             return out, exact
         _, dx, dz = self._lift_offsets
-        poses = np.array([pg.conveyor_T_grasp for pg in pgs], dtype=float)
-        poses[:, 0, 3] += dx[-1]
-        poses[:, 2, 3] += dz[-1]
-        rows = partial(poses)
+        rows = partial(_shifted(stacked_grasps(pgs) if grasps is None else grasps, dx[-1],
+                                dz[-1]))
         if rows is None or rows.shape[1] == 0:
             return out, exact
-        names = [self.bin_for(pg) for pg in pgs]
-        q_above = {}
-        for name in set(names):
-            place = self.place(name)
-            q_above[name] = np.full(rows.shape[2], math.nan) \
-                if isinstance(place, PlanFailure) else place.q_above
+        # above the bin, looked up once per candidate (its k projections share it)
+        unknown = np.full(rows.shape[2], math.nan)
+        by_candidate: dict[int, FloatArray] = {}
+        targets = []
+        for pg in pgs:
+            q_above = by_candidate.get(id(pg.candidate))
+            if q_above is None:
+                place = self.place(self.bin_for(pg))
+                q_above = by_candidate[id(pg.candidate)] = \
+                    unknown if isinstance(place, PlanFailure) else place.q_above
+            targets.append(q_above)
         # joints first (dof, m, rows): the per-joint passes and the max over the joints are
         # then passes over whole contiguous blocks, not over short strided rows
-        d = np.ascontiguousarray(rows.transpose(2, 0, 1)) - \
-            np.array([q_above[name] for name in names]).T[:, :, None]
+        by_joint = np.ascontiguousarray(rows.transpose(2, 0, 1))
+        d = by_joint - np.array(targets).T[:, :, None]
         with np.errstate(invalid='ignore'):
             # the wrapped distance: never more than any whole-turn variant's travel, less a
             # micro-unit: closed forms agree with the IK's to round-off, which the cube root
             # of a short move's time would magnify
-            d = np.abs(d - (2.0 * math.pi) * np.round(d * (0.5 / math.pi)))
+            d = np.abs(bounds.wrapped(d))
             known = ~np.isnan(d)
             # fmax drops the NaNs: an unknown joint moves 0, so it bounds nothing
             times = tj.min_rest_to_rest_joint_s(np.fmax(d - 1e-6, 0.0), self.robot.limits,
                                                 axis=0)
         per_row = np.max(times, axis=0)
+        per_row[np.min(by_joint, axis=0) == math.inf] = math.inf  # a branch without solution
         best = np.argmin(per_row, axis=1)
         index = np.arange(len(pgs))
         return per_row[index, best], np.all(known[:, index, best], axis=0)
 
-    def surely_late(self, pgs: Sequence[ProjectedGrasp], start: StartState
-                    ) -> NDArray[np.bool_]:
-        """Which projections surely fail the synchronisation test, whatever their IK, from
-        the robot's optional vectorised ``partial_ik`` for all at once: from rest at the start,
-        no joint state it allows at the pre-grasp is within reach (each joint alone,
-        jerk-limited, any end velocity; unknown joints and whole turns not counted) by the
-        time the object is there. False where it says nothing."""
+    def surely_late(self, pgs: Sequence[ProjectedGrasp], start: StartState,
+                    grasps: FloatArray | None = None) -> NDArray[np.bool_]:
+        """Which projections surely fail the synchronisation test (or have no IK at the
+        pre-grasp at all), whatever their IK, from the robot's optional vectorised
+        ``partial_ik`` for all at once: from rest at the start, no joint state it allows at the
+        pre-grasp is within reach (each joint alone, jerk-limited, any end velocity; unknown
+        joints and whole turns not counted) by the time the object is there; or none is at the
+        speed the tracking starts with
+        (:func:`~raapwaste_scheduler.bounds.late_at_speed`, from the rows of the tracking's
+        first three poses). That second test needs more IK rows, so it runs for each object's
+        first projections that pass the first, in passes of :data:`_SPEED_WAVE` that go on
+        while the last one tested is late (later ones have more time). False where it says
+        nothing. ``grasps``: :func:`stacked_grasps` of ``pgs``, if the caller has it."""
         out = np.zeros(len(pgs), dtype=bool)
         partial = getattr(self.robot, 'partial_ik', None)
         if partial is None or not pgs:
             return out
-        c = self.config
-        poses = np.array([pg.conveyor_T_grasp for pg in pgs], dtype=float)
-        poses[:, 0, 3] += -c.belt_speed_mps * c.descent_duration_s  # as _pre_pose
-        poses[:, 2, 3] += c.approach_height_m
-        rows = partial(poses)
+        if grasps is None:
+            grasps = stacked_grasps(pgs)
+        _, dx, dz = self._track_offsets  # the tracking's first pose is the pre-grasp
+        rows = partial(_shifted(grasps, dx[0], dz[0]))
         if rows is None or rows.shape[1] == 0:
             return out
-        lead_s = np.array([pg.t_s for pg in pgs]) - (c.descent_duration_s + start.t_s)
-        # how far each joint gets in that time (a micro-unit more: Ruckig's round-off)
-        reach = tj.from_rest_reach(lead_s[None, :] + 1e-9, self.robot.limits, axis=0)
-        d = np.ascontiguousarray(rows.transpose(2, 0, 1)) - start.q[:, None, None]
+        lead_s = np.array([pg.t_s for pg in pgs]) - (self.config.descent_duration_s + start.t_s)
+        # how far each joint gets in that time (a micro-unit more: Ruckig's round-off), once
+        # per projection time
+        times, which = np.unique(lead_s, return_inverse=True)
+        reach = tj.from_rest_reach(times[None, :] + 1e-9, self.robot.limits, axis=0)[:, which]
+        # joints first (dof, m, rows): reductions over the joints are then passes over whole
+        # blocks (a float min or max over a short last axis costs ~10x more)
+        by_joint = np.ascontiguousarray(rows.transpose(2, 0, 1))
         with np.errstate(invalid='ignore'):
-            d = np.abs(d - (2.0 * math.pi) * np.round(d * (0.5 / math.pi)))
             # less a micro-unit for the closed forms' round-off (see pre_place_floors_s); NaN
-            # (unknown) is never beyond reach; a pose without rows has no solution at all
-            beyond = d - 1e-6 > reach[:, :, None]
-        return np.all(np.any(beyond, axis=0), axis=1)
+            # (unknown) is never beyond reach; a row without a solution (+inf) holds no plan,
+            # and a pose without rows has no solution at all
+            beyond = np.abs(bounds.wrapped(by_joint - start.q[:, None, None])) - 1e-6 > \
+                reach[:, :, None]
+        late = np.all(np.any(beyond, axis=0) | (np.min(by_joint, axis=0) == math.inf), axis=1)
+        self._late_at_speed(pgs, grasps, rows, lead_s, reach, start, late)
+        return late
 
-    def draft(self, pg: ProjectedGrasp, start: StartState) -> Draft | PlanFailure:
+    def _late_at_speed(self, pgs: Sequence[ProjectedGrasp], grasps: FloatArray,
+                       rows: FloatArray, lead_s: FloatArray, reach: FloatArray,
+                       start: StartState, late: NDArray[np.bool_]) -> None:
+        """The tracking-speed test of :meth:`surely_late`, marking ``late`` in place."""
+        alive = np.flatnonzero(~late)
+        if alive.size == 0:
+            return
+        ids = np.array([pgs[i].candidate.object_id for i in alive.tolist()])
+        by_object = np.lexsort((lead_s[alive], ids))  # each object's projections, in time
+        order, ids = alive[by_object], ids[by_object]
+        first = np.flatnonzero(np.concatenate(([True], ids[1:] != ids[:-1])))
+        end = np.append(first[1:], len(order))
+        _, dx, dz = self._track_offsets
+        weights = self._head_weights[0][0]  # the first sample's velocity: weights @ q[:4]
+        wave = np.arange(_SPEED_WAVE)
+        while first.size:
+            at = first[:, None] + wave
+            inside = at < end[:, None]
+            pick = order[at[inside]]
+            more = self.robot.partial_ik(  # type: ignore[attr-defined]
+                np.concatenate([_shifted(grasps[pick], dx[i], dz[i]) for i in (1, 2)]))
+            if more is None:
+                return
+            late[pick] = bounds.late_at_speed(
+                np.stack([rows[pick], more[:len(pick)], more[len(pick):]]), start.q,
+                lead_s[pick], reach[:, pick], self.robot.limits,
+                (float(weights[1]), float(weights[2])), _HEAD_STEP_RAD)
+            # on with the objects whose last projection in this pass was late
+            going = inside[:, -1].copy()
+            going[going] = late[order[at[going, -1]]]
+            first, end = first[going] + _SPEED_WAVE, end[going]
+
+    def draft(self, pg: ProjectedGrasp, start: StartState,
+              refined: float | None = None) -> Draft | PlanFailure:
         """Stages 1-6 and the direct pre-place motion with every limit checked, but the
         motions not yet collision-checked (the costliest part, left to :meth:`verify` for the
-        candidates that can still win). The draft's duration bounds the plan's from below."""
-        bound = self.refined_bound_s(pg, start)  # stage 1, place stages, cheap sync test
-        if isinstance(bound, PlanFailure):
+        candidates that can still win). The draft's duration bounds the plan's from below.
+
+        Args:
+            refined: :meth:`refined_bound_s` of ``pg`` and ``start`` when the caller has it
+                (a bound, not a failure): not computed again.
+        """
+        bound = self.refined_bound_s(pg, start) if refined is None else refined
+        if isinstance(bound, PlanFailure):  # stage 1, place stages, cheap sync test
             return bound
         reach = self.reach(pg, start.q)  # both cached by refined_bound_s
         place = self.place(self.bin_for(pg))

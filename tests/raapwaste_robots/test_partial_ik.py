@@ -1,5 +1,6 @@
 """The optional vectorised ``partial_ik``: every IK solution agrees with one of its rows on the
-joints the row fixes (up to whole turns), and a robot without it says so with None."""
+joints the row fixes (up to whole turns) and never with a row marked +inf (no solution), and a
+robot without it says so with None."""
 
 from __future__ import annotations
 
@@ -26,9 +27,21 @@ def test_every_ik_solution_matches_a_row_on_its_known_joints(robot: RobotModel) 
     assert np.isfinite(rows).any(), 'a robot offering partial_ik fixes some joint'
     for pose, pose_rows in zip(poses, rows):
         for sol in robot.ik(pose).solutions:
-            d = np.abs((pose_rows - sol + math.pi) % (2.0 * math.pi) - math.pi)
+            with np.errstate(invalid='ignore'):
+                d = np.abs((pose_rows - sol + math.pi) % (2.0 * math.pi) - math.pi)
             worst_per_row = np.max(np.where(np.isnan(d), 0.0, d), axis=1)
+            worst_per_row[np.isposinf(pose_rows).all(axis=1)] = np.inf  # no solution on it
             assert worst_per_row.min() < 1e-6
+
+
+def test_rows_without_a_solution_are_inf_and_a_pose_out_of_reach_has_only_those(
+        robot: RobotModel) -> None:
+    far = robot.fk(robot.home)
+    far[:3, 3] += (3.0, 3.0, 0.0)  # beyond every robot's reach
+    rows = robot.partial_ik(far[None])[0]  # type: ignore[attr-defined]
+    assert not robot.ik(far).reachable
+    if robot.name != 'gantry':  # a gantry's rows are its axis positions, in stroke or not
+        assert np.isposinf(rows).all()
 
 
 def test_bad_poses_give_rows_that_promise_nothing_wrong(robot: RobotModel) -> None:
