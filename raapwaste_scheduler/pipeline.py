@@ -310,7 +310,7 @@ class PickPlacePipeline:
         retreat's end pose with IK, or the retreat is bound to fail: reported as a retreat
         failure). Cached like :meth:`pre_grasp`. Their collision test is
         :meth:`reach_collision` (run lazily)."""
-        return self._cached('reach', pg, q_ref, lambda: self._reach(pg, q_ref))
+        return self._cached('reach', pg, None, lambda: self._reach(pg, q_ref))
 
     def _reach(self, pg: ProjectedGrasp, q_ref: FloatArray) -> Reach | PlanFailure:
         q_pre = self.pre_grasp(pg, q_ref)
