@@ -13,16 +13,14 @@ arrivals at PR 20/min, camera at 5 Hz or off.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
-import os
 import sys
 import time
-from typing import Iterator
 
 import numpy as np
 
 from raapwaste_robots import load_cell, load_robot
+from raapwaste_runtime.scoped import stdout_fd_to
 from raapwaste_sim.config import SimConfig, SpawnConfig, belt_config_from_cell
 from raapwaste_sim.materials import Material
 from raapwaste_sim.mount import mount_from_model
@@ -76,21 +74,6 @@ def bench_render(frames: int) -> dict[str, float]:
             'mean_ms': float(ms.mean()), 'p95_ms': float(np.percentile(ms, 95))}
 
 
-@contextlib.contextmanager
-def quiet_stdout() -> Iterator[None]:
-    """Send file descriptor 1 to /dev/null (C-level prints included) for the block."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    with open(os.devnull, 'w') as devnull:
-        os.dup2(devnull.fileno(), 1)
-        try:
-            yield
-        finally:
-            sys.stdout.flush()
-            os.dup2(saved, 1)
-            os.close(saved)
-
-
 def bench_trial(rate_per_min: float, sim_s: float, camera: bool) -> dict[str, float]:
     """The node's loop without ROS: Poisson arrivals, stepping, camera at its rate or off."""
     with make_world(1, rate_per_min) as world:
@@ -117,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
                         help='sim seconds of the PR 20/min loop (camera on and off)')
     parser.add_argument('--json', action='store_true', help='one JSON object on stdout')
     args = parser.parse_args(argv)
-    with quiet_stdout():  # pybullet's C code prints URDF warnings on fd 1
+    with stdout_fd_to(None):  # pybullet's C code prints URDF warnings on fd 1
         steps = [bench_step(n, args.sim_s) for n in args.objects]
         render = bench_render(args.frames)
         trials = [bench_trial(20.0, args.trial_s, camera) for camera in (False, True)]

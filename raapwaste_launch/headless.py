@@ -26,10 +26,9 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import os
 import sys
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -48,6 +47,7 @@ from raapwaste_perception.config import grasp_config
 from raapwaste_perception.grasp import GraspGenerator
 from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.loader import load_cell, load_robot
+from raapwaste_runtime.scoped import stdout_fd_to
 from raapwaste_scheduler.config import SchedulerConfig, parameter_specs
 from raapwaste_scheduler.queue import PushOutcome
 from raapwaste_scheduler.scheduler import Scheduler
@@ -265,21 +265,6 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
     return result
 
 
-@contextlib.contextmanager
-def _stdout_to_stderr() -> Iterator[None]:
-    """Send the C-level stdout to stderr for a while: pybullet prints its build time and URDF
-    warnings there, and with --json stdout must hold the one JSON object only."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    os.dup2(2, 1)
-    try:
-        yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m raapwaste_launch.headless [raapwaste run options]``: one headless trial."""
     parser = argparse.ArgumentParser(prog='raapwaste-headless', description=__doc__.split(
@@ -294,7 +279,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         placement_rate_per_min=args.placement_rate, duration_s=args.duration_s, seed=args.seed,
         real_time_factor=0.0, detector=args.detector, report_dir=args.report_dir)
     try:
-        with _stdout_to_stderr() if args.json else contextlib.nullcontext():
+        # pybullet prints its build time and URDF warnings on fd 1: with --json, stdout holds
+        # the one JSON object only
+        with stdout_fd_to(2) if args.json else contextlib.nullcontext():
             result = run_headless_trial(options, args.planning_time_scale,
                                         out=sys.stderr if args.json else sys.stdout)
     except ValueError as err:

@@ -33,6 +33,7 @@ import yaml
 
 from raapwaste_launch.sweep_stats import cells, failed_row, row_from_report, table, write_csv
 from raapwaste_launch.trial import GRIPPERS, REPO, ROBOTS, TrialOptions
+from raapwaste_runtime.scoped import environment
 
 DEFAULT_CONFIG = REPO / 'config' / 'sweep.yaml'
 SECTION = 'raapwaste_sweep'
@@ -188,7 +189,7 @@ def graph_row(options: TrialOptions, report_dir: Path) -> dict[str, Any]:
                       report_dir=str(report_dir))
     # A ROS domain of its own (held, from the top: tests take them from the bottom), so another
     # graph on this machine cannot talk into the trial's; the nodes inherit the environment.
-    with hold_domain(range(101, 0, -1)) as domain, _environment(
+    with hold_domain(range(101, 0, -1)) as domain, environment(
             ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE=os.environ.get(
                 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')), \
             contextlib.redirect_stdout(sys.stderr):  # the nodes' logs; stdout stays for --json
@@ -199,21 +200,6 @@ def graph_row(options: TrialOptions, report_dir: Path) -> dict[str, Any]:
         return failed_row(asdict(options), 'graph', wall_s, f'exit {code}; no {path}')
     report = json.loads(path.read_text())
     return row_from_report(report, wall_s)
-
-
-@contextlib.contextmanager
-def _environment(**values: str) -> Iterator[None]:
-    """Set environment variables for a while (graph trials run one at a time)."""
-    saved = {name: os.environ.get(name) for name in values}
-    os.environ.update(values)
-    try:
-        yield
-    finally:
-        for name, value in saved.items():
-            if value is None:
-                os.environ.pop(name, None)
-            else:
-                os.environ[name] = value
 
 
 class Progress:

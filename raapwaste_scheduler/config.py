@@ -164,15 +164,18 @@ class SchedulerConfig:
     @classmethod
     def from_yaml(cls, path: Path, node_name: str = 'raapwaste_scheduler') -> SchedulerConfig:
         """Read ``node_name: ros__parameters:`` of a ROS parameter file."""
-        import yaml  # only needed for files
+        return cls.from_parameters(_node_section(Path(path), node_name))
 
-        data = yaml.safe_load(Path(path).read_text())
-        try:
-            params = data[node_name]['ros__parameters']
-        except (KeyError, TypeError) as exc:
-            raise SchedulerConfigError(
-                f'{path}: no {node_name}: ros__parameters: section') from exc
-        return cls.from_parameters(params)
+
+def _node_section(path: Path, node_name: str = 'raapwaste_scheduler') -> dict[str, Any]:
+    """``node_name: ros__parameters:`` of a ROS parameter file (SchedulerConfigError if none)."""
+    import yaml  # only needed for files
+
+    data = yaml.safe_load(path.read_text())
+    try:
+        return dict(data[node_name]['ros__parameters'])
+    except (KeyError, TypeError) as exc:
+        raise SchedulerConfigError(f'{path}: no {node_name}: ros__parameters: section') from exc
 
 
 def load_scheduler_config(robot: str, config_dir: Path | None = None,
@@ -184,21 +187,13 @@ def load_scheduler_config(robot: str, config_dir: Path | None = None,
     Raises:
         SchedulerConfigError: A file without the scheduler's section, or a bad value.
     """
-    import yaml  # only needed for files
-
     from raapwaste_robots.config import DEFAULT_CONFIG_DIR
 
     base = Path(config_dir) if config_dir is not None else DEFAULT_CONFIG_DIR
     merged: dict[str, Any] = {}
     for path in (base / 'scheduler.yaml', base / 'scheduler' / f'{robot}.yaml'):
-        if not path.is_file():
-            continue
-        data = yaml.safe_load(path.read_text()) or {}
-        try:
-            merged.update(data['raapwaste_scheduler']['ros__parameters'])
-        except (KeyError, TypeError) as exc:
-            raise SchedulerConfigError(
-                f'{path}: no raapwaste_scheduler: ros__parameters: section') from exc
+        if path.is_file():
+            merged.update(_node_section(path))
     merged.update(overrides)
     return SchedulerConfig.from_parameters(merged)
 

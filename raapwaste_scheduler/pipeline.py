@@ -223,10 +223,10 @@ class PickPlacePipeline:
             self._cache[key] = hit
         return hit  # type: ignore[return-value]
 
-    def pre_grasp(self, pg: ProjectedGrasp, q_ref: FloatArray) -> FloatArray | PlanFailure:
+    def pre_grasp(self, pg: ProjectedGrasp) -> FloatArray | PlanFailure:
         """(1, first half) The pre-grasp: above where the object is when the descent starts,
         in the workspace, with an IK solution within limits: the one nearest the robot's home,
-        whatever ``q_ref`` (the start state) is. The nearest to the start state put picks
+        whatever the start state is. The nearest to the start state put picks
         made from above a bin in that bin's branch (a UR5e's shoulder turned by up to 160 deg):
         a third of the belt in reach from home was then refused (measured with
         ``bench/bench_cycle.py``'s pick map from each bin). Every pick in home's branch also
@@ -234,7 +234,7 @@ class PickPlacePipeline:
 
         Cached per projected pose: the grid-aligned projections recur.
         """
-        return self._cached('pre', pg, None, lambda: self._pre_grasp(pg, self.robot.home))
+        return self._cached('pre', pg, None, lambda: self._pre_grasp(pg))
 
     def _pre_pose(self, pg: ProjectedGrasp) -> FloatArray:
         c = self.config
@@ -295,25 +295,25 @@ class PickPlacePipeline:
         return self._cached('retreat_end', pg, None, lambda: self.robot.ik(
             self._retreat_poses(pg, end_only=True)[-1]))
 
-    def _pre_grasp(self, pg: ProjectedGrasp, q_ref: FloatArray) -> FloatArray | PlanFailure:
+    def _pre_grasp(self, pg: ProjectedGrasp) -> FloatArray | PlanFailure:
         outside = self._outside(pg)
         if outside is not None:
             return outside
-        pre_ik = self.robot.nearest_ik(self._pre_pose(pg), q_ref)
+        pre_ik = self.robot.nearest_ik(self._pre_pose(pg), self.robot.home)
         if not pre_ik.reachable:
             return _fail(Stage.WORKSPACE, 'no IK for the pre-grasp: '
                          f'{pre_ik.reason.value if pre_ik.reason else ""}', pg)
         return pre_ik.solutions[0]
 
-    def reach(self, pg: ProjectedGrasp, q_ref: FloatArray) -> Reach | PlanFailure:
+    def reach(self, pg: ProjectedGrasp) -> Reach | PlanFailure:
         """(1) Grasp and pre-grasp inside the workspace, with IK within limits (and the
         retreat's end pose with IK, or the retreat is bound to fail: reported as a retreat
         failure). Cached like :meth:`pre_grasp`. Their collision test is
         :meth:`reach_collision` (run lazily)."""
-        return self._cached('reach', pg, None, lambda: self._reach(pg, q_ref))
+        return self._cached('reach', pg, None, lambda: self._reach(pg))
 
-    def _reach(self, pg: ProjectedGrasp, q_ref: FloatArray) -> Reach | PlanFailure:
-        q_pre = self.pre_grasp(pg, q_ref)
+    def _reach(self, pg: ProjectedGrasp) -> Reach | PlanFailure:
+        q_pre = self.pre_grasp(pg)
         if isinstance(q_pre, PlanFailure):
             return q_pre
         grasp_ik = self.robot.nearest_ik(pg.conveyor_T_grasp, q_pre)
@@ -603,7 +603,7 @@ class PickPlacePipeline:
         base = self.lower_bound_s(pg, start)
         if isinstance(base, PlanFailure):
             return base
-        q_pre = self.pre_grasp(pg, start.q)
+        q_pre = self.pre_grasp(pg)
         if isinstance(q_pre, PlanFailure):
             return q_pre
         limits = self.robot.limits
@@ -611,7 +611,7 @@ class PickPlacePipeline:
         sync = self.synchronise(pg, start, tj.from_rest_jerk_bound_s(start.q, q_pre, limits))
         if isinstance(sync, PlanFailure):
             return sync
-        reach = self.reach(pg, start.q)
+        reach = self.reach(pg)
         if isinstance(reach, PlanFailure):
             return reach
         place = self.place(self.bin_for(pg))
@@ -795,7 +795,7 @@ class PickPlacePipeline:
         bound = self.refined_bound_s(pg, start) if refined is None else refined
         if isinstance(bound, PlanFailure):  # stage 1, place stages, cheap sync test
             return bound
-        reach = self.reach(pg, start.q)  # both cached by refined_bound_s
+        reach = self.reach(pg)  # both cached by refined_bound_s
         place = self.place(self.bin_for(pg))
         if isinstance(reach, PlanFailure) or isinstance(place, PlanFailure):
             return reach if isinstance(reach, PlanFailure) else place

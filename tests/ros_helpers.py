@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from raapwaste_runtime.domains import hold_domain
+from raapwaste_runtime.scoped import environment
 
 REPO = Path(__file__).resolve().parent.parent
 DDS_PROFILE = REPO / 'config' / 'fastdds.xml'
@@ -30,20 +31,10 @@ def private_domain() -> Iterator[int]:
     """Hold a free ROS_DOMAIN_ID and set it (and localhost discovery) in os.environ."""
     candidates = list(DOMAIN_IDS)
     random.shuffle(candidates)
-    with hold_domain(candidates) as domain:
-        keys = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'FASTRTPS_DEFAULT_PROFILES_FILE')
-        saved = {k: os.environ.get(k) for k in keys}
-        os.environ['ROS_DOMAIN_ID'] = str(domain)
-        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-        os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(DDS_PROFILE)
-        try:
-            yield domain
-        finally:
-            for key, value in saved.items():
-                if value is None:
-                    os.environ.pop(key, None)
-                else:
-                    os.environ[key] = value
+    with hold_domain(candidates) as domain, environment(
+            ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+            FASTRTPS_DEFAULT_PROFILES_FILE=str(DDS_PROFILE)):
+        yield domain
 
 
 def venv_bin(name: str) -> str:

@@ -77,7 +77,7 @@ def test_a_retreat_ending_out_of_reach_fails_as_a_retreat_before_its_paths(name:
     for x in np.arange(x_hi, x_hi - 0.4, -0.005):
         cand = grasp(0, float(x), 0.0)
         (pg,) = project(cand, [0.0], 0.0)
-        result = pipe.reach(pg, start.q)
+        result = pipe.reach(pg)
         if isinstance(result, PlanFailure) and result.stage is Stage.RETREAT:
             failures.append((pg, result))
     if not failures:

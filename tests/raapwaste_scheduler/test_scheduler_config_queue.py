@@ -55,7 +55,7 @@ def test_each_robots_timing_overlays_the_shared_file_as_the_launch_merges_them(
     merged = SchedulerConfig.from_parameters({k: v for k, v in launched.items() if k in names})
     assert own.replace(rule=merged.rule) == merged
     assert (own.descent_duration_s, own.retreat_duration_s) != (
-        shared.descent_duration_s, shared.retreat_duration_s) or robot == 'ur5e'
+        shared.descent_duration_s, shared.retreat_duration_s)
     assert load_scheduler_config(robot, rule='fifo').rule == 'fifo'
 
 

@@ -66,7 +66,7 @@ def test_the_screen_rejects_only_late_projections(name: str) -> None:
         only_at_speed = 0
         for pg in (pg for pg, is_late in zip(pgs, late.tolist()) if is_late):
             assert isinstance(pipe.plan(pg, start), PlanFailure)
-            reach = pipe.reach(pg, start.q)
+            reach = pipe.reach(pg)
             if isinstance(reach, PlanFailure):
                 continue
             head = pipe.tracking_start(pg, reach)
