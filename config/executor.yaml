@@ -15,3 +15,4 @@ raapwaste_executor:
     diagnostics_period_s: 1.0
     joint_state_wait_s: 2.0          # a goal before the first /joint_states waits this long
     segment_send_lead_s: 0.5         # stamped segments go out this early, sim s (see config.py)
+    queue_depth: 1                   # the next pipelined plan may wait behind the running one

@@ -30,6 +30,7 @@ def blackboard_defaults() -> dict[str, Any]:
         'now_s': 0.0, 'joint_state': None, 'gripper': None,
         'plan': None, 'plan_serial': 0, 'execution': None, 'report': None, 'failure': '',
         'last_succeeded': -1, 'next_plan': None, 'next_for': -1, 'next_request': None,
+        'next_execution': None,
         'handover_lag_s': 0.0,
         'attempts': {}, 'excluded': (), 'stats': {'sorted': 0, 'failed': 0, 'skipped': 0,
                                                   'missed_grasps': 0, 'pipelined': 0,
@@ -52,6 +53,14 @@ class _Behaviour(py_trees.behaviour.Behaviour):
             self.bb.register_key(key=key, access=Access.WRITE)
 
 
+def drop_queued(bb: Any) -> None:
+    """Cancel the pipelined plan's execution queued at the executor, if any."""
+    queued: ExecutionHandle | None = bb.next_execution
+    bb.next_execution = None
+    if queued is not None and not queued.done():
+        queued.cancel()
+
+
 class DataToBlackboard(_Behaviour):
     """Copies the clock, the joint state and the gripper state onto the blackboard."""
 
@@ -67,7 +76,8 @@ class DataToBlackboard(_Behaviour):
 
 
 class PrefetchNextPlan(_Behaviour):
-    """While a plan runs, asks for the next one: from its end state, at its end time.
+    """While a plan runs, asks for the next one: from its end state, at its end time; with
+    ``queue_next_plan`` sends it to the executor at once, to wait behind the running one.
 
     Always SUCCESS: it only starts requests and files their answers on the blackboard.
     """
@@ -76,7 +86,7 @@ class PrefetchNextPlan(_Behaviour):
         super().__init__('Prefetch next plan', ports, config,
                          reads=('now_s', 'plan', 'plan_serial', 'execution', 'excluded',
                                 'handover_lag_s'),
-                         writes=('next_plan', 'next_for', 'next_request'))
+                         writes=('next_plan', 'next_for', 'next_request', 'next_execution'))
         self._asked_for = -1
         self._retry_at_s = 0.0
 
@@ -89,6 +99,8 @@ class PrefetchNextPlan(_Behaviour):
             if reply.plan is not None:
                 self.bb.next_plan, self.bb.next_for = reply.plan, serial
                 self.feedback_message = f'next plan: object {reply.plan.object_id}'
+                if self.config.queue_next_plan:
+                    self.bb.next_execution = self.ports.executor.execute(reply.plan)
             else:
                 self._retry_at_s = self.bb.now_s + self.config.retry_period_s
                 self.feedback_message = f'no next plan: {reply.reason}'
@@ -107,9 +119,12 @@ class PrefetchNextPlan(_Behaviour):
 
 
     def handover_s(self) -> float:
-        """Start of the next plan after this one's end: the configured margin, or more when
-        the measured handover lag (result to next goal, sim time) needs it. The lag is wall
-        time on the graph's round trips, so in sim time it grows with the real-time factor."""
+        """Start of the next plan after this one's end: the configured margin, or, when the
+        next goal goes only after this one's result, more if the measured handover lag (result
+        to next goal, sim time) needs it. The lag is wall time on the graph's round trips, so in
+        sim time it grows with the real-time factor."""
+        if self.config.queue_next_plan:
+            return self.config.handover_margin_s
         return max(self.config.handover_margin_s,
                    self.config.handover_lag_factor * self.bb.handover_lag_s)
 
@@ -128,7 +143,8 @@ class ObtainPlan(_Behaviour):
         super().__init__('Obtain plan', ports, config,
                          reads=('now_s', 'joint_state', 'excluded', 'last_succeeded',
                                 'next_request'),
-                         writes=('plan', 'plan_serial', 'next_plan', 'next_for', 'stats'))
+                         writes=('plan', 'plan_serial', 'next_plan', 'next_for', 'stats',
+                                 'next_execution'))
         self._pending: Pending[PlanReply] | None = None
         self._asked_s = 0.0
         self._retry_at_s = 0.0
@@ -194,9 +210,22 @@ class ObtainPlan(_Behaviour):
         if plan is None:
             return False
         self.bb.next_plan, self.bb.next_for = None, -1
+        queued: ExecutionHandle | None = self.bb.next_execution
         if made_for != self.bb.last_succeeded or plan.object_id in self.bb.excluded:
             self.feedback_message = 'dropped a pipelined plan made for another plan'
+            drop_queued(self.bb)
             return False
+        if queued is not None and queued.done() and \
+                queued.result().outcome in NO_MOTION_OUTCOMES:
+            # Refused before it moved (late, or the queue was full): ask afresh.
+            self.bb.next_execution = None
+            self.feedback_message = (f'the executor refused the pipelined plan: '
+                                     f'{queued.result().outcome.name}')
+            return False
+        if queued is not None:
+            self.bb.stats['pipelined'] += 1
+            self._accept(plan)  # already at the executor: ExecutePlan takes its handle
+            return True
         if plan.start_time_s - now_s < self.config.min_start_lead_s:
             self.feedback_message = (f'dropped a pipelined plan starting in '
                                      f'{plan.start_time_s - now_s:.3f} s: too late')
@@ -212,7 +241,8 @@ class ObtainPlan(_Behaviour):
 
 
 class ExecutePlan(_Behaviour):
-    """Runs the plan on the executor; SUCCESS when it SUCCEEDED, FAILURE with the outcome.
+    """Runs the plan on the executor (or takes its execution, queued there by the prefetch);
+    SUCCESS when it SUCCEEDED, FAILURE with the outcome.
 
     Cancels the execution when stopped from outside (e.g. a failed grasp check) or when it has
     not ended ``execute_margin_s`` after the plan's end.
@@ -220,11 +250,15 @@ class ExecutePlan(_Behaviour):
 
     def __init__(self, ports: Ports, config: SortingConfig) -> None:
         super().__init__('Execute plan', ports, config, reads=('now_s', 'plan'),
-                         writes=('execution', 'report', 'failure'))
+                         writes=('execution', 'report', 'failure', 'next_execution'))
+        self._execution: ExecutionHandle | None = None
 
     def initialise(self) -> None:
         self.bb.report = None
-        self.bb.execution = self.ports.executor.execute(self.bb.plan)
+        queued, self.bb.next_execution = self.bb.next_execution, None
+        self._execution = queued if queued is not None else \
+            self.ports.executor.execute(self.bb.plan)
+        self.bb.execution = self._execution
 
     def update(self) -> Status:
         execution: ExecutionHandle = self.bb.execution
@@ -245,7 +279,8 @@ class ExecutePlan(_Behaviour):
         return Status.FAILURE
 
     def terminate(self, new_status: Status) -> None:
-        execution = self.bb.execution
+        # Its own execution: once the tree recovers, the blackboard's is the way home.
+        execution = self._execution
         if new_status is Status.INVALID and execution is not None and not execution.done():
             execution.cancel()
 
@@ -343,11 +378,13 @@ class NoteFailure(_Behaviour):
 
     def __init__(self, ports: Ports, config: SortingConfig) -> None:
         super().__init__('Note failure', ports, config, reads=('plan', 'failure'),
-                         writes=('attempts', 'excluded', 'stats', 'next_plan', 'next_for'))
+                         writes=('attempts', 'excluded', 'stats', 'next_plan', 'next_for',
+                                 'next_execution'))
 
     def update(self) -> Status:
         # A pipelined plan starts where the failed one should have ended: worthless now.
         self.bb.next_plan, self.bb.next_for = None, -1
+        drop_queued(self.bb)
         self.bb.stats['failed'] += 1
         plan = self.bb.plan
         if plan is None:

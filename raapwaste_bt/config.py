@@ -28,6 +28,7 @@ class SortingConfig:
     release_timeout_s: float = 3.0
     home_timeout_s: float = 20.0
     wait_at_home: bool = True
+    queue_next_plan: bool = True
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]) -> SortingConfig:
@@ -61,4 +62,9 @@ PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('home_timeout_s', 20.0, 'Longest wait for the return home, s.', 0.01, 600.0),
     ParamSpec('wait_at_home', True, 'With no plan, move home (above the belt) and wait there '
               'rather than above the last bin.'),
+    ParamSpec('queue_next_plan', True, 'Send the pipelined plan to the executor as soon as it '
+              'arrives, to wait there behind the running one (the executor\'s queue_depth 1): '
+              'the pause between plans is then handover_margin_s alone, as no result or goal '
+              'travels between them; else it goes after the running one\'s result and the '
+              'pause covers that lag (handover_lag_factor).'),
 )

@@ -46,6 +46,7 @@ class ExecutorConfig:
     diagnostics_period_s: float = 1.0
     joint_state_wait_s: float = 2.0
     segment_send_lead_s: float = 0.5
+    queue_depth: int = 1
 
     def segment_deadline_s(self, expected_s: float) -> float:
         """Longest a segment may take: scaling × expected + margin (MoveIt: 1.1 × + 0.5 s)."""
@@ -90,4 +91,8 @@ PARAMS: tuple[ParamSpec, ...] = (
               'timed for it (the sim applies it then). It must exceed the round trip in sim '
               'time (wall latency x real-time factor); 0 sends each segment at its stamp and '
               'each gripper command at its boundary.', 0.0, 2.0),
+    ParamSpec('queue_depth', 1, 'Goals accepted while a plan runs, queued behind it (0 or 1): '
+              'the next pipelined plan begins once the running one\'s segments are all with '
+              'the controller, so no result or goal round trip lies between two plans '
+              '(raapwaste_executor.plan_queue); 0 rejects a goal while one runs.', 0, 1),
 )

@@ -44,6 +44,16 @@ for a queued command the state before it is even applied (``GripperReply.queued`
 ``verify_held`` the execution therefore ends in VERIFYING until a gripper state (fed with
 :meth:`PlanExecution.on_gripper_state`) stamped at or after the last segment's end says what is
 held; without one within ``gripper_timeout_s`` the last answer stands.
+
+A plan queued behind this one (the next pipelined plan, :class:`~raapwaste_executor.plan_queue.
+PlanQueue`) begins once every segment here is with the controller (:attr:`PlanExecution.
+ready_for_successor`): its start state is this plan's last point, and its first segment goes
+out the send lead before its start, as a later segment of one plan would. This plan is then
+*handed over* (:meth:`PlanExecution.hand_over`): its last segment counts as completed once the
+clock passes its end (its result may be the preemption by the successor's first segment), and
+from its end on the arm is the successor's to follow, not this plan's to hold. So neither the
+result's way back nor the next goal's is on the timeline between two plans. A stamped last
+segment's gripper command (the release) is timed for that segment's end, as any boundary's.
 """
 
 from __future__ import annotations
@@ -154,6 +164,8 @@ class PlanExecution:
         self._error_rad = 0.0
         self._now_s = -math.inf
         self._initial_sent = False
+        self._handed_over = False  # a successor's first segment takes the controller at the end
+        self._after_predecessor = False  # begun behind a running plan: track from the start on
         self.time_slack_s = config.tracking_time_slack_s
         """Slack of the tracking comparison, s; the node widens it with the real-time factor."""
         self.result_latency_s = 0.0
@@ -163,6 +175,32 @@ class PlanExecution:
     @property
     def done(self) -> bool:
         return self.phase is Phase.DONE
+
+    @property
+    def ready_for_successor(self) -> bool:
+        """Every segment is with the controller, the last one stamped and accepted: a plan
+        queued behind this one may begin (the controller takes its segments after these)."""
+        n = len(self.plan.segments)
+        return self.phase in (Phase.MOVING, Phase.WAITING, Phase.VERIFYING) and \
+            self._sent >= n and self._stamped(n - 1) and \
+            (self._accepted >= n - 1 or self._result_in)
+
+    @property
+    def end_time_s(self) -> float:
+        """The plan's end on its timeline (its last segment's end), s."""
+        n = len(self.plan.segments)
+        return self._due_s(n - 1) + self.plan.segments[-1].trajectory.duration_s
+
+    def final_state(self) -> JointStateSample:
+        """The last point of the last segment, at rest: a successor's start state."""
+        trajectory = self.plan.segments[-1].trajectory
+        positions = trajectory.points[-1].positions
+        return JointStateSample(trajectory.joint_names, positions, (0.0,) * len(positions),
+                                self.end_time_s)
+
+    def hand_over(self) -> None:
+        """A successor takes the controller from this plan's end (see the module doc)."""
+        self._handed_over = True
 
     @property
     def segments_completed(self) -> int:
@@ -193,10 +231,16 @@ class PlanExecution:
 
     # --- events -------------------------------------------------------------------------
 
-    def begin(self, now_s: float, state: JointStateSample | None) -> list[Command]:
-        """Check the plan against the clock and the measured state; start waiting."""
+    def begin(self, now_s: float, state: JointStateSample | None,
+              after_predecessor: bool = False) -> list[Command]:
+        """Check the plan against the clock and the measured state; start waiting.
+
+        ``after_predecessor``: ``state`` is the end of the plan still running before this one
+        (:meth:`final_state`), so the arm is checked against this plan only from its start.
+        """
         self._now_s = now_s
-        self._state = state
+        self._state = None if after_predecessor else state
+        self._after_predecessor = after_predecessor
         refusal = check_plan(self.plan, now_s, state, self.config.start_tolerance_rad)
         if refusal is not None:
             return self._finish(*refusal)
@@ -236,6 +280,9 @@ class PlanExecution:
         # Compare with the desired state at the time the state was *measured* (its stamp, sim
         # time), not at its receipt: a state that travelled 50 ms is 50 ms old.
         measured_s = state.stamp_s if state.stamp_s > 0.0 else now_s
+        if (self._after_predecessor and measured_s < self.plan.start_time_s) or \
+                (self._handed_over and measured_s >= self.end_time_s):
+            return []  # the arm follows the plan before / after this one then
         reference = self._reference(measured_s)
         if reference is None:
             return []
@@ -277,6 +324,8 @@ class PlanExecution:
             return []
         if self._result_in:
             return []
+        if not success and self._handed_over:
+            return []  # preempted by the successor's first segment; done by the clock
         if not success:
             return self._stop(Outcome.CONTROLLER_FAILED,
                               f'controller failed segment {index} '
@@ -360,10 +409,12 @@ class PlanExecution:
         return due_s - self.config.segment_send_lead_s if self._stamped(index) else due_s
 
     def _boundary_s(self, index: int) -> float:
-        """Segment ``index``'s end on the timeline: the next, stamped segment's start (0: none,
-        its result)."""
+        """Segment ``index``'s end on the timeline: the next, stamped segment's start, or for
+        a stamped last segment its own end (0: none, its result)."""
         n = len(self.plan.segments)
-        return self._due_s(index + 1) if index + 1 < n and self._stamped(index + 1) else 0.0
+        if index + 1 < n:
+            return self._due_s(index + 1) if self._stamped(index + 1) else 0.0
+        return self.end_time_s if self._stamped(index) else 0.0
 
     def _advance(self, now_s: float) -> list[Command]:
         """Issue each segment when due, and the initial gripper command and each segment's
@@ -379,6 +430,12 @@ class PlanExecution:
                                        self.plan.start_time_s)
         self._boundaries(now_s)
         n = len(self.plan.segments)
+        if self._handed_over and self._running() and self._sent >= n and \
+                now_s >= self.end_time_s:
+            # Its result may never be a success (the successor preempts it): the clock says.
+            self._result_in = True
+            self._completed.add(n - 1)
+            self.phase = Phase.WAITING
         while self._sent < n and now_s >= self._send_time_s(self._sent):
             index = self._sent
             if index > 0 and not self._result_in and (

@@ -35,6 +35,7 @@ from raapwaste_executor.conversions import (
 from raapwaste_executor.errors import InvalidPlanError
 from raapwaste_executor.machine import (
     Command, CommandGripper as GripperStep, Finished, PlanExecution, SendSegment, StopMotion)
+from raapwaste_executor.plan_queue import Begin, PlanQueue
 from raapwaste_executor.records import GripperCommand, GripperReply, JointStateSample, Outcome
 from raapwaste_executor.stop import ProtectiveStopLatch
 from raapwaste_executor.tracking import RealTimeFactor, RoundTrips, is_standstill
@@ -98,8 +99,11 @@ class ExecutorNode(Node):
 
     Node name: ``raapwaste_executor``.
 
-    Action server: ``/raapwaste/execute_plan`` (ExecutePlan), one goal at a time (a second goal
-    while one runs is rejected); honours cancel. Every accepted goal ends with an outcome code.
+    Action server: ``/raapwaste/execute_plan`` (ExecutePlan): one goal runs, and ``queue_depth``
+    (0 or 1) more may wait behind it (``raapwaste_executor.plan_queue``: the next pipelined plan
+    begins once the running one's segments are all with the controller, or is void when that one
+    fails); a goal beyond is rejected. Honours cancel. Every accepted goal ends with an outcome
+    code.
     Action client: ``/joint_trajectory_controller/follow_joint_trajectory``
     (FollowJointTrajectory): each segment's trajectory is sent unchanged; a stop cancels the goal
     and sends a one-point hold at the measured position.
@@ -123,8 +127,10 @@ class ExecutorNode(Node):
         self.config = ExecutorConfig.from_values(declare_parameters(self, PARAMS))
         self._lock = threading.RLock()
         self._latch = ProtectiveStopLatch()
-        self._active: _Active | None = None
-        self._busy = False
+        self._queue: PlanQueue[_Active] = PlanQueue(lambda a: a.execution,
+                                                    self.config.queue_depth)
+        self._reserved = 0  # goals accepted whose action thread has not queued them yet
+        self._promoting = False
         self._state: JointStateSample | None = None
         self._outcomes: dict[str, int] = {}
         self._last_controller_goal: Any = None
@@ -167,34 +173,43 @@ class ExecutorNode(Node):
 
     def _on_goal(self, _request: Any) -> GoalResponse:
         with self._lock:
-            if self._busy:
-                self.get_logger().warning('goal rejected: a plan is already executing')
+            if self._queue.room() - self._reserved <= 0:
+                self.get_logger().warning(
+                    'goal rejected: a plan is executing' +
+                    (' and another waits behind it' if self._queue.depth else ''))
                 return GoalResponse.REJECT
-            self._busy = True  # from acceptance to result: one goal at a time
+            self._reserved += 1  # from acceptance until the action thread queues it
         return GoalResponse.ACCEPT
 
     def _execute(self, goal_handle: Any) -> ExecutePlan.Result:
+        reserved = True
         try:
-            return self._execute_one(goal_handle)
-        finally:
             with self._lock:
-                self._busy = False
+                if self._latch.latched:
+                    return self._end(goal_handle, Outcome.PROTECTIVELY_STOPPED,
+                                     f'protective stop latched ({self._latch.reason}); '
+                                     'reset first')
+                try:
+                    plan = plan_from_msg(goal_handle.request.plan)
+                except InvalidPlanError as err:
+                    return self._end(goal_handle, Outcome.INVALID_PLAN, str(err))
+            self._await_first_joint_state()
+            with self._lock:
+                active = _Active(PlanExecution(plan, self.config, verify_held=True),
+                                 goal_handle.request.plan)
+                self._reserved -= 1
+                reserved = False
+                if not self._queue.offer(active):  # cannot happen: room was reserved
+                    return self._end(goal_handle, Outcome.INVALID_PLAN, 'the queue is full')
+            return self._execute_queued(goal_handle, active)
+        finally:
+            if reserved:
+                with self._lock:
+                    self._reserved -= 1
 
-    def _execute_one(self, goal_handle: Any) -> ExecutePlan.Result:
-        with self._lock:
-            if self._latch.latched:
-                return self._end(goal_handle, Outcome.PROTECTIVELY_STOPPED,
-                                 f'protective stop latched ({self._latch.reason}); reset first')
-            try:
-                plan = plan_from_msg(goal_handle.request.plan)
-            except InvalidPlanError as err:
-                return self._end(goal_handle, Outcome.INVALID_PLAN, str(err))
-        self._await_first_joint_state()
-        with self._lock:
-            active = _Active(PlanExecution(plan, self.config, verify_held=True),
-                             goal_handle.request.plan)
-            self._active = active
-        self._post(lambda: self._feed(active, lambda e: e.begin(self._now_s(), self._state)))
+    def _execute_queued(self, goal_handle: Any, active: _Active) -> ExecutePlan.Result:
+        """Wait for ``active`` (begun by the queue, now or behind the running plan) to end."""
+        self._post(self._promote)
         next_feedback = 0.0
         cancel_posted = False
         while not active.finished.wait(POLL_PERIOD_S):
@@ -209,8 +224,6 @@ class ExecutorNode(Node):
                 next_feedback = time.monotonic() + FEEDBACK_PERIOD_S
                 goal_handle.publish_feedback(feedback_msg(active.execution.feedback()))
         execution = active.execution
-        with self._lock:
-            self._active = None
         # Only a Finished command sets `finished`; the fallback covers a shutdown mid-way.
         outcome = execution.outcome if execution.outcome is not None else Outcome.CANCELLED
         return self._end(goal_handle, outcome, execution.message, execution)
@@ -269,10 +282,36 @@ class ExecutorNode(Node):
                 active.finished.set()
 
     def _feed(self, active: _Active, event: Callable[[PlanExecution], list[Command]]) -> None:
-        """Feed an event to ``active`` if it is still the running execution."""
+        """Feed an event to ``active`` if its execution has not ended; then see to the queue
+        (a segment accepted or a plan ended may begin or void the next)."""
         with self._lock:
-            if self._active is active and not active.execution.done:
+            if not active.execution.done:
                 self._run(active, event(active.execution))
+            self._promote()
+
+    def _promote(self) -> None:
+        """Carry out what the queue says (begin, void); ended goals then leave it."""
+        with self._lock:
+            if self._promoting:
+                return  # the loop below looks again once the inner call is done
+            self._promoting = True
+            try:
+                while (step := self._queue.step()) is not None:
+                    active = step.item
+                    if isinstance(step, Begin):
+                        self._queue.mark_begun(active)
+                        after = step.state is not None
+                        if after:
+                            self._queue.items[0].execution.hand_over()
+                        self._run(active, active.execution.begin(
+                            self._now_s(), step.state or self._state, after_predecessor=after))
+                    else:
+                        self._run(active, active.execution.cancel(step.reason))
+                for item in list(self._queue.items):
+                    if item.execution.done:
+                        self._queue.retire(item)
+            finally:
+                self._promoting = False
 
     def _send_segment(self, active: _Active, index: int) -> None:
         if not self._controller.server_is_ready():
@@ -349,8 +388,8 @@ class ExecutorNode(Node):
         with self._lock:
             first = self._state is None
             self._state = state
-            if self._active is not None:
-                self._feed(self._active, lambda e: e.on_joint_state(state, now_s))
+            for active in self._queue.active():
+                self._feed(active, lambda e: e.on_joint_state(state, now_s))
         if first:
             self._publish_diagnostics()  # readiness: the robot's state is known
 
@@ -358,30 +397,30 @@ class ExecutorNode(Node):
         self._drain()
         stamp_s = time_to_s(msg.header.stamp) or self._now_s()
         with self._lock:
-            if self._active is not None:
-                self._feed(self._active,
-                           lambda e: e.on_gripper_state(bool(msg.object_held), stamp_s))
+            for active in self._queue.active():
+                self._feed(active, lambda e: e.on_gripper_state(bool(msg.object_held), stamp_s))
 
     def _on_tick(self) -> None:
         self._drain()
         now_s = self._now_s()
         factor = self._rate.update(now_s, time.monotonic())
         with self._lock:
-            if self._active is not None:
-                # The graph's round trips are wall time: in sim time they grow with the factor
-                # (a state or a result arrives that much later).
-                latency_s = self.config.tracking_latency_wall_s * factor
-                self._active.execution.time_slack_s = max(
-                    self.config.tracking_time_slack_s, latency_s)
-                self._active.execution.result_latency_s = latency_s
-                self._feed(self._active, lambda e: e.tick(now_s))
+            # The graph's round trips are wall time: in sim time they grow with the factor (a
+            # state or a result arrives that much later).
+            latency_s = self.config.tracking_latency_wall_s * factor
+            for active in self._queue.active():
+                active.execution.time_slack_s = max(self.config.tracking_time_slack_s,
+                                                    latency_s)
+                active.execution.result_latency_s = latency_s
+                self._feed(active, lambda e: e.tick(now_s))
 
     def _protective_stop(self, reason: str) -> bool:
         with self._lock:
             newly = self._latch.trigger(reason, self._now_s())
-            if self._active is not None:
-                self._feed(self._active, lambda e: e.protective_stop(reason))
-            elif newly and self._state is not None:
+            running = self._queue.active()
+            for active in running:
+                self._feed(active, lambda e: e.protective_stop(reason))
+            if not running and newly and self._state is not None:
                 self._stop_motion(self._state.names, self._state.positions,
                                   f'protective stop: {reason}')
         if newly:
@@ -410,7 +449,8 @@ class ExecutorNode(Node):
 
     def _publish_diagnostics(self) -> None:
         with self._lock:
-            latch, state, active = self._latch, self._state, self._active
+            running = self._queue.active()
+            latch, state, active = self._latch, self._state, running[0] if running else None
             standstill = None if state is None else is_standstill(
                 state, self.config.standstill_speed_rps)
             values = {

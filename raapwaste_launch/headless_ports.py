@@ -2,7 +2,8 @@
 
 Each class mirrors one node's adapter on its library, with the world's calls where the node
 has a message: :class:`InProcessExecutor` drives :class:`~raapwaste_executor.machine.
-PlanExecution` as ``raapwaste_executor.node`` does (one goal at a time, segments to the sim's
+PlanExecution` as ``raapwaste_executor.node`` does (one goal running and one queued behind it,
+:class:`~raapwaste_executor.plan_queue.PlanQueue`; segments to the sim's
 controller, gripper commands timed for segment ends and queued as the sim node queues them,
 applied at the step that reaches their time; stop = cancel, hold and clear the queue), and
 :class:`HeadlessPorts` is the tree's :class:`~raapwaste_bt.ports.Ports` as
@@ -27,6 +28,7 @@ from raapwaste_executor.config import ExecutorConfig
 from raapwaste_executor.gripper import GripperKind as ExecutorGripperKind, release_command
 from raapwaste_executor.machine import (
     Command, CommandGripper, Finished, PlanExecution, SendSegment, StopMotion)
+from raapwaste_executor.plan_queue import Begin, PlanQueue
 from raapwaste_executor.records import GripperCommand, GripperReply, JointStateSample, Outcome
 from raapwaste_launch import inprocess
 from raapwaste_robots.model import RobotModel
@@ -109,38 +111,64 @@ class InProcessExecutor:
         self.end_velocities_zeroed = 0
         self.state: JointStateSample | None = None
         self.outcomes: dict[str, int] = {}
-        self._active: _Execution | None = None
+        self._queue: PlanQueue[_Execution] = PlanQueue(lambda e: e.machine, config.queue_depth)
+        self._promoting = False
         self._last_goal: GoalHandle | None = None
         self.gripper_queue = GripperSchedule()  # the sim node's queue of timed commands
 
     def execute(self, payload: inprocess.InProcessPlan) -> _Execution:
-        """Accept a plan (one at a time, as the action server) and begin it."""
-        if self._active is not None and not self._active.done():
+        """Accept a plan (as the action server: it begins at once, or waits behind the running
+        one) or refuse it (the queue is full)."""
+        execution = _Execution(self, payload)
+        if not self._queue.offer(execution):
             return _Execution(self, None, ExecutionReport(
                 Outcome.INVALID_PLAN, 'the executor rejected the goal (busy?)'))
-        execution = _Execution(self, payload)
-        self._active = execution
-        assert execution.machine is not None  # made with a payload just above
-        self.feed(execution, execution.machine.begin(self.world.t_s, self.state))
+        self._promote()
         return execution
+
+    def _promote(self) -> None:
+        """Carry out what the queue says (begin, void), then let ended goals leave it."""
+        if self._promoting:
+            return  # the loop below looks again once the inner feed is done
+        self._promoting = True
+        try:
+            self._promote_steps()
+        finally:
+            self._promoting = False
+
+    def _promote_steps(self) -> None:
+        while (step := self._queue.step()) is not None:
+            machine = step.item.machine
+            assert machine is not None  # only executions with a payload are queued
+            if isinstance(step, Begin):
+                self._queue.mark_begun(step.item)
+                after = step.state is not None
+                if after:
+                    before = self._queue.items[0].machine
+                    assert before is not None
+                    before.hand_over()
+                self.feed(step.item, machine.begin(self.world.t_s, step.state or self.state,
+                                                   after_predecessor=after))
+            else:
+                self.feed(step.item, machine.cancel(step.reason))
+        for item in list(self._queue.items):
+            if item.done():
+                self._queue.retire(item)
 
     # -- events of the sim, in the order the node would see them -----------------------------
 
     def on_joint_state(self, state: JointStateSample) -> None:
         self.state = state
-        active = self._running()
-        if active is not None and active.machine is not None:
+        for active in self._queue.active():
             self.feed(active, active.machine.on_joint_state(state, self.world.t_s))
 
     def on_gripper_state(self, object_held: bool, stamp_s: float) -> None:
         """``/gripper/state``: what the gripper holds, measured at ``stamp_s``."""
-        active = self._running()
-        if active is not None and active.machine is not None:
+        for active in self._queue.active():
             self.feed(active, active.machine.on_gripper_state(object_held, stamp_s))
 
     def on_tick(self) -> None:
-        active = self._running()
-        if active is not None and active.machine is not None:
+        for active in self._queue.active():
             self.feed(active, active.machine.tick(self.world.t_s))
 
     def poll_controller(self) -> None:
@@ -148,25 +176,19 @@ class InProcessExecutor:
         runs with them, as in the sim node), then the controller's result for the running
         segment, once it has one."""
         self.gripper_queue.apply_due(self.world.gripper, self.world.t_s)
-        active = self._running()
-        if active is None or active.machine is None or active.controller_goal is None:
-            return
-        goal = active.controller_goal
-        if not goal.done or goal.result is None:
-            return
-        active.controller_goal = None
-        success = goal.status is GoalStatus.SUCCEEDED and \
-            goal.result.error_code is ErrorCode.SUCCESSFUL
-        message = (f'status {goal.status.value}, error_code {int(goal.result.error_code)}: '
-                   f'{goal.result.error_string}')
-        self.feed(active, active.machine.on_controller_result(
-            active.controller_index, success, message, self.world.t_s))
+        for active in self._queue.active():
+            goal = active.controller_goal
+            if goal is None or not goal.done or goal.result is None:
+                continue
+            active.controller_goal = None
+            success = goal.status is GoalStatus.SUCCEEDED and \
+                goal.result.error_code is ErrorCode.SUCCESSFUL
+            message = (f'status {goal.status.value}, error_code {int(goal.result.error_code)}: '
+                       f'{goal.result.error_string}')
+            self.feed(active, active.machine.on_controller_result(
+                active.controller_index, success, message, self.world.t_s))
 
     # -- carrying out the machine's commands -------------------------------------------------
-
-    def _running(self) -> _Execution | None:
-        active = self._active
-        return None if active is None or active.done() else active
 
     def feed(self, execution: _Execution, commands: list[Command]) -> None:
         """Carry out ``commands``; answers given at once feed the machine again, in order."""
@@ -189,6 +211,7 @@ class InProcessExecutor:
                 execution.report = ExecutionReport(command.outcome, command.message,
                                                    machine.segments_completed,
                                                    machine.object_held)
+        self._promote()  # a segment accepted or a plan ended may begin (or void) the next
 
     def _send_segment(self, execution: _Execution, index: int) -> list[Command]:
         assert execution.payload is not None and execution.machine is not None

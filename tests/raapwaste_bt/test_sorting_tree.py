@@ -35,21 +35,45 @@ def test_the_next_plan_is_requested_while_the_current_one_runs() -> None:
     assert start_state == first.plan.end_state
     assert start_time_s == pytest.approx(first.plan.end_time_s + CONFIG.handover_margin_s)
     assert 1 in exclude
-    # The pipelined plan is the one executed next, with no fresh request in between.
-    run(root, cell, 10.0, until=lambda: len(cell.executions) >= 2)
+    # The pipelined plan is the one executed next, with no fresh request in between: sent to
+    # the executor at once, to wait there behind the running one (queue_next_plan).
+    run(root, cell, 5.0, until=lambda: len(cell.executions) >= 2)
+    assert not first.done(), 'the pipelined plan goes to the executor while the first runs'
     assert cell.executions[1].plan.start_time_s == pytest.approx(start_time_s)
-    assert len(cell.requests) == 2
+    run(root, cell, 10.0, until=lambda: stats()['pipelined'] >= 1)
+    assert len(cell.requests) == 2 and len(cell.executions) == 2
+    assert stats()['pipelined'] == 1 and stats()['sorted'] == 1
+
+
+def test_without_the_queue_the_pipelined_plan_goes_after_the_result() -> None:
+    cell = FakeCell()
+    config = SortingConfig(max_attempts=2, queue_next_plan=False)
+    root = create_root(cell.ports(), config)
+    run(root, cell, 10.0, until=lambda: len(cell.executions) >= 2)
+    assert cell.executions[0].done() and len(cell.requests) == 2
     assert stats()['pipelined'] == 1
+
+
+def test_a_queued_plan_is_cancelled_when_the_plan_before_it_fails() -> None:
+    cell = FakeCell(outcomes={1: Outcome.CONTROLLER_FAILED})
+    root = create_root(cell.ports(), CONFIG)
+    run(root, cell, 10.0, until=lambda: 'home' in cell.log)
+    first, queued = cell.executions[0], cell.executions[1]
+    assert queued.plan.start_time_s > first.plan.end_time_s
+    assert queued.cancelled, 'the queued plan starts where the failed one should have ended'
 
 
 def test_a_missed_grasp_releases_goes_home_replans_and_skips_after_n_tries() -> None:
     cell = FakeCell(unreachable={1})
     root = create_root(cell.ports(), CONFIG)
-    run(root, cell, 30.0, until=lambda: any(e.plan.object_id == 2 for e in cell.executions))
+    run(root, cell, 30.0, until=lambda: 'request exclude=[1]' in cell.log and
+        cell.log[-1] == 'execute 2')
     log = [entry for entry in cell.log if not entry.startswith('prefetch')]
-    attempt = ['execute 1', 'cancel', 'release', 'home']
-    assert log[:10] == ['request exclude=[]', *attempt, 'request exclude=[]', *attempt]
-    assert log[10:12] == ['request exclude=[1]', 'execute 2']
+    # The prefetched plan for object 2 waits at the executor; the missed grasp cancels the
+    # running plan and then the queued one (it starts where the failed one should have ended).
+    attempt = ['execute 1', 'execute 2', 'cancel', 'cancel', 'release', 'home']
+    assert log[:14] == ['request exclude=[]', *attempt, 'request exclude=[]', *attempt]
+    assert log[14:16] == ['request exclude=[1]', 'execute 2']
     assert stats()['missed_grasps'] == 2 and stats()['skipped'] == 1
     assert py_trees.blackboard.Blackboard.get('/sorting/excluded') == (1,)
 
@@ -59,7 +83,10 @@ def test_a_failed_execution_is_recovered_and_retried() -> None:
     root = create_root(cell.ports(), CONFIG)
     run(root, cell, 30.0, until=lambda: stats()['sorted'] >= 1)
     assert cell.log.count('execute 1') == 2 and cell.log.count('home') == 2
-    assert cell.executions[-1].plan.object_id == 2
+    # The way home is not cancelled when the tree leaves the failed attempt behind.
+    assert cell.log[cell.log.index('home') + 1] != 'cancel'
+    sorted_first = next(e for e in cell.executions if not e.cancelled and e.plan.object_id != 1)
+    assert sorted_first.plan.object_id == 2
 
 
 def test_a_late_plan_needs_no_return_home() -> None:

@@ -69,7 +69,7 @@ class Harness:
     def now_s(self) -> float:
         return self.node.get_clock().now().nanoseconds * 1e-9
 
-    def send(self, plan: Any) -> Any:
+    def send(self, plan: Any, accepted: bool = True) -> Any:
         from raapwaste_msgs.action import ExecutePlan
 
         self.feedback: list[Any] = []
@@ -77,7 +77,7 @@ class Harness:
                                              feedback_callback=self.feedback.append)
         assert spin_until(self.node, future.done), self.logs()
         handle = future.result()
-        assert handle.accepted, self.logs()
+        assert handle.accepted is accepted, self.logs()
         return handle
 
     def result(self, handle: Any) -> Any:
@@ -94,15 +94,17 @@ class Harness:
         return future.result()
 
 
-def make_plan(start_s: float, durations_s: tuple[float, ...] = (0.5, 0.5)) -> Any:
-    """A plan from q = 0: each segment moves both joints by +0.1 rad, then grasp at the first."""
+def make_plan(start_s: float, durations_s: tuple[float, ...] = (0.5, 0.5), q0: float = 0.0,
+              object_id: int = 3) -> Any:
+    """A plan from q = ``q0``: each segment moves both joints by +0.1 rad, then grasp at the
+    first."""
     from raapwaste_msgs.msg import GripperCommand, ManipulationPlan, PlanSegment
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
     from raapwaste_executor.conversions import s_to_duration, s_to_time
 
-    plan = ManipulationPlan(object_id=3, start_time=s_to_time(start_s))
-    offset_s, q = 0.0, 0.0
+    plan = ManipulationPlan(object_id=object_id, start_time=s_to_time(start_s))
+    offset_s, q = 0.0, q0
     for i, duration_s in enumerate(durations_s):
         points = [JointTrajectoryPoint(positions=[q + 0.1 * k / 4] * 2,
                                        velocities=[0.0] * 2 if k in (0, 4) else [0.2] * 2,
@@ -216,3 +218,39 @@ def test_protective_stop_latches_until_reset(harness: Harness) -> None:
     assert harness.call(harness.reset).success
     after = harness.result(harness.send(make_plan(harness.now_s() - 1.0))).result
     assert after.outcome == ExecutePlan.Result.LATE  # checked again, no longer latched
+
+
+def test_a_goal_sent_while_a_plan_runs_waits_behind_it(harness: Harness) -> None:
+    from raapwaste_msgs.action import ExecutePlan
+
+    start_s = harness.now_s() + 1.0
+    first = harness.send(make_plan(start_s))
+    # The next plan starts where the first ends (q = 0.2 at +1 s). These segments carry no
+    # stamp (they start on receipt), so it begins once the first has SUCCEEDED: give it time.
+    second = harness.send(make_plan(start_s + 3.0, q0=0.2, object_id=4))
+    harness.send(make_plan(start_s + 6.0, q0=0.4, object_id=5), accepted=False)
+    assert harness.result(first).result.outcome == ExecutePlan.Result.SUCCEEDED, harness.logs()
+    result = harness.result(second).result
+    assert result.outcome == ExecutePlan.Result.SUCCEEDED, result.message + harness.logs()
+    assert result.segments_completed == 2
+    assert spin_until(harness.node, lambda: len(harness.received) == 4), harness.logs()
+
+
+def test_the_goal_queued_behind_a_cancelled_plan_is_void(harness: Harness) -> None:
+    from action_msgs.msg import GoalStatus
+    from raapwaste_msgs.action import ExecutePlan
+
+    start_s = harness.now_s() + 0.5
+    first = harness.send(make_plan(start_s, durations_s=(20.0,)))
+    second = harness.send(make_plan(start_s + 20.3, q0=0.1, object_id=4))
+    assert spin_until(harness.node, lambda: harness.received), harness.logs()
+    cancel = first.cancel_goal_async()
+    assert spin_until(harness.node, cancel.done)
+    assert harness.result(first).result.outcome == ExecutePlan.Result.CANCELLED
+    wrapped = harness.result(second)
+    assert wrapped.result.outcome == ExecutePlan.Result.CANCELLED, wrapped.result.message
+    assert 'the plan before it ended CANCELLED' in wrapped.result.message
+    assert wrapped.status == GoalStatus.STATUS_ABORTED  # nobody asked to cancel it
+    # A new goal is taken again at once.
+    late = harness.result(harness.send(make_plan(harness.now_s() - 1.0))).result
+    assert late.outcome == ExecutePlan.Result.LATE

@@ -1,0 +1,138 @@
+"""The plan executing and the one queued behind it: when the next begins, or is void.
+
+A sorting controller pipelines: it has the next plan (starting at the running one's end) before
+the running one ends. Sent only after the running one's result, the next plan's goal would need
+the result's way back and its own way there between the two plans, on the timeline, where the
+tool stands still. So the executor takes one goal while a plan runs and queues it; this class
+decides, after every event, what becomes of it (the adapters carry that out):
+
+* it **begins** once every segment of the running plan is with the controller
+  (:attr:`~raapwaste_executor.machine.PlanExecution.ready_for_successor`), checked against the
+  running plan's last point, and the running plan is handed over; or once the running plan
+  SUCCEEDED (a last segment without a stamp: its end is known only then), checked against the
+  measured state;
+* it is **void** when the plan before it ends any other way: it starts where that one should
+  have ended. Begun, it is stopped (cancelled) with it.
+
+Plain Python; the items are the adapters' own records, ``machine`` gives each one's execution.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Generic, TypeVar
+
+from raapwaste_executor.machine import PlanExecution
+from raapwaste_executor.records import JointStateSample, Outcome
+
+T = TypeVar('T')
+
+
+@dataclass(frozen=True)
+class Begin(Generic[T]):
+    """Begin ``item``'s execution from ``state`` (None: the measured state)."""
+
+    item: T
+    state: JointStateSample | None
+
+
+@dataclass(frozen=True)
+class Void(Generic[T]):
+    """Cancel ``item``'s execution (begun or not) for ``reason``."""
+
+    item: T
+    reason: str
+
+
+class PlanQueue(Generic[T]):
+    """At most one plan running and ``depth`` (0 or 1) queued behind it.
+
+    Args:
+        machine: The execution of an item (None until the adapter made it).
+        depth: How many goals may wait behind the running one (0: one goal at a time).
+    """
+
+    def __init__(self, machine: Callable[[T], PlanExecution | None], depth: int = 1) -> None:
+        if depth not in (0, 1):
+            raise ValueError(f'queue depth must be 0 or 1, got {depth}')
+        self._machine = machine
+        self.depth = depth
+        self.items: list[T] = []
+        """The running item first, then the queued one; an item leaves with :meth:`retire`
+        (or when it has ended and a new one is offered)."""
+        self._begun: set[int] = set()
+
+    def offer(self, item: T) -> bool:
+        """A new goal: taken (it runs first, or waits behind the running one) or refused.
+        Ended items leave first (their successors were dealt with when they ended)."""
+        for old in list(self.items):
+            if self._done(old):
+                self.retire(old)
+        if len(self.items) > self.depth:
+            return False
+        # Goals that arrived together (none begun) run in the order of their start times.
+        at = len(self.items)
+        while at > 0 and not self.begun(self.items[at - 1]) and \
+                self._start_s(self.items[at - 1]) > self._start_s(item):
+            at -= 1
+        self.items.insert(at, item)
+        return True
+
+    def room(self) -> int:
+        """How many more goals :meth:`offer` would take now."""
+        waiting = [i for i in self.items if not self._done(i)]
+        return max(0, self.depth + 1 - len(waiting))
+
+    def _start_s(self, item: T) -> float:
+        execution = self._machine(item)
+        return execution.plan.start_time_s if execution is not None else 0.0
+
+    def _done(self, item: T) -> bool:
+        execution = self._machine(item)
+        return execution is not None and execution.done
+
+    def mark_begun(self, item: T) -> None:
+        self._begun.add(id(item))
+
+    def begun(self, item: T) -> bool:
+        return id(item) in self._begun
+
+    def active(self) -> list[T]:
+        """The begun items whose execution has not ended, in order: events go to these."""
+        out = []
+        for item in self.items:
+            execution = self._machine(item)
+            if self.begun(item) and execution is not None and not execution.done:
+                out.append(item)
+        return out
+
+    def step(self) -> Begin[T] | Void[T] | None:
+        """What to do now, if anything: call after every event, and again until None."""
+        if not self.items:
+            return None
+        first = self.items[0]
+        if not self.begun(first) and not self._done(first):
+            return Begin(first, None)
+        if len(self.items) < 2:
+            return None
+        before, queued = self._machine(first), self.items[1]
+        if before is None:
+            return None
+        mine = self._machine(queued)
+        if before.done and before.outcome is not Outcome.SUCCEEDED:
+            if mine is not None and mine.done:
+                return None
+            return Void(queued, f'the plan before it ended {before.outcome.name}')
+        if self.begun(queued):
+            return None
+        if before.done:
+            return Begin(queued, None)
+        if before.ready_for_successor:
+            return Begin(queued, before.final_state())
+        return None
+
+    def retire(self, item: T) -> None:
+        """``item``'s goal has ended (its result sent): it leaves the queue."""
+        self.items = [i for i in self.items if i is not item]
+        self._begun.discard(id(item))
