@@ -131,6 +131,7 @@ class ExecutorNode(Node):
                                                     self.config.queue_depth)
         self._reserved = 0  # goals accepted whose action thread has not queued them yet
         self._promoting = False
+        self._closing = threading.Event()  # the process is stopping: goals end now
         self._state: JointStateSample | None = None
         self._outcomes: dict[str, int] = {}
         self._last_controller_goal: Any = None
@@ -165,6 +166,10 @@ class ExecutorNode(Node):
         self.create_timer(1.0 / self.config.monitor_rate_hz, self._on_tick, callback_group=group)
         self.create_timer(self.config.diagnostics_period_s, self._publish_diagnostics,
                           callback_group=group)
+
+    def prepare_shutdown(self) -> None:
+        """(``run_node``, on SIGINT/SIGTERM) End the goals under way: their threads return."""
+        self._closing.set()
 
     def _now_s(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -213,7 +218,7 @@ class ExecutorNode(Node):
         next_feedback = 0.0
         cancel_posted = False
         while not active.finished.wait(POLL_PERIOD_S):
-            if not rclpy.ok(context=self.context):
+            if self._closing.is_set() or not rclpy.ok(context=self.context):
                 with self._lock:  # nothing will carry out commands any more: just end
                     active.execution.cancel('executor shutting down')
                 break
@@ -233,7 +238,8 @@ class ExecutorNode(Node):
         deadline_s = self._now_s() + self.config.joint_state_wait_s
         wall_deadline = time.monotonic() + 10.0 * self.config.joint_state_wait_s + 1.0
         while self._state is None and self._now_s() < deadline_s and \
-                time.monotonic() < wall_deadline and rclpy.ok(context=self.context):
+                time.monotonic() < wall_deadline and rclpy.ok(context=self.context) and \
+                not self._closing.is_set():
             time.sleep(POLL_PERIOD_S)
 
     def _post(self, event: Callable[[], None]) -> None:

@@ -10,7 +10,10 @@ from __future__ import annotations
 
 import inspect
 import os
+import signal
 import sys
+import threading
+import time
 from collections.abc import Callable, MutableMapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -50,12 +53,24 @@ def node_help(make_node: Callable[[], Node]) -> str:
             '--params-file file.yaml -r from:=to ...]')
 
 
+SPIN_PERIOD_S = 0.1
+"""Longest a stop request (SIGINT, SIGTERM) waits for the spin loop to notice it, wall s."""
+CALLBACK_DRAIN_S = 2.0
+"""Longest the shutdown waits for callbacks already running, wall s."""
+
+
 def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None,
              threads: int = 2) -> int:
     """Initialise rclpy, build the node, spin it until shutdown; return the exit code.
 
     A node that ends by itself (a trial runner, a player) has a ``done`` attribute, an
     ``rclpy.task.Future``: spinning stops when it completes, and an int result is the exit code.
+
+    SIGINT and SIGTERM stop the spin loop; then the node's ``prepare_shutdown()`` (if it has
+    one) ends its long-running callbacks, the callbacks under way finish, the node is destroyed,
+    and only then is the context shut down. rclpy's own handlers shut the context down first,
+    under callbacks still running: they then fail on the invalid context and say so in the
+    log at the end of every run.
     """
     argv = list(args) if args is not None else sys.argv
     own = argv[1:argv.index('--ros-args')] if '--ros-args' in argv else argv[1:]
@@ -64,30 +79,55 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None,
         return EXIT_OK
     default_discovery_env()
     import rclpy
-    from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+    from rclpy.executors import (
+        ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor)
     from rclpy.exceptions import InvalidParameterValueException, ParameterException
+    from rclpy.signals import SignalHandlerOptions
 
-    rclpy.init(args=argv)
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda _signum, _frame: stop.set())
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = None
+    executor = None
     try:
         try:
             node = make_node()
         except (ConfigurationError, InvalidParameterValueException, ParameterException) as err:
             print(f'error: bad configuration: {err}', file=sys.stderr)
             return EXIT_BAD_CONFIG
-        executor = MultiThreadedExecutor(num_threads=threads)
+        executor = SingleThreadedExecutor() if threads <= 1 else \
+            MultiThreadedExecutor(num_threads=threads)
         executor.add_node(node)
         done = getattr(node, 'done', None)
-        if done is None:
-            executor.spin()
-        else:
-            executor.spin_until_future_complete(done)
+        while not stop.is_set() and rclpy.ok() and (done is None or not done.done()):
+            executor.spin_once(timeout_sec=SPIN_PERIOD_S)
+        if done is not None and done.done():
             result = done.result()
             return int(result) if isinstance(result, int) else EXIT_OK
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if node is not None:
+            prepare = getattr(node, 'prepare_shutdown', None)
+            if prepare is not None:
+                prepare()
+        if executor is not None:
+            _drain_callbacks(executor)  # before shutdown(): it destroys what they signal
+            executor.shutdown(timeout_sec=0.0)
+        if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return EXIT_OK
+
+
+def _drain_callbacks(executor: object) -> None:
+    """Wait (at most ``CALLBACK_DRAIN_S``) for the callbacks a MultiThreadedExecutor has handed
+    to its threads. Its ``shutdown()`` does not wait for them in Jazzy's rclpy (it tests the flag
+    it has just set) and destroys the guard condition each of them triggers when it ends."""
+    deadline = time.monotonic() + CALLBACK_DRAIN_S
+    for future in list(getattr(executor, '_futures', ())):
+        while not future.done() and time.monotonic() < deadline:
+            time.sleep(0.01)

@@ -251,6 +251,10 @@ class SimNode(Node):
         response.message = f'pushed by {offset} for {s.disturbance_duration_s:g} s'
         return response
 
+    def prepare_shutdown(self) -> None:
+        """(``run_node``, on SIGINT/SIGTERM) Stop the sim loop and the trajectory goals."""
+        self._stop.set()
+
     def destroy_node(self) -> None:
         self._stop.set()
         if self._thread.is_alive():
