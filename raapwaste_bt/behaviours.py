@@ -99,7 +99,10 @@ class PrefetchNextPlan(_Behaviour):
             if reply.plan is not None:
                 self.bb.next_plan, self.bb.next_for = reply.plan, serial
                 self.feedback_message = f'next plan: object {reply.plan.object_id}'
-                if self.config.queue_next_plan:
+                execution = self.bb.execution
+                if self.config.queue_next_plan and serial == self.bb.plan_serial and \
+                        execution is not None and not execution.done():
+                    # Only behind the plan it was made for, while that one still runs.
                     self.bb.next_execution = self.ports.executor.execute(reply.plan)
             else:
                 self._retry_at_s = self.bb.now_s + self.config.retry_period_s
@@ -179,6 +182,7 @@ class ObtainPlan(_Behaviour):
             reply = self._pending.result()
             self._pending = None
             if reply.plan is not None and reply.plan.start_time_s > now_s:
+                drop_queued(self.bb)  # ExecutePlan runs this plan, not one queued earlier
                 self._accept(reply.plan)
                 return Status.SUCCESS
             self.feedback_message = f'no plan: {reply.reason or "it starts in the past"}'

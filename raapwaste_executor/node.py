@@ -304,7 +304,11 @@ class ExecutorNode(Node):
             try:
                 while (step := self._queue.step()) is not None:
                     active = step.item
-                    if isinstance(step, Begin):
+                    if isinstance(step, Begin) and self._latch.latched:
+                        # Queued before the stop latched: refused as a new goal would be.
+                        self._run(active, active.execution.protective_stop(
+                            f'latched ({self._latch.reason}); reset first'))
+                    elif isinstance(step, Begin):
                         self._queue.mark_begun(active)
                         after = step.state is not None
                         if after:

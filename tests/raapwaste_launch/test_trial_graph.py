@@ -77,6 +77,9 @@ def run_trial_process(robot: str, tmp_path: Path, listener: EventListener) -> di
         code = trial.stop()
     output = trial.log_path.read_text(errors='replace')
     assert ended and code == 0, f'exit code {code}\n{output[-6000:]}'
+    # Every node shuts down cleanly: nothing runs on a destroyed node or an invalid context.
+    for sign in ('Traceback', 'never retrieved', 'context is invalid', 'Destroyable'):
+        assert sign not in output, f'{sign!r} in the trial output\n{output[-6000:]}'
     return dict(json.loads((tmp_path / 'report' / 'report.json').read_text()))
 
 
