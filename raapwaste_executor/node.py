@@ -35,7 +35,7 @@ from raapwaste_executor.conversions import (
 from raapwaste_executor.errors import InvalidPlanError
 from raapwaste_executor.machine import (
     Command, CommandGripper as GripperStep, Finished, PlanExecution, SendSegment, StopMotion)
-from raapwaste_executor.plan_queue import Begin, PlanQueue
+from raapwaste_executor.plan_queue import PlanQueue
 from raapwaste_executor.records import GripperCommand, GripperReply, JointStateSample, Outcome
 from raapwaste_executor.stop import ProtectiveStopLatch
 from raapwaste_executor.tracking import RealTimeFactor, RoundTrips, is_standstill
@@ -130,7 +130,6 @@ class ExecutorNode(Node):
         self._queue: PlanQueue[_Active] = PlanQueue(lambda a: a.execution,
                                                     self.config.queue_depth)
         self._reserved = 0  # goals accepted whose action thread has not queued them yet
-        self._promoting = False
         self._closing = threading.Event()  # the process is stopping: goals end now
         self._state: JointStateSample | None = None
         self._outcomes: dict[str, int] = {}
@@ -298,30 +297,9 @@ class ExecutorNode(Node):
     def _promote(self) -> None:
         """Carry out what the queue says (begin, void); ended goals then leave it."""
         with self._lock:
-            if self._promoting:
-                return  # the loop below looks again once the inner call is done
-            self._promoting = True
-            try:
-                while (step := self._queue.step()) is not None:
-                    active = step.item
-                    if isinstance(step, Begin) and self._latch.latched:
-                        # Queued before the stop latched: refused as a new goal would be.
-                        self._run(active, active.execution.protective_stop(
-                            f'latched ({self._latch.reason}); reset first'))
-                    elif isinstance(step, Begin):
-                        self._queue.mark_begun(active)
-                        after = step.state is not None
-                        if after:
-                            self._queue.items[0].execution.hand_over()
-                        self._run(active, active.execution.begin(
-                            self._now_s(), step.state or self._state, after_predecessor=after))
-                    else:
-                        self._run(active, active.execution.cancel(step.reason))
-                for item in list(self._queue.items):
-                    if item.execution.done:
-                        self._queue.retire(item)
-            finally:
-                self._promoting = False
+            refuse = f'latched ({self._latch.reason}); reset first' \
+                if self._latch.latched else ''
+            self._queue.advance(self._now_s(), self._state, self._run, refuse)
 
     def _send_segment(self, active: _Active, index: int) -> None:
         if not self._controller.server_is_ready():

@@ -14,7 +14,8 @@ decides, after every event, what becomes of it (the adapters carry that out):
 * it is **void** when the plan before it ends any other way: it starts where that one should
   have ended. Begun, it is stopped (cancelled) with it.
 
-Plain Python; the items are the adapters' own records, ``machine`` gives each one's execution.
+Plain Python; the items are the adapters' own records, ``machine`` gives each one's execution,
+and :meth:`PlanQueue.advance` carries the decisions out through the adapter's ``run``.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
-from raapwaste_executor.machine import PlanExecution
+from raapwaste_executor.machine import Command, PlanExecution
 from raapwaste_executor.records import JointStateSample, Outcome
 
 T = TypeVar('T')
@@ -62,6 +63,7 @@ class PlanQueue(Generic[T]):
         """The running item first, then the queued one; an item leaves with :meth:`retire`
         (or when it has ended and a new one is offered)."""
         self._begun: set[int] = set()
+        self._advancing = False
 
     def offer(self, item: T) -> bool:
         """A new goal: taken (it runs first, or waits behind the running one) or refused.
@@ -131,6 +133,39 @@ class PlanQueue(Generic[T]):
         if before.ready_for_successor:
             return Begin(queued, before.final_state())
         return None
+
+    def advance(self, now_s: float, measured: JointStateSample | None,
+                run: Callable[[T, list[Command]], None], refuse_reason: str = '') -> None:
+        """Carry out :meth:`step` until it has nothing more: begin an item (handing the plan
+        before it over, or from ``measured`` when nothing runs before it) or void it; ``run``
+        carries out an item's commands. With ``refuse_reason`` (a latched protective stop) an
+        item's turn refuses it instead. Ended items then leave. Re-entrant calls (from ``run``)
+        return at once: the loop here looks again."""
+        if self._advancing:
+            return
+        self._advancing = True
+        try:
+            while (step := self.step()) is not None:
+                execution = self._machine(step.item)
+                assert execution is not None  # step() only names items with an execution
+                if isinstance(step, Begin) and refuse_reason:
+                    run(step.item, execution.protective_stop(refuse_reason))
+                elif isinstance(step, Begin):
+                    self.mark_begun(step.item)
+                    after = step.state is not None
+                    if after:
+                        before = self._machine(self.items[0])
+                        assert before is not None
+                        before.hand_over()
+                    run(step.item, execution.begin(now_s, step.state or measured,
+                                                   after_predecessor=after))
+                else:
+                    run(step.item, execution.cancel(step.reason))
+            for item in list(self.items):
+                if self._done(item):
+                    self.retire(item)
+        finally:
+            self._advancing = False
 
     def retire(self, item: T) -> None:
         """``item``'s goal has ended (its result sent): it leaves the queue."""

@@ -28,7 +28,7 @@ from raapwaste_executor.config import ExecutorConfig
 from raapwaste_executor.gripper import GripperKind as ExecutorGripperKind, release_command
 from raapwaste_executor.machine import (
     Command, CommandGripper, Finished, PlanExecution, SendSegment, StopMotion)
-from raapwaste_executor.plan_queue import Begin, PlanQueue
+from raapwaste_executor.plan_queue import PlanQueue
 from raapwaste_executor.records import GripperCommand, GripperReply, JointStateSample, Outcome
 from raapwaste_launch import inprocess
 from raapwaste_robots.model import RobotModel
@@ -112,7 +112,6 @@ class InProcessExecutor:
         self.state: JointStateSample | None = None
         self.outcomes: dict[str, int] = {}
         self._queue: PlanQueue[_Execution] = PlanQueue(lambda e: e.machine, config.queue_depth)
-        self._promoting = False
         self._last_goal: GoalHandle | None = None
         self.gripper_queue = GripperSchedule()  # the sim node's queue of timed commands
 
@@ -128,32 +127,7 @@ class InProcessExecutor:
 
     def _promote(self) -> None:
         """Carry out what the queue says (begin, void), then let ended goals leave it."""
-        if self._promoting:
-            return  # the loop below looks again once the inner feed is done
-        self._promoting = True
-        try:
-            self._promote_steps()
-        finally:
-            self._promoting = False
-
-    def _promote_steps(self) -> None:
-        while (step := self._queue.step()) is not None:
-            machine = step.item.machine
-            assert machine is not None  # only executions with a payload are queued
-            if isinstance(step, Begin):
-                self._queue.mark_begun(step.item)
-                after = step.state is not None
-                if after:
-                    before = self._queue.items[0].machine
-                    assert before is not None
-                    before.hand_over()
-                self.feed(step.item, machine.begin(self.world.t_s, step.state or self.state,
-                                                   after_predecessor=after))
-            else:
-                self.feed(step.item, machine.cancel(step.reason))
-        for item in list(self._queue.items):
-            if item.done():
-                self._queue.retire(item)
+        self._queue.advance(self.world.t_s, self.state, self.feed)
 
     # -- events of the sim, in the order the node would see them -----------------------------
 

@@ -159,3 +159,31 @@ def test_depth_zero_takes_one_goal_at_a_time() -> None:
     assert not plans.offer(Item(pick(2, 12.0, 0.2)))
     with pytest.raises(ValueError, match='depth'):
         queue(depth=2)
+
+
+def test_advance_carries_the_decisions_out_and_refuses_while_latched() -> None:
+    plans = queue()
+    ran: list[tuple[int, list[object]]] = []
+
+    def run(item: Item, commands: list[object]) -> None:
+        ran.append((item.execution.plan.object_id, commands))
+
+    first, second = Item(pick(1, 10.0, 0.0)), Item(pick(2, 12.15, 0.2))
+    plans.offer(first)
+    plans.advance(9.0, state(0.0), run)
+    assert plans.begun(first) and first.execution.phase is Phase.WAITING
+    plans.offer(second)
+    for now_s in (9.5, 10.5):
+        first.execution.tick(now_s)
+        first.execution.on_controller_accepted(int(now_s > 10.0), now_s + 0.1)
+    plans.advance(10.7, None, run)
+    assert plans.begun(second) and second.execution.phase is Phase.WAITING
+    assert first.execution.on_controller_result(1, False, 'preempted', 11.7) == [], \
+        'handed over: the preemption is no failure'
+    latched = Item(pick(3, 20.0, 0.0))
+    first.execution.cancel()
+    second.execution.cancel()
+    plans.offer(latched)
+    plans.advance(15.0, state(0.0), run, refuse_reason='latched (test); reset first')
+    assert latched.execution.outcome is Outcome.PROTECTIVELY_STOPPED
+    assert plans.items == []
