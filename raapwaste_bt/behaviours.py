@@ -265,7 +265,8 @@ class ExecutePlan(_Behaviour):
         self.bb.execution = self._execution
 
     def update(self) -> Status:
-        execution: ExecutionHandle = self.bb.execution
+        execution = self._execution
+        assert execution is not None  # set by initialise
         if not execution.done():
             if self.bb.now_s > self.bb.plan.end_time_s + self.config.execute_margin_s:
                 execution.cancel()

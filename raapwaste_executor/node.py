@@ -203,8 +203,8 @@ class ExecutorNode(Node):
                                  goal_handle.request.plan)
                 self._reserved -= 1
                 reserved = False
-                if not self._queue.offer(active):  # cannot happen: room was reserved
-                    return self._end(goal_handle, Outcome.INVALID_PLAN, 'the queue is full')
+                taken = self._queue.offer(active)
+                assert taken, "room was reserved at the goal's acceptance"
             return self._execute_queued(goal_handle, active)
         finally:
             if reserved:
@@ -287,12 +287,15 @@ class ExecutorNode(Node):
                 active.finished.set()
 
     def _feed(self, active: _Active, event: Callable[[PlanExecution], list[Command]]) -> None:
-        """Feed an event to ``active`` if its execution has not ended; then see to the queue
-        (a segment accepted or a plan ended may begin or void the next)."""
+        """Feed an event to ``active`` if its execution has not ended; then, if it did
+        something, see to the queue (a plan ended may begin or void the next; every tick
+        looks too, for a plan whose segments are now all with the controller)."""
         with self._lock:
             if not active.execution.done:
-                self._run(active, event(active.execution))
-            self._promote()
+                commands = event(active.execution)
+                self._run(active, commands)
+                if commands:
+                    self._promote()
 
     def _promote(self) -> None:
         """Carry out what the queue says (begin, void); ended goals then leave it."""
@@ -401,6 +404,7 @@ class ExecutorNode(Node):
                                                     latency_s)
                 active.execution.result_latency_s = latency_s
                 self._feed(active, lambda e: e.tick(now_s))
+            self._promote()
 
     def _protective_stop(self, reason: str) -> bool:
         with self._lock:

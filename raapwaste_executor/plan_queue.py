@@ -24,7 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Generic, TypeVar
 
-from raapwaste_executor.machine import Command, PlanExecution
+from raapwaste_executor.machine import Command, Phase, PlanExecution
 from raapwaste_executor.records import JointStateSample, Outcome
 
 T = TypeVar('T')
@@ -32,10 +32,11 @@ T = TypeVar('T')
 
 @dataclass(frozen=True)
 class Begin(Generic[T]):
-    """Begin ``item``'s execution from ``state`` (None: the measured state)."""
+    """Begin ``item``'s execution behind ``before`` (handed over to it, ``item`` starting from
+    its last point), or from the measured state when ``before`` is None."""
 
     item: T
-    state: JointStateSample | None
+    before: PlanExecution | None = None
 
 
 @dataclass(frozen=True)
@@ -49,12 +50,14 @@ class Void(Generic[T]):
 class PlanQueue(Generic[T]):
     """At most one plan running and ``depth`` (0 or 1) queued behind it.
 
+    An item has begun once its execution left ``Phase.NEW``.
+
     Args:
-        machine: The execution of an item (None until the adapter made it).
+        machine: The execution of an item.
         depth: How many goals may wait behind the running one (0: one goal at a time).
     """
 
-    def __init__(self, machine: Callable[[T], PlanExecution | None], depth: int = 1) -> None:
+    def __init__(self, machine: Callable[[T], PlanExecution], depth: int = 1) -> None:
         if depth not in (0, 1):
             raise ValueError(f'queue depth must be 0 or 1, got {depth}')
         self._machine = machine
@@ -62,12 +65,12 @@ class PlanQueue(Generic[T]):
         self.items: list[T] = []
         """The running item first, then the queued one; an item leaves with :meth:`retire`
         (or when it has ended and a new one is offered)."""
-        self._begun: set[int] = set()
         self._advancing = False
 
     def offer(self, item: T) -> bool:
         """A new goal: taken (it runs first, or waits behind the running one) or refused.
-        Ended items leave first (their successors were dealt with when they ended)."""
+        Ended items leave first (their successors were dealt with when they ended; a goal
+        ended outside :meth:`advance`, at shutdown, leaves here)."""
         for old in list(self.items):
             if self._done(old):
                 self.retire(old)
@@ -87,51 +90,39 @@ class PlanQueue(Generic[T]):
         return max(0, self.depth + 1 - len(waiting))
 
     def _start_s(self, item: T) -> float:
-        execution = self._machine(item)
-        return execution.plan.start_time_s if execution is not None else 0.0
+        return self._machine(item).plan.start_time_s
 
     def _done(self, item: T) -> bool:
-        execution = self._machine(item)
-        return execution is not None and execution.done
-
-    def mark_begun(self, item: T) -> None:
-        self._begun.add(id(item))
+        return self._machine(item).done
 
     def begun(self, item: T) -> bool:
-        return id(item) in self._begun
+        return self._machine(item).phase is not Phase.NEW
 
     def active(self) -> list[T]:
         """The begun items whose execution has not ended, in order: events go to these."""
-        out = []
-        for item in self.items:
-            execution = self._machine(item)
-            if self.begun(item) and execution is not None and not execution.done:
-                out.append(item)
-        return out
+        return [item for item in self.items
+                if self._machine(item).phase not in (Phase.NEW, Phase.DONE)]
 
     def step(self) -> Begin[T] | Void[T] | None:
         """What to do now, if anything: call after every event, and again until None."""
         if not self.items:
             return None
         first = self.items[0]
-        if not self.begun(first) and not self._done(first):
-            return Begin(first, None)
+        if not self.begun(first):
+            return Begin(first)
         if len(self.items) < 2:
             return None
         before, queued = self._machine(first), self.items[1]
-        if before is None:
-            return None
-        mine = self._machine(queued)
         if before.done and before.outcome is not Outcome.SUCCEEDED:
-            if mine is not None and mine.done:
+            if self._done(queued):
                 return None
             return Void(queued, f'the plan before it ended {before.outcome.name}')
         if self.begun(queued):
             return None
         if before.done:
-            return Begin(queued, None)
+            return Begin(queued)
         if before.ready_for_successor:
-            return Begin(queued, before.final_state())
+            return Begin(queued, before)
         return None
 
     def advance(self, now_s: float, measured: JointStateSample | None,
@@ -147,18 +138,14 @@ class PlanQueue(Generic[T]):
         try:
             while (step := self.step()) is not None:
                 execution = self._machine(step.item)
-                assert execution is not None  # step() only names items with an execution
                 if isinstance(step, Begin) and refuse_reason:
                     run(step.item, execution.protective_stop(refuse_reason))
+                elif isinstance(step, Begin) and step.before is not None:
+                    step.before.hand_over()
+                    run(step.item, execution.begin(now_s, step.before.final_state(),
+                                                   after_predecessor=True))
                 elif isinstance(step, Begin):
-                    self.mark_begun(step.item)
-                    after = step.state is not None
-                    if after:
-                        before = self._machine(self.items[0])
-                        assert before is not None
-                        before.hand_over()
-                    run(step.item, execution.begin(now_s, step.state or measured,
-                                                   after_predecessor=after))
+                    run(step.item, execution.begin(now_s, measured))
                 else:
                     run(step.item, execution.cancel(step.reason))
             for item in list(self.items):
@@ -170,4 +157,3 @@ class PlanQueue(Generic[T]):
     def retire(self, item: T) -> None:
         """``item``'s goal has ended (its result sent): it leaves the queue."""
         self.items = [i for i in self.items if i is not item]
-        self._begun.discard(id(item))

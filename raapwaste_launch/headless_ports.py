@@ -118,10 +118,11 @@ class InProcessExecutor:
     def execute(self, payload: inprocess.InProcessPlan) -> _Execution:
         """Accept a plan (as the action server: it begins at once, or waits behind the running
         one) or refuse it (the queue is full)."""
-        execution = _Execution(self, payload)
-        if not self._queue.offer(execution):
+        if not self._queue.room():
             return _Execution(self, None, ExecutionReport(
                 Outcome.INVALID_PLAN, 'the executor rejected the goal (busy?)'))
+        execution = _Execution(self, payload)
+        self._queue.offer(execution)
         self._promote()
         return execution
 
@@ -144,6 +145,7 @@ class InProcessExecutor:
     def on_tick(self) -> None:
         for active in self._queue.active():
             self.feed(active, active.machine.tick(self.world.t_s))
+        self._promote()  # a plan whose segments are all with the controller: the next begins
 
     def poll_controller(self) -> None:
         """After every step: apply the gripper commands due (so the next step, from ``t_s``,
@@ -185,7 +187,8 @@ class InProcessExecutor:
                 execution.report = ExecutionReport(command.outcome, command.message,
                                                    machine.segments_completed,
                                                    machine.object_held)
-        self._promote()  # a segment accepted or a plan ended may begin (or void) the next
+        if commands:
+            self._promote()  # a plan ended may begin (or void) the next
 
     def _send_segment(self, execution: _Execution, index: int) -> list[Command]:
         assert execution.payload is not None and execution.machine is not None

@@ -132,16 +132,17 @@ class PerceptionNode(Node):
                                   throttle_duration_sec=2.0)
 
     def _count_lost(self, info: dict[str, Any], stamp_s: float) -> None:
-        # with two camera publishers their numbers interleave: a gap would mean nothing
-        one_publisher = self.count_publishers(IMAGE_TOPIC) == 1
-        lost = self._sequence.update(info.get('publication_sequence_number')
-                                     if one_publisher else None)
+        lost = self._sequence.update(info.get('publication_sequence_number'))
+        # With two camera publishers their numbers interleave: a gap means nothing. Asked only
+        # when there is a gap (a graph query, not for every frame).
+        if lost and self.count_publishers(IMAGE_TOPIC) != 1:
+            lost = 0
         if lost:
             self._counts['frames_lost'] += lost
             self._lost_since_report += lost
             self.get_logger().warning(
                 f'{lost} camera frames lost before the frame at {stamp_s:.3f} s '
-                f'({self._sequence.lost} in all): published but never received; the queue of '
+                f'({self._counts["frames_lost"]} in all): published but never received; the queue of '
                 f'{self._queue_depth} overflowed while this node was busy or stalled, or best '
                 'effort dropped them (camera.reliable with a reliable publisher resends)',
                 throttle_duration_sec=2.0)
@@ -168,8 +169,6 @@ class PerceptionNode(Node):
         for reason, n in result.dropped.items():
             self._counts[f'dropped.{reason.value}'] += n
         for issue, n in result.issues.items():
-            if n <= 0:
-                continue
             self._counts[f'tracker.{issue.value}'] += n
             self.get_logger().warning(f'frame at {stamp_s:.3f} s: {issue.value} ({n})',
                                       throttle_duration_sec=2.0)

@@ -100,26 +100,29 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None,
             MultiThreadedExecutor(num_threads=threads)
         executor.add_node(node)
         done = getattr(node, 'done', None)
+        if done is not None:
+            done.add_done_callback(lambda _f: executor.wake())  # no SPIN_PERIOD_S wait
         while not stop.is_set() and rclpy.ok() and (done is None or not done.done()):
             executor.spin_once(timeout_sec=SPIN_PERIOD_S)
         if done is not None and done.done():
             result = done.result()
             return int(result) if isinstance(result, int) else EXIT_OK
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
-        if node is not None:
+        try:
             prepare = getattr(node, 'prepare_shutdown', None)
             if prepare is not None:
                 prepare()
-        if executor is not None:
-            _drain_callbacks(executor)  # before shutdown(): it destroys what they signal
-            executor.shutdown(timeout_sec=0.0)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+            if executor is not None:
+                _drain_callbacks(executor)  # before shutdown(): it destroys what they signal
+                executor.shutdown(timeout_sec=0.0)
+        finally:
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
     return EXIT_OK
 
 

@@ -431,7 +431,8 @@ def test_a_stop_clears_the_queued_gripper_commands(stop: str) -> None:
         commands = execution.on_joint_state(state(0.4 + 0.3, stamp_s=10.8), 10.81)
     assert isinstance(commands[0], StopMotion) and commands[1] == CLEAR
     assert isinstance(commands[2], Finished) and len(commands) == 3
-    assert CLEAR.command.action is GripperAction.NONE and CLEAR.execute_at_s == 0.0
+    assert commands[1].command.action is GripperAction.NONE and commands[1].execute_at_s == 0.0
+    assert commands[1].clear_queued
 
 
 def test_a_stop_before_any_timed_command_sends_no_clear() -> None:

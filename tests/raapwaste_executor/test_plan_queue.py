@@ -97,8 +97,7 @@ def test_the_queue_begins_the_first_at_once_and_the_next_when_all_its_segments_a
     plans = queue()
     first, second = Item(pick(1, 10.0, 0.0)), Item(pick(2, 12.15, 0.2))
     assert plans.offer(first) and plans.room() == 1
-    assert plans.step() == Begin(first, None)
-    plans.mark_begun(first)
+    assert plans.step() == Begin(first)
     first.execution.begin(9.0, state(0.0))
     assert plans.offer(second) and plans.room() == 0
     assert not plans.offer(Item(pick(3, 20.0, 0.2))), 'one running, one waiting'
@@ -109,8 +108,9 @@ def test_the_queue_begins_the_first_at_once_and_the_next_when_all_its_segments_a
     first.execution.on_controller_accepted(1, 10.6)
     step = plans.step()
     assert isinstance(step, Begin) and step.item is second
-    assert step.state is not None and step.state.positions == pytest.approx((0.2, 0.2))
-    plans.mark_begun(second)
+    assert step.before is first.execution
+    assert step.before.final_state().positions == pytest.approx((0.2, 0.2))
+    second.execution.begin(10.7, step.before.final_state(), after_predecessor=True)
     assert plans.active() == [first, second] and plans.step() is None
 
 
@@ -118,7 +118,6 @@ def test_the_queued_plan_is_void_when_the_one_before_fails() -> None:
     plans = queue()
     first, second = Item(pick(1, 10.0, 0.0)), Item(pick(2, 12.15, 0.2))
     plans.offer(first)
-    plans.mark_begun(first)
     first.execution.begin(9.0, state(0.0))
     plans.offer(second)
     first.execution.cancel()
@@ -127,7 +126,7 @@ def test_the_queued_plan_is_void_when_the_one_before_fails() -> None:
     assert plans.step() is None
     # The ended ones leave when the next goal comes: it runs at once.
     third = Item(pick(3, 20.0, 0.0))
-    assert plans.offer(third) and plans.step() == Begin(third, None)
+    assert plans.offer(third) and plans.step() == Begin(third)
 
 
 def test_after_an_unstamped_last_segment_the_next_begins_once_the_first_succeeded() -> None:
@@ -135,14 +134,13 @@ def test_after_an_unstamped_last_segment_the_next_begins_once_the_first_succeede
     home = Item(Plan(0, 10.0, (segment('home', 0.0, 0.0, 0.2),)))
     second = Item(pick(2, 12.0, 0.2))
     plans.offer(home)
-    plans.mark_begun(home)
     home.execution.begin(9.0, state(0.0))
     plans.offer(second)
     home.execution.tick(10.0)
     home.execution.on_controller_accepted(0, 10.05)
     assert plans.step() is None, 'its end is known only from its result'
     home.execution.on_controller_result(0, True, '', 11.0)
-    assert home.execution.done and plans.step() == Begin(second, None)
+    assert home.execution.done and plans.step() == Begin(second)
 
 
 def test_goals_not_yet_begun_run_in_the_order_of_their_start_times() -> None:

@@ -19,11 +19,11 @@ from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 
 from raapwaste_msgs.action import FollowJointTrajectory  # noqa: E402
-from builtin_interfaces.msg import Time  # noqa: E402
 from raapwaste_msgs.msg import (  # noqa: E402
     DetectedObjectArray, GripperCommand, GripperState, SimEvent)
 from raapwaste_msgs.srv import CommandGripper  # noqa: E402
 from raapwaste_robots import load_robot  # noqa: E402
+from raapwaste_sim import conversions as conv  # noqa: E402
 from raapwaste_runtime.parameters import check_value  # noqa: E402
 from raapwaste_sim.settings import SIM_PARAMS  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
@@ -158,12 +158,8 @@ def test_push_service_disturbs_the_joints(graph: tuple[Node, dict[str, list]]) -
     assert wait_for(lambda: abs(got['joints'][-1].position[0] - before - 0.2) < 1e-6)
 
 
-def _s(stamp: Time) -> float:
-    return stamp.sec + 1e-9 * stamp.nanosec
-
-
-def _time(t_s: float) -> Time:
-    return Time(sec=int(t_s), nanosec=int(t_s % 1 * 1e9))
+_s = conv.seconds
+_time = conv.time_msg  # rounds to the nanosecond: a truncated execute_at could be 1 ns early
 
 
 def test_a_timed_gripper_command_acts_when_the_sim_clock_reaches_its_time(
