@@ -15,7 +15,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import sys
 
 from raapwaste_perception.datasets import CDW_MM_PER_PX, cdw_stacked_path, load_cdw_stacked
@@ -24,6 +23,7 @@ from raapwaste_perception.evaluation import (
     cdw_classification, cdw_grasps, cdw_segmentation, synthetic_run)
 from raapwaste_perception.segmentation import SegmenterConfig
 from raapwaste_perception.sim_eval import sim_sequence_run
+from raapwaste_runtime.scoped import stdout_fd_to
 
 SIM_SEEDS = (5, 11)
 
@@ -107,15 +107,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--sim-frames', type=int, default=100, help='sim frames per seed')
     args = ap.parse_args(argv)
     # pybullet's C library prints to file descriptor 1 on connect; keep stdout for the JSON
-    sys.stdout.flush()
-    saved = os.dup(1)
-    os.dup2(2, 1)
-    try:
+    with stdout_fd_to(2):
         result = run(args.frames, args.sim_frames)
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)
     print(json.dumps(result) if args.json else _table(result))
     return 0
 

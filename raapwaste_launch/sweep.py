@@ -189,9 +189,8 @@ def graph_row(options: TrialOptions, report_dir: Path) -> dict[str, Any]:
                       report_dir=str(report_dir))
     # A ROS domain of its own (held, from the top: tests take them from the bottom), so another
     # graph on this machine cannot talk into the trial's; the nodes inherit the environment.
-    with hold_domain(range(101, 0, -1)) as domain, environment(
-            ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE=os.environ.get(
-                'ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')), \
+    # (Each node keeps discovery on the local host itself: run_node's default_discovery_env.)
+    with hold_domain(range(101, 0, -1)) as domain, environment(ROS_DOMAIN_ID=str(domain)), \
             contextlib.redirect_stdout(sys.stderr):  # the nodes' logs; stdout stays for --json
         code = run_trial(options)
     wall_s = time.perf_counter() - t0

@@ -284,8 +284,9 @@ class BaseRobotModel:
         if ref is not None:
             kept = []
         else:
-            kept = [sol for sol in (self._into_limits(s, None) for s in outcome.solutions)
-                    if sol is not None]
+            # Near itself: each solution only moved into the limits by whole turns.
+            kept = [fit[0] for s in outcome.solutions
+                    if (fit := self._fit(s, s, math.inf)) is not None]
         if not kept:
             return IKResult((), UnreachableReason.JOINT_LIMITS,
                             f'{len(outcome.solutions)} solutions, none within the joint limits')
@@ -300,7 +301,7 @@ class BaseRobotModel:
 
     def _nearest_within_limits(self, solutions: Solutions, ref: list[float]
                                ) -> list[float] | None:
-        """The solution (moved into the limits as :meth:`_into_limits`) with the least
+        """The solution (moved into the limits by whole turns, :meth:`_fit`) with the least
         :meth:`_distance` to ``ref``, the first of equals; None if none fits the limits.
 
         The same result as filtering then ``min``, fused into one pass that drops a solution
@@ -345,25 +346,6 @@ class BaseRobotModel:
             d = (d + math.pi) % TWO_PI - math.pi
         d = abs(d) - 1e-9
         return w * d * d if d > 0.0 else 0.0
-
-    def _into_limits(self, sol: list[float], ref: list[float] | None) -> list[float] | None:
-        """The solution moved into the limits by whole turns (nearest ``ref``), or None."""
-        out = []
-        for i, (value, lo, hi, wrap) in enumerate(zip(sol, self._lower_tol, self._upper_tol,
-                                                      self._wraps)):
-            # With a reference, take the whole-turn variant nearest it; without one keep the
-            # solver's value (it may enumerate variants itself) unless it is out of limits.
-            if ref is not None and wrap:
-                value += TWO_PI * round((ref[i] - value) / TWO_PI)
-            if value < lo or value > hi:
-                if not wrap:
-                    return None
-                # The nearest whole-turn variant may lie just outside; one turn back inside.
-                value += TWO_PI if value < lo else -TWO_PI
-                if value < lo or value > hi:
-                    return None
-            out.append(value)
-        return out
 
     def _distance(self, sol: list[float], ref: list[float]) -> float:
         return sum(w * (a - b) ** 2 for w, a, b in zip(self._weights, sol, ref))

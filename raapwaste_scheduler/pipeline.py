@@ -48,9 +48,6 @@ from raapwaste_scheduler.trajectory import JointSamples
 T = TypeVar('T')
 _MISS = object()
 """A cache miss (None is a valid cached value)."""
-_HEAD_STEP_RAD = 0.5
-"""The largest joint step between two IK samples of the tracking's first state (a larger one
-is a branch change: the tracking fails); :meth:`PickPlacePipeline.surely_late` relies on it."""
 _SPEED_WAVE = 3
 """Projections per object and pass of the tracking-speed test of
 :meth:`PickPlacePipeline.surely_late` (the ones it rejects are an object's first one or two)."""
@@ -210,11 +207,9 @@ class PickPlacePipeline:
 
     # -- stage 1 ------------------------------------------------------------------------------
 
-    def _cached(self, kind: str, pg: ProjectedGrasp, q_ref: FloatArray | None,
-                compute: Callable[[], T]) -> T:
-        """``compute()`` once per projected pose (and reference state, unless None)."""
-        key = (kind, pg.candidate, round(pg.t_s / self.config.projection_step_s),
-               b'' if q_ref is None else q_ref.tobytes())
+    def _cached(self, kind: str, pg: ProjectedGrasp, compute: Callable[[], T]) -> T:
+        """``compute()`` once per projected pose."""
+        key = (kind, pg.candidate, round(pg.t_s / self.config.projection_step_s))
         hit = self._cache.get(key, _MISS)
         if hit is _MISS:
             hit = compute()
@@ -234,7 +229,7 @@ class PickPlacePipeline:
 
         Cached per projected pose: the grid-aligned projections recur.
         """
-        return self._cached('pre', pg, None, lambda: self._pre_grasp(pg))
+        return self._cached('pre', pg, lambda: self._pre_grasp(pg))
 
     def _pre_pose(self, pg: ProjectedGrasp) -> FloatArray:
         c = self.config
@@ -246,7 +241,7 @@ class PickPlacePipeline:
         outside the workspace (cached per projected pose)."""
         if id(pg) in self._vouched[0]:
             return None
-        return self._cached('outside', pg, None, lambda: self._outside_uncached(pg))
+        return self._cached('outside', pg, lambda: self._outside_uncached(pg))
 
     def _outside_uncached(self, pg: ProjectedGrasp) -> PlanFailure | None:
         grasp = pg.conveyor_T_grasp
@@ -292,7 +287,7 @@ class PickPlacePipeline:
 
     def _retreat_end_ik(self, pg: ProjectedGrasp) -> IKResult:
         """Every IK solution of the retreat's end pose (cached per projected pose)."""
-        return self._cached('retreat_end', pg, None, lambda: self.robot.ik(
+        return self._cached('retreat_end', pg, lambda: self.robot.ik(
             self._retreat_poses(pg, end_only=True)[-1]))
 
     def _pre_grasp(self, pg: ProjectedGrasp) -> FloatArray | PlanFailure:
@@ -310,7 +305,7 @@ class PickPlacePipeline:
         retreat's end pose with IK, or the retreat is bound to fail: reported as a retreat
         failure). Cached like :meth:`pre_grasp`. Their collision test is
         :meth:`reach_collision` (run lazily)."""
-        return self._cached('reach', pg, None, lambda: self._reach(pg))
+        return self._cached('reach', pg, lambda: self._reach(pg))
 
     def _reach(self, pg: ProjectedGrasp) -> Reach | PlanFailure:
         q_pre = self.pre_grasp(pg)
@@ -371,7 +366,7 @@ class PickPlacePipeline:
         fail, fail there)."""
         t_s, poses = self._tracking_path(pg, 4)
         # the first pose is the pre-grasp's, whose nearest IK from q_pre is q_pre
-        qs = tj.ik_path(self.robot, poses, reach.q_pre, _HEAD_STEP_RAD, first_known=True)
+        qs = tj.ik_path(self.robot, poses, reach.q_pre, tj.MAX_IK_STEP_RAD, first_known=True)
         if isinstance(qs, str):
             return _fail(Stage.TRACKING, qs, pg)
         # the finite differences of differentiate() at the first sample, written out (two
@@ -580,10 +575,7 @@ class PickPlacePipeline:
     def lower_bound_s(self, pg: ProjectedGrasp, start: StartState) -> float | PlanFailure:
         """Free bound of the plan duration: the wait until the object is there, the fixed
         pick tail and the bin's place segments (the pre-place motion counted as 0)."""
-        place = self.place_duration_s(pg)
-        if isinstance(place, PlanFailure):
-            return _fail(place.stage, place.reason, pg)
-        return pg.t_s - start.t_s + self.hold_s + self.config.retreat_duration_s + place
+        return self.lower_bounds_s([pg], start)[0]
 
     def lower_bounds_s(self, pgs: Sequence[ProjectedGrasp], start: StartState
                        ) -> list[float] | list[PlanFailure]:
@@ -638,7 +630,7 @@ class PickPlacePipeline:
 
     def _pre_place_bound_cached(self, pg: ProjectedGrasp, retreat_qs: tuple[FloatArray, ...],
                                 place: PlaceMotion) -> float:
-        return self._cached('pre_place_bound', pg, None,
+        return self._cached('pre_place_bound', pg,
                             lambda: self._pre_place_bound_s(retreat_qs, place.q_above))
 
     def _pre_place_bound_s(self, retreat_qs: tuple[FloatArray, ...],
@@ -776,7 +768,7 @@ class PickPlacePipeline:
             late[pick] = bounds.late_at_speed(
                 np.stack([rows[pick], more[:len(pick)], more[len(pick):]]), start.q,
                 lead_s[pick], reach[:, pick], self.robot.limits,
-                (float(weights[1]), float(weights[2])), _HEAD_STEP_RAD)
+                (float(weights[1]), float(weights[2])), tj.MAX_IK_STEP_RAD)
             # on with the objects whose last projection in this pass was late
             going = inside[:, -1].copy()
             going[going] = late[order[at[going, -1]]]

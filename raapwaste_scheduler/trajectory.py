@@ -303,8 +303,14 @@ def from_rest_reach(t_s: FloatArray, limits: JointLimits, axis: int = -1) -> Flo
                     np.where(t <= t_v, x_r + v_a * s + 0.5 * a * s * s, x_v + v * (t - t_v)))
 
 
+MAX_IK_STEP_RAD = 0.5
+"""The largest joint step between two IK samples of a Cartesian path (a larger one is a branch
+change: the path fails); the scheduler's lateness screen relies on it."""
+
+
 def ik_path(robot: RobotModel, poses: Sequence[FloatArray], q_ref: FloatArray,
-            max_step_rad: float = 0.5, first_known: bool = False) -> FloatArray | str:
+            max_step_rad: float = MAX_IK_STEP_RAD, first_known: bool = False
+            ) -> FloatArray | str:
     """Joint samples following ``poses``, each the IK solution nearest the previous one.
 
     Args:
