@@ -180,4 +180,5 @@ def sim_gripper_command(command: ex.GripperCommand,
         if action is ex.GripperAction.RELEASE:
             return sg.GripperCommand.vacuum(max(command.pressure_pa, 0.0))
         return None
-    return sg.GripperCommand.finger(command.opening_m)
+    return sg.GripperCommand.finger(command.opening_m,
+                                    grasp=action is ex.GripperAction.GRASP)

@@ -19,10 +19,12 @@ import yaml
 
 from raapwaste_perception.errors import PerceptionConfigError
 from raapwaste_runtime.parameters import ParamSpec
-from raapwaste_perception.grasp import GraspConfig, GripperKind
+from raapwaste_perception.grasp import DEFAULT_MATERIAL_BINS, GraspConfig, GripperKind
 from raapwaste_perception.projection import CameraIntrinsics, downward_camera_pose
 from raapwaste_perception.segmentation import SegmenterConfig
 from raapwaste_perception.tracking import TrackerConfig
+from raapwaste_robots.config import RobotConfigError
+from raapwaste_robots.loader import load_gripper
 
 _SEG_FIELDS = ('diff_threshold', 'dark_threshold', 'blur_px', 'open_px', 'close_px',
                'min_area_px', 'max_area_fraction', 'split_touching', 'peak_ratio', 'min_peak_px',
@@ -88,25 +90,31 @@ def perception_settings(p: Mapping[str, Any]) -> PerceptionSettings:
                               belt_half_width_m=0.5 * float(p.get('belt.width_m', 0.6)))
 
 
-def grasp_config(p: Mapping[str, Any]) -> GraspConfig:
-    """Build the grasp config from a flat parameter dict (names as in the YAML)."""
+def grasp_config(p: Mapping[str, Any], config_dir: Path | str | None = None) -> GraspConfig:
+    """Build the grasp config from a flat parameter dict (names as in the YAML); the finger
+    gripper's geometry comes from its model in ``<config_dir>/robots/grippers.yaml``, the one
+    source the scheduler and the sim read too."""
     kind = str(p.get('gripper', 'finger'))
     try:
         gripper = GripperKind(kind)
     except ValueError as exc:
         raise PerceptionConfigError(
             f'gripper must be one of {[g.value for g in GripperKind]}, got {kind!r}') from exc
+    finger = None
+    if gripper is GripperKind.TWO_FINGER:
+        try:
+            finger = load_gripper(kind, config_dir)
+        except RobotConfigError as exc:
+            raise PerceptionConfigError(f'gripper {kind!r}: {exc}') from exc
     # the cell's map (config/cell.yaml, cell.material_bins.*) is the one source of truth;
     # bins.* is kept for parameter files written before it existed
     bins = {k.rsplit('.', 1)[1]: str(v) for k, v in p.items()
             if k.startswith(('bins.', 'cell.material_bins.'))}
-    return GraspConfig(gripper=gripper, max_opening_m=float(p.get('max_opening_m', 0.085)),
-                       finger_clearance_m=float(p.get('finger_clearance_m', 0.0)),
+    return GraspConfig(gripper=gripper, finger=finger,
                        min_size_m=float(p.get('min_size_m', 0.025)),
                        vacuum_height_m=float(p.get('vacuum_height_m', 0.02)),
                        vacuum_press_m=float(p.get('vacuum_press_m', 0.004)),
-                       finger_height_m=float(p.get('finger_height_m', 0.015)),
-                       material_bins=bins or GraspConfig().material_bins,
+                       material_bins=bins or dict(DEFAULT_MATERIAL_BINS),
                        default_bin=str(p.get('default_bin', 'bin_reject')))
 
 
@@ -177,19 +185,15 @@ PERCEPTION_PARAMS: tuple[ParamSpec, ...] = (
 )
 
 GRASP_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec('gripper', 'finger', 'End effector the grasps are made for.',
+    ParamSpec('gripper', 'finger', 'End effector the grasps are made for (a gripper of '
+              'config/robots/grippers.yaml, which holds its geometry).',
               choices=tuple(g.value for g in GripperKind)),
-    ParamSpec('max_opening_m', 0.085, 'Largest finger opening, m.', 1e-3, 1.0),
-    ParamSpec('finger_clearance_m', 0.0, 'Added to the object width for the opening, m.',
-              0.0, 0.1),
     ParamSpec('min_size_m', 0.025, 'Objects whose longer side is shorter are refused, m.',
               0.0, 1.0),
     ParamSpec('vacuum_height_m', 0.02, 'TCP height of a vacuum grasp above the belt top when '
               "the piece's height is unknown, m.", -0.1, 1.0),
     ParamSpec('vacuum_press_m', 0.004, "With the piece's height known, the vacuum TCP goes "
               'this far below its top, m.', 0.0, 0.05),
-    ParamSpec('finger_height_m', 0.015, 'TCP height of a finger grasp above the belt top, m.',
-              -0.1, 1.0),
     ParamSpec('cell.material_bins.stone', 'bin_stone', 'Bin of stone (config/cell.yaml).'),
     ParamSpec('cell.material_bins.wood', 'bin_wood', 'Bin of wood (config/cell.yaml).'),
     ParamSpec('cell.material_bins.plastic', 'bin_plastic', 'Bin of plastic (config/cell.yaml).'),

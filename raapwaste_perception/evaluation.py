@@ -25,6 +25,7 @@ from raapwaste_perception.segmentation import (
     BeltBackground, BeltSegmenter, SegmenterConfig)
 from raapwaste_perception.synthetic import random_objects, render
 from raapwaste_perception.tracking import BeltTracker, TrackerConfig
+from raapwaste_robots.loader import load_gripper
 
 
 def match_ious(pred: Sequence[np.ndarray], gt: Sequence[np.ndarray]) -> tuple[list[float], int]:
@@ -141,9 +142,13 @@ class GraspScore:
 
 
 def cdw_grasps(images: Sequence[LabelledImage], *, mm_per_px: float = CDW_MM_PER_PX,
-               max_opening_m: float = 0.085) -> GraspScore:
+               max_opening_m: float | None = None) -> GraspScore:
     """Share of Algorithm-1 grasps whose centre M lies inside the object and whose shorter
-    side fits the gripper's opening."""
+    side fits the gripper's opening (None: the finger gripper's stroke less its pre-shape
+    margin, as the grasp generator refuses wider pieces)."""
+    if max_opening_m is None:
+        finger = load_gripper('finger')
+        max_opening_m = finger.opening_max_m - finger.preshape_margin_m
     inside = fits = both = n = 0
     for d in images:
         for p in d.polygons:
@@ -189,7 +194,8 @@ def synthetic_run(*, frames: int = 90, n_objects: int = 12, fps: float = 15.0,
                              y_range_m=(-0.2, 0.2))
     pipe = PerceptionPipeline(BeltSegmenter(), None, projector,
                               BeltTracker(TrackerConfig(speed_mps=speed_mps, exit_x_m=0.6)))
-    grasper = GraspGenerator(GraspConfig(gripper=GripperKind.TWO_FINGER))
+    grasper = GraspGenerator(GraspConfig(gripper=GripperKind.TWO_FINGER,
+                                         finger=load_gripper('finger')))
     per_gt: dict[int, int] = {}
     errors: list[float] = []
     t_perc: list[float] = []

@@ -7,8 +7,12 @@
   piece lower than 14 mm, and would have had to sink 13 cm into a 15 cm one).
 - Two fingers, the paper's Algorithm 1: convex hull of the contour, the minimum-area bounding
   rectangle over the hull's edge directions (rotating calipers), its centre M, and the yaw of
-  its longer side about z; the fingers close across the shorter side. Refused when the shorter
-  side (plus clearance) exceeds the gripper's opening, or the object is below the minimum size.
+  its longer side about z; the fingers close across the shorter side. The gripper's geometry
+  (``raapwaste_robots`` :class:`GripperModel`, from ``config/robots/grippers.yaml``) sets the
+  rest: the TCP's x axis, along which the fingers close, is turned across the shorter side; the
+  fingers pre-shape to the shorter side plus the model's margin; the fingertips go to the
+  model's :meth:`~GripperModel.finger_tip_height_m` for the piece's height. Refused when that
+  opening exceeds the stroke, or the object is below the minimum size.
 
 Bad contours (empty, NaN, degenerate, self-intersecting) are answered with a
 :class:`GraspRefusal`, never with an exception.
@@ -30,6 +34,7 @@ from raapwaste_perception.geometry import (
     PolygonIssue, RotatedRect, centroid, check_polygon, convex_hull, interior_point,
     min_area_rect, point_in_polygon)
 from raapwaste_perception.materials import Material
+from raapwaste_robots.model import GripperModel
 
 
 class GripperKind(Enum):
@@ -55,7 +60,7 @@ class GraspRefusal(Enum):
     TOO_SMALL = 'too_small'
     """The object's longer side is below the minimum size."""
     TOO_WIDE = 'too_wide'
-    """The shorter side plus clearance exceeds the gripper's maximum opening."""
+    """The shorter side plus the pre-shape margin exceeds the finger gripper's stroke."""
     BAD_STAMP = 'bad_stamp'
     """The detection's time stamp is not finite."""
 
@@ -70,45 +75,48 @@ _ISSUE_TO_REFUSAL = {
 }
 
 
+DEFAULT_MATERIAL_BINS: Mapping[str, str] = {
+    'stone': 'bin_stone', 'wood': 'bin_wood', 'plastic': 'bin_plastic'}
+
+
 @dataclass(frozen=True)
 class GraspConfig:
     """Parameters of the grasp generator (``config/grasp_generator.yaml``).
 
     Attributes:
         gripper: The configured end effector.
-        max_opening_m: Largest finger opening (two-finger only).
-        finger_clearance_m: Added to the object's width to get the commanded opening.
+        finger: The finger gripper's model (stroke, pre-shape margin, pads, tip clearance),
+            required for two-finger grasps: ``raapwaste_robots.loader.load_gripper('finger')``.
         min_size_m: Objects whose longer side is shorter than this are refused.
         vacuum_height_m: Tool height of the vacuum cup above the belt top when the piece's
             height is unknown.
         vacuum_press_m: With a known piece height, the cup goes this far below its top (the
             compliance of the cup's bellows).
-        finger_height_m: Fixed tool height for the finger grasp above the belt top.
         material_bins: Material value -> bin name; materials not listed go to ``default_bin``.
         default_bin: Bin of materials without an entry (e.g. ``unknown``).
     """
 
-    gripper: GripperKind = GripperKind.TWO_FINGER
-    max_opening_m: float = 0.085
-    finger_clearance_m: float = 0.0
+    gripper: GripperKind = GripperKind.VACUUM
+    finger: GripperModel | None = None
     min_size_m: float = 0.025
     vacuum_height_m: float = 0.02
     vacuum_press_m: float = 0.004
-    finger_height_m: float = 0.015
-    material_bins: Mapping[str, str] = field(default_factory=lambda: {
-        'stone': 'bin_stone', 'wood': 'bin_wood', 'plastic': 'bin_plastic'})
+    material_bins: Mapping[str, str] = field(
+        default_factory=lambda: dict(DEFAULT_MATERIAL_BINS))
     default_bin: str = 'bin_reject'
 
     def __post_init__(self) -> None:
         if not isinstance(self.gripper, GripperKind):
             raise PerceptionConfigError(
                 f'gripper must be one of {[g.value for g in GripperKind]}, got {self.gripper!r}')
-        require_range('max_opening_m', self.max_opening_m, 1e-3, 1.0)
-        require_range('finger_clearance_m', self.finger_clearance_m, 0.0, 0.1)
+        if self.gripper is GripperKind.TWO_FINGER and (
+                self.finger is None or self.finger.kind != 'finger'):
+            raise PerceptionConfigError(
+                'a two-finger grasp config needs the finger gripper\'s model (finger=...), '
+                f'got {self.finger!r}')
         require_range('min_size_m', self.min_size_m, 0.0, 1.0)
         require_range('vacuum_height_m', self.vacuum_height_m, -0.1, 1.0)
         require_range('vacuum_press_m', self.vacuum_press_m, 0.0, 0.05)
-        require_range('finger_height_m', self.finger_height_m, -0.1, 1.0)
 
 
 @dataclass(frozen=True)
@@ -121,9 +129,11 @@ class GraspCandidate:
         gripper: The end effector this grasp is for.
         position_m: Tool centre point ``(x, y, z)`` in the conveyor frame at ``stamp_s``.
         yaw_rad: Tool rotation about the conveyor's z axis, in ``(-pi/2, pi/2]``; for the
-            fingers, the direction of the rectangle's longer side (they close across it).
+            fingers, the direction of the TCP's x axis, their closing axis: across the
+            rectangle's shorter side (Algorithm 1's yaw of the longer side + pi/2).
         stamp_s: The time the pose holds for.
-        opening_m: Commanded finger opening (0 for vacuum).
+        opening_m: The fingers' pre-shape opening: the shorter side plus the gripper's
+            margin (0 for vacuum).
         target_bin: Where the object goes, from the material -> bin map.
         length_m: Longer side of the minimum-area rectangle.
         width_m: Shorter side of the minimum-area rectangle.
@@ -170,6 +180,17 @@ def algorithm1(contour: ArrayLike) -> Algorithm1Result:
     if len(hull) < 3:
         return Algorithm1Result(rect=None, issue=PolygonIssue.DEGENERATE)
     return Algorithm1Result(rect=min_area_rect(hull))
+
+
+def closing_yaw(longer_side_yaw_rad: float) -> float:
+    """The TCP yaw that puts the closing axis (TCP x) across the shorter side, in
+    ``(-pi/2, pi/2]`` (a parallel gripper is symmetric under a half turn)."""
+    yaw = longer_side_yaw_rad + 0.5 * math.pi
+    while yaw > 0.5 * math.pi:
+        yaw -= math.pi
+    while yaw <= -0.5 * math.pi:
+        yaw += math.pi
+    return yaw
 
 
 class DetectionLike(Protocol):
@@ -226,15 +247,19 @@ class GraspGenerator:
             return GraspOutcome(GraspCandidate(
                 gripper=GripperKind.VACUUM, position_m=(c[0], c[1], float(z_m)),
                 yaw_rad=0.0, opening_m=0.0, **common))  # type: ignore[arg-type]
-        opening = rect.width + cfg.finger_clearance_m
-        if opening > cfg.max_opening_m:
+        finger = cfg.finger
+        assert finger is not None  # __post_init__ requires it for two fingers
+        opening = finger.preshape_opening_m(rect.width)
+        if opening > finger.opening_max_m:
             return GraspOutcome(None, GraspRefusal.TOO_WIDE,
-                                f'shorter side {rect.width:.4f} m + clearance '
-                                f'{cfg.finger_clearance_m} m > max_opening_m {cfg.max_opening_m}')
+                                f'shorter side {rect.width:.4f} m + pre-shape margin '
+                                f'{finger.preshape_margin_m} m > stroke '
+                                f'{finger.opening_max_m} m of {finger.name!r}')
         return GraspOutcome(GraspCandidate(
             gripper=GripperKind.TWO_FINGER,
-            position_m=(rect.center[0], rect.center[1], cfg.finger_height_m),
-            yaw_rad=rect.yaw_rad, opening_m=opening, **common))  # type: ignore[arg-type]
+            position_m=(rect.center[0], rect.center[1], finger.finger_tip_height_m(height_m)),
+            yaw_rad=closing_yaw(rect.yaw_rad), opening_m=opening,
+            **common))  # type: ignore[arg-type]
 
     def generate_many(self, detections: Iterable[DetectionLike]
                       ) -> tuple[list[GraspCandidate], Counter[GraspRefusal]]:

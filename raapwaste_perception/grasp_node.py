@@ -41,10 +41,10 @@ class GraspGeneratorNode(Node):
         ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) every ``diagnostics_period_s`` of
         wall time: detections seen, grasps published, refusals counted by reason.
     Parameters: :data:`raapwaste_perception.config.GRASP_PARAMS`
-        (``config/grasp_generator.yaml``): ``gripper`` (finger | vacuum),
-        ``max_opening_m``, ``finger_clearance_m``, ``min_size_m``, ``vacuum_height_m``,
-        ``finger_height_m``, ``default_bin``, and the cell's material -> bin map
-        ``cell.material_bins.{stone,wood,plastic}`` (pass ``config/cell.yaml``).
+        (``config/grasp_generator.yaml``): ``gripper`` (finger | vacuum; the finger's
+        geometry is its model's, ``config/robots/grippers.yaml``), ``min_size_m``,
+        ``vacuum_height_m``, ``vacuum_press_m``, ``default_bin``, and the cell's material ->
+        bin map ``cell.material_bins.{stone,wood,plastic}`` (pass ``config/cell.yaml``).
 
     Refusals (too wide, too small, bad contour or stamp) are counted by reason and logged,
     never fatal.

@@ -27,6 +27,7 @@ from raapwaste_perception.projection import BeltProjector, belt_roi
 from raapwaste_perception.segmentation import BeltSegmenter
 from raapwaste_perception.sim_data import camera_model, make_world, render_frame
 from raapwaste_perception.tracking import BeltTracker
+from raapwaste_robots.loader import load_gripper
 
 
 @dataclass(frozen=True)
@@ -68,7 +69,8 @@ def sim_sequence_run(frames: int = 60, seed: int = 5, rate_per_min: float = 60.0
     try:
         projector = BeltProjector(*camera_model(world))
         pipe = default_pipeline(projector)
-        grasper = GraspGenerator(GraspConfig(gripper=GripperKind.TWO_FINGER))
+        grasper = GraspGenerator(GraspConfig(gripper=GripperKind.TWO_FINGER,
+                                         finger=load_gripper('finger')))
         # warm up until the first pieces have ridden from the spawn line into the view
         low, _ = world.camera.belt_x_range_m()  # type: ignore[attr-defined]
         spawn_x = world.config.spawn.spawn_x_m  # type: ignore[attr-defined]

@@ -81,9 +81,19 @@ def load_gripper(name: str, config_dir: Path | str | None = None,
     shapes = sec.section('collision')
     opening_min = sec.real('opening_min_m', 0.0, 0.5)
     opening_max = sec.real('opening_max_m', opening_min, 0.5)
+    kind = sec.string('kind', allowed=GRIPPER_KINDS)
+    if kind == 'finger':  # the grasp generator, the scheduler and the sim all need these
+        for key in ('pad_width_m', 'pad_length_m', 'preshape_margin_m'):
+            if not sec.has(key) or sec.real(key, 0.0, 0.3) <= 0.0:
+                raise RobotConfigError(f"{sec.source}: '{sec.prefix}.{key}' is required for a "
+                                       'finger gripper and must be > 0')
+        if not opening_max - opening_min > sec.real('preshape_margin_m', 0.0, 0.3):
+            raise RobotConfigError(
+                f"{sec.source}: '{sec.prefix}.preshape_margin_m' must be below the stroke "
+                f'opening_max_m - opening_min_m = {opening_max - opening_min:g} m')
     return GripperModel(
         name=name,
-        kind=sec.string('kind', allowed=GRIPPER_KINDS),
+        kind=kind,
         flange_T_tcp=mount @ pose_of(sec.section('tcp')),
         collision=tuple(shape_of(shapes.section(key), 'gripper' + (f'#{key}' if i else ''),
                                  np.eye(4)) for i, key in enumerate(shapes.keys())),
@@ -92,6 +102,10 @@ def load_gripper(name: str, config_dir: Path | str | None = None,
         close_time_s=sec.real('close_time_s', 0.0, 5.0),
         open_time_s=sec.real('open_time_s', 0.0, 5.0),
         cup_radius_m=sec.real('cup_radius_m', 0.0, 0.2, default=0.0),
+        pad_width_m=sec.real('pad_width_m', 0.0, 0.2, default=0.0),
+        pad_length_m=sec.real('pad_length_m', 0.0, 0.3, default=0.0),
+        preshape_margin_m=sec.real('preshape_margin_m', 0.0, 0.1, default=0.0),
+        tip_clearance_m=sec.real('tip_clearance_m', 0.0, 0.1, default=0.0),
     )
 
 

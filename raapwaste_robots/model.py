@@ -11,6 +11,8 @@ This module imports no rclpy and no physics engine.
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
@@ -110,9 +112,26 @@ class CollisionShape:
 
 @dataclass(frozen=True)
 class GripperModel:
-    """A gripper, independent of the robot it is mounted on.
+    """A gripper, independent of the robot it is mounted on: the one source of its geometry
+    (``config/robots/grippers.yaml``) for the grasp generator, the scheduler and the sim.
 
-    ``flange_T_tcp`` is the tool offset from the robot's flange to the TCP.
+    ``flange_T_tcp`` is the tool offset from the robot's flange to the TCP. A finger gripper's
+    TCP lies between its fingertips; the fingers close along the TCP's x axis, their pads are
+    ``pad_width_m`` wide along its y axis and reach ``pad_length_m`` back from the tips (along
+    the TCP's -z, i.e. up from the tips when the tool points down).
+
+    Attributes:
+        opening_min_m: Narrowest opening (fully closed), m.
+        opening_max_m: Widest opening: the stroke, m. A piece wider than the stroke less the
+            pre-shape margin is refused at grasp generation.
+        close_time_s: A full stroke's closing time (vacuum: build-up to grip pressure), s.
+        open_time_s: A full stroke's opening time (vacuum: release), s.
+        cup_radius_m: The vacuum cup's radius (0 for fingers).
+        pad_width_m: Finger pad width across the closing axis (0 for a cup).
+        pad_length_m: Finger pad length from the tip up (0 for a cup).
+        preshape_margin_m: The fingers pre-shape to the piece's width plus this (both sides
+            together), so they come down around it and close over this distance only.
+        tip_clearance_m: Lowest fingertip height above the belt top in a grasp.
     """
 
     name: str
@@ -124,6 +143,45 @@ class GripperModel:
     close_time_s: float
     open_time_s: float
     cup_radius_m: float = 0.0
+    pad_width_m: float = 0.0
+    pad_length_m: float = 0.0
+    preshape_margin_m: float = 0.0
+    tip_clearance_m: float = 0.0
+
+    @property
+    def stroke_m(self) -> float:
+        """The range of the opening, m."""
+        return self.opening_max_m - self.opening_min_m
+
+    def travel_time_s(self, distance_m: float, closing: bool = True) -> float:
+        """How long the fingers take to move ``distance_m`` of opening, at the speed of a full
+        stroke in ``close_time_s`` (``open_time_s`` when opening). A cup: its close/open time."""
+        full_s = self.close_time_s if closing else self.open_time_s
+        if self.kind != 'finger' or self.stroke_m <= 0.0:
+            return full_s
+        return full_s * min(abs(distance_m), self.stroke_m) / self.stroke_m
+
+    @property
+    def grasp_close_s(self) -> float:
+        """From the pre-shape to contact: the fingers close over the margin; a cup seals."""
+        return self.travel_time_s(self.preshape_margin_m)
+
+    @property
+    def release_open_s(self) -> float:
+        """From holding to letting go: the fingers open by the margin; a cup vents."""
+        return self.travel_time_s(self.preshape_margin_m, closing=False)
+
+    def preshape_opening_m(self, width_m: float) -> float:
+        """The opening the fingers pre-shape to for a piece ``width_m`` wide."""
+        return width_m + self.preshape_margin_m
+
+    def finger_tip_height_m(self, piece_height_m: float) -> float:
+        """The fingertips' (TCP's) height above the belt for a piece ``piece_height_m`` tall
+        (unknown: <= 0 or NaN): the pads centred on its mid-height, never lower than
+        ``tip_clearance_m`` above the belt."""
+        if not (piece_height_m > 0.0 and math.isfinite(piece_height_m)):
+            return self.tip_clearance_m
+        return max(self.tip_clearance_m, 0.5 * (piece_height_m - self.pad_length_m))
 
 
 @runtime_checkable

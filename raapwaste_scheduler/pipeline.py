@@ -175,8 +175,8 @@ class PickPlacePipeline:
         self.collision = collision
         self.config = config
         grip = robot.gripper
-        self.hold_s = max(config.tracking_duration_s, grip.close_time_s)
-        self.release_s = max(config.release_duration_s, grip.open_time_s)
+        self.hold_s = max(config.tracking_duration_s, grip.grasp_close_s)
+        self.release_s = max(config.release_duration_s, grip.release_open_s)
         self._track_offsets = self._tracking_offsets()
         self._head_weights = tj.start_derivative_weights(self._track_offsets[0])
         limits = robot.limits

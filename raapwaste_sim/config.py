@@ -145,14 +145,13 @@ class CameraConfig:
 
 @dataclass(frozen=True)
 class GripperSimConfig:
-    """The attach rules (the paper's geometric constraints) and the gripper's actuation."""
+    """The attach rules' tolerances (the paper's geometric constraints). The gripper's own
+    geometry (stroke, pads, actuation times) is its model's, ``config/robots/grippers.yaml``."""
 
     contact_margin_m: float = 0.006
     vacuum_centre_tolerance_m: float = 0.02
     vacuum_on_below_pa: float = -10_000.0
     vacuum_tilt_tolerance_deg: float = 30.0
-    finger_width_m: float = 0.02
-    finger_length_m: float = 0.05
     approach_radius_m: float = 0.1
     attach_max_force_n: float = 500.0
 
@@ -161,8 +160,6 @@ class GripperSimConfig:
         check_range('gripper.vacuum_centre_tolerance_m', self.vacuum_centre_tolerance_m, 0.0, 0.2)
         check_range('gripper.vacuum_on_below_pa', self.vacuum_on_below_pa, -100_000.0, 0.0)
         check_range('gripper.vacuum_tilt_tolerance_deg', self.vacuum_tilt_tolerance_deg, 0.0, 90.0)
-        check_range('gripper.finger_width_m', self.finger_width_m, 1e-3, 0.2)
-        check_range('gripper.finger_length_m', self.finger_length_m, 1e-3, 0.3)
         check_range('gripper.approach_radius_m', self.approach_radius_m, 0.0, 1.0)
         check_range('gripper.attach_max_force_n', self.attach_max_force_n, 1.0, 1e6)
 

@@ -119,7 +119,8 @@ def gripper_command_from_msg(msg: GripperCommandMsg, kind: GripperKind,
     """The common-interface command, or None for ACTION_NONE / a vacuum's PREPARE.
 
     Vacuum GRASP with pressure 0 uses ``default_vacuum_pa``; RELEASE vents (0 Pa, or the given
-    blow-off pressure). Finger: every action but NONE sets the opening to ``opening_m``.
+    blow-off pressure). Finger: every action but NONE sets the opening to ``opening_m``; GRASP
+    makes it a grasp attempt.
     """
     action = msg.action
     if action == GripperCommandMsg.ACTION_NONE:
@@ -130,7 +131,8 @@ def gripper_command_from_msg(msg: GripperCommandMsg, kind: GripperKind,
         if action == GripperCommandMsg.ACTION_RELEASE:
             return GripperCommand.vacuum(max(msg.pressure_pa, 0.0))
         return None
-    return GripperCommand.finger(msg.opening_m)
+    return GripperCommand.finger(msg.opening_m,
+                                 grasp=action == GripperCommandMsg.ACTION_GRASP)
 
 
 def trajectory_goal_from_msg(goal: FollowJointTrajectory.Goal) -> TrajectoryGoal:

@@ -8,12 +8,21 @@ Attach rules (the paper's geometric constraints; nothing is simulated at the con
 * Vacuum: while suction is on, an object attaches when the cup touches it (TCP within
   ``contact_margin_m`` of its surface), their centres are close in the belt plane (xy offset
   ≤ ``vacuum_centre_tolerance_m``) and the cup points down within the tilt tolerance.
-* Finger: the fingers close along the TCP's x axis at a constant speed (full range in
-  ``close_time_s``). An object attaches when the opening has come down to its width along that
-  axis while it lies between the fingers (its extent along x within the opening, overlapping
-  the finger width along y and the finger length along -z of the TCP).
+* Finger, a parallel gripper: the two pads close symmetrically along the TCP's x axis at a
+  constant speed (full stroke in ``close_time_s``). Each pad is ``pad_width_m`` wide (TCP y)
+  and reaches ``pad_length_m`` up from the fingertip (TCP -z); the gripper model
+  (``config/robots/grippers.yaml``) is the one source of these. What the pads can squeeze is
+  the piece's section through the pad slab, its extent along x there (:func:`pad_contact`).
+  When a grasp begins, that section must lie inside the opening: a piece reaching past a pad
+  means the finger came down on it (a miss). Closing, the first pad to touch pushes the piece
+  until the other touches: the piece is held when the opening has come down to the section's
+  width and the piece's centre lies between the pads (within their width across the closing
+  axis, and not above their top), so the squeeze from both sides runs through it; a piece
+  squeezed off its centre turns out of the pads (a miss). Only a grasp command starts a grasp
+  attempt; a pre-shape or release command only moves the fingers.
 * Otherwise the attempt is a miss: when suction goes off / the fingers open again with nothing
-  attached, the gripper reports a miss on the nearest object within ``approach_radius_m``.
+  attached, the gripper reports a miss on the nearest object within ``approach_radius_m``,
+  with the reason the rule gave for it.
 
 The physics part (a fixed constraint, collision filtering) is done by the host, the world,
 through the :class:`GripperHost` protocol.
@@ -27,6 +36,7 @@ from enum import Enum
 from typing import Protocol, Sequence
 
 import numpy as np
+from scipy.optimize import linprog
 
 from raapwaste_robots.model import GripperModel
 from raapwaste_sim.config import GripperSimConfig
@@ -48,14 +58,19 @@ class GripperKind(Enum):
 
 @dataclass(frozen=True)
 class GripperCommand:
-    """A setpoint: ``opening_m`` for a finger gripper, ``pressure_pa`` for a vacuum gripper."""
+    """A setpoint: ``opening_m`` for a finger gripper, ``pressure_pa`` for a vacuum gripper.
+
+    ``grasp``: a finger command that closes to grasp (a grasp attempt, a miss when nothing is
+    held at its end), not one that only moves the fingers (pre-shape, release).
+    """
 
     opening_m: float | None = None
     pressure_pa: float | None = None
+    grasp: bool = False
 
     @staticmethod
-    def finger(opening_m: float) -> GripperCommand:
-        return GripperCommand(opening_m=opening_m)
+    def finger(opening_m: float, grasp: bool = False) -> GripperCommand:
+        return GripperCommand(opening_m=opening_m, grasp=grasp)
 
     @staticmethod
     def vacuum(pressure_pa: float) -> GripperCommand:
@@ -121,21 +136,73 @@ def vacuum_attach_ok(conveyor_T_tcp: FloatArray, centre_m: Sequence[float],
     return True, ''
 
 
-def finger_span(conveyor_T_tcp: FloatArray, obj: ObjectSnapshot,
-                config: GripperSimConfig) -> tuple[float, float] | None:
-    """The object's interval along the closing axis (TCP x) where the fingers reach it.
+@dataclass(frozen=True)
+class PadContact:
+    """A piece's section through the pad slab, in the TCP frame (m).
 
-    Returns:
-        (low, high) in the TCP frame, or None when the object does not reach between the
-        finger pads (outside the finger width along y or the finger length along -z).
+    Attributes:
+        low_m: Its least x (the closing axis).
+        high_m: Its greatest x.
+        centre_m: The piece's centre (its body origin) in the TCP frame.
+    """
+
+    low_m: float
+    high_m: float
+    centre_m: tuple[float, float, float]
+
+    @property
+    def width_m(self) -> float:
+        """What the pads close on: the section's extent along the closing axis."""
+        return self.high_m - self.low_m
+
+
+def pad_contact(conveyor_T_tcp: FloatArray, obj: ObjectSnapshot,
+                model: GripperModel) -> PadContact | None:
+    """Where the piece meets the slab the pads sweep when they close, or None when it does not
+    reach between them.
+
+    The slab: ``|y| <= pad_width_m / 2`` and ``-pad_length_m <= z <= 0`` in the TCP frame. The
+    piece is its convex hull, so its section's extent along x is a small linear programme over
+    the hull's vertices (exact, where a vertex test misses a box whose corners lie outside the
+    slab though its faces cross it).
     """
     tcp_T_object = np.linalg.inv(conveyor_T_tcp) @ obj.conveyor_T_object
     p = obj.vertices_m @ tcp_T_object[:3, :3].T + tcp_T_object[:3, 3]
-    in_pad = ((np.abs(p[:, 1]) <= config.finger_width_m / 2.0 + 0.01)
-              & (p[:, 2] >= -config.finger_length_m) & (p[:, 2] <= 0.005))
-    if not np.any(in_pad):
-        return None
-    return float(p[:, 0].min()), float(p[:, 0].max())
+    half_w, length = model.pad_width_m / 2.0, model.pad_length_m
+    if (p[:, 1].min() > half_w or p[:, 1].max() < -half_w or p[:, 2].min() > 0.0
+            or p[:, 2].max() < -length):
+        return None  # the hull's bounding box misses the slab
+    # point = p.T @ lam, lam >= 0, sum(lam) = 1; the slab as bounds on its y and z
+    a_ub = np.vstack([p[:, 1], -p[:, 1], p[:, 2], -p[:, 2]])
+    b_ub = np.array([half_w, half_w, 0.0, length])
+    a_eq, b_eq = np.ones((1, len(p))), np.ones(1)
+    ends = []
+    for sign in (1.0, -1.0):
+        res = linprog(sign * p[:, 0], A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq,
+                      bounds=(0.0, None), method='highs')
+        if res.status != 0:
+            return None  # infeasible: the hull does not cross the slab
+        ends.append(sign * float(res.fun))
+    centre = tcp_T_object[:3, 3]
+    return PadContact(ends[0], ends[1], (float(centre[0]), float(centre[1]), float(centre[2])))
+
+
+def squeeze_refusal(contact: PadContact, opening_m: float, model: GripperModel) -> str:
+    """Why closing from ``opening_m`` on this piece would not hold it ('' when it would)."""
+    half = opening_m / 2.0 + 1e-4  # the pads' inner faces, with round-off
+    if contact.low_m < -half or contact.high_m > half:
+        return (f'a finger came down on the piece (section {contact.low_m:+.4f} .. '
+                f'{contact.high_m:+.4f} m, opening {opening_m:.4f} m)')
+    if contact.width_m < model.opening_min_m:
+        return f'piece section {contact.width_m:.4f} m below the closed opening'
+    _, cy, cz = contact.centre_m
+    if abs(cy) > model.pad_width_m / 2.0:
+        return (f'piece centre {abs(cy) * 1e3:.1f} mm beside the pads (half width '
+                f'{model.pad_width_m * 500.0:.1f} mm): squeezed off its centre')
+    if cz < -model.pad_length_m:
+        return (f'piece centre {(-cz - model.pad_length_m) * 1e3:.1f} mm above the pads: '
+                'squeezed below its centre')
+    return ''
 
 
 class SimGripper:
@@ -162,6 +229,8 @@ class SimGripper:
         self._episode = False  # a grasp attempt is in progress
         self._episode_attached = False
         self._nearest: tuple[float, int] = (math.inf, -1)
+        self._miss_reason = ''  # the finger rule's last word on the attempt
+        self._grasp_opening_m = self._opening
 
     @property
     def kind(self) -> GripperKind:
@@ -217,7 +286,7 @@ class SimGripper:
                 self._release_timer_s = self._model.open_time_s
             return
         value = min(value, self._model.opening_max_m)  # the stroke saturates, as a real one
-        if value < self._opening - 1e-9 and self._held < 0:
+        if command.grasp and value < self._opening - 1e-9 and self._held < 0:
             self._start_episode()
         self._opening_target = value
 
@@ -236,11 +305,14 @@ class SimGripper:
         if not self._episode:
             self._episode, self._episode_attached = True, False
             self._nearest = (math.inf, -1)
+            self._miss_reason = ''
+            self._grasp_opening_m = self._opening  # where the fingers began to close
 
     def _end_episode(self, events: list[GripperEvent]) -> None:
         if self._episode and not self._episode_attached:
+            why = self._miss_reason or 'nothing between the pads'
             events.append(GripperEvent(GripperEventKind.MISSED, self._nearest[1],
-                                       'grasp attempt ended with nothing attached'))
+                                       f'grasp attempt ended with nothing attached: {why}'))
         self._episode = False
 
     def _track_nearest(self, tcp: FloatArray, objects: Sequence[ObjectSnapshot]) -> None:
@@ -287,31 +359,36 @@ class SimGripper:
 
     def _update_finger(self, dt_s: float, host: GripperHost,
                        events: list[GripperEvent]) -> None:
-        span = self._model.opening_max_m - self._model.opening_min_m
-        step = span / max(self._model.close_time_s, 1e-6) * dt_s
+        model = self._model
         target = self._opening_target
         if target > self._opening + 1e-9:  # opening: release at once, then move
             if self._held >= 0 or self._episode:
                 self._release(host, events)
-            open_step = span / max(self._model.open_time_s, 1e-6) * dt_s
+            open_step = model.stroke_m / max(model.open_time_s, 1e-6) * dt_s
             self._opening = min(target, self._opening + open_step)
             return
         if target >= self._opening - 1e-9 or self._held >= 0:
             return
-        new_opening = max(target, self._opening - step)
+        new_opening = max(target, self._opening - model.stroke_m /
+                          max(model.close_time_s, 1e-6) * dt_s)
+        if not self._episode:  # a pre-shape: the fingers only move
+            self._opening = new_opening
+            return
         tcp = host.tcp_pose()
         objects = host.object_snapshots()
         self._track_nearest(tcp, objects)
         for obj in objects:
-            interval = finger_span(tcp, obj, self._config)
-            if interval is None:
+            if np.linalg.norm(obj.conveyor_T_object[:3, 3] - tcp[:3, 3]) > \
+                    self._config.approach_radius_m:
                 continue
-            low, high = interval
-            width = high - low
-            half = self._opening / 2.0 + 1e-3
-            between = low >= -half and high <= half
-            if between and width >= self._model.opening_min_m and new_opening <= width:
-                self._opening = self._opening_target = width
-                self._attach(obj.object_id, host, events)
-                return
+            contact = pad_contact(tcp, obj, model)
+            if contact is None or new_opening > contact.width_m:
+                continue  # not between the pads, or both pads not yet on it
+            why = squeeze_refusal(contact, self._grasp_opening_m, model)
+            if why:
+                self._miss_reason = f'piece {obj.object_id}: {why}'
+                continue
+            self._opening = self._opening_target = contact.width_m
+            self._attach(obj.object_id, host, events)
+            return
         self._opening = new_opening

@@ -19,6 +19,7 @@ from raapwaste_perception.errors import ImageError, ImageIssue, PerceptionConfig
 from raapwaste_perception.grasp import GraspConfig, GraspGenerator, GripperKind
 from raapwaste_perception.materials import Material
 from raapwaste_perception.pipeline import Detection
+from raapwaste_robots.loader import load_gripper
 from raapwaste_runtime.parameters import check_value
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config'
@@ -89,8 +90,9 @@ def test_detection_survives_the_message_and_keeps_the_conveyor_frame() -> None:
 
 
 @pytest.mark.parametrize('yaw', [0.0, 0.4, -1.2, np.pi / 2])
-def test_grasp_pose_points_the_tool_down_along_the_yaw(yaw: float) -> None:
-    gen = GraspGenerator(GraspConfig(gripper=GripperKind.TWO_FINGER))
+def test_grasp_pose_points_the_tool_down_and_closes_across_the_piece(yaw: float) -> None:
+    finger = load_gripper('finger')
+    gen = GraspGenerator(GraspConfig(gripper=GripperKind.TWO_FINGER, finger=finger))
     c, s = np.cos(yaw), np.sin(yaw)
     rect = np.array([[-0.05, -0.02], [0.05, -0.02], [0.05, 0.02], [-0.05, 0.02]])
     contour = rect @ np.array([[c, -s], [s, c]]).T + [0.3, -0.1]
@@ -100,9 +102,11 @@ def test_grasp_pose_points_the_tool_down_along_the_yaw(yaw: float) -> None:
     q = msg.pose.orientation
     r = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
     np.testing.assert_allclose(r[:, 2], [0, 0, -1], atol=1e-9)
-    assert abs(abs(float(np.dot(r[:2, 0], [c, s]))) - 1.0) < 1e-6  # tool x along the long side
+    # tool x, the closing axis, across the long side
+    assert abs(float(np.dot(r[:2, 0], [c, s]))) < 1e-6
     assert msg.gripper_type == GraspCandidateMsg.GRIPPER_FINGER
-    assert msg.opening_width_m == pytest.approx(0.04) and msg.target_bin == 'bin_stone'
+    assert msg.opening_width_m == pytest.approx(0.04 + finger.preshape_margin_m)
+    assert msg.target_bin == 'bin_stone'
     assert (msg.pose.position.x, msg.pose.position.y) == (pytest.approx(0.3), pytest.approx(-0.1))
     assert msg.conveyor_velocity.x == 0.35
 

@@ -13,6 +13,9 @@ from raapwaste_perception.grasp import (
     GraspConfig, GraspGenerator, GraspRefusal, GripperKind, algorithm1)
 from raapwaste_perception.materials import Material
 from raapwaste_perception.synthetic import rectangle
+from raapwaste_robots.loader import load_gripper
+
+FINGER = load_gripper('finger')
 
 
 def _rot(points: np.ndarray, yaw: float, shift=(0.0, 0.0)) -> np.ndarray:
@@ -25,7 +28,7 @@ def _angle_diff_half_turn(a: float, b: float) -> float:
     return min(d, math.pi - d)
 
 
-FINGERS = GraspGenerator(GraspConfig(gripper=GripperKind.TWO_FINGER))
+FINGERS = GraspGenerator(GraspConfig(gripper=GripperKind.TWO_FINGER, finger=FINGER))
 
 
 def _grasp(contour, gen: GraspGenerator = FINGERS):
@@ -33,17 +36,42 @@ def _grasp(contour, gen: GraspGenerator = FINGERS):
 
 
 @pytest.mark.parametrize('yaw', np.linspace(-math.pi, math.pi, 25))
-def test_rectangle_at_any_angle_gives_centre_sides_and_long_edge_yaw(yaw: float) -> None:
+def test_rectangle_at_any_angle_gives_centre_sides_and_a_closing_axis_across_it(
+        yaw: float) -> None:
     contour = _rot(rectangle(0.12, 0.05), yaw, (0.3, -0.1))
     out = _grasp(contour)
     g = out.candidate
     assert g is not None, out
     assert g.position_m[:2] == pytest.approx((0.3, -0.1), abs=1e-9)
     assert g.length_m == pytest.approx(0.12) and g.width_m == pytest.approx(0.05)
-    assert g.opening_m == pytest.approx(0.05)
-    assert _angle_diff_half_turn(g.yaw_rad, yaw) < 1e-9
+    assert g.opening_m == pytest.approx(0.05 + FINGER.preshape_margin_m)
+    # the fingers close along the TCP's x axis: across the shorter side
+    assert _angle_diff_half_turn(g.yaw_rad, yaw + math.pi / 2) < 1e-9
     assert -math.pi / 2 < g.yaw_rad <= math.pi / 2
     assert g.object_id == 7 and g.stamp_s == 2.5 and g.target_bin == 'bin_wood'
+
+
+@pytest.mark.parametrize('yaw', [0.0, 0.7, -1.3, math.pi / 2])
+def test_the_piece_spans_the_closing_axis_by_its_width_and_the_pads_by_its_length(
+        yaw: float) -> None:
+    corners = _rot(rectangle(0.12, 0.05), yaw, (0.3, -0.1))
+    g = _grasp(corners).candidate
+    assert g is not None
+    closing = np.array([math.cos(g.yaw_rad), math.sin(g.yaw_rad)])
+    along = (corners - np.array(g.position_m[:2])) @ closing
+    across = (corners - np.array(g.position_m[:2])) @ np.array([-closing[1], closing[0]])
+    assert np.ptp(along) == pytest.approx(0.05) and np.ptp(across) == pytest.approx(0.12)
+    assert np.ptp(along) < g.opening_m <= FINGER.opening_max_m
+
+
+@pytest.mark.parametrize('height_m, tip_z_m', [
+    (0.0, FINGER.tip_clearance_m), (math.nan, FINGER.tip_clearance_m),
+    (0.03, FINGER.tip_clearance_m), (0.15, 0.5 * (0.15 - FINGER.pad_length_m))])
+def test_fingertips_go_low_on_a_flat_piece_and_centre_the_pads_on_a_tall_one(
+        height_m: float, tip_z_m: float) -> None:
+    g = FINGERS.generate(rectangle(0.1, 0.05), object_id=1, material=Material.STONE,
+                         stamp_s=0.0, height_m=height_m).candidate
+    assert g is not None and g.position_m[2] == pytest.approx(tip_z_m)
 
 
 def test_l_shape_rectangle_is_the_bounding_box_of_the_hull() -> None:
@@ -84,9 +112,11 @@ def test_noisy_contours_match_opencv_min_area_rect(seed: int) -> None:
 
 
 def test_too_wide_and_too_small_are_refused_with_reasons() -> None:
-    wide = _grasp(rectangle(0.15, 0.09))
+    fits = FINGER.opening_max_m - FINGER.preshape_margin_m
+    assert _grasp(rectangle(0.2, fits - 1e-3)).candidate is not None
+    wide = _grasp(rectangle(0.2, fits + 1e-3))
     assert wide.candidate is None and wide.refusal is GraspRefusal.TOO_WIDE
-    assert '0.085' in wide.detail
+    assert f'stroke {FINGER.opening_max_m} m' in wide.detail
     small = _grasp(rectangle(0.02, 0.01))
     assert small.refusal is GraspRefusal.TOO_SMALL
 
@@ -105,7 +135,7 @@ def test_too_wide_and_too_small_are_refused_with_reasons() -> None:
 ])
 def test_bad_contours_answer_with_a_reason(contour, reason: GraspRefusal) -> None:
     for gripper in GripperKind:
-        out = _grasp(contour, GraspGenerator(GraspConfig(gripper=gripper)))
+        out = _grasp(contour, GraspGenerator(GraspConfig(gripper=gripper, finger=FINGER)))
         assert out.candidate is None and out.refusal is reason
 
 
@@ -161,14 +191,21 @@ def test_generate_many_counts_refusals() -> None:
         def __init__(self, contour):
             self.object_id, self.material, self.stamp_s = 1, Material.WOOD, 0.0
             self.contour_m = contour
-    dets = [D(rectangle(0.1, 0.05)), D([]), D(rectangle(0.2, 0.1))]
+    dets = [D(rectangle(0.1, 0.05)), D([]), D(rectangle(0.2, 0.18))]
     cands, refused = FINGERS.generate_many(dets)
     assert len(cands) == 1
     assert refused == {GraspRefusal.EMPTY_CONTOUR: 1, GraspRefusal.TOO_WIDE: 1}
 
 
-@pytest.mark.parametrize('kwargs', [{'max_opening_m': 0.0}, {'min_size_m': -1.0},
-                                    {'max_opening_m': float('nan')}])
+@pytest.mark.parametrize('kwargs', [{'vacuum_height_m': 2.0}, {'min_size_m': -1.0},
+                                    {'vacuum_press_m': float('nan')}])
 def test_bad_config_raises_value_error_naming_the_parameter(kwargs) -> None:
     with pytest.raises(ValueError, match=next(iter(kwargs))):
         GraspConfig(**kwargs)
+
+
+def test_a_finger_config_without_the_finger_model_is_refused() -> None:
+    with pytest.raises(ValueError, match='finger'):
+        GraspConfig(gripper=GripperKind.TWO_FINGER)
+    with pytest.raises(ValueError, match='finger'):
+        GraspConfig(gripper=GripperKind.TWO_FINGER, finger=load_gripper('vacuum'))

@@ -277,11 +277,12 @@ def test_detections_in_grasps_out_and_refusals_counted(grasp_node: NodeProcess,
     arr.header.frame_id = 'conveyor'
     pub.publish(arr)
     assert spin_until(client, lambda: bool(grasps)), grasp_node.output()
-    assert len(grasps[0].candidates) == 1  # the 0.15 m wide stone does not fit 0.085 m
+    # the 0.15 m wide stone and the 0.02 m pre-shape margin exceed the 0.16 m stroke
+    assert len(grasps[0].candidates) == 1
     g = grasps[0].candidates[0]
     assert g.object_id == 4 and g.target_bin == 'bin_wood'  # the cell's map
     assert g.gripper_type == GraspCandidate.GRIPPER_FINGER
-    assert g.opening_width_m == pytest.approx(0.04, abs=1e-6)
+    assert g.opening_width_m == pytest.approx(0.04 + 0.02, abs=1e-6)  # width + margin
     assert (g.pose.position.x, g.pose.position.y) == (pytest.approx(-0.6, abs=1e-6),
                                                       pytest.approx(0.1, abs=1e-6))
     assert g.conveyor_velocity.x == pytest.approx(0.35) and g.header.stamp.sec == 50

@@ -40,5 +40,7 @@ def test_pipeline_from_yaml_runs_on_an_empty_belt_and_bad_frames() -> None:
 def test_grasp_yaml_loads() -> None:
     cfg = grasp_config(read_ros_params(CONFIG / 'grasp_generator.yaml',
                                        'raapwaste_grasp_generator'))
-    assert cfg.gripper is GripperKind.VACUUM and cfg.max_opening_m == 0.085
+    assert cfg.gripper is GripperKind.VACUUM and cfg.finger is None
+    finger = grasp_config({'gripper': 'finger'})
+    assert finger.finger is not None and finger.finger.opening_max_m == 0.16
     assert GraspGenerator(cfg).target_bin(Material.WOOD) == 'bin_wood'

@@ -60,7 +60,8 @@ def finger_model() -> GripperModel:
     flange_T_tcp[2, 3] = TOOL_LENGTH_M + 0.04
     return GripperModel(name='test_fingers', kind='finger', flange_T_tcp=flange_T_tcp,
                         collision=(), opening_min_m=0.005, opening_max_m=0.085,
-                        close_time_s=0.3, open_time_s=0.3)
+                        close_time_s=0.3, open_time_s=0.3, pad_width_m=0.02,
+                        pad_length_m=0.05, preshape_margin_m=0.02, tip_clearance_m=0.005)
 
 
 def make_mount(urdf: Path, gripper: GripperModel | None = None) -> RobotMount:

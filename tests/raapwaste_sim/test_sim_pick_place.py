@@ -101,17 +101,26 @@ def test_vacuum_above_the_object_does_not_attach(world: SimWorld) -> None:
     assert world.gripper.held_object_id == -1
 
 
+def _finger_pick(world: SimWorld, oid: int, y_offset: float = 0.0) -> None:
+    """Fingers around the piece (its middle dimension, <= 80 mm, along the closing axis x),
+    tracking the belt, by 1.5 s from now."""
+    T = world.object_pose(oid)
+    xs = (world.object_spec(oid).shape.vertices_m @ T[:3, :3].T)[:, 0]
+    goal = pick_goal(world, oid, tuple(CELL.bins['wood'][:2, 3]), grip_z_offset=-0.02,
+                     x_offset=float(xs.max() + xs.min()) / 2.0, y_offset=y_offset)
+    world.controller.submit(goal, world.t_s, world.joint_state().positions)
+    world.run_until(world.t_s + 1.5)
+
+
+def _misses(world: SimWorld) -> list[tuple[int, str]]:
+    return [(e.object_id, e.detail) for e in world.events if e.kind is EventKind.MISSED]
+
+
 def test_finger_closes_on_an_object_between_the_fingers(gantry_urdf: Path) -> None:
     with make_world(gantry_urdf, gripper=finger_model()) as world:
-        # Yaw 90 deg: the piece's middle dimension (≤ 80 mm) lies along the closing axis (x).
         oid = spawn_settled(world, Material.WOOD, -0.8, yaw_rad=np.pi / 2)
-        T = world.object_pose(oid)
-        xs = (world.object_spec(oid).shape.vertices_m @ T[:3, :3].T)[:, 0]
-        goal = pick_goal(world, oid, tuple(CELL.bins['wood'][:2, 3]), grip_z_offset=-0.02,
-                         x_offset=float(xs.max() + xs.min()) / 2.0)
-        world.controller.submit(goal, world.t_s, world.joint_state().positions)
-        world.run_until(world.t_s + 1.5)  # fingers around the piece, tracking the belt
-        world.gripper.command(GripperCommand.finger(0.0))
+        _finger_pick(world, oid)
+        world.gripper.command(GripperCommand.finger(0.0, grasp=True))
         world.run_until(world.t_s + 0.3)
         assert world.gripper.held_object_id == oid
         assert 0.005 <= world.gripper.state().opening_m <= 0.085
@@ -120,18 +129,57 @@ def test_finger_closes_on_an_object_between_the_fingers(gantry_urdf: Path) -> No
         world.run_until(world.t_s + 2.0)
         placed = [e for e in world.events if e.kind is EventKind.PLACED]
         assert [(e.object_id, e.bin_name) for e in placed] == [(oid, 'wood')]
+        assert _misses(world) == []
+
+
+def test_finger_squeezing_a_piece_off_its_centre_is_a_miss(gantry_urdf: Path) -> None:
+    with make_world(gantry_urdf, gripper=finger_model()) as world:
+        oid = spawn_settled(world, Material.WOOD, -0.8, yaw_rad=np.pi / 2)
+        # the pads (20 mm wide) 25 mm beside the piece's centre, still on the piece
+        _finger_pick(world, oid, y_offset=0.025)
+        world.gripper.command(GripperCommand.finger(0.0, grasp=True))
+        world.run_until(world.t_s + 0.4)
+        assert world.gripper.held_object_id == -1
+        world.gripper.command(GripperCommand.finger(0.085))
+        world.step(1)
+        [(missed, detail)] = _misses(world)
+        assert missed == oid and 'beside the pads' in detail, detail
+
+
+def test_a_finger_coming_down_on_the_piece_is_a_miss(gantry_urdf: Path) -> None:
+    with make_world(gantry_urdf, gripper=finger_model()) as world:
+        oid = spawn_settled(world, Material.WOOD, -0.8, yaw_rad=np.pi / 2)
+        world.gripper.command(GripperCommand.finger(0.02))  # pre-shaped too narrow
+        _finger_pick(world, oid)
+        world.gripper.command(GripperCommand.finger(0.0, grasp=True))
+        world.run_until(world.t_s + 0.3)
+        assert world.gripper.held_object_id == -1
+        world.gripper.command(GripperCommand.finger(0.085))
+        world.step(1)
+        [(missed, detail)] = _misses(world)
+        assert missed == oid and 'came down on the piece' in detail, detail
 
 
 def test_finger_closing_in_the_air_is_a_miss(gantry_urdf: Path) -> None:
     with make_world(gantry_urdf, gripper=finger_model()) as world:
         oid = spawn_settled(world, Material.STONE, -0.8)
-        world.gripper.command(GripperCommand.finger(0.0))
+        world.gripper.command(GripperCommand.finger(0.0, grasp=True))
         world.run_until(world.t_s + 0.5)
         world.gripper.command(GripperCommand.finger(0.085))
         world.step(1)
         assert world.gripper.held_object_id == -1
         assert [e.kind for e in world.events if e.object_id == oid] == [EventKind.SPAWNED]
         assert [e.object_id for e in world.events if e.kind is EventKind.MISSED] == [-1]
+
+
+def test_a_pre_shape_only_moves_the_fingers(gantry_urdf: Path) -> None:
+    with make_world(gantry_urdf, gripper=finger_model()) as world:
+        world.gripper.command(GripperCommand.finger(0.03))
+        world.run_until(world.t_s + 0.5)
+        assert world.gripper.state().opening_m == pytest.approx(0.03)
+        world.gripper.command(GripperCommand.finger(0.085))
+        world.run_until(world.t_s + 0.5)
+        assert _misses(world) == []
 
 
 def test_released_over_the_belt_falls_back_and_drop_off_the_side_counts(
