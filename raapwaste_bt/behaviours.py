@@ -28,7 +28,8 @@ def blackboard_defaults() -> dict[str, Any]:
     """Every key of the tree and its value at the start."""
     return {
         'now_s': 0.0, 'joint_state': None, 'gripper': None,
-        'plan': None, 'plan_serial': 0, 'execution': None, 'report': None, 'failure': '',
+        'plan': None, 'plan_serial': 0, 'execution': None, 'plan_execution': None,
+        'report': None, 'failure': '',
         'last_succeeded': -1, 'next_plan': None, 'next_for': -1, 'next_request': None,
         'next_execution': None,
         'handover_lag_s': 0.0,
@@ -84,7 +85,7 @@ class PrefetchNextPlan(_Behaviour):
 
     def __init__(self, ports: Ports, config: SortingConfig) -> None:
         super().__init__('Prefetch next plan', ports, config,
-                         reads=('now_s', 'plan', 'plan_serial', 'execution', 'excluded',
+                         reads=('now_s', 'plan', 'plan_serial', 'plan_execution', 'excluded',
                                 'handover_lag_s'),
                          writes=('next_plan', 'next_for', 'next_request', 'next_execution'))
         self._asked_for = -1
@@ -93,21 +94,24 @@ class PrefetchNextPlan(_Behaviour):
     def update(self) -> Status:
         request = self.bb.next_request
         if request is not None and request[1].done():
-            serial, pending = request
+            serial, pending, made_behind = request
             self.bb.next_request = None
             reply: PlanReply = pending.result()
             if reply.plan is not None:
                 self.bb.next_plan, self.bb.next_for = reply.plan, serial
                 self.feedback_message = f'next plan: object {reply.plan.object_id}'
-                execution = self.bb.execution
+                execution = self.bb.plan_execution
                 if self.config.queue_next_plan and serial == self.bb.plan_serial and \
-                        execution is not None and not execution.done():
-                    # Only behind the plan it was made for, while that one still runs.
+                        execution is made_behind and not execution.done():
+                    # Only behind the plan it was made for, while that one still runs (not
+                    # behind the way home after it failed: the plan starts at its end state).
                     self.bb.next_execution = self.ports.executor.execute(reply.plan)
             else:
                 self._retry_at_s = self.bb.now_s + self.config.retry_period_s
                 self.feedback_message = f'no next plan: {reply.reason}'
-        running = self.bb.execution is not None and not self.bb.execution.done()
+        # The plan's own execution: never the way home of a recovery, which starts nowhere
+        # near the failed plan's end state.
+        running = self.bb.plan_execution is not None and not self.bb.plan_execution.done()
         serial = self.bb.plan_serial
         if running and self.bb.next_request is None and self.bb.next_for != serial and \
                 (self._asked_for != serial or self.bb.now_s >= self._retry_at_s):
@@ -116,7 +120,8 @@ class PrefetchNextPlan(_Behaviour):
             self._retry_at_s = float('inf')
             exclude = tuple(sorted({*self.bb.excluded, plan.object_id}))
             self.bb.next_request = (serial, self.ports.planner.request(
-                plan.end_state, plan.end_time_s + self.handover_s(), exclude))
+                plan.end_state, plan.end_time_s + self.handover_s(), exclude),
+                self.bb.plan_execution)
             self.feedback_message = f'asked for the plan after object {plan.object_id}'
         return Status.SUCCESS
 
@@ -254,7 +259,8 @@ class ExecutePlan(_Behaviour):
 
     def __init__(self, ports: Ports, config: SortingConfig) -> None:
         super().__init__('Execute plan', ports, config, reads=('now_s', 'plan'),
-                         writes=('execution', 'report', 'failure', 'next_execution'))
+                         writes=('execution', 'plan_execution', 'report', 'failure',
+                                 'next_execution'))
         self._execution: ExecutionHandle | None = None
 
     def initialise(self) -> None:
@@ -262,7 +268,7 @@ class ExecutePlan(_Behaviour):
         queued, self.bb.next_execution = self.bb.next_execution, None
         self._execution = queued if queued is not None else \
             self.ports.executor.execute(self.bb.plan)
-        self.bb.execution = self._execution
+        self.bb.execution = self.bb.plan_execution = self._execution
 
     def update(self) -> Status:
         execution = self._execution
@@ -384,11 +390,14 @@ class NoteFailure(_Behaviour):
     def __init__(self, ports: Ports, config: SortingConfig) -> None:
         super().__init__('Note failure', ports, config, reads=('plan', 'failure'),
                          writes=('attempts', 'excluded', 'stats', 'next_plan', 'next_for',
-                                 'next_execution'))
+                                 'next_execution', 'next_request', 'plan_execution'))
 
     def update(self) -> Status:
-        # A pipelined plan starts where the failed one should have ended: worthless now.
-        self.bb.next_plan, self.bb.next_for = None, -1
+        # A pipelined plan starts where the failed one should have ended: worthless now, and
+        # so is the answer to a request still out for one; none is asked for until the next
+        # plan runs.
+        self.bb.next_plan, self.bb.next_for, self.bb.next_request = None, -1, None
+        self.bb.plan_execution = None
         drop_queued(self.bb)
         self.bb.stats['failed'] += 1
         plan = self.bb.plan

@@ -27,9 +27,12 @@ class FakeClock:
 class FakePending(Generic[T]):
     value: T
     ready: bool = True
+    clock: FakeClock | None = None
+    ready_at_s: float = 0.0
+    """With a clock: done from this time on."""
 
     def done(self) -> bool:
-        return self.ready
+        return self.ready and (self.clock is None or self.clock.now_s() >= self.ready_at_s)
 
     def result(self) -> T:
         return self.value
@@ -82,6 +85,10 @@ class FakeCell:
     requests: list[tuple[JointStateSample, float, tuple[int, ...]]] = field(default_factory=list)
     executions: list[FakeExecution] = field(default_factory=list)
     released: int = 0
+    prefetch_delay_s: float = 0.0
+    """How long the scheduler takes to answer a prefetch (a request from a plan's end)."""
+    prefetch_empty_until_s: float = 0.0
+    """Before this time a prefetch finds no plan."""
 
     def ports(self) -> Ports:
         return Ports(self.clock, self, self, self, self)  # type: ignore[arg-type]
@@ -92,11 +99,15 @@ class FakeCell:
         self.requests.append((start_state, start_time_s, exclude_object_ids))
         kind = 'request' if start_state == HOME else 'prefetch'  # prefetch: from a plan's end
         self.log.append(f'{kind} exclude={list(exclude_object_ids)}')
+        delay_s = self.prefetch_delay_s if kind == 'prefetch' else 0.0
+        if kind == 'prefetch' and self.clock.now_s() < self.prefetch_empty_until_s:
+            return FakePending(PlanReply(None, 'nothing in reach yet'))
         for object_id in self.queue:
             if object_id not in exclude_object_ids:
                 end = JointStateSample(('j1', 'j2'), (0.1 * object_id, 0.0))
                 return FakePending(PlanReply(PlanTicket(
-                    object_id, start_time_s, start_time_s + PLAN_DURATION_S, end)))
+                    object_id, start_time_s, start_time_s + PLAN_DURATION_S, end)),
+                    clock=self.clock, ready_at_s=self.clock.now_s() + delay_s)
         return FakePending(PlanReply(None, 'queue empty'))
 
     # PlanExecutor
