@@ -1,11 +1,13 @@
 """The paper's full grid in headless mode, and its wall time on this machine.
 
 Usage: python -m bench.bench_sweep [--quick] [--seeds 1] [--workers 0] [--out DIR] [--json]
+                                   [--gripper vacuum|finger]
        python -m bench.bench_sweep --compare-graph [--compare-robots ur5e delta]
-                                   [--seeds 1 2 3] [--duration-s 120]
+                                   [--seeds 1 2 3] [--duration-s 120] [--gripper ...]
 
-Grid: UR5e and delta (vacuum), FIFO and SPT, PR 5, 10, 15, 20, 25, 30/min, 600 s of sim time
-each (``--quick``: 60 s), one process per trial, ``os.cpu_count()`` at a time. Prints the
+Grid: UR5e and delta (the vacuum cup, ``--gripper finger`` the two fingers), FIFO and SPT,
+PR 5, 10, 15, 20, 25, 30/min, 600 s of sim time each (``--quick``: 60 s), one process per
+trial, ``os.cpu_count()`` at a time. Prints the
 ST/SR/GS table and the grid's wall time; target: the full grid under 10 minutes.
 
 ``--compare-graph``: the same trials (``--compare-robots``, SPT, PR 20/min, ``--seeds``,
@@ -30,6 +32,7 @@ from typing import Any
 
 from raapwaste_launch.sweep import GRAPH_REAL_TIME_FACTOR, SweepConfig, sweep
 from raapwaste_launch.sweep_stats import paired
+from raapwaste_launch.trial import GRIPPERS
 
 TARGET_WALL_S = 600.0
 GRID_SEEDS = (1,)
@@ -39,7 +42,7 @@ Z = 2.0
 
 
 def grid(args: argparse.Namespace, out: str) -> SweepConfig:
-    return SweepConfig(robots=('ur5e', 'delta'), gripper='vacuum', rules=('FIFO', 'SPT'),
+    return SweepConfig(robots=('ur5e', 'delta'), gripper=args.gripper, rules=('FIFO', 'SPT'),
                        placement_rates_per_min=(5.0, 10.0, 15.0, 20.0, 25.0, 30.0),
                        seeds=tuple(args.seeds or GRID_SEEDS),
                        duration_s=60.0 if args.quick else 600.0,
@@ -54,7 +57,7 @@ def compare(args: argparse.Namespace, out: str) -> dict[str, Any]:
     # real-time factor.
     scale = (GRAPH_REAL_TIME_FACTOR if args.planning_time_scale is None
              else args.planning_time_scale)
-    base = SweepConfig(robots=tuple(args.compare_robots), rules=('SPT',),
+    base = SweepConfig(robots=tuple(args.compare_robots), gripper=args.gripper, rules=('SPT',),
                        placement_rates_per_min=(20.0,),
                        seeds=tuple(args.seeds or COMPARE_SEEDS), duration_s=args.duration_s,
                        workers=args.workers, planning_time_scale=scale)
@@ -102,6 +105,7 @@ def main(argv: list[str] | None = None) -> int:
                         help=f'default {list(GRID_SEEDS)} (grid), {list(COMPARE_SEEDS)} '
                              '(--compare-graph)')
     parser.add_argument('--workers', type=int, default=0, help='0 = os.cpu_count()')
+    parser.add_argument('--gripper', default='vacuum', choices=GRIPPERS)
     parser.add_argument('--planning-time-scale', type=float,
                         help='headless: sim s per wall s of planning (default 1; '
                              f'--compare-graph: {GRAPH_REAL_TIME_FACTOR:g}, the graph\'s factor)')

@@ -1,10 +1,10 @@
 """The full node graph's sorting figures: ST, SR, GS and the real-time factor it reached.
 
 Usage: python -m bench.bench_trial [--duration-s 600] [--real-time-factor 2] [--robots ...]
-       [--rules ...] [--rates ...] [--seed 1] [--json]
+       [--gripper vacuum|finger] [--rules ...] [--rates ...] [--seed 1] [--json]
 
-Grid: UR5e and delta (vacuum), FIFO and SPT, PR 10/20/30 per minute, 600 s of sim time each
-(``--duration-s`` shortens). Each trial is ``raapwaste run`` — every node its own process, DDS
+Grid: UR5e and delta (the vacuum cup, ``--gripper finger`` the two fingers), FIFO and SPT,
+PR 10/20/30 per minute, 600 s of sim time each (``--duration-s`` shortens). Each trial is ``raapwaste run`` — every node its own process, DDS
 between them — on a ROS_DOMAIN_ID of its own. The reached real-time factor is measured from
 ``/clock`` against the wall clock (first to last message), so startup does not count.
 
@@ -26,6 +26,7 @@ from contextlib import AbstractContextManager
 from pathlib import Path
 from typing import Any
 
+from raapwaste_launch.trial import GRIPPERS
 from raapwaste_runtime.domains import hold_domain
 
 REPO = Path(__file__).resolve().parent.parent
@@ -85,11 +86,13 @@ class ClockWatch:
 def run_one(robot: str, rule: str, rate: float, args: argparse.Namespace,
             out: Path) -> dict[str, Any]:
     """One ``raapwaste run``; its figures, or the reason it failed."""
-    report_dir = out / f'{robot}-{rule}-pr{rate:g}'
-    row: dict[str, Any] = {'robot': robot, 'rule': rule, 'placement_rate_per_min': rate,
+    report_dir = out / f'{robot}-{args.gripper}-{rule}-pr{rate:g}'
+    row: dict[str, Any] = {'robot': robot, 'gripper': args.gripper, 'rule': rule,
+                           'placement_rate_per_min': rate,
                            'duration_s': args.duration_s,
                            'real_time_factor_asked': args.real_time_factor}
-    cmd = [str(REPO / '.venv' / 'bin' / 'raapwaste'), 'run', '--robot', robot, '--rule', rule,
+    cmd = [str(REPO / '.venv' / 'bin' / 'raapwaste'), 'run', '--robot', robot,
+           '--gripper', args.gripper, '--rule', rule,
            '--placement-rate', str(rate), '--duration-s', str(args.duration_s),
            '--real-time-factor', str(args.real_time_factor), '--seed', str(args.seed),
            '--report-dir', str(report_dir)]
@@ -120,17 +123,17 @@ def run_one(robot: str, rule: str, rate: float, args: argparse.Namespace,
 
 
 def table(rows: list[dict[str, Any]]) -> str:
-    head = (f"{'robot':6} {'rule':4} {'PR':>4} {'ST/min':>7} {'SR %':>6} {'GS %':>6} "
+    head = (f"{'robot':6} {'grip':6} {'rule':4} {'PR':>4} {'ST/min':>7} {'SR %':>6} {'GS %':>6} "
             f"{'placed':>6} {'wrong':>5} {'det':>4} {'RTF':>9} {'wall s':>7}")
     lines = [head, '-' * len(head)]
     for r in rows:
         if 'error' in r:
-            lines.append(f"{r['robot']:6} {r['rule']:4} {r['placement_rate_per_min']:4g} "
-                         f"FAILED: {r['error']}")
+            lines.append(f"{r['robot']:6} {r['gripper']:6} {r['rule']:4} "
+                         f"{r['placement_rate_per_min']:4g} FAILED: {r['error']}")
             continue
         rtf = f"{r['real_time_factor_reached']:.2f}/{r['real_time_factor_asked']:g}"
         lines.append(
-            f"{r['robot']:6} {r['rule']:4} {r['placement_rate_per_min']:4g} "
+            f"{r['robot']:6} {r['gripper']:6} {r['rule']:4} {r['placement_rate_per_min']:4g} "
             f"{r['st_per_min']:7.2f} {r['sr_pct']:6.1f} {r['gs_pct']:6.1f} "
             f"{r['placed_correct']:6d} {r['placed_wrong']:5d} {r['detected']:4d} {rtf:>9} "
             f"{r['wall_s']:7.0f}")
@@ -145,6 +148,7 @@ def main(argv: list[str] | None = None) -> int:
                         help='asked of the sim; the graph is reliable up to ~2 on a loaded '
                              '2-core machine (its DDS round trips are wall time)')
     parser.add_argument('--robots', nargs='+', default=['ur5e', 'delta'])
+    parser.add_argument('--gripper', default='vacuum', choices=GRIPPERS)
     parser.add_argument('--rules', nargs='+', default=['fifo', 'spt'])
     parser.add_argument('--rates', nargs='+', type=float, default=[10.0, 20.0, 30.0])
     parser.add_argument('--seed', type=int, default=1)
@@ -170,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
           f'delta (600 s); reports in {out}', file=stream)
     if args.json:
         print(json.dumps({'trials': rows, 'paper_st_per_min': PAPER_ST_PER_MIN,
-                          'duration_s': args.duration_s,
+                          'duration_s': args.duration_s, 'gripper': args.gripper,
                           'real_time_factor_asked': args.real_time_factor}, sort_keys=True))
     return 1 if any('error' in r for r in rows) else 0
 

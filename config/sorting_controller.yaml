@@ -19,6 +19,5 @@ raapwaste_sorting_controller:
     wait_at_home: true          # with no plan, wait above the belt at home, not above a bin
     robot: ur5e
     gripper: vacuum
-    release_opening_m: 0.1
     home_lead_s: 0.3
     snapshot_every_n_ticks: 5

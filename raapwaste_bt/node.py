@@ -41,7 +41,6 @@ T = TypeVar('T')
 NODE_PARAMS: tuple[ParamSpec, ...] = PARAMS + (
     ParamSpec('robot', 'ur5e', 'Robot model (config/robots/<robot>.yaml), for the way home.'),
     ParamSpec('gripper', 'vacuum', 'Gripper kind.', choices=('vacuum', 'finger')),
-    ParamSpec('release_opening_m', 0.1, 'Finger opening of a release, m.', 0.0, 1.0),
     ParamSpec('home_lead_s', 0.3, 'Start of the way home after now, s.', 0.0, 10.0),
     ParamSpec('snapshot_every_n_ticks', 5, 'Publish the tree snapshot every n ticks.', 1, 10000),
 )
@@ -142,8 +141,9 @@ class SortingControllerNode(Node):
     Service client: ``/gripper/command`` (CommandGripper): release during recovery.
     Subscriptions: ``/joint_states`` (JointState), ``/gripper/state`` (GripperState).
     Publishers: ``/raapwaste/bt/snapshot`` (String, the tree with statuses), ``/diagnostics``.
-    Parameters: ``raapwaste_bt.config.PARAMS`` plus robot, gripper, release_opening_m,
-    home_lead_s, snapshot_every_n_ticks (``config/sorting_controller.yaml``).
+    Parameters: ``raapwaste_bt.config.PARAMS`` plus robot, gripper, home_lead_s,
+    snapshot_every_n_ticks (``config/sorting_controller.yaml``). A release in recovery opens
+    the fingers over their whole stroke (the gripper model's, ``config/robots/grippers.yaml``).
     """
 
     def __init__(self, **kwargs: Any) -> None:
@@ -216,7 +216,7 @@ class SortingControllerNode(Node):
     def release(self) -> Any:
         if not self._gripper_client.service_is_ready():
             return Done(False)
-        command = release_command(self._kind, self._values['release_opening_m'])
+        command = release_command(self._kind, self._robot.gripper.opening_max_m)
         return FuturePending(self._gripper_client.call_async(
             CommandGripper.Request(command=gripper_command_to_msg(command))),
             lambda response: bool(response is not None and response.success))

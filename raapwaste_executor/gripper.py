@@ -32,8 +32,9 @@ class GripperInterface(Protocol):
         ...
 
 
-def release_command(kind: GripperKind, open_m: float = 0.1) -> GripperCommand:
-    """The command that lets go of whatever is held: open the fingers or vent to ambient."""
+def release_command(kind: GripperKind, open_m: float) -> GripperCommand:
+    """The command that lets go of whatever is held: open the fingers to ``open_m`` (the
+    gripper model's stroke, to let go of anything) or vent to ambient."""
     if kind is GripperKind.FINGER:
         return GripperCommand(GripperAction.RELEASE, opening_m=open_m)
     return GripperCommand(GripperAction.RELEASE, pressure_pa=0.0)

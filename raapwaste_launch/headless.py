@@ -153,7 +153,7 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     ports = HeadlessPorts(
         world, scheduler, executor, robot,
         float(sched_params.get('vacuum_grip_pressure_pa', -60_000.0)),
-        float(bt_params.get('release_opening_m', 0.1)), float(bt_params.get('home_lead_s', 0.3)),
+        float(bt_params.get('home_lead_s', 0.3)),
         planning_time_scale)
     bins = {m: cell.material_bins.get(m.value, m.value) for m in Material}
     return _Cell(world, settings, generator, scheduler, executor, ports,

@@ -254,22 +254,20 @@ class HeadlessPorts:
         executor: The in-process executor.
         robot: The robot model (the way home).
         grip_pressure_pa: Vacuum grasp pressure of the scheduler's plans.
-        release_opening_m: Finger opening of a release.
         home_lead_s: Start of the way home after now.
         planning_time_scale: Sim seconds a plan request takes per wall second of the decision
             (0: instantly; 1: as a graph running at real-time factor 1).
     """
 
     def __init__(self, world: SimWorld, scheduler: Scheduler, executor: InProcessExecutor,
-                 robot: RobotModel, grip_pressure_pa: float, release_opening_m: float,
-                 home_lead_s: float, planning_time_scale: float) -> None:
+                 robot: RobotModel, grip_pressure_pa: float, home_lead_s: float,
+                 planning_time_scale: float) -> None:
         self.world = world
         self.scheduler = scheduler
         self.executor_core = executor
         self.robot_model = robot
         self.kind = SchedulerGripperKind(robot.gripper.kind)
         self.grip_pressure_pa = grip_pressure_pa
-        self.release_opening_m = release_opening_m
         self.home_lead_s = home_lead_s
         self.planning_time_scale = planning_time_scale
         self.stats = PlannerStats()
@@ -336,5 +334,5 @@ class HeadlessPorts:
     def release(self) -> Ready[bool]:
         kind = ExecutorGripperKind(self.kind.value)
         reply = self.executor_core.command_gripper(
-            release_command(kind, self.release_opening_m))
+            release_command(kind, self.robot_model.gripper.opening_max_m))
         return Ready(reply.success, self.now_s)

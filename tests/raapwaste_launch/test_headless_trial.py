@@ -27,9 +27,26 @@ def test_objects_are_really_sorted_into_their_bins() -> None:
     report = short_report()
     counts = report['counts']
     assert report['metrics']['sorting_throughput_per_min'] > 0.0
-    assert counts['placed_correct'] > 0
+    assert counts['placed_correct'] > 0 and counts['placed_wrong'] == 0
     assert report['metrics']['sorting_throughput_per_min'] == pytest.approx(
         counts['placed_correct'] / (SHORT.duration_s / 60.0))
+
+
+@pytest.mark.parametrize('robot', ['ur5e', 'delta'])
+def test_the_finger_gripper_sorts_into_the_right_bins(robot: str) -> None:
+    """By the sim's ground truth (the metrics count its events): every approach a grasp, every
+    grasp in its bin, none in a wrong one, and no plan refused at its start."""
+    options = TrialOptions(robot=robot, gripper='finger', placement_rate_per_min=20.0,
+                           duration_s=60.0, seed=3)
+    report = run_headless_trial(options, planning_time_scale=0.0)
+    counts = report['counts']
+    assert report['trial']['gripper'] == 'finger'
+    assert counts['placed_correct'] >= 5 and counts['placed_wrong'] == 0, counts
+    assert counts['missed'] == 0 and counts['dropped'] == 0, counts
+    assert counts['grasped'] == counts['approached'], counts
+    assert counts['placed_correct'] >= counts['grasped'] - 1, counts  # one may be in the air
+    outcomes = report['run']['executor_outcomes']
+    assert 'START_STATE_MISMATCH' not in outcomes, outcomes
 
 
 def test_counts_are_consistent() -> None:

@@ -65,12 +65,15 @@ def listener(rclpy_context: Any) -> Iterator[EventListener]:
     events.node.destroy_node()
 
 
-def run_trial_process(robot: str, tmp_path: Path, listener: EventListener) -> dict[str, Any]:
-    """``raapwaste run`` for ``robot``; the report, after the ground-truth checks."""
-    cmd = [venv_bin('raapwaste'), 'run', '--robot', robot, '--duration-s', str(DURATION_S),
+def run_trial_process(robot: str, tmp_path: Path, listener: EventListener,
+                      gripper: str = 'vacuum') -> dict[str, Any]:
+    """``raapwaste run`` for ``robot`` and ``gripper``; the report, after the ground-truth
+    checks."""
+    cmd = [venv_bin('raapwaste'), 'run', '--robot', robot, '--gripper', gripper,
+           '--duration-s', str(DURATION_S),
            '--real-time-factor', str(REAL_TIME_FACTOR), '--placement-rate', '20',
            '--report-dir', str(tmp_path / 'report')]
-    trial = NodeProcess(cmd, f'trial_{robot}', tmp_path)
+    trial = NodeProcess(cmd, f'trial_{robot}_{gripper}', tmp_path)
     try:
         ended = listener.spin_while(trial, WALL_LIMIT_S)
     finally:
@@ -104,14 +107,18 @@ def assert_sorted_by_ground_truth(report: dict[str, Any], listener: EventListene
         counts['placed_correct'] / (DURATION_S / 60.0))
 
 
+@pytest.mark.parametrize('gripper', ['vacuum', 'finger'])
 def test_ur5e_trial_sorts_objects_into_their_bins(ros_domain: int, listener: EventListener,
-                                                  tmp_path: Path) -> None:
-    report = run_trial_process('ur5e', tmp_path, listener)
+                                                  tmp_path: Path, gripper: str) -> None:
+    report = run_trial_process('ur5e', tmp_path, listener, gripper)
+    assert report['trial']['gripper'] == gripper
     # The UR5e's cycle is ~4.7 s and the first object reaches it ~8 s in.
     assert_sorted_by_ground_truth(report, listener, min_placed=3)
 
 
+@pytest.mark.parametrize('gripper', ['vacuum', 'finger'])
 def test_delta_trial_sorts_objects_into_their_bins(ros_domain: int, listener: EventListener,
-                                                   tmp_path: Path) -> None:
-    report = run_trial_process('delta', tmp_path, listener)
+                                                   tmp_path: Path, gripper: str) -> None:
+    report = run_trial_process('delta', tmp_path, listener, gripper)
+    assert report['trial']['gripper'] == gripper
     assert_sorted_by_ground_truth(report, listener, min_placed=4)
