@@ -93,6 +93,37 @@ def test_bad_robot_value_names_the_key_and_range(config_copy: Path, old: str, ne
         load_robot('ur5e', config_dir=config_copy)
 
 
+def test_the_finger_model_times_its_moves_by_the_distance() -> None:
+    finger, vacuum = load_gripper('finger'), load_gripper('vacuum')
+    assert finger.stroke_m == pytest.approx(finger.opening_max_m - finger.opening_min_m)
+    assert finger.travel_time_s(finger.stroke_m) == pytest.approx(finger.close_time_s)
+    assert finger.grasp_close_s == pytest.approx(
+        finger.close_time_s * finger.preshape_margin_m / finger.stroke_m)
+    assert finger.release_open_s == pytest.approx(
+        finger.open_time_s * finger.preshape_margin_m / finger.stroke_m)
+    assert finger.preshape_opening_m(0.05) == pytest.approx(0.05 + finger.preshape_margin_m)
+    # a cup seals and vents in its own times, whatever the distance
+    assert (vacuum.grasp_close_s, vacuum.release_open_s) == (vacuum.close_time_s,
+                                                             vacuum.open_time_s)
+
+
+@pytest.mark.parametrize('height_m, tip_m', [(0.0, 0.005), (float('nan'), 0.005),
+                                             (0.04, 0.005), (0.15, 0.05)])
+def test_the_fingertips_centre_the_pads_on_a_tall_piece(height_m: float, tip_m: float) -> None:
+    assert load_gripper('finger').finger_tip_height_m(height_m) == pytest.approx(tip_m)
+
+
+@pytest.mark.parametrize('old, new, key', [
+    ('pad_width_m: 0.02', 'pad_width_m: 0.0', 'pad_width_m'),
+    ('preshape_margin_m: 0.02', 'preshape_margin_m: 0.2', 'preshape_margin_m'),
+])
+def test_a_finger_gripper_without_its_geometry_is_refused(config_copy: Path, old: str,
+                                                          new: str, key: str) -> None:
+    _edit(config_copy / 'robots' / 'grippers.yaml', old, new)
+    with pytest.raises(RobotConfigError, match=rf'grippers\.finger\.{key}'):
+        load_gripper('finger', config_dir=config_copy)
+
+
 def test_bad_gripper_value_names_the_key(config_copy: Path) -> None:
     _edit(config_copy / 'robots' / 'grippers.yaml', 'close_time_s: 0.12', 'close_time_s: 99')
     with pytest.raises(RobotConfigError, match=r'grippers\.vacuum\.close_time_s.*\[0\.0, 5\.0\]'):
