@@ -3,7 +3,7 @@ projection count k, with the share of time per stage; and serial vs threads vs p
 evaluating a batch of candidates.
 
 Usage: python bench/bench_scheduler.py [--robots ur5e delta gantry] [--rules fifo spt]
-       [--n 5 20 50] [--k 10 20] [--repeats 15] [--json]
+       [--n 5 20 50] [--k 10 20] [--repeats 15] [--gripper vacuum|finger] [--json]
 Each repeat is a fresh random scene (seeded) with a cold stage-1 cache (the per-bin place
 motions, computed once per scheduler, stay warm), with the trial's parameters of each robot
 (``config/scheduler.yaml`` and ``config/scheduler/<robot>.yaml``). Target: SPT, n = 20, k = 20, median < 10 ms;
@@ -40,20 +40,33 @@ TARGET_MEDIAN_MS = 10.0
 
 
 def scene(robot: RobotModel, n: int, rng: np.random.Generator) -> list[GraspCandidate]:
-    """n objects spread from 1.5 m upstream of the robot to its downstream reach."""
+    """n objects spread from 1.5 m upstream of the robot to its downstream reach, grasped as
+    the robot's gripper grasps them (the cup 40 mm up; the fingertips at the finger model's
+    height for a 40 mm piece, pre-shaped to a 25-80 mm width plus the margin)."""
     x_hi = downstream_limit_x_m(robot)
     xs = rng.uniform(x_hi - 2.0, x_hi, n)
-    return [GraspCandidate(i, MATERIALS[i % 3], GripperKind.VACUUM, float(x),
-                           float(rng.uniform(-0.2, 0.2)), 0.04, float(rng.uniform(-1, 1)), 0.0)
-            for i, x in enumerate(sorted(xs))]
+    grip = robot.gripper
+    kind = GripperKind(grip.kind)
+    out = []
+    for i, x in enumerate(sorted(xs)):
+        y, yaw, width = (float(rng.uniform(-0.2, 0.2)), float(rng.uniform(-1, 1)),
+                         float(rng.uniform(0.025, 0.08)))
+        if kind is GripperKind.FINGER:
+            out.append(GraspCandidate(i, MATERIALS[i % 3], kind, float(x), y,
+                                      grip.finger_tip_height_m(0.04), yaw, 0.0,
+                                      grip.preshape_opening_m(width)))
+        else:
+            out.append(GraspCandidate(i, MATERIALS[i % 3], kind, float(x), y, 0.04, yaw, 0.0))
+    return out
 
 
 def percentile(values: list[float], q: float) -> float:
     return float(np.percentile(values, q))
 
 
-def bench_decisions(robot_name: str, rule: str, n: int, k: int, repeats: int) -> dict[str, Any]:
-    robot = load_robot(robot_name, 'vacuum')
+def bench_decisions(robot_name: str, rule: str, n: int, k: int, repeats: int,
+                    gripper: str = 'vacuum') -> dict[str, Any]:
+    robot = load_robot(robot_name, gripper)
     world = CollisionWorld(load_cell(), robot)
     sched = Scheduler(robot, world,
                       load_scheduler_config(robot.name, rule=rule, projection_count=k))
@@ -76,7 +89,8 @@ def bench_decisions(robot_name: str, rule: str, n: int, k: int, repeats: int) ->
     total = sum(stages.values()) or 1.0
     median = statistics.median(latencies)
     is_target = (rule, n, k) == (TARGET['rule'], TARGET['n'], TARGET['k'])
-    return {'robot': robot_name, 'rule': rule, 'n': n, 'k': k, 'repeats': repeats,
+    return {'robot': robot_name, 'gripper': gripper, 'rule': rule, 'n': n, 'k': k,
+            'repeats': repeats,
             'median_ms': median, 'p95_ms': percentile(latencies, 95),
             'plans': planned, 'pipelines_per_decision': evaluated / repeats,
             'stage_share': {s: round(t / total, 3) for s, t in sorted(stages.items())},
@@ -110,8 +124,8 @@ def target_lines(rows: list[dict[str, Any]]) -> list[str]:
 _WORKER: dict[str, Any] = {}
 
 
-def _init_worker(robot_name: str) -> None:
-    robot = load_robot(robot_name, 'vacuum')
+def _init_worker(robot_name: str, gripper: str) -> None:
+    robot = load_robot(robot_name, gripper)
     _WORKER['pipe'] = PickPlacePipeline(robot, CollisionWorld(load_cell(), robot),
                                         load_scheduler_config(robot_name))
     _WORKER['start'] = StartState(robot.home, 0.0)
@@ -121,8 +135,9 @@ def _plan_in_worker(pg: ProjectedGrasp) -> object:
     return _WORKER['pipe'].plan(pg, _WORKER['start'])
 
 
-def bench_parallel(robot_name: str, count: int, workers: int = 2) -> dict[str, Any]:
-    robot = load_robot(robot_name, 'vacuum')
+def bench_parallel(robot_name: str, count: int, workers: int = 2,
+                   gripper: str = 'vacuum') -> dict[str, Any]:
+    robot = load_robot(robot_name, gripper)
     cfg = load_scheduler_config(robot_name)
     rng = np.random.default_rng(2)
     times = projection_times(cfg.min_lead_s, 20, cfg.projection_step_s)
@@ -142,7 +157,8 @@ def bench_parallel(robot_name: str, count: int, workers: int = 2) -> dict[str, A
         t0 = time.perf_counter()
         list(pool.map(lambda pg: threaded.plan(pg, start), pgs))
         out['threads_ms'] = (time.perf_counter() - t0) * 1e3
-    with ProcessPoolExecutor(workers, initializer=_init_worker, initargs=(robot_name,)) as pool:
+    with ProcessPoolExecutor(workers, initializer=_init_worker,
+                             initargs=(robot_name, gripper)) as pool:
         list(pool.map(_plan_in_worker, pgs[:workers]))  # start the workers
         t0 = time.perf_counter()
         list(pool.map(_plan_in_worker, pgs, chunksize=max(1, len(pgs) // (4 * workers))))
@@ -157,23 +173,26 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--n', nargs='+', type=int, default=[5, 20, 50])
     parser.add_argument('--k', nargs='+', type=int, default=[10, 20])
     parser.add_argument('--repeats', type=int, default=15)
+    parser.add_argument('--gripper', default='vacuum', choices=('vacuum', 'finger'))
     parser.add_argument('--parallel-candidates', type=int, default=120,
                         help='batch size of the serial/threads/processes comparison (0: skip)')
     parser.add_argument('--json', action='store_true', help='one JSON object on stdout')
     args = parser.parse_args(argv)
     load_before = load_average()
-    rows = [bench_decisions(robot, rule, n, k, args.repeats)
+    rows = [bench_decisions(robot, rule, n, k, args.repeats, args.gripper)
             for robot in args.robots for rule in args.rules for n in args.n for k in args.k]
     load_after = load_average()
-    parallel = [bench_parallel(robot, args.parallel_candidates) for robot in args.robots] \
+    parallel = [bench_parallel(robot, args.parallel_candidates, gripper=args.gripper)
+                for robot in args.robots] \
         if args.parallel_candidates > 0 else []
     if args.json:
-        json.dump({'decisions': rows, 'parallel': parallel, 'target_median_ms': TARGET_MEDIAN_MS,
+        json.dump({'decisions': rows, 'parallel': parallel, 'gripper': args.gripper,
+                   'target_median_ms': TARGET_MEDIAN_MS,
                    'load_before': load_before, 'load_after': load_after}, sys.stdout)
         print()
         return 0
-    print(f'load average (1, 5, 15 min): {load_before} before, {load_after} after '
-          f'({os.cpu_count()} cores)')
+    print(f'gripper {args.gripper}; load average (1, 5, 15 min): {load_before} before, '
+          f'{load_after} after ({os.cpu_count()} cores)')
     print(f'{"robot":7} {"rule":5} {"n":>3} {"k":>3} {"median ms":>10} {"p95 ms":>8} '
           f'{"plans":>6} {"pipelines":>9}  stage share')
     for r in rows:
