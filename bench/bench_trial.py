@@ -28,8 +28,8 @@ from typing import Any
 
 from raapwaste_launch.trial import GRIPPERS
 from raapwaste_runtime.domains import hold_domain
+from raapwaste_runtime.paths import REPO
 
-REPO = Path(__file__).resolve().parent.parent
 PAPER_ST_PER_MIN = {'ur5e': 12.5, 'delta': 22.5}
 
 

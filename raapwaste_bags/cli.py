@@ -13,8 +13,9 @@ from pathlib import Path
 from typing import Any
 
 from raapwaste_runtime.node_main import EXIT_BAD_CONFIG, EXIT_FAILED, EXIT_OK, run_node
+from raapwaste_runtime.paths import CONFIG_DIR
 
-DEFAULT_RECORD_CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'record.yaml'
+DEFAULT_RECORD_CONFIG = CONFIG_DIR / 'record.yaml'
 
 
 def _split_ros_args(argv: Sequence[str] | None) -> tuple[list[str], list[str]]:

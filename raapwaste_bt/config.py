@@ -6,8 +6,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from raapwaste_executor.config import config_from_values
-from raapwaste_runtime.parameters import ParamSpec
+from raapwaste_runtime.parameters import ParamSpec, config_from_values
 
 
 @dataclass(frozen=True)

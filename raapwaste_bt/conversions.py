@@ -9,7 +9,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from raapwaste_bt.ports import ExecutionReport, GripperStatus, PlanReply, PlanTicket
-from raapwaste_executor.conversions import s_to_duration, s_to_time, time_to_s
+from raapwaste_runtime.stamps import s_to_duration, s_to_time, time_to_s
 from raapwaste_executor.records import JointStateSample, Outcome, Trajectory
 
 

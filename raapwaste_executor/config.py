@@ -3,31 +3,10 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
-from typing import Any, TypeVar
+from dataclasses import dataclass
+from typing import Any
 
-from raapwaste_runtime.parameters import ParamSpec, check_value
-
-C = TypeVar('C')
-
-
-def config_from_values(cls: type[C], specs: tuple[ParamSpec, ...],
-                       values: Mapping[str, Any]) -> C:
-    """Fill the frozen dataclass ``cls`` from parameter values, checking each by its spec.
-
-    Only the dataclass's fields are taken (a node may declare more); ints become floats where
-    the spec's default is a float.
-    """
-    by_name = {spec.name: spec for spec in specs}
-    kwargs: dict[str, Any] = {}
-    for f in fields(cls):  # type: ignore[arg-type]
-        if f.name in values:
-            spec = by_name[f.name]
-            check_value(spec, values[f.name])
-            kwargs[f.name] = float(values[f.name]) if isinstance(spec.default, float) \
-                else values[f.name]
-    return cls(**kwargs)
-
+from raapwaste_runtime.parameters import ParamSpec, config_from_values
 
 @dataclass(frozen=True)
 class ExecutorConfig:

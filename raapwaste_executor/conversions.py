@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from builtin_interfaces.msg import Duration, Time
 from raapwaste_msgs.action import ExecutePlan
 from raapwaste_msgs.msg import GripperCommand as GripperCommandMsg
 from raapwaste_msgs.msg import ManipulationPlan
@@ -10,25 +9,11 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from raapwaste_executor.errors import InvalidPlanError
+from raapwaste_runtime.stamps import s_to_duration, time_to_s
 from raapwaste_executor.machine import Feedback, PlanExecution
 from raapwaste_executor.records import (
     GripperAction, GripperCommand, JointStateSample, Outcome, Plan, Segment, Trajectory,
     TrajectoryPoint)
-
-
-def time_to_s(stamp: Time | Duration) -> float:
-    """builtin_interfaces Time or Duration → seconds."""
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
-def s_to_time(t_s: float) -> Time:
-    sec = int(t_s // 1)
-    return Time(sec=sec, nanosec=min(999_999_999, int(round((t_s - sec) * 1e9))))
-
-
-def s_to_duration(t_s: float) -> Duration:
-    sec = int(t_s // 1)
-    return Duration(sec=sec, nanosec=min(999_999_999, int(round((t_s - sec) * 1e9))))
 
 
 def gripper_command_from_msg(msg: GripperCommandMsg) -> GripperCommand:

@@ -29,9 +29,10 @@ from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from raapwaste_executor.config import PARAMS, ExecutorConfig
+from raapwaste_runtime.stamps import s_to_time, time_to_s
 from raapwaste_executor.conversions import (
     feedback_msg, gripper_command_to_msg, hold_trajectory, joint_state_from_msg, plan_from_msg,
-    result_msg, s_to_time, time_to_s)
+    result_msg)
 from raapwaste_executor.errors import InvalidPlanError
 from raapwaste_executor.machine import (
     Command, CommandGripper as GripperStep, Finished, PlanExecution, SendSegment, StopMotion)

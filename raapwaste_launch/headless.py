@@ -33,7 +33,6 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import IO, Any
 
-import numpy as np
 
 from raapwaste_bt.behaviours import NAMESPACE
 from raapwaste_bt.config import SortingConfig

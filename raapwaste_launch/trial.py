@@ -15,7 +15,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-REPO = Path(__file__).resolve().parent.parent
+from raapwaste_runtime.paths import REPO
+
 TRIAL_DESCRIPTION = REPO / 'config' / 'launch' / 'sorting_trial.yaml'
 ROBOTS = ('ur5e', 'delta', 'gantry')
 GRIPPERS = ('vacuum', 'finger')

@@ -29,6 +29,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from raapwaste_perception.errors import ImageError, ImageIssue, PerceptionConfigError
+from raapwaste_runtime.stamps import s_to_time, time_to_s
 from raapwaste_perception.grasp import GraspCandidate, GripperKind
 from raapwaste_perception.materials import Material
 from raapwaste_perception.pipeline import Detection
@@ -43,17 +44,6 @@ _ENCODINGS: Mapping[str, tuple[int, tuple[int, int, int]]] = {
 }
 _GRIPPER_TYPES = {GripperKind.VACUUM: GraspCandidateMsg.GRIPPER_VACUUM,
                   GripperKind.TWO_FINGER: GraspCandidateMsg.GRIPPER_FINGER}
-
-
-def time_to_s(stamp: Time) -> float:
-    """Seconds of a ``builtin_interfaces/Time``."""
-    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
-
-
-def s_to_time(t_s: float) -> Time:
-    """``builtin_interfaces/Time`` of ``t_s`` seconds (rounded to the nanosecond)."""
-    ns = int(round(t_s * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
 def image_to_bgr(msg: Image) -> NDArray[np.uint8]:

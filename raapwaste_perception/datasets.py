@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from raapwaste_perception.errors import DatasetError
 from raapwaste_perception.segmentation import Instance
+from raapwaste_runtime.paths import REPO
 
 FloatArray = NDArray[np.float64]
 
@@ -32,7 +33,7 @@ def cdw_stacked_path() -> Path:
     env = os.environ.get('RAAPWASTE_CDW_STACKED')
     if env:
         return Path(env)
-    return Path(__file__).resolve().parents[2] / 'shared' / 'datasets' / 'cdw_stacked'
+    return REPO.parent / 'shared' / 'datasets' / 'cdw_stacked'
 
 
 @dataclass(frozen=True)

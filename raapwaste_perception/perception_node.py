@@ -22,9 +22,10 @@ from sensor_msgs.msg import CameraInfo, Image
 from raapwaste_perception.classification import load_classifier
 from raapwaste_perception.config import PERCEPTION_PARAMS, perception_settings
 from raapwaste_perception.conversions import (
-    detections_to_msg, diagnostics_msg, image_to_bgr, intrinsics_from_camera_info, time_to_s)
+    detections_to_msg, diagnostics_msg, image_to_bgr, intrinsics_from_camera_info)
 from raapwaste_perception.errors import ImageError, ImageIssue, PerceptionError
 from raapwaste_perception.frame_sequence import FrameSequence
+from raapwaste_runtime.stamps import time_to_s
 from raapwaste_perception.pipeline import PerceptionPipeline
 from raapwaste_perception.projection import BeltProjector, CameraIntrinsics, belt_roi
 from raapwaste_perception.segmentation import BeltSegmenter

@@ -16,8 +16,9 @@ import numpy as np
 import yaml
 
 from raapwaste_robots.model import FloatArray, RobotConfigError
+from raapwaste_runtime.paths import CONFIG_DIR
 
-DEFAULT_CONFIG_DIR = Path(__file__).resolve().parent.parent / 'config'
+DEFAULT_CONFIG_DIR = CONFIG_DIR
 """The repository's ``config/`` directory (robots in ``config/robots/``)."""
 
 

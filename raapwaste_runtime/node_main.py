@@ -15,8 +15,9 @@ import sys
 import threading
 import time
 from collections.abc import Callable, MutableMapping, Sequence
-from pathlib import Path
 from typing import TYPE_CHECKING
+
+from raapwaste_runtime.paths import CONFIG_DIR
 
 if TYPE_CHECKING:
     from rclpy.node import Node
@@ -30,7 +31,7 @@ class ConfigurationError(ValueError):
     """A node's parameters were refused at start-up; the message names the parameter."""
 
 
-DDS_PROFILE = Path(__file__).resolve().parent.parent / 'config' / 'fastdds.xml'
+DDS_PROFILE = CONFIG_DIR / 'fastdds.xml'
 
 
 def default_discovery_env(env: MutableMapping[str, str] = os.environ) -> None:

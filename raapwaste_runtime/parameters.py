@@ -4,15 +4,16 @@ A ``ParamSpec`` names a parameter, its default, its description and its allowed 
 choices. ``declare_parameters`` declares them all on a node with descriptors (so ``ros2 param
 describe`` shows the range) and checks every value, raising ``ConfigurationError`` that names
 the parameter and the allowed range. ``check_value`` is the same check as pure code, for
-set-parameter callbacks and tests.
+set-parameter callbacks and tests; ``config_from_values`` fills a node's frozen config
+dataclass from checked values (the nodes and headless read one config the same way).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from raapwaste_runtime.node_main import ConfigurationError
 
@@ -20,6 +21,7 @@ if TYPE_CHECKING:
     from rclpy.node import Node
 
 ParamValue = bool | int | float | str | list[float] | list[str] | list[int]
+C = TypeVar('C')
 
 
 _EXPECTED_TYPES: dict[type, tuple[type, ...]] = {float: (int, float), list: (list, tuple)}
@@ -69,6 +71,24 @@ def check_value(spec: ParamSpec, value: Any) -> None:
                 raise ConfigurationError(
                     f'parameter {spec.name!r} = {value!r} is out of range: allowed '
                     f'{spec.allowed()}')
+
+
+def config_from_values(cls: type[C], specs: tuple[ParamSpec, ...],
+                       values: Mapping[str, Any]) -> C:
+    """Fill the frozen dataclass ``cls`` from parameter values, checking each by its spec.
+
+    Only the dataclass's fields are taken (a node may declare more); ints become floats where
+    the spec's default is a float.
+    """
+    by_name = {spec.name: spec for spec in specs}
+    kwargs: dict[str, Any] = {}
+    for f in fields(cls):  # type: ignore[arg-type]
+        if f.name in values:
+            spec = by_name[f.name]
+            check_value(spec, values[f.name])
+            kwargs[f.name] = float(values[f.name]) if isinstance(spec.default, float) \
+                else values[f.name]
+    return cls(**kwargs)
 
 
 def declare_parameters(node: Node, specs: Sequence[ParamSpec]) -> dict[str, Any]:

@@ -28,7 +28,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from raapwaste_executor.conversions import s_to_duration, s_to_time, time_to_s
+from raapwaste_runtime.stamps import s_to_duration, s_to_time, time_to_s
 from raapwaste_scheduler.records import (FloatArray, GraspCandidate, GripperAction,
                                          GripperCommand, GripperKind, ManipulationPlan, NoPlan,
                                          NoPlanKind, Segment, SegmentName, Stage)

@@ -4,7 +4,6 @@ imports ROS message packages.
 
 from __future__ import annotations
 
-from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Point, Point32, Polygon, Pose, Vector3
 from raapwaste_msgs.action import FollowJointTrajectory
 from raapwaste_msgs.msg import (
@@ -16,6 +15,7 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from raapwaste_sim.camera import CameraFrame, CameraIntrinsics
+from raapwaste_runtime.stamps import s_to_time, time_to_s
 from raapwaste_sim.controller import ControllerFeedback, JointTolerance, TrajectoryGoal
 from raapwaste_sim.events import EventKind, GroundTruthDetection, SimEvent
 from raapwaste_sim.gripper import GripperCommand, GripperKind, GripperState
@@ -37,26 +37,12 @@ EVENT_KINDS = {code: kind for kind, code in EVENT_CODES.items()}
 _MATERIAL_NAMES = {m.value for m in Material}
 
 
-def time_msg(t_s: float) -> Time:
-    nanoseconds = int(round(t_s * 1e9))
-    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
-
-
-def seconds(stamp: Time | Duration) -> float:
-    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
-
-
-def duration_msg(t_s: float) -> Duration:
-    nanoseconds = int(round(t_s * 1e9))
-    return Duration(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
-
-
 def header(t_s: float, frame_id: str = CONVEYOR_FRAME) -> Header:
-    return Header(stamp=time_msg(t_s), frame_id=frame_id)
+    return Header(stamp=s_to_time(t_s), frame_id=frame_id)
 
 
 def clock_msg(t_s: float) -> Clock:
-    return Clock(clock=time_msg(t_s))
+    return Clock(clock=s_to_time(t_s))
 
 
 def joint_state_msg(sample: JointStateSample) -> JointState:
@@ -140,7 +126,7 @@ def trajectory_goal_from_msg(goal: FollowJointTrajectory.Goal) -> TrajectoryGoal
     trajectory = goal.trajectory
     points = tuple(
         TrajectoryPoint(positions=tuple(p.positions),
-                        time_from_start_s=seconds(p.time_from_start),
+                        time_from_start_s=time_to_s(p.time_from_start),
                         velocities=tuple(p.velocities) if len(p.velocities) else None,
                         accelerations=tuple(p.accelerations) if len(p.accelerations) else None)
         for p in trajectory.points)
@@ -150,10 +136,10 @@ def trajectory_goal_from_msg(goal: FollowJointTrajectory.Goal) -> TrajectoryGoal
 
     return TrajectoryGoal(
         joint_names=tuple(trajectory.joint_names), points=points,
-        start_time_s=seconds(trajectory.header.stamp),
+        start_time_s=time_to_s(trajectory.header.stamp),
         path_tolerance=tolerances(goal.path_tolerance),
         goal_tolerance=tolerances(goal.goal_tolerance),
-        goal_time_tolerance_s=seconds(goal.goal_time_tolerance))
+        goal_time_tolerance_s=time_to_s(goal.goal_time_tolerance))
 
 
 def feedback_msg(feedback: ControllerFeedback,
@@ -193,5 +179,5 @@ def sim_event_from_msg(msg: SimEventMsg) -> SimEvent:
     material = Material(msg.material) if msg.material in _MATERIAL_NAMES else None
     object_id = -1 if kind is EventKind.MISSED and msg.object_id == 0 else int(msg.object_id)
     p = msg.pose.position
-    return SimEvent(seconds(msg.header.stamp), kind, object_id, material,
+    return SimEvent(time_to_s(msg.header.stamp), kind, object_id, material,
                     (p.x, p.y, p.z), msg.bin)

@@ -231,7 +231,7 @@ class SimNode(Node):
             try:
                 command = conv.gripper_command_from_msg(request.command, gripper.kind)
                 taken = self._gripper_queue.submit(
-                    gripper, command, conv.seconds(request.execute_at), world.t_s,
+                    gripper, command, conv.time_to_s(request.execute_at), world.t_s,
                     clear=request.clear_queued)
                 response.success, response.queued = True, taken.queued
                 response.message = taken.message

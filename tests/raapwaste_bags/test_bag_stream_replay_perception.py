@@ -19,7 +19,7 @@ from typing import Any
 
 import pytest
 
-from raapwaste_bags.sample import SHIPPED_STREAM, dds_environment
+from raapwaste_launch.cdw_stream import SHIPPED_STREAM, dds_environment
 from raapwaste_bags.stream import (
     CAMERA_INFO_TOPIC, DETECTIONS_TOPIC, IMAGE_TOPIC, StreamObject, stamp_ns, summarize_stream)
 from tests.ros_helpers import REPO, NodeProcess, venv_bin

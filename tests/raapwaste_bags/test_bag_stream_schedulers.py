@@ -16,7 +16,7 @@ import pytest
 from rclpy.serialization import deserialize_message
 
 from raapwaste_bags import BagReader
-from raapwaste_bags.sample import SHIPPED_STREAM
+from raapwaste_launch.cdw_stream import SHIPPED_STREAM
 from raapwaste_bags.stream import DETECTIONS_TOPIC
 
 pytestmark = pytest.mark.slow

@@ -24,7 +24,7 @@ def make_plan(object_id: int, request: Any) -> Any:
     from raapwaste_msgs.msg import GripperCommand, ManipulationPlan, PlanSegment
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-    from raapwaste_executor.conversions import s_to_duration
+    from raapwaste_runtime.stamps import s_to_duration
 
     state = request.start_state
     q0 = dict(zip(state.name, state.position, strict=True))

@@ -101,7 +101,7 @@ def make_plan(start_s: float, durations_s: tuple[float, ...] = (0.5, 0.5), q0: f
     from raapwaste_msgs.msg import GripperCommand, ManipulationPlan, PlanSegment
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-    from raapwaste_executor.conversions import s_to_duration, s_to_time
+    from raapwaste_runtime.stamps import s_to_duration, s_to_time
 
     plan = ManipulationPlan(object_id=object_id, start_time=s_to_time(start_s))
     offset_s, q = 0.0, q0

@@ -77,7 +77,7 @@ class Cell:
         from std_msgs.msg import Header
         from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-        from raapwaste_executor.conversions import s_to_duration, s_to_time
+        from raapwaste_runtime.stamps import s_to_duration, s_to_time
 
         names = list(self.states[-1].name)[:joints]
         q0 = self.positions()[:len(names)]

@@ -247,7 +247,7 @@ def detected(oid: int, material: str, length: float, width: float, yaw: float,
     from geometry_msgs.msg import Point32, Polygon, Vector3
     from raapwaste_msgs.msg import DetectedObject
 
-    from raapwaste_perception.conversions import s_to_time
+    from raapwaste_runtime.stamps import s_to_time
 
     c, s = math.cos(yaw), math.sin(yaw)
     pts = rectangle(length, width) @ np.array([[c, -s], [s, c]]).T + centre

@@ -98,7 +98,8 @@ def grasp_array() -> Any:
     """Three vacuum grasps near the robot's home tool position, detected at the start time."""
     from raapwaste_msgs.msg import GraspCandidate, GraspCandidateArray
 
-    from raapwaste_scheduler.conversions import pose_msg, s_to_time
+    from raapwaste_runtime.stamps import s_to_time
+    from raapwaste_scheduler.conversions import pose_msg
     from raapwaste_scheduler.records import top_down_pose
 
     x = reach_x_m(robot())
@@ -118,7 +119,7 @@ def request(positions: list[float] | None = None, names: list[str] | None = None
             exclude: str = '') -> Any:
     from raapwaste_msgs.srv import GetPlan
 
-    from raapwaste_scheduler.conversions import s_to_time
+    from raapwaste_runtime.stamps import s_to_time
 
     req = GetPlan.Request(start_time=s_to_time(T_START_S), exclude_object_ids_csv=exclude)
     req.start_state.name = list(robot().joint_names) if names is None else names

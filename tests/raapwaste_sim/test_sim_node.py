@@ -158,8 +158,8 @@ def test_push_service_disturbs_the_joints(graph: tuple[Node, dict[str, list]]) -
     assert wait_for(lambda: abs(got['joints'][-1].position[0] - before - 0.2) < 1e-6)
 
 
-_s = conv.seconds
-_time = conv.time_msg  # rounds to the nanosecond: a truncated execute_at could be 1 ns early
+_s = conv.time_to_s
+_time = conv.s_to_time  # rounds to the nanosecond: a truncated execute_at could be 1 ns early
 
 
 def test_a_timed_gripper_command_acts_when_the_sim_clock_reaches_its_time(

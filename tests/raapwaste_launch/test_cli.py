@@ -6,7 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from raapwaste_runtime.cli import main
+from raapwaste_launch.cli import main
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -21,7 +21,7 @@ def test_bad_trial_option_is_refused_in_one_line(capsys: object) -> None:
 
 
 def test_launch_of_a_missing_description_is_refused(tmp_path: Path) -> None:
-    done = subprocess.run([sys.executable, '-m', 'raapwaste_runtime', 'launch',
+    done = subprocess.run([sys.executable, '-m', 'raapwaste_launch', 'launch',
                            str(tmp_path / 'none.yaml')], capture_output=True, text=True,
                           cwd=REPO, timeout=60)
     assert done.returncode == 2
@@ -30,7 +30,7 @@ def test_launch_of_a_missing_description_is_refused(tmp_path: Path) -> None:
 
 
 def test_record_takes_its_own_options() -> None:
-    done = subprocess.run([sys.executable, '-m', 'raapwaste_runtime', 'record', '--help'],
+    done = subprocess.run([sys.executable, '-m', 'raapwaste_launch', 'record', '--help'],
                           capture_output=True, text=True, cwd=REPO, timeout=60)
     assert done.returncode == 0, done.stderr
     assert '--topics' in done.stdout

@@ -10,7 +10,7 @@ import pytest
 from rclpy.serialization import serialize_message
 
 from raapwaste_bags import BagReader
-from raapwaste_bags.sample import record_stream, write_stream
+from raapwaste_launch.cdw_stream import record_stream, write_stream
 from tests.raapwaste_bags.bag_samples import TOPICS, sample
 from tests.ros_helpers import NodeProcess
 

@@ -5,7 +5,7 @@
 recorder, one process each; the robot stays idle) until the bag spans ``duration_s`` of sim
 time, then checks the bag is whole (``raapwaste_bags.stream``). From a shell::
 
-    python -m raapwaste_bags.sample data/cdw_stream --duration-s 20
+    python -m raapwaste_launch.cdw_stream data/cdw_stream --duration-s 20
 
 The graph runs with :data:`DDS_PROFILE` (Fast DDS with a shared-memory segment large enough for
 a camera frame): with Fast DDS's defaults best-effort frames are lost on the way.
@@ -37,8 +37,8 @@ from raapwaste_bags.metadata import BagMetadata
 from raapwaste_bags.stream import CDW_STREAM_TOPICS, StreamSummary, check_stream, summarize_stream
 from raapwaste_bags.writer import BagWriter
 from raapwaste_runtime.node_main import DDS_PROFILE
+from raapwaste_runtime.paths import REPO
 
-REPO = Path(__file__).resolve().parent.parent
 LAUNCH_DESCRIPTION = REPO / 'config' / 'launch' / 'record_stream.yaml'
 SHIPPED_STREAM = REPO / 'data' / 'cdw_stream'
 """The stream the project ships (tests, README); made by ``generate_stream`` with the defaults."""
@@ -162,7 +162,8 @@ def record_stream(path: Path, duration_s: float, topics: Sequence[str] = CDW_STR
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m raapwaste_bags.sample OUTPUT [--duration-s 20] ...``; returns the exit code."""
+    """``python -m raapwaste_launch.cdw_stream OUTPUT [--duration-s 20] ...``; the exit
+    code."""
     parser = argparse.ArgumentParser(description=(__doc__ or '').split('\n', 1)[0])
     parser.add_argument('output', type=Path, help='bag folder to create (must not exist)')
     parser.add_argument('--duration-s', type=float, help='span of the bag, sim s (default 20)')

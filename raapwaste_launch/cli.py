@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import yaml
 
-REPO = Path(__file__).resolve().parent.parent
+from raapwaste_runtime.paths import REPO
+
 DEFAULT_TRIAL = REPO / 'config' / 'launch' / 'sorting_trial.yaml'
 
 
@@ -49,21 +50,43 @@ def cmd_run(args: argparse.Namespace) -> int:
     return run_trial(TrialOptions.from_args(args))
 
 
-# Commands whose own parser takes every argument after the command's name.
-DELEGATED = {
-    'record': ('raapwaste_bags.cli', 'record_main', 'record topics to an MCAP bag'),
-    'replay': ('raapwaste_bags.cli', 'replay_main', 'replay an MCAP bag into the graph'),
-    'sweep': ('raapwaste_launch.sweep', 'sweep_main', 'run a grid of trials, CSV and plots'),
-    'headless': ('raapwaste_launch.headless', 'main',
-                 'run one trial in one process without DDS (same libraries, for speed)'),
+# Commands whose own parser takes every argument after the command's name; each imports its
+# module when it runs, so `raapwaste run` does not load the bag or sweep code.
+def _record(argv: list[str]) -> int:
+    from raapwaste_bags.cli import record_main
+
+    return record_main(argv)
+
+
+def _replay(argv: list[str]) -> int:
+    from raapwaste_bags.cli import replay_main
+
+    return replay_main(argv)
+
+
+def _sweep(argv: list[str]) -> int:
+    from raapwaste_launch.sweep import sweep_main
+
+    return sweep_main(argv)
+
+
+def _headless(argv: list[str]) -> int:
+    from raapwaste_launch.headless import main as headless_main
+
+    return headless_main(argv)
+
+
+DELEGATED: dict[str, tuple[Callable[[list[str]], int], str]] = {
+    'record': (_record, 'record topics to an MCAP bag'),
+    'replay': (_replay, 'replay an MCAP bag into the graph'),
+    'sweep': (_sweep, 'run a grid of trials, CSV and plots'),
+    'headless': (_headless, 'run one trial in one process without DDS (same libraries, for '
+                 'speed)'),
 }
 
 
 def _delegate(command: str, argv: Sequence[str]) -> int:
-    import importlib
-
-    module, function, _ = DELEGATED[command]
-    return int(getattr(importlib.import_module(module), function)(list(argv)))
+    return int(DELEGATED[command][0](list(argv)))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -82,7 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help='override a setting of the description')
     launch.set_defaults(func=cmd_launch)
 
-    for name, (_, _, text) in DELEGATED.items():
+    for name, (_, text) in DELEGATED.items():
         sub.add_parser(name, help=text, add_help=False)
     return parser
 
