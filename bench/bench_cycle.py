@@ -106,7 +106,7 @@ def bench_robot(name: str, gripper: str) -> dict[str, Any]:
     robot = load_robot(name, gripper)
     pipeline = PickPlacePipeline(robot, CollisionWorld(load_cell(), robot),
                                  load_scheduler_config(name))
-    kind = GripperKind(robot.gripper.kind)
+    kind = robot.gripper.kind
     return {'map': pick_map(pipeline, kind), 'cycle': cycle(pipeline, kind)}
 
 

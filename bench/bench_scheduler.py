@@ -46,7 +46,7 @@ def scene(robot: RobotModel, n: int, rng: np.random.Generator) -> list[GraspCand
     x_hi = downstream_limit_x_m(robot)
     xs = rng.uniform(x_hi - 2.0, x_hi, n)
     grip = robot.gripper
-    kind = GripperKind(grip.kind)
+    kind = grip.kind
     out = []
     for i, x in enumerate(sorted(xs)):
         y, yaw, width = (float(rng.uniform(-0.2, 0.2)), float(rng.uniform(-1, 1)),

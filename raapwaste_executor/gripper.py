@@ -8,19 +8,10 @@ sees this protocol, so a new gripper is a new implementation, not a change of th
 from __future__ import annotations
 
 from collections.abc import Callable
-from enum import Enum
 from typing import Protocol
 
 from raapwaste_executor.records import GripperAction, GripperCommand, GripperReply
-
-
-class GripperKind(Enum):
-    """The gripper families the common command covers."""
-
-    VACUUM = 'vacuum'
-    """Suction cup: ``pressure_pa`` is the target pressure relative to ambient (negative)."""
-    FINGER = 'finger'
-    """Antipodal two-finger: ``opening_m`` is the opening setpoint."""
+from raapwaste_robots.model import GripperKind
 
 
 class GripperInterface(Protocol):

@@ -25,14 +25,14 @@ from raapwaste_bt.errors import HomeMotionError
 from raapwaste_bt.home import home_trajectory
 from raapwaste_bt.ports import ExecutionReport, GripperStatus, PlanReply, PlanTicket
 from raapwaste_executor.config import ExecutorConfig
-from raapwaste_executor.gripper import GripperKind as ExecutorGripperKind, release_command
+from raapwaste_executor.gripper import release_command
 from raapwaste_executor.machine import (
     Command, CommandGripper, Finished, PlanExecution, SendSegment, StopMotion)
 from raapwaste_executor.plan_queue import PlanQueue
 from raapwaste_executor.records import GripperCommand, GripperReply, JointStateSample, Outcome
 from raapwaste_launch import inprocess
 from raapwaste_robots.model import RobotModel
-from raapwaste_scheduler.records import GripperKind as SchedulerGripperKind, ManipulationPlan
+from raapwaste_scheduler.records import ManipulationPlan
 from raapwaste_scheduler.scheduler import Scheduler
 from raapwaste_sim.controller import ErrorCode, GoalHandle, GoalStatus
 from raapwaste_sim.gripper import GripperCommandError
@@ -266,7 +266,7 @@ class HeadlessPorts:
         self.scheduler = scheduler
         self.executor_core = executor
         self.robot_model = robot
-        self.kind = SchedulerGripperKind(robot.gripper.kind)
+        self.kind = robot.gripper.kind
         self.grip_pressure_pa = grip_pressure_pa
         self.home_lead_s = home_lead_s
         self.planning_time_scale = planning_time_scale
@@ -332,7 +332,6 @@ class HeadlessPorts:
 
     # Gripper.release
     def release(self) -> Ready[bool]:
-        kind = ExecutorGripperKind(self.kind.value)
         reply = self.executor_core.command_gripper(
-            release_command(kind, self.robot_model.gripper.opening_max_m))
+            release_command(self.kind, self.robot_model.gripper.opening_max_m))
         return Ready(reply.success, self.now_s)

@@ -55,12 +55,11 @@ def scheduler_grasp(grasp: pg.GraspCandidate) -> sc.GraspCandidate:
     The message carries the yaw as a tool-down quaternion; reading it back wraps the yaw to
     (-pi, pi], which is what is done here.
     """
-    kind = sc.GripperKind.VACUUM if grasp.gripper is pg.GripperKind.VACUUM else \
-        sc.GripperKind.FINGER
     x, y, z = grasp.position_m
     yaw = math.atan2(math.sin(grasp.yaw_rad), math.cos(grasp.yaw_rad))
     return sc.GraspCandidate(
-        object_id=int(grasp.object_id), material=grasp.material.value, gripper_kind=kind,
+        object_id=int(grasp.object_id), material=grasp.material.value,
+        gripper_kind=grasp.gripper,
         x_m=float(x), y_m=float(y), z_m=float(z), yaw_rad=yaw, t_detect_s=float(grasp.stamp_s),
         opening_m=float(grasp.opening_m), target_bin=grasp.target_bin)
 

@@ -101,7 +101,7 @@ def grasp_config(p: Mapping[str, Any], config_dir: Path | str | None = None) -> 
         raise PerceptionConfigError(
             f'gripper must be one of {[g.value for g in GripperKind]}, got {kind!r}') from exc
     finger = None
-    if gripper is GripperKind.TWO_FINGER:
+    if gripper is GripperKind.FINGER:
         try:
             finger = load_gripper(kind, config_dir)
         except RobotConfigError as exc:

@@ -43,7 +43,7 @@ _ENCODINGS: Mapping[str, tuple[int, tuple[int, int, int]]] = {
     'bgra8': (4, (0, 1, 2)), 'rgba8': (4, (2, 1, 0)),
 }
 _GRIPPER_TYPES = {GripperKind.VACUUM: GraspCandidateMsg.GRIPPER_VACUUM,
-                  GripperKind.TWO_FINGER: GraspCandidateMsg.GRIPPER_FINGER}
+                  GripperKind.FINGER: GraspCandidateMsg.GRIPPER_FINGER}
 
 
 def image_to_bgr(msg: Image) -> NDArray[np.uint8]:

@@ -194,7 +194,7 @@ def synthetic_run(*, frames: int = 90, n_objects: int = 12, fps: float = 15.0,
                              y_range_m=(-0.2, 0.2))
     pipe = PerceptionPipeline(BeltSegmenter(), None, projector,
                               BeltTracker(TrackerConfig(speed_mps=speed_mps, exit_x_m=0.6)))
-    grasper = GraspGenerator(GraspConfig(gripper=GripperKind.TWO_FINGER,
+    grasper = GraspGenerator(GraspConfig(gripper=GripperKind.FINGER,
                                          finger=load_gripper('finger')))
     per_gt: dict[int, int] = {}
     errors: list[float] = []

@@ -34,16 +34,7 @@ from raapwaste_perception.geometry import (
     PolygonIssue, RotatedRect, centroid, check_polygon, convex_hull, interior_point,
     min_area_rect, point_in_polygon)
 from raapwaste_perception.materials import Material
-from raapwaste_robots.model import GripperModel
-
-
-class GripperKind(Enum):
-    """The end effector a grasp is made for."""
-
-    VACUUM = 'vacuum'
-    """Suction cup, approached along -z at the mask centre."""
-    TWO_FINGER = 'finger'
-    """Antipodal parallel gripper, closing across the rectangle's shorter side."""
+from raapwaste_robots.model import GripperKind, GripperModel
 
 
 class GraspRefusal(Enum):
@@ -109,8 +100,8 @@ class GraspConfig:
         if not isinstance(self.gripper, GripperKind):
             raise PerceptionConfigError(
                 f'gripper must be one of {[g.value for g in GripperKind]}, got {self.gripper!r}')
-        if self.gripper is GripperKind.TWO_FINGER and (
-                self.finger is None or self.finger.kind != 'finger'):
+        if self.gripper is GripperKind.FINGER and (
+                self.finger is None or self.finger.kind is not GripperKind.FINGER):
             raise PerceptionConfigError(
                 'a two-finger grasp config needs the finger gripper\'s model (finger=...), '
                 f'got {self.finger!r}')
@@ -256,7 +247,7 @@ class GraspGenerator:
                                 f'{finger.preshape_margin_m} m > stroke '
                                 f'{finger.opening_max_m} m of {finger.name!r}')
         return GraspOutcome(GraspCandidate(
-            gripper=GripperKind.TWO_FINGER,
+            gripper=GripperKind.FINGER,
             position_m=(rect.center[0], rect.center[1], finger.finger_tip_height_m(height_m)),
             yaw_rad=closing_yaw(rect.yaw_rad), opening_m=opening,
             **common))  # type: ignore[arg-type]

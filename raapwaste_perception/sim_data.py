@@ -63,7 +63,7 @@ def make_world(seed: int = 0, rate_per_min: float = 0.0) -> object:
         seed: Seed of the world's generator (shapes, colours, arrivals).
         rate_per_min: Poisson placement rate of the sim's own spawner (0 = scripted only).
     """
-    from raapwaste_robots.model import CellDescription, GripperModel
+    from raapwaste_robots.model import CellDescription, GripperKind, GripperModel
     from raapwaste_sim.config import SimConfig, SpawnConfig
     from raapwaste_sim.mount import RobotMount
     from raapwaste_sim.world import SimWorld
@@ -72,8 +72,8 @@ def make_world(seed: int = 0, rate_per_min: float = 0.0) -> object:
     urdf.write_text(_STAND_IN_URDF)
     base = np.eye(4)
     base[:3, 3] = STAND_IN_BASE_XYZ_M
-    gripper = GripperModel(name='none', kind='vacuum', flange_T_tcp=np.eye(4), collision=(),
-                           opening_min_m=0.0, opening_max_m=0.0, close_time_s=0.1,
+    gripper = GripperModel(name='none', kind=GripperKind.VACUUM, flange_T_tcp=np.eye(4),
+                           collision=(), opening_min_m=0.0, opening_max_m=0.0, close_time_s=0.1,
                            open_time_s=0.1, cup_radius_m=0.01)
     mount = RobotMount(urdf_path=urdf, joint_names=('z',), conveyor_T_base=base,
                        home=np.zeros(1), gripper=gripper, tool_link='tool')

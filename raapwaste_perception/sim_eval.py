@@ -69,7 +69,7 @@ def sim_sequence_run(frames: int = 60, seed: int = 5, rate_per_min: float = 60.0
     try:
         projector = BeltProjector(*camera_model(world))
         pipe = default_pipeline(projector)
-        grasper = GraspGenerator(GraspConfig(gripper=GripperKind.TWO_FINGER,
+        grasper = GraspGenerator(GraspConfig(gripper=GripperKind.FINGER,
                                          finger=load_gripper('finger')))
         # warm up until the first pieces have ridden from the spawn line into the view
         low, _ = world.camera.belt_x_range_m()  # type: ignore[attr-defined]

@@ -13,6 +13,7 @@ from raapwaste_robots.model import (
     CellDescription,
     CollisionShape,
     DisplayableRobot,
+    GripperKind,
     GripperModel,
     IKResult,
     JointLimits,
@@ -25,7 +26,7 @@ from raapwaste_robots.model import (
 )
 
 __all__ = [
-    'CameraDescription', 'CellDescription', 'CollisionShape', 'DisplayableRobot',
+    'CameraDescription', 'CellDescription', 'CollisionShape', 'DisplayableRobot', 'GripperKind',
     'GripperModel', 'IKResult', 'JointLimits', 'RobotConfigError', 'RobotError', 'RobotModel',
     'ShapeKind', 'UnreachableReason', 'WorkspaceCheck', 'available_robots', 'load_cell',
     'load_gripper', 'load_robot',

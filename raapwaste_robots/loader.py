@@ -21,6 +21,7 @@ from raapwaste_robots.model import (
     CellDescription,
     CollisionShape,
     FloatArray,
+    GripperKind,
     GripperModel,
     JointLimits,
     RobotConfigError,
@@ -30,7 +31,7 @@ from raapwaste_robots.model import (
 from raapwaste_robots.transforms import make_transform
 from raapwaste_robots.urdf import UrdfChain
 
-GRIPPER_KINDS = ('vacuum', 'finger')
+GRIPPER_KINDS = tuple(kind.value for kind in GripperKind)
 _SHAPE_PARAMS = {ShapeKind.BOX: 3, ShapeKind.CYLINDER: 2, ShapeKind.CAPSULE: 2,
                  ShapeKind.SPHERE: 1}
 
@@ -81,8 +82,8 @@ def load_gripper(name: str, config_dir: Path | str | None = None,
     shapes = sec.section('collision')
     opening_min = sec.real('opening_min_m', 0.0, 0.5)
     opening_max = sec.real('opening_max_m', opening_min, 0.5)
-    kind = sec.string('kind', allowed=GRIPPER_KINDS)
-    if kind == 'finger':  # the grasp generator, the scheduler and the sim all need these
+    kind = GripperKind(sec.string('kind', allowed=GRIPPER_KINDS))
+    if kind is GripperKind.FINGER:  # the grasp generator, the scheduler and the sim all need these
         for key in ('pad_width_m', 'pad_length_m', 'preshape_margin_m'):
             if not sec.has(key) or sec.real(key, 0.0, 0.3) <= 0.0:
                 raise RobotConfigError(f"{sec.source}: '{sec.prefix}.{key}' is required for a "

@@ -110,6 +110,18 @@ class CollisionShape:
     conveyor_T_shape: FloatArray
 
 
+class GripperKind(Enum):
+    """The two gripper families, behind one command interface (the one declaration: every
+    package imports it from here)."""
+
+    VACUUM = 'vacuum'
+    """Suction cup: grasps at the piece's mask centre, yaw free; commanded by a target pressure
+    relative to ambient (negative)."""
+    FINGER = 'finger'
+    """Antipodal parallel gripper: closes along the TCP's x axis, across the piece's shorter
+    side; commanded by an opening setpoint."""
+
+
 @dataclass(frozen=True)
 class GripperModel:
     """A gripper, independent of the robot it is mounted on: the one source of its geometry
@@ -135,7 +147,7 @@ class GripperModel:
     """
 
     name: str
-    kind: str  # 'vacuum' or 'finger'
+    kind: GripperKind
     flange_T_tcp: FloatArray
     collision: tuple[CollisionShape, ...]  # poses relative to the TCP frame
     opening_min_m: float
@@ -157,7 +169,7 @@ class GripperModel:
         """How long the fingers take to move ``distance_m`` of opening, at the speed of a full
         stroke in ``close_time_s`` (``open_time_s`` when opening). A cup: its close/open time."""
         full_s = self.close_time_s if closing else self.open_time_s
-        if self.kind != 'finger' or self.stroke_m <= 0.0:
+        if self.kind is not GripperKind.FINGER or self.stroke_m <= 0.0:
             return full_s
         return full_s * min(abs(distance_m), self.stroke_m) / self.stroke_m
 

@@ -13,11 +13,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from raapwaste_robots.model import (CollisionShape, GripperModel, IKResult, JointLimits,
-                                    ShapeKind, UnreachableReason, WorkspaceCheck)
+from raapwaste_robots.model import (CollisionShape, GripperKind, GripperModel, IKResult,
+                                    JointLimits, ShapeKind, UnreachableReason, WorkspaceCheck)
 from raapwaste_scheduler.records import FloatArray, top_down_pose
 
-FAKE_GRIPPER = GripperModel(name='fake_vacuum', kind='vacuum', flange_T_tcp=np.eye(4),
+FAKE_GRIPPER = GripperModel(name='fake_vacuum', kind=GripperKind.VACUUM, flange_T_tcp=np.eye(4),
                             collision=(), opening_min_m=0.0, opening_max_m=0.1,
                             close_time_s=0.1, open_time_s=0.05, cup_radius_m=0.02)
 

@@ -27,7 +27,7 @@ from raapwaste_scheduler.conversions import (diagnostics_msg, exclusions, grasp_
                                              no_plan_response, plan_msg, start_from_request)
 from raapwaste_scheduler.errors import SchedulerConfigError
 from raapwaste_scheduler.queue import PushOutcome
-from raapwaste_scheduler.records import GripperKind, ManipulationPlan
+from raapwaste_scheduler.records import ManipulationPlan
 from raapwaste_scheduler.scheduler import Scheduler
 
 GRASPS_TOPIC = '/raapwaste/grasps'
@@ -88,7 +88,7 @@ class SchedulerNode(Node):
                                        collision_factory=lambda: CollisionWorld(cell, robot))
         except (SchedulerConfigError, RobotConfigError) as err:
             raise ConfigurationError(str(err)) from err
-        self._kind = GripperKind(robot.gripper.kind)
+        self._kind = robot.gripper.kind
         self._grip_pa = float(values['vacuum_grip_pressure_pa'])
         self._materials: dict[int, str] = {}
         self._counters: Counter[str] = Counter()

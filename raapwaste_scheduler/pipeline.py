@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from raapwaste_robots.collision import GRASP_CONTACT, Pair
-from raapwaste_robots.model import IKResult, RobotModel
+from raapwaste_robots.model import GripperKind, IKResult, RobotModel
 from raapwaste_scheduler import bounds
 from raapwaste_scheduler import trajectory as tj
 from raapwaste_scheduler.config import SchedulerConfig
@@ -894,7 +894,7 @@ class PickPlacePipeline:
             t0 = t_end
         t_start = start.t_s + delay_s
         initial = GripperCommand(GripperAction.OPEN, 0.0, opening) \
-            if self.robot.gripper.kind == 'finger' else None  # a cup has nothing to pre-shape
+            if self.robot.gripper.kind is GripperKind.FINGER else None  # a cup has nothing to pre-shape
         return ManipulationPlan(
             object_id=cand.object_id, target_bin=self.bin_for(pg), t_request_s=start.t_s,
             t_start_s=t_start, segments=tuple(segments), t_pick_s=pg.t_s,

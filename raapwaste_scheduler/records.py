@@ -13,16 +13,9 @@ from enum import Enum
 import numpy as np
 from numpy.typing import NDArray
 
+from raapwaste_robots.model import GripperKind
+
 FloatArray = NDArray[np.float64]
-
-
-class GripperKind(Enum):
-    """The kind of gripper a grasp was generated for."""
-
-    VACUUM = 'vacuum'
-    """Suction cup: the grasp is the cup centre, yaw is free."""
-    FINGER = 'finger'
-    """Antipodal two-finger gripper: the yaw sets the closing direction."""
 
 
 class Stage(Enum):

@@ -38,7 +38,7 @@ from typing import Protocol, Sequence
 import numpy as np
 from scipy.optimize import linprog
 
-from raapwaste_robots.model import GripperModel
+from raapwaste_robots.model import GripperKind, GripperModel
 from raapwaste_sim.config import GripperSimConfig
 from raapwaste_sim.errors import SimError
 from raapwaste_sim.events import ObjectSnapshot
@@ -47,13 +47,6 @@ from raapwaste_sim.trajectory import FloatArray
 
 class GripperCommandError(SimError, ValueError):
     """A command that does not fit the gripper (wrong kind, out of range, not finite)."""
-
-
-class GripperKind(Enum):
-    """The two gripper families behind the one interface."""
-
-    VACUUM = 'vacuum'
-    FINGER = 'finger'
 
 
 @dataclass(frozen=True)
@@ -214,11 +207,7 @@ class SimGripper:
     """
 
     def __init__(self, model: GripperModel, config: GripperSimConfig) -> None:
-        try:
-            self._kind = GripperKind(model.kind)
-        except ValueError as exc:
-            raise GripperCommandError(
-                f'gripper kind {model.kind!r}: use vacuum or finger') from exc
+        self._kind = model.kind
         self._model = model
         self._config = config
         self._opening = model.opening_max_m

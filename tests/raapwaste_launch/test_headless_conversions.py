@@ -113,15 +113,15 @@ def test_sim_gripper_command_equals_the_service_round_trip(command: ex.GripperCo
 
 
 @pytest.mark.parametrize('gripper, yaw', [(pg.GripperKind.VACUUM, 0.0),
-                                          (pg.GripperKind.TWO_FINGER, 1.2),
-                                          (pg.GripperKind.TWO_FINGER, -1.5)])
+                                          (pg.GripperKind.FINGER, 1.2),
+                                          (pg.GripperKind.FINGER, -1.5)])
 def test_scheduler_grasp_equals_the_grasp_message_round_trip(gripper: pg.GripperKind,
                                                              yaw: float) -> None:
     from raapwaste_perception.conversions import grasp_to_msg
     from raapwaste_scheduler.conversions import grasp_from_msg
 
     candidate = pg.GraspCandidate(3, PerceptionMaterial.WOOD, gripper, (-0.4, 0.05, 0.02), yaw,
-                                  12.25, 0.05 if gripper is pg.GripperKind.TWO_FINGER else 0.0,
+                                  12.25, 0.05 if gripper is pg.GripperKind.FINGER else 0.0,
                                   'bin_wood', 0.1, 0.05)
     expected = grasp_from_msg(grasp_to_msg(candidate, (0.35, 0.0)))
     got = inprocess.scheduler_grasp(candidate)

@@ -93,7 +93,7 @@ def test_detection_survives_the_message_and_keeps_the_conveyor_frame() -> None:
 @pytest.mark.parametrize('yaw', [0.0, 0.4, -1.2, np.pi / 2])
 def test_grasp_pose_points_the_tool_down_and_closes_across_the_piece(yaw: float) -> None:
     finger = load_gripper('finger')
-    gen = GraspGenerator(GraspConfig(gripper=GripperKind.TWO_FINGER, finger=finger))
+    gen = GraspGenerator(GraspConfig(gripper=GripperKind.FINGER, finger=finger))
     c, s = np.cos(yaw), np.sin(yaw)
     rect = np.array([[-0.05, -0.02], [0.05, -0.02], [0.05, 0.02], [-0.05, 0.02]])
     contour = rect @ np.array([[c, -s], [s, c]]).T + [0.3, -0.1]

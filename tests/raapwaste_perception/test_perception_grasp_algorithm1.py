@@ -28,7 +28,7 @@ def _angle_diff_half_turn(a: float, b: float) -> float:
     return min(d, math.pi - d)
 
 
-FINGERS = GraspGenerator(GraspConfig(gripper=GripperKind.TWO_FINGER, finger=FINGER))
+FINGERS = GraspGenerator(GraspConfig(gripper=GripperKind.FINGER, finger=FINGER))
 
 
 def _grasp(contour, gen: GraspGenerator = FINGERS):
@@ -206,6 +206,6 @@ def test_bad_config_raises_value_error_naming_the_parameter(kwargs) -> None:
 
 def test_a_finger_config_without_the_finger_model_is_refused() -> None:
     with pytest.raises(ValueError, match='finger'):
-        GraspConfig(gripper=GripperKind.TWO_FINGER)
+        GraspConfig(gripper=GripperKind.FINGER)
     with pytest.raises(ValueError, match='finger'):
-        GraspConfig(gripper=GripperKind.TWO_FINGER, finger=load_gripper('vacuum'))
+        GraspConfig(gripper=GripperKind.FINGER, finger=load_gripper('vacuum'))

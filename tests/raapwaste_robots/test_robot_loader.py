@@ -32,7 +32,7 @@ def test_every_robot_and_gripper_loads() -> None:
         for gripper in ('vacuum', 'finger'):
             robot = load_robot(name, gripper=gripper)
             assert robot.name == name
-            assert robot.gripper.kind == gripper
+            assert robot.gripper.kind.value == gripper
             limits = robot.limits
             assert np.all(limits.acceleration > 0) and np.all(limits.jerk > 0)
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from raapwaste_robots.model import CellDescription, GripperModel
+from raapwaste_robots.model import CellDescription, GripperKind, GripperModel
 from raapwaste_sim.config import SimConfig, SpawnConfig
 from raapwaste_sim.mount import RobotMount
 from raapwaste_sim.world import SimWorld
@@ -50,7 +50,7 @@ def bin_pose(x_m: float, y_m: float, z_m: float) -> np.ndarray:
 def vacuum_model() -> GripperModel:
     flange_T_tcp = np.eye(4)
     flange_T_tcp[2, 3] = TOOL_LENGTH_M
-    return GripperModel(name='test_cup', kind='vacuum', flange_T_tcp=flange_T_tcp, collision=(),
+    return GripperModel(name='test_cup', kind=GripperKind.VACUUM, flange_T_tcp=flange_T_tcp, collision=(),
                         opening_min_m=0.0, opening_max_m=0.0, close_time_s=0.1,
                         open_time_s=0.1, cup_radius_m=0.015)
 
@@ -58,7 +58,7 @@ def vacuum_model() -> GripperModel:
 def finger_model() -> GripperModel:
     flange_T_tcp = np.eye(4)
     flange_T_tcp[2, 3] = TOOL_LENGTH_M + 0.04
-    return GripperModel(name='test_fingers', kind='finger', flange_T_tcp=flange_T_tcp,
+    return GripperModel(name='test_fingers', kind=GripperKind.FINGER, flange_T_tcp=flange_T_tcp,
                         collision=(), opening_min_m=0.005, opening_max_m=0.085,
                         close_time_s=0.3, open_time_s=0.3, pad_width_m=0.02,
                         pad_length_m=0.05, preshape_margin_m=0.02, tip_clearance_m=0.005)
