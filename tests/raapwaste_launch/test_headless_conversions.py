@@ -35,7 +35,7 @@ def delta_plan() -> tuple[ManipulationPlan, tuple[str, ...]]:
         plan = scheduler.decide(robot.home, 0.0)
         if isinstance(plan, ManipulationPlan):
             return plan, tuple(robot.joint_names)
-    pytest.skip('no delta plan for a test object (scheduler still changing?)')
+    raise AssertionError('the delta found no plan for an object 0-0.6 m upstream of its home')
 
 
 def test_executor_plan_equals_plan_msg_then_plan_from_msg() -> None:

@@ -228,9 +228,10 @@ def test_frames_the_queue_could_not_hold_are_counted_as_lost(
         return c.get('frames_received', 0) + c.get('frames_lost', 0) == 1 + burst
 
     assert spin_until(client, all_accounted), (counts(), one_frame_perception.output())
-    # how many the queue dropped depends on the machine's speed; each one is logged
-    assert counts().get('frames_lost', 0) == 0 or 'camera frames lost' in (
-        one_frame_perception.output())
+    # 20 frames published at once into a queue of one, while the node works on a frame for
+    # milliseconds: how many are dropped depends on the machine, that some are does not
+    assert counts().get('frames_lost', 0) > 0, (counts(), one_frame_perception.output())
+    assert 'camera frames lost' in one_frame_perception.output()
 
 
 @pytest.fixture

@@ -15,18 +15,16 @@ REAL_ROBOTS = ('ur5e', 'delta', 'gantry')
 
 
 @functools.cache
-def robot_and_world(name: str) -> tuple[RobotModel, CollisionChecker] | None:
-    """The fake or a real robot with its collision world; None when it does not load yet."""
+def robot_and_world(name: str) -> tuple[RobotModel, CollisionChecker]:
+    """The fake or a real robot with its collision world. A robot that does not load fails
+    the tests that use it: a broken loader must not turn them into skips."""
     if name == 'fake':
         return FakeGantry(), FakeCollisionWorld()
-    try:
-        from raapwaste_robots.collision import CollisionWorld
-        from raapwaste_robots.loader import load_cell, load_robot
+    from raapwaste_robots.collision import CollisionWorld
+    from raapwaste_robots.loader import load_cell, load_robot
 
-        robot = load_robot(name, 'vacuum')
-        return robot, CollisionWorld(load_cell(), robot)
-    except Exception:  # noqa: BLE001 - a robot still being built is skipped, not failed
-        return None
+    robot = load_robot(name, 'vacuum')
+    return robot, CollisionWorld(load_cell(), robot)
 
 
 def reach_x_m(robot: RobotModel) -> float:
@@ -42,10 +40,8 @@ def grasp(object_id: int, x_m: float, y_m: float = 0.0, t_detect_s: float = 0.0,
 
 
 def scheduler(name: str, **config: object) -> Scheduler:
-    """A scheduler over robot ``name`` (tests skip the robots that do not load)."""
-    loaded = robot_and_world(name)
-    assert loaded is not None
-    robot, world = loaded
+    """A scheduler over robot ``name``."""
+    robot, world = robot_and_world(name)
     return Scheduler(robot, world, SchedulerConfig(**config))  # type: ignore[arg-type]
 
 
@@ -62,13 +58,9 @@ def upstream_limit_x_m(robot: RobotModel, y_m: float = 0.0, z_m: float = 0.05) -
     raise ValueError(f'{robot.name} reaches no belt position')
 
 
-def available(names: tuple[str, ...] = ('fake',) + REAL_ROBOTS) -> list[object]:
-    """pytest params of the robots, the ones that do not load yet marked skip."""
-    import pytest
-
-    return [pytest.param(n, marks=pytest.mark.skipif(robot_and_world(n) is None,
-                                                      reason=f'{n} model not available yet'))
-            for n in names]
+def available(names: tuple[str, ...] = ('fake',) + REAL_ROBOTS) -> list[str]:
+    """The robots the scheduler tests run on (each one must load)."""
+    return list(names)
 
 
 def camera_x_m() -> float:

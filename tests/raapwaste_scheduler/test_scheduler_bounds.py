@@ -80,8 +80,9 @@ def test_a_retreat_ending_out_of_reach_fails_as_a_retreat_before_its_paths(name:
         result = pipe.reach(pg)
         if isinstance(result, PlanFailure) and result.stage is Stage.RETREAT:
             failures.append((pg, result))
-    if not failures:
-        pytest.skip(f'{name}: every retreat near the downstream reach ends reachable')
+    # the scene must come up (the belt's 0.35 m/s carries every robot's retreat out of reach
+    # somewhere in its last 0.4 m), or the test would check nothing
+    assert failures, f'{name}: every retreat near the downstream reach ends reachable'
     for pg, failure in failures:
         assert 'no IK for the retreat end' in failure.reason
         assert pipe.placement_bound_s(pg, start) is None  # left to the refinement to report
