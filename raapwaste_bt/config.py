@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from raapwaste_runtime.parameters import ParamSpec, config_from_values
+from raapwaste_runtime.parameters import ParamSpec, config_from_values, dataclass_specs
 
 
 @dataclass(frozen=True)
@@ -35,35 +35,40 @@ class SortingConfig:
         return config_from_values(cls, PARAMS, values)
 
 
-PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec('tick_rate_hz', 20.0, 'Tree tick rate, Hz of sim time.', 1.0, 1000.0),
-    ParamSpec('plan_lead_s', 0.5, 'Start time of a fresh plan after now (covers planning and '
-              'acceptance), s.', 0.0, 30.0),
-    ParamSpec('handover_margin_s', 0.3, 'Pause between a plan\'s end and the next pipelined '
-              'plan\'s start, s.', 0.0, 10.0),
-    ParamSpec('handover_lag_factor', 2.5, 'The pause between plans is at least this times '
-              'the measured lag from a plan\'s end to its result reaching the tree (the next '
-              'goal travels as long).', 0.0, 100.0),
-    ParamSpec('handover_lag_decay', 0.9, 'Per sorted object, the measured lag decays by this '
-              'factor unless a new one is larger.', 0.0, 1.0),
-    ParamSpec('min_start_lead_s', 0.02, 'A prefetched plan starting sooner than this is '
-              'dropped and a fresh one requested, s.', 0.0, 10.0),
-    ParamSpec('request_timeout_s', 5.0, 'Longest wait for the scheduler\'s answer, s.',
-              0.01, 600.0),
-    ParamSpec('retry_period_s', 0.5, 'Wait before asking again when there is no plan, s.',
-              0.0, 60.0),
-    ParamSpec('max_attempts', 2, 'Failed attempts at one object before it is skipped.', 1, 100),
-    ParamSpec('grasp_verify_delay_s', 0.1, 'Delay after the tracking segment before the '
-              'gripper state must show the object held, s.', 0.0, 5.0),
-    ParamSpec('execute_margin_s', 5.0, 'An execution not ended this long after the plan\'s end '
-              'is cancelled, s.', 0.0, 600.0),
-    ParamSpec('release_timeout_s', 3.0, 'Longest wait for a release, s.', 0.01, 60.0),
-    ParamSpec('home_timeout_s', 20.0, 'Longest wait for the return home, s.', 0.01, 600.0),
-    ParamSpec('wait_at_home', True, 'With no plan, move home (above the belt) and wait there '
-              'rather than above the last bin.'),
-    ParamSpec('queue_next_plan', True, 'Send the pipelined plan to the executor as soon as it '
-              'arrives, to wait there behind the running one (the executor\'s queue_depth 1): '
-              'the pause between plans is then handover_margin_s alone, as no result or goal '
-              'travels between them; else it goes after the running one\'s result and the '
-              'pause covers that lag (handover_lag_factor).'),
-)
+PARAMS: tuple[ParamSpec, ...] = dataclass_specs(SortingConfig, {
+    'tick_rate_hz': ('Tree tick rate, Hz of sim time.', 1.0, 1000.0),
+    'plan_lead_s': (
+        'Start time of a fresh plan after now (covers planning and acceptance), s.',
+        0.0, 30.0),
+    'handover_margin_s': (
+        "Pause between a plan's end and the next pipelined plan's start, s.",
+        0.0, 10.0),
+    'handover_lag_factor': (
+        "The pause between plans is at least this times the measured lag from a plan's end to its "
+        'result reaching the tree (the next goal travels as long).',
+        0.0, 100.0),
+    'handover_lag_decay': (
+        'Per sorted object, the measured lag decays by this factor unless a new one is larger.',
+        0.0, 1.0),
+    'min_start_lead_s': (
+        'A prefetched plan starting sooner than this is dropped and a fresh one requested, s.',
+        0.0, 10.0),
+    'request_timeout_s': ("Longest wait for the scheduler's answer, s.", 0.01, 600.0),
+    'retry_period_s': ('Wait before asking again when there is no plan, s.', 0.0, 60.0),
+    'max_attempts': ('Failed attempts at one object before it is skipped.', 1, 100),
+    'grasp_verify_delay_s': (
+        'Delay after the tracking segment before the gripper state must show the object held, s.',
+        0.0, 5.0),
+    'execute_margin_s': (
+        "An execution not ended this long after the plan's end is cancelled, s.",
+        0.0, 600.0),
+    'release_timeout_s': ('Longest wait for a release, s.', 0.01, 60.0),
+    'home_timeout_s': ('Longest wait for the return home, s.', 0.01, 600.0),
+    'wait_at_home': (
+        'With no plan, move home (above the belt) and wait there rather than above the last bin.'),
+    'queue_next_plan': (
+        'Send the pipelined plan to the executor as soon as it arrives, to wait there behind the '
+        "running one (the executor's queue_depth 1): the pause between plans is then "
+        'handover_margin_s alone, as no result or goal travels between them; else it goes after '
+        "the running one's result and the pause covers that lag (handover_lag_factor)."),
+})

@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from raapwaste_runtime.parameters import ParamSpec, config_from_values
+from raapwaste_runtime.parameters import ParamSpec, config_from_values, dataclass_specs
 
 @dataclass(frozen=True)
 class ExecutorConfig:
@@ -37,41 +37,55 @@ class ExecutorConfig:
         return config_from_values(cls, PARAMS, values)
 
 
-PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec('start_tolerance_rad', 0.01, 'Largest distance of the first point from the '
-              'measured joint state (MoveIt allowed_start_tolerance), rad.', 0.0, 1.0),
-    ParamSpec('timeout_scaling', 1.1, 'A segment times out past scaling x expected + margin '
-              '(MoveIt allowed_execution_duration_scaling).', 1.0, 10.0),
-    ParamSpec('timeout_margin_s', 0.5, 'Margin added to the scaled duration (MoveIt '
-              'allowed_goal_duration_margin), s.', 0.0, 60.0),
-    ParamSpec('disturbance_threshold_rad', 0.2, 'Tracking error beyond which the robot is '
-              'stopped as disturbed, rad.', 0.001, 3.2),
-    ParamSpec('tracking_time_slack_s', 0.05, 'Time window either side of the nominal time '
-              'within which the measured state may match the desired one, s.', 0.0, 1.0),
-    ParamSpec('tracking_latency_wall_s', 0.15, 'Wall-time latency of the graph (a goal\'s '
-              'round trip), s: the tracking slack is at least this x the measured real-time '
-              'factor, as a late goal leaves the robot standing that long in sim time, and a '
-              'segment\'s deadline grows by as much, as its result comes back that late.',
-              0.0, 1.0),
-    ParamSpec('gripper_timeout_s', 2.0, 'Longest wait for a gripper answer, s.', 0.01, 60.0),
-    ParamSpec('hold_time_s', 0.1, 'time_from_start of the single point of a hold goal, s.',
-              0.001, 5.0),
-    ParamSpec('monitor_rate_hz', 100.0, 'Rate of the deadline checks and feedback, Hz of the '
-              'node clock.', 1.0, 1000.0),
-    ParamSpec('standstill_speed_rps', 0.01, 'Joint speed below which the robot counts as at '
-              'standstill, rad/s.', 0.0, 1.0),
-    ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics, s.', 0.05, 60.0),
-    ParamSpec('joint_state_wait_s', 2.0, 'Longest wait for a first joint state when a goal '
-              'arrives before any (start-up), s.', 0.0, 60.0),
-    ParamSpec('segment_send_lead_s', 0.5, 'Each segment stamped with its start time goes to '
-              'the controller this long before it, sim s, while the previous segment still '
-              'runs (the controller takes over at the stamp): the goal\'s round trip is then '
-              'off the timeline; each gripper command goes out as far ahead of its boundary, '
-              'timed for it (the sim applies it then). It must exceed the round trip in sim '
-              'time (wall latency x real-time factor); 0 sends each segment at its stamp and '
-              'each gripper command at its boundary.', 0.0, 2.0),
-    ParamSpec('queue_depth', 1, 'Goals accepted while a plan runs, queued behind it (0 or 1): '
-              'the next pipelined plan begins once the running one\'s segments are all with '
-              'the controller, so no result or goal round trip lies between two plans '
-              '(raapwaste_executor.plan_queue); 0 rejects a goal while one runs.', 0, 1),
-)
+PARAMS: tuple[ParamSpec, ...] = dataclass_specs(ExecutorConfig, {
+    'start_tolerance_rad': (
+        'Largest distance of the first point from the measured joint state (MoveIt '
+        'allowed_start_tolerance), rad.',
+        0.0, 1.0),
+    'timeout_scaling': (
+        'A segment times out past scaling x expected + margin (MoveIt '
+        'allowed_execution_duration_scaling).',
+        1.0, 10.0),
+    'timeout_margin_s': (
+        'Margin added to the scaled duration (MoveIt allowed_goal_duration_margin), s.',
+        0.0, 60.0),
+    'disturbance_threshold_rad': (
+        'Tracking error beyond which the robot is stopped as disturbed, rad.',
+        0.001, 3.2),
+    'tracking_time_slack_s': (
+        'Time window either side of the nominal time within which the measured state may match '
+        'the desired one, s.',
+        0.0, 1.0),
+    'tracking_latency_wall_s': (
+        "Wall-time latency of the graph (a goal's round trip), s: the tracking slack is at least "
+        'this x the measured real-time factor, as a late goal leaves the robot standing that long '
+        "in sim time, and a segment's deadline grows by as much, as its result comes back that "
+        'late.',
+        0.0, 1.0),
+    'gripper_timeout_s': ('Longest wait for a gripper answer, s.', 0.01, 60.0),
+    'hold_time_s': ('time_from_start of the single point of a hold goal, s.', 0.001, 5.0),
+    'monitor_rate_hz': (
+        'Rate of the deadline checks and feedback, Hz of the node clock.',
+        1.0, 1000.0),
+    'standstill_speed_rps': (
+        'Joint speed below which the robot counts as at standstill, rad/s.',
+        0.0, 1.0),
+    'diagnostics_period_s': ('Period of /diagnostics, s.', 0.05, 60.0),
+    'joint_state_wait_s': (
+        'Longest wait for a first joint state when a goal arrives before any (start-up), s.',
+        0.0, 60.0),
+    'segment_send_lead_s': (
+        'Each segment stamped with its start time goes to the controller this long before it, sim '
+        's, while the previous segment still runs (the controller takes over at the stamp): the '
+        "goal's round trip is then off the timeline; each gripper command goes out as far ahead "
+        'of its boundary, timed for it (the sim applies it then). It must exceed the round trip '
+        'in sim time (wall latency x real-time factor); 0 sends each segment at its stamp and '
+        'each gripper command at its boundary.',
+        0.0, 2.0),
+    'queue_depth': (
+        'Goals accepted while a plan runs, queued behind it (0 or 1): the next pipelined plan '
+        "begins once the running one's segments are all with the controller, so no result or goal "
+        'round trip lies between two plans (raapwaste_executor.plan_queue); 0 rejects a goal '
+        'while one runs.',
+        0, 1),
+})

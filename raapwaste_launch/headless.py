@@ -47,7 +47,8 @@ from raapwaste_perception.grasp import GraspGenerator
 from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.loader import load_cell, load_robot
 from raapwaste_runtime.scoped import stdout_fd_to
-from raapwaste_scheduler.config import SchedulerConfig, parameter_specs
+from raapwaste_scheduler.config import SchedulerConfig
+from raapwaste_scheduler.parameters import parameter_specs
 from raapwaste_scheduler.queue import PushOutcome
 from raapwaste_scheduler.scheduler import Scheduler
 from raapwaste_sim.events import ground_truth_detections
@@ -143,15 +144,11 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     scheduler = Scheduler(robot, CollisionWorld(cell, robot),
                           SchedulerConfig.from_parameters(library),
                           collision_factory=lambda: CollisionWorld(cell, robot))
-    # The sim's controller now accepts a moving end (as JTC's parameter of the same name); only
-    # an older sim without it needs the workaround (docs/REQUESTS_sweep.md, item 1).
-    allows = getattr(settings.controller, 'allow_nonzero_velocity_at_trajectory_end', False)
     executor = InProcessExecutor(world, ExecutorConfig.from_values(
-        params['raapwaste_executor']), zero_end_velocity=not allows)
+        params['raapwaste_executor']))
     bt_params = params['raapwaste_sorting_controller']
     ports = HeadlessPorts(
         world, scheduler, executor, robot,
-        float(sched_params.get('vacuum_grip_pressure_pa', -60_000.0)),
         float(bt_params.get('home_lead_s', 0.3)),
         planning_time_scale)
     bins = {m: cell.material_bins.get(m.value, m.value) for m in Material}
@@ -248,7 +245,6 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
            'planning_time_scale': planning_time_scale, 'plan_requests': ports.stats.requests,
            'plans': ports.stats.plans, 'decision_wall_s': ports.stats.decision_wall_s,
            'executor_outcomes': dict(executor.outcomes), 'tree': tree_stats,
-           'workaround_end_velocities_zeroed': executor.end_velocities_zeroed,
            'sim_riding': world.riding_counts, **counts}
     trial = {k: asdict(options)[k] for k in TRIAL_KEYS}
     result = report_dict(report, trial, run)

@@ -99,16 +99,11 @@ class InProcessExecutor:
     Args:
         world: The sim (its controller and gripper stand for the action and the service).
         config: The executor's parameters (``config/executor.yaml``).
-        zero_end_velocity: Apply the workaround :func:`~raapwaste_launch.inprocess.end_at_rest`
-            to every segment (counted in ``end_velocities_zeroed``).
     """
 
-    def __init__(self, world: SimWorld, config: ExecutorConfig,
-                 zero_end_velocity: bool = False) -> None:
+    def __init__(self, world: SimWorld, config: ExecutorConfig) -> None:
         self.world = world
         self.config = config
-        self.zero_end_velocity = zero_end_velocity
-        self.end_velocities_zeroed = 0
         self.state: JointStateSample | None = None
         self.outcomes: dict[str, int] = {}
         self._queue: PlanQueue[_Execution] = PlanQueue(lambda e: e.machine, config.queue_depth)
@@ -194,11 +189,6 @@ class InProcessExecutor:
         assert execution.payload is not None and execution.machine is not None
         world = self.world
         trajectory = execution.payload.goals[index]
-        if self.zero_end_velocity:
-            at_rest = inprocess.end_at_rest(trajectory)
-            if at_rest is not None:
-                trajectory = at_rest
-                self.end_velocities_zeroed += 1
         goal = world.controller.submit(trajectory, world.t_s, world.joint_state().positions)
         self._last_goal = goal
         if goal.status is GoalStatus.REJECTED and goal.result is not None:
@@ -227,7 +217,8 @@ class InProcessExecutor:
         gripper = self.world.gripper
         queued = False
         try:
-            sim_command = inprocess.sim_gripper_command(command, gripper.kind)
+            sim_command = inprocess.sim_gripper_command(command, gripper.kind,
+                                                        gripper.model.grip_pressure_pa)
             taken = self.gripper_queue.submit(gripper, sim_command, execute_at_s,
                                               self.world.t_s, clear=clear_queued)
             success, message, queued = True, taken.message, taken.queued
@@ -253,21 +244,20 @@ class HeadlessPorts:
         scheduler: The scheduler library object (the GetPlan service's).
         executor: The in-process executor.
         robot: The robot model (the way home).
-        grip_pressure_pa: Vacuum grasp pressure of the scheduler's plans.
         home_lead_s: Start of the way home after now.
         planning_time_scale: Sim seconds a plan request takes per wall second of the decision
             (0: instantly; 1: as a graph running at real-time factor 1).
     """
 
     def __init__(self, world: SimWorld, scheduler: Scheduler, executor: InProcessExecutor,
-                 robot: RobotModel, grip_pressure_pa: float, home_lead_s: float,
+                 robot: RobotModel, home_lead_s: float,
                  planning_time_scale: float) -> None:
         self.world = world
         self.scheduler = scheduler
         self.executor_core = executor
         self.robot_model = robot
         self.kind = robot.gripper.kind
-        self.grip_pressure_pa = grip_pressure_pa
+        self.grip_pressure_pa = robot.gripper.grip_pressure_pa
         self.home_lead_s = home_lead_s
         self.planning_time_scale = planning_time_scale
         self.stats = PlannerStats()

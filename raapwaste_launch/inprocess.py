@@ -11,7 +11,7 @@ them against the message round trips). No rclpy, no messages.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 from raapwaste_bt.ports import PlanTicket
 from raapwaste_executor import records as ex
@@ -23,8 +23,6 @@ from raapwaste_sim.controller import TrajectoryGoal
 from raapwaste_sim.events import GroundTruthDetection
 from raapwaste_sim.trajectory import TrajectoryPoint as SimPoint
 
-DEFAULT_VACUUM_PA = -60_000.0
-"""The sim's pressure for a vacuum GRASP that gives none (``gripper_command_from_msg``)."""
 
 
 @dataclass(frozen=True)
@@ -138,24 +136,6 @@ def single_segment_plan(name: str, trajectory: ex.Trajectory,
                          (goal,))
 
 
-def end_at_rest(goal: TrajectoryGoal) -> TrajectoryGoal | None:
-    """The goal with its last point's velocities set to zero, or None when they already are.
-
-    A WORKAROUND for a sim without ``controller.allow_nonzero_velocity_at_trajectory_end``
-    (docs/REQUESTS_sweep.md, item 1): the scheduler's approach segment ends moving with the belt
-    (the tracking segment continues it), and such a controller rejects that goal.
-    Zeroing that one velocity changes only the last sampling interval (``cartesian_dt_s``, by
-    about ``|v| dt / 4``); the next segment starts from the controller's last command.
-    """
-    last = goal.points[-1]
-    if last.velocities is None or not any(v != 0.0 for v in last.velocities):
-        return None
-    rest = replace(last, velocities=tuple(0.0 for _ in last.velocities),
-                   accelerations=None if last.accelerations is None else
-                   tuple(0.0 for _ in last.accelerations))
-    return replace(goal, points=(*goal.points[:-1], rest))
-
-
 def hold_goal(joint_names: tuple[str, ...], positions: tuple[float, ...],
               hold_time_s: float) -> TrajectoryGoal:
     """``executor.conversions.hold_trajectory``: one point at rest, starting on receipt."""
@@ -166,8 +146,8 @@ def hold_goal(joint_names: tuple[str, ...], positions: tuple[float, ...],
 
 # -- the common gripper command → the sim's gripper -------------------------------------------
 
-def sim_gripper_command(command: ex.GripperCommand,
-                        kind: sg.GripperKind) -> sg.GripperCommand | None:
+def sim_gripper_command(command: ex.GripperCommand, kind: sg.GripperKind,
+                        grip_pressure_pa: float) -> sg.GripperCommand | None:
     """``gripper_command_to_msg`` → ``sim.conversions.gripper_command_from_msg``: None for
     NONE and for a vacuum's PREPARE (nothing to do)."""
     action = command.action
@@ -175,7 +155,7 @@ def sim_gripper_command(command: ex.GripperCommand,
         return None
     if kind is sg.GripperKind.VACUUM:
         if action is ex.GripperAction.GRASP:
-            return sg.GripperCommand.vacuum(command.pressure_pa or DEFAULT_VACUUM_PA)
+            return sg.GripperCommand.vacuum(command.pressure_pa or grip_pressure_pa)
         if action is ex.GripperAction.RELEASE:
             return sg.GripperCommand.vacuum(max(command.pressure_pa, 0.0))
         return None

@@ -107,6 +107,8 @@ def load_gripper(name: str, config_dir: Path | str | None = None,
         pad_length_m=sec.real('pad_length_m', 0.0, 0.3, default=0.0),
         preshape_margin_m=sec.real('preshape_margin_m', 0.0, 0.1, default=0.0),
         tip_clearance_m=sec.real('tip_clearance_m', 0.0, 0.1, default=0.0),
+        grip_pressure_pa=(sec.real('grip_pressure_pa', -101_325.0, -1_000.0)
+                          if kind is GripperKind.VACUUM else 0.0),
     )
 
 

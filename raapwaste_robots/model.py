@@ -144,6 +144,8 @@ class GripperModel:
         preshape_margin_m: The fingers pre-shape to the piece's width plus this (both sides
             together), so they come down around it and close over this distance only.
         tip_clearance_m: Lowest fingertip height above the belt top in a grasp.
+        grip_pressure_pa: A vacuum grasp's target pressure relative to ambient, Pa (negative;
+            0 for fingers).
     """
 
     name: str
@@ -159,6 +161,7 @@ class GripperModel:
     pad_length_m: float = 0.0
     preshape_margin_m: float = 0.0
     tip_clearance_m: float = 0.0
+    grip_pressure_pa: float = 0.0
 
     @property
     def stroke_m(self) -> float:

@@ -91,6 +91,30 @@ def config_from_values(cls: type[C], specs: tuple[ParamSpec, ...],
     return cls(**kwargs)
 
 
+Detail = str | tuple[str, float | None, float | None]
+"""A parameter's description, or its description and allowed range ``(low, high)``."""
+
+
+def dataclass_specs(cls: type, details: Mapping[str, Detail]) -> tuple[ParamSpec, ...]:
+    """One ``ParamSpec`` per field of the frozen dataclass ``cls``, in field order: its default
+    is the field's, declared once there; its description and range come from ``details``.
+
+    Raises:
+        ValueError: ``details`` misses a field or names one that ``cls`` does not have.
+    """
+    names = [f.name for f in fields(cls)]
+    missing, extra = set(names) - set(details), set(details) - set(names)
+    if missing or extra:
+        raise ValueError(f'{cls.__name__}: parameters without a description {sorted(missing)}, '
+                         f'descriptions of no field {sorted(extra)}')
+    specs = []
+    for f in fields(cls):
+        detail = details[f.name]
+        text, low, high = (detail, None, None) if isinstance(detail, str) else detail
+        specs.append(ParamSpec(f.name, f.default, text, low, high))  # type: ignore[arg-type]
+    return tuple(specs)
+
+
 def declare_parameters(node: Node, specs: Sequence[ParamSpec]) -> dict[str, Any]:
     """Declare every spec on ``node`` and return the checked values by name."""
     from rcl_interfaces.msg import ParameterDescriptor

@@ -22,7 +22,8 @@ from raapwaste_robots.loader import load_cell, load_robot
 from raapwaste_robots.model import RobotConfigError
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.parameters import ParamSpec, check_value, declare_parameters
-from raapwaste_scheduler.config import SchedulerConfig, parameter_specs
+from raapwaste_scheduler.config import SchedulerConfig
+from raapwaste_scheduler.parameters import parameter_specs
 from raapwaste_scheduler.conversions import (diagnostics_msg, exclusions, grasp_from_msg,
                                              no_plan_response, plan_msg, start_from_request)
 from raapwaste_scheduler.errors import SchedulerConfigError
@@ -39,8 +40,6 @@ NODE_PARAMS: tuple[ParamSpec, ...] = (
               read_only=True),
     ParamSpec('gripper', 'vacuum', 'Gripper mounted on the robot (config/robots/grippers.yaml).',
               choices=('vacuum', 'finger'), read_only=True),
-    ParamSpec('vacuum_grip_pressure_pa', -60_000.0, 'Target pressure of a vacuum grasp '
-              'command, Pa relative to ambient.', -101_325.0, -1_000.0, read_only=True),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics, s (node clock).', 0.05,
               60.0, read_only=True),
 )
@@ -62,7 +61,7 @@ class SchedulerNode(Node):
     evaluated, latency and failures by stage, counters; every ``diagnostics_period_s`` and
     after each decision.
     Parameters: ``robot`` ('ur5e' | 'delta' | 'gantry'), ``gripper`` ('vacuum' | 'finger'),
-    ``vacuum_grip_pressure_pa``, ``diagnostics_period_s`` and every field of
+    ``diagnostics_period_s`` and every field of
     :class:`~raapwaste_scheduler.config.SchedulerConfig` (``config/scheduler.yaml``; ranges in
     ``raapwaste_scheduler.config.RANGES``). Only ``rule`` changes at run time; an unknown rule
     is refused by the set-parameters callback.
@@ -89,7 +88,7 @@ class SchedulerNode(Node):
         except (SchedulerConfigError, RobotConfigError) as err:
             raise ConfigurationError(str(err)) from err
         self._kind = robot.gripper.kind
-        self._grip_pa = float(values['vacuum_grip_pressure_pa'])
+        self._grip_pa = robot.gripper.grip_pressure_pa  # the gripper model's
         self._materials: dict[int, str] = {}
         self._counters: Counter[str] = Counter()
         self._failures: Counter[str] = Counter()

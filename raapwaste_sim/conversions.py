@@ -101,10 +101,11 @@ def gripper_state_msg(state: GripperState, t_s: float) -> GripperStateMsg:
 
 
 def gripper_command_from_msg(msg: GripperCommandMsg, kind: GripperKind,
-                             default_vacuum_pa: float = -60_000.0) -> GripperCommand | None:
+                             default_vacuum_pa: float) -> GripperCommand | None:
     """The common-interface command, or None for ACTION_NONE / a vacuum's PREPARE.
 
-    Vacuum GRASP with pressure 0 uses ``default_vacuum_pa``; RELEASE vents (0 Pa, or the given
+    Vacuum GRASP with pressure 0 uses ``default_vacuum_pa`` (the gripper model's grip
+    pressure); RELEASE vents (0 Pa, or the given
     blow-off pressure). Finger: every action but NONE sets the opening to ``opening_m``; GRASP
     makes it a grasp attempt.
     """

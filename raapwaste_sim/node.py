@@ -229,7 +229,8 @@ class SimNode(Node):
         with self._lock:
             gripper = world.gripper
             try:
-                command = conv.gripper_command_from_msg(request.command, gripper.kind)
+                command = conv.gripper_command_from_msg(request.command, gripper.kind,
+                                                        gripper.model.grip_pressure_pa)
                 taken = self._gripper_queue.submit(
                     gripper, command, conv.time_to_s(request.execute_at), world.t_s,
                     clear=request.clear_queued)

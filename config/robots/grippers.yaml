@@ -13,6 +13,7 @@
         opening_max_m: 0.0
         close_time_s: 0.12                  # vacuum build-up to grip pressure
         open_time_s: 0.08                   # blow-off release
+        grip_pressure_pa: -60000.0          # target of a grasp, relative to ambient
         collision:
           tip: {kind: cylinder, params: [0.025, 0.06], xyz_m: [0.0, 0.0, -0.03]}
           body: {kind: cylinder, params: [0.035, 0.09], xyz_m: [0.0, 0.0, -0.105]}

@@ -58,7 +58,8 @@ def make_cell(robot_name: str, rule: str) -> Cell:
     from raapwaste_perception.grasp import GraspGenerator
     from raapwaste_robots.collision import CollisionWorld
     from raapwaste_robots.loader import load_cell, load_robot
-    from raapwaste_scheduler.config import SchedulerConfig, parameter_specs
+    from raapwaste_scheduler.config import SchedulerConfig
+    from raapwaste_scheduler.parameters import parameter_specs
     from raapwaste_scheduler.scheduler import Scheduler
 
     params = node_parameters(TrialOptions(robot=robot_name, gripper='vacuum', rule=rule))

@@ -108,8 +108,8 @@ def test_sim_gripper_command_equals_the_service_round_trip(command: ex.GripperCo
     from raapwaste_executor.conversions import gripper_command_to_msg
     from raapwaste_sim.conversions import gripper_command_from_msg
 
-    expected = gripper_command_from_msg(gripper_command_to_msg(command), kind)
-    assert inprocess.sim_gripper_command(command, kind) == expected
+    expected = gripper_command_from_msg(gripper_command_to_msg(command), kind, -50_000.0)
+    assert inprocess.sim_gripper_command(command, kind, -50_000.0) == expected
 
 
 @pytest.mark.parametrize('gripper, yaw', [(pg.GripperKind.VACUUM, 0.0),
@@ -131,17 +131,3 @@ def test_scheduler_grasp_equals_the_grasp_message_round_trip(gripper: pg.Gripper
         expected.object_id, expected.material, expected.gripper_kind, expected.target_bin)
     for name in ('x_m', 'y_m', 'z_m', 't_detect_s', 'opening_m'):
         assert getattr(got, name) == pytest.approx(getattr(expected, name), abs=1e-8)
-
-
-def test_end_at_rest_zeroes_only_a_moving_end() -> None:
-    plan, names = delta_plan()
-    goals = inprocess.executor_plan(plan, names, GripperKind.VACUUM, GRIP_PA).goals
-    moving = [g for g in goals if any(v != 0.0 for v in g.points[-1].velocities or ())]
-    for goal in goals:
-        fixed = inprocess.end_at_rest(goal)
-        if goal not in moving:
-            assert fixed is None
-            continue
-        assert fixed is not None and fixed.points[:-1] == goal.points[:-1]
-        assert fixed.points[-1].positions == goal.points[-1].positions
-        assert not any(fixed.points[-1].velocities or ())

@@ -46,7 +46,7 @@ def test_each_robots_timing_overlays_the_shared_file_as_the_launch_merges_them(
         robot: str) -> None:
     from raapwaste_launch.headless import node_parameters
     from raapwaste_launch.trial import TrialOptions
-    from raapwaste_scheduler.config import parameter_specs
+    from raapwaste_scheduler.parameters import parameter_specs
 
     shared = SchedulerConfig.from_yaml(CONFIG)
     own = load_scheduler_config(robot)
