@@ -20,7 +20,11 @@ import sys
 from raapwaste_perception.datasets import CDW_MM_PER_PX, cdw_stacked_path, load_cdw_stacked
 from raapwaste_perception.errors import DatasetError
 from raapwaste_perception.evaluation import (
-    cdw_classification, cdw_grasps, cdw_segmentation, synthetic_run)
+    cdw_classification,
+    cdw_grasps,
+    cdw_segmentation,
+    synthetic_run,
+)
 from raapwaste_perception.segmentation import SegmenterConfig
 from raapwaste_perception.sim_eval import sim_sequence_run
 from raapwaste_runtime.scoped import stdout_fd_to

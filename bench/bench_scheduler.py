@@ -6,9 +6,9 @@ Usage: python bench/bench_scheduler.py [--robots ur5e delta gantry] [--rules fif
        [--n 5 20 50] [--k 10 20] [--repeats 15] [--gripper vacuum|finger] [--json]
 Each repeat is a fresh random scene (seeded) with a cold stage-1 cache (the per-bin place
 motions, computed once per scheduler, stay warm), with the trial's parameters of each robot
-(``config/scheduler.yaml`` and ``config/scheduler/<robot>.yaml``). Target: SPT, n = 20, k = 20, median < 10 ms;
-the table says per robot whether it is met, and the machine's load (the machine is shared:
-a figure without its load says little).
+(``config/scheduler.yaml`` and ``config/scheduler/<robot>.yaml``). Target: SPT, n = 20,
+k = 20, median < 10 ms; the table says per robot whether it is met, and the machine's load
+(the machine is shared: a figure without its load says little).
 """
 
 from __future__ import annotations

@@ -72,7 +72,9 @@ def compare(args: argparse.Namespace, out: str) -> dict[str, Any]:
 
 def compare_table(result: dict[str, Any]) -> str:
     """The per-pair and per-robot lines of :func:`compare` (a = headless, b = graph)."""
-    ok = (lambda flag: 'within noise' if flag else 'NOT within noise')
+    def ok(flag: bool) -> str:
+        return 'within noise' if flag else 'NOT within noise'
+
     lines = [f"per pair (same seed), headless - graph; noise = both trials' counting noise "
              f"(verdict: |diff| <= {Z:g} x noise)",
              f"{'robot':<7}{'seed':>5}{'ST h':>7}{'ST g':>7}{'diff':>7}{'noise':>7}"
@@ -87,7 +89,9 @@ def compare_table(result: dict[str, Any]) -> str:
               f"diffs), se of the mean diff (verdict: |mean diff| <= {Z:g} x se)",
               f"{'robot':<7}{'n':>3}  {'ST diff':>8} {'sd h/g/diff':>17} {'se':>6}  "
               f"{'SR diff':>8} {'sd h/g/diff':>17} {'se':>6}  verdict"]
-    fmt = (lambda v: f'{v:5.2f}' if v == v else '    -')  # NaN (one seed): no spread
+    def fmt(v: float) -> str:
+        return f'{v:5.2f}' if v == v else '    -'  # NaN (one seed): no spread
+
     for c in result['cells']:
         parts = [f"{c['robot']:<7}{c['n']:>3}"]
         for name in ('st_per_min', 'sr_pct'):

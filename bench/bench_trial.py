@@ -4,8 +4,9 @@ Usage: python -m bench.bench_trial [--duration-s 600] [--real-time-factor 2] [--
        [--gripper vacuum|finger] [--rules ...] [--rates ...] [--seed 1] [--json]
 
 Grid: UR5e and delta (the vacuum cup, ``--gripper finger`` the two fingers), FIFO and SPT,
-PR 10/20/30 per minute, 600 s of sim time each (``--duration-s`` shortens). Each trial is ``raapwaste run`` — every node its own process, DDS
-between them — on a ROS_DOMAIN_ID of its own. The reached real-time factor is measured from
+PR 10/20/30 per minute, 600 s of sim time each (``--duration-s`` shortens). Each trial is
+``raapwaste run`` — every node its own process, DDS between them — on a ROS_DOMAIN_ID of its
+own. The reached real-time factor is measured from
 ``/clock`` against the wall clock (first to last message), so startup does not count.
 
 The paper: ST 12.5/min (UR5e, real cell) and 22.5/min (delta, simulated), 600 s at 0.35 m/s;

@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
-from raapwaste_msgs.action import ExecutePlan
-from raapwaste_msgs.msg import GripperState, ManipulationPlan, PlanSegment
-from raapwaste_msgs.srv import GetPlan
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from raapwaste_bt.ports import ExecutionReport, GripperStatus, PlanReply, PlanTicket
-from raapwaste_runtime.stamps import s_to_duration, s_to_time, time_to_s
 from raapwaste_executor.records import JointStateSample, Outcome, Trajectory
+from raapwaste_msgs.action import ExecutePlan
+from raapwaste_msgs.msg import GripperState, ManipulationPlan, PlanSegment
+from raapwaste_msgs.srv import GetPlan
+from raapwaste_runtime.stamps import s_to_duration, s_to_time, time_to_s
 
 
 def ticket_from_plan(msg: ManipulationPlan) -> PlanTicket:

@@ -15,23 +15,27 @@ import py_trees
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.action import ActionClient
 from rclpy.node import Node
-from raapwaste_msgs.action import ExecutePlan
-from raapwaste_msgs.msg import GripperState
-from raapwaste_msgs.srv import CommandGripper, GetPlan
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from raapwaste_bt.config import PARAMS, SortingConfig
 from raapwaste_bt.conversions import (
-    execution_report, gripper_status, plan_reply, plan_request, single_segment_plan)
+    execution_report,
+    gripper_status,
+    plan_reply,
+    plan_request,
+    single_segment_plan,
+)
 from raapwaste_bt.errors import HomeMotionError
 from raapwaste_bt.home import home_trajectory
-from raapwaste_bt.ports import (
-    ExecutionReport, GripperStatus, PlanReply, PlanTicket, Ports)
+from raapwaste_bt.ports import ExecutionReport, GripperStatus, PlanReply, PlanTicket, Ports
 from raapwaste_bt.tree import create_root, snapshot
 from raapwaste_executor.conversions import gripper_command_to_msg, joint_state_from_msg
 from raapwaste_executor.gripper import GripperKind, release_command
 from raapwaste_executor.records import JointStateSample, Outcome
+from raapwaste_msgs.action import ExecutePlan
+from raapwaste_msgs.msg import GripperState
+from raapwaste_msgs.srv import CommandGripper, GetPlan
 from raapwaste_robots.loader import load_robot
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.parameters import ParamSpec, declare_parameters

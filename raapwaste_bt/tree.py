@@ -23,8 +23,19 @@ import py_trees
 from py_trees.common import Access, ParallelPolicy
 
 from raapwaste_bt.behaviours import (
-    NAMESPACE, AwaitStopped, DataToBlackboard, ExecutePlan, NoteFailure, ObtainPlan,
-    PrefetchNextPlan, Release, ReturnHome, VerifyGrasp, VerifyPlaced, blackboard_defaults)
+    NAMESPACE,
+    AwaitStopped,
+    DataToBlackboard,
+    ExecutePlan,
+    NoteFailure,
+    ObtainPlan,
+    PrefetchNextPlan,
+    Release,
+    ReturnHome,
+    VerifyGrasp,
+    VerifyPlaced,
+    blackboard_defaults,
+)
 from raapwaste_bt.config import SortingConfig
 from raapwaste_bt.ports import Ports
 from raapwaste_bt.timing import SimTimeout, SimTimer

@@ -8,6 +8,7 @@ from typing import Any
 
 from raapwaste_runtime.parameters import ParamSpec, config_from_values, dataclass_specs
 
+
 @dataclass(frozen=True)
 class ExecutorConfig:
     """How plans are checked and monitored. Defaults follow MoveIt's trajectory execution."""

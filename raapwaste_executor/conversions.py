@@ -2,18 +2,25 @@
 
 from __future__ import annotations
 
-from raapwaste_msgs.action import ExecutePlan
-from raapwaste_msgs.msg import GripperCommand as GripperCommandMsg
-from raapwaste_msgs.msg import ManipulationPlan
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from raapwaste_executor.errors import InvalidPlanError
-from raapwaste_runtime.stamps import s_to_duration, time_to_s
 from raapwaste_executor.machine import Feedback, PlanExecution
 from raapwaste_executor.records import (
-    GripperAction, GripperCommand, JointStateSample, Outcome, Plan, Segment, Trajectory,
-    TrajectoryPoint)
+    GripperAction,
+    GripperCommand,
+    JointStateSample,
+    Outcome,
+    Plan,
+    Segment,
+    Trajectory,
+    TrajectoryPoint,
+)
+from raapwaste_msgs.action import ExecutePlan
+from raapwaste_msgs.msg import GripperCommand as GripperCommandMsg
+from raapwaste_msgs.msg import ManipulationPlan
+from raapwaste_runtime.stamps import s_to_duration, time_to_s
 
 
 def gripper_command_from_msg(msg: GripperCommandMsg) -> GripperCommand:

@@ -64,7 +64,14 @@ from enum import Enum
 
 from raapwaste_executor.config import ExecutorConfig
 from raapwaste_executor.records import (
-    GripperAction, GripperCommand, GripperReply, JointStateSample, Outcome, Plan, Trajectory)
+    GripperAction,
+    GripperCommand,
+    GripperReply,
+    JointStateSample,
+    Outcome,
+    Plan,
+    Trajectory,
+)
 from raapwaste_executor.tracking import tracking_error_rad
 from raapwaste_executor.validation import check_plan
 

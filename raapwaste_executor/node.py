@@ -21,27 +21,32 @@ from rclpy._rclpy_pybind11 import RCLError
 from rclpy.action import ActionClient, ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
-from raapwaste_msgs.action import ExecutePlan, FollowJointTrajectory
-from raapwaste_msgs.msg import GripperState
-from raapwaste_msgs.srv import CommandGripper
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from raapwaste_executor.config import PARAMS, ExecutorConfig
-from raapwaste_runtime.stamps import s_to_time, time_to_s
 from raapwaste_executor.conversions import (
-    feedback_msg, gripper_command_to_msg, hold_trajectory, joint_state_from_msg, plan_from_msg,
-    result_msg)
+    feedback_msg,
+    gripper_command_to_msg,
+    hold_trajectory,
+    joint_state_from_msg,
+    plan_from_msg,
+    result_msg,
+)
 from raapwaste_executor.errors import InvalidPlanError
-from raapwaste_executor.machine import (
-    Command, CommandGripper as GripperStep, Finished, PlanExecution, SendSegment, StopMotion)
+from raapwaste_executor.machine import Command, Finished, PlanExecution, SendSegment, StopMotion
+from raapwaste_executor.machine import CommandGripper as GripperStep
 from raapwaste_executor.plan_queue import PlanQueue
 from raapwaste_executor.records import GripperCommand, GripperReply, JointStateSample, Outcome
 from raapwaste_executor.stop import ProtectiveStopLatch
 from raapwaste_executor.tracking import RealTimeFactor, RoundTrips, is_standstill
+from raapwaste_msgs.action import ExecutePlan, FollowJointTrajectory
+from raapwaste_msgs.msg import GripperState
+from raapwaste_msgs.srv import CommandGripper
 from raapwaste_runtime.node_main import run_node
 from raapwaste_runtime.parameters import declare_parameters
+from raapwaste_runtime.stamps import s_to_time, time_to_s
 
 CONTROLLER_ACTION = '/joint_trajectory_controller/follow_joint_trajectory'
 EXECUTE_ACTION = '/raapwaste/execute_plan'

@@ -65,7 +65,8 @@ class NodeSpec:
             try:
                 content = yaml.safe_load(path.read_text()) or {}
             except (OSError, yaml.YAMLError) as err:
-                raise LaunchDescriptionError(f'node {self.name}: cannot read {path}: {err}') from err
+                raise LaunchDescriptionError(
+                    f'node {self.name}: cannot read {path}: {err}') from err
             if not isinstance(content, dict):
                 raise LaunchDescriptionError(f'node {self.name}: {path} is not a parameter file')
             for section in ('/**', self.name, '/' + self.name):

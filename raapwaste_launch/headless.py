@@ -33,7 +33,6 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import IO, Any
 
-
 from raapwaste_bt.behaviours import NAMESPACE
 from raapwaste_bt.config import SortingConfig
 from raapwaste_bt.ports import GripperStatus, Ports
@@ -54,6 +53,7 @@ from raapwaste_scheduler.scheduler import Scheduler
 from raapwaste_sim.events import ground_truth_detections
 from raapwaste_sim.materials import Material
 from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport
+from raapwaste_sim.rates import RateSchedule
 from raapwaste_sim.settings import SimSettings, build_world
 from raapwaste_sim.world import SimWorld
 
@@ -95,20 +95,6 @@ def report_dict(report: MetricsReport, trial: Mapping[str, Any],
     return {'metrics': headline(report), 'counts': full['totals'],
             'by_material': full['by_material'], 'ignored_events': 0, 'trial': dict(trial),
             'mode': MODE, 'run': dict(run)}
-
-
-class _Rate:
-    """Due every ``1 / rate_hz`` of sim time from 0, as the sim node's publishers."""
-
-    def __init__(self, rate_hz: float) -> None:
-        self._period_s = 1.0 / rate_hz
-        self._due_s = 0.0
-
-    def due(self, t_s: float) -> bool:
-        if t_s + 1e-9 < self._due_s:
-            return False
-        self._due_s = t_s + self._period_s
-        return True
 
 
 @dataclass
@@ -207,10 +193,11 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
     world, ports, executor, s = cell.world, cell.ports, cell.executor, cell.settings
     counts = {'grasps_queued': 0, 'grasps_rejected': 0, 'grasps_refused': 0}
     reported: set[int] = set()
-    rates = {name: _Rate(hz) for name, hz in (
-        ('joints', s.joint_states_rate_hz), ('gripper', s.gripper_state_rate_hz),
-        ('truth', s.ground_truth_rate_hz), ('monitor', executor.config.monitor_rate_hz),
-        ('tree', cell.sorting.tick_rate_hz))}
+    # the sim node's rates (the same schedule) and the executor's and the tree's timers
+    rates = RateSchedule({'joints': s.joint_states_rate_hz, 'gripper': s.gripper_state_rate_hz,
+                          'truth': s.ground_truth_rate_hz,
+                          'monitor': executor.config.monitor_rate_hz,
+                          'tree': cell.sorting.tick_rate_hz})
     root = create_root(Ports(ports, ports, ports, ports, ports), cell.sorting)
     world.setup()
     try:
@@ -219,19 +206,19 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
             cell.metrics.add_events(world.step())
             t = world.t_s
             executor.poll_controller()
-            if rates['joints'].due(t):
+            if rates.is_due('joints', t):
                 state = measured_state(world)
                 ports.latest_state = state
                 executor.on_joint_state(state)
-            if rates['gripper'].due(t):
+            if rates.is_due('gripper', t):
                 held = world.gripper.held_object_id
                 ports.latest_gripper = GripperStatus(held >= 0, max(held, 0), t)
                 executor.on_gripper_state(held >= 0, t)
-            if rates['truth'].due(t):
+            if rates.is_due('truth', t):
                 _detect(cell, reported, counts)
-            if rates['monitor'].due(t):
+            if rates.is_due('monitor', t):
                 executor.on_tick()
-            if rates['tree'].due(t):
+            if rates.is_due('tree', t):
                 root.tick_once()
         loop_wall_s = time.perf_counter() - world_wall0
     finally:

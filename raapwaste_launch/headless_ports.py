@@ -27,7 +27,13 @@ from raapwaste_bt.ports import ExecutionReport, GripperStatus, PlanReply, PlanTi
 from raapwaste_executor.config import ExecutorConfig
 from raapwaste_executor.gripper import release_command
 from raapwaste_executor.machine import (
-    Command, CommandGripper, Finished, PlanExecution, SendSegment, StopMotion)
+    Command,
+    CommandGripper,
+    Finished,
+    PlanExecution,
+    SendSegment,
+    StopMotion,
+)
 from raapwaste_executor.plan_queue import PlanQueue
 from raapwaste_executor.records import GripperCommand, GripperReply, JointStateSample, Outcome
 from raapwaste_launch import inprocess

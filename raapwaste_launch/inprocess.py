@@ -24,7 +24,6 @@ from raapwaste_sim.events import GroundTruthDetection
 from raapwaste_sim.trajectory import TrajectoryPoint as SimPoint
 
 
-
 @dataclass(frozen=True)
 class InProcessPlan:
     """What the executor runs: its plan record and, per segment, the controller's goal.

@@ -181,7 +181,6 @@ GRAPH_REAL_TIME_FACTOR = 2.0
 def graph_row(options: TrialOptions, report_dir: Path) -> dict[str, Any]:
     """Run one full-graph trial (``run_trial``) at ``GRAPH_REAL_TIME_FACTOR``; its CSV row."""
     from raapwaste_launch.trial import run_trial
-
     from raapwaste_runtime.domains import hold_domain
 
     t0 = time.perf_counter()
@@ -281,8 +280,7 @@ def sweep(config: SweepConfig, stream: IO[str] = sys.stderr,
         progress.update(_label(row))
     progress.close()
     wall_s = time.perf_counter() - t0
-    key = (lambda r: (r['robot'], r['rule'], r['placement_rate_per_min'], r['seed']))
-    rows.sort(key=key)
+    rows.sort(key=lambda r: (r['robot'], r['rule'], r['placement_rate_per_min'], r['seed']))
     csv_path = out_dir / 'sweep.csv'
     write_csv(rows, csv_path)
     cell_list = cells(rows)

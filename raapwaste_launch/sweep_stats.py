@@ -219,8 +219,10 @@ def table(cell_list: Sequence[Cell]) -> str:
     """The ST/SR/GS table, one line per cell."""
     lines = [f"{'robot':<7}{'rule':<6}{'PR/min':>7}{'n':>3}{'ST/min':>9}{'±':>6}"
              f"{'SR %':>8}{'±':>6}{'GS %':>8}"]
+    def sd(v: float) -> str:
+        return f'{v:6.2f}' if math.isfinite(v) else '     -'
+
     for c in cell_list:
-        sd = (lambda v: f'{v:6.2f}' if math.isfinite(v) else '     -')
         lines.append(f'{c.robot:<7}{c.rule:<6}{c.placement_rate_per_min:>7g}{c.n:>3}'
                      f'{c.st_mean:>9.2f}{sd(c.st_sd)}{c.sr_mean:>8.1f}{sd(c.sr_sd)}'
                      f'{c.gs_mean:>8.1f}')

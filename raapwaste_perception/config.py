@@ -18,13 +18,13 @@ import numpy as np
 import yaml
 
 from raapwaste_perception.errors import PerceptionConfigError
-from raapwaste_runtime.parameters import ParamSpec
 from raapwaste_perception.grasp import DEFAULT_MATERIAL_BINS, GraspConfig, GripperKind
 from raapwaste_perception.projection import CameraIntrinsics, downward_camera_pose
 from raapwaste_perception.segmentation import SegmenterConfig
 from raapwaste_perception.tracking import TrackerConfig
 from raapwaste_robots.config import RobotConfigError
 from raapwaste_robots.loader import load_gripper
+from raapwaste_runtime.parameters import ParamSpec
 
 _SEG_FIELDS = ('diff_threshold', 'dark_threshold', 'blur_px', 'open_px', 'close_px',
                'min_area_px', 'max_area_fraction', 'split_touching', 'peak_ratio', 'min_peak_px',

@@ -22,18 +22,17 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, Point32, Polygon, Pose, Quaternion, Vector3
 from numpy.typing import NDArray
-from raapwaste_msgs.msg import DetectedObject, DetectedObjectArray
-from raapwaste_msgs.msg import GraspCandidate as GraspCandidateMsg
-from raapwaste_msgs.msg import GraspCandidateArray
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
+from raapwaste_msgs.msg import DetectedObject, DetectedObjectArray, GraspCandidateArray
+from raapwaste_msgs.msg import GraspCandidate as GraspCandidateMsg
 from raapwaste_perception.errors import ImageError, ImageIssue, PerceptionConfigError
-from raapwaste_runtime.stamps import s_to_time, time_to_s
 from raapwaste_perception.grasp import GraspCandidate, GripperKind
 from raapwaste_perception.materials import Material
 from raapwaste_perception.pipeline import Detection
 from raapwaste_perception.projection import CameraIntrinsics
+from raapwaste_runtime.stamps import s_to_time, time_to_s
 
 CONVEYOR_FRAME = 'conveyor'
 

@@ -15,14 +15,17 @@ from scipy.optimize import linear_sum_assignment
 
 from raapwaste_perception.classification import evaluate, extract_features, train
 from raapwaste_perception.datasets import (
-    CDW_MM_PER_PX, LabelledImage, polygon_instance, polygon_mask)
+    CDW_MM_PER_PX,
+    LabelledImage,
+    polygon_instance,
+    polygon_mask,
+)
 from raapwaste_perception.geometry import point_in_polygon
 from raapwaste_perception.grasp import GraspConfig, GraspGenerator, GripperKind, algorithm1
 from raapwaste_perception.materials import Material
 from raapwaste_perception.pipeline import PerceptionPipeline
 from raapwaste_perception.projection import BeltProjector, CameraIntrinsics, downward_camera_pose
-from raapwaste_perception.segmentation import (
-    BeltBackground, BeltSegmenter, SegmenterConfig)
+from raapwaste_perception.segmentation import BeltBackground, BeltSegmenter, SegmenterConfig
 from raapwaste_perception.synthetic import random_objects, render
 from raapwaste_perception.tracking import BeltTracker, TrackerConfig
 from raapwaste_robots.loader import load_gripper

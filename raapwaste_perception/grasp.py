@@ -31,8 +31,15 @@ from numpy.typing import ArrayLike
 
 from raapwaste_perception.errors import PerceptionConfigError, require_range
 from raapwaste_perception.geometry import (
-    PolygonIssue, RotatedRect, centroid, check_polygon, convex_hull, interior_point,
-    min_area_rect, point_in_polygon)
+    PolygonIssue,
+    RotatedRect,
+    centroid,
+    check_polygon,
+    convex_hull,
+    interior_point,
+    min_area_rect,
+    point_in_polygon,
+)
 from raapwaste_perception.materials import Material
 from raapwaste_robots.model import GripperKind, GripperModel
 

@@ -12,13 +12,12 @@ from collections.abc import Sequence
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
-from raapwaste_msgs.msg import DetectedObjectArray, GraspCandidateArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from raapwaste_msgs.msg import DetectedObjectArray, GraspCandidateArray
 from raapwaste_perception.config import GRASP_PARAMS, grasp_config
-from raapwaste_perception.conversions import (
-    detection_from_msg, diagnostics_msg, grasps_to_msg)
+from raapwaste_perception.conversions import detection_from_msg, diagnostics_msg, grasps_to_msg
 from raapwaste_perception.errors import PerceptionError
 from raapwaste_perception.grasp import GraspGenerator
 from raapwaste_runtime.node_main import ConfigurationError, run_node

@@ -13,25 +13,29 @@ from collections.abc import Sequence
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
-from raapwaste_msgs.msg import DetectedObjectArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSHistoryPolicy, QoSProfile, QoSReliabilityPolicy
 from sensor_msgs.msg import CameraInfo, Image
 
+from raapwaste_msgs.msg import DetectedObjectArray
 from raapwaste_perception.classification import load_classifier
 from raapwaste_perception.config import PERCEPTION_PARAMS, perception_settings
 from raapwaste_perception.conversions import (
-    detections_to_msg, diagnostics_msg, image_to_bgr, intrinsics_from_camera_info)
+    detections_to_msg,
+    diagnostics_msg,
+    image_to_bgr,
+    intrinsics_from_camera_info,
+)
 from raapwaste_perception.errors import ImageError, ImageIssue, PerceptionError
 from raapwaste_perception.frame_sequence import FrameSequence
-from raapwaste_runtime.stamps import time_to_s
 from raapwaste_perception.pipeline import PerceptionPipeline
 from raapwaste_perception.projection import BeltProjector, CameraIntrinsics, belt_roi
 from raapwaste_perception.segmentation import BeltSegmenter
 from raapwaste_perception.tracking import BeltTracker
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.parameters import declare_parameters
+from raapwaste_runtime.stamps import time_to_s
 
 IMAGE_TOPIC = '/camera/image_raw'
 CAMERA_INFO_TOPIC = '/camera/camera_info'
@@ -143,9 +147,9 @@ class PerceptionNode(Node):
             self._lost_since_report += lost
             self.get_logger().warning(
                 f'{lost} camera frames lost before the frame at {stamp_s:.3f} s '
-                f'({self._counts["frames_lost"]} in all): published but never received; the queue of '
-                f'{self._queue_depth} overflowed while this node was busy or stalled, or best '
-                'effort dropped them (camera.reliable with a reliable publisher resends)',
+                f'({self._counts["frames_lost"]} in all): published but never received; the '
+                f'queue of {self._queue_depth} overflowed while this node was busy or stalled, or '
+                'best effort dropped them (camera.reliable with a reliable publisher resends)',
                 throttle_duration_sec=2.0)
 
     def _on_image(self, msg: Image, info: dict[str, Any]) -> None:

@@ -24,7 +24,13 @@ from pathlib import Path
 import numpy as np
 
 from raapwaste_perception.classification import (
-    DEFAULT_MODEL_PATH, Evaluation, SoftmaxClassifier, evaluate, extract_features, train)
+    DEFAULT_MODEL_PATH,
+    Evaluation,
+    SoftmaxClassifier,
+    evaluate,
+    extract_features,
+    train,
+)
 from raapwaste_perception.sim_data import mask_instance, scattered_scenes
 
 TRAIN_SEED = 1001

@@ -22,7 +22,7 @@ DEFAULT_CONFIG_DIR = CONFIG_DIR
 """The repository's ``config/`` directory (robots in ``config/robots/``)."""
 
 
-def read_parameters(path: Path, section: str) -> 'Section':
+def read_parameters(path: Path, section: str) -> Section:
     """Read ``section`` of a ROS parameter file (or of a bare YAML mapping).
 
     Raises:
@@ -69,7 +69,7 @@ class Section:
             raise RobotConfigError(f'{self._where(key)} is missing')
         return self._data[key]
 
-    def section(self, key: str) -> 'Section':
+    def section(self, key: str) -> Section:
         """The nested mapping ``key``."""
         value = self.raw(key)
         if not isinstance(value, Mapping):

@@ -12,7 +12,6 @@ This module imports no rclpy and no physics engine.
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path

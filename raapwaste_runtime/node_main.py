@@ -80,9 +80,12 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None,
         return EXIT_OK
     default_discovery_env()
     import rclpy
-    from rclpy.executors import (
-        ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor)
     from rclpy.exceptions import InvalidParameterValueException, ParameterException
+    from rclpy.executors import (
+        ExternalShutdownException,
+        MultiThreadedExecutor,
+        SingleThreadedExecutor,
+    )
     from rclpy.signals import SignalHandlerOptions
 
     stop = threading.Event()

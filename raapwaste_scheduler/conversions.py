@@ -18,20 +18,30 @@ from collections.abc import Sequence
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Pose
-from raapwaste_msgs.msg import GraspCandidate as GraspCandidateMsg
-from raapwaste_msgs.msg import GripperCommand as GripperCommandMsg
-from raapwaste_msgs.msg import ManipulationPlan as ManipulationPlanMsg
-from raapwaste_msgs.msg import PlanSegment
-from raapwaste_msgs.srv import GetPlan
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from raapwaste_msgs.msg import GraspCandidate as GraspCandidateMsg
+from raapwaste_msgs.msg import GripperCommand as GripperCommandMsg
+from raapwaste_msgs.msg import ManipulationPlan as ManipulationPlanMsg
+from raapwaste_msgs.msg import PlanSegment
+from raapwaste_msgs.srv import GetPlan
 from raapwaste_runtime.stamps import s_to_duration, s_to_time, time_to_s
-from raapwaste_scheduler.records import (FloatArray, GraspCandidate, GripperAction,
-                                         GripperCommand, GripperKind, ManipulationPlan, NoPlan,
-                                         NoPlanKind, Segment, SegmentName, Stage)
+from raapwaste_scheduler.records import (
+    FloatArray,
+    GraspCandidate,
+    GripperAction,
+    GripperCommand,
+    GripperKind,
+    ManipulationPlan,
+    NoPlan,
+    NoPlanKind,
+    Segment,
+    SegmentName,
+    Stage,
+)
 from raapwaste_scheduler.scheduler import DecisionStats
 
 DOWN_TOLERANCE = 0.05
@@ -136,8 +146,9 @@ def segment_msg(segment: Segment, joint_names: Sequence[str], kind: GripperKind,
                                    time_from_start=s_to_duration(float(segment.t_s[i]) - t0))
               for i in range(len(segment.t_s))]
     return PlanSegment(name=segment.name.value, t_offset=s_to_duration(t0),
-                       trajectory=JointTrajectory(header=Header(stamp=s_to_time(plan_start_s + t0)),
-                                                  joint_names=list(joint_names), points=points),
+                       trajectory=JointTrajectory(
+                           header=Header(stamp=s_to_time(plan_start_s + t0)),
+                           joint_names=list(joint_names), points=points),
                        gripper_command_at_end=gripper_msg(segment.gripper, kind,
                                                           grip_pressure_pa))
 

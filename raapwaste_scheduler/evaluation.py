@@ -30,8 +30,13 @@ from typing import TypeVar
 import numpy as np
 
 from raapwaste_scheduler.pipeline import Draft, PickPlacePipeline, StartState, stacked_grasps
-from raapwaste_scheduler.records import (GraspCandidate, ManipulationPlan, PlanFailure,
-                                         ProjectedGrasp, Stage)
+from raapwaste_scheduler.records import (
+    GraspCandidate,
+    ManipulationPlan,
+    PlanFailure,
+    ProjectedGrasp,
+    Stage,
+)
 
 # Levels of an entry of the best-first heap, each bound tighter than the one before.
 FREE = 0
@@ -181,7 +186,8 @@ class Evaluator:
             if pg.candidate.object_id in done:
                 continue
             if level == FREE:
-                placed = self._timed('place_bound', lambda: pipe.placement_bound_s(pg, start))
+                placed = self._timed('place_bound',
+                                     lambda pg=pg: pipe.placement_bound_s(pg, start))
                 if placed is None:  # a failure in sight: the refinement reports it
                     refine(pg, value)
                 else:
@@ -193,7 +199,7 @@ class Evaluator:
                 while heap and len(batch) < self.batch and heap[0][1] == REFINED:
                     batch.append(heapq.heappop(heap)[3])
                 self.candidates_evaluated += len(batch)
-                drafts = self._timed('draft', lambda: self._map(
+                drafts = self._timed('draft', lambda batch=batch: self._map(
                     lambda entry: pipe.draft(entry[0], start, entry[1]),  # type: ignore[index]
                     batch))
                 for draft in drafts:
@@ -204,7 +210,7 @@ class Evaluator:
                                               draft))
             else:
                 assert isinstance(item, Draft)
-                plan = self._timed('verify', lambda: pipe.verify(item, self.rule))
+                plan = self._timed('verify', lambda item=item: pipe.verify(item, self.rule))
                 if isinstance(plan, PlanFailure):
                     self._failed(plan)
                 else:

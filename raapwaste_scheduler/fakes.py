@@ -13,8 +13,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from raapwaste_robots.model import (CollisionShape, GripperKind, GripperModel, IKResult,
-                                    JointLimits, ShapeKind, UnreachableReason, WorkspaceCheck)
+from raapwaste_robots.model import (
+    CollisionShape,
+    GripperKind,
+    GripperModel,
+    IKResult,
+    JointLimits,
+    ShapeKind,
+    UnreachableReason,
+    WorkspaceCheck,
+)
 from raapwaste_scheduler.records import FloatArray, top_down_pose
 
 FAKE_GRIPPER = GripperModel(name='fake_vacuum', kind=GripperKind.VACUUM, flange_T_tcp=np.eye(4),

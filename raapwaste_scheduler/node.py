@@ -14,19 +14,25 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+
 from raapwaste_msgs.msg import GraspCandidateArray
 from raapwaste_msgs.srv import GetPlan
-
 from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.loader import load_cell, load_robot
 from raapwaste_robots.model import RobotConfigError
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.parameters import ParamSpec, check_value, declare_parameters
 from raapwaste_scheduler.config import SchedulerConfig
-from raapwaste_scheduler.parameters import parameter_specs
-from raapwaste_scheduler.conversions import (diagnostics_msg, exclusions, grasp_from_msg,
-                                             no_plan_response, plan_msg, start_from_request)
+from raapwaste_scheduler.conversions import (
+    diagnostics_msg,
+    exclusions,
+    grasp_from_msg,
+    no_plan_response,
+    plan_msg,
+    start_from_request,
+)
 from raapwaste_scheduler.errors import SchedulerConfigError
+from raapwaste_scheduler.parameters import parameter_specs
 from raapwaste_scheduler.queue import PushOutcome
 from raapwaste_scheduler.records import ManipulationPlan
 from raapwaste_scheduler.scheduler import Scheduler

@@ -40,9 +40,17 @@ from raapwaste_robots.model import GripperKind, IKResult, RobotModel
 from raapwaste_scheduler import bounds
 from raapwaste_scheduler import trajectory as tj
 from raapwaste_scheduler.config import SchedulerConfig
-from raapwaste_scheduler.records import (FloatArray, GripperAction, GripperCommand,
-                                         ManipulationPlan, PlanFailure, ProjectedGrasp, Segment,
-                                         SegmentName, Stage)
+from raapwaste_scheduler.records import (
+    FloatArray,
+    GripperAction,
+    GripperCommand,
+    ManipulationPlan,
+    PlanFailure,
+    ProjectedGrasp,
+    Segment,
+    SegmentName,
+    Stage,
+)
 from raapwaste_scheduler.trajectory import JointSamples
 
 T = TypeVar('T')
@@ -893,8 +901,9 @@ class PickPlacePipeline:
             segments.append(Segment(name, part.t_s + t0, part.q, part.qd, part.qdd, grip))
             t0 = t_end
         t_start = start.t_s + delay_s
+        # the fingers pre-shape during the approach; a cup has nothing to pre-shape
         initial = GripperCommand(GripperAction.OPEN, 0.0, opening) \
-            if self.robot.gripper.kind is GripperKind.FINGER else None  # a cup has nothing to pre-shape
+            if self.robot.gripper.kind is GripperKind.FINGER else None
         return ManipulationPlan(
             object_id=cand.object_id, target_bin=self.bin_for(pg), t_request_s=start.t_s,
             t_start_s=t_start, segments=tuple(segments), t_pick_s=pg.t_s,
@@ -927,7 +936,8 @@ def plan_violation(plan: ManipulationPlan, robot: RobotModel, collision: Collisi
         # the retreat opens with the hold at grasp height, which the tracking stage checked
         allowed = GRASP_CONTACT if seg.name in (SegmentName.TRACKING, SegmentName.RETREAT) \
             else ()
-        hit = tj.first_collision(lambda q: collision.is_free(q, allowed), seg.t_s, seg.q,
+        hit = tj.first_collision(lambda q, allowed=allowed: collision.is_free(q, allowed),
+                                 seg.t_s, seg.q,
                                  collision_dt_s)
         if hit is not None:
             return f'{seg.name.value}: collision at {hit:.3f} s'

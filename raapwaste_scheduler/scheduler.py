@@ -14,9 +14,9 @@ typically runs ~10-20 pipelines, so serial stays the default and no process mode
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
-import dataclasses
 from collections.abc import Callable, Collection, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -27,12 +27,23 @@ from raapwaste_robots.model import RobotModel
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.errors import SchedulerConfigError, UnknownRuleError
 from raapwaste_scheduler.evaluation import Evaluator, Mapper, ObjectCandidates, serial_map
-from raapwaste_scheduler.pipeline import (CollisionChecker, PerThreadChecker, PickPlacePipeline,
-                                          StartState)
+from raapwaste_scheduler.pipeline import (
+    CollisionChecker,
+    PerThreadChecker,
+    PickPlacePipeline,
+    StartState,
+)
 from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.queue import GraspQueue, PushResult
-from raapwaste_scheduler.records import (FloatArray, GraspCandidate, ManipulationPlan, NoPlan,
-                                         NoPlanKind, Stage, top_down_pose)
+from raapwaste_scheduler.records import (
+    FloatArray,
+    GraspCandidate,
+    ManipulationPlan,
+    NoPlan,
+    NoPlanKind,
+    Stage,
+    top_down_pose,
+)
 from raapwaste_scheduler.rules import Rule, get_rule
 
 

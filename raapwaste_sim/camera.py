@@ -13,8 +13,9 @@ Rendering costs tens of milliseconds a frame (software rasteriser), so the world
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import pybullet

@@ -8,9 +8,9 @@ The node reads its ROS parameters (config/sim.yaml) into these records; tests bu
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Mapping
 
 import numpy as np
 from scipy.spatial.transform import Rotation

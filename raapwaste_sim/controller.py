@@ -42,9 +42,9 @@ drive was asked to reach), which in the kinematic drive is exactly zero until di
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from enum import Enum, IntEnum
-from typing import Sequence
 
 import numpy as np
 

@@ -5,17 +5,18 @@ imports ROS message packages.
 from __future__ import annotations
 
 from geometry_msgs.msg import Point, Point32, Polygon, Pose, Vector3
-from raapwaste_msgs.action import FollowJointTrajectory
-from raapwaste_msgs.msg import (
-    DetectedObject, DetectedObjectArray, GripperCommand as GripperCommandMsg, GripperState as
-    GripperStateMsg, MaterialCounts, SimEvent as SimEventMsg, SortingMetrics)
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectoryPoint
 
-from raapwaste_sim.camera import CameraFrame, CameraIntrinsics
+from raapwaste_msgs.action import FollowJointTrajectory
+from raapwaste_msgs.msg import DetectedObject, DetectedObjectArray, MaterialCounts, SortingMetrics
+from raapwaste_msgs.msg import GripperCommand as GripperCommandMsg
+from raapwaste_msgs.msg import GripperState as GripperStateMsg
+from raapwaste_msgs.msg import SimEvent as SimEventMsg
 from raapwaste_runtime.stamps import s_to_time, time_to_s
+from raapwaste_sim.camera import CameraFrame, CameraIntrinsics
 from raapwaste_sim.controller import ControllerFeedback, JointTolerance, TrajectoryGoal
 from raapwaste_sim.events import EventKind, GroundTruthDetection, SimEvent
 from raapwaste_sim.gripper import GripperCommand, GripperKind, GripperState

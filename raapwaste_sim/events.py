@@ -11,10 +11,10 @@ from the sim state (the hull projected on the belt), not from images.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from functools import cached_property
 from enum import Enum
-from typing import Iterable, Mapping, Sequence
+from functools import cached_property
 
 import cv2
 import numpy as np

@@ -9,10 +9,10 @@ so construction softwood ≈ 600 (the upper end: pieces are often damp); polyeth
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import Enum
 from types import MappingProxyType
-from typing import Mapping
 
 
 class Material(Enum):

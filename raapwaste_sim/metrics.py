@@ -19,8 +19,8 @@ grasp), fell off the belt (never grasped), left the belt.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field, replace
-from typing import Iterable, Mapping
 
 from raapwaste_sim.events import EventKind, SimEvent
 from raapwaste_sim.materials import Material

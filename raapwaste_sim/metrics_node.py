@@ -8,7 +8,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import rclpy
-from rclpy.clock import Clock as RosClock, ClockType
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile

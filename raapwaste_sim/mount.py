@@ -6,9 +6,9 @@ A :class:`RobotMount` is plain data, so tests can mount a URDF of their own. Use
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Mapping
 
 import numpy as np
 

@@ -8,13 +8,16 @@ import time
 from collections.abc import Sequence
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import ReentrantCallbackGroup
-from rclpy._rclpy_pybind11 import RCLError
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_srvs.srv import Trigger
 
 from raapwaste_msgs.action import FollowJointTrajectory
 from raapwaste_msgs.msg import DetectedObjectArray, GripperState, SimEvent
@@ -27,10 +30,8 @@ from raapwaste_sim.errors import SimConfigError
 from raapwaste_sim.events import ground_truth_detections
 from raapwaste_sim.gripper import GripperCommandError
 from raapwaste_sim.gripper_schedule import GripperSchedule
+from raapwaste_sim.rates import RateSchedule
 from raapwaste_sim.settings import NODE_NAME, SIM_PARAMS, SimSettings, build_world
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import CameraInfo, Image, JointState
-from std_srvs.srv import Trigger
 
 CONTROLLER_ACTION = '/joint_trajectory_controller/follow_joint_trajectory'
 GRIPPER_SERVICE = '/gripper/command'
@@ -117,10 +118,9 @@ class SimNode(Node):
 
     def _loop(self) -> None:
         world, s = self._world, self._settings
-        due = {name: 0.0 for name in ('clock', 'joints', 'gripper', 'truth')}
-        periods = {'clock': 1.0 / s.clock_rate_hz, 'joints': 1.0 / s.joint_states_rate_hz,
-                   'gripper': 1.0 / s.gripper_state_rate_hz,
-                   'truth': 1.0 / s.ground_truth_rate_hz}
+        rates = RateSchedule({'clock': s.clock_rate_hz, 'joints': s.joint_states_rate_hz,
+                              'gripper': s.gripper_state_rate_hz,
+                              'truth': s.ground_truth_rate_hz})
         wall0, sim0 = time.monotonic(), world.t_s
         queue = self._gripper_queue
         while not self._stop.is_set():
@@ -131,10 +131,8 @@ class SimNode(Node):
                     t = world.t_s
                     for event in events:
                         self._event_pub.publish(conv.sim_event_msg(event))
-                    for name in due:
-                        if t + 1e-9 >= due[name]:
-                            due[name] = t + periods[name]
-                            self._publish(name, t)
+                    for name in rates.due(t):
+                        self._publish(name, t)
                     if world.camera_due():
                         frame = world.render()
                         self._image_pub.publish(conv.image_msg(frame))

@@ -10,7 +10,8 @@ slat conveyor's return run.
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import pybullet

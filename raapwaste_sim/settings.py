@@ -8,10 +8,11 @@ frozen records, and :func:`build_world` makes the (unconnected) :class:`SimWorld
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -19,7 +20,12 @@ from raapwaste_robots import load_cell, load_robot
 from raapwaste_robots.model import RobotConfigError
 from raapwaste_runtime.parameters import ParamSpec
 from raapwaste_sim.config import (
-    CameraConfig, GripperSimConfig, SimConfig, SpawnConfig, belt_config_from_cell)
+    CameraConfig,
+    GripperSimConfig,
+    SimConfig,
+    SpawnConfig,
+    belt_config_from_cell,
+)
 from raapwaste_sim.controller import ControllerConfig
 from raapwaste_sim.errors import SimConfigError
 from raapwaste_sim.materials import Material

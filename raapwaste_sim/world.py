@@ -24,9 +24,10 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from enum import Enum
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import pybullet
@@ -34,18 +35,24 @@ from pybullet_utils.bullet_client import BulletClient
 from scipy.spatial.transform import Rotation
 
 from raapwaste_robots.model import CellDescription
+from raapwaste_sim import scene
 from raapwaste_sim.camera import BeltCamera, CameraFrame
 from raapwaste_sim.config import SimConfig, material_bins_of
 from raapwaste_sim.controller import ControllerConfig, JointTrajectoryController
 from raapwaste_sim.errors import SimConfigError, SimNotConnectedError, SimSetupError
 from raapwaste_sim.events import (
-    CellRegions, EventKind, EventMonitor, ObjectPhase, ObjectSnapshot, SimEvent)
+    CellRegions,
+    EventKind,
+    EventMonitor,
+    ObjectPhase,
+    ObjectSnapshot,
+    SimEvent,
+)
 from raapwaste_sim.gripper import GripperEventKind, SimGripper
 from raapwaste_sim.materials import MATERIALS, Material
 from raapwaste_sim.mount import RobotMount
 from raapwaste_sim.objects import ObjectGenerator, ObjectSpec
 from raapwaste_sim.riding import RidingConfig, Wakers, gaps_m, is_still
-from raapwaste_sim import scene
 from raapwaste_sim.trajectory import FloatArray
 
 ClientFactory = Callable[[], Any]
@@ -565,7 +572,7 @@ class SimWorld:
         self._catch_up()
         x0, y0 = self._config.spawn.spawn_x_m, spec.y_m
         r_new = float(np.linalg.norm(spec.shape.vertices_m[:, :2], axis=1).max())
-        for oid, body in self._bodies.items():
+        for body in self._bodies.values():
             if body.finished_at_s is not None:
                 continue
             p = self._pb.getBasePositionAndOrientation(body.body_id)[0]

@@ -7,11 +7,17 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from raapwaste_bags import BagReader
-from raapwaste_launch.cdw_stream import SHIPPED_STREAM
 from raapwaste_bags.stream import (
-    CDW_STREAM_TOPICS, DETECTIONS_TOPIC, IMAGE_TOPIC, StreamSummary, check_stream,
-    stream_problems, summarize_stream)
+    CDW_STREAM_TOPICS,
+    DETECTIONS_TOPIC,
+    IMAGE_TOPIC,
+    StreamSummary,
+    check_stream,
+    stream_problems,
+    summarize_stream,
+)
 from raapwaste_bags.writer import storage_file_name
+from raapwaste_launch.cdw_stream import SHIPPED_STREAM
 
 MAX_SIZE_BYTES = 10_000_000
 

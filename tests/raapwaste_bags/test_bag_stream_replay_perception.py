@@ -19,9 +19,15 @@ from typing import Any
 
 import pytest
 
-from raapwaste_launch.cdw_stream import SHIPPED_STREAM, dds_environment
 from raapwaste_bags.stream import (
-    CAMERA_INFO_TOPIC, DETECTIONS_TOPIC, IMAGE_TOPIC, StreamObject, stamp_ns, summarize_stream)
+    CAMERA_INFO_TOPIC,
+    DETECTIONS_TOPIC,
+    IMAGE_TOPIC,
+    StreamObject,
+    stamp_ns,
+    summarize_stream,
+)
+from raapwaste_launch.cdw_stream import SHIPPED_STREAM, dds_environment
 from tests.ros_helpers import REPO, NodeProcess, venv_bin
 
 pytestmark = [pytest.mark.graph, pytest.mark.slow]
@@ -34,9 +40,10 @@ CENTROID_TOLERANCE_M = 0.001
 def listener(monkeypatch: pytest.MonkeyPatch, ros_domain: int) -> Any:
     """A node on the private domain, with the processes' DDS profile, and what it heard."""
     import rclpy
-    from raapwaste_msgs.msg import DetectedObjectArray
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, QoSReliabilityPolicy
+
+    from raapwaste_msgs.msg import DetectedObjectArray
 
     for key, value in dds_environment().items():
         monkeypatch.setenv(key, value)

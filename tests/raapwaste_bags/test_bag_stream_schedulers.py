@@ -16,8 +16,8 @@ import pytest
 from rclpy.serialization import deserialize_message
 
 from raapwaste_bags import BagReader
-from raapwaste_launch.cdw_stream import SHIPPED_STREAM
 from raapwaste_bags.stream import DETECTIONS_TOPIC
+from raapwaste_launch.cdw_stream import SHIPPED_STREAM
 
 pytestmark = pytest.mark.slow
 
@@ -28,7 +28,6 @@ TAIL_S = 8.0  # keep deciding this long after the last detection (objects still 
 def recorded_detections() -> list[Any]:
     """The bag's detections as the grasp generator reads them, in bag order."""
     from raapwaste_msgs.msg import DetectedObjectArray
-
     from raapwaste_perception.conversions import detection_from_msg
 
     with BagReader(SHIPPED_STREAM) as reader:

@@ -5,8 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
 
-from raapwaste_bt.ports import (
-    ExecutionReport, GripperStatus, PlanReply, PlanTicket, Ports)
+from raapwaste_bt.ports import ExecutionReport, GripperStatus, PlanReply, PlanTicket, Ports
 from raapwaste_executor.records import JointStateSample, Outcome
 
 T = TypeVar('T')

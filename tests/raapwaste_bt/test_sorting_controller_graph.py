@@ -23,11 +23,12 @@ def test_the_node_asks_the_scheduler_and_publishes_its_tree(
     import rclpy
     from builtin_interfaces.msg import Time
     from rclpy.action import ActionServer
-    from raapwaste_msgs.action import ExecutePlan
-    from raapwaste_msgs.srv import GetPlan
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from std_msgs.msg import String
+
+    from raapwaste_msgs.action import ExecutePlan
+    from raapwaste_msgs.srv import GetPlan
 
     process = NodeProcess(
         [sys.executable, '-m', 'raapwaste_bt.node', '--ros-args', '--params-file',

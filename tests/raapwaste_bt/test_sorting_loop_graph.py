@@ -21,9 +21,9 @@ SEGMENT_S = 0.5
 
 def make_plan(object_id: int, request: Any) -> Any:
     """tracking (+0.05 rad on j1, grasp) then retreat (back, release), from the start state."""
-    from raapwaste_msgs.msg import GripperCommand, ManipulationPlan, PlanSegment
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+    from raapwaste_msgs.msg import GripperCommand, ManipulationPlan, PlanSegment
     from raapwaste_runtime.stamps import s_to_duration
 
     state = request.start_state
@@ -48,8 +48,8 @@ def test_objects_are_sorted_with_pipelined_plans(ros_domain: int, rclpy_context:
                                                  tmp_path: Path) -> None:
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
-    from raapwaste_msgs.srv import GetPlan
 
+    from raapwaste_msgs.srv import GetPlan
     from tests.raapwaste_executor.fake_cell import COMMAND, EXECUTOR_COMMAND
 
     processes = [

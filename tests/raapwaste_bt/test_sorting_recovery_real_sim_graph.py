@@ -47,6 +47,7 @@ class Observer:
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.node import Node
         from rclpy.qos import QoSProfile
+
         from raapwaste_msgs.msg import SimEvent
 
         self.events: list[Any] = []

@@ -22,14 +22,14 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import QoSDurabilityPolicy, QoSProfile, QoSReliabilityPolicy
-from raapwaste_msgs.action import FollowJointTrajectory
-from raapwaste_msgs.msg import GripperCommand, GripperState
-from raapwaste_msgs.srv import CommandGripper
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64
 from trajectory_msgs.msg import JointTrajectory
 
+from raapwaste_msgs.action import FollowJointTrajectory
+from raapwaste_msgs.msg import GripperCommand, GripperState
+from raapwaste_msgs.srv import CommandGripper
 from raapwaste_runtime.node_main import run_node
 
 JOINTS = ('j1', 'j2')

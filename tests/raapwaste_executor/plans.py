@@ -3,7 +3,14 @@
 from __future__ import annotations
 
 from raapwaste_executor.records import (
-    GripperAction, GripperCommand, JointStateSample, Plan, Segment, Trajectory, TrajectoryPoint)
+    GripperAction,
+    GripperCommand,
+    JointStateSample,
+    Plan,
+    Segment,
+    Trajectory,
+    TrajectoryPoint,
+)
 
 JOINTS = ('j1', 'j2')
 GRASP = GripperCommand(GripperAction.GRASP, pressure_pa=-60000.0)

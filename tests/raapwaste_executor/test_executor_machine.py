@@ -9,9 +9,21 @@ import pytest
 
 from raapwaste_executor.config import ExecutorConfig
 from raapwaste_executor.machine import (
-    CommandGripper, Finished, Phase, PlanExecution, SendSegment, StopMotion)
+    CommandGripper,
+    Finished,
+    Phase,
+    PlanExecution,
+    SendSegment,
+    StopMotion,
+)
 from raapwaste_executor.records import (
-    GripperAction, GripperCommand, GripperReply, Outcome, Plan, TrajectoryPoint)
+    GripperAction,
+    GripperCommand,
+    GripperReply,
+    Outcome,
+    Plan,
+    TrajectoryPoint,
+)
 from raapwaste_executor.stop import ProtectiveStopLatch
 from tests.raapwaste_executor.plans import GRASP, JOINTS, segment, state, two_segment_plan
 

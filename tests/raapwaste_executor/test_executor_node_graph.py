@@ -33,11 +33,11 @@ class Harness:
         from rclpy.action import ActionClient
         from rclpy.node import Node
         from rclpy.parameter import Parameter
-        from raapwaste_msgs.action import ExecutePlan
         from std_msgs.msg import Bool, Float64
         from std_srvs.srv import Trigger
         from trajectory_msgs.msg import JointTrajectory
 
+        from raapwaste_msgs.action import ExecutePlan
         from tests.raapwaste_executor.fake_cell import LATCHED
 
         self.processes = processes
@@ -98,9 +98,9 @@ def make_plan(start_s: float, durations_s: tuple[float, ...] = (0.5, 0.5), q0: f
               object_id: int = 3) -> Any:
     """A plan from q = ``q0``: each segment moves both joints by +0.1 rad, then grasp at the
     first."""
-    from raapwaste_msgs.msg import GripperCommand, ManipulationPlan, PlanSegment
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+    from raapwaste_msgs.msg import GripperCommand, ManipulationPlan, PlanSegment
     from raapwaste_runtime.stamps import s_to_duration, s_to_time
 
     plan = ManipulationPlan(object_id=object_id, start_time=s_to_time(start_s))
@@ -159,6 +159,7 @@ def test_segments_are_forwarded_unchanged_and_the_plan_succeeds(harness: Harness
 
 def test_cancel_stops_the_robot_and_ends_cancelled(harness: Harness) -> None:
     from action_msgs.msg import GoalStatus
+
     from raapwaste_msgs.action import ExecutePlan
 
     handle = harness.send(make_plan(harness.now_s() + 0.5, durations_s=(20.0,)))
@@ -175,6 +176,7 @@ def test_cancel_stops_the_robot_and_ends_cancelled(harness: Harness) -> None:
 
 def test_a_push_aborts_on_disturbance(harness: Harness) -> None:
     from std_msgs.msg import Float64
+
     from raapwaste_msgs.action import ExecutePlan
 
     handle = harness.send(make_plan(harness.now_s() + 0.5, durations_s=(20.0,)))
@@ -185,9 +187,9 @@ def test_a_push_aborts_on_disturbance(harness: Harness) -> None:
 
 
 def test_a_controller_failure_ends_controller_failed(harness: Harness) -> None:
-    from raapwaste_msgs.action import ExecutePlan
     from std_msgs.msg import Bool
 
+    from raapwaste_msgs.action import ExecutePlan
     from tests.raapwaste_executor.fake_cell import LATCHED
 
     armed: list[Any] = []
@@ -202,6 +204,7 @@ def test_a_controller_failure_ends_controller_failed(harness: Harness) -> None:
 
 def test_protective_stop_latches_until_reset(harness: Harness) -> None:
     from diagnostic_msgs.msg import DiagnosticArray
+
     from raapwaste_msgs.action import ExecutePlan
 
     diagnostics: list[Any] = []
@@ -238,6 +241,7 @@ def test_a_goal_sent_while_a_plan_runs_waits_behind_it(harness: Harness) -> None
 
 def test_the_goal_queued_behind_a_cancelled_plan_is_void(harness: Harness) -> None:
     from action_msgs.msg import GoalStatus
+
     from raapwaste_msgs.action import ExecutePlan
 
     start_s = harness.now_s() + 0.5

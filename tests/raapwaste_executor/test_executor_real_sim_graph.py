@@ -42,9 +42,10 @@ class Cell:
         from rclpy.action import ActionClient
         from rclpy.node import Node
         from rclpy.parameter import Parameter
-        from raapwaste_msgs.action import ExecutePlan
         from sensor_msgs.msg import JointState
         from std_srvs.srv import Trigger
+
+        from raapwaste_msgs.action import ExecutePlan
 
         self.processes = processes
         self.node = Node('executor_real_sim_test', context=context,
@@ -73,10 +74,10 @@ class Cell:
              joints: int | None = None) -> Any:
         """Out by ``delta_rad`` on the first joint and back, each half stamped on the timeline
         (as the scheduler's segments are); ``joints`` keeps only the first n joint names."""
-        from raapwaste_msgs.msg import ManipulationPlan, PlanSegment
         from std_msgs.msg import Header
         from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+        from raapwaste_msgs.msg import ManipulationPlan, PlanSegment
         from raapwaste_runtime.stamps import s_to_duration, s_to_time
 
         names = list(self.states[-1].name)[:joints]
@@ -158,8 +159,9 @@ def test_a_late_plan_is_refused_and_the_robot_stays(cell: Cell) -> None:
 
 
 def test_a_push_in_the_sim_aborts_on_disturbance_and_stops_the_robot(cell: Cell) -> None:
-    from raapwaste_msgs.action import ExecutePlan
     from std_srvs.srv import Trigger
+
+    from raapwaste_msgs.action import ExecutePlan
 
     handle = cell.send(cell.plan(cell.now_s() + 1.0, delta_rad=0.4, duration_s=8.0))
     cell.spin_for(2.0)  # under way
@@ -184,6 +186,7 @@ def test_a_goal_the_controller_refuses_ends_controller_failed(cell: Cell) -> Non
 
 def test_cancel_stops_the_real_robot_and_ends_cancelled(cell: Cell) -> None:
     from action_msgs.msg import GoalStatus
+
     from raapwaste_msgs.action import ExecutePlan
 
     start = cell.positions()

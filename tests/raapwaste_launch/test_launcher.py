@@ -12,8 +12,12 @@ from pathlib import Path
 
 import pytest
 
-from raapwaste_launch.description import (LaunchDescription, LaunchDescriptionError, NodeSpec,
-                                          load_description)
+from raapwaste_launch.description import (
+    LaunchDescription,
+    LaunchDescriptionError,
+    NodeSpec,
+    load_description,
+)
 from raapwaste_launch.launcher import Launcher, LaunchExit
 
 SLEEPER = '''

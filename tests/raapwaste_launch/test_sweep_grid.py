@@ -9,8 +9,13 @@ from pathlib import Path
 
 import pytest
 
-from raapwaste_launch.sweep import Progress, SweepConfig, config_from_args, build_parser
-from raapwaste_launch.sweep import sweep_main
+from raapwaste_launch.sweep import (
+    Progress,
+    SweepConfig,
+    build_parser,
+    config_from_args,
+    sweep_main,
+)
 from raapwaste_launch.sweep_stats import COLUMNS, agreement, cells, paired, read_csv
 
 PNG_MAGIC = b'\x89PNG\r\n\x1a\n'
@@ -80,7 +85,8 @@ def test_the_repositorys_sweep_yaml_is_the_papers_grid() -> None:
     assert config.duration_s == 600.0 and config.mode == 'headless'
 
 
-def row(st: float, sr: float, seed: int, placed: int = 10, detected: int = 20) -> dict[str, object]:
+def row(st: float, sr: float, seed: int, placed: int = 10,
+        detected: int = 20) -> dict[str, object]:
     return {'robot': 'delta', 'rule': 'SPT', 'placement_rate_per_min': 20.0, 'seed': seed,
             'duration_s': 60.0, 'st_per_min': st, 'sr_pct': sr, 'gs_pct': 100.0,
             'placed_correct': placed, 'detected': detected, 'error': ''}

@@ -37,6 +37,7 @@ class EventListener:
     def __init__(self, context: Any) -> None:
         from rclpy.node import Node
         from rclpy.qos import QoSProfile
+
         from raapwaste_msgs.msg import SimEvent
 
         self.events: list[Any] = []

@@ -8,7 +8,13 @@ import numpy as np
 import pytest
 
 from raapwaste_perception.classification import (
-    FEATURE_SIZE, SoftmaxModel, UNKNOWN, evaluate, extract_features, train)
+    FEATURE_SIZE,
+    UNKNOWN,
+    SoftmaxModel,
+    evaluate,
+    extract_features,
+    train,
+)
 from raapwaste_perception.errors import ModelError
 from raapwaste_perception.segmentation import Instance
 from raapwaste_perception.synthetic import MATERIALS, belt_image, texture

@@ -6,22 +6,32 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from raapwaste_msgs.msg import GraspCandidate as GraspCandidateMsg
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import CameraInfo, Image
 
+from raapwaste_msgs.msg import GraspCandidate as GraspCandidateMsg
 from raapwaste_perception.config import (
-    GRASP_PARAMS, PERCEPTION_PARAMS, grasp_config, perception_settings, read_ros_params)
+    GRASP_PARAMS,
+    PERCEPTION_PARAMS,
+    grasp_config,
+    perception_settings,
+    read_ros_params,
+)
 from raapwaste_perception.conversions import (
-    bgr_to_image, detection_from_msg, detection_to_msg, grasp_to_msg, image_to_bgr,
-    intrinsics_from_camera_info)
+    bgr_to_image,
+    detection_from_msg,
+    detection_to_msg,
+    grasp_to_msg,
+    image_to_bgr,
+    intrinsics_from_camera_info,
+)
 from raapwaste_perception.errors import ImageError, ImageIssue, PerceptionConfigError
 from raapwaste_perception.grasp import GraspConfig, GraspGenerator, GripperKind
 from raapwaste_perception.materials import Material
 from raapwaste_perception.pipeline import Detection
 from raapwaste_robots.loader import load_gripper
-from raapwaste_runtime.stamps import s_to_time, time_to_s
 from raapwaste_runtime.parameters import check_value
+from raapwaste_runtime.stamps import s_to_time, time_to_s
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config'
 RNG = np.random.default_rng(4)

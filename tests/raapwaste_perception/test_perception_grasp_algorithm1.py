@@ -8,9 +8,14 @@ import cv2
 import numpy as np
 import pytest
 
-from raapwaste_perception.geometry import min_area_rect, convex_hull
+from raapwaste_perception.geometry import convex_hull, min_area_rect
 from raapwaste_perception.grasp import (
-    GraspConfig, GraspGenerator, GraspRefusal, GripperKind, algorithm1)
+    GraspConfig,
+    GraspGenerator,
+    GraspRefusal,
+    GripperKind,
+    algorithm1,
+)
 from raapwaste_perception.materials import Material
 from raapwaste_perception.synthetic import rectangle
 from raapwaste_robots.loader import load_gripper

@@ -74,9 +74,10 @@ class CameraFeed:
 
     def __init__(self, node: Any) -> None:
         from diagnostic_msgs.msg import DiagnosticArray
-        from raapwaste_msgs.msg import DetectedObjectArray
         from rclpy.qos import qos_profile_sensor_data
         from sensor_msgs.msg import CameraInfo, Image
+
+        from raapwaste_msgs.msg import DetectedObjectArray
 
         self.node = node
         self.image_pub = node.create_publisher(Image, '/camera/image_raw',
@@ -194,10 +195,10 @@ def one_frame_perception(ros_domain: int, tmp_path: Path) -> Any:
 def test_frames_the_queue_could_not_hold_are_counted_as_lost(
         one_frame_perception: NodeProcess, client: Any) -> None:
     from diagnostic_msgs.msg import DiagnosticArray
-    from raapwaste_msgs.msg import DetectedObjectArray
     from rclpy.qos import QoSProfile, QoSReliabilityPolicy
     from sensor_msgs.msg import Image
 
+    from raapwaste_msgs.msg import DetectedObjectArray
     from raapwaste_perception.conversions import bgr_to_image
 
     # reliable: every frame reaches the node's queue, so each is processed or counted lost
@@ -246,8 +247,8 @@ def grasp_node(ros_domain: int, tmp_path: Path) -> Any:
 def detected(oid: int, material: str, length: float, width: float, yaw: float,
              centre: tuple[float, float]) -> Any:
     from geometry_msgs.msg import Point32, Polygon, Vector3
-    from raapwaste_msgs.msg import DetectedObject
 
+    from raapwaste_msgs.msg import DetectedObject
     from raapwaste_runtime.stamps import s_to_time
 
     c, s = math.cos(yaw), math.sin(yaw)
@@ -264,6 +265,7 @@ def detected(oid: int, material: str, length: float, width: float, yaw: float,
 def test_detections_in_grasps_out_and_refusals_counted(grasp_node: NodeProcess,
                                                        client: Any) -> None:
     from diagnostic_msgs.msg import DiagnosticArray
+
     from raapwaste_msgs.msg import DetectedObjectArray, GraspCandidate, GraspCandidateArray
 
     pub = client.create_publisher(DetectedObjectArray, '/raapwaste/detections', 10)

@@ -7,7 +7,11 @@ import numpy as np
 import pytest
 
 from raapwaste_perception.segmentation import (
-    BeltBackground, BeltSegmenter, DropReason, SegmenterConfig)
+    BeltBackground,
+    BeltSegmenter,
+    DropReason,
+    SegmenterConfig,
+)
 
 
 def _belt(h: int = 240, w: int = 320, seed: int = 0) -> np.ndarray:

@@ -6,8 +6,7 @@ import math
 
 import pytest
 
-from raapwaste_perception.tracking import (
-    BeltTracker, FrameIssue, Observation, TrackerConfig)
+from raapwaste_perception.tracking import BeltTracker, FrameIssue, Observation, TrackerConfig
 
 V = 0.35
 DT = 1 / 15

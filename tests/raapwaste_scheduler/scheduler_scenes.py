@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import functools
 
+from raapwaste_robots.model import RobotModel
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.fakes import FakeCollisionWorld, FakeGantry
 from raapwaste_scheduler.pipeline import CollisionChecker
 from raapwaste_scheduler.records import GraspCandidate, GripperKind
 from raapwaste_scheduler.scheduler import Scheduler
-from raapwaste_robots.model import RobotModel
 
 REAL_ROBOTS = ('ur5e', 'delta', 'gantry')
 

@@ -11,8 +11,14 @@ from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.fakes import FakeCollisionWorld, FakeGantry
 from raapwaste_scheduler.pipeline import PickPlacePipeline, StartState, plan_violation
 from raapwaste_scheduler.projection import project
-from raapwaste_scheduler.records import (ManipulationPlan, NoPlan, PlanFailure, ProjectedGrasp,
-                                         SegmentName, Stage)
+from raapwaste_scheduler.records import (
+    ManipulationPlan,
+    NoPlan,
+    PlanFailure,
+    ProjectedGrasp,
+    SegmentName,
+    Stage,
+)
 from raapwaste_scheduler.scheduler import Scheduler
 from tests.raapwaste_scheduler.scheduler_scenes import available, grasp, scheduler
 

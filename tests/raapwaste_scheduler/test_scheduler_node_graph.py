@@ -49,6 +49,7 @@ class Client:
     def __init__(self, context: Any, process: NodeProcess) -> None:
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.node import Node
+
         from raapwaste_msgs.msg import GraspCandidateArray
         from raapwaste_msgs.srv import GetPlan
 
@@ -97,7 +98,6 @@ def robot() -> Any:
 def grasp_array() -> Any:
     """Three vacuum grasps near the robot's home tool position, detected at the start time."""
     from raapwaste_msgs.msg import GraspCandidate, GraspCandidateArray
-
     from raapwaste_runtime.stamps import s_to_time
     from raapwaste_scheduler.conversions import pose_msg
     from raapwaste_scheduler.records import top_down_pose
@@ -118,7 +118,6 @@ def grasp_array() -> Any:
 def request(positions: list[float] | None = None, names: list[str] | None = None,
             exclude: str = '') -> Any:
     from raapwaste_msgs.srv import GetPlan
-
     from raapwaste_runtime.stamps import s_to_time
 
     req = GetPlan.Request(start_time=s_to_time(T_START_S), exclude_object_ids_csv=exclude)

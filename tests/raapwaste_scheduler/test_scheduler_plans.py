@@ -7,12 +7,21 @@ import numpy as np
 import pytest
 
 from raapwaste_scheduler.pipeline import plan_violation
-from raapwaste_scheduler.records import (GraspCandidate, GripperAction, ManipulationPlan,
-                                         SegmentName)
+from raapwaste_scheduler.records import (
+    GraspCandidate,
+    GripperAction,
+    ManipulationPlan,
+    SegmentName,
+)
 from raapwaste_scheduler.rules import RULES
 from raapwaste_scheduler.scheduler import Scheduler
-from tests.raapwaste_scheduler.scheduler_scenes import (available, grasp, reach_x_m,
-                                                         robot_and_world, scheduler)
+from tests.raapwaste_scheduler.scheduler_scenes import (
+    available,
+    grasp,
+    reach_x_m,
+    robot_and_world,
+    scheduler,
+)
 
 ROBOTS = available()
 

@@ -11,9 +11,14 @@ from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.records import ManipulationPlan
 from raapwaste_scheduler.rules import RULES
 from raapwaste_scheduler.scheduler import Scheduler
-from tests.raapwaste_scheduler.scheduler_scenes import (available, grasp, reach_x_m,
-                                                         robot_and_world, scheduler,
-                                                         upstream_limit_x_m)
+from tests.raapwaste_scheduler.scheduler_scenes import (
+    available,
+    grasp,
+    reach_x_m,
+    robot_and_world,
+    scheduler,
+    upstream_limit_x_m,
+)
 
 ROBOTS = available()
 

@@ -10,8 +10,12 @@ from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.pipeline import plan_violation
 from raapwaste_scheduler.records import ManipulationPlan
 from raapwaste_scheduler.scheduler import Scheduler
-from tests.raapwaste_scheduler.scheduler_scenes import (REAL_ROBOTS, available, robot_and_world,
-                                                         run_stream)
+from tests.raapwaste_scheduler.scheduler_scenes import (
+    REAL_ROBOTS,
+    available,
+    robot_and_world,
+    run_stream,
+)
 
 COUNT = 8
 # The UR5e's cycle (~4.5 s: a long transfer to the bins) is longer than the 3 s arrival period,
@@ -26,7 +30,7 @@ def test_defaults_keep_planning_a_camera_fed_stream(name: str) -> None:
     robot, world = loaded
     config = SchedulerConfig()
     plans = run_stream(Scheduler(robot, world, config), COUNT)
-    assert len(plans) >= MIN_PICKED[name], [getattr(p, 'object_id') for p in plans]
+    assert len(plans) >= MIN_PICKED[name], [p.object_id for p in plans]
     assert len({p.object_id for p in plans}) == len(plans)  # type: ignore[attr-defined]
     q, t_s = robot.home, 0.0
     for plan in plans:

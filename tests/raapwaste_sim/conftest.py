@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 import pytest
+from sim_testing import GANTRY_URDF, make_world
 
 from raapwaste_sim.world import SimWorld
-from sim_testing import GANTRY_URDF, make_world
 
 
 @pytest.fixture

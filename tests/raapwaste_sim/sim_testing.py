@@ -50,8 +50,8 @@ def bin_pose(x_m: float, y_m: float, z_m: float) -> np.ndarray:
 def vacuum_model() -> GripperModel:
     flange_T_tcp = np.eye(4)
     flange_T_tcp[2, 3] = TOOL_LENGTH_M
-    return GripperModel(name='test_cup', kind=GripperKind.VACUUM, flange_T_tcp=flange_T_tcp, collision=(),
-                        opening_min_m=0.0, opening_max_m=0.0, close_time_s=0.1,
+    return GripperModel(name='test_cup', kind=GripperKind.VACUUM, flange_T_tcp=flange_T_tcp,
+                        collision=(), opening_min_m=0.0, opening_max_m=0.0, close_time_s=0.1,
                         open_time_s=0.1, cup_radius_m=0.015)
 
 

@@ -6,14 +6,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from sim_testing import make_world
 
 from raapwaste_sim.config import BeltConfig, SimConfig, SpawnConfig
 from raapwaste_sim.errors import SimNotConnectedError
 from raapwaste_sim.events import EventKind
 from raapwaste_sim.materials import Material
 from raapwaste_sim.world import SimWorld
-
-from sim_testing import make_world
 
 
 @pytest.mark.parametrize('speed_mps', [0.35, 0.2])

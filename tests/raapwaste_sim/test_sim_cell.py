@@ -8,7 +8,11 @@ import pytest
 from raapwaste_robots import load_cell, load_robot
 from raapwaste_sim.camera import BeltCamera
 from raapwaste_sim.config import (
-    SimConfig, SpawnConfig, belt_config_from_cell, camera_config_from_cell)
+    SimConfig,
+    SpawnConfig,
+    belt_config_from_cell,
+    camera_config_from_cell,
+)
 from raapwaste_sim.controller import GoalStatus, TrajectoryGoal
 from raapwaste_sim.materials import Material
 from raapwaste_sim.mount import mount_from_model

@@ -6,8 +6,13 @@ import numpy as np
 import pytest
 
 from raapwaste_sim.controller import (
-    ControllerConfig, ErrorCode, GoalStatus, JointTolerance, JointTrajectoryController,
-    TrajectoryGoal)
+    ControllerConfig,
+    ErrorCode,
+    GoalStatus,
+    JointTolerance,
+    JointTrajectoryController,
+    TrajectoryGoal,
+)
 from raapwaste_sim.trajectory import TrajectoryPoint
 
 JOINTS = ('a', 'b')

@@ -15,11 +15,10 @@ from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import QoSProfile  # noqa: E402
-
-from raapwaste_msgs.msg import (  # noqa: E402
-    DetectedObject, DetectedObjectArray, SimEvent, SortingMetrics)
-from raapwaste_sim import conversions as conv  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
+
+from raapwaste_msgs.msg import DetectedObject, DetectedObjectArray, SimEvent, SortingMetrics  # noqa: E402
+from raapwaste_sim import conversions as conv  # noqa: E402
 
 
 def event(t: float, code: int, oid: int, material: str, bin_name: str = '') -> SimEvent:

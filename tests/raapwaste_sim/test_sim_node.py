@@ -17,19 +17,18 @@ from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import qos_profile_sensor_data  # noqa: E402
-
-from raapwaste_msgs.action import FollowJointTrajectory  # noqa: E402
-from raapwaste_msgs.msg import (  # noqa: E402
-    DetectedObjectArray, GripperCommand, GripperState, SimEvent)
-from raapwaste_msgs.srv import CommandGripper  # noqa: E402
-from raapwaste_robots import load_robot  # noqa: E402
-from raapwaste_sim import conversions as conv  # noqa: E402
-from raapwaste_runtime.parameters import check_value  # noqa: E402
-from raapwaste_sim.settings import SIM_PARAMS  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import CameraInfo, Image, JointState  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from trajectory_msgs.msg import JointTrajectoryPoint  # noqa: E402
+
+from raapwaste_msgs.action import FollowJointTrajectory  # noqa: E402
+from raapwaste_msgs.msg import DetectedObjectArray, GripperCommand, GripperState, SimEvent  # noqa: E402
+from raapwaste_msgs.srv import CommandGripper  # noqa: E402
+from raapwaste_robots import load_robot  # noqa: E402
+from raapwaste_runtime.parameters import check_value  # noqa: E402
+from raapwaste_sim import conversions as conv  # noqa: E402
+from raapwaste_sim.settings import SIM_PARAMS  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from sim_testing import BASE_Z_M, CELL, make_mount
 
 from raapwaste_sim.config import SimConfig, SpawnConfig
 from raapwaste_sim.controller import TrajectoryGoal
@@ -15,8 +16,6 @@ from raapwaste_sim.materials import Material
 from raapwaste_sim.riding import RidingConfig, Wakers, gaps_m
 from raapwaste_sim.trajectory import TrajectoryPoint
 from raapwaste_sim.world import SimWorld
-
-from sim_testing import BASE_Z_M, CELL, make_mount
 
 V = 0.35
 
