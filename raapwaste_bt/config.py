@@ -28,6 +28,7 @@ class SortingConfig:
     home_timeout_s: float = 20.0
     wait_at_home: bool = True
     queue_next_plan: bool = True
+    home_lead_s: float = 0.3
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]) -> SortingConfig:
@@ -64,6 +65,7 @@ PARAMS: tuple[ParamSpec, ...] = dataclass_specs(SortingConfig, {
         0.0, 600.0),
     'release_timeout_s': ('Longest wait for a release, s.', 0.01, 60.0),
     'home_timeout_s': ('Longest wait for the return home, s.', 0.01, 600.0),
+    'home_lead_s': ('Start of the way home after now, s.', 0.0, 10.0),
     'wait_at_home': (
         'With no plan, move home (above the belt) and wait there rather than above the last bin.'),
     'queue_next_plan': (

@@ -45,7 +45,6 @@ T = TypeVar('T')
 NODE_PARAMS: tuple[ParamSpec, ...] = PARAMS + (
     ParamSpec('robot', 'ur5e', 'Robot model (config/robots/<robot>.yaml), for the way home.'),
     ParamSpec('gripper', 'vacuum', 'Gripper kind.', choices=('vacuum', 'finger')),
-    ParamSpec('home_lead_s', 0.3, 'Start of the way home after now, s.', 0.0, 10.0),
     ParamSpec('snapshot_every_n_ticks', 5, 'Publish the tree snapshot every n ticks.', 1, 10000),
 )
 
@@ -145,9 +144,9 @@ class SortingControllerNode(Node):
     Service client: ``/gripper/command`` (CommandGripper): release during recovery.
     Subscriptions: ``/joint_states`` (JointState), ``/gripper/state`` (GripperState).
     Publishers: ``/raapwaste/bt/snapshot`` (String, the tree with statuses), ``/diagnostics``.
-    Parameters: ``raapwaste_bt.config.PARAMS`` plus robot, gripper, home_lead_s,
-    snapshot_every_n_ticks (``config/sorting_controller.yaml``). A release in recovery opens
-    the fingers over their whole stroke (the gripper model's, ``config/robots/grippers.yaml``).
+    Parameters: ``raapwaste_bt.config.PARAMS`` plus robot, gripper, snapshot_every_n_ticks
+    (``config/sorting_controller.yaml``). A release in recovery opens the fingers over their
+    whole stroke (the gripper model's, ``config/robots/grippers.yaml``).
     """
 
     def __init__(self, **kwargs: Any) -> None:
@@ -214,7 +213,7 @@ class SortingControllerNode(Node):
         except HomeMotionError as err:
             return _Finished(ExecutionReport(Outcome.INVALID_PLAN, str(err)))
         plan = single_segment_plan('home', trajectory,
-                                   self.now_s() + self._values['home_lead_s'])
+                                   self.now_s() + self.config.home_lead_s)
         return self.execute(PlanTicket(0, 0.0, 0.0, start_state, plan))
 
     def release(self) -> Any:

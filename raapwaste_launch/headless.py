@@ -133,13 +133,12 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     executor = InProcessExecutor(world, ExecutorConfig.from_values(
         params['raapwaste_executor']))
     bt_params = params['raapwaste_sorting_controller']
-    ports = HeadlessPorts(
-        world, scheduler, executor, robot,
-        float(bt_params.get('home_lead_s', 0.3)),
-        planning_time_scale)
+    sorting = SortingConfig.from_values(bt_params)  # checked against the node's specs
+    ports = HeadlessPorts(world, scheduler, executor, robot, sorting.home_lead_s,
+                          planning_time_scale)
     bins = {m: cell.material_bins.get(m.value, m.value) for m in Material}
-    return _Cell(world, settings, generator, scheduler, executor, ports,
-                 SortingConfig.from_values(bt_params), MetricsAccumulator(bins))
+    return _Cell(world, settings, generator, scheduler, executor, ports, sorting,
+                 MetricsAccumulator(bins))
 
 
 def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:

@@ -39,7 +39,7 @@ from raapwaste_executor.records import GripperCommand, GripperReply, JointStateS
 from raapwaste_launch import inprocess
 from raapwaste_robots.model import RobotModel
 from raapwaste_scheduler.records import ManipulationPlan
-from raapwaste_scheduler.scheduler import Scheduler
+from raapwaste_scheduler.scheduler import Scheduler, start_of_request
 from raapwaste_sim.controller import ErrorCode, GoalHandle, GoalStatus
 from raapwaste_sim.gripper import GripperCommandError
 from raapwaste_sim.gripper_schedule import GripperSchedule
@@ -295,12 +295,11 @@ class HeadlessPorts:
 
     def _decide(self, start_state: JointStateSample, start_time_s: float,
                 exclude: tuple[int, ...]) -> PlanReply:
-        by_name = start_state.position_of()
-        missing = [n for n in self.joint_names if n not in by_name]
-        if missing:
-            return PlanReply(None, f'start_state lacks joints {missing}')
-        q = np.array([by_name[n] for n in self.joint_names])
-        t_s = start_time_s if start_time_s > 0.0 else self.now_s()
+        start = start_of_request(self.joint_names, start_state.names, start_state.positions,
+                                 start_time_s, self.now_s())
+        if isinstance(start, str):
+            return PlanReply(None, start)
+        q, t_s = start
         try:
             result = self.scheduler.decide(q, t_s, exclude=exclude)
         except Exception as err:  # noqa: BLE001 - as the node: a bug must not end the trial

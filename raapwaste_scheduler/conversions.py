@@ -42,7 +42,7 @@ from raapwaste_scheduler.records import (
     SegmentName,
     Stage,
 )
-from raapwaste_scheduler.scheduler import DecisionStats
+from raapwaste_scheduler.scheduler import DecisionStats, start_of_request
 
 DOWN_TOLERANCE = 0.05
 """Largest tilt (1 - |cos|) of a grasp's tool z from straight down that is accepted."""
@@ -89,21 +89,10 @@ def grasp_from_msg(msg: GraspCandidateMsg) -> GraspCandidate | str:
 
 def start_from_request(request: GetPlan.Request, joint_names: Sequence[str],
                        now_s: float) -> tuple[FloatArray, float] | str:
-    """Joint positions in the robot's order and the start time, or why the request is bad.
-
-    The state may list the joints in any order (and more joints); a zero start time means now.
-    Finite values and the joint limits are the scheduler's checks.
-    """
+    """:func:`~raapwaste_scheduler.scheduler.start_of_request` of a GetPlan request."""
     state: JointState = request.start_state
-    if len(state.name) != len(state.position):
-        return f'start_state has {len(state.name)} names but {len(state.position)} positions'
-    by_name = dict(zip(state.name, state.position))
-    missing = [n for n in joint_names if n not in by_name]
-    if missing:
-        return f'start_state lacks joints {missing} (robot joints {list(joint_names)})'
-    q = np.array([float(by_name[n]) for n in joint_names])
-    t_s = time_to_s(request.start_time)
-    return q, (t_s if t_s > 0.0 else now_s)
+    return start_of_request(joint_names, list(state.name), list(state.position),
+                            time_to_s(request.start_time), now_s)
 
 
 def exclusions(csv: str) -> tuple[int, ...] | str:

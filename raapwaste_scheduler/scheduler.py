@@ -63,6 +63,25 @@ class DecisionStats:
     chosen_object: int | None = None
 
 
+def start_of_request(joint_names: Sequence[str], names: Sequence[str],
+                     positions: Sequence[float], start_time_s: float,
+                     now_s: float) -> tuple[FloatArray, float] | str:
+    """A plan request's start: the joint positions in the robot's order and the start time,
+    or why the request is bad. The one reading of a request, for the node and headless alike.
+
+    The state may list the joints in any order (and more joints); a start time <= 0 means now.
+    Finite values and the joint limits are the decision's own checks.
+    """
+    if len(names) != len(positions):
+        return f'start_state has {len(names)} names but {len(positions)} positions'
+    by_name = dict(zip(names, positions))
+    missing = [n for n in joint_names if n not in by_name]
+    if missing:
+        return f'start_state lacks joints {missing} (robot joints {list(joint_names)})'
+    q = np.array([float(by_name[n]) for n in joint_names])
+    return q, (start_time_s if start_time_s > 0.0 else now_s)
+
+
 def downstream_limit_x_m(robot: RobotModel, z_m: float = 0.05) -> float:
     """The largest belt x the tool can reach pointing down near the belt (scan of the
     workspace along the belt, across its centre region); +inf when nothing is reachable."""
