@@ -34,8 +34,9 @@ from raapwaste_executor.conversions import (
     plan_from_msg,
     result_msg,
 )
+from raapwaste_executor.dispatch import carry_out
 from raapwaste_executor.errors import InvalidPlanError
-from raapwaste_executor.machine import Command, Finished, PlanExecution, SendSegment, StopMotion
+from raapwaste_executor.machine import Command, Finished, PlanExecution, StopMotion
 from raapwaste_executor.machine import CommandGripper as GripperStep
 from raapwaste_executor.plan_queue import PlanQueue
 from raapwaste_executor.records import GripperCommand, GripperReply, JointStateSample, Outcome
@@ -282,15 +283,14 @@ class ExecutorNode(Node):
     # --- carrying out the machine's commands (under the lock) ---------------------------
 
     def _run(self, active: _Active, commands: Sequence[Command]) -> None:
-        for command in commands:
-            if isinstance(command, SendSegment):
-                self._send_segment(active, command.index)
-            elif isinstance(command, GripperStep):
-                self._command_gripper(active, command)
-            elif isinstance(command, StopMotion):
-                self._stop_motion(command.joint_names, command.hold_positions, command.reason)
-            elif isinstance(command, Finished):
-                active.finished.set()
+        carry_out(self, active, commands)
+
+    # CommandSink (raapwaste_executor.dispatch), under the lock
+    def finished(self, active: _Active, step: Finished) -> None:
+        active.finished.set()
+
+    def stop_motion(self, active: _Active, step: StopMotion) -> None:
+        self._stop_motion(step.joint_names, step.hold_positions, step.reason)
 
     def _feed(self, active: _Active, event: Callable[[PlanExecution], list[Command]]) -> None:
         """Feed an event to ``active`` if its execution has not ended; then, if it did
@@ -310,23 +310,24 @@ class ExecutorNode(Node):
                 if self._latch.latched else ''
             self._queue.advance(self._now_s(), self._state, self._run, refuse)
 
-    def _send_segment(self, active: _Active, index: int) -> None:
+    def send_segment(self, active: _Active, index: int) -> list[Command]:
         if not self._controller.server_is_ready():
-            self._run(active, active.execution.on_controller_result(
-                index, False, f'{CONTROLLER_ACTION} not available', self._now_s()))
-            return
+            return active.execution.on_controller_result(
+                index, False, f'{CONTROLLER_ACTION} not available', self._now_s())
         # The segment's trajectory goes to the controller exactly as the planner made it.
         goal = FollowJointTrajectory.Goal(trajectory=active.plan_msg.segments[index].trajectory)
         active.sent_s[index] = self._now_s()
         future = self._controller.send_goal_async(goal)
         future.add_done_callback(lambda f: self._post(
             lambda: self._on_goal_response(active, index, f)))
+        return []  # its acceptance comes back through _on_goal_response
 
-    def _command_gripper(self, active: _Active, step: GripperStep) -> None:
+    def send_gripper(self, active: _Active, step: GripperStep) -> list[Command]:
         sent_s = self._now_s()
         self._gripper.command(step.command, lambda reply: self._post(
             lambda: self._on_gripper_reply(active, reply, sent_s, step)),
             step.execute_at_s, step.clear_queued)
+        return []  # its reply comes back through _on_gripper_reply
 
     def _on_goal_response(self, active: _Active, index: int, future: Any) -> None:
         handle = future.result()

@@ -14,7 +14,6 @@ release). Everything runs on the sim clock; nothing blocks.
 from __future__ import annotations
 
 import time
-from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Generic, TypeVar
@@ -25,13 +24,13 @@ from raapwaste_bt.errors import HomeMotionError
 from raapwaste_bt.home import home_trajectory
 from raapwaste_bt.ports import ExecutionReport, GripperStatus, PlanReply, PlanTicket
 from raapwaste_executor.config import ExecutorConfig
+from raapwaste_executor.dispatch import carry_out
 from raapwaste_executor.gripper import release_command
 from raapwaste_executor.machine import (
     Command,
     CommandGripper,
     Finished,
     PlanExecution,
-    SendSegment,
     StopMotion,
 )
 from raapwaste_executor.plan_queue import PlanQueue
@@ -168,30 +167,28 @@ class InProcessExecutor:
     # -- carrying out the machine's commands -------------------------------------------------
 
     def feed(self, execution: _Execution, commands: list[Command]) -> None:
-        """Carry out ``commands``; answers given at once feed the machine again, in order."""
-        queue: deque[Command] = deque(commands)
-        machine = execution.machine
-        while queue and machine is not None:
-            command = queue.popleft()
-            if isinstance(command, SendSegment):
-                queue.extend(self._send_segment(execution, command.index))
-            elif isinstance(command, CommandGripper):
-                reply = self.command_gripper(command.command, command.execute_at_s,
-                                             command.clear_queued)
-                if not machine.done:
-                    queue.extend(machine.on_gripper_result(reply, self.world.t_s, command))
-            elif isinstance(command, StopMotion):
-                self._stop_motion(command)
-            elif isinstance(command, Finished):
-                self.outcomes[command.outcome.name] = \
-                    self.outcomes.get(command.outcome.name, 0) + 1
-                execution.report = ExecutionReport(command.outcome, command.message,
-                                                   machine.segments_completed,
-                                                   machine.object_held)
+        """Carry out ``commands`` (raapwaste_executor.dispatch, as the node does); answers
+        given at once feed the machine again, in order."""
+        if execution.machine is not None:
+            carry_out(self, execution, commands)
         if commands:
             self._promote()  # a plan ended may begin (or void) the next
 
-    def _send_segment(self, execution: _Execution, index: int) -> list[Command]:
+    # CommandSink (raapwaste_executor.dispatch)
+    def finished(self, execution: _Execution, step: Finished) -> None:
+        machine = execution.machine
+        assert machine is not None  # feed carries out commands of a machine only
+        self.outcomes[step.outcome.name] = self.outcomes.get(step.outcome.name, 0) + 1
+        execution.report = ExecutionReport(step.outcome, step.message,
+                                           machine.segments_completed, machine.object_held)
+
+    def send_gripper(self, execution: _Execution, step: CommandGripper) -> list[Command]:
+        machine = execution.machine
+        assert machine is not None
+        reply = self.command_gripper(step.command, step.execute_at_s, step.clear_queued)
+        return [] if machine.done else machine.on_gripper_result(reply, self.world.t_s, step)
+
+    def send_segment(self, execution: _Execution, index: int) -> list[Command]:
         assert execution.payload is not None and execution.machine is not None
         world = self.world
         trajectory = execution.payload.goals[index]
@@ -206,7 +203,7 @@ class InProcessExecutor:
         # Accepted at once (the node hears it a round trip later): the next may go out.
         return execution.machine.on_controller_accepted(index, world.t_s)
 
-    def _stop_motion(self, command: StopMotion) -> None:
+    def stop_motion(self, execution: _Execution, command: StopMotion) -> None:
         world = self.world
         measured = world.joint_state().positions
         if self._last_goal is not None:

@@ -19,6 +19,10 @@ projections at once from the robot's optional vectorised ``partial_ik``;
 as cheaply, the projections that surely fail the workspace or the synchronisation test (the
 latter also counting the speed the tracking starts with: :mod:`raapwaste_scheduler.bounds`).
 
+The stages' records (start state, reach, place motion, draft) are in
+:mod:`raapwaste_scheduler.motions`; the plan's segments are cut from the stage motions by
+:func:`raapwaste_scheduler.assembly.assemble_plan`.
+
 Thread-safety: the pipeline holds only caches of immutable values (a dict store or lookup is
 atomic in CPython); the robot model is pure and the collision checker must be re-entrant.
 """
@@ -27,28 +31,24 @@ from __future__ import annotations
 
 import itertools
 import math
-import threading
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import Protocol, TypeVar
+from typing import TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
 
-from raapwaste_robots.collision import GRASP_CONTACT, Pair
-from raapwaste_robots.model import GripperKind, IKResult, RobotModel
+from raapwaste_robots.collision import GRASP_CONTACT
+from raapwaste_robots.model import IKResult, RobotModel
 from raapwaste_scheduler import bounds
 from raapwaste_scheduler import trajectory as tj
+from raapwaste_scheduler.assembly import assemble_plan
 from raapwaste_scheduler.config import SchedulerConfig
+from raapwaste_scheduler.motions import CollisionChecker, Draft, PlaceMotion, Reach, StartState
 from raapwaste_scheduler.records import (
     FloatArray,
-    GripperAction,
-    GripperCommand,
     ManipulationPlan,
     PlanFailure,
     ProjectedGrasp,
-    Segment,
-    SegmentName,
     Stage,
 )
 from raapwaste_scheduler.trajectory import JointSamples
@@ -59,93 +59,6 @@ _MISS = object()
 _SPEED_WAVE = 3
 """Projections per object and pass of the tracking-speed test of
 :meth:`PickPlacePipeline.surely_late` (the ones it rejects are an object's first one or two)."""
-
-
-class CollisionChecker(Protocol):
-    """What the pipeline needs of a collision world (``raapwaste_robots`` CollisionWorld)."""
-
-    def is_free(self, q: FloatArray, allowed: Sequence[Pair] = ()) -> bool:
-        """True when the robot at ``q`` touches nothing in the cell but ``allowed`` pairs."""
-        ...
-
-
-class PerThreadChecker:
-    """One collision world per thread, made by ``factory`` (fcl worlds are not thread-safe)."""
-
-    def __init__(self, factory: Callable[[], CollisionChecker]) -> None:
-        self._factory = factory
-        self._local = threading.local()
-
-    def is_free(self, q: FloatArray, allowed: Sequence[Pair] = ()) -> bool:
-        world = getattr(self._local, 'world', None)
-        if world is None:
-            world = self._local.world = self._factory()
-        return bool(world.is_free(q, allowed))
-
-    def first_colliding(self, q_samples: FloatArray, allowed: Sequence[Pair] = ()
-                        ) -> int | None:
-        """The thread's world's ``first_colliding`` (or its ``is_free`` per sample)."""
-        world = getattr(self._local, 'world', None)
-        if world is None:
-            world = self._local.world = self._factory()
-        batch = getattr(world, 'first_colliding', None)
-        if batch is not None:
-            return batch(q_samples, allowed)  # type: ignore[no-any-return]
-        for index, q in enumerate(q_samples):
-            if not world.is_free(q, allowed):
-                return index
-        return None
-
-
-@dataclass(frozen=True, eq=False)
-class StartState:
-    """The robot at rest at ``q`` from time ``t_s`` on (the request, or a plan's end)."""
-
-    q: FloatArray
-    t_s: float
-
-
-@dataclass(frozen=True, eq=False)
-class Reach:
-    """Stage 1 result: the pre-grasp and grasp joint states of one projection."""
-
-    q_pre: FloatArray
-    q_grasp: FloatArray
-    retreat_bound_q: tuple[FloatArray, ...]
-    """Every IK solution of the retreat's end pose (for the pre-place bound)."""
-
-
-@dataclass(frozen=True, eq=False)
-class PlaceMotion:
-    """Stages 5+6 result for one bin: above-bin state, descent (+ release) and retreat."""
-
-    q_above: FloatArray
-    approach: JointSamples
-    release_t_s: float
-    retreat: JointSamples | None
-
-    @property
-    def duration_s(self) -> float:
-        return self.approach.duration_s + (0.0 if self.retreat is None else
-                                           self.retreat.duration_s)
-
-
-@dataclass(frozen=True, eq=False)
-class Draft:
-    """A plan whose motions are timed and within limits but not yet collision-checked."""
-
-    pg: ProjectedGrasp
-    start: StartState
-    reach: Reach
-    delay_s: float
-    approach: JointSamples
-    tracking: JointSamples
-    retreat: JointSamples
-    pre_place: JointSamples | None
-    """The direct motion; None when Ruckig could not make it (the planner will)."""
-    place: PlaceMotion
-    duration_s: float
-    """The plan's duration if the direct pre-place motion is free, else a lower bound."""
 
 
 def _fail(stage: Stage, reason: str, pg: ProjectedGrasp | None = None) -> PlanFailure:
@@ -853,93 +766,12 @@ class PickPlacePipeline:
             pre = self.planned_pre_place(draft.retreat.q[-1], draft.place.q_above, pg)
         if isinstance(pre, PlanFailure):
             return pre
-        return self._assemble(pg, draft.start, draft.delay_s, rule,
-                              (draft.approach, draft.tracking, draft.retreat, pre), draft.place)
+        return assemble_plan(self.robot, self.config, self.bin_for(pg), pg, draft.start,
+                             draft.delay_s, rule,
+                             (draft.approach, draft.tracking, draft.retreat, pre), draft.place)
 
     def plan(self, pg: ProjectedGrasp, start: StartState, rule: str = '') -> \
             ManipulationPlan | PlanFailure:
         """Every stage for one projected grasp; the plan or the first failure."""
         draft = self.draft(pg, start)
         return draft if isinstance(draft, PlanFailure) else self.verify(draft, rule)
-
-    def _assemble(self, pg: ProjectedGrasp, start: StartState, delay_s: float, rule: str,
-                  motions: tuple[JointSamples, JointSamples, JointSamples, JointSamples],
-                  place: PlaceMotion) -> ManipulationPlan:
-        """Cut the stage motions into the plan's segments so that every gripper command falls
-        on a segment end: tracking ends at contact (the hold after it opens the retreat), the
-        place approach ends at the release (the dwell after it opens the place retreat)."""
-        c = self.config
-        cand = pg.candidate
-        opening = cand.opening_m if cand.opening_m > 0.0 else self.robot.gripper.opening_max_m
-        approach, track, lift, pre = motions
-        place_up = place.retreat
-        contact = _split(track, c.descent_duration_s)
-        release = _split(place.approach, place.release_t_s)
-        pieces: list[tuple[SegmentName, tuple[JointSamples, ...], GripperAction]] = [
-            (SegmentName.APPROACH, (approach,), GripperAction.NONE),
-            (SegmentName.TRACKING, (contact[0],), GripperAction.CLOSE),
-            (SegmentName.RETREAT, (contact[1], lift), GripperAction.NONE)]
-        dwell_and_up = (release[1],) if place_up is None else (release[1], place_up)
-        if release[0].duration_s > 0.0:
-            pieces += [(SegmentName.PRE_PLACE, (pre,), GripperAction.NONE),
-                       (SegmentName.PLACE_APPROACH, (release[0],), GripperAction.OPEN)]
-        else:  # released from above the bin: no descent, the release ends the pre-place
-            pieces.append((SegmentName.PRE_PLACE, (pre,), GripperAction.OPEN))
-        pieces.append((SegmentName.PLACE_RETREAT, dwell_and_up, GripperAction.NONE))
-        segments: list[Segment] = []
-        t0 = 0.0
-        for name, chain, action in pieces:
-            part = tj.concatenate(chain)
-            if part.duration_s <= 0.0:
-                continue
-            t_end = t0 + part.duration_s
-            grip = None
-            if action is GripperAction.CLOSE:
-                grip = GripperCommand(action, t_end)
-            elif action is GripperAction.OPEN:
-                grip = GripperCommand(action, t_end, opening)
-            segments.append(Segment(name, part.t_s + t0, part.q, part.qd, part.qdd, grip))
-            t0 = t_end
-        t_start = start.t_s + delay_s
-        # the fingers pre-shape during the approach; a cup has nothing to pre-shape
-        initial = GripperCommand(GripperAction.OPEN, 0.0, opening) \
-            if self.robot.gripper.kind is GripperKind.FINGER else None
-        return ManipulationPlan(
-            object_id=cand.object_id, target_bin=self.bin_for(pg), t_request_s=start.t_s,
-            t_start_s=t_start, segments=tuple(segments), t_pick_s=pg.t_s,
-            conveyor_T_pick=pg.conveyor_T_grasp, duration_s=t_start + t0 - start.t_s,
-            rule=rule, projection_index=pg.index, initial_gripper=initial)
-
-
-def _split(samples: JointSamples, t_s: float) -> tuple[JointSamples, JointSamples]:
-    """The samples up to and from ``t_s`` (a sample time; both parts keep that sample)."""
-    i = int(np.searchsorted(samples.t_s, t_s - 1e-9))
-    i = min(i, len(samples.t_s) - 1)
-    t_i = samples.t_s[i]
-    return (JointSamples(samples.t_s[:i + 1], samples.q[:i + 1], samples.qd[:i + 1],
-                         samples.qdd[:i + 1]),
-            JointSamples(samples.t_s[i:] - t_i, samples.q[i:], samples.qd[i:], samples.qdd[i:]))
-
-
-def plan_violation(plan: ManipulationPlan, robot: RobotModel, collision: CollisionChecker,
-                   collision_dt_s: float) -> str | None:
-    """Independent check of a finished plan: limits, continuity, collisions on samples."""
-    prev: Segment | None = None
-    for seg in plan.segments:
-        samples = JointSamples(seg.t_s, seg.q, seg.qd, seg.qdd)
-        why = tj.limit_violation(samples, robot.limits)
-        if why is not None:
-            return f'{seg.name.value}: {why}'
-        if prev is not None and (not math.isclose(prev.t_s[-1], seg.t_s[0], abs_tol=1e-9) or
-                                 float(np.max(np.abs(prev.q[-1] - seg.q[0]))) > 1e-6):
-            return f'{seg.name.value}: does not continue {prev.name.value}'
-        # the retreat opens with the hold at grasp height, which the tracking stage checked
-        allowed = GRASP_CONTACT if seg.name in (SegmentName.TRACKING, SegmentName.RETREAT) \
-            else ()
-        hit = tj.first_collision(lambda q, allowed=allowed: collision.is_free(q, allowed),
-                                 seg.t_s, seg.q,
-                                 collision_dt_s)
-        if hit is not None:
-            return f'{seg.name.value}: collision at {hit:.3f} s'
-        prev = seg
-    return None

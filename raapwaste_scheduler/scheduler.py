@@ -27,12 +27,8 @@ from raapwaste_robots.model import RobotModel
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.errors import SchedulerConfigError, UnknownRuleError
 from raapwaste_scheduler.evaluation import Evaluator, Mapper, ObjectCandidates, serial_map
-from raapwaste_scheduler.pipeline import (
-    CollisionChecker,
-    PerThreadChecker,
-    PickPlacePipeline,
-    StartState,
-)
+from raapwaste_scheduler.motions import CollisionChecker, PerThreadChecker, StartState
+from raapwaste_scheduler.pipeline import PickPlacePipeline
 from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.queue import GraspQueue, PushResult
 from raapwaste_scheduler.records import (

@@ -7,7 +7,7 @@ import functools
 from raapwaste_robots.model import RobotModel
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.fakes import FakeCollisionWorld, FakeGantry
-from raapwaste_scheduler.pipeline import CollisionChecker
+from raapwaste_scheduler.motions import CollisionChecker
 from raapwaste_scheduler.records import GraspCandidate, GripperKind
 from raapwaste_scheduler.scheduler import Scheduler
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from raapwaste_scheduler.pipeline import plan_violation
+from raapwaste_scheduler.assembly import plan_violation
 from raapwaste_scheduler.records import (
     GraspCandidate,
     GripperAction,

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from raapwaste_scheduler.assembly import plan_violation
 from raapwaste_scheduler.config import SchedulerConfig
-from raapwaste_scheduler.pipeline import plan_violation
 from raapwaste_scheduler.records import ManipulationPlan
 from raapwaste_scheduler.scheduler import Scheduler
 from tests.raapwaste_scheduler.scheduler_scenes import (
