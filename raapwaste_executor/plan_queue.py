@@ -116,7 +116,8 @@ class PlanQueue(Generic[T]):
         if before.done and before.outcome is not Outcome.SUCCEEDED:
             if self._done(queued):
                 return None
-            return Void(queued, f'the plan before it ended {before.outcome.name}')
+            ended = before.outcome.name if before.outcome is not None else 'without an outcome'
+            return Void(queued, f'the plan before it ended {ended}')
         if self.begun(queued):
             return None
         if before.done:

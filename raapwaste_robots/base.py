@@ -152,7 +152,7 @@ class BaseRobotModel:
         kinds = {j.name: j.kind for j in self.spec.urdf.joints}
         return [kinds.get(name, 'revolute') for name in self.spec.joint_names]
 
-    def flange_in_base(self, q: Sequence[float]) -> FloatArray:
+    def flange_in_base(self, q: Sequence[float] | FloatArray) -> FloatArray:
         """``base_T_flange`` at joint state ``q``."""
         raise NotImplementedError
 
@@ -192,7 +192,7 @@ class BaseRobotModel:
         """``base_T_flange`` of many tool poses (m, 4, 4) at once."""
         return self._base_inv @ np.asarray(conveyor_T_tcp, dtype=float) @ self._tcp_inv
 
-    def stand_in_joint_positions(self, q: Sequence[float]) -> dict[str, float]:
+    def stand_in_joint_positions(self, q: Sequence[float] | FloatArray) -> dict[str, float]:
         """Positions of the URDF's joints, by name, that display joint state ``q``.
 
         For a serial robot the URDF joints are the model's joints; a parallel robot
@@ -351,7 +351,7 @@ class BaseRobotModel:
         return sum(w * (a - b) ** 2 for w, a, b in zip(self._weights, sol, ref))
 
     # -- collision ----------------------------------------------------------------------------
-    def collision_poses12(self, q: Sequence[float]) -> list[Affine12]:
+    def collision_poses12(self, q: Sequence[float] | FloatArray) -> list[Affine12]:
         """``conveyor_T_shape`` of every collision shape at ``q`` (hot path, 12-float format).
 
         Same order and count as :meth:`collision_shapes` for every ``q``: the URDF's shapes,

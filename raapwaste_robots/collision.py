@@ -110,7 +110,8 @@ class CollisionWorld:
                  ignore_pairs: Iterable[Pair] = ()) -> None:
         self.robot = robot
         stand = tuple(getattr(getattr(robot, 'spec', None), 'stand', ()))
-        robot_ignores = getattr(getattr(robot, 'spec', None), 'ignore_pairs', frozenset())
+        robot_ignores: frozenset[frozenset[str]] = getattr(
+            getattr(robot, 'spec', None), 'ignore_pairs', frozenset())
         self._ignore = frozenset(robot_ignores) | frozenset(frozenset(p) for p in ignore_pairs)
         self._allowed_cache: dict[tuple[Pair, ...], frozenset[frozenset[str]]] = {}
         self._names: dict[int, str] = {}

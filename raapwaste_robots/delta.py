@@ -83,7 +83,7 @@ class DeltaModel(FourAxisModel):
             + [(s.name, s.kind, s.params) for s in spec.gripper.collision])
 
     # -- kinematics -----------------------------------------------------------------------------
-    def elbows(self, q: Sequence[float]) -> list[tuple[float, float, float]]:
+    def elbows(self, q: Sequence[float] | FloatArray) -> list[tuple[float, float, float]]:
         """Elbow positions in the base frame for arm angles ``q[:3]``."""
         out = []
         for (cx, sx), t in zip(self._axes, (q[0], q[1], q[2])):
@@ -91,7 +91,7 @@ class DeltaModel(FourAxisModel):
             out.append((reach * cx, reach * sx, -self.upper_arm_m * math.sin(t)))
         return out
 
-    def platform_position(self, q: Sequence[float]) -> tuple[float, float, float]:
+    def platform_position(self, q: Sequence[float] | FloatArray) -> tuple[float, float, float]:
         """Flange (platform centre) position in the base frame; forward kinematics.
 
         Raises:
@@ -126,7 +126,7 @@ class DeltaModel(FourAxisModel):
         return (x1 + x * ux + y * vx + h * nx, y1 + x * uy + y * vy + h * ny,
                 z1 + x * uz + y * vz + h * nz)
 
-    def flange_in_base(self, q: Sequence[float]) -> FloatArray:
+    def flange_in_base(self, q: Sequence[float] | FloatArray) -> FloatArray:
         """``base_T_flange``: platform centre, z down, turned by the wrist angle."""
         x, y, z = self.platform_position(q)
         return down_pose(x, y, z, float(q[3]))
@@ -228,7 +228,7 @@ class DeltaModel(FourAxisModel):
         return WorkspaceCheck(True)
 
     # -- display and collision ------------------------------------------------------------------
-    def stand_in_joint_positions(self, q: Sequence[float]) -> dict[str, float]:
+    def stand_in_joint_positions(self, q: Sequence[float] | FloatArray) -> dict[str, float]:
         """The open-chain stand-in (urdf/delta.urdf): prismatic x, y, z and the wrist.
 
         ``delta_x``, ``delta_y``, ``delta_z`` place the platform centre (flange) in the base
@@ -238,7 +238,7 @@ class DeltaModel(FourAxisModel):
         x, y, z = self.platform_position(q)
         return {'delta_x': x, 'delta_y': y, 'delta_z': z, 'delta_wrist': float(q[3])}
 
-    def collision_poses12(self, q: Sequence[float]) -> list[Affine12]:
+    def collision_poses12(self, q: Sequence[float] | FloatArray) -> list[Affine12]:
         """Upper and lower arms as capsules, the platform, then the gripper."""
         x, y, z = self.platform_position(q)
         base = self._base12

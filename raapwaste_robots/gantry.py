@@ -33,7 +33,7 @@ class GantryModel(FourAxisModel):
         self.max_tilt_rad = spec.workspace.real('max_tool_tilt_rad', 0.0, 0.5)
         self._stroke = np.array([self._lower_tol[:3], self._upper_tol[:3]])[:, :, None]
 
-    def flange_in_base(self, q: Sequence[float]) -> FloatArray:
+    def flange_in_base(self, q: Sequence[float] | FloatArray) -> FloatArray:
         """``base_T_flange``: the column's end, z down, turned by ``q[3]``."""
         return down_pose(float(q[0]), float(q[1]), -float(q[2]) - self.column_m, float(q[3]))
 

@@ -30,7 +30,8 @@ def rpy_matrix(roll: float, pitch: float, yaw: float) -> FloatArray:
     ])
 
 
-def make_transform(xyz: Sequence[float], rpy: Sequence[float] = (0.0, 0.0, 0.0)) -> FloatArray:
+def make_transform(xyz: Sequence[float] | FloatArray,
+                   rpy: Sequence[float] | FloatArray = (0.0, 0.0, 0.0)) -> FloatArray:
     """4x4 homogeneous transform from a translation (m) and URDF roll-pitch-yaw (rad)."""
     out = np.eye(4)
     out[:3, :3] = rpy_matrix(float(rpy[0]), float(rpy[1]), float(rpy[2]))

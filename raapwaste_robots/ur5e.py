@@ -57,7 +57,7 @@ class UR5eModel(BaseRobotModel):
         self._ca = tuple(round(math.cos(a)) for a in self._alpha)
 
     # -- forward kinematics ---------------------------------------------------------------------
-    def dh_frames(self, q: Sequence[float]) -> list[list[float]]:
+    def dh_frames(self, q: Sequence[float] | FloatArray) -> list[list[float]]:
         """``base_T_frame_i`` for DH frames 1..6, each a row-major 3x4 list of 12 floats."""
         # Running product in plain floats: 6 small products beat 6 numpy matmuls by ~5x.
         m = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0]
@@ -78,7 +78,7 @@ class UR5eModel(BaseRobotModel):
             out.append(m)
         return out
 
-    def flange_in_base(self, q: Sequence[float]) -> FloatArray:
+    def flange_in_base(self, q: Sequence[float] | FloatArray) -> FloatArray:
         """``base_T_flange`` (DH frame 6, UR's ``tool0``) at joint state ``q``."""
         m = self.dh_frames(q)[5]
         return np.array([m[0:4], m[4:8], m[8:12], [0.0, 0.0, 0.0, 1.0]])

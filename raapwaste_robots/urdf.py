@@ -83,16 +83,16 @@ class UrdfChain:
         self.shapes = tuple(_shape(link.get('name', ''), col, path)
                             for link in root.findall('link') for col in link.findall('collision'))
         joints: list[UrdfJoint] = []
-        for joint in root.findall('joint'):
-            axis_el = joint.find('axis')
+        for element in root.findall('joint'):
+            axis_el = element.find('axis')
             axis = tuple(float(v) for v in (axis_el.get('xyz', '1 0 0') if axis_el is not None
                                             else '1 0 0').split())
-            parent, child = joint.find('parent'), joint.find('child')
+            parent, child = element.find('parent'), element.find('child')
             joints.append(UrdfJoint(
-                joint.get('name', ''), joint.get('type', ''),
+                element.get('name', ''), element.get('type', ''),
                 parent.get('link', '') if parent is not None else '',
                 child.get('link', '') if child is not None else '',
-                _origin(joint.find('origin')), (axis[0], axis[1], axis[2])))
+                _origin(element.find('origin')), (axis[0], axis[1], axis[2])))
         children = {j.child for j in joints}
         roots = [name for name in self.link_names if name not in children]
         if len(roots) != 1:

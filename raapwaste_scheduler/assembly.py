@@ -4,6 +4,7 @@ check of a finished plan.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -99,9 +100,8 @@ def plan_violation(plan: ManipulationPlan, robot: RobotModel, collision: Collisi
         # the retreat opens with the hold at grasp height, which the tracking stage checked
         allowed = GRASP_CONTACT if seg.name in (SegmentName.TRACKING, SegmentName.RETREAT) \
             else ()
-        hit = tj.first_collision(lambda q, allowed=allowed: collision.is_free(q, allowed),
-                                 seg.t_s, seg.q,
-                                 collision_dt_s)
+        hit = tj.first_collision(functools.partial(collision.is_free, allowed=allowed),
+                                 seg.t_s, seg.q, collision_dt_s)
         if hit is not None:
             return f'{seg.name.value}: collision at {hit:.3f} s'
         prev = seg

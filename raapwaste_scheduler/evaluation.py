@@ -18,11 +18,12 @@ again).
 
 from __future__ import annotations
 
+import functools
 import heapq
 import itertools
 import math
 import time
-from collections import Counter
+from collections import Counter, defaultdict
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import TypeVar
@@ -87,7 +88,7 @@ class Evaluator:
         self.candidates_evaluated = 0
         self.failures: Counter[Stage] = Counter()
         self.first_failures: dict[int, PlanFailure] = {}
-        self.stage_time_s: Counter[str] = Counter()
+        self.stage_time_s: dict[str, float] = defaultdict(float)
 
     @property
     def tool_position(self) -> np.ndarray:
@@ -187,7 +188,7 @@ class Evaluator:
                 continue
             if level == FREE:
                 placed = self._timed('place_bound',
-                                     lambda pg=pg: pipe.placement_bound_s(pg, start))
+                                     functools.partial(pipe.placement_bound_s, pg, start))
                 if placed is None:  # a failure in sight: the refinement reports it
                     refine(pg, value)
                 else:
@@ -199,7 +200,8 @@ class Evaluator:
                 while heap and len(batch) < self.batch and heap[0][1] == REFINED:
                     batch.append(heapq.heappop(heap)[3])
                 self.candidates_evaluated += len(batch)
-                drafts = self._timed('draft', lambda batch=batch: self._map(
+                drafts = self._timed('draft', functools.partial(
+                    self._map,
                     lambda entry: pipe.draft(entry[0], start, entry[1]),  # type: ignore[index]
                     batch))
                 for draft in drafts:
@@ -210,7 +212,7 @@ class Evaluator:
                                               draft))
             else:
                 assert isinstance(item, Draft)
-                plan = self._timed('verify', lambda item=item: pipe.verify(item, self.rule))
+                plan = self._timed('verify', functools.partial(pipe.verify, item, self.rule))
                 if isinstance(plan, PlanFailure):
                     self._failed(plan)
                 else:

@@ -312,6 +312,7 @@ class PickPlacePipeline:
     def _check_collision(self, stage: Stage, samples: JointSamples,
                          pg: ProjectedGrasp | None) -> PlanFailure | None:
         allowed = GRASP_CONTACT if stage is Stage.TRACKING else ()
+        hit: float | None
         batch = getattr(self.collision, 'first_colliding', None)
         if batch is not None:  # all the samples' shape poses in one pass
             picked = tj.collision_samples(samples.t_s, self.config.collision_dt_s)
@@ -710,8 +711,10 @@ class PickPlacePipeline:
             return bound
         reach = self.reach(pg)  # both cached by refined_bound_s
         place = self.place(self.bin_for(pg))
-        if isinstance(reach, PlanFailure) or isinstance(place, PlanFailure):
-            return reach if isinstance(reach, PlanFailure) else place
+        if isinstance(reach, PlanFailure):
+            return reach
+        if isinstance(place, PlanFailure):
+            return place
         head = self.tracking_start(pg, reach)
         if isinstance(head, PlanFailure):
             return head
@@ -739,8 +742,12 @@ class PickPlacePipeline:
         direct = self.direct_pre_place(lift.q[-1], place.q_above)
         pre = direct if isinstance(direct, JointSamples) else None
         base = self.lower_bound_s(pg, start)
-        tail = pre.duration_s if pre is not None or isinstance(base, PlanFailure) else \
-            bound - base  # the pre-place bound the planner's path cannot beat
+        if pre is not None:
+            tail = pre.duration_s
+        elif isinstance(base, PlanFailure):
+            return base
+        else:
+            tail = bound - base  # the pre-place bound the planner's path cannot beat
         duration = (pg.t_s - self.config.descent_duration_s - start.t_s +
                     track.duration_s + lift.duration_s + tail + place.duration_s)
         return Draft(pg, start, reach, delay, approach, track, lift, pre, place, duration)

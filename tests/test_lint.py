@@ -1,4 +1,5 @@
-"""The tree passes the pinned linter (ruff, configured in pyproject.toml): one style, checked."""
+"""The tree passes the pinned linter and type checker (ruff and mypy, configured in
+pyproject.toml): one style, checked."""
 
 from __future__ import annotations
 
@@ -13,4 +14,11 @@ def test_ruff_finds_nothing() -> None:
     done = subprocess.run([sys.executable, '-m', 'ruff', 'check', '--no-cache',
                            '--output-format', 'concise', str(REPO)],
                           capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_mypy_finds_nothing_in_the_cores() -> None:
+    """robots, scheduler and executor, as ``[tool.mypy]`` in pyproject.toml lists them."""
+    done = subprocess.run([sys.executable, '-m', 'mypy', '--no-incremental'],
+                          capture_output=True, text=True, cwd=REPO, timeout=600)
     assert done.returncode == 0, done.stdout + done.stderr
