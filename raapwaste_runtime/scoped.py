@@ -29,8 +29,9 @@ def stdout_fd_to(target_fd: int | None) -> Iterator[None]:
     """Point file descriptor 1 at ``target_fd`` (None: /dev/null), C-level prints included."""
     sys.stdout.flush()
     saved = os.dup(1)
-    devnull = os.open(os.devnull, os.O_WRONLY) if target_fd is None else None
-    os.dup2(devnull if target_fd is None else target_fd, 1)
+    source = os.open(os.devnull, os.O_WRONLY) if target_fd is None else target_fd
+    devnull = source if target_fd is None else None  # ours to close
+    os.dup2(source, 1)
     try:
         yield
     finally:

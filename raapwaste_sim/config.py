@@ -11,6 +11,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -208,7 +209,7 @@ def belt_config_from_cell(cell: CellDescription, **overrides: float) -> BeltConf
     return BeltConfig(**values)
 
 
-def camera_config_from_cell(cell: CellDescription, **overrides: float) -> CameraConfig:
+def camera_config_from_cell(cell: CellDescription, **overrides: Any) -> CameraConfig:
     """The camera of ``cell`` (optical-frame pose, field of view, resolution), or the default."""
     if cell.camera is None:
         return CameraConfig(**overrides)

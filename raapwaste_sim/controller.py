@@ -242,7 +242,7 @@ class JointTrajectoryController:
         return self._last_command
 
     def submit(self, goal: TrajectoryGoal, now_s: float,
-               measured_positions: Sequence[float]) -> GoalHandle:
+               measured_positions: Sequence[float] | FloatArray) -> GoalHandle:
         """Validate and accept (or reject) a goal.
 
         Args:
@@ -266,7 +266,7 @@ class JointTrajectoryController:
         self._active, self._plan = handle, plan
         return handle
 
-    def cancel(self, handle: GoalHandle, measured_positions: Sequence[float]) -> bool:
+    def cancel(self, handle: GoalHandle, measured_positions: Sequence[float] | FloatArray) -> bool:
         """Cancel ``handle`` if it is the active goal, then hold the measured position.
 
         Returns:
@@ -278,7 +278,7 @@ class JointTrajectoryController:
         self._stop(measured_positions)
         return True
 
-    def hold(self, measured_positions: Sequence[float]) -> None:
+    def hold(self, measured_positions: Sequence[float] | FloatArray) -> None:
         """Abort nothing, forget any trajectory and hold ``measured_positions`` (protective stop).
 
         The active goal, if any, ends ABORTED with INVALID_GOAL ('stopped').
@@ -287,8 +287,8 @@ class JointTrajectoryController:
             self._active._finish(GoalStatus.ABORTED, ErrorCode.INVALID_GOAL, 'stopped')
         self._stop(measured_positions)
 
-    def update(self, now_s: float, measured_positions: Sequence[float],
-               measured_velocities: Sequence[float] | None = None) -> JointState:
+    def update(self, now_s: float, measured_positions: Sequence[float] | FloatArray,
+               measured_velocities: Sequence[float] | FloatArray | None = None) -> JointState:
         """Advance to ``now_s``: check tolerances, finish the goal if due, return the command.
 
         Args:
@@ -376,7 +376,7 @@ class JointTrajectoryController:
                               plan.states[i], plan.states[i + 1], plan.orders[i])
 
     def _state_before(self, start_s: float, now_s: float,
-                      measured_positions: Sequence[float]) -> _Before:
+                      measured_positions: Sequence[float] | FloatArray) -> _Before:
         """JTC's point before the trajectory: the last command at its time (the measured state
         at rest before any); spliced, the running trajectory until it hands over."""
         plan = self._plan
@@ -392,7 +392,7 @@ class JointTrajectoryController:
         return _Before(now_s, self._state_at_rest(measured_positions))
 
     def _compile(self, goal: TrajectoryGoal, now_s: float,
-                 measured_positions: Sequence[float]) -> _Plan:
+                 measured_positions: Sequence[float] | FloatArray) -> _Plan:
         n = len(self._names)
         names = tuple(goal.joint_names)
         unknown = [name for name in names if name not in self._names]

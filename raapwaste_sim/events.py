@@ -94,9 +94,9 @@ class BinRegion:
 
     @cached_property
     def _bin_T_conveyor(self) -> FloatArray:
-        return np.linalg.inv(self.conveyor_T_bin)
+        return np.asarray(np.linalg.inv(self.conveyor_T_bin), dtype=np.float64)
 
-    def contains(self, position_m: Sequence[float]) -> bool:
+    def contains(self, position_m: Sequence[float] | FloatArray) -> bool:
         """True when the point lies inside the bin (between its walls, below its rim)."""
         bin_T_conveyor = self._bin_T_conveyor
         p = bin_T_conveyor[:3, :3] @ np.asarray(position_m) + bin_T_conveyor[:3, 3]
@@ -141,20 +141,22 @@ class EventMonitor:
         return None if tracked is None else tracked.material
 
     def spawned(self, t_s: float, object_id: int, material: Material,
-                position_m: Sequence[float]) -> SimEvent:
+                position_m: Sequence[float] | FloatArray) -> SimEvent:
         self._objects[object_id] = _Tracked(material, ObjectPhase.ON_BELT)
         return self._event(t_s, EventKind.SPAWNED, object_id, position_m)
 
-    def grasped(self, t_s: float, object_id: int, position_m: Sequence[float]) -> SimEvent:
+    def grasped(self, t_s: float, object_id: int,
+                position_m: Sequence[float] | FloatArray) -> SimEvent:
         tracked = self._objects[object_id]
         tracked.phase, tracked.was_grasped = ObjectPhase.HELD, True
         return self._event(t_s, EventKind.GRASPED, object_id, position_m)
 
-    def released(self, t_s: float, object_id: int, position_m: Sequence[float]) -> SimEvent:
+    def released(self, t_s: float, object_id: int,
+                 position_m: Sequence[float] | FloatArray) -> SimEvent:
         self._objects[object_id].phase = ObjectPhase.FREE
         return self._event(t_s, EventKind.RELEASED, object_id, position_m)
 
-    def missed(self, t_s: float, object_id: int, position_m: Sequence[float],
+    def missed(self, t_s: float, object_id: int, position_m: Sequence[float] | FloatArray,
                detail: str) -> SimEvent:
         return self._event(t_s, EventKind.MISSED, object_id, position_m, detail=detail)
 
@@ -190,7 +192,7 @@ class EventMonitor:
                 tracked.phase = ObjectPhase.ON_BELT  # released back onto the belt
         return events
 
-    def _event(self, t_s: float, kind: EventKind, object_id: int, p: Sequence[float],
+    def _event(self, t_s: float, kind: EventKind, object_id: int, p: Sequence[float] | FloatArray,
                bin_name: str = '', detail: str = '') -> SimEvent:
         return SimEvent(t_s, kind, object_id, self.material(object_id),
                         (float(p[0]), float(p[1]), float(p[2])), bin_name, detail)

@@ -106,7 +106,7 @@ class GripperHost(Protocol):
         """Every object on or above the belt (held ones included)."""
         ...
 
-    def surface_distance(self, object_id: int, point_m: Sequence[float],
+    def surface_distance(self, object_id: int, point_m: Sequence[float] | FloatArray,
                          max_distance_m: float) -> float:
         """Distance from ``point_m`` to the object's surface, inf beyond ``max_distance_m``."""
         ...
@@ -116,7 +116,7 @@ class GripperHost(Protocol):
     def detach(self, object_id: int) -> None: ...
 
 
-def vacuum_attach_ok(conveyor_T_tcp: FloatArray, centre_m: Sequence[float],
+def vacuum_attach_ok(conveyor_T_tcp: FloatArray, centre_m: Sequence[float] | FloatArray,
                      surface_distance_m: float, config: GripperSimConfig) -> tuple[bool, str]:
     """The vacuum rule: contact, centres close in xy, cup pointing down. Returns (ok, why not)."""
     if surface_distance_m > config.contact_margin_m:

@@ -142,7 +142,7 @@ class SimSettings:
         Raises:
             SimConfigError: A combination is invalid (e.g. size_min_m > size_max_m).
         """
-        v = {spec.name: spec.default for spec in SIM_PARAMS}
+        v: dict[str, Any] = {spec.name: spec.default for spec in SIM_PARAMS}
         v.update(values)
         probs = list(v['spawn.material_probs'])
         if len(probs) != len(Material):

@@ -424,7 +424,7 @@ class SimWorld:
 
     # -- GripperHost ---------------------------------------------------------------------------
 
-    def surface_distance(self, object_id: int, point_m: Sequence[float],
+    def surface_distance(self, object_id: int, point_m: Sequence[float] | FloatArray,
                          max_distance_m: float) -> float:
         pb = self._connected()
         self._catch_up()

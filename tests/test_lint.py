@@ -18,7 +18,8 @@ def test_ruff_finds_nothing() -> None:
 
 
 def test_mypy_finds_nothing_in_the_cores() -> None:
-    """robots, scheduler and executor, as ``[tool.mypy]`` in pyproject.toml lists them."""
+    """runtime, robots, scheduler, executor and the sim, less their nodes and conversions
+    (``[tool.mypy]`` in pyproject.toml)."""
     done = subprocess.run([sys.executable, '-m', 'mypy', '--no-incremental'],
                           capture_output=True, text=True, cwd=REPO, timeout=600)
     assert done.returncode == 0, done.stdout + done.stderr
