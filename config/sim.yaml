@@ -29,9 +29,14 @@ raapwaste_sim:
     detector: perception              # ground_truth: this node publishes /raapwaste/detections
     ground_truth_detections: false    # true: ground-truth detections whatever the detector
     ground_truth.rate_hz: 5.0
-    clock.rate_hz: 100.0              # /clock per sim second
-    joint_states.rate_hz: 100.0
-    gripper_state.rate_hz: 50.0
+    # /clock, /joint_states and /gripper/state per sim second. Until the rate schedule
+    # (raapwaste_sim.rates) kept a rate between the 240 Hz steps, 100 Hz ran at 80 and 50 at
+    # 48; the graph was tuned at those. At 100/100/50 the delta's 45 s graph trial at
+    # real-time factor 2 (tests/raapwaste_launch/test_trial_graph.py) went late on 2 cores:
+    # its first way home TIMED_OUT and a held piece read as a missed grasp.
+    clock.rate_hz: 80.0
+    joint_states.rate_hz: 80.0
+    gripper_state.rate_hz: 48.0
     controller.path_position_tolerance: -1.0  # default per joint; -1 = unlimited
     controller.goal_position_tolerance: 0.01
     controller.goal_time_tolerance_s: 0.5
