@@ -78,22 +78,17 @@ def test_a_missed_grasp_releases_goes_home_replans_and_skips_after_n_tries() -> 
     assert py_trees.blackboard.Blackboard.get('/sorting/excluded') == (1,)
 
 
-def test_a_prefetched_plan_answered_after_a_miss_is_not_queued_behind_the_way_home() -> None:
-    # The answer for the plan after object 1 comes once the grasp has missed and the robot is
-    # on its way home: that plan starts at object 1's place, where the robot never gets.
-    cell = FakeCell(unreachable={1}, prefetch_delay_s=1.3)
-    root = create_root(cell.ports(), CONFIG)
-    run(root, cell, 30.0, until=lambda: cell.log.count('home') >= 1 and
-        cell.log[-1].startswith('execute'))
-    after_home = cell.log[cell.log.index('home') + 1:]
-    assert after_home[0] == 'request exclude=[]', cell.log  # asked afresh, from home
-    assert [e for e in after_home if e.startswith('execute')] == [cell.log[-1]]
-
-
-def test_no_plan_is_prefetched_from_a_failed_plan_while_the_robot_goes_home() -> None:
-    # The first prefetch finds nothing; its retry falls in the recovery after the miss, when
-    # the running execution is the way home: a plan from the failed plan's end is worthless.
-    cell = FakeCell(unreachable={1}, prefetch_empty_until_s=101.2)
+@pytest.mark.parametrize('cell', [
+    # the answer for the plan after object 1 comes once its grasp has missed and the robot is
+    # on its way home
+    FakeCell(unreachable={1}, prefetch_delay_s=1.3),
+    # the first prefetch finds nothing, and its retry falls in the recovery after the miss
+    FakeCell(unreachable={1}, prefetch_empty_until_s=101.2),
+], ids=['answered after the miss', 'retried during the way home'])
+def test_after_a_miss_no_plan_from_the_failed_plan_is_queued_behind_the_way_home(
+        cell: FakeCell) -> None:
+    # Such a plan starts at object 1's place, where the robot never gets: the next plan must
+    # be asked afresh, from home.
     root = create_root(cell.ports(), CONFIG)
     run(root, cell, 30.0, until=lambda: cell.log.count('home') >= 1 and
         cell.log[-1].startswith('execute'))

@@ -115,6 +115,17 @@ def _misses(world: SimWorld) -> list[tuple[int, str]]:
     return [(e.object_id, e.detail) for e in world.events if e.kind is EventKind.MISSED]
 
 
+def _the_one_miss(world: SimWorld, close_s: float) -> tuple[int, str]:
+    """Close to grasp for ``close_s``: nothing held; open again: the one miss it reports."""
+    world.gripper.command(GripperCommand.finger(0.0, grasp=True))
+    world.run_until(world.t_s + close_s)
+    assert world.gripper.held_object_id == -1
+    world.gripper.command(GripperCommand.finger(0.085))
+    world.step(1)
+    [miss] = _misses(world)
+    return miss
+
+
 def test_finger_closes_on_an_object_between_the_fingers(gantry_urdf: Path) -> None:
     with make_world(gantry_urdf, gripper=finger_model()) as world:
         oid = spawn_settled(world, Material.WOOD, -0.8, yaw_rad=np.pi / 2)
@@ -136,12 +147,7 @@ def test_finger_squeezing_a_piece_off_its_centre_is_a_miss(gantry_urdf: Path) ->
         oid = spawn_settled(world, Material.WOOD, -0.8, yaw_rad=np.pi / 2)
         # the pads (20 mm wide) 25 mm beside the piece's centre, still on the piece
         _finger_pick(world, oid, y_offset=0.025)
-        world.gripper.command(GripperCommand.finger(0.0, grasp=True))
-        world.run_until(world.t_s + 0.4)
-        assert world.gripper.held_object_id == -1
-        world.gripper.command(GripperCommand.finger(0.085))
-        world.step(1)
-        [(missed, detail)] = _misses(world)
+        missed, detail = _the_one_miss(world, 0.4)
         assert missed == oid and 'beside the pads' in detail, detail
 
 
@@ -150,12 +156,7 @@ def test_a_finger_coming_down_on_the_piece_is_a_miss(gantry_urdf: Path) -> None:
         oid = spawn_settled(world, Material.WOOD, -0.8, yaw_rad=np.pi / 2)
         world.gripper.command(GripperCommand.finger(0.02))  # pre-shaped too narrow
         _finger_pick(world, oid)
-        world.gripper.command(GripperCommand.finger(0.0, grasp=True))
-        world.run_until(world.t_s + 0.3)
-        assert world.gripper.held_object_id == -1
-        world.gripper.command(GripperCommand.finger(0.085))
-        world.step(1)
-        [(missed, detail)] = _misses(world)
+        missed, detail = _the_one_miss(world, 0.3)
         assert missed == oid and 'came down on the piece' in detail, detail
 
 
