@@ -12,6 +12,8 @@ from enum import IntEnum
 
 import numpy as np
 
+from raapwaste_robots.model import JointStateSample as JointStateSample  # the one record
+
 
 class Outcome(IntEnum):
     """How an execution ended; the values are ExecutePlan.Result's outcome codes."""
@@ -119,16 +121,3 @@ class Plan:
     start_time_s: float
     segments: tuple[Segment, ...]
     initial_gripper_command: GripperCommand = field(default_factory=GripperCommand)
-
-
-@dataclass(frozen=True)
-class JointStateSample:
-    """A measured joint state; ``stamp_s`` on the node's clock."""
-
-    names: tuple[str, ...]
-    positions: tuple[float, ...]
-    velocities: tuple[float, ...] = ()
-    stamp_s: float = 0.0
-
-    def position_of(self) -> dict[str, float]:
-        return dict(zip(self.names, self.positions, strict=False))

@@ -39,7 +39,7 @@ from raapwaste_bt.ports import GripperStatus, Ports
 from raapwaste_bt.tree import create_root
 from raapwaste_executor.config import ExecutorConfig
 from raapwaste_launch import inprocess
-from raapwaste_launch.headless_ports import HeadlessPorts, InProcessExecutor, measured_state
+from raapwaste_launch.headless_ports import HeadlessPorts, InProcessExecutor
 from raapwaste_launch.trial import TRIAL_DESCRIPTION, TrialOptions, add_trial_arguments, summary
 from raapwaste_perception.config import grasp_config
 from raapwaste_perception.grasp import GraspGenerator
@@ -206,7 +206,7 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
             t = world.t_s
             executor.poll_controller()
             if rates.is_due('joints', t):
-                state = measured_state(world)
+                state = world.joint_state()
                 ports.latest_state = state
                 executor.on_joint_state(state)
             if rates.is_due('gripper', t):

@@ -62,13 +62,6 @@ class Ready(Generic[T]):
         return self._value
 
 
-def measured_state(world: SimWorld) -> JointStateSample:
-    """``/joint_states`` as the executor and the tree read it."""
-    sample = world.joint_state()
-    return JointStateSample(sample.names, tuple(map(float, sample.positions)),
-                            tuple(map(float, sample.velocities)), sample.stamp_s)
-
-
 class _Execution:
     """One plan in the executor; the tree's ``ExecutionHandle`` on it."""
 

@@ -109,6 +109,21 @@ class CollisionShape:
     conveyor_T_shape: FloatArray
 
 
+@dataclass(frozen=True)
+class JointStateSample:
+    """A robot's measured joint state, the one record of it (the sim reports it, the executor
+    and the tree read it): positions in rad (or m for prismatic joints), velocities per second,
+    ``stamp_s`` on the clock that measured it."""
+
+    names: tuple[str, ...]
+    positions: tuple[float, ...]
+    velocities: tuple[float, ...] = ()
+    stamp_s: float = 0.0
+
+    def position_of(self) -> dict[str, float]:
+        return dict(zip(self.names, self.positions, strict=False))
+
+
 class GripperKind(Enum):
     """The two gripper families, behind one command interface (the one declaration: every
     package imports it from here)."""

@@ -15,6 +15,7 @@ from raapwaste_msgs.msg import DetectedObject, DetectedObjectArray, MaterialCoun
 from raapwaste_msgs.msg import GripperCommand as GripperCommandMsg
 from raapwaste_msgs.msg import GripperState as GripperStateMsg
 from raapwaste_msgs.msg import SimEvent as SimEventMsg
+from raapwaste_robots.model import JointStateSample
 from raapwaste_runtime.stamps import s_to_time, time_to_s
 from raapwaste_sim.camera import CameraFrame, CameraIntrinsics
 from raapwaste_sim.controller import ControllerFeedback, JointTolerance, TrajectoryGoal
@@ -23,7 +24,6 @@ from raapwaste_sim.gripper import GripperCommand, GripperKind, GripperState
 from raapwaste_sim.materials import Material
 from raapwaste_sim.metrics import Counts, MetricsReport
 from raapwaste_sim.trajectory import TrajectoryPoint
-from raapwaste_sim.world import JointStateSample
 
 CONVEYOR_FRAME = 'conveyor'
 CAMERA_FRAME = 'camera_optical'

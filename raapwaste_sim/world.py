@@ -34,7 +34,7 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 from scipy.spatial.transform import Rotation
 
-from raapwaste_robots.model import CellDescription
+from raapwaste_robots.model import CellDescription, JointStateSample
 from raapwaste_sim import scene
 from raapwaste_sim.camera import BeltCamera, CameraFrame
 from raapwaste_sim.config import SimConfig, material_bins_of
@@ -68,16 +68,6 @@ class DriveMode(Enum):
     """resetJointState to the command each step: exact tracking (see the module docstring)."""
     MOTOR = 'motor'
     """Position motors with velocity feed-forward: tracking with dynamics."""
-
-
-@dataclass(frozen=True)
-class JointStateSample:
-    """/joint_states as plain data, in the model's joint order."""
-
-    stamp_s: float
-    names: tuple[str, ...]
-    positions: FloatArray
-    velocities: FloatArray
 
 
 @dataclass
@@ -291,8 +281,9 @@ class SimWorld:
         return {**self._riding_counts, 'riding': self._riding_now}
 
     def joint_state(self) -> JointStateSample:
-        return JointStateSample(self._t_s, self._robot.joint_names, self._q.copy(),
-                                self._qd.copy())
+        """The joint state now, as ``/joint_states`` reports it."""
+        return JointStateSample(self._robot.joint_names, tuple(map(float, self._q)),
+                                tuple(map(float, self._qd)), self._t_s)
 
     def object_ids(self) -> tuple[int, ...]:
         """Ids of the objects that exist in the physics engine now."""
