@@ -3,7 +3,7 @@
 # ends the launch once the bag spans duration_s of sim time. No robot is driven (it stays idle),
 # so every object rides the belt past the camera and the cell. One command does it all, and
 # then checks the bag is whole (no frame lost) and describes it (see data/README.md):
-#   .venv/bin/python -m raapwaste_bags.sample data/cdw_stream --duration-s 20
+#   .venv/bin/python -m raapwaste_launch.cdw_stream data/cdw_stream --duration-s 20
 # It runs this description with
 #   FASTRTPS_DEFAULT_PROFILES_FILE=raapwaste_bags/fastdds_large_frames.xml
 # (with Fast DDS's defaults a 640x480 frame does not fit shared memory and best-effort frames
