@@ -23,10 +23,10 @@ from pathlib import Path
 from typing import Any
 
 from raapwaste_launch.sweep import SweepConfig, sweep
+from raapwaste_launch.trial import GRIPPERS
 
 GS_TARGET_PCT = 95.0
 ST_RATIO_TARGET = 0.85
-GRIPPERS = ('vacuum', 'finger')
 
 
 def compare(rows: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:

@@ -94,7 +94,7 @@ class PrefetchNextPlan(_Behaviour):
     def update(self) -> Status:
         request = self.bb.next_request
         if request is not None and request[1].done():
-            serial, pending, made_behind = request
+            serial, pending = request
             self.bb.next_request = None
             reply: PlanReply = pending.result()
             if reply.plan is not None:
@@ -102,7 +102,7 @@ class PrefetchNextPlan(_Behaviour):
                 self.feedback_message = f'next plan: object {reply.plan.object_id}'
                 execution = self.bb.plan_execution
                 if self.config.queue_next_plan and serial == self.bb.plan_serial and \
-                        execution is made_behind and not execution.done():
+                        execution is not None and not execution.done():
                     # Only behind the plan it was made for, while that one still runs (not
                     # behind the way home after it failed: the plan starts at its end state).
                     self.bb.next_execution = self.ports.executor.execute(reply.plan)
@@ -120,8 +120,7 @@ class PrefetchNextPlan(_Behaviour):
             self._retry_at_s = float('inf')
             exclude = tuple(sorted({*self.bb.excluded, plan.object_id}))
             self.bb.next_request = (serial, self.ports.planner.request(
-                plan.end_state, plan.end_time_s + self.handover_s(), exclude),
-                self.bb.plan_execution)
+                plan.end_state, plan.end_time_s + self.handover_s(), exclude))
             self.feedback_message = f'asked for the plan after object {plan.object_id}'
         return Status.SUCCESS
 

@@ -39,6 +39,7 @@ from raapwaste_perception.geometry import (
     interior_point,
     min_area_rect,
     point_in_polygon,
+    wrap_half_turn,
 )
 from raapwaste_perception.materials import Material
 from raapwaste_robots.model import GripperKind, GripperModel
@@ -183,12 +184,7 @@ def algorithm1(contour: ArrayLike) -> Algorithm1Result:
 def closing_yaw(longer_side_yaw_rad: float) -> float:
     """The TCP yaw that puts the closing axis (TCP x) across the shorter side, in
     ``(-pi/2, pi/2]`` (a parallel gripper is symmetric under a half turn)."""
-    yaw = longer_side_yaw_rad + 0.5 * math.pi
-    while yaw > 0.5 * math.pi:
-        yaw -= math.pi
-    while yaw <= -0.5 * math.pi:
-        yaw += math.pi
-    return yaw
+    return wrap_half_turn(longer_side_yaw_rad + 0.5 * math.pi)
 
 
 class DetectionLike(Protocol):

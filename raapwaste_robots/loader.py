@@ -83,12 +83,15 @@ def load_gripper(name: str, config_dir: Path | str | None = None,
     opening_min = sec.real('opening_min_m', 0.0, 0.5)
     opening_max = sec.real('opening_max_m', opening_min, 0.5)
     kind = GripperKind(sec.string('kind', allowed=GRIPPER_KINDS))
+    fingers = {key: sec.real(key, 0.0, high, default=0.0) for key, high in (
+        ('pad_width_m', 0.2), ('pad_length_m', 0.3), ('preshape_margin_m', 0.1),
+        ('tip_clearance_m', 0.1))}
     if kind is GripperKind.FINGER:  # the grasp generator, the scheduler and the sim all need these
         for key in ('pad_width_m', 'pad_length_m', 'preshape_margin_m'):
-            if not sec.has(key) or sec.real(key, 0.0, 0.3) <= 0.0:
+            if fingers[key] <= 0.0:
                 raise RobotConfigError(f"{sec.source}: '{sec.prefix}.{key}' is required for a "
                                        'finger gripper and must be > 0')
-        if not opening_max - opening_min > sec.real('preshape_margin_m', 0.0, 0.3):
+        if not opening_max - opening_min > fingers['preshape_margin_m']:
             raise RobotConfigError(
                 f"{sec.source}: '{sec.prefix}.preshape_margin_m' must be below the stroke "
                 f'opening_max_m - opening_min_m = {opening_max - opening_min:g} m')
@@ -103,10 +106,7 @@ def load_gripper(name: str, config_dir: Path | str | None = None,
         close_time_s=sec.real('close_time_s', 0.0, 5.0),
         open_time_s=sec.real('open_time_s', 0.0, 5.0),
         cup_radius_m=sec.real('cup_radius_m', 0.0, 0.2, default=0.0),
-        pad_width_m=sec.real('pad_width_m', 0.0, 0.2, default=0.0),
-        pad_length_m=sec.real('pad_length_m', 0.0, 0.3, default=0.0),
-        preshape_margin_m=sec.real('preshape_margin_m', 0.0, 0.1, default=0.0),
-        tip_clearance_m=sec.real('tip_clearance_m', 0.0, 0.1, default=0.0),
+        **fingers,
         grip_pressure_pa=(sec.real('grip_pressure_pa', -101_325.0, -1_000.0)
                           if kind is GripperKind.VACUUM else 0.0),
     )

@@ -32,12 +32,11 @@ def assemble_plan(robot: RobotModel, config: SchedulerConfig, bin_name: str,
     """Cut the stage motions into the plan's segments so that every gripper command falls
     on a segment end: tracking ends at contact (the hold after it opens the retreat), the
     place approach ends at the release (the dwell after it opens the place retreat)."""
-    c = config
     cand = pg.candidate
     opening = cand.opening_m if cand.opening_m > 0.0 else robot.gripper.opening_max_m
     approach, track, lift, pre = motions
     place_up = place.retreat
-    contact = _split(track, c.descent_duration_s)
+    contact = _split(track, config.descent_duration_s)
     release = _split(place.approach, place.release_t_s)
     pieces: list[tuple[SegmentName, tuple[JointSamples, ...], GripperAction]] = [
         (SegmentName.APPROACH, (approach,), GripperAction.NONE),
