@@ -17,9 +17,10 @@ import numpy as np
 import pybullet
 from scipy.spatial.transform import Rotation
 
-from raapwaste_robots.model import CollisionShape, ShapeKind
-from raapwaste_sim.config import BeltConfig
-from raapwaste_sim.events import BinRegion
+from raapwaste_robots.model import CellDescription, CollisionShape, ShapeKind
+from raapwaste_sim.config import BeltConfig, SimConfig
+from raapwaste_sim.events import BinRegion, CellRegions
+from raapwaste_sim.mount import RobotMount
 from raapwaste_sim.trajectory import FloatArray
 
 BELT_RGBA = (0.18, 0.18, 0.20, 1.0)
@@ -203,3 +204,38 @@ def add_stand(client: Any, conveyor_T_base: FloatArray, belt: BeltConfig) -> lis
               for s in (-1.0, 1.0)]
     bodies.append(add_box(client, [0.06, post_y + 0.05, 0.04], [x, 0.0, beam_z]))
     return bodies
+
+
+def build_cell(client: Any, config: SimConfig, cell: CellDescription,
+               robot: RobotMount) -> tuple[SlatBelt, CellRegions]:
+    """Floor, belt, the cell's static shapes and bins, and the robot's stand, into ``client``.
+
+    The cell's ``'belt'`` slab is replaced by the moving slats; a cell without static shapes
+    gets a default conveyor frame, a robot without a stand a default one (:func:`add_stand`).
+
+    Returns:
+        The belt, and the regions that tell where a piece ended up.
+    """
+    add_floor(client, config.belt)
+    belt = SlatBelt(client, config.belt)
+    static_names = {shape.name for shape in cell.static}
+    for shape in cell.static:
+        if shape.name != 'belt':
+            add_shape(client, shape, BIN_RGBA if '#' in shape.name else STEEL_RGBA)
+    if not cell.static:
+        add_conveyor_frame(client, config.belt)
+    regions = []
+    for name, conveyor_T_bin in cell.bins.items():
+        default = (config.bins.size_x_m, config.bins.size_y_m, config.bins.depth_m)
+        size = tuple(cell.bin_sizes_m.get(name, default))
+        built = any(n.startswith(f'{name}#') for n in static_names)
+        region, _ = add_bin(client, name, np.asarray(conveyor_T_bin), size, config.bins.wall_m,
+                            build=not built)
+        regions.append(region)
+    for shape in robot.stand:
+        add_shape(client, shape)
+    if not robot.stand:
+        add_stand(client, robot.conveyor_T_base, config.belt)
+    b = config.belt
+    return belt, CellRegions(b.start_x_m, b.end_x_m, b.width_m / 2.0, b.floor_z_m,
+                             tuple(regions))
