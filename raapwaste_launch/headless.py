@@ -252,13 +252,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         '\n')[0])
     add_trial_arguments(parser)
     parser.add_argument('--planning-time-scale', type=float, default=1.0,
-                        help='sim s per wall s of planning (0 = planning takes no sim time)')
+                        help='sim s per wall s of planning (0 = planning takes no sim time), '
+                             'in [0, 100]')
     parser.add_argument('--json', action='store_true', help='print the report as JSON')
     args = parser.parse_args(argv)
     options = TrialOptions(
         robot=args.robot, gripper=args.gripper, rule=args.rule,
         placement_rate_per_min=args.placement_rate, duration_s=args.duration_s, seed=args.seed,
         real_time_factor=0.0, detector=args.detector, report_dir=args.report_dir)
+    if not 0.0 <= args.planning_time_scale <= 100.0:  # also refuses nan
+        print(f'error: --planning-time-scale must be in [0, 100], got '
+              f'{args.planning_time_scale}', file=sys.stderr)
+        return 2
     try:
         # pybullet prints its build time and URDF warnings on fd 1: with --json, stdout holds
         # the one JSON object only

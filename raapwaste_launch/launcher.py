@@ -5,10 +5,15 @@ The launch ends when
   deadlines; exit code ``EXIT_INTERRUPTED``;
 - a required node dies: the others are shut down; ``EXIT_REQUIRED_NODE_DIED``;
 - a node marked ``ends_launch`` exits with 0 (e.g. the trial is over): ``EXIT_OK``, or its own
-  non-zero code passed on;
+  non-zero code passed on; killed by a signal, it counts as a required node that died;
 - every node has exited by itself: ``EXIT_OK`` if all exited with 0, else ``EXIT_NODE_FAILED``.
 A node marked ``respawn`` is restarted after ``respawn_delay_s``, at most ``max_respawns``
 times.
+
+The nodes end with the launcher however it ends, ``kill -9`` included: each is told the
+launcher's pid (``raapwaste_runtime.node_main.watch_launcher``). The merged parameter files live
+in a temporary folder named with the launcher's pid; it is removed when the launch ends, and a
+folder whose launcher is gone is removed by the next launch.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ from pathlib import Path
 from typing import IO
 
 from raapwaste_launch.description import LaunchDescription, NodeSpec
-from raapwaste_runtime.node_main import default_discovery_env
+from raapwaste_runtime.node_main import LAUNCHER_PID_ENV, default_discovery_env
 
 COLOURS = ('\033[36m', '\033[32m', '\033[33m', '\033[35m', '\033[34m', '\033[91m', '\033[96m',
            '\033[92m')
@@ -48,6 +53,31 @@ class LaunchExit(IntEnum):
     """A required node exited (or could not start); the rest were shut down."""
     INTERRUPTED = 130
     """Ctrl-C or SIGTERM."""
+
+
+PARAMS_DIR_PREFIX = 'raapwaste-launch-'
+"""Prefix of the launcher's temporary folders: ``<prefix><launcher pid>-<random>``."""
+
+
+def remove_orphaned_params_dirs(root: Path | None = None) -> list[Path]:
+    """Remove the temporary folders of launchers that are no longer running; return them."""
+    removed = []
+    for path in Path(root or tempfile.gettempdir()).glob(f'{PARAMS_DIR_PREFIX}*'):
+        pid = path.name[len(PARAMS_DIR_PREFIX):].split('-', 1)[0]
+        if pid.isdigit() and not _running(int(pid)):
+            shutil.rmtree(path, ignore_errors=True)
+            removed.append(path)
+    return removed
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # someone else's
+    return True
 
 
 @dataclass
@@ -82,11 +112,12 @@ class Launcher:
         self.description = description
         self._out = out or sys.stdout
         self._colour = self._out.isatty() if colour is None else colour
-        self._env = {**os.environ, 'PYTHONUNBUFFERED': '1', **(env or {})}
+        self._env = {**os.environ, 'PYTHONUNBUFFERED': '1', **(env or {}),
+                     LAUNCHER_PID_ENV: str(os.getpid())}
         default_discovery_env(self._env)
         self._shutdown_timeout_s = shutdown_timeout_s
         self._running: dict[str, _Running] = {}
-        self._params_dir = Path(tempfile.mkdtemp(prefix=f'raapwaste-{description.name}-'))
+        self._params_dir = Path()  # made by run
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._width = max(len(n.name) for n in description.nodes)
@@ -161,6 +192,8 @@ class Launcher:
         if in_main:
             for sig in previous:
                 signal.signal(sig, lambda *_: self._stop.set())
+        remove_orphaned_params_dirs()
+        self._params_dir = Path(tempfile.mkdtemp(prefix=f'{PARAMS_DIR_PREFIX}{os.getpid()}-'))
         try:
             for spec in self.description.nodes:
                 try:
@@ -185,12 +218,13 @@ class Launcher:
                     continue
                 running.exit_code = code
                 spec = running.spec
-                self.say(name, f'exited with code {code}')
-                if spec.ends_launch:
+                self.say(name, f'exited with code {code}' if code >= 0 else
+                         f'killed by {signal.Signals(-code).name}')
+                if spec.ends_launch and code >= 0:
                     self.say('launch', f'{name} ended the launch; shutting down the rest')
                     self.shutdown()
                     return LaunchExit.OK if code == 0 else code
-                if spec.required:
+                if spec.required or spec.ends_launch:
                     self.say('launch', f'required node {name} died (code {code}); '
                                        'shutting down the graph')
                     self.shutdown()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from dataclasses import asdict, dataclass
@@ -48,12 +49,34 @@ class TrialOptions:
             report_dir=report_dir)
 
     def check(self, graph: bool = True) -> None:
-        """Refuse bad values; ``graph`` False skips the real-time factor (headless runs)."""
+        """Refuse bad values before any node starts; ``graph`` False skips the real-time factor
+        (headless runs).
+
+        Raises:
+            ValueError: The message names the option and its allowed values.
+        """
+        from raapwaste_scheduler.rules import RULES
+
+        for option, value in (('--duration-s', self.duration_s),
+                              ('--placement-rate', self.placement_rate_per_min),
+                              ('--real-time-factor', self.real_time_factor)):
+            if not math.isfinite(value):
+                raise ValueError(f'{option} must be a finite number, got {value}')
         if self.duration_s <= 0:
             raise ValueError(f'--duration-s must be > 0 s, got {self.duration_s}')
         if not 0 < self.placement_rate_per_min <= 120:
             raise ValueError('--placement-rate must be in (0, 120] objects/min, got '
                              f'{self.placement_rate_per_min}')
+        if self.rule.lower() not in RULES:
+            raise ValueError(f'--rule must be one of {", ".join(sorted(RULES))}, got '
+                             f'{self.rule!r}')
+        if not 0 <= self.seed <= 2 ** 31 - 1:  # the sim's declared range of `seed`
+            raise ValueError(f'--seed must be in [0, 2147483647], got {self.seed}')
+        for option, value, allowed in (('--robot', self.robot, ROBOTS),
+                                       ('--gripper', self.gripper, GRIPPERS),
+                                       ('--detector', self.detector, DETECTORS)):
+            if value not in allowed:
+                raise ValueError(f'{option} must be one of {", ".join(allowed)}, got {value!r}')
         if graph and not 0 < self.real_time_factor <= 10:
             # Every DDS round trip of the closed loop costs wall time; "as fast as possible"
             # would make it unbounded in sim time (the sim's own 0 is for open-loop use).

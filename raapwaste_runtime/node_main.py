@@ -4,6 +4,14 @@
 keeps DDS discovery on the local host unless the caller chose otherwise, turns a refused
 configuration into a one-line error and exit code 2 instead of a traceback, and exits 0 on
 Ctrl-C or an external shutdown.
+
+Two departures from a bare ``rclpy.spin``, each for a user's sake:
+
+- ``-p name:=value`` wins over ``--params-file``, wherever it stands among the ROS arguments
+  (ROS 2 itself lets the later one win, so ``-p`` before a file was silently ignored).
+- A node started by the launcher ends when the launcher dies, even by ``kill -9``: the
+  launcher names itself in ``RAAPWASTE_LAUNCHER_PID``, and the node asks the kernel for a
+  SIGTERM when its parent dies (Linux ``PR_SET_PDEATHSIG``) and checks its parent every spin.
 """
 
 from __future__ import annotations
@@ -14,13 +22,16 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, MutableMapping, Sequence
+from collections.abc import Callable, Mapping, MutableMapping, Sequence
 from typing import TYPE_CHECKING
 
 from raapwaste_runtime.paths import CONFIG_DIR
 
 if TYPE_CHECKING:
     from rclpy.node import Node
+
+LAUNCHER_PID_ENV = 'RAAPWASTE_LAUNCHER_PID'
+"""The environment variable in which the launcher names its pid to the nodes it starts."""
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -54,6 +65,60 @@ def node_help(make_node: Callable[[], Node]) -> str:
             '--params-file file.yaml -r from:=to ...]')
 
 
+def parameters_last(argv: Sequence[str]) -> list[str]:
+    """``argv`` with every ``-p``/``--param`` of its ROS arguments moved after the rest.
+
+    rcl applies parameter sources in their order on the command line, the later winning; a
+    value given with ``-p`` is meant to override the files, wherever the user typed it.
+    """
+    out: list[str] = []
+    params: list[str] = []
+    in_ros = False
+    items = list(argv)
+    i = 0
+    while i < len(items):
+        item = items[i]
+        if item == '--ros-args':
+            in_ros = True
+        elif item == '--':
+            in_ros = False
+        elif in_ros and item in ('-p', '--param') and i + 1 < len(items):
+            params += [item, items[i + 1]]
+            i += 2
+            continue
+        out.append(item)
+        i += 1
+    if not params:
+        return out
+    last = len(out) - 1 - out[::-1].index('--ros-args')  # the last section gets them
+    end = out.index('--', last) if '--' in out[last:] else len(out)
+    return out[:end] + params + out[end:]
+
+
+def watch_launcher(env: Mapping[str, str] = os.environ) -> int | None:
+    """End this process with SIGTERM when the launcher named in the environment dies.
+
+    Returns:
+        The launcher's pid, to check against ``os.getppid()``, or None when no launcher
+        started this process. If it is already gone, SIGTERM is raised at once.
+    """
+    try:
+        launcher = int(env.get(LAUNCHER_PID_ENV, ''))
+    except ValueError:
+        return None
+    if os.getppid() != launcher:
+        return None  # started by something else (a shell under the launcher, a test)
+    if sys.platform.startswith('linux'):
+        import ctypes
+
+        pr_set_pdeathsig = 1
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(pr_set_pdeathsig, signal.SIGTERM, 0, 0, 0)
+    if os.getppid() != launcher:  # it died before the request took effect
+        os.kill(os.getpid(), signal.SIGTERM)
+    return launcher
+
+
 SPIN_PERIOD_S = 0.1
 """Longest a stop request (SIGINT, SIGTERM) waits for the spin loop to notice it, wall s."""
 CALLBACK_DRAIN_S = 2.0
@@ -79,6 +144,7 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None,
         print(node_help(make_node))
         return EXIT_OK
     default_discovery_env()
+    argv = parameters_last(argv)
     import rclpy
     from rclpy.exceptions import InvalidParameterValueException, ParameterException
     from rclpy.executors import (
@@ -91,6 +157,7 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None,
     stop = threading.Event()
     previous = {sig: signal.signal(sig, lambda _signum, _frame: stop.set())
                 for sig in (signal.SIGINT, signal.SIGTERM)}
+    launcher = watch_launcher()
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     executor = None
@@ -108,6 +175,9 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None,
             done.add_done_callback(lambda _f: executor.wake())  # no SPIN_PERIOD_S wait
         while not stop.is_set() and rclpy.ok() and (done is None or not done.done()):
             executor.spin_once(timeout_sec=SPIN_PERIOD_S)
+            if launcher is not None and os.getppid() != launcher:
+                print('the launcher is gone: shutting down', file=sys.stderr)
+                break
         if done is not None and done.done():
             result = done.result()
             return int(result) if isinstance(result, int) else EXIT_OK

@@ -98,7 +98,7 @@ time.sleep(60)
     threading.Thread(target=kill_later, daemon=True).start()
     code, log = launch([NodeSpec('a', sleeper), NodeSpec('victim', victim)])
     assert code == LaunchExit.REQUIRED_NODE_DIED
-    assert f'exited with code {-signal.SIGKILL}' in log
+    assert '[victim] killed by SIGKILL' in log
 
 
 def test_respawn_restarts_an_optional_node(tmp_path: Path) -> None:
@@ -187,3 +187,65 @@ def test_merged_parameters_override_files_in_order(tmp_path: Path) -> None:
     args = spec.ros_args(tmp_path)
     assert args[-2:] == ['--params-file', str(tmp_path / 'sched.yaml')]
     assert 'sched' in (tmp_path / 'sched.yaml').read_text()
+
+
+def test_node_ending_the_launch_killed_by_a_signal_counts_as_a_required_node_death(
+        tmp_path: Path) -> None:
+    sleeper = script(tmp_path, 'sleeper', SLEEPER)
+    killed = script(tmp_path, 'killed', 'import os, time; time.sleep(0.3); os.kill(os.getpid(), 9)')
+    code, log = launch([NodeSpec('sim', sleeper), NodeSpec('metrics', killed, ends_launch=True)])
+    assert code == LaunchExit.REQUIRED_NODE_DIED
+    assert '[metrics] killed by SIGKILL' in log
+    assert 'ended the launch' not in log
+
+
+WATCHED = '''
+import os, time
+from raapwaste_runtime.node_main import watch_launcher
+print('node pid', os.getpid(), 'watching', watch_launcher(), flush=True)
+time.sleep(60)
+'''
+
+LAUNCH_ONE = '''
+import sys
+from raapwaste_launch.description import LaunchDescription, NodeSpec
+from raapwaste_launch.launcher import Launcher
+print('launcher params dir prefix', flush=True)
+sys.exit(int(Launcher(LaunchDescription('t', (NodeSpec('watched', sys.argv[1]),))).run()))
+'''
+
+
+def test_nodes_and_temp_files_do_not_outlive_a_killed_launcher(tmp_path: Path) -> None:
+    import subprocess
+
+    from raapwaste_launch.launcher import PARAMS_DIR_PREFIX, remove_orphaned_params_dirs
+
+    watched = script(tmp_path, 'watched', WATCHED)
+    proc = subprocess.Popen([sys.executable, '-c', LAUNCH_ONE, watched], stdout=subprocess.PIPE,
+                            text=True, env={**os.environ, 'TMPDIR': str(tmp_path)})
+    assert proc.stdout is not None
+    node_pid = None
+    deadline = time.monotonic() + 30.0
+    while node_pid is None and time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if 'node pid' in line:
+            words = line.split()
+            node_pid = int(words[words.index('pid') + 1])
+            assert words[-1] == str(proc.pid), line  # it knows its launcher
+    assert node_pid is not None
+    params_dirs = list(tmp_path.glob(f'{PARAMS_DIR_PREFIX}{proc.pid}-*'))
+    assert params_dirs
+    proc.kill()
+    proc.wait(timeout=10)
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline:
+        try:
+            os.kill(node_pid, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.05)
+    else:
+        os.kill(node_pid, signal.SIGKILL)
+        pytest.fail('the node outlived its launcher')
+    assert remove_orphaned_params_dirs(tmp_path) == params_dirs
+    assert not params_dirs[0].exists()
