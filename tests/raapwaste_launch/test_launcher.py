@@ -192,7 +192,8 @@ def test_merged_parameters_override_files_in_order(tmp_path: Path) -> None:
 def test_node_ending_the_launch_killed_by_a_signal_counts_as_a_required_node_death(
         tmp_path: Path) -> None:
     sleeper = script(tmp_path, 'sleeper', SLEEPER)
-    killed = script(tmp_path, 'killed', 'import os, time; time.sleep(0.3); os.kill(os.getpid(), 9)')
+    killed = script(tmp_path, 'killed',
+                    'import os, time; time.sleep(0.3); os.kill(os.getpid(), 9)')
     code, log = launch([NodeSpec('sim', sleeper), NodeSpec('metrics', killed, ends_launch=True)])
     assert code == LaunchExit.REQUIRED_NODE_DIED
     assert '[metrics] killed by SIGKILL' in log
