@@ -52,7 +52,7 @@ from raapwaste_scheduler.queue import PushOutcome
 from raapwaste_scheduler.scheduler import Scheduler
 from raapwaste_sim.events import ground_truth_detections
 from raapwaste_sim.materials import Material
-from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport
+from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport, report_document
 from raapwaste_sim.rates import RateSchedule
 from raapwaste_sim.settings import SimSettings, build_world
 from raapwaste_sim.world import SimWorld
@@ -80,21 +80,10 @@ def node_parameters(options: TrialOptions,
     return {node.name: node.merged_parameters() for node in graph.nodes}
 
 
-def headline(report: MetricsReport) -> dict[str, float]:
-    """The ``SortingMetrics`` headline of ``report.json`` (``sim.conversions.metrics_msg``)."""
-    minutes = report.duration_s / 60.0
-    return {'elapsed_s': report.duration_s, 'sorting_throughput_per_min': report.st_per_min,
-            'sorting_ratio_pct': report.sr_percent, 'grasping_success_pct': report.gs_percent,
-            'placement_rate_per_min': report.totals.spawned / minutes if minutes > 0 else 0.0}
-
-
 def report_dict(report: MetricsReport, trial: Mapping[str, Any],
                 run: Mapping[str, Any]) -> dict[str, Any]:
     """The metrics node's ``report.json`` content, plus ``mode`` and ``run`` (how it ran)."""
-    full = report.to_dict()
-    return {'metrics': headline(report), 'counts': full['totals'],
-            'by_material': full['by_material'], 'ignored_events': 0, 'trial': dict(trial),
-            'mode': MODE, 'run': dict(run)}
+    return {**report_document(report, trial), 'mode': MODE, 'run': dict(run)}
 
 
 @dataclass

@@ -22,7 +22,7 @@ from raapwaste_sim.controller import ControllerFeedback, JointTolerance, Traject
 from raapwaste_sim.events import EventKind, GroundTruthDetection, SimEvent
 from raapwaste_sim.gripper import GripperCommand, GripperKind, GripperState
 from raapwaste_sim.materials import Material
-from raapwaste_sim.metrics import Counts, MetricsReport
+from raapwaste_sim.metrics import Counts, MetricsReport, headline
 from raapwaste_sim.trajectory import TrajectoryPoint
 
 CONVEYOR_FRAME = 'conveyor'
@@ -165,12 +165,8 @@ def _counts_msg(name: str, c: Counts) -> MaterialCounts:
 
 
 def metrics_msg(report: MetricsReport, t_s: float) -> SortingMetrics:
-    minutes = report.duration_s / 60.0
     return SortingMetrics(
-        header=header(t_s, ''), elapsed_s=report.duration_s,
-        sorting_throughput_per_min=report.st_per_min,
-        sorting_ratio_pct=report.sr_percent, grasping_success_pct=report.gs_percent,
-        placement_rate_per_min=report.totals.spawned / minutes if minutes > 0 else 0.0,
+        header=header(t_s, ''), **headline(report),
         total=_counts_msg('all', report.totals),
         per_material=[_counts_msg(name, c) for name, c in report.by_material.items()])
 

@@ -11,21 +11,49 @@ Definitions (DESIGN.md, the paper), read on ground truth only:
   *approached* when a grasp attempt ended on it (GRASPED or MISSED event); a miss the sim could
   not attribute to any object (id -1) counts as one approached, not grasped, object.
 
-Counts behind each number: spawned, detected, plan executed, approached, grasped, placed
-correctly, placed in the wrong bin, missed (approached, never grasped), dropped (fell after a
-grasp), fell off the belt (never grasped), left the belt.
+Counts behind each number: spawned, detected, plan executed, approached, grasped, missed
+(approached, never grasped). And where each spawned piece ended, in exactly one bucket:
+placed correctly, placed in the wrong bin, dropped (fell after a grasp), fell off the belt (never
+grasped), left the belt, still on the belt at the end, held at the end (or released and not yet
+landed). ``spawned`` equals the sum of those buckets in every report (:meth:`Counts.unaccounted`
+is 0).
+
+The events are trusted only as far as they tell one consistent story per piece the sim spawned.
+An event of a piece never spawned, a second SPAWNED, an event after the piece's end, a grasp of a
+held piece, a release of a free one: each is rejected and counted by its reason, and changes
+nothing. So are detections of pieces never spawned (sim ids), and tracker ids beyond the number
+of pieces spawned (perception ids).
 """
 
 from __future__ import annotations
 
 import json
+from collections import Counter
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field, replace
+from enum import Enum
 
 from raapwaste_sim.events import EventKind, SimEvent
 from raapwaste_sim.materials import Material
 
 UNKNOWN = 'unknown'
+
+
+class Fate(Enum):
+    """Where a piece is, as the events tell it: the terminal bucket of a report at its end."""
+
+    ON_BELT = 'on_belt_at_end'
+    HELD = 'held_at_end'
+    PLACED_CORRECT = 'placed_correct'
+    PLACED_WRONG = 'placed_wrong'
+    DROPPED = 'dropped'
+    FELL_OFF_BELT = 'fell_off_belt'
+    LEFT_BELT = 'left_belt'
+
+    @property
+    def final(self) -> bool:
+        """True when nothing more may happen to the piece."""
+        return self not in (Fate.ON_BELT, Fate.HELD)
 
 
 @dataclass(frozen=True)
@@ -38,12 +66,32 @@ class Counts:
     """Detected objects that were picked and released into a bin (SR's numerator)."""
     approached: int = 0
     grasped: int = 0
+    missed: int = 0
     placed_correct: int = 0
     placed_wrong: int = 0
-    missed: int = 0
     dropped: int = 0
     fell_off_belt: int = 0
     left_belt: int = 0
+    on_belt_at_end: int = 0
+    held_at_end: int = 0
+    """In the gripper at the end, or released and not yet landed."""
+
+    @property
+    def unaccounted(self) -> int:
+        """Spawned pieces in no terminal bucket (negative: in more than one); always 0."""
+        return self.spawned - sum(getattr(self, fate.value) for fate in Fate)
+
+
+class Rejected(Enum):
+    """Why an event or a detection was not counted."""
+
+    NOT_SPAWNED = 'event of a piece never spawned'
+    SPAWNED_TWICE = 'second SPAWNED of a piece'
+    AFTER_END = 'event after the piece ended (placed, dropped, off the belt)'
+    GRASPED_WHILE_HELD = 'GRASPED of a piece already held'
+    RELEASED_WHILE_FREE = 'RELEASED of a piece not held'
+    DETECTED_NOT_SPAWNED = 'detection of a piece never spawned'
+    DETECTIONS_BEYOND_SPAWNED = 'tracker ids beyond the number of pieces spawned'
 
 
 @dataclass(frozen=True)
@@ -56,12 +104,35 @@ class MetricsReport:
     gs_percent: float
     totals: Counts
     by_material: dict[str, Counts] = field(default_factory=dict)
+    rejected: dict[str, int] = field(default_factory=dict)
+    """Inputs not counted, by reason (:class:`Rejected`'s texts); empty when all was sound."""
 
     def to_dict(self) -> dict[str, object]:
         return asdict(self)
 
     def to_json(self) -> str:
         return json.dumps(self.to_dict(), indent=2, sort_keys=True)
+
+
+def headline(report: MetricsReport) -> dict[str, float]:
+    """The ``SortingMetrics`` headline figures (the message's names) of ``report``."""
+    minutes = report.duration_s / 60.0
+    return {'elapsed_s': report.duration_s, 'sorting_throughput_per_min': report.st_per_min,
+            'sorting_ratio_pct': report.sr_percent, 'grasping_success_pct': report.gs_percent,
+            'placement_rate_per_min': report.totals.spawned / minutes if minutes > 0 else 0.0}
+
+
+def report_document(report: MetricsReport, trial: Mapping[str, object],
+                    rejected: Mapping[str, int] | None = None) -> dict[str, object]:
+    """``report.json``: ``metrics`` (the headline), ``counts`` and ``by_material`` (the counts
+    behind it), ``rejected`` (inputs not counted, by reason; ``rejected`` adds the caller's
+    own), ``trial`` (its settings)."""
+    full = report.to_dict()
+    merged = Counter(report.rejected)
+    merged.update(rejected or {})
+    return {'metrics': headline(report), 'counts': full['totals'],
+            'by_material': full['by_material'], 'rejected': dict(sorted(merged.items())),
+            'trial': dict(trial)}
 
 
 def _percent(part: int, whole: int) -> float:
@@ -78,17 +149,16 @@ class MetricsAccumulator:
 
     def __init__(self, material_bins: Mapping[Material, str] | None = None) -> None:
         self._bins = {m: (material_bins or {}).get(m, m.value) for m in Material}
-        self._material: dict[int, Material] = {}
-        self._spawned: set[int] = set()
+        self._material: dict[int, Material | None] = {}
+        self._fate: dict[int, Fate] = {}  # every spawned piece, in order
         self._detected: set[int] = set()
         self._approached: set[int] = set()
         self._grasped: set[int] = set()
-        self._placed: dict[int, bool] = {}  # object id -> in the right bin
-        self._dropped: set[int] = set()
-        self._fell: set[int] = set()
-        self._left: set[int] = set()
+        self._released: set[int] = set()  # released by the gripper, not landed nor re-grasped
+        self._released_in_bin: set[int] = set()  # placed in any bin: the plan was carried out
         self._unattributed_misses = 0
         self._foreign_detections: set[int] = set()
+        self._rejected: Counter[Rejected] = Counter()
 
     def add_detection(self, object_id: int, is_sim_id: bool = True) -> None:
         """Record that ``object_id`` was detected.
@@ -99,42 +169,82 @@ class MetricsAccumulator:
                 False for a perception tracker's own ids, which count towards ``detected``
                 (totals only) and let SR credit placed objects no sim-id detection covers.
         """
+        # A detection may overtake its piece's SPAWNED (another topic): sim ids are checked
+        # against the spawned pieces when a report is made.
         (self._detected if is_sim_id else self._foreign_detections).add(object_id)
 
     def add_events(self, events: Iterable[SimEvent]) -> None:
         for event in events:
             self.add_event(event)
 
-    def add_event(self, event: SimEvent) -> None:
-        oid = event.object_id
-        if event.material is not None and oid >= 0:
-            self._material.setdefault(oid, event.material)
-        kind = event.kind
+    def add_event(self, event: SimEvent) -> bool:
+        """Count ``event``; False when it was rejected (counted by its reason instead)."""
+        reason = self._refusal(event)
+        if reason is not None:
+            self._rejected[reason] += 1
+            return False
+        oid, kind = event.object_id, event.kind
         if kind is EventKind.SPAWNED:
-            self._spawned.add(oid)
-        elif kind is EventKind.GRASPED:
-            self._approached.add(oid)
-            self._grasped.add(oid)
+            self._fate[oid] = Fate.ON_BELT
+            self._material[oid] = event.material
         elif kind is EventKind.MISSED:
             if oid >= 0:
                 self._approached.add(oid)
             else:
                 self._unattributed_misses += 1
+        elif kind is EventKind.GRASPED:
+            self._approached.add(oid)
+            self._grasped.add(oid)
+            self._released.discard(oid)
+            self._fate[oid] = Fate.HELD
+        elif kind is EventKind.RELEASED:
+            self._released.add(oid)  # in the HELD bucket until it lands
         elif kind is EventKind.PLACED:
             material = self._material.get(oid)
-            self._placed[oid] = material is not None and self._bins[material] == event.bin_name
+            right = material is not None and self._bins[material] == event.bin_name
+            self._fate[oid] = Fate.PLACED_CORRECT if right else Fate.PLACED_WRONG
+            self._released_in_bin.add(oid)
+            self._released.discard(oid)
         elif kind is EventKind.DROPPED:
-            (self._dropped if oid in self._grasped else self._fell).add(oid)
+            self._fate[oid] = Fate.DROPPED if oid in self._grasped else Fate.FELL_OFF_BELT
+            self._released.discard(oid)
         elif kind is EventKind.LEFT_BELT:
-            self._left.add(oid)
+            self._fate[oid] = Fate.LEFT_BELT
+            self._released.discard(oid)
+        return True
+
+    def _refusal(self, event: SimEvent) -> Rejected | None:
+        oid, kind = event.object_id, event.kind
+        fate = self._fate.get(oid)
+        if kind is EventKind.SPAWNED:
+            return Rejected.SPAWNED_TWICE if fate is not None else (
+                Rejected.NOT_SPAWNED if oid < 0 else None)
+        if kind is EventKind.MISSED and oid < 0:
+            return None  # a miss with no piece near: GS counts it
+        if fate is None:
+            return Rejected.NOT_SPAWNED
+        if fate.final:
+            return Rejected.AFTER_END
+        if kind is EventKind.GRASPED and fate is Fate.HELD and oid not in self._released:
+            return Rejected.GRASPED_WHILE_HELD
+        if kind is EventKind.RELEASED and (fate is not Fate.HELD or oid in self._released):
+            return Rejected.RELEASED_WHILE_FREE
+        return None
 
     def report(self, duration_s: float) -> MetricsReport:
         """The metrics over a trial of ``duration_s`` sim seconds so far."""
+        rejected = Counter(self._rejected)
+        unknown = self._detected.difference(self._fate)
+        if unknown:
+            rejected[Rejected.DETECTED_NOT_SPAWNED] += len(unknown)
         totals = self._counts(None)
         if self._foreign_detections:
-            uncovered = sum(1 for oid in self._placed if oid not in self._detected)
-            foreign = len(self._foreign_detections)
-            totals = replace(totals, detected=totals.detected + foreign,
+            foreign = min(len(self._foreign_detections), len(self._fate))
+            if len(self._foreign_detections) > foreign:
+                rejected[Rejected.DETECTIONS_BEYOND_SPAWNED] += (
+                    len(self._foreign_detections) - foreign)
+            uncovered = sum(1 for oid in self._released_in_bin if oid not in self._detected)
+            totals = replace(totals, detected=min(totals.detected + foreign, totals.spawned),
                              plan_executed=totals.plan_executed + min(foreign, uncovered))
         by_material = {m.value: self._counts(m) for m in Material}
         minutes = duration_s / 60.0
@@ -143,7 +253,9 @@ class MetricsAccumulator:
             st_per_min=totals.placed_correct / minutes if minutes > 0.0 else 0.0,
             sr_percent=_percent(totals.plan_executed, totals.detected),
             gs_percent=_percent(totals.grasped, totals.approached),
-            totals=totals, by_material=by_material)
+            totals=totals, by_material=by_material,
+            rejected={reason.value: n for reason, n in sorted(
+                rejected.items(), key=lambda item: item[0].value)})
 
     def _counts(self, material: Material | None) -> Counts:
         def count(ids: Iterable[int]) -> int:
@@ -152,14 +264,14 @@ class MetricsAccumulator:
         extra = self._unattributed_misses if material is None else 0
         approached = count(self._approached) + extra
         grasped = count(self._grasped)
+        fates = Counter(fate for oid, fate in self._fate.items()
+                        if material is None or self._material.get(oid) is material)
+        detected = [oid for oid in self._detected if oid in self._fate]
         return Counts(
-            spawned=count(self._spawned), detected=count(self._detected),
-            plan_executed=count(o for o in self._detected if o in self._placed),
-            approached=approached, grasped=grasped,
-            placed_correct=count(o for o, ok in self._placed.items() if ok),
-            placed_wrong=count(o for o, ok in self._placed.items() if not ok),
-            missed=approached - grasped, dropped=count(self._dropped),
-            fell_off_belt=count(self._fell), left_belt=count(self._left))
+            spawned=count(self._fate), detected=count(detected),
+            plan_executed=count(o for o in detected if o in self._released_in_bin),
+            approached=approached, grasped=grasped, missed=approached - grasped,
+            **{fate.value: fates[fate] for fate in Fate})
 
 
 def compute_metrics(events: Iterable[SimEvent], detected_ids: Iterable[int], duration_s: float,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,9 +22,10 @@ from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.parameters import ParamSpec, declare_parameters
 from raapwaste_sim import conversions as conv
 from raapwaste_sim.materials import Material
-from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport
+from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport, report_document
 
 _GRACE_S = 0.5
+UNKNOWN_EVENT = 'SimEvent of an unknown code'
 
 METRICS_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('duration_s', 600.0, 'Trial length in sim seconds; at its end the report is '
@@ -32,6 +34,8 @@ METRICS_PARAMS: tuple[ParamSpec, ...] = (
               read_only=True),
     ParamSpec('publish_period_s', 1.0, 'Sim seconds between /raapwaste/metrics messages.',
               0.01, 100.0, read_only=True),
+    ParamSpec('progress_period_s', 60.0, 'Sim seconds between progress lines in the log '
+              '(0 = none).', 0.0, 1e6, read_only=True),
     ParamSpec('detector', 'ground_truth', "Who publishes /raapwaste/detections: ground_truth "
               "(ids are the sim's object ids) or perception (tracker ids).",
               choices=('ground_truth', 'perception'), read_only=True),
@@ -54,9 +58,9 @@ class MetricsNode(Node):
     Subscriptions: ``/raapwaste/sim/events`` (SimEvent, reliable, depth 1000),
     ``/raapwaste/detections`` (DetectedObjectArray).
     Publisher: ``/raapwaste/metrics`` (SortingMetrics) at ``publish_rate_hz``.
-    At ``duration_s`` of sim time it writes ``<report_dir>/report.json`` (``metrics``: the
-    SortingMetrics headline names; ``counts`` and ``by_material``: the counts behind them;
-    ``ignored_events``; ``trial``: the trial's settings) and shuts down (exit 0).
+    At ``duration_s`` of sim time it writes ``<report_dir>/report.json``
+    (:func:`raapwaste_sim.metrics.report_document`; an event of unknown code is rejected there
+    too) and shuts down (exit 0).
     Parameters: ``METRICS_PARAMS``.
     """
 
@@ -80,7 +84,9 @@ class MetricsNode(Node):
                                  self._on_detections, 10)
         self.create_timer(float(v['publish_period_s']), self._on_timer)
         self._done = False
-        self._ignored_events = 0
+        self._progress_period_s = float(v['progress_period_s'])
+        self._next_progress_s = self._progress_period_s
+        self._unknown_events = 0
         self._trial = {name: v[name] for name in (
             'robot', 'gripper', 'rule', 'placement_rate_per_min', 'seed', 'duration_s',
             'detector')}
@@ -92,7 +98,7 @@ class MetricsNode(Node):
         try:
             self._acc.add_event(conv.sim_event_from_msg(msg))
         except KeyError:
-            self._ignored_events += 1  # counted in the report: a bad input never crashes
+            self._unknown_events += 1  # counted in the report: a bad input never crashes
             self.get_logger().warning(f'unknown SimEvent code {msg.event}; ignored')
 
     def _on_detections(self, msg: DetectedObjectArray) -> None:
@@ -104,7 +110,18 @@ class MetricsNode(Node):
             return
         t = self._now_s()
         elapsed = min(t, self._duration_s) if self._duration_s > 0 else t
-        self._publisher.publish(conv.metrics_msg(self._acc.report(elapsed), t))
+        report = self._acc.report(elapsed)
+        self._publisher.publish(conv.metrics_msg(report, t))
+        if 0.0 < self._next_progress_s <= elapsed and (
+                self._duration_s <= 0 or elapsed < self._duration_s):
+            self._next_progress_s += self._progress_period_s * math.ceil(
+                (elapsed - self._next_progress_s + 1e-9) / self._progress_period_s)
+            total = f' of {self._duration_s:.0f}' if self._duration_s > 0 else ''
+            c = report.totals
+            self.get_logger().info(
+                f'{elapsed:.0f}{total} s: {c.spawned} spawned, {c.placed_correct} sorted, '
+                f'{c.on_belt_at_end} on the belt; ST {report.st_per_min:.1f}/min, '
+                f'SR {report.sr_percent:.1f} %, GS {report.gs_percent:.1f} %')
         if self._duration_s > 0 and t >= self._duration_s:
             self._done = True
             # Events of the last instants may still be in flight: finish after a short grace
@@ -125,19 +142,13 @@ class MetricsNode(Node):
     def _write(self, report: MetricsReport) -> None:
         if not self._report_dir:
             return
-        msg = conv.metrics_msg(report, self._now_s())
-        headline = {name: getattr(msg, name) for name in (
-            'elapsed_s', 'sorting_throughput_per_min', 'sorting_ratio_pct',
-            'grasping_success_pct', 'placement_rate_per_min')}
         path = Path(self._report_dir) / 'report.json'
         path.parent.mkdir(parents=True, exist_ok=True)
-        full = report.to_dict()
+        unknown = {UNKNOWN_EVENT: self._unknown_events} if self._unknown_events else {}
         # Written aside and renamed, so a reader never sees half a report.
         partial = path.with_suffix('.json.partial')
-        partial.write_text(json.dumps(
-            {'metrics': headline, 'counts': full['totals'], 'by_material': full['by_material'],
-             'ignored_events': self._ignored_events, 'trial': self._trial},
-            indent=2, sort_keys=True))
+        partial.write_text(json.dumps(report_document(report, self._trial, unknown), indent=2,
+                                      sort_keys=True))
         partial.replace(path)
         self.get_logger().info(f'report written to {path}')
 

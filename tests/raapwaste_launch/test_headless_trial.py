@@ -12,6 +12,7 @@ import pytest
 
 from raapwaste_launch.headless import MODE, HeadlessError, main, run_headless_trial
 from raapwaste_launch.trial import TrialOptions
+from tests.trial_reports import assert_every_piece_accounted
 
 SHORT = TrialOptions(robot='delta', rule='SPT', placement_rate_per_min=20.0, duration_s=45.0,
                      seed=3)
@@ -30,6 +31,7 @@ def test_objects_are_really_sorted_into_their_bins() -> None:
     assert counts['placed_correct'] > 0 and counts['placed_wrong'] == 0
     assert report['metrics']['sorting_throughput_per_min'] == pytest.approx(
         counts['placed_correct'] / (SHORT.duration_s / 60.0))
+    assert_every_piece_accounted(report)
 
 
 @pytest.mark.parametrize('robot', ['ur5e', 'delta'])
@@ -47,6 +49,7 @@ def test_the_finger_gripper_sorts_into_the_right_bins(robot: str) -> None:
     assert counts['placed_correct'] >= counts['grasped'] - 1, counts  # one may be in the air
     outcomes = report['run']['executor_outcomes']
     assert 'START_STATE_MISMATCH' not in outcomes, outcomes
+    assert_every_piece_accounted(report)
 
 
 def test_counts_are_consistent() -> None:
@@ -57,8 +60,10 @@ def test_counts_are_consistent() -> None:
     assert c['placed_correct'] + c['placed_wrong'] <= c['grasped']
     assert c['dropped'] <= c['grasped']
     by_material = short_report()['by_material']
-    for key in ('spawned', 'detected', 'placed_correct', 'grasped'):
+    for key in ('spawned', 'detected', 'placed_correct', 'grasped', 'on_belt_at_end',
+                'held_at_end'):
         assert sum(m[key] for m in by_material.values()) == c[key]
+    assert_every_piece_accounted(short_report())
 
 
 def test_report_says_headless_and_records_the_trial() -> None:

@@ -23,6 +23,7 @@ import pytest
 
 from raapwaste_robots import load_cell
 from tests.ros_helpers import NodeProcess, venv_bin
+from tests.trial_reports import assert_every_piece_accounted
 
 pytestmark = pytest.mark.graph
 
@@ -106,6 +107,7 @@ def assert_sorted_by_ground_truth(report: dict[str, Any], listener: EventListene
     assert counts['placed_correct'] >= counts['grasped'] - 1
     assert report['metrics']['sorting_throughput_per_min'] == pytest.approx(
         counts['placed_correct'] / (DURATION_S / 60.0))
+    assert_every_piece_accounted(report)
 
 
 @pytest.mark.parametrize('gripper', ['vacuum', 'finger'])

@@ -11,6 +11,7 @@ from typing import Any
 import pytest
 
 from tests.ros_helpers import NodeProcess
+from tests.trial_reports import assert_every_piece_accounted
 
 pytestmark = pytest.mark.graph
 
@@ -53,8 +54,13 @@ def test_report_written_and_node_exits_at_trial_end(ros_domain: int, rclpy_conte
         events.publish(SimEvent(event=SimEvent.PLACED, object_id=oid, material=material,
                                 bin=bin_name))
         detections.publish(DetectedObjectArray(objects=[DetectedObject(id=oid)]))
+    events.publish(SimEvent(event=SimEvent.SPAWNED, object_id=3, material='plastic'))
     events.publish(SimEvent(event=SimEvent.MISSED, object_id=3, material='plastic'))
     events.publish(SimEvent(event=99, object_id=4))
+    # What no sim said: a piece never spawned, a second spawn, a detection of nothing.
+    events.publish(SimEvent(event=SimEvent.GRASPED, object_id=9, material='wood'))
+    events.publish(SimEvent(event=SimEvent.SPAWNED, object_id=1, material='stone'))
+    detections.publish(DetectedObjectArray(objects=[DetectedObject(id=42)]))
     t_s = 100.0
     while node.alive() and time.monotonic() < deadline:
         clock.publish(Clock(clock=Time(sec=int(t_s), nanosec=int((t_s % 1) * 1e9))))
@@ -67,7 +73,12 @@ def test_report_written_and_node_exits_at_trial_end(ros_domain: int, rclpy_conte
     assert report['counts']['approached'] == 3 and report['counts']['grasped'] == 2
     assert report['metrics']['sorting_ratio_pct'] == pytest.approx(100.0)
     assert report['metrics']['grasping_success_pct'] == pytest.approx(200 / 3)
-    assert report['ignored_events'] == 1
+    assert report['rejected'] == {'SimEvent of an unknown code': 1,
+                                  'event of a piece never spawned': 1,
+                                  'second SPAWNED of a piece': 1,
+                                  'detection of a piece never spawned': 1}
+    assert report['counts']['spawned'] == 3 and report['counts']['on_belt_at_end'] == 1
+    assert_every_piece_accounted(report, clean=False)
     assert report['trial']['robot'] == 'ur5e'
     assert any(m.total.placed_correct == 1 for m in live), live[-1:]
     peer.destroy_node()

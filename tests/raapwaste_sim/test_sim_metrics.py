@@ -8,7 +8,7 @@ import pytest
 
 from raapwaste_sim.events import EventKind, SimEvent
 from raapwaste_sim.materials import Material
-from raapwaste_sim.metrics import MetricsAccumulator, compute_metrics
+from raapwaste_sim.metrics import Fate, MetricsAccumulator, Rejected, compute_metrics
 
 S, W, P = Material.STONE, Material.WOOD, Material.PLASTIC
 
@@ -94,3 +94,70 @@ def test_perception_ids_count_as_detections_and_credit_placed_objects() -> None:
     report = acc.report(120.0)
     assert report.totals.detected == 4 and report.totals.plan_executed == 3
     assert report.sr_percent == pytest.approx(75.0)
+
+
+def test_every_spawned_piece_ends_in_one_bucket() -> None:
+    events = trial() + [ev(0.0, EventKind.SPAWNED, 6, S), ev(80, EventKind.GRASPED, 6, S),
+                        ev(0.0, EventKind.SPAWNED, 7, W), ev(81, EventKind.GRASPED, 7, W),
+                        ev(82, EventKind.RELEASED, 7, W)]
+    report = compute_metrics(events, [0, 1, 2, 3, 4], 120.0)
+    t = report.totals
+    assert (t.on_belt_at_end, t.held_at_end) == (1, 2)  # 3 missed only; 6 held, 7 falling
+    assert t.spawned == 8 and t.unaccounted == 0
+    assert all(c.unaccounted == 0 for c in report.by_material.values())
+    assert report.rejected == {}
+
+
+@pytest.mark.parametrize(('late', 'reason'), [
+    (ev(90, EventKind.GRASPED, 42, S), Rejected.NOT_SPAWNED),
+    (ev(90, EventKind.PLACED, 42, S, 'stone'), Rejected.NOT_SPAWNED),
+    (ev(90, EventKind.SPAWNED, 0, S), Rejected.SPAWNED_TWICE),
+    (ev(90, EventKind.SPAWNED, -5, S), Rejected.NOT_SPAWNED),
+    (ev(90, EventKind.PLACED, 0, S, 'wood'), Rejected.AFTER_END),
+    (ev(90, EventKind.GRASPED, 5, P), Rejected.AFTER_END),
+    (ev(90, EventKind.RELEASED, 3, S), Rejected.RELEASED_WHILE_FREE),
+])
+def test_inputs_no_sim_would_send_are_rejected_by_reason(late: SimEvent,
+                                                         reason: Rejected) -> None:
+    clean = compute_metrics(trial(), [0, 1, 2, 3, 4], 120.0)
+    acc = MetricsAccumulator()
+    acc.add_events(trial())
+    assert acc.add_event(late) is False
+    for oid in (0, 1, 2, 3, 4):
+        acc.add_detection(oid)
+    report = acc.report(120.0)
+    assert report.rejected == {reason.value: 1}
+    assert report.totals == clean.totals  # nothing it said was counted
+
+
+def test_a_second_grasp_of_a_held_piece_is_rejected() -> None:
+    acc = MetricsAccumulator()
+    acc.add_events([ev(0, EventKind.SPAWNED, 0, S), ev(1, EventKind.GRASPED, 0, S)])
+    assert not acc.add_event(ev(2, EventKind.GRASPED, 0, S))
+    acc.add_events([ev(3, EventKind.RELEASED, 0, S), ev(4, EventKind.GRASPED, 0, S)])
+    report = acc.report(10.0)
+    assert report.rejected == {Rejected.GRASPED_WHILE_HELD.value: 1}
+    assert report.totals.held_at_end == 1
+
+
+def test_fuzzed_detections_count_only_for_spawned_pieces() -> None:
+    acc = MetricsAccumulator()
+    acc.add_events(trial())
+    for oid in [0, 1, *range(1000, 1500)]:
+        acc.add_detection(oid)
+    report = acc.report(120.0)
+    assert report.totals.detected == 2
+    assert report.rejected == {Rejected.DETECTED_NOT_SPAWNED.value: 500}
+    tracker = MetricsAccumulator()
+    tracker.add_events(trial())
+    for oid in range(100, 400):
+        tracker.add_detection(oid, is_sim_id=False)
+    report = tracker.report(120.0)
+    assert report.totals.detected == 6  # no more than were spawned
+    assert report.rejected == {Rejected.DETECTIONS_BEYOND_SPAWNED.value: 294}
+
+
+def test_buckets_are_the_fates() -> None:
+    assert {f.value for f in Fate} == {
+        'placed_correct', 'placed_wrong', 'dropped', 'fell_off_belt', 'left_belt',
+        'on_belt_at_end', 'held_at_end'}

@@ -26,13 +26,14 @@ def event(t: float, code: int, oid: int, material: str, bin_name: str = '') -> S
                     bin=bin_name)
 
 
-def test_report_is_written_when_the_trial_time_is_over(rclpy_context: object,
-                                                       tmp_path: Path) -> None:
+def test_report_is_written_when_the_trial_time_is_over(
+        rclpy_context: object, tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
     from raapwaste_sim.metrics_node import MetricsNode
 
     metrics = MetricsNode(parameter_overrides=[
         Parameter('duration_s', Parameter.Type.DOUBLE, 60.0),
-        Parameter('report_dir', Parameter.Type.STRING, str(tmp_path))])
+        Parameter('report_dir', Parameter.Type.STRING, str(tmp_path)),
+        Parameter('progress_period_s', Parameter.Type.DOUBLE, 20.0)])
     feeder = Node('metrics_test_feeder')
     clock = feeder.create_publisher(Clock, '/clock', 10)
     events = feeder.create_publisher(SimEvent, '/raapwaste/sim/events', QoSProfile(depth=1000))
@@ -71,6 +72,9 @@ def test_report_is_written_when_the_trial_time_is_over(rclpy_context: object,
         assert report['metrics']['grasping_success_pct'] == pytest.approx(50.0)
         assert report['by_material']['stone']['placed_correct'] == 1
         assert live and live[-1].total.spawned == 2
+        progress = [line for line in capfd.readouterr().err.splitlines() if ' of 60 s: ' in line]
+        assert len(progress) == 2, progress  # at 20 and 40 s of sim time
+        assert '2 spawned, 1 sorted, 1 on the belt' in progress[-1], progress
     finally:
         executor.shutdown()
         metrics.destroy_node()
