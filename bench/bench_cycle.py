@@ -31,7 +31,8 @@ import numpy as np
 from raapwaste_robots import available_robots, load_cell, load_robot
 from raapwaste_robots.collision import CollisionWorld
 from raapwaste_scheduler.config import load_scheduler_config
-from raapwaste_scheduler.pipeline import PickPlacePipeline, StartState
+from raapwaste_scheduler.motions import StartState
+from raapwaste_scheduler.pipeline import PickPlacePipeline
 from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.records import GraspCandidate, GripperKind, ManipulationPlan
 

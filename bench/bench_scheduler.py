@@ -29,8 +29,8 @@ from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.loader import load_cell, load_robot
 from raapwaste_robots.model import RobotModel
 from raapwaste_scheduler.config import load_scheduler_config
-from raapwaste_scheduler.motions import PerThreadChecker
-from raapwaste_scheduler.pipeline import PickPlacePipeline, StartState
+from raapwaste_scheduler.motions import PerThreadChecker, StartState
+from raapwaste_scheduler.pipeline import PickPlacePipeline
 from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.records import GraspCandidate, GripperKind, ProjectedGrasp
 from raapwaste_scheduler.scheduler import Scheduler, downstream_limit_x_m

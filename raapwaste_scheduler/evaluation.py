@@ -12,8 +12,8 @@ stages only for candidates that could still win. Before the heap, vectorised scr
 projections at once (the robot's optional ``workspace_margins`` and ``partial_ik``, the grasp
 poses stacked once) send the ones that surely fail the workspace or the synchronisation test
 (at the speed the tracking starts with) to the end (they can never be planned; an exhaustive
-search still reports them). A drafted entry takes its refined bound along (not computed
-again).
+search still reports them). The draft of a refined entry does not run the cheap tests of its
+refinement again. The bounds and screens are :class:`~raapwaste_scheduler.screens.PlanBounds`.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from typing import TypeVar
 
 import numpy as np
 
-from raapwaste_scheduler.pipeline import Draft, PickPlacePipeline, StartState, stacked_grasps
+from raapwaste_scheduler.motions import Draft, StartState
 from raapwaste_scheduler.records import (
     GraspCandidate,
     ManipulationPlan,
@@ -38,6 +38,7 @@ from raapwaste_scheduler.records import (
     ProjectedGrasp,
     Stage,
 )
+from raapwaste_scheduler.screens import PlanBounds, stacked_grasps
 
 # Levels of an entry of the best-first heap, each bound tighter than the one before.
 FREE = 0
@@ -73,12 +74,13 @@ class ObjectCandidates:
 
 
 class Evaluator:
-    """Runs the pipeline for one decision and counts what it did."""
+    """Runs the pipeline for one decision, with the bounds over it, and counts what it did."""
 
-    def __init__(self, pipeline: PickPlacePipeline, start: StartState,
+    def __init__(self, bounds: PlanBounds, start: StartState,
                  objects: Sequence[ObjectCandidates], rule: str,
                  mapper: Mapper = serial_map, batch: int = 1) -> None:
-        self.pipeline = pipeline
+        self.bounds = bounds
+        self.pipeline = bounds.pipeline
         self.start = start
         self.objects = list(objects)
         self.rule = rule
@@ -132,11 +134,11 @@ class Evaluator:
             Iterator[ManipulationPlan]:
         """Each object's shortest plan, in increasing duration, computed lazily (exact)."""
         seq = itertools.count()
-        start, pipe = self.start, self.pipeline
+        start, pipe, bounds = self.start, self.pipeline, self.bounds
         t0 = time.perf_counter()
         bounded: list[tuple[float, ProjectedGrasp]] = []
         for obj in self.objects if objects is None else objects:
-            free = pipe.lower_bounds_s(obj.projections, start)  # each, or each one's failure
+            free = bounds.lower_bounds_s(obj.projections, start)  # each, or each one's failure
             if free and isinstance(free[0], PlanFailure):
                 for failure in free:
                     self._failed(failure)  # type: ignore[arg-type]
@@ -148,15 +150,15 @@ class Evaluator:
         # the search gets that far); one the workspace screen cannot vouch for goes straight
         # to the refinement, which tells (no placement bound first)
         grasps = stacked_grasps(pgs)  # once for the three screens
-        screen = pipe.workspace_screen(pgs, grasps)
+        screen = bounds.workspace_screen(pgs, grasps)
         unsure = np.zeros(len(pgs), dtype=bool) if screen is None else screen == 0
         keep = np.arange(len(pgs)) if screen is None else np.flatnonzero(screen >= 0)
-        keep = keep[~pipe.surely_late([pgs[i] for i in keep.tolist()], start, grasps[keep])]
+        keep = keep[~bounds.surely_late([pgs[i] for i in keep.tolist()], start, grasps[keep])]
         # the IK-free pre-place bound for the others, all at once; where it is the placement
         # bound already, the entry starts at that level
         floors, exact = np.full(len(pgs), math.inf), np.ones(len(pgs), dtype=bool)
-        floors[keep], exact[keep] = pipe.pre_place_floors_s([pgs[i] for i in keep.tolist()],
-                                                            grasps[keep])
+        floors[keep], exact[keep] = bounds.pre_place_floors_s([pgs[i] for i in keep.tolist()],
+                                                              grasps[keep])
         exact |= unsure
         heap: list[tuple[float, int, int, object]] = [
             (bound + floor, PLACED if whole else FREE, next(seq), pg)
@@ -166,11 +168,11 @@ class Evaluator:
 
         def refine(pg: ProjectedGrasp, value: float) -> None:
             self.bounds_evaluated += 1
-            refined = self._timed('refine', lambda: pipe.refined_bound_s(pg, start))
+            refined = self._timed('refine', lambda: bounds.refined_bound_s(pg, start))
             if isinstance(refined, PlanFailure):
                 self._failed(refined)
-            else:  # the draft takes the refined bound from the entry
-                heapq.heappush(heap, (max(refined, value), REFINED, next(seq), (pg, refined)))
+            else:  # the draft skips the cheap tests the refinement ran
+                heapq.heappush(heap, (max(refined, value), REFINED, next(seq), pg))
 
         done: set[int] = set()
         while heap:
@@ -181,14 +183,13 @@ class Evaluator:
                     done.add(item.object_id)
                     yield item
                 continue
-            pg = item.pg if isinstance(item, Draft) else item[0] if isinstance(item, tuple) \
-                else item
+            pg = item.pg if isinstance(item, Draft) else item
             assert isinstance(pg, ProjectedGrasp)
             if pg.candidate.object_id in done:
                 continue
             if level == FREE:
                 placed = self._timed('place_bound',
-                                     functools.partial(pipe.placement_bound_s, pg, start))
+                                     functools.partial(bounds.placement_bound_s, pg, start))
                 if placed is None:  # a failure in sight: the refinement reports it
                     refine(pg, value)
                 else:
@@ -196,14 +197,12 @@ class Evaluator:
             elif level == PLACED:
                 refine(pg, value)
             elif level == REFINED:
-                batch = [item]
+                batch = [pg]
                 while heap and len(batch) < self.batch and heap[0][1] == REFINED:
-                    batch.append(heapq.heappop(heap)[3])
+                    batch.append(heapq.heappop(heap)[3])  # type: ignore[arg-type]
                 self.candidates_evaluated += len(batch)
                 drafts = self._timed('draft', functools.partial(
-                    self._map,
-                    lambda entry: pipe.draft(entry[0], start, entry[1]),  # type: ignore[index]
-                    batch))
+                    self._map, lambda entry: pipe.draft(entry, start, screened=True), batch))
                 for draft in drafts:
                     if isinstance(draft, PlanFailure):
                         self._failed(draft)

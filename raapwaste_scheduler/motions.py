@@ -1,5 +1,6 @@
 """The pick and place pipeline's plain records: the start state, each stage's result, a draft
-plan, and what the pipeline needs of a collision world.
+plan, and what the pipeline needs of a collision world; and the pick's Cartesian paths relative
+to the grasp, which the stages and the vectorised screens both follow.
 """
 
 from __future__ import annotations
@@ -7,9 +8,13 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
+
+import numpy as np
 
 from raapwaste_robots.collision import Pair
+from raapwaste_scheduler import trajectory as tj
+from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.records import FloatArray, ProjectedGrasp
 from raapwaste_scheduler.trajectory import JointSamples
 
@@ -99,3 +104,54 @@ class Draft:
     place: PlaceMotion
     duration_s: float
     """The plan's duration if the direct pre-place motion is free, else a lower bound."""
+
+
+class ToolPath(NamedTuple):
+    """A Cartesian path of the pick relative to its grasp pose: the sample times and the tool's
+    offsets from the grasp at each (x along the belt, z up). Fixed by the parameters, so
+    computed once."""
+
+    t_s: FloatArray
+    dx_m: list[float]
+    dz_m: list[float]
+
+
+def tracking_path(config: SchedulerConfig, hold_s: float) -> ToolPath:
+    """The descent from the pre-grasp onto the moving object, then the tracking at belt speed
+    for ``hold_s`` while the gripper closes."""
+    c = config
+    t_s = tj.phase_times((c.descent_duration_s, hold_s), c.cartesian_dt_s)
+    u = np.clip(t_s / c.descent_duration_s, 0.0, 1.0)
+    dx = c.belt_speed_mps * (t_s - c.descent_duration_s)
+    dz = c.approach_height_m * (1.0 - tj.smoothstep5(u))
+    return ToolPath(t_s, dx.tolist(), dz.tolist())
+
+
+def retreat_path(config: SchedulerConfig, hold_s: float) -> ToolPath:
+    """The lift from the belt after a tracking of ``hold_s`` at grasp height."""
+    c = config
+    t_s = tj.phase_times((c.retreat_duration_s,), c.cartesian_dt_s)
+    u = t_s / c.retreat_duration_s
+    # The tool leaves at belt speed and decelerates to rest while it lifts: no jump in
+    # velocity at the end of the tracking.
+    dx = c.belt_speed_mps * (hold_s + c.retreat_duration_s *
+                             tj.smoothstep5_complement_integral(u))
+    dz = c.retreat_height_m * tj.smoothstep5(u)
+    return ToolPath(t_s, dx.tolist(), dz.tolist())
+
+
+def lifted(pose: FloatArray, dx_m: float, dz_m: float) -> FloatArray:
+    """``pose`` moved by ``dx_m`` along the belt and ``dz_m`` up."""
+    out = pose.copy()
+    out[0, 3] += dx_m
+    out[2, 3] += dz_m
+    return out
+
+
+def shifted(poses: FloatArray, dx_m: float, dz_m: float) -> FloatArray:
+    """:func:`lifted` of many poses (m, 4, 4) at once (the same arithmetic, so the vectorised
+    screens see the very poses the stages solve)."""
+    out = poses.copy()
+    out[:, 0, 3] += dx_m
+    out[:, 2, 3] += dz_m
+    return out

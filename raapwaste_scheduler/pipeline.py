@@ -8,20 +8,18 @@ state to the tracking's first state; (3) :meth:`~PickPlacePipeline.retreat`; (4)
 :meth:`~PickPlacePipeline.place` (cached per bin) and (7)
 :meth:`~PickPlacePipeline.pre_place` — direct Ruckig if collision-free, else OMPL.
 
-Evaluation order is cheapest-first: the exact synchronisation test needs the approach duration,
-but a cheap bound of it rejects the too-early projections right after stage 1; a retreat whose
-end pose has no IK is rejected there too, before its paths are solved; and
-:meth:`~PickPlacePipeline.placement_bound_s` bounds a plan from the retreat end's IK alone
-(the pre-place motion dominates the spread of plan durations), before stage 1;
-:meth:`~PickPlacePipeline.pre_place_floors_s` gives that bound (or part of it) for all
-projections at once from the robot's optional vectorised ``partial_ik``;
-:meth:`~PickPlacePipeline.workspace_screen` and :meth:`~PickPlacePipeline.surely_late` find,
-as cheaply, the projections that surely fail the workspace or the synchronisation test (the
-latter also counting the speed the tracking starts with: :mod:`raapwaste_scheduler.bounds`).
+Evaluation order is cheapest-first (:meth:`~PickPlacePipeline.reach_in_time`): the exact
+synchronisation test needs the approach duration, but a cheap bound of it rejects the
+too-early projections right after the pre-grasp's IK; a retreat whose end pose has no IK is
+rejected in stage 1 too, before its paths are solved. :meth:`~PickPlacePipeline.draft` times
+every motion within limits, :meth:`~PickPlacePipeline.verify` collision-checks them, and
+:meth:`~PickPlacePipeline.plan` does both. The lower bounds of a plan's duration and the
+vectorised screens a search runs before the stages are :class:`raapwaste_scheduler.screens.
+PlanBounds`, over a pipeline and its caches.
 
-The stages' records (start state, reach, place motion, draft) are in
-:mod:`raapwaste_scheduler.motions`; the plan's segments are cut from the stage motions by
-:func:`raapwaste_scheduler.assembly.assemble_plan`.
+The stages' records (start state, reach, place motion, draft) and the pick's Cartesian paths
+are in :mod:`raapwaste_scheduler.motions`; the plan's segments are cut from the stage motions
+by :func:`raapwaste_scheduler.assembly.assemble_plan`.
 
 Thread-safety: the pipeline holds only caches of immutable values (a dict store or lookup is
 atomic in CPython); the robot model is pure and the collision checker must be re-entrant.
@@ -29,21 +27,27 @@ atomic in CPython); the robot model is pure and the collision checker must be re
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Callable, Sequence
 from typing import TypeVar
 
 import numpy as np
-from numpy.typing import NDArray
 
 from raapwaste_robots.collision import GRASP_CONTACT
 from raapwaste_robots.model import IKResult, RobotModel
-from raapwaste_scheduler import bounds
 from raapwaste_scheduler import trajectory as tj
 from raapwaste_scheduler.assembly import assemble_plan
 from raapwaste_scheduler.config import SchedulerConfig
-from raapwaste_scheduler.motions import CollisionChecker, Draft, PlaceMotion, Reach, StartState
+from raapwaste_scheduler.motions import (
+    CollisionChecker,
+    Draft,
+    PlaceMotion,
+    Reach,
+    StartState,
+    lifted,
+    retreat_path,
+    tracking_path,
+)
 from raapwaste_scheduler.records import (
     FloatArray,
     ManipulationPlan,
@@ -56,35 +60,13 @@ from raapwaste_scheduler.trajectory import JointSamples
 T = TypeVar('T')
 _MISS = object()
 """A cache miss (None is a valid cached value)."""
-_SPEED_WAVE = 3
-"""Projections per object and pass of the tracking-speed test of
-:meth:`PickPlacePipeline.surely_late` (the ones it rejects are an object's first one or two)."""
 
 
 def _fail(stage: Stage, reason: str, pg: ProjectedGrasp | None = None) -> PlanFailure:
+    """A stage's failure, for ``pg`` when given (its object and projection time)."""
     if pg is None:
         return PlanFailure(stage, reason)
     return PlanFailure(stage, reason, pg.candidate.object_id, pg.t_s)
-
-
-def _lifted(pose: FloatArray, dx_m: float, dz_m: float) -> FloatArray:
-    out = pose.copy()
-    out[0, 3] += dx_m
-    out[2, 3] += dz_m
-    return out
-
-
-def _shifted(poses: FloatArray, dx_m: float, dz_m: float) -> FloatArray:
-    """:func:`_lifted` of many poses (m, 4, 4) at once (the same arithmetic)."""
-    out = poses.copy()
-    out[:, 0, 3] += dx_m
-    out[:, 2, 3] += dz_m
-    return out
-
-
-def stacked_grasps(pgs: Sequence[ProjectedGrasp]) -> FloatArray:
-    """The projections' grasp poses as one (m, 4, 4) array, for the vectorised screens."""
-    return np.array([pg.conveyor_T_grasp for pg in pgs], dtype=float).reshape(-1, 4, 4)
 
 
 class PickPlacePipeline:
@@ -98,38 +80,25 @@ class PickPlacePipeline:
         grip = robot.gripper
         self.hold_s = max(config.tracking_duration_s, grip.grasp_close_s)
         self.release_s = max(config.release_duration_s, grip.release_open_s)
-        self._track_offsets = self._tracking_offsets()
-        self._head_weights = tj.start_derivative_weights(self._track_offsets[0])
+        self.tracking_path = tracking_path(config, self.hold_s)
+        self.retreat_path = retreat_path(config, self.hold_s)
+        self.head_weights = tj.start_derivative_weights(self.tracking_path.t_s)
+        """:func:`~raapwaste_scheduler.trajectory.start_derivative_weights` of the tracking."""
         limits = robot.limits
         self._multi_turn = (limits.upper - limits.lower) >= 2.0 * math.pi
-        self._lift_offsets = self._retreat_offsets()
         self._place: dict[str, PlaceMotion | PlanFailure] = {}
-        self._place_s: dict[str, float | PlanFailure] = {}
         self._cache: dict[tuple[object, ...], object] = {}
         self._vouched: tuple[frozenset[int], tuple[ProjectedGrasp, ...]] = (frozenset(), ())
-        """Projections whose workspace test :meth:`surely_inside` passed (by id), and them."""
+        """Projections whose workspace test :meth:`vouch_inside` took as passed (by id), and
+        them."""
 
     def clear_cache(self) -> None:
-        """Forget the cached stage-1 results (the per-bin place motions are kept)."""
+        """Forget the cached per-projection results (the per-bin place motions are kept)."""
         self._cache.clear()
 
-    # -- fixed durations ----------------------------------------------------------------------
-
-    @property
-    def pick_tail_s(self) -> float:
-        """Descent + hold + retreat: fixed by the parameters."""
-        c = self.config
-        return c.descent_duration_s + self.hold_s + c.retreat_duration_s
-
-    def bin_for(self, pg: ProjectedGrasp) -> str:
-        """The target bin: the candidate's own, else its material's."""
-        cand = pg.candidate
-        return cand.target_bin or self.config.material_bins.get(cand.material, '')
-
-    # -- stage 1 ------------------------------------------------------------------------------
-
-    def _cached(self, kind: str, pg: ProjectedGrasp, compute: Callable[[], T]) -> T:
-        """``compute()`` once per projected pose."""
+    def cached(self, kind: str, pg: ProjectedGrasp, compute: Callable[[], T]) -> T:
+        """``compute()`` once per projected pose and ``kind``: one cache for the stages and
+        the bounds (the grid-aligned projections recur from decision to decision)."""
         key = (kind, pg.candidate, round(pg.t_s / self.config.projection_step_s))
         hit = self._cache.get(key, _MISS)
         if hit is _MISS:
@@ -138,6 +107,13 @@ class PickPlacePipeline:
                 self._cache.clear()
             self._cache[key] = hit
         return hit  # type: ignore[return-value]
+
+    def bin_for(self, pg: ProjectedGrasp) -> str:
+        """The target bin: the candidate's own, else its material's."""
+        cand = pg.candidate
+        return cand.target_bin or self.config.material_bins.get(cand.material, '')
+
+    # -- stage 1 ------------------------------------------------------------------------------
 
     def pre_grasp(self, pg: ProjectedGrasp) -> FloatArray | PlanFailure:
         """(1, first half) The pre-grasp: above where the object is when the descent starts,
@@ -150,21 +126,28 @@ class PickPlacePipeline:
 
         Cached per projected pose: the grid-aligned projections recur.
         """
-        return self._cached('pre', pg, lambda: self._pre_grasp(pg))
+        return self.cached('pre', pg, lambda: self._pre_grasp(pg))
 
     def _pre_pose(self, pg: ProjectedGrasp) -> FloatArray:
         c = self.config
-        return _lifted(pg.conveyor_T_grasp, -c.belt_speed_mps * c.descent_duration_s,
-                       c.approach_height_m)
+        return lifted(pg.conveyor_T_grasp, -c.belt_speed_mps * c.descent_duration_s,
+                      c.approach_height_m)
 
-    def _outside(self, pg: ProjectedGrasp) -> PlanFailure | None:
+    def workspace_failure(self, pg: ProjectedGrasp) -> PlanFailure | None:
         """The grasp's first failure before any IK: non-finite, or the pre-grasp or grasp
         outside the workspace (cached per projected pose)."""
         if id(pg) in self._vouched[0]:
             return None
-        return self._cached('outside', pg, lambda: self._outside_uncached(pg))
+        return self.cached('outside', pg, lambda: self._outside(pg))
 
-    def _outside_uncached(self, pg: ProjectedGrasp) -> PlanFailure | None:
+    def vouch_inside(self, pgs: Sequence[ProjectedGrasp]) -> None:
+        """Take the workspace test of :meth:`workspace_failure` as passed for ``pgs`` (a
+        vectorised screen found them surely inside) until the next call."""
+        # by identity: the pair holds the projections, so no id is reused while it is in use
+        # (a later decision's call replaces it; the scalar test answers the rest)
+        self._vouched = (frozenset(map(id, pgs)), tuple(pgs))
+
+    def _outside(self, pg: ProjectedGrasp) -> PlanFailure | None:
         grasp = pg.conveyor_T_grasp
         if not np.all(np.isfinite(grasp)):
             return _fail(Stage.INPUT, 'non-finite grasp pose', pg)
@@ -176,43 +159,14 @@ class PickPlacePipeline:
                              f'{check.detail}'.rstrip(), pg)
         return None
 
-    def workspace_screen(self, pgs: Sequence[ProjectedGrasp], grasps: FloatArray | None = None
-                         ) -> NDArray[np.int8] | None:
-        """The workspace test of stage 1 (grasp and pre-grasp) for many projections at once,
-        from the robot's optional vectorised ``workspace_margins``: 1 where both surely pass
-        (remembered: no scalar test for them later), -1 where one surely fails, 0 where only
-        the scalar test can tell (near a boundary, or not a valid pose). None when the robot
-        offers no such test. ``grasps``: :func:`stacked_grasps` of ``pgs``, if the caller has
-        it."""
-        margins = getattr(self.robot, 'workspace_margins', None)
-        if margins is None or not pgs:
-            return None
-        if grasps is None:
-            grasps = stacked_grasps(pgs)
-        c = self.config
-        pres = _shifted(grasps, -c.belt_speed_mps * c.descent_duration_s,  # as _pre_pose
-                        c.approach_height_m)
-        both = margins(np.concatenate([grasps, pres]))
-        if both is None:
-            return None
-        with np.errstate(invalid='ignore'):
-            least = np.fmin(both[:len(pgs)], both[len(pgs):])  # NaN only where both are
-            unsure = np.isnan(both[:len(pgs)]) | np.isnan(both[len(pgs):])
-            inside = ~unsure & (least > 1e-9)
-            outside = least < -1e-9  # one pose surely outside (the other may be NaN)
-        # by identity: the set holds the projections, so no id is reused while it is in use
-        # (a later decision's set replaces it; the scalar test answers the rest)
-        self._vouched = (frozenset(map(id, itertools.compress(pgs, inside.tolist()))),
-                         tuple(pgs))
-        return inside.astype(np.int8) - outside.astype(np.int8)
-
-    def _retreat_end_ik(self, pg: ProjectedGrasp) -> IKResult:
+    def retreat_end_ik(self, pg: ProjectedGrasp) -> IKResult:
         """Every IK solution of the retreat's end pose (cached per projected pose)."""
-        return self._cached('retreat_end', pg, lambda: self.robot.ik(
-            self._retreat_poses(pg, end_only=True)[-1]))
+        _, dx, dz = self.retreat_path
+        return self.cached('retreat_end', pg, lambda: self.robot.ik(
+            lifted(pg.conveyor_T_grasp, dx[-1], dz[-1])))
 
     def _pre_grasp(self, pg: ProjectedGrasp) -> FloatArray | PlanFailure:
-        outside = self._outside(pg)
+        outside = self.workspace_failure(pg)
         if outside is not None:
             return outside
         pre_ik = self.robot.nearest_ik(self._pre_pose(pg), self.robot.home)
@@ -226,7 +180,7 @@ class PickPlacePipeline:
         retreat's end pose with IK, or the retreat is bound to fail: reported as a retreat
         failure). Cached like :meth:`pre_grasp`. Their collision test is
         :meth:`reach_collision` (run lazily)."""
-        return self._cached('reach', pg, lambda: self._reach(pg))
+        return self.cached('reach', pg, lambda: self._reach(pg))
 
     def _reach(self, pg: ProjectedGrasp) -> Reach | PlanFailure:
         q_pre = self.pre_grasp(pg)
@@ -237,7 +191,7 @@ class PickPlacePipeline:
             return _fail(Stage.WORKSPACE, 'no IK for the grasp: '
                          f'{grasp_ik.reason.value if grasp_ik.reason else ""}', pg)
         q_grasp = grasp_ik.solutions[0]
-        end_ik = self._retreat_end_ik(pg)
+        end_ik = self.retreat_end_ik(pg)
         if not end_ik.reachable:
             # The retreat's path ends on this pose: it would fail there, after the costly
             # tracking and retreat paths; say so now.
@@ -256,27 +210,17 @@ class PickPlacePipeline:
 
     # -- stage 2 ------------------------------------------------------------------------------
 
-    def _tracking_offsets(self) -> tuple[FloatArray, list[float], list[float]]:
-        """Sample times of the descent and tracking, and the tool's offsets from the grasp
-        (x along the belt, z up) at each: fixed by the parameters, so computed once."""
-        c = self.config
-        t_s = tj.phase_times((c.descent_duration_s, self.hold_s), c.cartesian_dt_s)
-        u = np.clip(t_s / c.descent_duration_s, 0.0, 1.0)
-        dx = c.belt_speed_mps * (t_s - c.descent_duration_s)
-        dz = c.approach_height_m * (1.0 - tj.smoothstep5(u))
-        return t_s, dx.tolist(), dz.tolist()
-
-    def _tracking_path(self, pg: ProjectedGrasp,
-                       count: int | None = None) -> tuple[FloatArray, list[FloatArray]]:
-        t_s, dx, dz = self._track_offsets
+    def _tracking_poses(self, pg: ProjectedGrasp,
+                        count: int | None = None) -> tuple[FloatArray, list[FloatArray]]:
+        t_s, dx, dz = self.tracking_path
         grasp = pg.conveyor_T_grasp
-        return t_s[:count].copy(), [_lifted(grasp, x, z) for x, z in zip(dx[:count], dz[:count])]
+        return t_s[:count].copy(), [lifted(grasp, x, z) for x, z in zip(dx[:count], dz[:count])]
 
     def tracking(self, pg: ProjectedGrasp, reach: Reach,
                  check_collision: bool = True) -> JointSamples | PlanFailure:
         """(2) Descent from the pre-grasp onto the moving object, then tracking at belt speed
         while the gripper closes: the Cartesian path along the object through nearest IK."""
-        t_s, poses = self._tracking_path(pg)
+        t_s, poses = self._tracking_poses(pg)
         return self._cartesian(Stage.TRACKING, t_s, poses, reach.q_pre, pg, check_collision)
 
     def tracking_start(self, pg: ProjectedGrasp, reach: Reach) -> JointSamples | PlanFailure:
@@ -285,14 +229,14 @@ class PickPlacePipeline:
         so it equals the full path's (to round-off). Lets the approach and the exact
         synchronisation test run before the whole Cartesian path is solved (most drafts that
         fail, fail there)."""
-        t_s, poses = self._tracking_path(pg, 4)
+        t_s, poses = self._tracking_poses(pg, 4)
         # the first pose is the pre-grasp's, whose nearest IK from q_pre is q_pre
         qs = tj.ik_path(self.robot, poses, reach.q_pre, tj.MAX_IK_STEP_RAD, first_known=True)
         if isinstance(qs, str):
             return _fail(Stage.TRACKING, qs, pg)
         # the finite differences of differentiate() at the first sample, written out (two
         # small products instead of two np.gradient calls, in every draft)
-        w1, w2 = self._head_weights
+        w1, w2 = self.head_weights
         qd = w1 @ qs
         first = JointSamples(t_s[:1], qs[:1], qd[:1], (w2 @ qd)[None, :])
         why = tj.limit_violation(first, self.robot.limits)  # only the first state is exact
@@ -329,34 +273,14 @@ class PickPlacePipeline:
 
     # -- stage 3 ------------------------------------------------------------------------------
 
-    def _retreat_offsets(self) -> tuple[FloatArray, list[float], list[float]]:
-        """Sample times of the retreat and the tool's offsets from the grasp at each (fixed by
-        the parameters, so computed once)."""
-        c = self.config
-        t_s = tj.phase_times((c.retreat_duration_s,), c.cartesian_dt_s)
-        u = t_s / c.retreat_duration_s
-        # The tool leaves at belt speed and decelerates to rest while it lifts: no jump in
-        # velocity at the end of the tracking.
-        dx = c.belt_speed_mps * (self.hold_s + c.retreat_duration_s *
-                                 tj.smoothstep5_complement_integral(u))
-        dz = c.retreat_height_m * tj.smoothstep5(u)
-        return t_s, dx.tolist(), dz.tolist()
-
-    def _retreat_times(self) -> FloatArray:
-        return self._lift_offsets[0].copy()
-
-    def _retreat_poses(self, pg: ProjectedGrasp, end_only: bool = False) -> list[FloatArray]:
-        _, dx, dz = self._lift_offsets
-        grasp = pg.conveyor_T_grasp
-        if end_only:
-            return [_lifted(grasp, dx[-1], dz[-1])]
-        return [_lifted(grasp, x, z) for x, z in zip(dx, dz)]
-
     def retreat(self, pg: ProjectedGrasp, q_from: FloatArray,
                 check_collision: bool = True) -> JointSamples | PlanFailure:
         """(3) Lift from the belt, collision-checked on its samples."""
-        return self._cartesian(Stage.RETREAT, self._retreat_times(), self._retreat_poses(pg),
-                               q_from, pg, check_collision)
+        t_s, dx, dz = self.retreat_path
+        grasp = pg.conveyor_T_grasp
+        return self._cartesian(Stage.RETREAT, t_s.copy(),
+                               [lifted(grasp, x, z) for x, z in zip(dx, dz)], q_from, pg,
+                               check_collision)
 
     def _cartesian(self, stage: Stage, t_s: FloatArray, poses: list[FloatArray],
                    q_ref: FloatArray, pg: ProjectedGrasp | None,
@@ -407,7 +331,7 @@ class PickPlacePipeline:
         if not self.collision.is_free(q_above):
             return _fail(Stage.PLACE_POSE, f'place configuration of {bin_name!r} in collision')
         above = self.robot.fk(q_above)
-        drop = _lifted(above, 0.0, -c.place_drop_height_m)
+        drop = lifted(above, 0.0, -c.place_drop_height_m)
         if c.place_drop_height_m <= 0.0 or not self.robot.workspace(drop).inside:
             # the robot cannot go lower here (a delta at its floor): release from above
             hold = tj.phase_times((self.release_s,), c.cartesian_dt_s)
@@ -433,7 +357,7 @@ class PickPlacePipeline:
         for attempt in range(2):
             t_s = tj.phase_times((descent_s, self.release_s), c.cartesian_dt_s)
             u = np.clip(t_s / descent_s, 0.0, 1.0)
-            poses = [_lifted(above, 0.0, -c.place_drop_height_m * float(s))
+            poses = [lifted(above, 0.0, -c.place_drop_height_m * float(s))
                      for s in tj.smoothstep5(u)]
             qs = tj.ik_path(self.robot, poses, q_above)
             if isinstance(qs, str):
@@ -482,84 +406,17 @@ class PickPlacePipeline:
             failure = bad
         return failure
 
-    # -- bounds and the whole pipeline ---------------------------------------------------------
-
-    def place_duration_s(self, pg: ProjectedGrasp) -> float | PlanFailure:
-        """Duration of the bin's place segments, or the failure of stage 5/6."""
-        name = self.bin_for(pg)
-        hit = self._place_s.get(name)
-        if hit is None:  # once per bin: the free bound asks for every projection
-            place = self.place(name)
-            hit = self._place_s[name] = place if isinstance(place, PlanFailure) else \
-                place.duration_s
-        return hit
-
-    def lower_bound_s(self, pg: ProjectedGrasp, start: StartState) -> float | PlanFailure:
-        """Free bound of the plan duration: the wait until the object is there, the fixed
-        pick tail and the bin's place segments (the pre-place motion counted as 0)."""
-        return self.lower_bounds_s([pg], start)[0]
-
-    def lower_bounds_s(self, pgs: Sequence[ProjectedGrasp], start: StartState
-                       ) -> list[float] | list[PlanFailure]:
-        """:meth:`lower_bound_s` of projections of one candidate (they share its bin, looked
-        up once): the same values, or each projection's failure."""
-        if not pgs:
-            return []
-        place = self.place_duration_s(pgs[0])
-        if isinstance(place, PlanFailure):
-            return [_fail(place.stage, place.reason, pg) for pg in pgs]
-        t0_s, hold_s, retreat_s = start.t_s, self.hold_s, self.config.retreat_duration_s
-        return [pg.t_s - t0_s + hold_s + retreat_s + place for pg in pgs]
-
-    def refined_bound_s(self, pg: ProjectedGrasp, start: StartState) -> float | PlanFailure:
-        """Stage 1 plus a bound of the pre-place motion (velocity/acceleration limits to the
-        bin from every IK solution of the retreat's end) and of the approach (from rest)."""
-        base = self.lower_bound_s(pg, start)
-        if isinstance(base, PlanFailure):
-            return base
-        q_pre = self.pre_grasp(pg)
-        if isinstance(q_pre, PlanFailure):
-            return q_pre
-        limits = self.robot.limits
-        # cheapest rejection of the projections the robot cannot reach in time
-        sync = self.synchronise(pg, start, tj.from_rest_jerk_bound_s(start.q, q_pre, limits))
-        if isinstance(sync, PlanFailure):
-            return sync
-        reach = self.reach(pg)
-        if isinstance(reach, PlanFailure):
-            return reach
-        place = self.place(self.bin_for(pg))
-        if isinstance(place, PlanFailure):  # not reached: lower_bound_s saw it first
-            return place
-        return base + self._pre_place_bound_cached(pg, reach.retreat_bound_q, place)
-
-    def placement_bound_s(self, pg: ProjectedGrasp, start: StartState) -> float | None:
-        """A lower bound of the plan duration between :meth:`lower_bound_s` and
-        :meth:`refined_bound_s`: the free bound plus the pre-place bound, from the retreat end's
-        IK alone (no IK of the pick, no synchronisation test). It lets a search rank the
-        candidates by what dominates their duration before paying for stage 1.
-
-        None when a failure is already in sight (input, workspace, retreat end or place):
-        :meth:`refined_bound_s` then finds and reports it in the pipeline's order."""
-        base = self.lower_bound_s(pg, start)
-        if isinstance(base, PlanFailure) or self._outside(pg) is not None:
-            return None
-        end = self._retreat_end_ik(pg)
-        place = self.place(self.bin_for(pg))
-        if not end.reachable or isinstance(place, PlanFailure):
-            return None
-        return base + self._pre_place_bound_cached(pg, end.solutions, place)
-
-    def _pre_place_bound_cached(self, pg: ProjectedGrasp, retreat_qs: tuple[FloatArray, ...],
-                                place: PlaceMotion) -> float:
-        return self._cached('pre_place_bound', pg,
-                            lambda: self._pre_place_bound_s(retreat_qs, place.q_above))
+    def pre_place_bound_s(self, pg: ProjectedGrasp, retreat_qs: tuple[FloatArray, ...],
+                          place: PlaceMotion) -> float:
+        """(7) A lower bound of the pre-place motion: the shortest rest-to-rest motion from any
+        of ``retreat_qs`` (IK solutions of the retreat's end) to above the bin, the slowest
+        joint's own time-optimal duration (Ruckig's per-joint minimum, in closed form for all
+        solutions at once), least over the solutions. Cached per projected pose."""
+        return self.cached('pre_place_bound', pg,
+                           lambda: self._pre_place_bound_s(retreat_qs, place.q_above))
 
     def _pre_place_bound_s(self, retreat_qs: tuple[FloatArray, ...],
                            q_above: FloatArray) -> float:
-        """The shortest rest-to-rest motion from any IK solution of the retreat's end to above
-        the bin: the slowest joint's own time-optimal duration (Ruckig's per-joint minimum, in
-        closed form for all solutions at once), least over the solutions."""
         if not retreat_qs:
             return 0.0
         qs = np.array(retreat_qs)
@@ -569,148 +426,47 @@ class PickPlacePipeline:
         times = tj.min_rest_to_rest_joint_s(d, self.robot.limits)
         return float(np.min(np.max(times, axis=1)))
 
-    def pre_place_floors_s(self, pgs: Sequence[ProjectedGrasp], grasps: FloatArray | None = None
-                           ) -> tuple[FloatArray, NDArray[np.bool_]]:
-        """IK-free lower bounds of the pre-place motion of many projections at once, from the
-        joints the robot fixes in closed form at the retreat's end (its optional, vectorised
-        ``partial_ik``: the UR5e's and the delta's whole IK) to above each object's bin; 0
-        where it says nothing (a robot without ``partial_ik``, an unknown bin, a bad pose),
-        +inf where the retreat's end surely has no IK (the plan would fail there).
-        ``grasps``: :func:`stacked_grasps` of ``pgs``, if the caller has it.
+    # -- the whole pipeline -------------------------------------------------------------------
 
-        Returns:
-            The bounds, never above the pre-place bound of :meth:`placement_bound_s` (each IK
-            solution agrees with a row on its known joints, and no whole turn is counted);
-            and per projection whether the bound is that one already (its best row is a whole
-            joint state), so computing it again would add nothing.
-        """
-        out, exact = np.zeros(len(pgs)), np.zeros(len(pgs), dtype=bool)
-        partial = getattr(self.robot, 'partial_ik', None)
-        if partial is None or not pgs:
-            return out, exact
-        _, dx, dz = self._lift_offsets
-        rows = partial(_shifted(stacked_grasps(pgs) if grasps is None else grasps, dx[-1],
-                                dz[-1]))
-        if rows is None or rows.shape[1] == 0:
-            return out, exact
-        # above the bin, looked up once per candidate (its k projections share it)
-        unknown = np.full(rows.shape[2], math.nan)
-        by_candidate: dict[int, FloatArray] = {}
-        targets = []
-        for pg in pgs:
-            q_above = by_candidate.get(id(pg.candidate))
-            if q_above is None:
-                place = self.place(self.bin_for(pg))
-                q_above = by_candidate[id(pg.candidate)] = \
-                    unknown if isinstance(place, PlanFailure) else place.q_above
-            targets.append(q_above)
-        # joints first (dof, m, rows): the per-joint passes and the max over the joints are
-        # then passes over whole contiguous blocks, not over short strided rows
-        by_joint = np.ascontiguousarray(rows.transpose(2, 0, 1))
-        d = by_joint - np.array(targets).T[:, :, None]
-        with np.errstate(invalid='ignore'):
-            # the wrapped distance: never more than any whole-turn variant's travel, less a
-            # micro-unit: closed forms agree with the IK's to round-off, which the cube root
-            # of a short move's time would magnify
-            d = np.abs(bounds.wrapped(d))
-            known = ~np.isnan(d)
-            # fmax drops the NaNs: an unknown joint moves 0, so it bounds nothing
-            times = tj.min_rest_to_rest_joint_s(np.fmax(d - 1e-6, 0.0), self.robot.limits,
-                                                axis=0)
-        per_row = np.max(times, axis=0)
-        per_row[np.min(by_joint, axis=0) == math.inf] = math.inf  # a branch without solution
-        best = np.argmin(per_row, axis=1)
-        index = np.arange(len(pgs))
-        return per_row[index, best], np.all(known[:, index, best], axis=0)
-
-    def surely_late(self, pgs: Sequence[ProjectedGrasp], start: StartState,
-                    grasps: FloatArray | None = None) -> NDArray[np.bool_]:
-        """Which projections surely fail the synchronisation test (or have no IK at the
-        pre-grasp at all), whatever their IK, from the robot's optional vectorised
-        ``partial_ik`` for all at once: from rest at the start, no joint state it allows at the
-        pre-grasp is within reach (each joint alone, jerk-limited, any end velocity; unknown
-        joints and whole turns not counted) by the time the object is there; or none is at the
-        speed the tracking starts with
-        (:func:`~raapwaste_scheduler.bounds.late_at_speed`, from the rows of the tracking's
-        first three poses). That second test needs more IK rows, so it runs for each object's
-        first projections that pass the first, in passes of :data:`_SPEED_WAVE` that go on
-        while the last one tested is late (later ones have more time). False where it says
-        nothing. ``grasps``: :func:`stacked_grasps` of ``pgs``, if the caller has it."""
-        out = np.zeros(len(pgs), dtype=bool)
-        partial = getattr(self.robot, 'partial_ik', None)
-        if partial is None or not pgs:
-            return out
-        if grasps is None:
-            grasps = stacked_grasps(pgs)
-        _, dx, dz = self._track_offsets  # the tracking's first pose is the pre-grasp
-        rows = partial(_shifted(grasps, dx[0], dz[0]))
-        if rows is None or rows.shape[1] == 0:
-            return out
-        lead_s = np.array([pg.t_s for pg in pgs]) - (self.config.descent_duration_s + start.t_s)
-        # how far each joint gets in that time (a micro-unit more: Ruckig's round-off), once
-        # per projection time
-        times, which = np.unique(lead_s, return_inverse=True)
-        reach = tj.from_rest_reach(times[None, :] + 1e-9, self.robot.limits, axis=0)[:, which]
-        # joints first (dof, m, rows): reductions over the joints are then passes over whole
-        # blocks (a float min or max over a short last axis costs ~10x more)
-        by_joint = np.ascontiguousarray(rows.transpose(2, 0, 1))
-        with np.errstate(invalid='ignore'):
-            # less a micro-unit for the closed forms' round-off (see pre_place_floors_s); NaN
-            # (unknown) is never beyond reach; a row without a solution (+inf) holds no plan,
-            # and a pose without rows has no solution at all
-            beyond = np.abs(bounds.wrapped(by_joint - start.q[:, None, None])) - 1e-6 > \
-                reach[:, :, None]
-        late = np.all(np.any(beyond, axis=0) | (np.min(by_joint, axis=0) == math.inf), axis=1)
-        self._late_at_speed(pgs, grasps, rows, lead_s, reach, start, late)
-        return late
-
-    def _late_at_speed(self, pgs: Sequence[ProjectedGrasp], grasps: FloatArray,
-                       rows: FloatArray, lead_s: FloatArray, reach: FloatArray,
-                       start: StartState, late: NDArray[np.bool_]) -> None:
-        """The tracking-speed test of :meth:`surely_late`, marking ``late`` in place."""
-        alive = np.flatnonzero(~late)
-        if alive.size == 0:
-            return
-        ids = np.array([pgs[i].candidate.object_id for i in alive.tolist()])
-        by_object = np.lexsort((lead_s[alive], ids))  # each object's projections, in time
-        order, ids = alive[by_object], ids[by_object]
-        first = np.flatnonzero(np.concatenate(([True], ids[1:] != ids[:-1])))
-        end = np.append(first[1:], len(order))
-        _, dx, dz = self._track_offsets
-        weights = self._head_weights[0][0]  # the first sample's velocity: weights @ q[:4]
-        wave = np.arange(_SPEED_WAVE)
-        while first.size:
-            at = first[:, None] + wave
-            inside = at < end[:, None]
-            pick = order[at[inside]]
-            more = self.robot.partial_ik(  # type: ignore[attr-defined]
-                np.concatenate([_shifted(grasps[pick], dx[i], dz[i]) for i in (1, 2)]))
-            if more is None:
-                return
-            late[pick] = bounds.late_at_speed(
-                np.stack([rows[pick], more[:len(pick)], more[len(pick):]]), start.q,
-                lead_s[pick], reach[:, pick], self.robot.limits,
-                (float(weights[1]), float(weights[2])), tj.MAX_IK_STEP_RAD)
-            # on with the objects whose last projection in this pass was late
-            going = inside[:, -1].copy()
-            going[going] = late[order[at[going, -1]]]
-            first, end = first[going] + _SPEED_WAVE, end[going]
+    def reach_in_time(self, pg: ProjectedGrasp, start: StartState
+                      ) -> tuple[Reach, PlaceMotion] | PlanFailure:
+        """The cheap tests, cheapest first: the bin's place motions (5, 6), the pre-grasp (1),
+        a bound of the approach from rest at the start against the object's arrival (4: the
+        cheapest rejection of the projections the robot cannot reach in time), and the rest
+        of stage 1. The stage results, or the first failure."""
+        place = self.place(self.bin_for(pg))
+        if isinstance(place, PlanFailure):
+            return _fail(place.stage, place.reason, pg)
+        q_pre = self.pre_grasp(pg)
+        if isinstance(q_pre, PlanFailure):
+            return q_pre
+        approach_s = tj.from_rest_jerk_bound_s(start.q, q_pre, self.robot.limits)
+        sync = self.synchronise(pg, start, approach_s)
+        if isinstance(sync, PlanFailure):
+            return sync
+        reach = self.reach(pg)
+        if isinstance(reach, PlanFailure):
+            return reach
+        return reach, place
 
     def draft(self, pg: ProjectedGrasp, start: StartState,
-              refined: float | None = None) -> Draft | PlanFailure:
+              screened: bool = False) -> Draft | PlanFailure:
         """Stages 1-6 and the direct pre-place motion with every limit checked, but the
         motions not yet collision-checked (the costliest part, left to :meth:`verify` for the
         candidates that can still win). The draft's duration bounds the plan's from below.
 
         Args:
-            refined: :meth:`refined_bound_s` of ``pg`` and ``start`` when the caller has it
-                (a bound, not a failure): not computed again.
+            screened: The caller has seen :meth:`reach_in_time` pass for ``pg`` and ``start``
+                (it is not run again; its stage results are cached).
         """
-        bound = self.refined_bound_s(pg, start) if refined is None else refined
-        if isinstance(bound, PlanFailure):  # stage 1, place stages, cheap sync test
-            return bound
-        reach = self.reach(pg)  # both cached by refined_bound_s
-        place = self.place(self.bin_for(pg))
+        if screened:
+            reach: Reach | PlanFailure = self.reach(pg)
+            place = self.place(self.bin_for(pg))
+        else:
+            cheap = self.reach_in_time(pg, start)
+            if isinstance(cheap, PlanFailure):
+                return cheap
+            reach, place = cheap
         if isinstance(reach, PlanFailure):
             return reach
         if isinstance(place, PlanFailure):
@@ -741,13 +497,9 @@ class PickPlacePipeline:
             return lift
         direct = self.direct_pre_place(lift.q[-1], place.q_above)
         pre = direct if isinstance(direct, JointSamples) else None
-        base = self.lower_bound_s(pg, start)
-        if pre is not None:
-            tail = pre.duration_s
-        elif isinstance(base, PlanFailure):
-            return base
-        else:
-            tail = bound - base  # the pre-place bound the planner's path cannot beat
+        # without the direct motion, the pre-place bound the planner's path cannot beat
+        tail = pre.duration_s if pre is not None else \
+            self.pre_place_bound_s(pg, reach.retreat_bound_q, place)
         duration = (pg.t_s - self.config.descent_duration_s - start.t_s +
                     track.duration_s + lift.duration_s + tail + place.duration_s)
         return Draft(pg, start, reach, delay, approach, track, lift, pre, place, duration)

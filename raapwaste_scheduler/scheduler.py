@@ -41,6 +41,7 @@ from raapwaste_scheduler.records import (
     top_down_pose,
 )
 from raapwaste_scheduler.rules import Rule, get_rule
+from raapwaste_scheduler.screens import PlanBounds
 
 
 @dataclass(frozen=True)
@@ -110,6 +111,7 @@ class Scheduler:
         if self.config.parallel == 'threads' and collision_factory is not None:
             collision = PerThreadChecker(collision_factory)
         self.pipeline = PickPlacePipeline(robot, collision, self.config)
+        self.bounds = PlanBounds(self.pipeline)
         for bin_name in robot.place_configurations:  # once per bin, now rather than mid-decision
             self.pipeline.place(bin_name)
         self.queue = queue or GraspQueue()
@@ -197,8 +199,8 @@ class Scheduler:
                                     tuple(project(cand, times, c.belt_speed_mps, rank)))
                    for rank, cand in queued]
         mapper, batch = self._mapper()
-        ev = Evaluator(self.pipeline, StartState(q0, t_start_s), objects, rule.name,
-                       mapper, batch)
+        ev = Evaluator(self.bounds, StartState(q0, t_start_s), objects, rule.name, mapper,
+                       batch)
         plan = rule.choose(ev)
         self._stats(rule, len(pruned), len(queued), ev, t0,
                     None if plan is None else plan.object_id)

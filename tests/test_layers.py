@@ -1,4 +1,5 @@
-"""The packages' layers hold: no package imports one above it, and the cores import no rclpy.
+"""The packages' layers hold: no package imports one above it, the cores import no rclpy, and
+no modules import one another in a circle.
 
 Layers, bottom up (docs/ARCHITECTURE.md):
 
@@ -90,3 +91,41 @@ def test_the_cores_import_no_rclpy(path: Path) -> None:
     assert not tops & set(ROS_IMPORTS), (
         f'{relative} is a core module but imports {sorted(tops & set(ROS_IMPORTS))}: move the '
         'ROS part into the node or the conversions module')
+
+
+def _module_graph() -> dict[str, set[str]]:
+    """Each module's imports of the packages' own modules (``from package import module``
+    counted as the module)."""
+    names = {'.'.join(p.relative_to(REPO).with_suffix('').parts).removesuffix('.__init__'): p
+             for p in _modules()}
+    graph = {}
+    for name, path in names.items():
+        deps = set()
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                deps |= {alias.name for alias in node.names}
+            elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                deps |= {f'{node.module}.{alias.name}' if f'{node.module}.{alias.name}' in names
+                         else node.module for alias in node.names}
+        graph[name] = {d for d in deps if d in names and d != name}
+    return graph
+
+
+def test_no_modules_import_one_another_in_a_circle() -> None:
+    graph = _module_graph()
+    done: set[str] = set()
+
+    def circle_from(name: str, path: list[str]) -> list[str]:
+        for dep in sorted(graph[name]):
+            if dep in path:
+                return path[path.index(dep):] + [dep]
+            if dep not in done:
+                found = circle_from(dep, path + [dep])
+                if found:
+                    return found
+        done.add(name)
+        return []
+
+    for name in sorted(graph):
+        circle = circle_from(name, [name])
+        assert circle == [], f'an import circle: {" -> ".join(circle)}'

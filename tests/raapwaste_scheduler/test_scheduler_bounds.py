@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from raapwaste_scheduler.pipeline import StartState
+from raapwaste_scheduler.motions import StartState
 from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.records import ManipulationPlan, PlanFailure, Stage
 from raapwaste_scheduler.scheduler import Scheduler, downstream_limit_x_m
@@ -29,22 +29,22 @@ def _spread_scene(sched: Scheduler, count: int = 8) -> None:
 def test_each_bound_level_bounds_the_next_and_spt_equals_brute_force(name: str) -> None:
     sched = scheduler(name, rule='spt', projection_count=10)
     _spread_scene(sched)
-    c, pipe = sched.config, sched.pipeline
+    c, pipe, bounds = sched.config, sched.pipeline, sched.bounds
     times = projection_times(c.min_lead_s, c.projection_count, c.projection_step_s)
     start = StartState(sched.robot.home, 0.0)
     plans = []
     for _, cand in sched.queue.snapshot():
         pgs = project(cand, times, c.belt_speed_mps)
-        floors, exact = pipe.pre_place_floors_s(pgs)
+        floors, exact = bounds.pre_place_floors_s(pgs)
         for pg, floor, whole in zip(pgs, floors.tolist(), exact.tolist()):
-            free = pipe.lower_bound_s(pg, start)
-            placed = pipe.placement_bound_s(pg, start)
+            free = bounds.lower_bound_s(pg, start)
+            placed = bounds.placement_bound_s(pg, start)
             assert isinstance(free, float)
             if placed is not None:  # the closed forms' bound: below the IK's, or it
                 assert free + floor <= placed + SLACK_S
                 if whole:
                     assert free + floor == pytest.approx(placed, abs=1e-5)
-            refined = pipe.refined_bound_s(pg, start)
+            refined = bounds.refined_bound_s(pg, start)
             draft = pipe.draft(pg, start)
             plan = pipe.plan(pg, start)
             assert isinstance(free, float)
@@ -69,7 +69,7 @@ def test_each_bound_level_bounds_the_next_and_spt_equals_brute_force(name: str) 
 @pytest.mark.parametrize('name', ROBOTS)
 def test_a_retreat_ending_out_of_reach_fails_as_a_retreat_before_its_paths(name: str) -> None:
     sched = scheduler(name, rule='spt')
-    pipe, robot = sched.pipeline, sched.robot
+    pipe, bounds, robot = sched.pipeline, sched.bounds, sched.robot
     start = StartState(robot.home, 0.0)
     x_hi = downstream_limit_x_m(robot)
     # near the downstream reach the belt carries the retreat's end out of it
@@ -85,5 +85,5 @@ def test_a_retreat_ending_out_of_reach_fails_as_a_retreat_before_its_paths(name:
     assert failures, f'{name}: every retreat near the downstream reach ends reachable'
     for pg, failure in failures:
         assert 'no IK for the retreat end' in failure.reason
-        assert pipe.placement_bound_s(pg, start) is None  # left to the refinement to report
+        assert bounds.placement_bound_s(pg, start) is None  # left to the refinement to report
         assert isinstance(pipe.plan(pg, start), PlanFailure)

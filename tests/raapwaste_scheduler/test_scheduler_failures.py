@@ -10,7 +10,8 @@ import pytest
 from raapwaste_scheduler.assembly import plan_violation
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.fakes import FakeCollisionWorld, FakeGantry
-from raapwaste_scheduler.pipeline import PickPlacePipeline, StartState
+from raapwaste_scheduler.motions import StartState
+from raapwaste_scheduler.pipeline import PickPlacePipeline
 from raapwaste_scheduler.projection import project
 from raapwaste_scheduler.records import (
     ManipulationPlan,

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from raapwaste_scheduler.errors import SchedulerConfigError
-from raapwaste_scheduler.pipeline import StartState
+from raapwaste_scheduler.motions import StartState
 from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.records import ManipulationPlan
 from raapwaste_scheduler.rules import RULES

@@ -11,7 +11,7 @@ from ruckig import InputParameter, Result, Ruckig, RuckigError, Trajectory
 from raapwaste_robots.model import JointLimits
 from raapwaste_scheduler import trajectory as tj
 from raapwaste_scheduler.bounds import rest_to_speed_s
-from raapwaste_scheduler.pipeline import StartState
+from raapwaste_scheduler.motions import StartState
 from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.records import PlanFailure, Stage
 from raapwaste_scheduler.scheduler import downstream_limit_x_m
@@ -50,7 +50,7 @@ def test_the_bound_never_exceeds_ruckigs_duration(v_max: float, a_max: float,
 @pytest.mark.parametrize('name', available(REAL_ROBOTS))
 def test_the_screen_rejects_only_late_projections(name: str) -> None:
     sched = scheduler(name, rule='spt', projection_count=12)
-    pipe, robot = sched.pipeline, sched.robot
+    pipe, bounds, robot = sched.pipeline, sched.bounds, sched.robot
     c = sched.config
     rng = np.random.default_rng(2)
     x_hi = downstream_limit_x_m(robot)
@@ -62,7 +62,7 @@ def test_the_screen_rejects_only_late_projections(name: str) -> None:
     for start in (StartState(robot.home, 0.0),
                   StartState(robot.place_configurations['bin_wood'], 0.0)):
         pipe.clear_cache()
-        late = pipe.surely_late(pgs, start)
+        late = bounds.surely_late(pgs, start)
         only_at_speed = 0
         for pg in (pg for pg, is_late in zip(pgs, late.tolist()) if is_late):
             assert isinstance(pipe.plan(pg, start), PlanFailure)
@@ -76,7 +76,7 @@ def test_the_screen_rejects_only_late_projections(name: str) -> None:
                                               head.qdd[0])
             assert isinstance(approach_s, str) or isinstance(
                 pipe.synchronise(pg, start, approach_s), PlanFailure)
-            refined = pipe.refined_bound_s(pg, start)
+            refined = bounds.refined_bound_s(pg, start)
             if not (isinstance(refined, PlanFailure) and
                     refined.stage is Stage.SYNCHRONISATION):
                 only_at_speed += 1  # the any-speed test at the pre-grasp let it through
