@@ -14,6 +14,7 @@ from raapwaste_bags.errors import (
     BagExistsError,
     BagFormatError,
     BagIncompleteError,
+    BagTruncatedError,
     BagWriteError,
     MessageDefinitionError,
     StreamError,
@@ -26,7 +27,7 @@ from raapwaste_bags.writer import BagWriter, Compression
 
 __all__ = [
     'BagError', 'BagExistsError', 'BagFormatError', 'BagIncompleteError', 'BagMessage',
-    'BagMetadata', 'BagReader', 'BagWriteError', 'BagWriter', 'Compression',
+    'BagMetadata', 'BagReader', 'BagTruncatedError', 'BagWriteError', 'BagWriter', 'Compression',
     'MessageDefinitionError', 'QosProfile', 'StreamError', 'TopicInfo', 'message_definition',
     'recover_bag', 'type_hash',
 ]

@@ -124,6 +124,9 @@ def replay_parser() -> argparse.ArgumentParser:
                         help='offer exactly the recorded QoS (default: best-effort topics are '
                              'offered reliable, so reliable subscribers miss nothing)')
     parser.add_argument('--info', action='store_true', help='print the bag\'s topics and exit')
+    parser.add_argument('--recover', action='store_true',
+                        help='close an interrupted recording (no metadata.yaml) or salvage a '
+                             'truncated bag, keeping every complete message, and exit')
     return parser
 
 
@@ -131,7 +134,7 @@ def replay_main(argv: Sequence[str] | None = None) -> int:
     """``raapwaste replay BAG [options] [--ros-args ...]``; returns the exit code."""
     from raapwaste_bags.errors import BagError
     from raapwaste_bags.metadata import topics_summary
-    from raapwaste_bags.reader import BagReader
+    from raapwaste_bags.reader import BagReader, recover_bag
 
     own, ros = _split_ros_args(argv)
     args = replay_parser().parse_args(own)
@@ -140,6 +143,11 @@ def replay_main(argv: Sequence[str] | None = None) -> int:
             print(f'error: --remap {remap!r}: expected FROM:=TO', file=sys.stderr)
             return EXIT_BAD_CONFIG
     try:
+        if args.recover:
+            recovered = recover_bag(args.bag)
+            print(f'{args.bag}: recovered {recovered.message_count} messages on '
+                  f'{len(recovered.topics)} topics')
+            return EXIT_OK
         with BagReader(args.bag) as reader:
             metadata = reader.metadata
     except BagError as err:

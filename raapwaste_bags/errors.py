@@ -16,7 +16,12 @@ class BagFormatError(BagError):
 
 
 class BagIncompleteError(BagFormatError):
-    """A bag was not closed cleanly: it has no ``metadata.yaml`` (recover it with recover_bag)."""
+    """A bag was not closed cleanly: it has no ``metadata.yaml`` (see ``raapwaste replay
+    --recover``)."""
+
+
+class BagTruncatedError(BagFormatError):
+    """A storage file was cut short: it has no MCAP footer (salvage it with recover_bag)."""
 
 
 class BagWriteError(BagError):

@@ -165,7 +165,7 @@ def read_metadata(folder: Path) -> BagMetadata:
         if partial:
             raise BagIncompleteError(
                 f'{folder}: {partial[0].name} has no {METADATA_FILE}: the recording was '
-                f'interrupted; run raapwaste_bags.recover_bag({str(folder)!r}) to close it')
+                f'interrupted; close it with: raapwaste replay --recover {folder}')
         raise BagFormatError(f'{folder}: not a bag folder (no {METADATA_FILE})')
     try:
         document = yaml.safe_load(path.read_text(encoding='utf-8'))

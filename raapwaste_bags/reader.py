@@ -8,6 +8,7 @@ writes a complete one with summary and indexes, and then ``metadata.yaml``.
 from __future__ import annotations
 
 import contextlib
+import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,7 +19,7 @@ from mcap.reader import make_reader
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 
-from raapwaste_bags.errors import BagFormatError
+from raapwaste_bags.errors import BagFormatError, BagTruncatedError
 from raapwaste_bags.metadata import METADATA_FILE, BagMetadata, TopicInfo, read_metadata
 from raapwaste_bags.qos import profiles_from_yaml
 from raapwaste_bags.writer import BagWriter
@@ -51,6 +52,7 @@ class BagReader:
         self._definitions: dict[str, str] = {}
         try:
             for relative in self.metadata.relative_file_paths:
+                check_not_truncated(self.path / relative)
                 stream = open(self.path / relative, 'rb')
                 self._streams.append(stream)
                 reader = make_reader(stream)
@@ -124,18 +126,57 @@ class BagReader:
                 raise BagFormatError(f'{self.path}: corrupt storage file: {err}') from err
 
 
+MCAP_MAGIC = b'\x89MCAP0\r\n'
+"""The bytes an MCAP file begins and ends with (MCAP specification, "Magic")."""
+
+RECOVER_COMMAND = 'raapwaste replay --recover {folder}'
+"""The command that salvages what a bag folder holds (:func:`recover_bag`)."""
+
+
+def check_not_truncated(mcap_path: Path) -> None:
+    """Refuse an MCAP file that was cut short (a copy, a download or a disk that gave out).
+
+    Raises:
+        BagTruncatedError: it does not end with the MCAP magic bytes.
+    """
+    try:
+        size = mcap_path.stat().st_size
+        with open(mcap_path, 'rb') as stream:
+            head = stream.read(len(MCAP_MAGIC))
+            stream.seek(max(size - len(MCAP_MAGIC), 0))
+            tail = stream.read(len(MCAP_MAGIC))
+    except OSError as err:
+        raise BagFormatError(f'{mcap_path}: cannot read storage file: {err}') from err
+    if head != MCAP_MAGIC:
+        raise BagFormatError(f'{mcap_path}: not an MCAP file (it does not begin with the MCAP '
+                             'magic bytes)')
+    if size < 2 * len(MCAP_MAGIC) or tail != MCAP_MAGIC:
+        raise BagTruncatedError(
+            f'{mcap_path}: truncated: the file ends after {size} bytes without its MCAP footer; '
+            f'salvage its complete records with: '
+            f'{RECOVER_COMMAND.format(folder=mcap_path.parent)}')
+
+
 def recover_bag(path: Path | str) -> BagMetadata:
-    """Close the folder of an interrupted recording so it reads as a complete bag.
+    """Close the folder of an interrupted recording, or of a truncated bag, so it reads as a
+    complete bag (``raapwaste replay --recover FOLDER``).
 
     Every complete record of the partial ``.mcap`` is kept (messages of the chunk being built when
     the recorder died are lost). The partial file is replaced only once the new one is written.
 
     Raises:
-        BagFormatError: the folder is complete already, or holds no readable ``.mcap``.
+        BagFormatError: the folder is complete and sound already, or holds no readable ``.mcap``.
     """
     folder = Path(path)
     if (folder / METADATA_FILE).exists():
-        raise BagFormatError(f'{folder}: has {METADATA_FILE} already; nothing to recover')
+        try:
+            for mcap in sorted(folder.glob('*.mcap')):
+                check_not_truncated(mcap)
+        except BagTruncatedError:
+            (folder / METADATA_FILE).unlink()  # rewritten from what the file still holds
+        else:
+            raise BagFormatError(f'{folder}: has {METADATA_FILE} and sound storage already; '
+                                 'nothing to recover')
     partials = sorted(folder.glob('*.mcap'))
     if len(partials) != 1:
         raise BagFormatError(f'{folder}: expected one .mcap to recover, found {len(partials)}')
@@ -147,7 +188,8 @@ def recover_bag(path: Path | str) -> BagMetadata:
     writer.open()
     try:
         with open(partial, 'rb') as stream:
-            with contextlib.suppress(McapError, ValueError, EOFError):
+            # A cut-off record ends the salvage: whatever it raises, what came before is kept.
+            with contextlib.suppress(McapError, ValueError, EOFError, struct.error):
                 for record in StreamReader(stream).records:
                     if isinstance(record, Schema):
                         schemas[record.id] = record

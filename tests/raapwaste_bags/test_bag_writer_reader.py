@@ -16,6 +16,7 @@ from raapwaste_bags import (
     BagFormatError,
     BagIncompleteError,
     BagReader,
+    BagTruncatedError,
     BagWriteError,
     BagWriter,
     Compression,
@@ -176,7 +177,7 @@ def test_an_unclosed_bag_is_refused_then_recovered(tmp_path: Path) -> None:
     for i, msg in enumerate(sent):
         writer.write('/raapwaste/detections', T0_NS + i, serialize_message(msg))
     # The recorder dies here: no close(), so no summary and no metadata.yaml.
-    with pytest.raises(BagIncompleteError, match='recover_bag'):
+    with pytest.raises(BagIncompleteError, match=f'raapwaste replay --recover {path}'):
         BagReader(path)
     metadata = recover_bag(path)
     with BagReader(path) as reader:
@@ -184,6 +185,26 @@ def test_an_unclosed_bag_is_refused_then_recovered(tmp_path: Path) -> None:
     assert 0 < metadata.message_count == len(got) <= len(sent)
     assert got == sent[:len(got)]  # what was flushed to disk is kept, in order
     assert not list(path.glob('*.partial'))
+
+
+@pytest.mark.parametrize('keep', [0.5, 0.98])
+def test_a_truncated_bag_is_called_truncated_and_can_be_salvaged(tmp_path: Path,
+                                                                 keep: float) -> None:
+    from raapwaste_bags.cli import replay_main
+
+    path = tmp_path / 'cut'
+    written = write_samples(path, chunk_size_bytes=1024)
+    storage = next(path.glob('*.mcap'))
+    data = storage.read_bytes()
+    storage.write_bytes(data[:int(len(data) * keep)])
+    with pytest.raises(BagTruncatedError,
+                       match=f'truncated.*raapwaste replay --recover {path}'):
+        BagReader(path)
+    assert replay_main([str(path), '--recover']) == 0
+    with BagReader(path) as reader:
+        got = [(m.topic, m.log_time_ns) for m in reader.messages()]
+    assert 0 < len(got) <= len(written)  # cut in the summary: every message is still there
+    assert got == [(topic, stamp) for topic, stamp, _ in written][:len(got)]
 
 
 def test_a_folder_that_is_no_bag_is_refused(tmp_path: Path) -> None:
