@@ -20,9 +20,9 @@ import time
 import numpy as np
 
 from raapwaste_robots import load_cell, load_robot
+from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_runtime.scoped import stdout_fd_to
 from raapwaste_sim.config import SimConfig, SpawnConfig, belt_config_from_cell
-from raapwaste_sim.materials import Material
 from raapwaste_sim.mount import mount_from_model
 from raapwaste_sim.world import SimWorld
 
@@ -39,7 +39,7 @@ def make_world(seed: int, rate_per_min: float = 0.0) -> SimWorld:
 def populate(world: SimWorld, n: int, x_from_m: float) -> None:
     """N pieces in two lanes (y = +-0.15 m), 0.2 m apart along x from ``x_from_m``."""
     rng = np.random.default_rng(1)
-    materials = list(Material)
+    materials = SORTED_MATERIALS
     for i in range(n):
         spec = world.make_object(materials[i % 3], y_m=0.15 if i % 2 else -0.15,
                                  yaw_rad=float(rng.uniform(-3.0, 3.0)))

@@ -45,13 +45,13 @@ from raapwaste_perception.config import grasp_config
 from raapwaste_perception.grasp import GraspGenerator
 from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.loader import load_cell, load_robot
+from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_runtime.scoped import stdout_fd_to
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.parameters import parameter_specs
 from raapwaste_scheduler.queue import PushOutcome
 from raapwaste_scheduler.scheduler import Scheduler
 from raapwaste_sim.events import ground_truth_detections
-from raapwaste_sim.materials import Material
 from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport
 from raapwaste_sim.rates import RateSchedule
 from raapwaste_sim.settings import SimSettings, build_world
@@ -136,7 +136,7 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     sorting = SortingConfig.from_values(bt_params)  # checked against the node's specs
     ports = HeadlessPorts(world, scheduler, executor, robot, sorting.home_lead_s,
                           planning_time_scale)
-    bins = {m: cell.material_bins.get(m.value, m.value) for m in Material}
+    bins = {m: cell.material_bins.get(m.value, m.value) for m in SORTED_MATERIALS}
     return _Cell(world, settings, generator, scheduler, executor, ports, sorting,
                  MetricsAccumulator(bins))
 
@@ -153,7 +153,7 @@ def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:
         cell.metrics.add_detection(detection.object_id, True)
         outcome = cell.generator.generate(
             detection.contour_m, object_id=detection.object_id,
-            material=inprocess.perception_material(detection), stamp_s=detection.stamp_s,
+            material=detection.material, stamp_s=detection.stamp_s,
             height_m=detection.top_z_m)
         if outcome.candidate is None:
             counts['grasps_refused'] += 1

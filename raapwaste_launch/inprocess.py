@@ -16,11 +16,9 @@ from dataclasses import dataclass
 from raapwaste_bt.ports import PlanTicket
 from raapwaste_executor import records as ex
 from raapwaste_perception import grasp as pg
-from raapwaste_perception.materials import Material as PerceptionMaterial
 from raapwaste_scheduler import records as sc
 from raapwaste_sim import gripper as sg
 from raapwaste_sim.controller import TrajectoryGoal
-from raapwaste_sim.events import GroundTruthDetection
 from raapwaste_sim.trajectory import TrajectoryPoint as SimPoint
 
 
@@ -37,14 +35,6 @@ class InProcessPlan:
 
 
 # -- detections → grasps → the scheduler's queue ---------------------------------------------
-
-def perception_material(detection: GroundTruthDetection) -> PerceptionMaterial:
-    """``detection_array_msg`` → ``detection_from_msg``: the material by name (else UNKNOWN)."""
-    try:
-        return PerceptionMaterial(detection.material.value)
-    except ValueError:
-        return PerceptionMaterial.UNKNOWN
-
 
 def scheduler_grasp(grasp: pg.GraspCandidate) -> sc.GraspCandidate:
     """``grasp_to_msg`` → ``grasp_from_msg``: the generator's candidate as the queue's record.

@@ -29,9 +29,9 @@ from raapwaste_msgs.msg import DetectedObject, DetectedObjectArray, GraspCandida
 from raapwaste_msgs.msg import GraspCandidate as GraspCandidateMsg
 from raapwaste_perception.errors import ImageError, ImageIssue, PerceptionConfigError
 from raapwaste_perception.grasp import GraspCandidate, GripperKind
-from raapwaste_perception.materials import Material
 from raapwaste_perception.pipeline import Detection
 from raapwaste_perception.projection import CameraIntrinsics
+from raapwaste_robots.materials import Material
 from raapwaste_runtime.stamps import s_to_time, time_to_s
 
 CONVEYOR_FRAME = 'conveyor'

@@ -22,13 +22,13 @@ from raapwaste_perception.datasets import (
 )
 from raapwaste_perception.geometry import point_in_polygon
 from raapwaste_perception.grasp import GraspConfig, GraspGenerator, GripperKind, algorithm1
-from raapwaste_perception.materials import Material
 from raapwaste_perception.pipeline import PerceptionPipeline
 from raapwaste_perception.projection import BeltProjector, CameraIntrinsics, downward_camera_pose
 from raapwaste_perception.segmentation import BeltBackground, BeltSegmenter, SegmenterConfig
 from raapwaste_perception.synthetic import random_objects, render
 from raapwaste_perception.tracking import BeltTracker, TrackerConfig
 from raapwaste_robots.loader import load_gripper
+from raapwaste_robots.materials import Material
 
 
 def match_ious(pred: Sequence[np.ndarray], gt: Sequence[np.ndarray]) -> tuple[list[float], int]:

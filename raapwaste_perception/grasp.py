@@ -41,7 +41,7 @@ from raapwaste_perception.geometry import (
     point_in_polygon,
     wrap_half_turn,
 )
-from raapwaste_perception.materials import Material
+from raapwaste_robots.materials import Material
 from raapwaste_robots.model import GripperKind, GripperModel
 
 

@@ -1,23 +1,10 @@
-"""Material classes of the sorting cell and the mapping from classifier labels onto them."""
+"""The mapping from the classifier's labels onto the cell's material classes."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from enum import Enum
 
-
-class Material(Enum):
-    """Material class of a detected object, as sorted into bins."""
-
-    STONE = 'stone'
-    """Mineral CDW: concrete, brick, tiles, natural stone."""
-    WOOD = 'wood'
-    """Timber, boards, chipboard."""
-    PLASTIC = 'plastic'
-    """Plastics and rubber."""
-    UNKNOWN = 'unknown'
-    """The classifier was not confident enough (or the label is not known)."""
-
+from raapwaste_robots.materials import Material
 
 DEFAULT_LABEL_MAP: Mapping[str, Material] = {
     'stone': Material.STONE, 'concrete': Material.STONE, 'brick': Material.STONE,

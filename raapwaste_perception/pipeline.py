@@ -14,10 +14,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from raapwaste_perception.classification import MaterialClassifier
-from raapwaste_perception.materials import DEFAULT_LABEL_MAP, Material, material_from_label
+from raapwaste_perception.materials import DEFAULT_LABEL_MAP, material_from_label
 from raapwaste_perception.projection import BeltProjector
 from raapwaste_perception.segmentation import DropReason, Instance, Segmenter
 from raapwaste_perception.tracking import BeltTracker, FrameIssue, Observation
+from raapwaste_robots.materials import Material
 
 FloatArray = NDArray[np.float64]
 

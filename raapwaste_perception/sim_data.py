@@ -135,7 +135,7 @@ def scattered_scenes(n_scenes: int, seed: int, per_scene: int = 6) -> Iterator[S
     Each batch is dropped one view length upstream and rides the belt into view, so it has
     settled when rendered and the previous batch has left the view.
     """
-    from raapwaste_sim.materials import Material
+    from raapwaste_robots.materials import SORTED_MATERIALS
 
     rng = np.random.default_rng(seed)
     world = make_world(seed)
@@ -145,7 +145,7 @@ def scattered_scenes(n_scenes: int, seed: int, per_scene: int = 6) -> Iterator[S
         speed = world.config.belt.speed_mps  # type: ignore[attr-defined]
         steps = int(round(travel_m / speed / world.config.time_step_s))  # type: ignore
         travel_m = steps * world.config.time_step_s * speed  # type: ignore[attr-defined]
-        materials = list(Material)
+        materials = SORTED_MATERIALS
         for _ in range(n_scenes):
             xs = np.linspace(low + 0.08, high - 0.08, per_scene) + rng.uniform(
                 -0.02, 0.02, per_scene)

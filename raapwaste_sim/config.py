@@ -16,9 +16,9 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from raapwaste_robots.materials import SORTED_MATERIALS, Material
 from raapwaste_robots.model import CellDescription
 from raapwaste_sim.errors import SimConfigError
-from raapwaste_sim.materials import Material
 
 
 def check_range(name: str, value: float, low: float, high: float = math.inf) -> None:
@@ -65,7 +65,7 @@ class BeltConfig:
 
 
 def _default_material_probs() -> Mapping[Material, float]:
-    return MappingProxyType({m: 1.0 / 3.0 for m in Material})
+    return MappingProxyType({m: 1.0 / 3.0 for m in SORTED_MATERIALS})
 
 
 @dataclass(frozen=True)
@@ -99,8 +99,9 @@ class SpawnConfig:
         if not self.material_probs:
             raise SimConfigError('spawn.material_probs is empty; give at least one material')
         for material, prob in self.material_probs.items():
-            if not isinstance(material, Material):
-                raise SimConfigError(f'spawn.material_probs key {material!r} is not a Material')
+            if material not in SORTED_MATERIALS:
+                raise SimConfigError(f'spawn.material_probs key {material!r} is not a sorted '
+                                     'Material')
             check_range(f'spawn.material_probs[{material.value}]', prob, 0.0, 1.0)
         if sum(self.material_probs.values()) <= 0.0:
             raise SimConfigError('spawn.material_probs sum to 0; at least one must be > 0')
@@ -226,7 +227,7 @@ def camera_config_from_cell(cell: CellDescription, **overrides: Any) -> CameraCo
 def material_bins_of(config: SimConfig, cell: CellDescription) -> dict[Material, str]:
     """The right bin per material: ``config.material_bins``, else the cell's, else the name."""
     bins: dict[Material, str] = {}
-    for material in Material:
+    for material in SORTED_MATERIALS:
         name = config.material_bins.get(material) or cell.material_bins.get(material.value)
         bins[material] = name or material.value
     return bins

@@ -15,13 +15,13 @@ from raapwaste_msgs.msg import DetectedObject, DetectedObjectArray, MaterialCoun
 from raapwaste_msgs.msg import GripperCommand as GripperCommandMsg
 from raapwaste_msgs.msg import GripperState as GripperStateMsg
 from raapwaste_msgs.msg import SimEvent as SimEventMsg
+from raapwaste_robots.materials import SORTED_MATERIALS, Material
 from raapwaste_robots.model import JointStateSample
 from raapwaste_runtime.stamps import s_to_time, time_to_s
 from raapwaste_sim.camera import CameraFrame, CameraIntrinsics
 from raapwaste_sim.controller import ControllerFeedback, JointTolerance, TrajectoryGoal
 from raapwaste_sim.events import EventKind, GroundTruthDetection, SimEvent
 from raapwaste_sim.gripper import GripperCommand, GripperKind, GripperState
-from raapwaste_sim.materials import Material
 from raapwaste_sim.metrics import Counts, MetricsReport
 from raapwaste_sim.trajectory import TrajectoryPoint
 
@@ -35,7 +35,7 @@ EVENT_CODES = {
     EventKind.RELEASED: SimEventMsg.RELEASED,
 }
 EVENT_KINDS = {code: kind for kind, code in EVENT_CODES.items()}
-_MATERIAL_NAMES = {m.value for m in Material}
+_MATERIAL_NAMES = {m.value for m in SORTED_MATERIALS}
 
 
 def header(t_s: float, frame_id: str = CONVEYOR_FRAME) -> Header:

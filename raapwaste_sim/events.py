@@ -20,7 +20,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from raapwaste_sim.materials import Material
+from raapwaste_robots.materials import Material
 
 FloatArray = NDArray[np.float64]
 

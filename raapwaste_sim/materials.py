@@ -1,4 +1,4 @@
-"""CDW material classes, their densities and their look in the camera.
+"""The physics and the look in the camera of each sorted material.
 
 Densities (bulk solid, kg/m³), from The Engineering ToolBox, "Densities of Solids"
 (https://www.engineeringtoolbox.com/density-solids-d_1265.html): granite 2691, concrete 2400,
@@ -11,19 +11,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from enum import Enum
 from types import MappingProxyType
 
-
-class Material(Enum):
-    """The three CDW material classes sorted by the cell."""
-
-    STONE = 'stone'
-    """Crushed stone, brick and concrete rubble."""
-    WOOD = 'wood'
-    """Demolition timber: planks, beams, chipboard."""
-    PLASTIC = 'plastic'
-    """Pipes, foils, profiles (PE, PP, PVC)."""
+from raapwaste_robots.materials import Material
 
 
 @dataclass(frozen=True)
@@ -49,16 +39,3 @@ MATERIALS: Mapping[Material, MaterialSpec] = MappingProxyType({
     Material.WOOD: MaterialSpec(600.0, (0.62, 0.42, 0.22), 0.06, 0.6),
     Material.PLASTIC: MaterialSpec(950.0, (0.15, 0.35, 0.80), 0.10, 0.4),
 })
-
-
-def parse_material(name: str) -> Material:
-    """The :class:`Material` called ``name`` (case-insensitive).
-
-    Raises:
-        ValueError: ``name`` is not one of the materials.
-    """
-    try:
-        return Material(name.strip().lower())
-    except ValueError as exc:
-        allowed = ', '.join(m.value for m in Material)
-        raise ValueError(f'unknown material {name!r}; allowed: {allowed}') from exc

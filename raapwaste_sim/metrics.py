@@ -22,8 +22,8 @@ import json
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field, replace
 
+from raapwaste_robots.materials import SORTED_MATERIALS, Material
 from raapwaste_sim.events import EventKind, SimEvent
-from raapwaste_sim.materials import Material
 
 UNKNOWN = 'unknown'
 
@@ -77,7 +77,7 @@ class MetricsAccumulator:
     """
 
     def __init__(self, material_bins: Mapping[Material, str] | None = None) -> None:
-        self._bins = {m: (material_bins or {}).get(m, m.value) for m in Material}
+        self._bins = {m: (material_bins or {}).get(m, m.value) for m in SORTED_MATERIALS}
         self._material: dict[int, Material] = {}
         self._spawned: set[int] = set()
         self._detected: set[int] = set()
@@ -136,7 +136,7 @@ class MetricsAccumulator:
             foreign = len(self._foreign_detections)
             totals = replace(totals, detected=totals.detected + foreign,
                              plan_executed=totals.plan_executed + min(foreign, uncovered))
-        by_material = {m.value: self._counts(m) for m in Material}
+        by_material = {m.value: self._counts(m) for m in SORTED_MATERIALS}
         minutes = duration_s / 60.0
         return MetricsReport(
             duration_s=duration_s,

@@ -16,11 +16,11 @@ from rclpy.qos import QoSProfile
 
 from raapwaste_msgs.msg import DetectedObjectArray, SimEvent, SortingMetrics
 from raapwaste_robots import load_cell
+from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_robots.model import RobotConfigError
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.parameters import ParamSpec, declare_parameters
 from raapwaste_sim import conversions as conv
-from raapwaste_sim.materials import Material
 from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport
 
 _GRACE_S = 0.5
@@ -68,7 +68,7 @@ class MetricsNode(Node):
             cell = load_cell(Path(v['config_dir']) if v['config_dir'] else None)
         except RobotConfigError as exc:
             raise ConfigurationError(f'config_dir: {exc}') from exc
-        bins = {m: cell.material_bins.get(m.value, m.value) for m in Material}
+        bins = {m: cell.material_bins.get(m.value, m.value) for m in SORTED_MATERIALS}
         self._acc = MetricsAccumulator(bins)
         self._duration_s = float(v['duration_s'])
         self._report_dir = str(v['report_dir'])

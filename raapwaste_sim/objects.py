@@ -21,8 +21,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull
 
+from raapwaste_robots.materials import Material
 from raapwaste_sim.config import SpawnConfig
-from raapwaste_sim.materials import MATERIALS, Material
+from raapwaste_sim.materials import MATERIALS
 
 FloatArray = NDArray[np.float64]
 

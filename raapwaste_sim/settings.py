@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from raapwaste_robots import load_cell, load_robot
+from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_robots.model import RobotConfigError
 from raapwaste_runtime.parameters import ParamSpec
 from raapwaste_sim.config import (
@@ -28,7 +29,6 @@ from raapwaste_sim.config import (
 )
 from raapwaste_sim.controller import ControllerConfig
 from raapwaste_sim.errors import SimConfigError
-from raapwaste_sim.materials import Material
 from raapwaste_sim.mount import mount_from_model
 from raapwaste_sim.world import SimWorld
 
@@ -145,9 +145,10 @@ class SimSettings:
         v: dict[str, Any] = {spec.name: spec.default for spec in SIM_PARAMS}
         v.update(values)
         probs = list(v['spawn.material_probs'])
-        if len(probs) != len(Material):
-            raise SimConfigError(f'spawn.material_probs needs {len(Material)} values (stone, '
-                                 f'wood, plastic), got {probs}')
+        if len(probs) != len(SORTED_MATERIALS):
+            names = ', '.join(m.value for m in SORTED_MATERIALS)
+            raise SimConfigError(f'spawn.material_probs needs {len(SORTED_MATERIALS)} values '
+                                 f'({names}), got {probs}')
         config_dir = Path(v['config_dir']) if v['config_dir'] else None
         try:
             cell = load_cell(config_dir)
@@ -161,7 +162,8 @@ class SimSettings:
                     lateral_sigma_m=v['spawn.lateral_sigma_m'],
                     lateral_limit_m=v['spawn.lateral_limit_m'],
                     size_min_m=v['spawn.size_min_m'], size_max_m=v['spawn.size_max_m'],
-                    material_probs=MappingProxyType(dict(zip(Material, map(float, probs))))),
+                    material_probs=MappingProxyType(
+                        dict(zip(SORTED_MATERIALS, map(float, probs))))),
                 camera=CameraConfig(
                     x_m=v['camera.x_m'], y_m=v['camera.y_m'], z_m=v['camera.z_m'],
                     yaw_rad=v['camera.yaw_rad'], width_px=int(v['camera.width_px']),

@@ -34,6 +34,7 @@ import pybullet
 from pybullet_utils.bullet_client import BulletClient
 from scipy.spatial.transform import Rotation
 
+from raapwaste_robots.materials import Material
 from raapwaste_robots.model import CellDescription, JointStateSample
 from raapwaste_sim import scene
 from raapwaste_sim.camera import BeltCamera, CameraFrame
@@ -49,7 +50,7 @@ from raapwaste_sim.events import (
     SimEvent,
 )
 from raapwaste_sim.gripper import GripperEventKind, SimGripper
-from raapwaste_sim.materials import MATERIALS, Material
+from raapwaste_sim.materials import MATERIALS
 from raapwaste_sim.mount import RobotMount
 from raapwaste_sim.objects import ObjectGenerator, ObjectSpec
 from raapwaste_sim.riding import RidingConfig, Wakers, gaps_m, is_still

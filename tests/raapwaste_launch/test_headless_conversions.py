@@ -12,7 +12,7 @@ pytest.importorskip('raapwaste_msgs')
 from raapwaste_executor import records as ex  # noqa: E402
 from raapwaste_launch import inprocess  # noqa: E402
 from raapwaste_perception import grasp as pg  # noqa: E402
-from raapwaste_perception.materials import Material as PerceptionMaterial  # noqa: E402
+from raapwaste_robots.materials import Material  # noqa: E402
 from raapwaste_scheduler.records import GraspCandidate, GripperKind, ManipulationPlan  # noqa
 from raapwaste_sim import gripper as sg  # noqa: E402
 
@@ -120,7 +120,7 @@ def test_scheduler_grasp_equals_the_grasp_message_round_trip(gripper: pg.Gripper
     from raapwaste_perception.conversions import grasp_to_msg
     from raapwaste_scheduler.conversions import grasp_from_msg
 
-    candidate = pg.GraspCandidate(3, PerceptionMaterial.WOOD, gripper, (-0.4, 0.05, 0.02), yaw,
+    candidate = pg.GraspCandidate(3, Material.WOOD, gripper, (-0.4, 0.05, 0.02), yaw,
                                   12.25, 0.05 if gripper is pg.GripperKind.FINGER else 0.0,
                                   'bin_wood', 0.1, 0.05)
     expected = grasp_from_msg(grasp_to_msg(candidate, (0.35, 0.0)))

@@ -10,8 +10,8 @@ import pytest
 pytest.importorskip('rclpy')
 
 from raapwaste_launch.headless import MODE, report_dict  # noqa: E402
+from raapwaste_robots.materials import Material  # noqa: E402
 from raapwaste_sim.events import EventKind, SimEvent  # noqa: E402
-from raapwaste_sim.materials import Material  # noqa: E402
 from raapwaste_sim.metrics import compute_metrics  # noqa: E402
 
 TRIAL = {'robot': 'delta', 'gripper': 'vacuum', 'rule': 'SPT', 'placement_rate_per_min': 20.0,

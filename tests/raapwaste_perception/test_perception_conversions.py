@@ -27,9 +27,9 @@ from raapwaste_perception.conversions import (
 )
 from raapwaste_perception.errors import ImageError, ImageIssue, PerceptionConfigError
 from raapwaste_perception.grasp import GraspConfig, GraspGenerator, GripperKind
-from raapwaste_perception.materials import Material
 from raapwaste_perception.pipeline import Detection
 from raapwaste_robots.loader import load_gripper
+from raapwaste_robots.materials import Material
 from raapwaste_runtime.parameters import check_value
 from raapwaste_runtime.stamps import s_to_time, time_to_s
 

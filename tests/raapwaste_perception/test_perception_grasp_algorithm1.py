@@ -16,9 +16,9 @@ from raapwaste_perception.grasp import (
     GripperKind,
     algorithm1,
 )
-from raapwaste_perception.materials import Material
 from raapwaste_perception.synthetic import rectangle
 from raapwaste_robots.loader import load_gripper
+from raapwaste_robots.materials import Material
 
 FINGER = load_gripper('finger')
 

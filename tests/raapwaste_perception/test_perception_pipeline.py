@@ -9,11 +9,11 @@ import numpy as np
 from raapwaste_perception.config import grasp_config, perception_settings, read_ros_params
 from raapwaste_perception.evaluation import synthetic_run
 from raapwaste_perception.grasp import GraspGenerator, GripperKind
-from raapwaste_perception.materials import Material
 from raapwaste_perception.pipeline import PerceptionPipeline
 from raapwaste_perception.projection import BeltProjector
 from raapwaste_perception.segmentation import BeltSegmenter
 from raapwaste_perception.tracking import BeltTracker
+from raapwaste_robots.materials import Material
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config'
 

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from sim_testing import make_world
 
+from raapwaste_robots.materials import Material
 from raapwaste_sim.config import BeltConfig, SimConfig, SpawnConfig
 from raapwaste_sim.errors import SimNotConnectedError
 from raapwaste_sim.events import EventKind
-from raapwaste_sim.materials import Material
 from raapwaste_sim.world import SimWorld
 
 

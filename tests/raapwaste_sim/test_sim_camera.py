@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from raapwaste_robots.materials import Material
 from raapwaste_sim.camera import BeltCamera
 from raapwaste_sim.config import CameraConfig
 from raapwaste_sim.events import ground_truth_detections
-from raapwaste_sim.materials import Material
 from raapwaste_sim.world import SimWorld
 
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from raapwaste_robots import load_cell, load_robot
+from raapwaste_robots.materials import Material
 from raapwaste_sim.camera import BeltCamera
 from raapwaste_sim.config import (
     SimConfig,
@@ -14,7 +15,6 @@ from raapwaste_sim.config import (
     camera_config_from_cell,
 )
 from raapwaste_sim.controller import GoalStatus, TrajectoryGoal
-from raapwaste_sim.materials import Material
 from raapwaste_sim.mount import mount_from_model
 from raapwaste_sim.trajectory import TrajectoryPoint
 from raapwaste_sim.world import SimWorld

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from raapwaste_robots.loader import load_gripper
+from raapwaste_robots.materials import Material
 from raapwaste_sim.events import ObjectSnapshot
 from raapwaste_sim.gripper import pad_contact, squeeze_refusal
-from raapwaste_sim.materials import Material
 
 FINGER = load_gripper('finger')  # pads 20 mm wide, 50 mm long
 

@@ -6,8 +6,8 @@ import json
 
 import pytest
 
+from raapwaste_robots.materials import Material
 from raapwaste_sim.events import EventKind, SimEvent
-from raapwaste_sim.materials import Material
 from raapwaste_sim.metrics import MetricsAccumulator, compute_metrics
 
 S, W, P = Material.STONE, Material.WOOD, Material.PLASTIC

@@ -7,9 +7,10 @@ from types import MappingProxyType
 import numpy as np
 import pytest
 
+from raapwaste_robots.materials import Material, parse_material
 from raapwaste_sim.config import SpawnConfig
 from raapwaste_sim.errors import SimConfigError
-from raapwaste_sim.materials import MATERIALS, Material, parse_material
+from raapwaste_sim.materials import MATERIALS
 from raapwaste_sim.objects import ObjectGenerator
 
 

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from sim_testing import BASE_Z_M, CELL, finger_model, make_world
 
+from raapwaste_robots.materials import Material
 from raapwaste_sim.controller import GoalStatus, TrajectoryGoal
 from raapwaste_sim.events import EventKind, ObjectPhase
 from raapwaste_sim.gripper import GripperCommand, GripperCommandError
-from raapwaste_sim.materials import Material
 from raapwaste_sim.trajectory import TrajectoryPoint
 from raapwaste_sim.world import SimWorld
 

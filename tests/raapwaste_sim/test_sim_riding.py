@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from sim_testing import BASE_Z_M, CELL, make_mount
 
+from raapwaste_robots.materials import Material
 from raapwaste_sim.config import SimConfig, SpawnConfig
 from raapwaste_sim.controller import TrajectoryGoal
 from raapwaste_sim.events import EventKind
 from raapwaste_sim.gripper import GripperCommand
-from raapwaste_sim.materials import Material
 from raapwaste_sim.riding import RidingConfig, Wakers, gaps_m
 from raapwaste_sim.trajectory import TrajectoryPoint
 from raapwaste_sim.world import SimWorld
