@@ -87,11 +87,11 @@ def cycle(pipeline: PickPlacePipeline, kind: GripperKind) -> dict[str, Any]:
             if plan is None:
                 unplannable += 1
                 continue
-            motion = sum(s.duration_s for s in plan.segments)
+            motion = sum(s.trajectory.duration_s for s in plan.segments)
             motions.append(motion)
             waits.append(plan.duration_s - motion)
             for segment in plan.segments:
-                shares[segment.name.name.lower()] += segment.duration_s
+                shares[segment.name] += segment.trajectory.duration_s
     total = sum(shares.values()) or 1.0
     return {'cycle_s_mean': float(np.mean(motions)) if motions else float('nan'),
             'cycle_s_min': float(np.min(motions)) if motions else float('nan'),

@@ -6,10 +6,11 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from raapwaste_bt.ports import ExecutionReport, GripperStatus, PlanReply, PlanTicket
-from raapwaste_executor.records import JointStateSample, Outcome, Trajectory
+from raapwaste_executor.records import JointStateSample, Outcome
 from raapwaste_msgs.action import ExecutePlan
 from raapwaste_msgs.msg import GripperState, ManipulationPlan, PlanSegment
 from raapwaste_msgs.srv import GetPlan
+from raapwaste_robots.plans import Trajectory
 from raapwaste_runtime.stamps import s_to_duration, s_to_time, time_to_s
 
 

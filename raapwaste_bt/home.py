@@ -10,8 +10,9 @@ from __future__ import annotations
 import numpy as np
 
 from raapwaste_bt.errors import HomeMotionError
-from raapwaste_executor.records import JointStateSample, Trajectory, TrajectoryPoint
+from raapwaste_executor.records import JointStateSample
 from raapwaste_robots.model import JointLimits
+from raapwaste_robots.plans import Trajectory, TrajectoryPoint
 from raapwaste_scheduler.trajectory import ruckig_motion
 
 

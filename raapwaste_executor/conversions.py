@@ -1,4 +1,5 @@
-"""Messages ⇄ the executor's plain records. The only module here that knows raapwaste_msgs."""
+"""Messages ⇄ the executor's plain records and the one plan record (:mod:`raapwaste_robots.plans`).
+The only module here that knows raapwaste_msgs."""
 
 from __future__ import annotations
 
@@ -7,19 +8,18 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from raapwaste_executor.errors import InvalidPlanError
 from raapwaste_executor.machine import Feedback, PlanExecution
-from raapwaste_executor.records import (
+from raapwaste_executor.records import JointStateSample, Outcome
+from raapwaste_msgs.action import ExecutePlan
+from raapwaste_msgs.msg import GripperCommand as GripperCommandMsg
+from raapwaste_msgs.msg import ManipulationPlan
+from raapwaste_robots.plans import (
     GripperAction,
     GripperCommand,
-    JointStateSample,
-    Outcome,
     Plan,
     Segment,
     Trajectory,
     TrajectoryPoint,
 )
-from raapwaste_msgs.action import ExecutePlan
-from raapwaste_msgs.msg import GripperCommand as GripperCommandMsg
-from raapwaste_msgs.msg import ManipulationPlan
 from raapwaste_runtime.stamps import s_to_duration, time_to_s
 
 
@@ -40,7 +40,8 @@ def gripper_command_to_msg(command: GripperCommand) -> GripperCommandMsg:
 
 def trajectory_from_msg(msg: JointTrajectory) -> Trajectory:
     points = tuple(TrajectoryPoint(time_to_s(p.time_from_start), tuple(p.positions),
-                                   tuple(p.velocities)) for p in msg.points)
+                                   tuple(p.velocities), tuple(p.accelerations))
+                   for p in msg.points)
     return Trajectory(tuple(msg.joint_names), points, time_to_s(msg.header.stamp))
 
 

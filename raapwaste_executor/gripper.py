@@ -10,8 +10,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Protocol
 
-from raapwaste_executor.records import GripperAction, GripperCommand, GripperReply
+from raapwaste_executor.records import GripperReply
 from raapwaste_robots.model import GripperKind
+from raapwaste_robots.plans import GripperAction, GripperCommand
 
 
 class GripperInterface(Protocol):

@@ -63,17 +63,10 @@ from dataclasses import dataclass
 from enum import Enum
 
 from raapwaste_executor.config import ExecutorConfig
-from raapwaste_executor.records import (
-    GripperAction,
-    GripperCommand,
-    GripperReply,
-    JointStateSample,
-    Outcome,
-    Plan,
-    Trajectory,
-)
+from raapwaste_executor.records import GripperReply, JointStateSample, Outcome
 from raapwaste_executor.tracking import tracking_error_rad
 from raapwaste_executor.validation import check_plan
+from raapwaste_robots.plans import GripperAction, GripperCommand, Plan, Trajectory
 
 
 class Phase(Enum):

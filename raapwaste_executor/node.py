@@ -39,12 +39,13 @@ from raapwaste_executor.errors import InvalidPlanError
 from raapwaste_executor.machine import Command, Finished, PlanExecution, StopMotion
 from raapwaste_executor.machine import CommandGripper as GripperStep
 from raapwaste_executor.plan_queue import PlanQueue
-from raapwaste_executor.records import GripperCommand, GripperReply, JointStateSample, Outcome
+from raapwaste_executor.records import GripperReply, JointStateSample, Outcome
 from raapwaste_executor.stop import ProtectiveStopLatch
 from raapwaste_executor.tracking import RealTimeFactor, RoundTrips, is_standstill
 from raapwaste_msgs.action import ExecutePlan, FollowJointTrajectory
 from raapwaste_msgs.msg import GripperState
 from raapwaste_msgs.srv import CommandGripper
+from raapwaste_robots.plans import GripperCommand
 from raapwaste_runtime.node_main import run_node
 from raapwaste_runtime.parameters import declare_parameters
 from raapwaste_runtime.stamps import s_to_time, time_to_s

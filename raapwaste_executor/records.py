@@ -1,16 +1,14 @@
-"""Plain value types of the executor: plans, segments, joint states, gripper commands, outcomes.
+"""Plain value types of the executor: outcomes and gripper replies.
 
-No ROS types here: ``raapwaste_executor.conversions`` turns messages into these records. Times
-are seconds on the node's clock (sim time), angles radians, openings metres, pressures Pa.
+The plan it runs is the one plan record, :mod:`raapwaste_robots.plans`, and the joint state
+the one :class:`~raapwaste_robots.model.JointStateSample`. No ROS types here:
+``raapwaste_executor.conversions`` turns messages into these records.
 """
 
 from __future__ import annotations
 
-import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import IntEnum
-
-import numpy as np
 
 from raapwaste_robots.model import JointStateSample as JointStateSample  # the one record
 
@@ -40,29 +38,6 @@ class Outcome(IntEnum):
     """The plan is malformed."""
 
 
-class GripperAction(IntEnum):
-    """GripperCommand.action codes."""
-
-    NONE = 0
-    """Leave the gripper as it is."""
-    GRASP = 1
-    """Close the fingers to the opening / build up suction to the pressure."""
-    RELEASE = 2
-    """Open the fingers to the opening / vent to ambient."""
-    PREPARE = 3
-    """Pre-shape: open the fingers before a grasp."""
-
-
-@dataclass(frozen=True)
-class GripperCommand:
-    """One command for any gripper: finger uses ``opening_m``, vacuum ``pressure_pa``."""
-
-    action: GripperAction = GripperAction.NONE
-    opening_m: float = 0.0
-    pressure_pa: float = 0.0
-    max_effort_n: float = 0.0
-
-
 @dataclass(frozen=True)
 class GripperReply:
     """What the gripper said to a command, and whether it holds an object afterwards
@@ -72,52 +47,3 @@ class GripperReply:
     object_held: bool = False
     message: str = ''
     queued: bool = False
-
-
-@dataclass(frozen=True)
-class TrajectoryPoint:
-    """One waypoint; ``time_from_start_s`` counts from the trajectory's own start."""
-
-    time_from_start_s: float
-    positions: tuple[float, ...]
-    velocities: tuple[float, ...] = ()
-
-
-@dataclass(frozen=True)
-class Trajectory:
-    """A joint trajectory; ``start_time_s`` is its header stamp (0 = start on receipt)."""
-
-    joint_names: tuple[str, ...]
-    points: tuple[TrajectoryPoint, ...]
-    start_time_s: float = 0.0
-
-    @property
-    def duration_s(self) -> float:
-        return self.points[-1].time_from_start_s if self.points else 0.0
-
-    @functools.cached_property
-    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """(times (n,), positions (n, joints)), built once: the tracking check samples the
-        trajectory at every joint state."""
-        return (np.array([p.time_from_start_s for p in self.points], dtype=np.float64),
-                np.array([p.positions for p in self.points], dtype=np.float64))
-
-
-@dataclass(frozen=True)
-class Segment:
-    """One plan segment; ``t_offset_s`` is its start after the plan's start time."""
-
-    name: str
-    t_offset_s: float
-    trajectory: Trajectory
-    gripper_command_at_end: GripperCommand = field(default_factory=GripperCommand)
-
-
-@dataclass(frozen=True)
-class Plan:
-    """A manipulation plan for one object, valid only if started at ``start_time_s``."""
-
-    object_id: int
-    start_time_s: float
-    segments: tuple[Segment, ...]
-    initial_gripper_command: GripperCommand = field(default_factory=GripperCommand)

@@ -15,7 +15,8 @@ from collections import deque
 
 import numpy as np
 
-from raapwaste_executor.records import JointStateSample, Trajectory
+from raapwaste_executor.records import JointStateSample
+from raapwaste_robots.plans import Trajectory
 
 _WINDOW_STEP_S = 0.01  # the window is sampled every 10 ms (11 samples over +-50 ms)
 

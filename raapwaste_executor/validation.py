@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 
 from raapwaste_executor.errors import InvalidPlanError
-from raapwaste_executor.records import GripperAction, JointStateSample, Outcome, Plan, Segment
+from raapwaste_executor.records import JointStateSample, Outcome
+from raapwaste_robots.plans import GripperAction, Plan, Segment
 
 
 def validate_plan(plan: Plan) -> None:

@@ -34,9 +34,10 @@ from raapwaste_executor.machine import (
     StopMotion,
 )
 from raapwaste_executor.plan_queue import PlanQueue
-from raapwaste_executor.records import GripperCommand, GripperReply, JointStateSample, Outcome
+from raapwaste_executor.records import GripperReply, JointStateSample, Outcome
 from raapwaste_launch import inprocess
 from raapwaste_robots.model import RobotModel
+from raapwaste_robots.plans import GripperCommand, Plan
 from raapwaste_scheduler.records import ManipulationPlan
 from raapwaste_scheduler.scheduler import Scheduler, start_of_request
 from raapwaste_sim.controller import ErrorCode, GoalHandle, GoalStatus
@@ -65,14 +66,14 @@ class Ready(Generic[T]):
 class _Execution:
     """One plan in the executor; the tree's ``ExecutionHandle`` on it."""
 
-    def __init__(self, owner: InProcessExecutor, payload: inprocess.InProcessPlan | None,
+    def __init__(self, owner: InProcessExecutor, plan: Plan | None,
                  report: ExecutionReport | None = None) -> None:
         self._owner = owner
-        self.payload = payload
+        self.plan = plan
         # As the node: the end waits for a gripper state after it (a release's answer predates
         # actuation, so it cannot say whether the piece is gone).
-        self.machine = None if payload is None else PlanExecution(payload.plan, owner.config,
-                                                                  verify_held=True)
+        self.machine = None if plan is None else PlanExecution(plan, owner.config,
+                                                               verify_held=True)
         self.report = report
         self.controller_goal: GoalHandle | None = None
         self.controller_index = -1
@@ -108,13 +109,13 @@ class InProcessExecutor:
         self._last_goal: GoalHandle | None = None
         self.gripper_queue = GripperSchedule()  # the sim node's queue of timed commands
 
-    def execute(self, payload: inprocess.InProcessPlan) -> _Execution:
+    def execute(self, plan: Plan) -> _Execution:
         """Accept a plan (as the action server: it begins at once, or waits behind the running
         one) or refuse it (the queue is full)."""
         if not self._queue.room():
             return _Execution(self, None, ExecutionReport(
                 Outcome.INVALID_PLAN, 'the executor rejected the goal (busy?)'))
-        execution = _Execution(self, payload)
+        execution = _Execution(self, plan)
         self._queue.offer(execution)
         self._promote()
         return execution
@@ -182,9 +183,9 @@ class InProcessExecutor:
         return [] if machine.done else machine.on_gripper_result(reply, self.world.t_s, step)
 
     def send_segment(self, execution: _Execution, index: int) -> list[Command]:
-        assert execution.payload is not None and execution.machine is not None
+        assert execution.plan is not None and execution.machine is not None
         world = self.world
-        trajectory = execution.payload.goals[index]
+        trajectory = inprocess.controller_goal(execution.plan.segments[index])
         goal = world.controller.submit(trajectory, world.t_s, world.joint_state().positions)
         self._last_goal = goal
         if goal.status is GoalStatus.REJECTED and goal.result is not None:
@@ -253,7 +254,6 @@ class HeadlessPorts:
         self.executor_core = executor
         self.robot_model = robot
         self.kind = robot.gripper.kind
-        self.grip_pressure_pa = robot.gripper.grip_pressure_pa
         self.home_lead_s = home_lead_s
         self.planning_time_scale = planning_time_scale
         self.stats = PlannerStats()
@@ -297,8 +297,7 @@ class HeadlessPorts:
         if not isinstance(result, ManipulationPlan):
             return PlanReply(None, result.reason)
         self.stats.plans += 1
-        return PlanReply(inprocess.ticket(inprocess.executor_plan(
-            result, self.joint_names, self.kind, self.grip_pressure_pa)))
+        return PlanReply(inprocess.ticket(result))
 
     # PlanExecutor
     def execute(self, plan: PlanTicket) -> _Execution:

@@ -1,12 +1,8 @@
 """Messages ⇄ the scheduler's plain records. The only module here, with ``node.py``, that knows
 ``raapwaste_msgs``.
 
-Segment times: the library's :class:`~raapwaste_scheduler.records.Segment` counts ``t_s`` from
-the plan start; a ``PlanSegment`` carries ``t_offset`` (its start after the plan start) and
-points whose ``time_from_start`` counts from the segment's own start. The library already cuts
-its segments so that every gripper command falls on a segment end (tracking ends at contact,
-the place approach at the release), so the conversion is one to one: a segment's command is
-its ``gripper_command_at_end``, the plan's ``initial_gripper`` its ``initial_gripper_command``.
+The plan is the one plan record (:mod:`raapwaste_robots.plans`), which has the message's
+shape: each segment, point and gripper command goes one to one into the message.
 """
 
 from __future__ import annotations
@@ -28,18 +24,15 @@ from raapwaste_msgs.msg import GripperCommand as GripperCommandMsg
 from raapwaste_msgs.msg import ManipulationPlan as ManipulationPlanMsg
 from raapwaste_msgs.msg import PlanSegment
 from raapwaste_msgs.srv import GetPlan
+from raapwaste_robots.plans import GripperCommand, Segment
 from raapwaste_runtime.stamps import s_to_duration, s_to_time, time_to_s
 from raapwaste_scheduler.records import (
     FloatArray,
     GraspCandidate,
-    GripperAction,
-    GripperCommand,
     GripperKind,
     ManipulationPlan,
     NoPlan,
     NoPlanKind,
-    Segment,
-    SegmentName,
     Stage,
 )
 from raapwaste_scheduler.scheduler import DecisionStats, start_of_request
@@ -105,41 +98,25 @@ def exclusions(csv: str) -> tuple[int, ...] | str:
 
 # -- the answer ----------------------------------------------------------------------------------
 
-def gripper_msg(command: GripperCommand | None, kind: GripperKind, grip_pressure_pa: float,
-                initial: bool = False) -> GripperCommandMsg:
-    """The common gripper command: the finger gets an opening, the cup a pressure."""
-    if command is None or command.action is GripperAction.NONE:
-        return GripperCommandMsg(action=GripperCommandMsg.ACTION_NONE)
-    finger = kind is GripperKind.FINGER
-    if command.action is GripperAction.CLOSE:
-        return GripperCommandMsg(action=GripperCommandMsg.ACTION_GRASP, opening_m=0.0,
-                                 pressure_pa=0.0 if finger else grip_pressure_pa)
-    action = GripperCommandMsg.ACTION_PREPARE if initial else GripperCommandMsg.ACTION_RELEASE
-    return GripperCommandMsg(action=action, opening_m=command.opening_m if finger else 0.0,
-                             pressure_pa=0.0)
+def gripper_msg(command: GripperCommand) -> GripperCommandMsg:
+    return GripperCommandMsg(action=int(command.action), opening_m=float(command.opening_m),
+                             pressure_pa=float(command.pressure_pa),
+                             max_effort_n=float(command.max_effort_n))
 
 
-def segment_msg(segment: Segment, joint_names: Sequence[str], kind: GripperKind,
-                grip_pressure_pa: float, plan_start_s: float = 0.0) -> PlanSegment:
-    """One segment; its points' times from its own start.
-
-    The trajectory's ``header.stamp`` is the segment's absolute start time (plan start +
-    offset), so a controller that starts a trajectory at its stamp, as
-    joint_trajectory_controller does, keeps the segments on the plan's timeline even when a
-    goal arrives a little late.
-    """
-    t0 = float(segment.t_s[0])
-    points = [JointTrajectoryPoint(positions=segment.q[i].tolist(),
-                                   velocities=segment.qd[i].tolist(),
-                                   accelerations=segment.qdd[i].tolist(),
-                                   time_from_start=s_to_duration(float(segment.t_s[i]) - t0))
-              for i in range(len(segment.t_s))]
-    return PlanSegment(name=segment.name.value, t_offset=s_to_duration(t0),
+def segment_msg(segment: Segment) -> PlanSegment:
+    """One segment: its trajectory stamped with its absolute start time, points timed from its
+    own start."""
+    trajectory = segment.trajectory
+    points = [JointTrajectoryPoint(positions=list(p.positions), velocities=list(p.velocities),
+                                   accelerations=list(p.accelerations),
+                                   time_from_start=s_to_duration(p.time_from_start_s))
+              for p in trajectory.points]
+    return PlanSegment(name=segment.name, t_offset=s_to_duration(segment.t_offset_s),
                        trajectory=JointTrajectory(
-                           header=Header(stamp=s_to_time(plan_start_s + t0)),
-                           joint_names=list(joint_names), points=points),
-                       gripper_command_at_end=gripper_msg(segment.gripper, kind,
-                                                          grip_pressure_pa))
+                           header=Header(stamp=s_to_time(trajectory.start_time_s)),
+                           joint_names=list(trajectory.joint_names), points=points),
+                       gripper_command_at_end=gripper_msg(segment.gripper_command_at_end))
 
 
 def pose_msg(conveyor_T_tcp: FloatArray) -> Pose:
@@ -151,44 +128,20 @@ def pose_msg(conveyor_T_tcp: FloatArray) -> Pose:
     return pose
 
 
-def plan_msg(plan: ManipulationPlan, joint_names: Sequence[str], kind: GripperKind,
-             grip_pressure_pa: float, material: str, stamp_s: float) -> ManipulationPlanMsg:
+def plan_msg(plan: ManipulationPlan, material: str, stamp_s: float) -> ManipulationPlanMsg:
     """The library plan as a ``ManipulationPlan`` message."""
     msg = ManipulationPlanMsg(
         object_id=plan.object_id, material=material, target_bin=plan.target_bin,
-        start_time=s_to_time(plan.t_start_s),
-        segments=[segment_msg(s, joint_names, kind, grip_pressure_pa, plan.t_start_s)
-                  for s in plan.segments],
-        initial_gripper_command=gripper_msg(plan.initial_gripper, kind, grip_pressure_pa,
-                                            initial=True),
+        start_time=s_to_time(plan.start_time_s),
+        segments=[segment_msg(s) for s in plan.segments],
+        initial_gripper_command=gripper_msg(plan.initial_gripper_command),
         predicted_pick_time=s_to_time(plan.t_pick_s),
         predicted_pick_pose=pose_msg(plan.conveyor_T_pick),
-        total_duration=s_to_duration(plan.t_end_s - plan.t_start_s),
+        total_duration=s_to_duration(plan.end_time_s - plan.start_time_s),
         rule=plan.rule.upper(), candidates_evaluated=plan.candidates_evaluated)
     msg.header.stamp = s_to_time(stamp_s)
     msg.header.frame_id = 'conveyor'
     return msg
-
-
-def segments_from_msg(msg: ManipulationPlanMsg) -> tuple[Segment, ...]:
-    """The plan's segments back as records (times from the plan start; gripper actions only:
-    the message's opening/pressure setpoints are gripper-specific)."""
-    actions = {GripperCommandMsg.ACTION_GRASP: GripperAction.CLOSE,
-               GripperCommandMsg.ACTION_RELEASE: GripperAction.OPEN}
-    segments = []
-    for seg in msg.segments:
-        t0 = time_to_s(seg.t_offset)
-        pts = seg.trajectory.points
-        t_s = np.array([t0 + time_to_s(p.time_from_start) for p in pts])
-        grip = None
-        action = actions.get(seg.gripper_command_at_end.action)
-        if action is not None:
-            grip = GripperCommand(action, float(t_s[-1]), seg.gripper_command_at_end.opening_m)
-        segments.append(Segment(SegmentName(seg.name), t_s,
-                                np.array([p.positions for p in pts]),
-                                np.array([p.velocities for p in pts]),
-                                np.array([p.accelerations for p in pts]), grip))
-    return tuple(segments)
 
 
 def no_plan_response(answer: NoPlan | str, latency_s: float) -> GetPlan.Response:

@@ -94,7 +94,6 @@ class SchedulerNode(Node):
         except (SchedulerConfigError, RobotConfigError) as err:
             raise ConfigurationError(str(err)) from err
         self._kind = robot.gripper.kind
-        self._grip_pa = robot.gripper.grip_pressure_pa  # the gripper model's
         self._materials: dict[int, str] = {}
         self._counters: Counter[str] = Counter()
         self._failures: Counter[str] = Counter()
@@ -191,8 +190,7 @@ class SchedulerNode(Node):
         if not isinstance(result, ManipulationPlan):
             return no_plan_response(result, 0.0)
         return GetPlan.Response(has_plan=True, plan=plan_msg(
-            result, robot.joint_names, self._kind, self._grip_pa,
-            self._materials.get(result.object_id, ''), self._now_s()))
+            result, self._materials.get(result.object_id, ''), self._now_s()))
 
     def _publish_diagnostics(self) -> None:
         with self._lock:

@@ -1,19 +1,20 @@
-"""Plain value records of the scheduler: grasps, segments, plans and failures.
+"""Plain value records of the scheduler: grasps, plans and failures.
 
-Times named ``t_*_s`` are absolute (the simulation clock, s); times in a segment's ``t_s`` array
-are measured from the plan's ``t_start_s``. Poses are 4x4 transforms in the conveyor frame.
+Times named ``t_*_s`` are absolute (the simulation clock, s). Poses are 4x4 transforms in the
+conveyor frame. A plan is the one plan record of :mod:`raapwaste_robots.plans`.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import Enum, StrEnum
 
 import numpy as np
 from numpy.typing import NDArray
 
 from raapwaste_robots.model import GripperKind
+from raapwaste_robots.plans import Plan, Segment
 
 FloatArray = NDArray[np.float64]
 
@@ -41,8 +42,9 @@ class Stage(Enum):
     """(7) No collision-free path from the pick retreat to the place approach."""
 
 
-class SegmentName(Enum):
-    """The segments of a manipulation plan, in execution order."""
+class SegmentName(StrEnum):
+    """The segments of a manipulation plan, in execution order: the values are the names the
+    plan's segments carry (``Segment.name``)."""
 
     APPROACH = 'approach'
     """Time-optimal joint motion from the start state to above the moving grasp."""
@@ -57,17 +59,6 @@ class SegmentName(Enum):
     """Descent into the bin; the release command is at its end."""
     PLACE_RETREAT = 'place_retreat'
     """Dwell while the gripper opens, then (unless skipped) the lift back out of the bin."""
-
-
-class GripperAction(Enum):
-    """What the gripper is told to do during a segment."""
-
-    NONE = 'none'
-    """No command."""
-    CLOSE = 'close'
-    """Grasp: close the fingers / switch the vacuum on."""
-    OPEN = 'open'
-    """Release: open the fingers to ``opening_m`` / switch the vacuum off."""
 
 
 def top_down_pose(x_m: float, y_m: float, z_m: float, yaw_rad: float) -> FloatArray:
@@ -130,90 +121,41 @@ class ProjectedGrasp:
     """Arrival rank of the candidate in the queue (0 = oldest)."""
 
 
-@dataclass(frozen=True)
-class GripperCommand:
-    """A gripper command issued at ``t_s`` (from the plan start): the end of the segment that
-    carries it, or the plan start for ``ManipulationPlan.initial_gripper``."""
+@dataclass(frozen=True, eq=False, kw_only=True)
+class ManipulationPlan(Plan):
+    """A complete, time-synchronised pick and place of one object: the plan the executor runs
+    (:class:`~raapwaste_robots.plans.Plan`), with what the scheduler knows about it.
 
-    action: GripperAction
-    t_s: float
-    opening_m: float = 0.0
-
-
-@dataclass(frozen=True, eq=False)
-class Segment:
-    """A sampled joint trajectory.
-
-    ``t_s`` (shape (n,)) is from the plan start; ``q``, ``qd``, ``qdd`` have shape (n, dof).
-    The gripper command, if any, is issued at the segment's end (an executor commands the
-    gripper at segment boundaries): tracking ends at contact, so the grasp command falls where
-    the tool meets the object and the motion after contact belongs to the retreat; the release
-    falls at the end of the place approach (of the pre-place motion when a robot releases from
-    above the bin without a descent).
-    """
-
-    name: SegmentName
-    t_s: FloatArray
-    q: FloatArray
-    qd: FloatArray
-    qdd: FloatArray
-    gripper: GripperCommand | None = None
-
-    @property
-    def duration_s(self) -> float:
-        return float(self.t_s[-1] - self.t_s[0])
-
-    def shifted(self, dt_s: float) -> Segment:
-        """The same segment with its times moved by ``dt_s``."""
-        grip = None if self.gripper is None else GripperCommand(
-            self.gripper.action, self.gripper.t_s + dt_s, self.gripper.opening_m)
-        return Segment(self.name, self.t_s + dt_s, self.q, self.qd, self.qdd, grip)
-
-
-@dataclass(frozen=True, eq=False)
-class ManipulationPlan:
-    """A complete, time-synchronised pick and place of one object.
+    The segments are named by :class:`SegmentName`. Every gripper command falls on a segment
+    end: tracking ends at contact, so the grasp command falls where the tool meets the object
+    and the motion after contact belongs to the retreat; the release falls at the end of the
+    place approach (of the pre-place motion when a robot releases from above the bin without a
+    descent). The initial command pre-shapes the fingers to the grasp opening (a cup's is
+    NONE).
 
     Attributes:
-        object_id: The object picked.
-        target_bin: The bin it is placed in.
+        target_bin: The bin the object is placed in.
         t_request_s: The start time the plan was requested for.
-        t_start_s: The time the robot must start the first segment (request + start delay).
-        segments: Consecutive segments, times from ``t_start_s``.
         t_pick_s: Absolute time the tool meets the object (gripper closes).
         conveyor_T_pick: The tool pose at ``t_pick_s``.
         duration_s: From ``t_request_s`` to the end of the last segment (the SPT cost).
         rule: Name of the rule that chose it ('' when planned directly).
         projection_index: Which of the k projections it was planned for.
-        initial_gripper: Issued at ``t_start_s`` before the first segment (pre-shape the
-            fingers to the grasp opening); None when nothing needs preparing.
         candidates_evaluated: Projected candidates the rule ran through the pipeline.
     """
 
-    object_id: int
     target_bin: str
     t_request_s: float
-    t_start_s: float
-    segments: tuple[Segment, ...]
     t_pick_s: float
     conveyor_T_pick: FloatArray
     duration_s: float
     rule: str = ''
     projection_index: int = 0
-    initial_gripper: GripperCommand | None = None
     candidates_evaluated: int = 0
-
-    @property
-    def t_end_s(self) -> float:
-        return self.t_start_s + float(self.segments[-1].t_s[-1])
-
-    @property
-    def q_end(self) -> FloatArray:
-        return self.segments[-1].q[-1]
 
     def segment(self, name: SegmentName) -> Segment | None:
         """The segment called ``name``, or None when the plan has none."""
-        return next((s for s in self.segments if s.name is name), None)
+        return next((s for s in self.segments if s.name == name), None)
 
 
 @dataclass(frozen=True)

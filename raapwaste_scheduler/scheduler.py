@@ -2,7 +2,7 @@
 
 ``decide(start_q, t_start_s)`` prunes the queue, projects every candidate k times, lets the
 active rule search the pick and place pipeline, claims the chosen object and returns its plan.
-Planning the next object while one executes: call ``decide(plan.q_end, plan.t_end_s)``.
+Planning the next object while one executes: call ``decide(plan.end_positions, plan.end_time_s)``.
 
 Parallel evaluation: ``parallel`` = 'serial' (default) or 'threads' (a ThreadPoolExecutor,
 batches of ``workers`` candidates, one collision world per thread). Measured on this 2-core

@@ -87,7 +87,7 @@ def closed_loop_picks(robot_name: str, rule: str) -> list[int]:
         plan = cell.scheduler.decide(q, t_s)
         if isinstance(plan, ManipulationPlan):
             chosen.append(plan.object_id)
-            q, t_s = plan.q_end, plan.t_end_s
+            q, t_s = plan.end_positions, plan.end_time_s
         else:
             t_s += IDLE_STEP_S
     return chosen

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from raapwaste_executor.records import (
+from raapwaste_executor.records import JointStateSample
+from raapwaste_robots.plans import (
     GripperAction,
     GripperCommand,
-    JointStateSample,
     Plan,
     Segment,
     Trajectory,

@@ -16,15 +16,9 @@ from raapwaste_executor.machine import (
     SendSegment,
     StopMotion,
 )
-from raapwaste_executor.records import (
-    GripperAction,
-    GripperCommand,
-    GripperReply,
-    Outcome,
-    Plan,
-    TrajectoryPoint,
-)
+from raapwaste_executor.records import GripperReply, Outcome
 from raapwaste_executor.stop import ProtectiveStopLatch
+from raapwaste_robots.plans import GripperAction, GripperCommand, Plan, TrajectoryPoint
 from tests.raapwaste_executor.plans import GRASP, JOINTS, segment, state, two_segment_plan
 
 CONFIG = ExecutorConfig()

@@ -9,7 +9,8 @@ import pytest
 from raapwaste_executor.config import ExecutorConfig
 from raapwaste_executor.machine import CommandGripper, Finished, Phase, PlanExecution, SendSegment
 from raapwaste_executor.plan_queue import Begin, PlanQueue, Void
-from raapwaste_executor.records import GripperReply, Outcome, Plan
+from raapwaste_executor.records import GripperReply, Outcome
+from raapwaste_robots.plans import Plan
 from tests.raapwaste_executor.plans import GRASP, RELEASE, segment, state
 
 CONFIG = ExecutorConfig()

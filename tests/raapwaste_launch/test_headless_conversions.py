@@ -9,18 +9,22 @@ import pytest
 
 pytest.importorskip('raapwaste_msgs')
 
-from raapwaste_executor import records as ex  # noqa: E402
 from raapwaste_launch import inprocess  # noqa: E402
 from raapwaste_perception import grasp as pg  # noqa: E402
 from raapwaste_robots.materials import Material  # noqa: E402
+from raapwaste_robots.plans import (  # noqa: E402
+    GripperAction,
+    GripperCommand,
+    Plan,
+    Trajectory,
+    TrajectoryPoint,
+)
 from raapwaste_scheduler.records import GraspCandidate, GripperKind, ManipulationPlan  # noqa
 from raapwaste_sim import gripper as sg  # noqa: E402
 
-GRIP_PA = -60_000.0
-
 
 @functools.cache
-def delta_plan() -> tuple[ManipulationPlan, tuple[str, ...]]:
+def delta_plan() -> ManipulationPlan:
     """A real plan of the delta robot for one object upstream of its reach."""
     from raapwaste_robots.collision import CollisionWorld
     from raapwaste_robots.loader import load_cell, load_robot
@@ -34,17 +38,12 @@ def delta_plan() -> tuple[ManipulationPlan, tuple[str, ...]]:
                                       0.0, 0.0))
         plan = scheduler.decide(robot.home, 0.0)
         if isinstance(plan, ManipulationPlan):
-            return plan, tuple(robot.joint_names)
+            return plan
     raise AssertionError('the delta found no plan for an object 0-0.6 m upstream of its home')
 
 
-def test_executor_plan_equals_plan_msg_then_plan_from_msg() -> None:
-    from raapwaste_executor.conversions import plan_from_msg
-    from raapwaste_scheduler.conversions import plan_msg
-
-    plan, names = delta_plan()
-    via_msg = plan_from_msg(plan_msg(plan, names, GripperKind.VACUUM, GRIP_PA, 'stone', 0.0))
-    direct = inprocess.executor_plan(plan, names, GripperKind.VACUUM, GRIP_PA).plan
+def assert_plans_agree(direct: Plan, via_msg: Plan) -> None:
+    """The same plan, up to the messages' rounding of times to nanoseconds."""
     assert direct.object_id == via_msg.object_id
     assert direct.start_time_s == pytest.approx(via_msg.start_time_s, abs=1e-8)
     assert direct.initial_gripper_command == via_msg.initial_gripper_command
@@ -58,6 +57,27 @@ def test_executor_plan_equals_plan_msg_then_plan_from_msg() -> None:
             assert p.time_from_start_s == pytest.approx(q.time_from_start_s, abs=1e-8)
             np.testing.assert_allclose(p.positions, q.positions)
             np.testing.assert_allclose(p.velocities, q.velocities)
+            np.testing.assert_allclose(p.accelerations, q.accelerations)
+
+
+def test_the_executor_takes_the_scheduler_plan_as_plan_msg_then_plan_from_msg() -> None:
+    from raapwaste_executor.conversions import plan_from_msg
+    from raapwaste_scheduler.conversions import plan_msg
+
+    plan = delta_plan()
+    assert_plans_agree(plan, plan_from_msg(plan_msg(plan, 'stone', 0.0)))
+
+
+def test_single_segment_plan_equals_the_trees_message_then_plan_from_msg() -> None:
+    from raapwaste_bt.conversions import single_segment_plan
+    from raapwaste_executor.conversions import plan_from_msg
+
+    trajectory = delta_plan().segments[0].trajectory
+    points = tuple(TrajectoryPoint(p.time_from_start_s, p.positions, p.velocities)
+                   for p in trajectory.points)  # the way home carries no accelerations
+    home = Trajectory(trajectory.joint_names, points)
+    assert_plans_agree(inprocess.single_segment_plan('home', home, 3.5),
+                       plan_from_msg(single_segment_plan('home', home, 3.5)))
 
 
 def test_controller_goals_equal_the_forwarded_segment_messages() -> None:
@@ -65,12 +85,12 @@ def test_controller_goals_equal_the_forwarded_segment_messages() -> None:
     from raapwaste_scheduler.conversions import plan_msg
     from raapwaste_sim.conversions import trajectory_goal_from_msg
 
-    plan, names = delta_plan()
-    msg = plan_msg(plan, names, GripperKind.VACUUM, GRIP_PA, 'stone', 0.0)
-    goals = inprocess.executor_plan(plan, names, GripperKind.VACUUM, GRIP_PA).goals
-    for segment, goal in zip(msg.segments, goals, strict=True):
+    plan = delta_plan()
+    msg = plan_msg(plan, 'stone', 0.0)
+    for segment, segment_msg in zip(plan.segments, msg.segments, strict=True):
+        goal = inprocess.controller_goal(segment)
         expected = trajectory_goal_from_msg(FollowJointTrajectory.Goal(
-            trajectory=segment.trajectory))
+            trajectory=segment_msg.trajectory))
         assert goal.joint_names == expected.joint_names
         assert goal.start_time_s == pytest.approx(expected.start_time_s, abs=1e-8)
         for p, q in zip(goal.points, expected.points, strict=True):
@@ -84,9 +104,9 @@ def test_ticket_equals_the_trees_ticket_from_plan() -> None:
     from raapwaste_bt.conversions import ticket_from_plan
     from raapwaste_scheduler.conversions import plan_msg
 
-    plan, names = delta_plan()
-    expected = ticket_from_plan(plan_msg(plan, names, GripperKind.VACUUM, GRIP_PA, 'stone', 0.0))
-    got = inprocess.ticket(inprocess.executor_plan(plan, names, GripperKind.VACUUM, GRIP_PA))
+    plan = delta_plan()
+    expected = ticket_from_plan(plan_msg(plan, 'stone', 0.0))
+    got = inprocess.ticket(plan)
     assert got.object_id == expected.object_id
     assert got.start_time_s == pytest.approx(expected.start_time_s, abs=1e-8)
     assert got.end_time_s == pytest.approx(expected.end_time_s, abs=1e-8)
@@ -95,15 +115,15 @@ def test_ticket_equals_the_trees_ticket_from_plan() -> None:
 
 
 @pytest.mark.parametrize('command', [
-    ex.GripperCommand(ex.GripperAction.NONE),
-    ex.GripperCommand(ex.GripperAction.GRASP, 0.0, -50_000.0),
-    ex.GripperCommand(ex.GripperAction.GRASP, 0.0, 0.0),
-    ex.GripperCommand(ex.GripperAction.RELEASE, 0.0, 0.0),
-    ex.GripperCommand(ex.GripperAction.PREPARE, 0.04, 0.0),
-    ex.GripperCommand(ex.GripperAction.RELEASE, 0.08, 0.0),
+    GripperCommand(GripperAction.NONE),
+    GripperCommand(GripperAction.GRASP, 0.0, -50_000.0),
+    GripperCommand(GripperAction.GRASP, 0.0, 0.0),
+    GripperCommand(GripperAction.RELEASE, 0.0, 0.0),
+    GripperCommand(GripperAction.PREPARE, 0.04, 0.0),
+    GripperCommand(GripperAction.RELEASE, 0.08, 0.0),
 ])
 @pytest.mark.parametrize('kind', [sg.GripperKind.VACUUM, sg.GripperKind.FINGER])
-def test_sim_gripper_command_equals_the_service_round_trip(command: ex.GripperCommand,
+def test_sim_gripper_command_equals_the_service_round_trip(command: GripperCommand,
                                                            kind: sg.GripperKind) -> None:
     from raapwaste_executor.conversions import gripper_command_to_msg
     from raapwaste_sim.conversions import gripper_command_from_msg

@@ -97,7 +97,7 @@ def run_stream(sched: Scheduler, count: int, period_s: float = 3.0,
         plan = sched.decide(q, t_s)
         if hasattr(plan, 'segments'):
             plans.append(plan)
-            q, t_s = plan.q_end, plan.t_end_s  # type: ignore[attr-defined]
+            q, t_s = plan.end_positions, plan.end_time_s  # type: ignore[attr-defined]
         else:
             t_s += 0.2
     return plans

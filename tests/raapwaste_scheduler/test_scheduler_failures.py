@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from raapwaste_scheduler.assembly import plan_violation
+from raapwaste_scheduler.assembly import plan_violation, segment_samples
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.fakes import FakeCollisionWorld, FakeGantry
 from raapwaste_scheduler.pipeline import PickPlacePipeline, StartState
@@ -86,7 +86,7 @@ def test_direct_pre_place_collision_falls_back_to_ompl_path() -> None:
     result = _plan(_pg(0.3, -0.1), wall)
     assert isinstance(result, ManipulationPlan), result
     pre = result.segment(SegmentName.PRE_PLACE)
-    assert pre is not None and np.max(pre.q[:, 2]) > 0.45
+    assert pre is not None and np.max(segment_samples(pre).q[:, 2]) > 0.45
     assert plan_violation(result, ROBOT, FakeCollisionWorld(boxes=(wall,)),
                           CONFIG.collision_dt_s) is None
 

@@ -127,8 +127,9 @@ def request(positions: list[float] | None = None, names: list[str] | None = None
 
 
 def test_plan_over_dds_equals_the_library_plan(client: Client) -> None:
+    from raapwaste_executor.conversions import plan_from_msg
     from raapwaste_scheduler.config import SchedulerConfig
-    from raapwaste_scheduler.conversions import grasp_from_msg, segments_from_msg
+    from raapwaste_scheduler.conversions import grasp_from_msg
     from raapwaste_scheduler.records import ManipulationPlan
     from raapwaste_scheduler.scheduler import Scheduler
 
@@ -146,16 +147,17 @@ def test_plan_over_dds_equals_the_library_plan(client: Client) -> None:
     plan = reply.plan
     assert plan.object_id == expected.object_id and plan.rule == 'SPT'
     assert plan.start_time.sec + plan.start_time.nanosec * 1e-9 == pytest.approx(
-        expected.t_start_s, abs=1e-9)
-    got = segments_from_msg(plan)
-    assert [s.name for s in got] == [s.name for s in expected.segments]
-    for seg, ref in zip(got, expected.segments):
-        assert np.allclose(seg.t_s, ref.t_s, atol=1e-8), seg.name
-        for attr in ('q', 'qd', 'qdd'):
-            assert np.allclose(getattr(seg, attr), getattr(ref, attr), atol=1e-9), seg.name
-        assert (seg.gripper is None) == (ref.gripper is None), seg.name
-        if ref.gripper is not None:
-            assert seg.gripper is not None and seg.gripper.action is ref.gripper.action
+        expected.start_time_s, abs=1e-9)
+    got = plan_from_msg(plan)  # the record the executor runs
+    assert [s.name for s in got.segments] == [s.name for s in expected.segments]
+    assert got.initial_gripper_command == expected.initial_gripper_command
+    for seg, ref in zip(got.segments, expected.segments, strict=True):
+        assert seg.t_offset_s == pytest.approx(ref.t_offset_s, abs=1e-8), seg.name
+        assert seg.gripper_command_at_end == ref.gripper_command_at_end, seg.name
+        for attr in ('time_from_start_s', 'positions', 'velocities', 'accelerations'):
+            assert np.allclose([getattr(p, attr) for p in seg.trajectory.points],
+                               [getattr(p, attr) for p in ref.trajectory.points],
+                               atol=1e-8), (seg.name, attr)
     tracking = plan.segments[1]
     assert tracking.name == 'tracking'
     assert tracking.gripper_command_at_end.action == tracking.gripper_command_at_end.ACTION_GRASP

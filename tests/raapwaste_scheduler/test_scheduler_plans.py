@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from raapwaste_scheduler.assembly import plan_violation
+from raapwaste_robots.plans import GripperAction
+from raapwaste_scheduler.assembly import plan_violation, segment_samples
 from raapwaste_scheduler.records import (
     GraspCandidate,
-    GripperAction,
     ManipulationPlan,
     SegmentName,
 )
@@ -43,10 +43,12 @@ def _plan(name: str, rule: str = 'spt') -> tuple[ManipulationPlan, Scheduler,
 @pytest.mark.parametrize('name', ROBOTS)
 def test_tool_meets_the_moving_object_within_2_mm(name: str) -> None:
     plan, sched, cands = _plan(name)
-    track = plan.segment(SegmentName.TRACKING)
-    assert track is not None and track.gripper is not None
-    t_rel = plan.t_pick_s - plan.t_start_s
-    assert track.gripper.t_s == pytest.approx(t_rel)  # gripper closes at contact
+    segment = plan.segment(SegmentName.TRACKING)
+    assert segment is not None
+    assert segment.gripper_command_at_end.action is GripperAction.GRASP
+    track = segment_samples(segment)
+    t_rel = plan.t_pick_s - plan.start_time_s
+    assert track.t_s[-1] == pytest.approx(t_rel)  # the gripper closes at contact
     i = int(np.argmin(np.abs(track.t_s - t_rel)))
     assert track.t_s[i] == pytest.approx(t_rel, abs=1e-9)
     cand = cands[plan.object_id]
@@ -59,10 +61,12 @@ def test_tool_meets_the_moving_object_within_2_mm(name: str) -> None:
 @pytest.mark.parametrize('name', ROBOTS)
 def test_tool_tracks_at_belt_speed_while_the_gripper_closes(name: str) -> None:
     plan, sched, cands = _plan(name)
-    track, lift = plan.segment(SegmentName.TRACKING), plan.segment(SegmentName.RETREAT)
-    assert track is not None and lift is not None
-    assert track.t_s[-1] == pytest.approx(plan.t_pick_s - plan.t_start_s)  # ends at contact
-    assert lift.t_s[0] == track.t_s[-1] and lift.gripper is None
+    tracking, retreat = plan.segment(SegmentName.TRACKING), plan.segment(SegmentName.RETREAT)
+    assert tracking is not None and retreat is not None
+    assert retreat.gripper_command_at_end.action is GripperAction.NONE
+    track, lift = segment_samples(tracking), segment_samples(retreat)
+    assert track.t_s[-1] == pytest.approx(plan.t_pick_s - plan.start_time_s)  # ends at contact
+    assert lift.t_s[0] == pytest.approx(track.t_s[-1], abs=1e-12)
     v = sched.config.belt_speed_mps
     pos = np.array([sched.robot.fk(q)[:3, 3] for q in np.concatenate([track.q, lift.q])])
     t_s = np.concatenate([track.t_s, lift.t_s])
@@ -80,14 +84,13 @@ def test_tool_tracks_at_belt_speed_while_the_gripper_closes(name: str) -> None:
 @pytest.mark.parametrize('name', ROBOTS)
 def test_gripper_commands_fall_on_segment_ends(name: str) -> None:
     plan, sched, _ = _plan(name)
-    commands = [(s.name, s.gripper.action) for s in plan.segments if s.gripper is not None]
-    assert commands == [(SegmentName.TRACKING, GripperAction.CLOSE),
-                        (SegmentName.PLACE_APPROACH, GripperAction.OPEN)]
-    for seg in plan.segments:
-        if seg.gripper is not None:
-            assert seg.gripper.t_s == pytest.approx(float(seg.t_s[-1]))
-    release = plan.segment(SegmentName.PLACE_RETREAT)
-    assert release is not None  # the dwell while the gripper opens comes first
+    commands = [(s.name, s.gripper_command_at_end.action) for s in plan.segments
+                if s.gripper_command_at_end.action is not GripperAction.NONE]
+    assert commands == [(SegmentName.TRACKING, GripperAction.GRASP),
+                        (SegmentName.PLACE_APPROACH, GripperAction.RELEASE)]
+    place_retreat = plan.segment(SegmentName.PLACE_RETREAT)
+    assert place_retreat is not None  # the dwell while the gripper opens comes first
+    release = segment_samples(place_retreat)
     dwell = release.t_s <= release.t_s[0] + sched.pipeline.release_s + 1e-9
     assert np.allclose(release.q[dwell], release.q[0])
 
@@ -98,21 +101,21 @@ def test_no_plan_breaks_a_limit_or_collides(name: str, rule: str) -> None:
     plan, sched, _ = _plan(name, rule)
     robot, world = robot_and_world(name)  # type: ignore[misc]
     assert plan_violation(plan, robot, world, sched.config.collision_dt_s) is None
-    assert plan.rule == rule and plan.t_start_s >= plan.t_request_s
-    assert plan.duration_s == pytest.approx(plan.t_end_s - plan.t_request_s)
+    assert plan.rule == rule and plan.start_time_s >= plan.t_request_s
+    assert plan.duration_s == pytest.approx(plan.end_time_s - plan.t_request_s)
     names = [s.name for s in plan.segments]
     assert names == [SegmentName.APPROACH, SegmentName.TRACKING, SegmentName.RETREAT,
                      SegmentName.PRE_PLACE, SegmentName.PLACE_APPROACH,
                      SegmentName.PLACE_RETREAT]
-    assert np.allclose(plan.segments[0].q[0], robot.home)
+    assert np.allclose(plan.segments[0].trajectory.points[0].positions, robot.home)
 
 
 @pytest.mark.parametrize('name', ROBOTS)
 def test_planning_continues_from_the_end_of_the_current_plan(name: str) -> None:
     plan, sched, cands = _plan(name)
     v = sched.config.belt_speed_mps  # a new object, near home when the plan ends
-    sched.push(grasp(9, reach_x_m(sched.robot) - 0.3 - v * plan.t_end_s, 0.02))
-    nxt = sched.decide(plan.q_end, plan.t_end_s)
+    sched.push(grasp(9, reach_x_m(sched.robot) - 0.3 - v * plan.end_time_s, 0.02))
+    nxt = sched.decide(plan.end_positions, plan.end_time_s)
     assert isinstance(nxt, ManipulationPlan), nxt
-    assert nxt.object_id != plan.object_id and nxt.t_start_s >= plan.t_end_s
-    assert np.allclose(nxt.segments[0].q[0], plan.q_end)
+    assert nxt.object_id != plan.object_id and nxt.start_time_s >= plan.end_time_s
+    assert np.allclose(nxt.segments[0].trajectory.points[0].positions, plan.end_positions)

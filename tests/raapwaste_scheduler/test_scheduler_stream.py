@@ -35,7 +35,8 @@ def test_defaults_keep_planning_a_camera_fed_stream(name: str) -> None:
     q, t_s = robot.home, 0.0
     for plan in plans:
         assert isinstance(plan, ManipulationPlan)
-        assert plan.t_request_s >= t_s - 1e-9 and plan.t_start_s >= plan.t_request_s
-        assert np.allclose(plan.segments[0].q[0], q)  # from where the previous plan ended
+        assert plan.t_request_s >= t_s - 1e-9 and plan.start_time_s >= plan.t_request_s
+        # from where the previous plan ended
+        assert np.allclose(plan.segments[0].trajectory.points[0].positions, q)
         assert plan_violation(plan, robot, world, config.collision_dt_s) is None
-        q, t_s = plan.q_end, plan.t_end_s
+        q, t_s = plan.end_positions, plan.end_time_s
