@@ -33,8 +33,8 @@ from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field, replace
 from enum import Enum
 
+from raapwaste_robots.materials import SORTED_MATERIALS, Material
 from raapwaste_sim.events import EventKind, SimEvent
-from raapwaste_sim.materials import Material
 
 UNKNOWN = 'unknown'
 
@@ -148,7 +148,7 @@ class MetricsAccumulator:
     """
 
     def __init__(self, material_bins: Mapping[Material, str] | None = None) -> None:
-        self._bins = {m: (material_bins or {}).get(m, m.value) for m in Material}
+        self._bins = {m: (material_bins or {}).get(m, m.value) for m in SORTED_MATERIALS}
         self._material: dict[int, Material | None] = {}
         self._fate: dict[int, Fate] = {}  # every spawned piece, in order
         self._detected: set[int] = set()
@@ -201,7 +201,7 @@ class MetricsAccumulator:
             self._released.add(oid)  # in the HELD bucket until it lands
         elif kind is EventKind.PLACED:
             material = self._material.get(oid)
-            right = material is not None and self._bins[material] == event.bin_name
+            right = material is not None and self._bins.get(material) == event.bin_name
             self._fate[oid] = Fate.PLACED_CORRECT if right else Fate.PLACED_WRONG
             self._released_in_bin.add(oid)
             self._released.discard(oid)
@@ -246,7 +246,7 @@ class MetricsAccumulator:
             uncovered = sum(1 for oid in self._released_in_bin if oid not in self._detected)
             totals = replace(totals, detected=min(totals.detected + foreign, totals.spawned),
                              plan_executed=totals.plan_executed + min(foreign, uncovered))
-        by_material = {m.value: self._counts(m) for m in Material}
+        by_material = {m.value: self._counts(m) for m in SORTED_MATERIALS}
         minutes = duration_s / 60.0
         return MetricsReport(
             duration_s=duration_s,

@@ -23,9 +23,10 @@ import numpy as np
 import pybullet
 from scipy.spatial.transform import Rotation
 
+from raapwaste_robots.materials import Material
 from raapwaste_sim import scene
 from raapwaste_sim.config import SimConfig
-from raapwaste_sim.materials import MATERIALS, Material
+from raapwaste_sim.materials import MATERIALS
 from raapwaste_sim.objects import ObjectGenerator, ObjectSpec
 from raapwaste_sim.riding import RidingConfig, Wakers, gaps_m, is_still
 from raapwaste_sim.robot_body import RobotBody

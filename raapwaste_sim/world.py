@@ -24,6 +24,7 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
+from raapwaste_robots.materials import Material
 from raapwaste_robots.model import CellDescription, JointStateSample
 from raapwaste_sim import scene
 from raapwaste_sim.camera import BeltCamera, CameraFrame
@@ -32,7 +33,6 @@ from raapwaste_sim.controller import ControllerConfig, JointTrajectoryController
 from raapwaste_sim.errors import SimNotConnectedError
 from raapwaste_sim.events import EventKind, EventMonitor, ObjectPhase, ObjectSnapshot, SimEvent
 from raapwaste_sim.gripper import GripperEventKind, SimGripper
-from raapwaste_sim.materials import Material
 from raapwaste_sim.mount import RobotMount
 from raapwaste_sim.objects import ObjectGenerator, ObjectSpec
 from raapwaste_sim.pieces import BeltPieces
