@@ -37,11 +37,18 @@ raapwaste_sim:
     clock.rate_hz: 80.0
     joint_states.rate_hz: 80.0
     gripper_state.rate_hz: 48.0
-    controller.path_position_tolerance: -1.0  # default per joint; -1 = unlimited
-    controller.goal_position_tolerance: 0.01
+    drive.servo_lag_s: 0.01               # position loop with velocity feed-forward
+    drive.velocity_limit_factor: 1.0      # x the robot model's (data sheet) velocity limits
+    drive.acceleration_limit_factor: 3.0  # x the model's (planner's) acceleration limits
+    # The trajectory controller: JTC's (Jazzy) parameters, Jazzy's defaults unless set here.
+    # The project departs in two named settings (README, "The controller"), and
+    # config/ros2_control/joint_trajectory_controller.yaml does the same on hardware.
+    controller.path_position_tolerance: 0.05     # rad or m; a plan the drive cannot follow aborts
+    controller.goal_position_tolerance: 0.01     # rad or m
+    controller.stopped_velocity_tolerance: 0.01  # rad/s or m/s (Jazzy's default)
     controller.goal_time_tolerance_s: 0.5
-    controller.allow_nonzero_velocity_at_trajectory_end: true  # tracking ends at belt speed
-    controller.splice_at_start_time: true  # a segment sent ahead takes over at its stamp
+    controller.allow_nonzero_velocity_at_trajectory_end: true  # departure: tracking ends at belt speed
+    controller.splice_at_start_time: true  # departure: a segment sent ahead takes over at its stamp
     disturbance.offset: [0.2]         # /raapwaste/sim/push: joint offsets (missing joints: 0)
     disturbance.duration_s: 0.5
     gripper.vacuum_centre_tolerance_m: 0.02   # cup and object centres this close (xy) to attach

@@ -188,11 +188,10 @@ class InProcessExecutor:
         trajectory = inprocess.controller_goal(execution.plan.segments[index])
         goal = world.controller.submit(trajectory, world.t_s, world.joint_state().positions)
         self._last_goal = goal
-        if goal.status is GoalStatus.REJECTED and goal.result is not None:
-            # The sim's action accepts every goal and aborts a rejected one with its code.
+        if goal.status is GoalStatus.REJECTED:
+            # As the graph's executor hears it: rejected at goal response, with no result.
             return execution.machine.on_controller_result(
-                index, False, f'error_code {int(goal.result.error_code)}: '
-                f'{goal.result.error_string}', world.t_s)
+                index, False, 'controller rejected the segment', world.t_s)
         execution.controller_goal, execution.controller_index = goal, index
         # Accepted at once (the node hears it a round trip later): the next may go out.
         return execution.machine.on_controller_accepted(index, world.t_s)

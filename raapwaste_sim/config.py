@@ -183,6 +183,31 @@ class BinConfig:
 
 
 @dataclass(frozen=True)
+class DriveConfig:
+    """How the simulated joint drives follow the controller's command.
+
+    Each joint is a servo with velocity feed-forward: it moves at the commanded velocity plus
+    the position error over ``servo_lag_s``, within its velocity and acceleration limits. A
+    plan within the limits is followed to within a few microradians; one beyond them (a jump,
+    a speed the motor does not have) falls behind and shows the tracking error it would show
+    on the arm. The limits are the robot model's times a factor: the model's velocity limits
+    are the data sheet's, its acceleration limits the planner's choice, kept below what the
+    drives can give (config/robots/*.yaml).
+    """
+
+    servo_lag_s: float = 0.01
+    """Time constant of the position loop, s; 0 = the joints are set to the command exactly."""
+    velocity_limit_factor: float = 1.0
+    acceleration_limit_factor: float = 3.0
+
+    def __post_init__(self) -> None:
+        check_range('drive.servo_lag_s', self.servo_lag_s, 0.0, 1.0)
+        check_range('drive.velocity_limit_factor', self.velocity_limit_factor, 0.1, 100.0)
+        check_range('drive.acceleration_limit_factor', self.acceleration_limit_factor, 0.1,
+                    1000.0)
+
+
+@dataclass(frozen=True)
 class SimConfig:
     """Everything the world needs besides the robot and the cell geometry."""
 
@@ -193,6 +218,7 @@ class SimConfig:
     camera: CameraConfig = field(default_factory=CameraConfig)
     gripper: GripperSimConfig = field(default_factory=GripperSimConfig)
     bins: BinConfig = field(default_factory=BinConfig)
+    drive: DriveConfig = field(default_factory=DriveConfig)
     material_bins: Mapping[Material, str] = field(default_factory=lambda: MappingProxyType({}))
     remove_finished_objects: bool = True
 

@@ -5,11 +5,19 @@ physics step with the measured joint state and drives the joints with the return
 
 Behaviour, as JTC's (Jazzy) with control_msgs FollowJointTrajectory's result codes:
 
-* A goal is rejected (status REJECTED, nothing changes) when its joint names are unknown,
-  duplicated or incomplete (INVALID_JOINTS); when it has no points, a point of the wrong size or
-  with non-finite values, times that do not strictly increase, a non-zero last velocity, or a
-  tolerance below -1 (INVALID_GOAL); when its start time is set and it ended before now
-  (OLD_HEADER_TIMESTAMP).
+* A goal is rejected at goal response (status REJECTED, no result is sent, the reason is logged
+  in JTC's words, nothing changes) when its joints are not the controller's (partial goals are
+  not allowed), it has no joint names or no points, it has a non-zero stamp and ended before now,
+  names a joint the controller lacks, its times do not strictly increase, a point's positions,
+  velocities or accelerations are not one value per joint, or its last point has a non-zero
+  velocity (unless ``allow_nonzero_velocity_at_trajectory_end``). Beyond JTC, the sim also
+  rejects duplicated joint names and non-finite values, which JTC passes to the hardware.
+* Tolerances (control_msgs/JointTolerance): 0 means the controller's default, -1 no check, > 0
+  the value. A goal whose tolerances name an unknown joint or hold a value below -1 is not
+  refused: the reason is logged (:attr:`GoalHandle.warnings`) and the controller's defaults are
+  used for the whole goal, as JTC does. The controller's own defaults follow JTC's
+  ``constraints`` parameters: 0 = not checked; the goal velocity is checked against
+  ``stopped_velocity_tolerance``; ``goal_time`` 0 waits for the goal tolerance indefinitely.
 * An accepted goal preempts the active one, which ends ABORTED with INVALID_GOAL. (JTC marks the
   old goal *canceled* with INVALID_GOAL; the error code, which clients act on, is the same.)
 * Sampling (Jazzy's ``Trajectory::sample``): a trajectory starts at its ``header.stamp``, or,
@@ -28,15 +36,15 @@ Behaviour, as JTC's (Jazzy) with control_msgs FollowJointTrajectory's result cod
   of its stamp whose first point is the running trajectory's last one thus continues it exactly,
   where Jazzy's spline from the state at acceptance (over the whole lead) cuts the corner
   (measured on the scheduler's plans sent 0.2 s ahead: UR5e up to 2e-3 rad, delta 0.1 rad).
-* While the trajectory runs, each joint's tracking error must stay within its path tolerance,
-  else ABORTED with PATH_TOLERANCE_VIOLATED and the controller holds the measured position.
+* While the trajectory runs, each joint's error (desired − measured, positions and velocities,
+  as JTC's feedback ``error``) must stay within its path tolerance, else ABORTED with
+  PATH_TOLERANCE_VIOLATED and the controller holds the measured position.
 * After the last point's time the joints must come within the goal tolerance, else, once the
   goal time tolerance has passed, ABORTED with GOAL_TOLERANCE_VIOLATED (and hold).
 * Cancel ends the goal CANCELED and holds the measured position.
-* Tolerances: 0 means the controller's default, -1 unlimited (no check), > 0 the value.
 
-The tracking error checked is measured − the command of the previous update (the state the
-drive was asked to reach), which in the kinematic drive is exactly zero until disturbed.
+Acceleration tolerances are carried but not checked: the sim's joints, like most hardware
+interfaces, report no acceleration state.
 """
 
 from __future__ import annotations
@@ -85,6 +93,7 @@ class JointTolerance:
     name: str
     position: float = 0.0
     velocity: float = 0.0
+    acceleration: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -120,23 +129,29 @@ class TrajectoryResult:
 
 @dataclass(frozen=True)
 class ControllerFeedback:
-    """Desired, actual and error at the last update, in the controller's joint order."""
+    """Desired, actual and error (desired − actual) at the last update, as JTC's feedback, in
+    the controller's joint order (positions and velocities)."""
 
     t_s: float
     desired: JointState
-    actual_positions: FloatArray
-    error_positions: FloatArray
+    actual: JointState
+    error: JointState
 
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Controller defaults (JTC's ``constraints`` parameters); -1 means unlimited."""
+    """Controller defaults, as JTC's parameters of the same names; Jazzy's values by default.
 
-    path_position_tolerance: float = -1.0
-    path_velocity_tolerance: float = -1.0
-    goal_position_tolerance: float = 0.01
-    goal_velocity_tolerance: float = -1.0
-    goal_time_tolerance_s: float = 0.5
+    The tolerances are JTC's ``constraints``: ``path_position_tolerance`` its
+    ``<joint>.trajectory``, ``goal_position_tolerance`` its ``<joint>.goal`` (0 = not checked),
+    ``stopped_velocity_tolerance`` the goal velocity, ``goal_time_tolerance_s`` its ``goal_time``
+    (0 = the goal tolerance is waited for indefinitely).
+    """
+
+    path_position_tolerance: float = 0.0
+    goal_position_tolerance: float = 0.0
+    stopped_velocity_tolerance: float = 0.01
+    goal_time_tolerance_s: float = 0.0
     allow_nonzero_velocity_at_trajectory_end: bool = False
     """JTC's parameter of that name: accept a trajectory that ends moving. Plans are cut into
     segments at the gripper commands, and the tracking segment ends at belt speed; the next
@@ -146,13 +161,9 @@ class ControllerConfig:
     JTC's trajectory replacement) instead of at once (Jazzy): see the module docstring."""
 
     def __post_init__(self) -> None:
-        for name in ('path_position_tolerance', 'path_velocity_tolerance',
-                     'goal_position_tolerance', 'goal_velocity_tolerance',
-                     'goal_time_tolerance_s'):
-            value = getattr(self, name)
-            check_range(f'controller.{name}', value, -1.0, 1e6)
-            if -1.0 < value <= 0.0:
-                raise ValueError(f'controller.{name} = {value}: use -1 (unlimited) or > 0')
+        for name in ('path_position_tolerance', 'goal_position_tolerance',
+                     'stopped_velocity_tolerance', 'goal_time_tolerance_s'):
+            check_range(f'controller.{name}', getattr(self, name), 0.0, 1e6)
 
 
 class GoalHandle:
@@ -164,6 +175,8 @@ class GoalHandle:
         self.status = GoalStatus.ACTIVE
         self.result: TrajectoryResult | None = None
         self.feedback: ControllerFeedback | None = None
+        self.warnings: tuple[str, ...] = ()
+        """What the controller logged on accepting the goal (tolerances it did not take)."""
 
     @property
     def done(self) -> bool:
@@ -179,6 +192,10 @@ class _GoalRejected(Exception):
         super().__init__(text)
         self.code = code
         self.text = text
+
+
+class _BadTolerances(Exception):
+    """The goal's tolerances cannot be taken: JTC logs it and uses its defaults."""
 
 
 @dataclass(frozen=True)
@@ -256,13 +273,13 @@ class JointTrajectoryController:
         handle = GoalHandle(self._next_id, goal)
         self._next_id += 1
         try:
-            plan = self._compile(goal, now_s, measured_positions)
+            plan, handle.warnings = self._compile(goal, now_s, measured_positions)
         except _GoalRejected as rejection:
             handle._finish(GoalStatus.REJECTED, rejection.code, rejection.text)
             return handle
         if self._active is not None:
             self._active._finish(GoalStatus.ABORTED, ErrorCode.INVALID_GOAL,
-                                 f'preempted by goal {handle.goal_id}')
+                                 'Current goal cancelled due to new incoming action.')
         self._active, self._plan = handle, plan
         return handle
 
@@ -274,7 +291,8 @@ class JointTrajectoryController:
         """
         if handle is not self._active:
             return False
-        handle._finish(GoalStatus.CANCELED, ErrorCode.SUCCESSFUL, 'canceled; holding position')
+        handle._finish(GoalStatus.CANCELED, ErrorCode.SUCCESSFUL,
+                       'Canceling active action goal because cancel callback received.')
         self._stop(measured_positions)
         return True
 
@@ -308,27 +326,30 @@ class JointTrajectoryController:
         handle, plan = self._active, self._plan
         if handle is None or plan is None:
             return self._command(self._hold)
-        reference = self._last_command or plan.before.state
-        error = q - reference.positions
-        vel_error = qd - reference.velocities
         t = now_s - plan.start_time_s
         t_end = float(plan.times_s[-1])
         desired = self._sample(plan, now_s)
-        handle.feedback = ControllerFeedback(now_s, desired, q, error)
+        error = desired.positions - q
+        vel_error = desired.velocities - qd
+        handle.feedback = ControllerFeedback(
+            now_s, desired, JointState(q, qd, np.zeros_like(q)),
+            JointState(error, vel_error, np.zeros_like(q)))
         if t <= t_end and (np.any(np.abs(error) > plan.path_position_tol)
                            or np.any(np.abs(vel_error) > plan.path_velocity_tol)):
             worst = int(np.argmax(np.abs(error) - plan.path_position_tol))
             handle._finish(GoalStatus.ABORTED, ErrorCode.PATH_TOLERANCE_VIOLATED,
-                           f'joint {self._names[worst]} error {error[worst]:.4f} exceeds path '
-                           f'tolerance {plan.path_position_tol[worst]:.4f} at t = {t:.3f} s')
+                           f'Aborted due to path tolerance violation: joint '
+                           f'{self._names[worst]} error {error[worst]:.4f} (tolerance '
+                           f'{plan.path_position_tol[worst]:.4f}) at t = {t:.3f} s')
             return self._stop(q)
         if t >= t_end:
             final = plan.states[-1]
-            goal_err = q - final.positions
-            if (np.all(np.abs(goal_err) <= plan.goal_position_tol)
-                    and (np.all(np.abs(qd - final.velocities) <= plan.goal_velocity_tol)
-                         or self._config.allow_nonzero_velocity_at_trajectory_end)):
-                handle._finish(GoalStatus.SUCCEEDED, ErrorCode.SUCCESSFUL, '')
+            goal_err = final.positions - q
+            velocity_ok = (self._config.allow_nonzero_velocity_at_trajectory_end
+                           or np.all(np.abs(final.velocities - qd) <= plan.goal_velocity_tol))
+            if np.all(np.abs(goal_err) <= plan.goal_position_tol) and velocity_ok:
+                handle._finish(GoalStatus.SUCCEEDED, ErrorCode.SUCCESSFUL,
+                               'Goal successfully reached!')
                 self._active, self._plan = None, None
                 self._hold = JointState(final.positions.copy(), np.zeros_like(q),
                                         np.zeros_like(q))
@@ -336,9 +357,10 @@ class JointTrajectoryController:
             if t > t_end + plan.goal_time_tol_s:
                 worst = int(np.argmax(np.abs(goal_err) - plan.goal_position_tol))
                 handle._finish(GoalStatus.ABORTED, ErrorCode.GOAL_TOLERANCE_VIOLATED,
-                               f'joint {self._names[worst]} error {goal_err[worst]:.4f} exceeds '
-                               f'goal tolerance {plan.goal_position_tol[worst]:.4f} '
-                               f'{t - t_end:.3f} s after the end')
+                               f'Aborted due to goal_time_tolerance exceeding by '
+                               f'{t - t_end - plan.goal_time_tol_s:.6f} seconds: joint '
+                               f'{self._names[worst]} error {goal_err[worst]:.4f} (tolerance '
+                               f'{plan.goal_position_tol[worst]:.4f})')
                 return self._stop(q)
         return self._command(desired)
 
@@ -392,21 +414,33 @@ class JointTrajectoryController:
         return _Before(now_s, self._state_at_rest(measured_positions))
 
     def _compile(self, goal: TrajectoryGoal, now_s: float,
-                 measured_positions: Sequence[float] | FloatArray) -> _Plan:
+                 measured_positions: Sequence[float] | FloatArray
+                 ) -> tuple[_Plan, tuple[str, ...]]:
+        """The goal compiled, and what was logged about it; JTC's checks in JTC's order."""
         n = len(self._names)
         names = tuple(goal.joint_names)
-        unknown = [name for name in names if name not in self._names]
-        if unknown or len(set(names)) != len(names):
+        if len(names) != n:
             raise _GoalRejected(ErrorCode.INVALID_JOINTS,
-                                f'unknown or duplicated joints {unknown or list(names)}; '
-                                f'controller joints are {list(self._names)}')
-        missing = [name for name in self._names if name not in names]
-        if missing:
-            raise _GoalRejected(ErrorCode.INVALID_JOINTS,
-                                f'incomplete goal: joints {missing} missing (partial goals are '
-                                'not allowed)')
+                                "Joints on incoming trajectory don't match the controller "
+                                'joints.')
         if not goal.points:
-            raise _GoalRejected(ErrorCode.INVALID_GOAL, 'the trajectory has no points')
+            raise _GoalRejected(ErrorCode.INVALID_GOAL, 'Empty trajectory received.')
+        # Stamp 0: JTC starts at the first sample, the next update, which runs at now_s.
+        start_time = now_s if goal.start_time_s == 0.0 else float(goal.start_time_s)
+        last_t = float(goal.points[-1].time_from_start_s)
+        if goal.start_time_s != 0.0 and start_time + last_t < now_s:
+            raise _GoalRejected(ErrorCode.OLD_HEADER_TIMESTAMP,
+                                f'Received trajectory with non-zero start time '
+                                f'({start_time:.6f}) that ends in the past '
+                                f'({start_time + last_t:.6f})')
+        for name in names:
+            if name not in self._names:
+                raise _GoalRejected(ErrorCode.INVALID_JOINTS,
+                                    f"Incoming joint {name} doesn't match the controller's "
+                                    'joints.')
+        if len(set(names)) != n:
+            raise _GoalRejected(ErrorCode.INVALID_JOINTS,
+                                f'Incoming trajectory names a joint twice: {list(names)}')
         perm = [names.index(name) for name in self._names]
         times: list[float] = []
         states: list[JointState] = []
@@ -416,41 +450,40 @@ class JointTrajectoryController:
             t = float(point.time_from_start_s)
             if not math.isfinite(t) or t < 0.0 or t <= previous_t:
                 raise _GoalRejected(ErrorCode.INVALID_GOAL,
-                                    f'point {k}: time_from_start {t} s does not strictly '
-                                    f'increase (previous {previous_t} s)')
+                                    f'Time between points {k - 1} and {k} is not strictly '
+                                    f'increasing, it is {previous_t:f} and {t:f} respectively')
             previous_t = t
             state, order = self._point_state(k, point, n, perm)
             times.append(t)
             states.append(state)
             point_orders.append(order)
         last = goal.points[-1]
-        if (not self._config.allow_nonzero_velocity_at_trajectory_end
-                and last.velocities is not None and any(v != 0.0 for v in last.velocities)):
-            raise _GoalRejected(ErrorCode.INVALID_GOAL,
-                                f'the last point has non-zero velocities {list(last.velocities)}')
-        # Stamp 0: JTC starts at the first sample, the next update, which runs at now_s.
-        start_time = now_s if goal.start_time_s == 0.0 else float(goal.start_time_s)
-        if goal.start_time_s != 0.0 and start_time + times[-1] < now_s:
-            raise _GoalRejected(ErrorCode.OLD_HEADER_TIMESTAMP,
-                                f'the trajectory ended at {start_time + times[-1]:.3f} s, before '
-                                f'now ({now_s:.3f} s)')
+        if not self._config.allow_nonzero_velocity_at_trajectory_end and last.velocities:
+            for name, v in zip(names, last.velocities):
+                if abs(v) > _FLOAT_EPSILON:
+                    raise _GoalRejected(ErrorCode.INVALID_GOAL,
+                                        f'Velocity of last trajectory point of joint {name} '
+                                        f'is not zero: {v:.15f}')
         cfg = self._config
-        return _Plan(
+        defaults = (np.full(n, _unchecked(cfg.path_position_tolerance)), np.full(n, math.inf),
+                    np.full(n, _unchecked(cfg.goal_position_tolerance)),
+                    np.full(n, _unchecked(cfg.stopped_velocity_tolerance)),
+                    _unchecked(cfg.goal_time_tolerance_s))
+        warnings: tuple[str, ...] = ()
+        try:
+            tolerances = self._tolerances(goal, defaults)
+        except _BadTolerances as bad:
+            tolerances, warnings = defaults, (f'{bad}; using the default tolerances',)
+        path_pos, path_vel, goal_pos, goal_vel, goal_time = tolerances
+        plan = _Plan(
             start_time_s=start_time, times_s=np.array(times), states=tuple(states),
             # a spline's order is what both its ends give; the state before gives everything
             orders=tuple(map(min, point_orders[:-1], point_orders[1:])),
             first_order=point_orders[0],
             before=self._state_before(start_time, now_s, measured_positions),
-            path_position_tol=self._tolerances(goal.path_tolerance, 'position',
-                                               cfg.path_position_tolerance),
-            path_velocity_tol=self._tolerances(goal.path_tolerance, 'velocity',
-                                               cfg.path_velocity_tolerance),
-            goal_position_tol=self._tolerances(goal.goal_tolerance, 'position',
-                                               cfg.goal_position_tolerance),
-            goal_velocity_tol=self._tolerances(goal.goal_tolerance, 'velocity',
-                                               cfg.goal_velocity_tolerance),
-            goal_time_tol_s=_resolve(goal.goal_time_tolerance_s, cfg.goal_time_tolerance_s,
-                                     'goal_time_tolerance'))
+            path_position_tol=path_pos, path_velocity_tol=path_vel,
+            goal_position_tol=goal_pos, goal_velocity_tol=goal_vel, goal_time_tol_s=goal_time)
+        return plan, warnings
 
     @staticmethod
     def _point_state(k: int, point: TrajectoryPoint, n: int,
@@ -474,24 +507,48 @@ class JointTrajectoryController:
         zeros = np.zeros(n)
         return JointState(pos, zeros if vel is None else vel, zeros if acc is None else acc), order
 
-    def _tolerances(self, given: tuple[JointTolerance, ...], kind: str,
-                    default: float) -> FloatArray:
-        values = np.full(len(self._names), _resolve(0.0, default, kind))
-        for tol in given:
-            if tol.name not in self._names:
-                raise _GoalRejected(ErrorCode.INVALID_JOINTS,
-                                    f'tolerance for unknown joint {tol.name!r}')
-            values[self._names.index(tol.name)] = _resolve(getattr(tol, kind), default,
-                                                           f'{tol.name} {kind}')
-        return values
+    def _tolerances(self, goal: TrajectoryGoal, defaults: _Tolerances) -> _Tolerances:
+        """The goal's tolerances over ``defaults``, by control_msgs' convention.
+
+        Raises:
+            _BadTolerances: a tolerance names an unknown joint or is below -1 (or not finite).
+        """
+        path_pos, path_vel, goal_pos, goal_vel = (d.copy() for d in defaults[:4])
+        goal_time = defaults[4]
+        for given, position, velocity in ((goal.path_tolerance, path_pos, path_vel),
+                                          (goal.goal_tolerance, goal_pos, goal_vel)):
+            for tol in given:
+                if tol.name not in self._names:
+                    raise _BadTolerances(f'tolerance for unknown joint {tol.name!r}')
+                i = self._names.index(tol.name)
+                position[i] = _resolve(tol.position, position[i], f'{tol.name} position')
+                velocity[i] = _resolve(tol.velocity, velocity[i], f'{tol.name} velocity')
+                _resolve(tol.acceleration, math.inf, f'{tol.name} acceleration')
+        goal_time = _resolve(goal.goal_time_tolerance_s, goal_time, 'goal time')
+        return path_pos, path_vel, goal_pos, goal_vel, goal_time
+
+
+_FLOAT_EPSILON = 1.1920928955078125e-07
+"""std::numeric_limits<float>::epsilon(): JTC's threshold for a non-zero end velocity."""
+
+_Tolerances = tuple[FloatArray, FloatArray, FloatArray, FloatArray, float]
+"""Path position and velocity, goal position and velocity (per joint), goal time (s)."""
+
+
+def _unchecked(value: float) -> float:
+    """A controller default: 0 = not checked (inf), else the value (JTC's parameters)."""
+    return math.inf if value == 0.0 else float(value)
 
 
 def _resolve(value: float, default: float, what: str) -> float:
-    """0 → default, -1 → inf, > 0 → value (JTC's tolerance convention)."""
+    """0 → default, -1 → no check (inf), > 0 → value (control_msgs' tolerance convention).
+
+    Raises:
+        _BadTolerances: ``value`` is below -1, between -1 and 0, or not finite.
+    """
     if not math.isfinite(value) or (value < 0.0 and value != -1.0):
-        raise _GoalRejected(ErrorCode.INVALID_GOAL,
-                            f'{what} tolerance {value} is invalid: use 0 (default), -1 '
-                            '(unlimited) or > 0')
+        raise _BadTolerances(f'{what} tolerance {value} is illegal (0 default, -1 no check, '
+                             '> 0 the value)')
     if value == 0.0:
-        value = default
+        return float(default)
     return math.inf if value == -1.0 else float(value)

@@ -134,7 +134,8 @@ def trajectory_goal_from_msg(goal: FollowJointTrajectory.Goal) -> TrajectoryGoal
         for p in trajectory.points)
 
     def tolerances(items: list) -> tuple[JointTolerance, ...]:
-        return tuple(JointTolerance(t.name, t.position, t.velocity) for t in items)
+        return tuple(JointTolerance(t.name, t.position, t.velocity, t.acceleration)
+                     for t in items)
 
     return TrajectoryGoal(
         joint_names=tuple(trajectory.joint_names), points=points,
@@ -152,8 +153,10 @@ def feedback_msg(feedback: ControllerFeedback,
         desired=JointTrajectoryPoint(positions=d.positions.tolist(),
                                      velocities=d.velocities.tolist(),
                                      accelerations=d.accelerations.tolist()),
-        actual=JointTrajectoryPoint(positions=feedback.actual_positions.tolist()),
-        error=JointTrajectoryPoint(positions=feedback.error_positions.tolist()))
+        actual=JointTrajectoryPoint(positions=feedback.actual.positions.tolist(),
+                                    velocities=feedback.actual.velocities.tolist()),
+        error=JointTrajectoryPoint(positions=feedback.error.positions.tolist(),
+                                   velocities=feedback.error.velocities.tolist()))
 
 
 def _counts_msg(name: str, c: Counts) -> MaterialCounts:

@@ -33,6 +33,8 @@ class RobotMount:
         urdf_joint_map: Maps model joints onto URDF joints when they differ (the delta's
             open-chain stand-in); None = same names, same values.
         stand: The robot's static stand, conveyor frame; empty = the world adds a default one.
+        velocity_limits: Per model joint, rad/s or m/s; empty = none.
+        acceleration_limits: Per model joint, rad/s² or m/s²; empty = none.
     """
 
     urdf_path: Path
@@ -43,6 +45,8 @@ class RobotMount:
     tool_link: str = ''
     urdf_joint_map: UrdfJointMap | None = field(default=None, compare=False)
     stand: tuple[CollisionShape, ...] = ()
+    velocity_limits: tuple[float, ...] = ()
+    acceleration_limits: tuple[float, ...] = ()
 
 
 def mount_from_model(model: RobotModel, urdf_path: Path | None = None,
@@ -64,4 +68,6 @@ def mount_from_model(model: RobotModel, urdf_path: Path | None = None,
         conveyor_T_base=np.asarray(model.conveyor_T_base, dtype=np.float64),
         home=np.asarray(model.home, dtype=np.float64), gripper=model.gripper,
         tool_link=str(link or ''), urdf_joint_map=joint_map if callable(joint_map) else None,
-        stand=tuple(getattr(spec, 'stand', ()) or ()))
+        stand=tuple(getattr(spec, 'stand', ()) or ()),
+        velocity_limits=tuple(map(float, model.limits.velocity)),
+        acceleration_limits=tuple(map(float, model.limits.acceleration)))

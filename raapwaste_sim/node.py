@@ -91,6 +91,7 @@ class SimNode(Node):
             if self._settings.ground_truth_detections else None)
         self._reported: set[int] = set()
         self._submitted: dict[int, GoalHandle] = {}  # by id() of the goal message
+        self._goals_rejected = 0
         self._gripper_queue = GripperSchedule()  # timed /gripper/command requests
         self._action = ActionServer(
             self, FollowJointTrajectory, CONTROLLER_ACTION, self._execute,
@@ -170,18 +171,28 @@ class SimNode(Node):
         execute callbacks run in parallel threads, in any order: a client that sends the next
         segment once the previous one is accepted would otherwise see them swapped.)"""
         with self._lock:
-            self._submit(goal_msg)
+            handle = self._submit(goal_msg)
+        if handle.status is GoalStatus.REJECTED:
+            self._submitted.pop(id(goal_msg), None)
+            self._goals_rejected += 1
+            reason = handle.result.error_string if handle.result is not None else ''
+            self.get_logger().error(f'trajectory goal rejected ({self._goals_rejected} so '
+                                    f'far): {reason}')
+            return GoalResponse.REJECT
+        for warning in handle.warnings:
+            self.get_logger().error(warning)
         return GoalResponse.ACCEPT
 
-    def _submit(self, goal_msg: FollowJointTrajectory.Goal) -> None:
+    def _submit(self, goal_msg: FollowJointTrajectory.Goal) -> GoalHandle:
         world = self._world
         goal = conv.trajectory_goal_from_msg(goal_msg)
-        self._submitted[id(goal_msg)] = world.controller.submit(
+        handle = self._submitted[id(goal_msg)] = world.controller.submit(
             goal, world.t_s, world.joint_state().positions)
         late_s = world.t_s - goal.start_time_s if goal.start_time_s > 0.0 else 0.0
         if late_s > 0.0:  # a stamped goal after its start: the controller catches up (jumps)
             self.get_logger().debug(f'trajectory goal arrived {1e3 * late_s:.1f} ms after its '
                                     'stamp')
+        return handle
 
     def _execute(self, goal_handle: ServerGoalHandle) -> FollowJointTrajectory.Result:
         world = self._world

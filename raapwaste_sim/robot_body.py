@@ -1,11 +1,15 @@
 """The robot in the physics engine: its URDF body, the drive of its joints, the TCP read back.
 
-Drive modes: KINEMATIC (default) sets every joint to the commanded position and velocity with
-``resetJointState`` each step, so tracking is exact and robust (no gains to tune per robot),
-and a disturbance is injected explicitly (:meth:`RobotBody.disturb`); stiff velocity motors carry
-the commanded velocity through the step (so contacts see a moving robot), and the joints are put
-exactly at q + qd dt again before anything reads the engine after the step (:meth:`sync`).
-MOTOR uses pybullet's position motors (only for robots whose URDF joints are the model joints).
+Drive modes: KINEMATIC (default) sets every joint with ``resetJointState`` each step to the
+state of a servo model (:class:`~raapwaste_sim.config.DriveConfig`: velocity feed-forward, a
+position loop of time constant ``servo_lag_s``, the joint's velocity and acceleration limits),
+so a feasible plan is tracked exactly and robustly (no gains to tune per robot) and an
+infeasible one falls behind as on the arm; a disturbance is injected explicitly
+(:meth:`RobotBody.disturb`). Stiff velocity motors carry the servo's velocity through the step
+(so contacts see a moving robot), and the joints are put exactly at q + qd dt again before
+anything reads the engine after the step (:meth:`sync`). The measured state is the servo's at
+the current time. MOTOR uses pybullet's position motors (only for robots whose URDF joints are
+the model joints).
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import pybullet
 
 from raapwaste_robots.model import JointStateSample
 from raapwaste_sim import scene
+from raapwaste_sim.config import DriveConfig
 from raapwaste_sim.errors import SimConfigError, SimSetupError
 from raapwaste_sim.mount import RobotMount
 from raapwaste_sim.trajectory import FloatArray
@@ -46,9 +51,11 @@ class RobotBody:
         mount: The robot to load.
         drive_mode: How joints are driven.
         time_step_s: The physics step (the kinematic drive sets the joints one step ahead).
+        drive: The servo model of the kinematic drive.
     """
 
-    def __init__(self, mount: RobotMount, drive_mode: DriveMode, time_step_s: float) -> None:
+    def __init__(self, mount: RobotMount, drive_mode: DriveMode, time_step_s: float,
+                 drive: DriveConfig | None = None) -> None:
         if drive_mode is DriveMode.MOTOR and mount.urdf_joint_map is not None:
             raise SimConfigError('drive_mode = motor needs URDF joints equal to the model joints')
         if len(mount.home) != len(mount.joint_names):
@@ -57,6 +64,15 @@ class RobotBody:
         self._mount = mount
         self._drive_mode = drive_mode
         self._dt = time_step_s
+        n = len(mount.joint_names)
+        cfg = drive or DriveConfig()
+        self._servo_lag_s = cfg.servo_lag_s
+        self._max_velocity = (np.asarray(mount.velocity_limits, dtype=np.float64)
+                              * cfg.velocity_limit_factor if mount.velocity_limits
+                              else np.full(n, np.inf))
+        self._max_acceleration = (np.asarray(mount.acceleration_limits, dtype=np.float64)
+                                  * cfg.acceleration_limit_factor if mount.acceleration_limits
+                                  else np.full(n, np.inf))
         self._pb: Any = None
         self._q = np.array(mount.home, dtype=np.float64)
         self._qd = np.zeros_like(self._q)
@@ -157,8 +173,8 @@ class RobotBody:
         pb = self._pb
         target = positions + (self._disturbance if t_s < self._disturbance_until_s else 0.0)
         if self._drive_mode is DriveMode.KINEMATIC:
-            self._qd = np.array(velocities, dtype=np.float64)
-            self._q = np.array(target, dtype=np.float64)
+            self._q, self._qd = self._servo(np.asarray(target, dtype=np.float64),
+                                            np.asarray(velocities, dtype=np.float64))
             self._ahead = (self._q, self._qd, True, None)
             if not engine:  # nothing dynamic to touch: the state at t, for reads until the step
                 self._after_step = (self._q, self._qd, False, None)
@@ -186,9 +202,31 @@ class RobotBody:
         self._q = np.array([s[0] for s in states])
         self._qd = np.array([s[1] for s in states])
 
+    def _servo(self, target: FloatArray, velocity: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The joints' state now and their velocity through the step, driven toward ``target``.
+
+        Lag 0 puts them at the command. Else they keep their position and move at the
+        commanded velocity plus the position error over the lag (no faster than they can brake
+        to the commanded position), within their acceleration and velocity limits.
+        """
+        if self._servo_lag_s == 0.0:
+            return target.copy(), velocity.copy()
+        error = target - self._q
+        # The error's share is capped at the speed from which the joint can still brake to
+        # it: a saturated loop converges without overshooting.
+        wanted = velocity + np.sign(error) * np.minimum(
+            np.abs(error) / self._servo_lag_s, np.sqrt(2.0 * self._max_acceleration
+                                                       * np.abs(error)))
+        step = self._max_acceleration * self._dt
+        qd = np.clip(np.clip(wanted, self._qd - step, self._qd + step),
+                     -self._max_velocity, self._max_velocity)
+        return self._q.copy(), qd
+
     def stepped(self) -> None:
         """The engine stepped (or was skipped): reads now see the joints at q + qd dt."""
         self._after_step = self._ahead
+        if self._drive_mode is DriveMode.KINEMATIC:
+            self._q = self._q + self._qd * self._dt  # the measured state at the new time
 
     def sync(self) -> None:
         """Put the joints exactly where the last step's command left them (see :meth:`drive`)."""

@@ -22,6 +22,7 @@ from raapwaste_robots.model import RobotConfigError
 from raapwaste_runtime.parameters import ParamSpec
 from raapwaste_sim.config import (
     CameraConfig,
+    DriveConfig,
     GripperSimConfig,
     SimConfig,
     SpawnConfig,
@@ -91,16 +92,30 @@ SIM_PARAMS: tuple[ParamSpec, ...] = (
               read_only=True),
     ParamSpec('gripper_state.rate_hz', 48.0, '/gripper/state per sim second.', 1.0, 240.0,
               read_only=True),
-    ParamSpec('controller.path_position_tolerance', -1.0, 'Default path tolerance, rad or m; '
-              '-1 = unlimited.', -1.0, 100.0, read_only=True),
-    ParamSpec('controller.goal_position_tolerance', 0.01, 'Default goal tolerance, rad or m; '
-              '-1 = unlimited.', -1.0, 100.0, read_only=True),
-    ParamSpec('controller.goal_time_tolerance_s', 0.5, 'Default goal time tolerance, s; '
-              '-1 = unlimited.', -1.0, 100.0, read_only=True),
-    ParamSpec('controller.allow_nonzero_velocity_at_trajectory_end', True, 'Accept '
+    ParamSpec('drive.servo_lag_s', 0.01, 'Time constant of the joint drives\' position loop, '
+              's (with velocity feed-forward); 0 = joints set to the command exactly.', 0.0,
+              1.0, read_only=True),
+    ParamSpec('drive.velocity_limit_factor', 1.0, 'The drives\' velocity limits over the robot '
+              "model's (config/robots/<robot>.yaml).", 0.1, 100.0, read_only=True),
+    ParamSpec('drive.acceleration_limit_factor', 3.0, 'The drives\' acceleration limits over '
+              "the robot model's, which are the planner's, below what the drives can give.",
+              0.1, 1000.0, read_only=True),
+    ParamSpec('controller.path_position_tolerance', 0.0, 'Default path tolerance, rad or m '
+              "(JTC's constraints.<joint>.trajectory); 0 = not checked (Jazzy's default).",
+              0.0, 100.0, read_only=True),
+    ParamSpec('controller.goal_position_tolerance', 0.0, 'Default goal tolerance, rad or m '
+              "(JTC's constraints.<joint>.goal); 0 = not checked (Jazzy's default).", 0.0,
+              100.0, read_only=True),
+    ParamSpec('controller.stopped_velocity_tolerance', 0.01, 'Default goal velocity '
+              "tolerance, rad/s or m/s (JTC's constraints.stopped_velocity_tolerance); 0 = not "
+              'checked.', 0.0, 100.0, read_only=True),
+    ParamSpec('controller.goal_time_tolerance_s', 0.0, 'Default goal time tolerance, s '
+              "(JTC's constraints.goal_time); 0 = wait indefinitely (Jazzy's default).", 0.0,
+              100.0, read_only=True),
+    ParamSpec('controller.allow_nonzero_velocity_at_trajectory_end', False, 'Accept '
               "trajectories that end moving (JTC's parameter of that name): a plan's tracking "
               'segment ends at belt speed.', read_only=True),
-    ParamSpec('controller.splice_at_start_time', True, 'A goal stamped to start later takes '
+    ParamSpec('controller.splice_at_start_time', False, 'A goal stamped to start later takes '
               'over a running trajectory at its start time, as ROS 1 JTC splices (false: at '
               "once, as Jazzy's JTC, with a spline from the state at acceptance): the "
               "executor's segments sent ahead of their stamps then continue the motion "
@@ -172,10 +187,15 @@ class SimSettings:
                     rate_hz=v['camera.rate_hz'] if v['camera.enabled'] else 0.0),
                 gripper=GripperSimConfig(
                     vacuum_centre_tolerance_m=v['gripper.vacuum_centre_tolerance_m'],
-                    contact_margin_m=v['gripper.contact_margin_m']))
+                    contact_margin_m=v['gripper.contact_margin_m']),
+                drive=DriveConfig(
+                    servo_lag_s=v['drive.servo_lag_s'],
+                    velocity_limit_factor=v['drive.velocity_limit_factor'],
+                    acceleration_limit_factor=v['drive.acceleration_limit_factor']))
             controller = ControllerConfig(
                 path_position_tolerance=v['controller.path_position_tolerance'],
                 goal_position_tolerance=v['controller.goal_position_tolerance'],
+                stopped_velocity_tolerance=v['controller.stopped_velocity_tolerance'],
                 goal_time_tolerance_s=v['controller.goal_time_tolerance_s'],
                 allow_nonzero_velocity_at_trajectory_end=v[
                     'controller.allow_nonzero_velocity_at_trajectory_end'],

@@ -75,7 +75,7 @@ class SimWorld:
                  client_factory: ClientFactory = direct_client,
                  riding: RidingConfig | None = None) -> None:
         self._config = config
-        self._robot = RobotBody(robot, drive_mode, config.time_step_s)
+        self._robot = RobotBody(robot, drive_mode, config.time_step_s, config.drive)
         self._cell = cell
         self._client_factory = client_factory
         self._riding = riding if riding is not None else RidingConfig()

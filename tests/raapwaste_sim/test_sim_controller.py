@@ -31,11 +31,14 @@ def goal(*points: TrajectoryPoint, **kwargs: object) -> TrajectoryGoal:
 
 def run(ctrl: JointTrajectoryController, t0: float, t1: float, offset: float = 0.0,
         q: np.ndarray | None = None) -> tuple[float, np.ndarray]:
-    """Kinematic loop: measured = previous command (+ offset); returns (t, last command)."""
+    """Kinematic loop: measured = the previous command moved on by its velocity for a step
+    (+ offset); returns (t, last command)."""
     t = t0
     command = np.zeros(2) if q is None else q
+    velocity = np.zeros(2)
     while t < t1 - 1e-12:
-        command = ctrl.update(t, command + offset).positions
+        state = ctrl.update(t, command + velocity * DT * (t > t0) + offset, velocity)
+        command, velocity = state.positions, state.velocities
         t += DT
     return t, command
 
@@ -109,8 +112,6 @@ def test_bad_joint_names_are_rejected_as_invalid_joints(
     (goal(point(1.0, 0, 0, 0.1, 0.0)), 'last velocity not zero'),
     (goal(TrajectoryPoint((0.0,), 1.0)), 'wrong size'),
     (goal(TrajectoryPoint((0.0, float('nan')), 1.0)), 'nan'),
-    (goal(point(1.0, 0, 0), path_tolerance=(JointTolerance('a', position=-2.0),)),
-     'tolerance below -1'),
 ])
 def test_malformed_goals_are_rejected_as_invalid_goal(
         ctrl: JointTrajectoryController, bad_goal: TrajectoryGoal, why: str) -> None:
@@ -152,7 +153,7 @@ def test_path_tolerance_violation_aborts_and_holds(ctrl: JointTrajectoryControll
                               path_tolerance=(JointTolerance('a', position=0.05),)),
                          0.0, [0.0, 0.0])
     run(ctrl, 0.0, 0.5)
-    disturbed = np.array([0.3, 0.0])
+    disturbed = np.array([0.4, 0.0])  # desired about 0.25
     held = ctrl.update(0.5, disturbed)
     assert handle.status is GoalStatus.ABORTED
     assert handle.result is not None
@@ -194,7 +195,8 @@ def test_goal_time_tolerance_exceeded_aborts(ctrl: JointTrajectoryController) ->
 
 
 def test_unlimited_goal_time_waits(ctrl: JointTrajectoryController) -> None:
-    handle = ctrl.submit(goal(point(1.0, 1, 1), goal_time_tolerance_s=-1.0),
+    handle = ctrl.submit(goal(point(1.0, 1, 1), goal_time_tolerance_s=-1.0,
+                              goal_tolerance=(JointTolerance('a', position=0.01),)),
                          0.0, [0.0, 0.0])
     run(ctrl, 0.0, 5.0, offset=-0.1)
     assert handle.status is GoalStatus.ACTIVE
@@ -241,9 +243,77 @@ def test_a_goal_accepted_after_its_first_point_starts_where_its_trajectory_is(
     np.testing.assert_allclose(ctrl.update(2.5, [0.0, 0.0]).positions, [0.5, 0.5], atol=1e-9)
 
 
-def test_config_rejects_tolerance_between_minus_one_and_zero() -> None:
+def test_config_rejects_a_negative_tolerance() -> None:
     with pytest.raises(ValueError, match='goal_position_tolerance'):
         ControllerConfig(goal_position_tolerance=-0.5)
+
+
+# -- ported from joint_trajectory_controller's own action tests (test_trajectory_actions.cpp) --
+
+def test_jazzy_defaults() -> None:
+    cfg = ControllerConfig()
+    assert (cfg.path_position_tolerance, cfg.goal_position_tolerance, cfg.goal_time_tolerance_s,
+            cfg.stopped_velocity_tolerance) == (0.0, 0.0, 0.0, 0.01)
+    assert not cfg.allow_nonzero_velocity_at_trajectory_end and not cfg.splice_at_start_time
+
+
+@pytest.mark.parametrize(('bad_goal', 'text'), [
+    (TrajectoryGoal(('a',), (TrajectoryPoint((0.0,), 1.0),)), "don't match the controller"),
+    (TrajectoryGoal((), (TrajectoryPoint((), 1.0),)), "don't match the controller"),
+    (goal(), 'Empty trajectory received.'),
+    (TrajectoryGoal(('a', 'c'), (TrajectoryPoint((0.0, 0.0), 1.0),)),
+     "Incoming joint c doesn't match the controller's joints."),
+    (goal(point(1.0, 0, 0), point(1.0, 1, 1)), 'not strictly increasing'),
+    (goal(point(1.0, 0, 0, 0.1, 0.0)), 'Velocity of last trajectory point of joint a is not'),
+    (goal(point(1.0, 1, 1), start_time_s=5.0), 'that ends in the past'),
+])
+def test_goals_jtc_rejects_at_goal_response_with_its_reason(
+        ctrl: JointTrajectoryController, bad_goal: TrajectoryGoal, text: str) -> None:
+    handle = ctrl.submit(bad_goal, 10.0, [0.0, 0.0])
+    assert handle.status is GoalStatus.REJECTED
+    assert handle.result is not None and text in handle.result.error_string
+
+
+@pytest.mark.parametrize('tolerance', [JointTolerance('c', position=0.1),
+                                       JointTolerance('a', position=-2.0),
+                                       JointTolerance('a', velocity=-0.5)])
+def test_illegal_tolerances_fall_back_to_the_defaults_with_a_warning(
+        tolerance: JointTolerance) -> None:
+    ctrl = JointTrajectoryController(JOINTS, ControllerConfig(path_position_tolerance=0.05))
+    handle = ctrl.submit(goal(point(2.0, 1, 1), path_tolerance=(
+        JointTolerance('b', position=-1.0), tolerance)), 0.0, [0.0, 0.0])
+    assert handle.status is GoalStatus.ACTIVE
+    assert handle.warnings and 'default tolerances' in handle.warnings[0]
+    run(ctrl, 0.0, 0.5)
+    ctrl.update(0.5, [0.0, 0.3])  # joint b: its -1 was dropped with the rest; 0.05 holds
+    assert handle.result is not None
+    assert handle.result.error_code is ErrorCode.PATH_TOLERANCE_VIOLATED
+
+
+def test_feedback_is_desired_actual_and_their_difference(
+        ctrl: JointTrajectoryController) -> None:
+    handle = ctrl.submit(goal(point(1.0, 1, 1)), 0.0, [0.0, 0.0])
+    ctrl.update(0.0, [0.0, 0.0])
+    ctrl.update(0.5, [0.4, 0.45], [0.9, 1.1])
+    fb = handle.feedback
+    assert fb is not None
+    np.testing.assert_allclose(fb.error.positions, fb.desired.positions - fb.actual.positions)
+    np.testing.assert_allclose(fb.error.velocities,
+                               fb.desired.velocities - fb.actual.velocities)
+    np.testing.assert_allclose(fb.actual.velocities, [0.9, 1.1])
+    assert fb.error.positions[0] > 0.0  # desired 0.5, actual 0.4: desired - actual
+
+
+def test_success_and_abort_texts_are_jtcs(ctrl: JointTrajectoryController) -> None:
+    done = ctrl.submit(goal(point(0.5, 0.1, 0.1)), 0.0, [0.0, 0.0])
+    run(ctrl, 0.0, 0.6)
+    assert done.result is not None and done.result.error_string == 'Goal successfully reached!'
+    strict = JointTrajectoryController(JOINTS, ControllerConfig(path_position_tolerance=0.01))
+    handle = strict.submit(goal(point(1.0, 1, 1)), 0.0, [0.0, 0.0])
+    run(strict, 0.0, 0.2)
+    strict.update(0.2, [0.5, 0.0])
+    assert handle.result is not None
+    assert handle.result.error_string.startswith('Aborted due to path tolerance violation')
 
 
 # -- segments sent ahead of their stamps (the executor's chained segments) ----------------------

@@ -100,7 +100,7 @@ def test_node_publishes_clock_joints_events_camera_and_truth(
     assert detection.material in ('stone', 'wood', 'plastic') and len(detection.contour.points)
 
 
-def test_controller_action_rejects_with_error_codes_and_executes(
+def test_controller_action_rejects_at_goal_response_and_executes(
         graph: tuple[Node, dict[str, list]]) -> None:
     client, got = graph
     action = ActionClient(client, FollowJointTrajectory,
@@ -108,7 +108,8 @@ def test_controller_action_rejects_with_error_codes_and_executes(
     assert action.wait_for_server(timeout_sec=10.0)
     model = load_robot('ur5e', 'vacuum')
 
-    def send(names: list[str], positions: list[float]) -> FollowJointTrajectory.Result:
+    def send(names: list[str], positions: list[float]) -> FollowJointTrajectory.Result | None:
+        """The result, or None when the goal was rejected at goal response (as JTC does)."""
         goal = FollowJointTrajectory.Goal()
         goal.trajectory.joint_names = names
         point = JointTrajectoryPoint(positions=positions)
@@ -116,15 +117,18 @@ def test_controller_action_rejects_with_error_codes_and_executes(
         goal.trajectory.points = [point]
         handle_future = action.send_goal_async(goal)
         assert wait_for(handle_future.done)
+        if not handle_future.result().accepted:
+            return None
         result_future = handle_future.result().get_result_async()
         assert wait_for(result_future.done)
         return result_future.result().result
 
-    bad = send(['nope'], [0.0])
-    assert bad.error_code == FollowJointTrajectory.Result.INVALID_JOINTS
+    assert send(['nope'], [0.0]) is None  # a partial goal
+    names = list(model.joint_names)
+    assert send(names[:-1] + ['nope'], [0.0] * len(names)) is None  # an unknown joint
     target = list(model.place_configurations['bin_stone'])
-    good = send(list(model.joint_names), target)
-    assert good.error_code == FollowJointTrajectory.Result.SUCCESSFUL
+    good = send(names, target)
+    assert good is not None and good.error_code == FollowJointTrajectory.Result.SUCCESSFUL
     assert wait_for(lambda: abs(got['joints'][-1].position[0] - target[0]) < 1e-6)
 
 
