@@ -27,13 +27,3 @@ def rclpy_context(ros_domain: int) -> Iterator[object]:
     finally:
         rclpy.try_shutdown()
 
-
-def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Give tests that run node processes over DDS two more tries.
-
-    They run against wall-clock deadlines on machines shared with other work (CI runs on a
-    2-core box); a real defect fails all three tries, a stall of the machine does not.
-    """
-    for item in items:
-        if item.get_closest_marker('graph') is not None:
-            item.add_marker(pytest.mark.flaky(reruns=2, reruns_delay=2))
