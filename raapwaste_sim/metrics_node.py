@@ -56,7 +56,8 @@ class MetricsNode(Node):
     Publisher: ``/raapwaste/metrics`` (SortingMetrics) at ``publish_rate_hz``.
     At ``duration_s`` of sim time it writes ``<report_dir>/report.json`` (``metrics``: the
     SortingMetrics headline names; ``counts`` and ``by_material``: the counts behind them;
-    ``ignored_events``; ``trial``: the trial's settings) and shuts down (exit 0).
+    ``ignored_events``; ``trial``: the trial's settings) and shuts down (exit 0); events
+    stamped after ``duration_s`` are not counted.
     Parameters: ``METRICS_PARAMS``.
     """
 
@@ -90,10 +91,15 @@ class MetricsNode(Node):
 
     def _on_event(self, msg: SimEvent) -> None:
         try:
-            self._acc.add_event(conv.sim_event_from_msg(msg))
+            event = conv.sim_event_from_msg(msg)
         except KeyError:
             self._ignored_events += 1  # counted in the report: a bad input never crashes
             self.get_logger().warning(f'unknown SimEvent code {msg.event}; ignored')
+            return
+        # The report is over the trial's duration, as headless's: an event stamped later (the
+        # sim runs on through the grace period and the graph's shutdown) is after the trial.
+        if self._duration_s <= 0 or event.t_s <= self._duration_s:
+            self._acc.add_event(event)
 
     def _on_detections(self, msg: DetectedObjectArray) -> None:
         for obj in msg.objects:

@@ -6,9 +6,11 @@ ROS_DOMAIN_ID. The test listens to the sim's ground-truth events itself, so what
 what physically happened in the sim — not what the planner or the tree believe — and checks
 the metrics report against them.
 
-The real-time factor is the fastest one the graph keeps up with on a loaded 2-core machine
-(see bench/bench_trial.py for the figures): its DDS round trips are wall time, and at a factor
-f every millisecond of them costs f ms of sim time while the object rides on.
+The trial runs at real time: the graph's DDS round trips are wall time, and at a factor f
+every millisecond of them costs f ms of sim time while the object rides on. At f = 2, on 2
+cores shared with other work (load average ~9), segments ended TIMED_OUT and objects were
+missed in 8 trials of 12; at f = 1 none was in 4. How fast the graph can go is
+bench/bench_trial.py's question, not this test's.
 """
 
 from __future__ import annotations
@@ -26,9 +28,9 @@ from tests.ros_helpers import NodeProcess, venv_bin
 
 pytestmark = pytest.mark.graph
 
-REAL_TIME_FACTOR = 2.0
+REAL_TIME_FACTOR = 1.0
 DURATION_S = 45.0
-WALL_LIMIT_S = 240.0  # startup (~15 s) + 45 s sim at f = 2, with room for a loaded machine
+WALL_LIMIT_S = 240.0  # startup (~15 s) + 45 s sim at f = 1, with room for a loaded machine
 
 
 class EventListener:
@@ -56,7 +58,12 @@ class EventListener:
         return not process.alive()
 
     def of_kind(self, kind: int) -> list[Any]:
-        return [e for e in self.events if e.event == kind]
+        """The events of ``kind`` in the trial: the sim runs on while the graph shuts down,
+        and the report counts only what is stamped within ``DURATION_S``."""
+        from raapwaste_runtime.stamps import time_to_s
+
+        return [e for e in self.events
+                if e.event == kind and time_to_s(e.header.stamp) <= DURATION_S]
 
 
 @pytest.fixture

@@ -54,7 +54,9 @@ def test_report_is_written_when_the_trial_time_is_over(rclpy_context: object,
         for msg in [event(1, SimEvent.SPAWNED, 1, 'stone'), event(2, SimEvent.SPAWNED, 2, 'wood'),
                     event(5, SimEvent.GRASPED, 1, 'stone'),
                     event(7, SimEvent.PLACED, 1, 'stone', 'bin_stone'),
-                    event(9, SimEvent.MISSED, 2, 'wood')]:
+                    event(9, SimEvent.MISSED, 2, 'wood'),
+                    # After the trial (the sim runs on while the graph shuts down): not in it.
+                    event(61, SimEvent.PLACED, 2, 'wood', 'bin_wood')]:
             events.publish(msg)
         detections.publish(DetectedObjectArray(objects=[DetectedObject(id=1),
                                                         DetectedObject(id=2)]))
