@@ -6,6 +6,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from raapwaste_robots.limits import RobotLimits
+from raapwaste_runtime.node_main import ConfigurationError
 from raapwaste_runtime.parameters import ParamSpec, config_from_values, dataclass_specs
 
 
@@ -89,4 +91,27 @@ PARAMS: tuple[ParamSpec, ...] = dataclass_specs(ExecutorConfig, {
         'round trip lies between two plans (raapwaste_executor.plan_queue); 0 rejects a goal '
         'while one runs.',
         0, 1),
-})
+}) + (
+    ParamSpec('robot', 'ur5e', "Robot model (config/robots/<robot>.yaml) whose joint limits "
+              'every plan must keep.', read_only=True),
+    ParamSpec('config_dir', '', "config/ directory of the robot model; '' = the repository's.",
+              read_only=True),
+)
+
+
+def robot_limits(values: Mapping[str, Any]) -> RobotLimits:
+    """The joint limits of the robot the parameters ``robot`` and ``config_dir`` name.
+
+    Raises:
+        ConfigurationError: no such robot, naming the ones there are.
+    """
+    from raapwaste_robots import available_robots, load_robot
+    from raapwaste_robots.model import RobotConfigError
+
+    config_dir = values.get('config_dir') or None
+    try:
+        return RobotLimits.of(load_robot(str(values.get('robot', 'ur5e')),
+                                         config_dir=config_dir))
+    except (RobotConfigError, OSError) as err:
+        known = ', '.join(available_robots(config_dir))
+        raise ConfigurationError(f'robot: {err} (robots: {known})') from err

@@ -66,6 +66,7 @@ from raapwaste_executor.config import ExecutorConfig
 from raapwaste_executor.records import GripperReply, JointStateSample, Outcome
 from raapwaste_executor.tracking import tracking_error_rad
 from raapwaste_executor.validation import check_plan
+from raapwaste_robots.limits import RobotLimits
 from raapwaste_robots.plans import GripperAction, GripperCommand, Plan, Trajectory
 
 
@@ -140,11 +141,14 @@ class PlanExecution:
         verify_held: End in VERIFYING until a gripper state stamped after the end says whether
             the object is held (the node feeds ``/gripper/state``); else the last gripper
             answer stands.
+        limits: The robot's joint limits the plan must keep (None: not checked).
     """
 
-    def __init__(self, plan: Plan, config: ExecutorConfig, verify_held: bool = False) -> None:
+    def __init__(self, plan: Plan, config: ExecutorConfig, verify_held: bool = False,
+                 limits: RobotLimits | None = None) -> None:
         self.plan = plan
         self.config = config
+        self.limits = limits
         self.verify_held = verify_held
         self.phase = Phase.NEW
         self.outcome: Outcome | None = None
@@ -241,7 +245,8 @@ class PlanExecution:
         self._now_s = now_s
         self._state = None if after_predecessor else state
         self._after_predecessor = after_predecessor
-        refusal = check_plan(self.plan, now_s, state, self.config.start_tolerance_rad)
+        refusal = check_plan(self.plan, now_s, state, self.config.start_tolerance_rad,
+                             self.limits)
         if refusal is not None:
             return self._finish(*refusal)
         self.phase = Phase.WAITING

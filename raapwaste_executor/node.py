@@ -25,7 +25,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from raapwaste_executor.config import PARAMS, ExecutorConfig
+from raapwaste_executor.config import PARAMS, ExecutorConfig, robot_limits
 from raapwaste_executor.conversions import (
     feedback_msg,
     gripper_command_to_msg,
@@ -132,7 +132,9 @@ class ExecutorNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('raapwaste_executor', **kwargs)
-        self.config = ExecutorConfig.from_values(declare_parameters(self, PARAMS))
+        values = declare_parameters(self, PARAMS)
+        self.config = ExecutorConfig.from_values(values)
+        self._limits = robot_limits(values)
         self._lock = threading.RLock()
         self._latch = ProtectiveStopLatch()
         self._queue: PlanQueue[_Active] = PlanQueue(lambda a: a.execution,
@@ -207,7 +209,8 @@ class ExecutorNode(Node):
                     return self._end(goal_handle, Outcome.INVALID_PLAN, str(err))
             self._await_first_joint_state()
             with self._lock:
-                active = _Active(PlanExecution(plan, self.config, verify_held=True),
+                active = _Active(PlanExecution(plan, self.config, verify_held=True,
+                                               limits=self._limits),
                                  goal_handle.request.plan)
                 self._reserved -= 1
                 reserved = False

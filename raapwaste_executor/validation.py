@@ -1,4 +1,5 @@
-"""Checks a plan before it runs: well formed, not late, starting where the robot is."""
+"""Checks a plan before it runs: well formed, within the robot's joint limits, not late,
+starting where the robot is."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import math
 
 from raapwaste_executor.errors import InvalidPlanError
 from raapwaste_executor.records import JointStateSample, Outcome
+from raapwaste_robots.limits import RobotLimits
 from raapwaste_robots.plans import GripperAction, Plan, Segment
 
 
@@ -70,17 +72,22 @@ def start_error_rad(plan: Plan, state: JointStateSample) -> float:
 
 
 def check_plan(plan: Plan, now_s: float, state: JointStateSample | None,
-               start_tolerance_rad: float) -> tuple[Outcome, str] | None:
+               start_tolerance_rad: float,
+               limits: RobotLimits | None = None) -> tuple[Outcome, str] | None:
     """The refusal ``(outcome, reason)`` for a plan that must not start, else None.
 
-    Order: malformed → INVALID_PLAN; start time passed → LATE; first point farther than
-    ``start_tolerance_rad`` from ``state`` (MoveIt's allowed_start_tolerance) or no state yet
-    → START_STATE_MISMATCH.
+    Order: malformed, or beyond ``limits`` (positions, velocities, accelerations:
+    :mod:`raapwaste_robots.limits`) → INVALID_PLAN; start time passed → LATE; first point
+    farther than ``start_tolerance_rad`` from ``state`` (MoveIt's allowed_start_tolerance) or
+    no state yet → START_STATE_MISMATCH.
     """
     try:
         validate_plan(plan)
     except InvalidPlanError as err:
         return Outcome.INVALID_PLAN, str(err)
+    beyond = limits.violation(plan) if limits is not None else None
+    if beyond is not None:
+        return Outcome.INVALID_PLAN, f"beyond the robot's limits: {beyond}"
     if now_s > plan.start_time_s:
         return Outcome.LATE, (f'start time {plan.start_time_s:.3f} s passed '
                               f'{now_s - plan.start_time_s:.3f} s ago')

@@ -37,7 +37,7 @@ from raapwaste_bt.behaviours import NAMESPACE
 from raapwaste_bt.config import SortingConfig
 from raapwaste_bt.ports import GripperStatus, Ports
 from raapwaste_bt.tree import create_root
-from raapwaste_executor.config import ExecutorConfig
+from raapwaste_executor.config import ExecutorConfig, robot_limits
 from raapwaste_launch import inprocess
 from raapwaste_launch.headless_ports import HeadlessPorts, InProcessExecutor
 from raapwaste_launch.trial import TRIAL_DESCRIPTION, TrialOptions, add_trial_arguments, summary
@@ -119,8 +119,9 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     scheduler = Scheduler(robot, CollisionWorld(cell, robot),
                           SchedulerConfig.from_parameters(library),
                           collision_factory=lambda: CollisionWorld(cell, robot))
-    executor = InProcessExecutor(world, ExecutorConfig.from_values(
-        params['raapwaste_executor']))
+    executor_params = params['raapwaste_executor']
+    executor = InProcessExecutor(world, ExecutorConfig.from_values(executor_params),
+                                 robot_limits(executor_params))
     bt_params = params['raapwaste_sorting_controller']
     sorting = SortingConfig.from_values(bt_params)  # checked against the node's specs
     ports = HeadlessPorts(world, scheduler, executor, robot, sorting.home_lead_s,

@@ -36,6 +36,7 @@ from raapwaste_executor.machine import (
 from raapwaste_executor.plan_queue import PlanQueue
 from raapwaste_executor.records import GripperReply, JointStateSample, Outcome
 from raapwaste_launch import inprocess
+from raapwaste_robots.limits import RobotLimits
 from raapwaste_robots.model import RobotModel
 from raapwaste_robots.plans import GripperCommand, Plan
 from raapwaste_scheduler.records import ManipulationPlan
@@ -72,8 +73,8 @@ class _Execution:
         self.plan = plan
         # As the node: the end waits for a gripper state after it (a release's answer predates
         # actuation, so it cannot say whether the piece is gone).
-        self.machine = None if plan is None else PlanExecution(plan, owner.config,
-                                                               verify_held=True)
+        self.machine = None if plan is None else PlanExecution(
+            plan, owner.config, verify_held=True, limits=owner.limits)
         self.report = report
         self.controller_goal: GoalHandle | None = None
         self.controller_index = -1
@@ -98,11 +99,14 @@ class InProcessExecutor:
     Args:
         world: The sim (its controller and gripper stand for the action and the service).
         config: The executor's parameters (``config/executor.yaml``).
+        limits: The robot's joint limits every plan must keep (the node's ``robot``).
     """
 
-    def __init__(self, world: SimWorld, config: ExecutorConfig) -> None:
+    def __init__(self, world: SimWorld, config: ExecutorConfig,
+                 limits: RobotLimits | None = None) -> None:
         self.world = world
         self.config = config
+        self.limits = limits
         self.state: JointStateSample | None = None
         self.outcomes: dict[str, int] = {}
         self._queue: PlanQueue[_Execution] = PlanQueue(lambda e: e.machine, config.queue_depth)

@@ -10,6 +10,7 @@ import math
 import numpy as np
 
 from raapwaste_robots.collision import GRASP_CONTACT
+from raapwaste_robots.limits import plan_limit_violation
 from raapwaste_robots.model import GripperKind, RobotModel
 from raapwaste_robots.plans import (
     GripperAction,
@@ -113,14 +114,15 @@ def segment_samples(segment: Segment) -> JointSamples:
 
 def plan_violation(plan: ManipulationPlan, robot: RobotModel, collision: CollisionChecker,
                    collision_dt_s: float) -> str | None:
-    """Independent check of a finished plan: limits, continuity, collisions on samples."""
+    """Independent check of a finished plan: the executor's limit check
+    (:func:`raapwaste_robots.limits.plan_limit_violation`), continuity, collisions on samples."""
+    why = plan_limit_violation(plan, robot.joint_names, robot.limits)
+    if why is not None:
+        return why
     prev: JointSamples | None = None
     prev_name = ''
     for seg in plan.segments:
         samples = segment_samples(seg)
-        why = tj.limit_violation(samples, robot.limits)
-        if why is not None:
-            return f'{seg.name}: {why}'
         if prev is not None and (
                 not math.isclose(prev.t_s[-1], samples.t_s[0], abs_tol=1e-9) or
                 float(np.max(np.abs(prev.q[-1] - samples.q[0]))) > 1e-6):

@@ -15,11 +15,10 @@ from dataclasses import dataclass
 import numpy as np
 from ruckig import InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
 
+from raapwaste_robots.limits import LIMIT_TOLERANCE, first_limit_violation
 from raapwaste_robots.model import JointLimits, RobotModel
 from raapwaste_scheduler.records import FloatArray
 
-LIMIT_TOLERANCE = 1e-6
-"""Relative slack on the limits, for round-off of sampled Ruckig profiles."""
 JERK_TOLERANCE = 0.1
 """Relative slack on jerk limits of finite-differenced Cartesian paths (the estimate is rough)."""
 
@@ -383,17 +382,11 @@ def time_scale_needed(samples: JointSamples, limits: JointLimits) -> float:
 
 def limit_violation(samples: JointSamples, limits: JointLimits,
                     check_jerk: bool = False) -> str | None:
-    """The first limit the samples break, as a reason, or None."""
-    tol = 1.0 + LIMIT_TOLERANCE
-    if np.any(samples.q < limits.lower - LIMIT_TOLERANCE) or \
-            np.any(samples.q > limits.upper + LIMIT_TOLERANCE):
-        return 'joint position limits exceeded'
-    for label, values, bound in (('velocity', samples.qd, limits.velocity),
-                                 ('acceleration', samples.qdd, limits.acceleration)):
-        ratio = np.max(np.abs(values) / bound, axis=0)
-        if np.any(ratio > tol):
-            j = int(np.argmax(ratio))
-            return f'joint {j} {label} {ratio[j]:.2f}x its limit'
+    """The first limit the samples break, as a reason, or None (the executor's check,
+    :func:`raapwaste_robots.limits.first_limit_violation`, on the samples themselves)."""
+    violation = first_limit_violation(samples.q, samples.qd, samples.qdd, limits)
+    if violation is not None:
+        return f'sample {violation.sample}: {violation.describe()}'
     if check_jerk and len(samples.t_s) > 4:
         jerk = np.gradient(samples.qdd, samples.t_s, axis=0)[1:-1]
         ratio = np.max(np.abs(jerk) / limits.jerk, axis=0)
