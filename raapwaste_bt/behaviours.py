@@ -35,7 +35,7 @@ def blackboard_defaults() -> dict[str, Any]:
         'handover_lag_s': 0.0,
         'attempts': {}, 'excluded': (), 'stats': {'sorted': 0, 'failed': 0, 'skipped': 0,
                                                   'missed_grasps': 0, 'pipelined': 0,
-                                                  'waits_at_home': 0},
+                                                  'waits_at_home': 0, 'protective_stops': 0},
     }
 
 
@@ -74,6 +74,36 @@ class DataToBlackboard(_Behaviour):
         self.bb.joint_state = self.ports.robot.joint_state()
         self.bb.gripper = self.ports.gripper.status()
         return Status.SUCCESS
+
+
+class HoldWhileStopped(_Behaviour):
+    """RUNNING while the executor's protective stop is latched, SUCCESS otherwise.
+
+    Placed before the work, it keeps the tree from requesting or sending any plan while the
+    stop lasts (the executor would refuse them all); the pipelined plan is dropped, since it
+    was planned for a time that passes during the stop. After the reset the tree sorts again
+    from where the robot stands.
+    """
+
+    def __init__(self, ports: Ports, config: SortingConfig) -> None:
+        super().__init__('Hold while stopped', ports, config,
+                         writes=('next_plan', 'next_for', 'next_request', 'next_execution',
+                                 'stats'))
+        self._latched = False
+
+    def update(self) -> Status:
+        reason = self.ports.safety.protective_stop()
+        if reason is None:
+            self._latched = False
+            self.feedback_message = ''
+            return Status.SUCCESS
+        if not self._latched:
+            self._latched = True
+            self.bb.stats['protective_stops'] += 1
+            drop_queued(self.bb)
+            self.bb.next_plan, self.bb.next_for, self.bb.next_request = None, -1, None
+        self.feedback_message = f'protective stop latched ({reason}): waiting for a reset'
+        return Status.RUNNING
 
 
 class PrefetchNextPlan(_Behaviour):

@@ -33,6 +33,7 @@ from raapwaste_bt.tree import create_root, snapshot
 from raapwaste_executor.conversions import gripper_command_to_msg, joint_state_from_msg
 from raapwaste_executor.gripper import GripperKind, release_command
 from raapwaste_executor.records import JointStateSample, Outcome
+from raapwaste_executor.stop import DIAGNOSTIC_NAME
 from raapwaste_msgs.action import ExecutePlan
 from raapwaste_msgs.msg import GripperState
 from raapwaste_msgs.srv import CommandGripper, GetPlan
@@ -174,7 +175,10 @@ class SortingControllerNode(Node):
         self.create_subscription(GripperState, '/gripper/state', self._on_gripper_state, 10)
         self._snapshot_pub = self.create_publisher(String, '/raapwaste/bt/snapshot', 10)
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.root = create_root(Ports(self, self, self, self, self), self.config)
+        self._stop_reason: str | None = None
+        self._stop_logged: str | None = None
+        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
+        self.root = create_root(Ports(self, self, self, self, self, self), self.config)
         self.create_timer(1.0 / self.config.tick_rate_hz, self._tick)
 
     # --- ports --------------------------------------------------------------------------
@@ -192,6 +196,9 @@ class SortingControllerNode(Node):
 
     def status(self) -> GripperStatus | None:
         return self._gripper_status
+
+    def protective_stop(self) -> str | None:
+        return self._stop_reason
 
     def request(self, start_state: JointStateSample, start_time_s: float,
                 exclude_object_ids: tuple[int, ...]) -> Any:
@@ -231,6 +238,16 @@ class SortingControllerNode(Node):
 
     def _on_gripper_state(self, msg: GripperState) -> None:
         self._gripper_status = gripper_status(msg, self.now_s())
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        """The executor's protective stop, from its diagnostics (latched, and why)."""
+        for status in msg.status:
+            if status.name != DIAGNOSTIC_NAME:
+                continue
+            values = {kv.key: kv.value for kv in status.values}
+            latched = values.get('protective_stop_latched') == 'True'
+            self._stop_reason = (values.get('protective_stop_reason') or 'unknown') \
+                if latched else None
 
     def _connected(self) -> bool:
         """The tree only runs once the executor and the scheduler are there (setup)."""
@@ -289,6 +306,13 @@ class SortingControllerNode(Node):
                 f'{plan.start_time_s - self.now_s():.3f} s, lasts '
                 f'{plan.end_time_s - plan.start_time_s:.2f} s '
                 f'({stats["pipelined"]} pipelined so far)')
+        if self._stop_reason != self._stop_logged:
+            if self._stop_reason is not None:
+                self.get_logger().warning(f'protective stop latched ({self._stop_reason}): no '
+                                          'plans until /raapwaste/reset_protective_stop')
+            else:
+                self.get_logger().info('protective stop reset: sorting again')
+            self._stop_logged = self._stop_reason
         tip = self.root.tip()
         feedback = f'{tip.name}: {tip.feedback_message}' if tip is not None else ''
         if feedback != self._logged_feedback:

@@ -118,6 +118,14 @@ class RobotState(Protocol):
     def joint_state(self) -> JointStateSample | None: ...
 
 
+class SafetyState(Protocol):
+    """The executor's protective stop, as far as it is known."""
+
+    def protective_stop(self) -> str | None:
+        """The latched stop's reason, or None when no stop is latched."""
+        ...
+
+
 @dataclass(frozen=True)
 class Ports:
     """Everything the tree is connected to."""
@@ -127,3 +135,4 @@ class Ports:
     executor: PlanExecutor
     gripper: Gripper
     robot: RobotState
+    safety: SafetyState

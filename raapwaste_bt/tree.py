@@ -4,6 +4,7 @@
 
     Sorting controller                     (sequence, re-entered every tick)
     ├── Data to blackboard                 clock, joint state, gripper state
+    ├── Hold while stopped                 RUNNING while the protective stop is latched
     ├── Prefetch next plan                 pipelining: the next plan while this one runs
     └── Sort or recover                    (selector with memory)
         ├── Sort one object                (sequence with memory)
@@ -27,6 +28,7 @@ from raapwaste_bt.behaviours import (
     AwaitStopped,
     DataToBlackboard,
     ExecutePlan,
+    HoldWhileStopped,
     NoteFailure,
     ObtainPlan,
     PrefetchNextPlan,
@@ -69,7 +71,8 @@ def create_root(ports: Ports, config: SortingConfig | None = None) -> py_trees.b
     work = py_trees.composites.Selector('Sort or recover', memory=True, children=[
         sort, recover, SimTimer('Back off', clock, config.retry_period_s)])
     return py_trees.composites.Sequence('Sorting controller', memory=False, children=[
-        DataToBlackboard(ports, config), PrefetchNextPlan(ports, config), work])
+        DataToBlackboard(ports, config), HoldWhileStopped(ports, config),
+        PrefetchNextPlan(ports, config), work])
 
 
 def snapshot(root: py_trees.behaviour.Behaviour) -> str:

@@ -40,7 +40,7 @@ from raapwaste_executor.machine import Command, Finished, PlanExecution, StopMot
 from raapwaste_executor.machine import CommandGripper as GripperStep
 from raapwaste_executor.plan_queue import PlanQueue
 from raapwaste_executor.records import GripperReply, JointStateSample, Outcome
-from raapwaste_executor.stop import ProtectiveStopLatch
+from raapwaste_executor.stop import DIAGNOSTIC_NAME, ProtectiveStopLatch
 from raapwaste_executor.tracking import RealTimeFactor, RoundTrips, is_standstill
 from raapwaste_msgs.action import ExecutePlan, FollowJointTrajectory
 from raapwaste_msgs.msg import GripperState
@@ -476,7 +476,7 @@ class ExecutorNode(Node):
             }
         status = DiagnosticStatus(
             level=DiagnosticStatus.ERROR if latch.latched else DiagnosticStatus.OK,
-            name='raapwaste_executor: protective stop', hardware_id='raapwaste_executor',
+            name=DIAGNOSTIC_NAME, hardware_id='raapwaste_executor',
             message=('PROTECTIVE STOP latched: ' + latch.reason) if latch.latched else 'ready',
             values=[KeyValue(key=k, value=v) for k, v in values.items()])
         array = DiagnosticArray(status=[status])

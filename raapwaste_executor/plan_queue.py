@@ -12,7 +12,8 @@ decides, after every event, what becomes of it (the adapters carry that out):
   SUCCEEDED (a last segment without a stamp: its end is known only then), checked against the
   measured state;
 * it is **void** when the plan before it ends any other way: it starts where that one should
-  have ended. Begun, it is stopped (cancelled) with it.
+  have ended. Begun, it is stopped with it: CANCELLED, or PROTECTIVELY_STOPPED when a protective
+  stop ended the plan before it (no one cancelled it).
 
 Plain Python; the items are the adapters' own records, ``machine`` gives each one's execution,
 and :meth:`PlanQueue.advance` carries the decisions out through the adapter's ``run``.
@@ -41,10 +42,12 @@ class Begin(Generic[T]):
 
 @dataclass(frozen=True)
 class Void(Generic[T]):
-    """Cancel ``item``'s execution (begun or not) for ``reason``."""
+    """End ``item``'s execution (begun or not) for ``reason``: CANCELLED, or PROTECTIVELY_STOPPED
+    when a protective stop ended the plan before it (``stopped``)."""
 
     item: T
     reason: str
+    stopped: bool = False
 
 
 class PlanQueue(Generic[T]):
@@ -117,7 +120,8 @@ class PlanQueue(Generic[T]):
             if self._done(queued):
                 return None
             ended = before.outcome.name if before.outcome is not None else 'without an outcome'
-            return Void(queued, f'the plan before it ended {ended}')
+            return Void(queued, f'the plan before it ended {ended}',
+                        before.outcome is Outcome.PROTECTIVELY_STOPPED)
         if self.begun(queued):
             return None
         if before.done:
@@ -147,6 +151,9 @@ class PlanQueue(Generic[T]):
                                                    after_predecessor=True))
                 elif isinstance(step, Begin):
                     run(step.item, execution.begin(now_s, measured))
+                elif step.stopped:
+                    # voided by a protective stop: no one cancelled it, the stop ended it
+                    run(step.item, execution.protective_stop(step.reason))
                 else:
                     run(step.item, execution.cancel(step.reason))
             for item in list(self.items):

@@ -187,7 +187,7 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
                           'truth': s.ground_truth_rate_hz,
                           'monitor': executor.config.monitor_rate_hz,
                           'tree': cell.sorting.tick_rate_hz})
-    root = create_root(Ports(ports, ports, ports, ports, ports), cell.sorting)
+    root = create_root(Ports(ports, ports, ports, ports, ports, ports), cell.sorting)
     world.setup()
     try:
         world_wall0 = time.perf_counter()

@@ -237,7 +237,8 @@ class PlannerStats:
 
 
 class HeadlessPorts:
-    """The tree's ports (clock, planner, executor, gripper, robot) over the in-process cell.
+    """The tree's ports (clock, planner, executor, gripper, robot, safety) over the in-process
+    cell.
 
     Args:
         world: The sim.
@@ -273,6 +274,10 @@ class HeadlessPorts:
 
     def status(self) -> GripperStatus | None:
         return self.latest_gripper
+
+    # SafetyState
+    def protective_stop(self) -> str | None:
+        return None  # the in-process cell has no stop topic or service to latch one
 
     # PlanRequester
     def request(self, start_state: JointStateSample, start_time_s: float,

@@ -88,9 +88,15 @@ class FakeCell:
     """How long the scheduler takes to answer a prefetch (a request from a plan's end)."""
     prefetch_empty_until_s: float = 0.0
     """Before this time a prefetch finds no plan."""
+    stop_reason: str | None = None
+    """The protective stop's reason while it is latched."""
 
     def ports(self) -> Ports:
-        return Ports(self.clock, self, self, self, self)  # type: ignore[arg-type]
+        return Ports(self.clock, self, self, self, self, self)  # type: ignore[arg-type]
+
+    # SafetyState
+    def protective_stop(self) -> str | None:
+        return self.stop_reason
 
     # PlanRequester
     def request(self, start_state: JointStateSample, start_time_s: float,

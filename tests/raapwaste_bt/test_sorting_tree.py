@@ -164,3 +164,19 @@ def test_a_gripper_state_older_than_the_grasp_is_no_evidence_of_a_miss() -> None
     root = create_root(cell.ports(), CONFIG)
     run(root, cell, 2.0 * PLAN_DURATION_S, until=lambda: stats()['sorted'] >= 1)
     assert stats()['missed_grasps'] == 0 and 'cancel' not in cell.log
+
+
+def test_while_the_protective_stop_is_latched_no_plan_is_requested_or_sent() -> None:
+    cell = FakeCell()
+    root = create_root(cell.ports(), CONFIG)
+    run(root, cell, 10.0, until=lambda: stats()['sorted'] >= 1)
+    cell.stop_reason = '/raapwaste/protective_stop topic'
+    requests, executions = len(cell.requests), len(cell.executions)
+    run(root, cell, 30.0)  # the executor would refuse every plan; the tree waits instead
+    assert (len(cell.requests), len(cell.executions)) == (requests, executions)
+    assert stats()['protective_stops'] == 1
+    assert 'waiting for a reset' in snapshot(root)
+    cell.stop_reason = None  # reset
+    sorted_before = stats()['sorted']
+    run(root, cell, 10.0, until=lambda: stats()['sorted'] > sorted_before)
+    assert stats()['sorted'] > sorted_before and len(cell.requests) > requests

@@ -130,6 +130,18 @@ def test_the_queued_plan_is_void_when_the_one_before_fails() -> None:
     assert plans.offer(third) and plans.step() == Begin(third)
 
 
+def test_a_plan_voided_by_a_protective_stop_reports_the_stop_not_a_cancel() -> None:
+    plans = queue()
+    first, second = Item(pick(1, 10.0, 0.0)), Item(pick(2, 12.15, 0.2))
+    plans.offer(first)
+    plans.advance(9.0, state(0.0), lambda item, commands: None)
+    plans.offer(second)
+    first.execution.protective_stop('/raapwaste/protective_stop topic')
+    assert plans.step() == Void(second, 'the plan before it ended PROTECTIVELY_STOPPED', True)
+    plans.advance(9.5, state(0.0), lambda item, commands: None)
+    assert second.execution.outcome is Outcome.PROTECTIVELY_STOPPED, second.execution.message
+
+
 def test_after_an_unstamped_last_segment_the_next_begins_once_the_first_succeeded() -> None:
     plans = queue()
     home = Item(Plan(0, 10.0, (segment('home', 0.0, 0.0, 0.2),)))
