@@ -2,6 +2,7 @@
 
     ./raapwaste bench                 # all, readable tables
     ./raapwaste bench robots --json   # bench_robots.py only, one JSON object {name: figures}
+    ./raapwaste bench soak            # the hour-long soak, which only runs when named
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ import sys
 from pathlib import Path
 
 BENCH = Path(__file__).resolve().parent
+LONG = ('soak',)
+"""Benchmarks of an hour or more: run only when named."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -26,7 +29,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f'error: unknown benchmarks {unknown}; available: {sorted(available)}',
               file=sys.stderr)
         return 2
-    chosen = args.names or list(available)
+    chosen = args.names or [name for name in available if name not in LONG]
     results: dict[str, object] = {}
     failed = []
     for name in chosen:

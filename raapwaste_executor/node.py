@@ -46,7 +46,7 @@ from raapwaste_msgs.action import ExecutePlan, FollowJointTrajectory
 from raapwaste_msgs.msg import GripperState
 from raapwaste_msgs.srv import CommandGripper
 from raapwaste_robots.plans import GripperCommand
-from raapwaste_runtime.node_main import run_node
+from raapwaste_runtime.node_main import ACTION_RESULT_TIMEOUT_S, run_node
 from raapwaste_runtime.parameters import declare_parameters
 from raapwaste_runtime.stamps import s_to_time, time_to_s
 
@@ -160,6 +160,7 @@ class ExecutorNode(Node):
         self._server = ActionServer(
             self, ExecutePlan, EXECUTE_ACTION, execute_callback=self._execute,
             goal_callback=self._on_goal, cancel_callback=lambda _h: CancelResponse.ACCEPT,
+            result_timeout=int(ACTION_RESULT_TIMEOUT_S),
             callback_group=ReentrantCallbackGroup())
         self.create_subscription(JointState, '/joint_states', self._on_joint_state, 10,
                                  callback_group=group)

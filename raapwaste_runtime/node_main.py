@@ -119,6 +119,13 @@ def watch_launcher(env: Mapping[str, str] = os.environ) -> int | None:
     return launcher
 
 
+ACTION_RESULT_TIMEOUT_S = 60.0
+"""How long an action server keeps a finished goal's result for a client to fetch, wall s.
+
+rclpy's default (900 s) keeps every result of a trial's thousands of goals (about 50 kB a
+plan in the executor); a client asks for its result as soon as the goal is accepted, so a
+minute is ample."""
+
 SPIN_PERIOD_S = 0.1
 """Longest a stop request (SIGINT, SIGTERM) waits for the spin loop to notice it, wall s."""
 CALLBACK_DRAIN_S = 2.0

@@ -22,7 +22,7 @@ from std_srvs.srv import Trigger
 from raapwaste_msgs.action import FollowJointTrajectory
 from raapwaste_msgs.msg import DetectedObjectArray, GripperState, SimEvent
 from raapwaste_msgs.srv import CommandGripper
-from raapwaste_runtime.node_main import ConfigurationError, run_node
+from raapwaste_runtime.node_main import ACTION_RESULT_TIMEOUT_S, ConfigurationError, run_node
 from raapwaste_runtime.parameters import declare_parameters
 from raapwaste_sim import conversions as conv
 from raapwaste_sim.controller import GoalHandle, GoalStatus
@@ -96,7 +96,8 @@ class SimNode(Node):
         self._action = ActionServer(
             self, FollowJointTrajectory, CONTROLLER_ACTION, self._execute,
             goal_callback=self._on_goal,
-            cancel_callback=lambda _goal: CancelResponse.ACCEPT, callback_group=group)
+            cancel_callback=lambda _goal: CancelResponse.ACCEPT, callback_group=group,
+            result_timeout=int(ACTION_RESULT_TIMEOUT_S))
         self.create_service(CommandGripper, GRIPPER_SERVICE, self._on_gripper_command,
                             callback_group=group)
         self.create_service(Trigger, PUSH_SERVICE, self._on_push, callback_group=group)
