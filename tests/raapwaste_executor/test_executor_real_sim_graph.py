@@ -178,10 +178,11 @@ def test_a_push_in_the_sim_aborts_on_disturbance_and_stops_the_robot(cell: Cell)
 def test_a_goal_the_controller_refuses_ends_controller_failed(cell: Cell) -> None:
     from raapwaste_msgs.action import ExecutePlan
 
-    # Only the first joint: joint_trajectory_controller refuses partial goals (INVALID_JOINTS).
+    # Only the first joint: joint_trajectory_controller refuses partial goals at goal response.
     result = cell.result(cell.send(cell.plan(cell.now_s() + 1.0, joints=1))).result
     assert result.outcome == ExecutePlan.Result.CONTROLLER_FAILED, result.message
-    assert 'error_code -2' in result.message and result.segments_completed == 0
+    assert 'controller rejected the segment' in result.message
+    assert result.segments_completed == 0
 
 
 def test_cancel_stops_the_real_robot_and_ends_cancelled(cell: Cell) -> None:
