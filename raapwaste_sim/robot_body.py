@@ -214,9 +214,11 @@ class RobotBody:
         error = target - self._q
         # The error's share is capped at the speed from which the joint can still brake to
         # it: a saturated loop converges without overshooting.
-        wanted = velocity + np.sign(error) * np.minimum(
-            np.abs(error) / self._servo_lag_s, np.sqrt(2.0 * self._max_acceleration
-                                                       * np.abs(error)))
+        distance = np.abs(error)
+        with np.errstate(invalid='ignore'):  # inf x 0 for a joint without a limit
+            braking = np.sqrt(2.0 * self._max_acceleration * distance)
+        braking = np.where(np.isfinite(self._max_acceleration), braking, np.inf)
+        wanted = velocity + np.sign(error) * np.minimum(distance / self._servo_lag_s, braking)
         step = self._max_acceleration * self._dt
         qd = np.clip(np.clip(wanted, self._qd - step, self._qd + step),
                      -self._max_velocity, self._max_velocity)
