@@ -37,6 +37,10 @@ raapwaste_sim:
     clock.rate_hz: 80.0
     joint_states.rate_hz: 80.0
     gripper_state.rate_hz: 48.0
+    # Lock-step pacing (raapwaste_sim.pacing): the launch description names the paced nodes.
+    pace.nodes: []                        # empty: the sim alone runs unpaced
+    pace.max_lag_s: 0.2                   # sim s the clock may run ahead of the slowest one
+    pace.silence_timeout_s: 10.0          # wall s; then the trial is not valid
     drive.servo_lag_s: 0.01               # position loop with velocity feed-forward
     drive.velocity_limit_factor: 1.0      # x the robot model's (data sheet) velocity limits
     drive.acceleration_limit_factor: 3.0  # x the model's (planner's) acceleration limits

@@ -33,12 +33,13 @@ from raapwaste_bt.tree import create_root, snapshot
 from raapwaste_executor.conversions import gripper_command_to_msg, joint_state_from_msg
 from raapwaste_executor.gripper import GripperKind, release_command
 from raapwaste_executor.records import JointStateSample, Outcome
-from raapwaste_executor.stop import DIAGNOSTIC_NAME
 from raapwaste_msgs.action import ExecutePlan
 from raapwaste_msgs.msg import GripperState
 from raapwaste_msgs.srv import CommandGripper, GetPlan
 from raapwaste_robots.loader import load_robot
+from raapwaste_runtime.diagnostic_names import EXECUTOR_STOP
 from raapwaste_runtime.node_main import ConfigurationError, run_node
+from raapwaste_runtime.pace_report import PaceReporter
 from raapwaste_runtime.parameters import ParamSpec, declare_parameters
 
 T = TypeVar('T')
@@ -155,6 +156,7 @@ class SortingControllerNode(Node):
         values = declare_parameters(self, NODE_PARAMS)
         self.config = SortingConfig.from_values(values)
         self._values = values
+        self._pace = PaceReporter(self)  # the sim waits for it (lock-step pacing)
         try:
             self._robot = load_robot(values['robot'], values['gripper'])
         except Exception as err:  # the loader's errors name the file and key
@@ -242,7 +244,7 @@ class SortingControllerNode(Node):
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         """The executor's protective stop, from its diagnostics (latched, and why)."""
         for status in msg.status:
-            if status.name != DIAGNOSTIC_NAME:
+            if status.name != EXECUTOR_STOP:
                 continue
             values = {kv.key: kv.value for kv in status.values}
             latched = values.get('protective_stop_latched') == 'True'

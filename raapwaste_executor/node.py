@@ -40,13 +40,15 @@ from raapwaste_executor.machine import Command, Finished, PlanExecution, StopMot
 from raapwaste_executor.machine import CommandGripper as GripperStep
 from raapwaste_executor.plan_queue import PlanQueue
 from raapwaste_executor.records import GripperReply, JointStateSample, Outcome
-from raapwaste_executor.stop import DIAGNOSTIC_NAME, ProtectiveStopLatch
+from raapwaste_executor.stop import ProtectiveStopLatch
 from raapwaste_executor.tracking import RealTimeFactor, RoundTrips, is_standstill
 from raapwaste_msgs.action import ExecutePlan, FollowJointTrajectory
 from raapwaste_msgs.msg import GripperState
 from raapwaste_msgs.srv import CommandGripper
 from raapwaste_robots.plans import GripperCommand
+from raapwaste_runtime.diagnostic_names import EXECUTOR_STOP
 from raapwaste_runtime.node_main import ACTION_RESULT_TIMEOUT_S, run_node
+from raapwaste_runtime.pace_report import PaceReporter
 from raapwaste_runtime.parameters import declare_parameters
 from raapwaste_runtime.stamps import s_to_time, time_to_s
 
@@ -135,6 +137,7 @@ class ExecutorNode(Node):
         values = declare_parameters(self, PARAMS)
         self.config = ExecutorConfig.from_values(values)
         self._limits = robot_limits(values)
+        self._pace = PaceReporter(self)  # the sim waits for it (lock-step pacing)
         self._lock = threading.RLock()
         self._latch = ProtectiveStopLatch()
         self._queue: PlanQueue[_Active] = PlanQueue(lambda a: a.execution,
@@ -477,7 +480,7 @@ class ExecutorNode(Node):
             }
         status = DiagnosticStatus(
             level=DiagnosticStatus.ERROR if latch.latched else DiagnosticStatus.OK,
-            name=DIAGNOSTIC_NAME, hardware_id='raapwaste_executor',
+            name=EXECUTOR_STOP, hardware_id='raapwaste_executor',
             message=('PROTECTIVE STOP latched: ' + latch.reason) if latch.latched else 'ready',
             values=[KeyValue(key=k, value=v) for k, v in values.items()])
         array = DiagnosticArray(status=[status])

@@ -9,10 +9,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-DIAGNOSTIC_NAME = 'raapwaste_executor: protective stop'
-"""The executor's ``/diagnostics`` status of the latch; its values ``protective_stop_latched``
-('True'/'False') and ``protective_stop_reason`` tell the sorting controller to hold."""
-
 
 @dataclass
 class ProtectiveStopLatch:

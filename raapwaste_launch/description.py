@@ -15,6 +15,9 @@ A description is YAML (see ``config/launch/*.yaml``)::
         respawn: false        # restart it when it dies (required nodes are never respawned)
         ends_launch: false    # when it exits with 0, the launch is over (e.g. a trial runner)
         only_if: {detector: perception}   # started only when these settings have these values
+        paced: true           # the sim waits for it (lock-step): it is in ${paced_nodes}
+
+``${paced_nodes}`` is a setting of its own: the names of the nodes started that are ``paced``.
 
 Pure code: no rclpy, no processes.
 """
@@ -31,7 +34,8 @@ import yaml
 
 _SUBSTITUTION = re.compile(r'\$\{([A-Za-z_][A-Za-z0-9_]*)\}')
 _NODE_KEYS = {'name', 'executable', 'params_files', 'parameters', 'remaps', 'required',
-              'respawn', 'respawn_delay_s', 'max_respawns', 'ends_launch', 'args', 'only_if'}
+              'respawn', 'respawn_delay_s', 'max_respawns', 'ends_launch', 'args', 'only_if',
+              'paced'}
 
 
 class LaunchDescriptionError(ValueError):
@@ -195,8 +199,10 @@ def load_description(path: Path, overrides: Mapping[str, Any] | None = None,
                 f'{path}: no setting {key!r} to override; settings: {", ".join(sorted(settings))}')
         settings[key] = value
     root = base if base is not None else path.resolve().parent.parent.parent
-    nodes = tuple(_node(n, i, root, settings, str(path)) for i, n in enumerate(raw['nodes'])
-                  if _included(n, i, settings, str(path)))
+    included = [(i, n) for i, n in enumerate(raw['nodes']) if _included(n, i, settings, str(path))]
+    settings['paced_nodes'] = [n['name'] for _, n in included
+                               if isinstance(n, dict) and n.get('paced') is True]
+    nodes = tuple(_node(n, i, root, settings, str(path)) for i, n in included)
     names = [n.name for n in nodes]
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:

@@ -51,6 +51,8 @@ class LaunchExit(IntEnum):
     """The launch description was refused before any node started."""
     REQUIRED_NODE_DIED = 3
     """A required node exited (or could not start); the rest were shut down."""
+    NOT_VALID = 4
+    """(``raapwaste run``) The trial ran, but the graph did not keep pace: not valid."""
     INTERRUPTED = 130
     """Ctrl-C or SIGTERM."""
 

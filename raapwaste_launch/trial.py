@@ -35,6 +35,7 @@ class TrialOptions:
     duration_s: float = 600.0
     seed: int = 1
     real_time_factor: float = 1.0
+    """Sim time per wall time; ``MAX_REAL_TIME_FACTOR`` (0): as fast as the graph keeps up."""
     detector: str = 'ground_truth'
     report_dir: str = ''
 
@@ -77,12 +78,19 @@ class TrialOptions:
                                        ('--detector', self.detector, DETECTORS)):
             if value not in allowed:
                 raise ValueError(f'{option} must be one of {", ".join(allowed)}, got {value!r}')
-        if graph and not 0 < self.real_time_factor <= 10:
-            # Every DDS round trip of the closed loop costs wall time; "as fast as possible"
-            # would make it unbounded in sim time (the sim's own 0 is for open-loop use).
-            raise ValueError('--real-time-factor must be in (0, 10] for a closed-loop trial '
-                             f'(about 2 is what a loaded 2-core machine keeps up with), got '
-                             f'{self.real_time_factor}')
+        if graph and not (self.real_time_factor == MAX_REAL_TIME_FACTOR
+                          or 0 < self.real_time_factor <= 10):
+            raise ValueError('--real-time-factor must be in (0, 10] or max (as fast as the '
+                             f'graph keeps up), got {self.real_time_factor}')
+
+
+MAX_REAL_TIME_FACTOR = 0.0
+"""The sim's real-time factor 0: as fast as the paced graph keeps up."""
+
+
+def real_time_factor(text: str) -> float:
+    """``--real-time-factor``: a number, or ``max``."""
+    return MAX_REAL_TIME_FACTOR if text.strip().lower() == 'max' else float(text)
 
 
 def add_trial_arguments(parser: argparse.ArgumentParser) -> None:
@@ -96,9 +104,10 @@ def add_trial_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--duration-s', type=float, default=default.duration_s,
                         help='trial length in sim seconds, default 600')
     parser.add_argument('--seed', type=int, default=default.seed)
-    parser.add_argument('--real-time-factor', type=float, default=default.real_time_factor,
-                        help='sim time per wall time, (0, 10]; the graph keeps up to about 2 '
-                             'on a 2-core machine')
+    parser.add_argument('--real-time-factor', type=real_time_factor,
+                        default=default.real_time_factor,
+                        help='sim time per wall time, (0, 10], or max: as fast as the graph '
+                             'keeps up (the sim waits for the slowest node, lock-step)')
     parser.add_argument('--detector', choices=DETECTORS, default=default.detector,
                         help='ground_truth (detections from the sim state) or perception '
                              '(camera images through raapwaste_perception)')
@@ -128,14 +137,26 @@ def run_trial(options: TrialOptions, description: Path = TRIAL_DESCRIPTION) -> i
         return int(LaunchExit.BAD_DESCRIPTION)
     report_dir = Path(options.report_dir)
     report_dir.mkdir(parents=True, exist_ok=True)
+    speed = ('as fast as the graph keeps up' if options.real_time_factor == MAX_REAL_TIME_FACTOR
+             else f'real-time factor {options.real_time_factor:g}')
     print(f'RaapWaste trial: {options.robot} + {options.gripper}, rule {options.rule}, '
-          f'PR {options.placement_rate_per_min:g}/min, {options.duration_s:g} s sim time, '
-          f'seed {options.seed}, detector {options.detector}', flush=True)
+          f'PR {options.placement_rate_per_min:g}/min, {options.duration_s:g} s sim time '
+          f'({speed}), seed {options.seed}, detector {options.detector}', flush=True)
     code = int(Launcher(graph).run())
     report_path = report_dir / 'report.json'
     if code == 0 and report_path.exists():
         report = json.loads(report_path.read_text())
         print(f'\nresult: {summary(report)}\nreport: {report_path}', flush=True)
+        pacing = report.get('pacing') or {}
+        if pacing:
+            lags = {name: node['max_lag_s'] for name, node in pacing.get('nodes', {}).items()}
+            print(f'pacing: largest lag per node {lags} s (bound {pacing["max_lag_bound_s"]} s), '
+                  f'{pacing.get("late_plans", 0)} late plans, real-time factor reached '
+                  f'{report.get("real_time_factor_reached")}', flush=True)
+        if not report.get('valid', True):
+            print('trial NOT VALID: a node fell silent and the graph did not keep pace; its '
+                  "figures are the machine's, not the cell's", file=sys.stderr)
+            return int(LaunchExit.NOT_VALID)
         return 0
     print(f'\ntrial failed (exit {code}); no report at {report_path}', file=sys.stderr)
     return code or 1

@@ -21,6 +21,7 @@ from raapwaste_perception.conversions import detection_from_msg, diagnostics_msg
 from raapwaste_perception.errors import PerceptionError
 from raapwaste_perception.grasp import GraspGenerator
 from raapwaste_runtime.node_main import ConfigurationError, run_node
+from raapwaste_runtime.pace_report import PaceReporter
 from raapwaste_runtime.parameters import declare_parameters
 
 DETECTIONS_TOPIC = '/raapwaste/detections'
@@ -52,6 +53,7 @@ class GraspGeneratorNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('raapwaste_grasp_generator', **kwargs)
         values = declare_parameters(self, GRASP_PARAMS)
+        self._pace = PaceReporter(self)  # the sim waits for it (lock-step pacing)
         try:
             self.config = grasp_config(values)
         except PerceptionError as err:

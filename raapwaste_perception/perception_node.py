@@ -34,6 +34,7 @@ from raapwaste_perception.projection import BeltProjector, CameraIntrinsics, bel
 from raapwaste_perception.segmentation import BeltSegmenter
 from raapwaste_perception.tracking import BeltTracker
 from raapwaste_runtime.node_main import ConfigurationError, run_node
+from raapwaste_runtime.pace_report import PaceReporter
 from raapwaste_runtime.parameters import declare_parameters
 from raapwaste_runtime.stamps import time_to_s
 
@@ -75,6 +76,7 @@ class PerceptionNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('raapwaste_perception', **kwargs)
         values = declare_parameters(self, PERCEPTION_PARAMS)
+        self._pace = PaceReporter(self)  # the sim waits for it (lock-step pacing)
         try:
             self.settings = perception_settings(values)
             classifier = load_classifier(values['classifier.model_path'],

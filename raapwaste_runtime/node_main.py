@@ -23,7 +23,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Mapping, MutableMapping, Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from raapwaste_runtime.paths import CONFIG_DIR
 
@@ -196,6 +196,7 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None,
             if prepare is not None:
                 prepare()
             if executor is not None:
+                _run_pending_tasks(executor)
                 _drain_callbacks(executor)  # before shutdown(): it destroys what they signal
                 executor.shutdown(timeout_sec=0.0)
         finally:
@@ -205,6 +206,16 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None,
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
     return EXIT_OK
+
+
+def _run_pending_tasks(executor: Any) -> None:
+    """Give the tasks created but not yet run (an action goal accepted just before the stop)
+    their turn, at most ``CALLBACK_DRAIN_S``: destroyed unrun, each would leave "coroutine ...
+    was never awaited" in the log. Once stopping, they end at once."""
+    deadline = time.monotonic() + CALLBACK_DRAIN_S
+    while time.monotonic() < deadline and any(
+            not task.done() for task, *_ in list(getattr(executor, '_tasks', ()))):
+        executor.spin_once(timeout_sec=0.01)
 
 
 def _drain_callbacks(executor: object) -> None:

@@ -21,6 +21,7 @@ from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.loader import load_cell, load_robot
 from raapwaste_robots.model import RobotConfigError
 from raapwaste_runtime.node_main import ConfigurationError, run_node
+from raapwaste_runtime.pace_report import PaceReporter
 from raapwaste_runtime.parameters import ParamSpec, check_value, declare_parameters
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.conversions import (
@@ -48,6 +49,9 @@ NODE_PARAMS: tuple[ParamSpec, ...] = (
               choices=('vacuum', 'finger'), read_only=True),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics, s (node clock).', 0.05,
               60.0, read_only=True),
+    ParamSpec('planning_time_scale', 1.0, 'Sim s a wall s of planning takes when the sim is '
+              'paced (lock-step): 1 = as long as here and now, whatever the real-time factor.',
+              0.0, 100.0, read_only=True),
 )
 
 
@@ -98,6 +102,7 @@ class SchedulerNode(Node):
         self._counters: Counter[str] = Counter()
         self._failures: Counter[str] = Counter()
         self._lock = threading.Lock()  # counters: written by the three groups
+        self._pace = PaceReporter(self, values['planning_time_scale'])
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.create_subscription(GraspCandidateArray, GRASPS_TOPIC, self._on_grasps, 50,
                                  callback_group=MutuallyExclusiveCallbackGroup())
@@ -164,7 +169,8 @@ class SchedulerNode(Node):
                      response: GetPlan.Response) -> GetPlan.Response:
         t0 = time.perf_counter()
         try:
-            answer = self._decide(request)
+            with self._pace.busy():
+                answer = self._decide(request)
         except Exception as err:  # noqa: BLE001 - a bug must not take the service down
             self.get_logger().error(f'decision failed: {err!r}')
             answer = no_plan_response(f'internal error: {err!r}', 0.0)

@@ -123,16 +123,19 @@ def headline(report: MetricsReport) -> dict[str, float]:
 
 
 def report_document(report: MetricsReport, trial: Mapping[str, object],
-                    rejected: Mapping[str, int] | None = None) -> dict[str, object]:
+                    rejected: Mapping[str, int] | None = None,
+                    pacing: Mapping[str, object] | None = None) -> dict[str, object]:
     """``report.json``: ``metrics`` (the headline), ``counts`` and ``by_material`` (the counts
     behind it), ``rejected`` (inputs not counted, by reason; ``rejected`` adds the caller's
-    own), ``trial`` (its settings)."""
+    own), ``trial`` (its settings), ``pacing`` (how the graph kept pace, from
+    :mod:`raapwaste_sim.pacing`, or None), and ``valid`` (False when the pacing says so)."""
     full = report.to_dict()
     merged = Counter(report.rejected)
     merged.update(rejected or {})
     return {'metrics': headline(report), 'counts': full['totals'],
             'by_material': full['by_material'], 'rejected': dict(sorted(merged.items())),
-            'trial': dict(trial)}
+            'trial': dict(trial), 'pacing': dict(pacing) if pacing is not None else None,
+            'valid': bool(pacing.get('valid', True)) if pacing is not None else True}
 
 
 def _percent(part: int, whole: int) -> float:

@@ -5,10 +5,12 @@ from __future__ import annotations
 import json
 import math
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
@@ -19,10 +21,12 @@ from raapwaste_msgs.msg import DetectedObjectArray, SimEvent, SortingMetrics
 from raapwaste_robots import load_cell
 from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_robots.model import RobotConfigError
+from raapwaste_runtime.diagnostic_names import EXECUTOR_STOP, SIM_PACING
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.parameters import ParamSpec, declare_parameters
 from raapwaste_sim import conversions as conv
 from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport, report_document
+from raapwaste_sim.pacing import summary_from_values
 
 _GRACE_S = 0.5
 UNKNOWN_EVENT = 'SimEvent of an unknown code'
@@ -80,6 +84,11 @@ class MetricsNode(Node):
         self._publisher = self.create_publisher(SortingMetrics, '/raapwaste/metrics', 10)
         self.create_subscription(SimEvent, '/raapwaste/sim/events', self._on_event,
                                  QoSProfile(depth=1000))
+        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 50)
+        self._pacing: dict[str, object] | None = None
+        self._first_tick: tuple[float, float] | None = None  # (sim s, wall s)
+        self._speed = math.nan  # sim s per wall s over the trial
+        self._late_plans = 0
         self.create_subscription(DetectedObjectArray, '/raapwaste/detections',
                                  self._on_detections, 10)
         self.create_timer(float(v['publish_period_s']), self._on_timer)
@@ -106,6 +115,15 @@ class MetricsNode(Node):
         if self._duration_s <= 0 or event.t_s <= self._duration_s:
             self._acc.add_event(event)
 
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        """The sim's pacing figures and the executor's late plans, for the report."""
+        for status in msg.status:
+            values = {kv.key: kv.value for kv in status.values}
+            if status.name == SIM_PACING:
+                self._pacing = summary_from_values(values)
+            elif status.name == EXECUTOR_STOP:
+                self._late_plans = int(values.get('outcome_late', '0') or 0)
+
     def _on_detections(self, msg: DetectedObjectArray) -> None:
         for obj in msg.objects:
             self._acc.add_detection(int(obj.id), self._sim_ids)
@@ -114,6 +132,8 @@ class MetricsNode(Node):
         if self._done:
             return
         t = self._now_s()
+        if t > 0.0 and self._first_tick is None:
+            self._first_tick = (t, time.monotonic())
         elapsed = min(t, self._duration_s) if self._duration_s > 0 else t
         report = self._acc.report(elapsed)
         self._publisher.publish(conv.metrics_msg(report, t))
@@ -129,6 +149,9 @@ class MetricsNode(Node):
                 f'SR {report.sr_percent:.1f} %, GS {report.gs_percent:.1f} %')
         if self._duration_s > 0 and t >= self._duration_s:
             self._done = True
+            if self._first_tick is not None:
+                t0, wall0 = self._first_tick
+                self._speed = (t - t0) / max(time.monotonic() - wall0, 1e-9)
             # Events of the last instants may still be in flight: finish after a short grace
             # period of wall time (the sim's clock may stop once the trial is over).
             self._grace = self.create_timer(_GRACE_S, self._finish,
@@ -152,8 +175,14 @@ class MetricsNode(Node):
         unknown = {UNKNOWN_EVENT: self._unknown_events} if self._unknown_events else {}
         # Written aside and renamed, so a reader never sees half a report.
         partial = path.with_suffix('.json.partial')
-        partial.write_text(json.dumps(report_document(report, self._trial, unknown), indent=2,
-                                      sort_keys=True))
+        pacing = None if self._pacing is None else {**self._pacing,
+                                                     'late_plans': self._late_plans}
+        document = {**report_document(report, self._trial, unknown, pacing),
+                    'real_time_factor_reached': (round(self._speed, 3)
+                                                 if math.isfinite(self._speed) else None)}
+        partial.write_text(json.dumps(document, indent=2, sort_keys=True))
+        if not document['valid']:
+            self.get_logger().error(f'trial NOT VALID: the graph did not keep pace ({pacing})')
         partial.replace(path)
         self.get_logger().info(f'report written to {path}')
 

@@ -8,21 +8,27 @@ import time
 from collections.abc import Sequence
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.action.server import ServerGoalHandle
 from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
+from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
 from raapwaste_msgs.action import FollowJointTrajectory
 from raapwaste_msgs.msg import DetectedObjectArray, GripperState, SimEvent
 from raapwaste_msgs.srv import CommandGripper
+from raapwaste_runtime.diagnostic_names import SIM_PACING
 from raapwaste_runtime.node_main import ACTION_RESULT_TIMEOUT_S, ConfigurationError, run_node
+from raapwaste_runtime.pace_report import PACE_TOPIC
 from raapwaste_runtime.parameters import declare_parameters
 from raapwaste_sim import conversions as conv
 from raapwaste_sim.controller import GoalHandle, GoalStatus
@@ -30,6 +36,7 @@ from raapwaste_sim.errors import SimConfigError
 from raapwaste_sim.events import ground_truth_detections
 from raapwaste_sim.gripper import GripperCommandError
 from raapwaste_sim.gripper_schedule import GripperSchedule
+from raapwaste_sim.pacing import Pacer
 from raapwaste_sim.rates import RateSchedule
 from raapwaste_sim.settings import NODE_NAME, SIM_PARAMS, SimSettings, build_world
 
@@ -39,6 +46,7 @@ PUSH_SERVICE = '/raapwaste/sim/push'
 _STEPS_PER_LOCK = 4  # physics steps per lock hold: service/action callbacks get a turn between
 _FEEDBACK_PERIOD_S = 0.05  # wall time between action feedback messages
 _POLL_S = 0.002
+_PACE_POLL_S = 0.0005  # wall time between two looks at a lagging node's pace
 
 
 class SimNode(Node):
@@ -89,6 +97,13 @@ class SimNode(Node):
         self._detection_pub = (
             self.create_publisher(DetectedObjectArray, '/raapwaste/detections', 10)
             if self._settings.ground_truth_detections else None)
+        self._pacer = Pacer(self._settings.pace)
+        self._pace_lock = threading.Lock()
+        self.create_subscription(Header, PACE_TOPIC, self._on_pace, 100, callback_group=group)
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        if self._pacer.enabled:
+            self.create_timer(1.0, self._publish_pace, callback_group=group,
+                              clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self._reported: set[int] = set()
         self._submitted: dict[int, GoalHandle] = {}  # by id() of the goal message
         self._goals_rejected = 0
@@ -125,7 +140,13 @@ class SimNode(Node):
                               'truth': s.ground_truth_rate_hz})
         wall0, sim0 = time.monotonic(), world.t_s
         queue = self._gripper_queue
+        pacer = self._pacer
+        batch_s = _STEPS_PER_LOCK * world.config.time_step_s
         while not self._stop.is_set():
+            if pacer.enabled:
+                waited = self._await_pace(world.t_s + batch_s)
+                if waited > 0.0:  # the wall schedule starts again from here
+                    wall0, sim0 = time.monotonic(), world.t_s
             with self._lock:
                 for _ in range(_STEPS_PER_LOCK):
                     queue.apply_due(world.gripper, world.t_s)  # the step from t runs with them
@@ -146,6 +167,40 @@ class SimNode(Node):
                     self._stop.wait(ahead)
             else:
                 time.sleep(0)  # hand the GIL to the callback threads
+
+    def _await_pace(self, t_s: float) -> float:
+        """Wait until every paced node has come within the bound of ``t_s``; the wall s waited."""
+        start = time.monotonic()
+        with self._pace_lock:
+            ready = self._pacer.may_advance_to(t_s, start)
+        if ready:
+            return 0.0
+        while not self._stop.is_set():
+            self._stop.wait(_PACE_POLL_S)
+            with self._pace_lock:
+                if self._pacer.may_advance_to(t_s, time.monotonic()):
+                    break
+        waited = time.monotonic() - start
+        with self._pace_lock:
+            self._pacer.waited(waited, t_s)
+        return waited
+
+    def _on_pace(self, msg: Header) -> None:
+        with self._pace_lock:
+            self._pacer.report(msg.frame_id, conv.time_to_s(msg.stamp), time.monotonic())
+
+    def _publish_pace(self) -> None:
+        """The pacing figures on ``/diagnostics`` (the metrics node puts them in the report)."""
+        with self._pace_lock:
+            values, valid = self._pacer.to_values(), self._pacer.valid
+        status = DiagnosticStatus(
+            level=DiagnosticStatus.OK if valid else DiagnosticStatus.ERROR,
+            name=SIM_PACING, hardware_id=NODE_NAME,
+            message='paced' if valid else 'a paced node fell silent',
+            values=[KeyValue(key=k, value=v) for k, v in values.items()])
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = conv.s_to_time(self._world.t_s)
+        self._diagnostics_pub.publish(array)
 
     def _publish(self, name: str, t: float) -> None:
         world = self._world

@@ -31,6 +31,7 @@ from raapwaste_sim.config import (
 from raapwaste_sim.controller import ControllerConfig
 from raapwaste_sim.errors import SimConfigError
 from raapwaste_sim.mount import mount_from_model
+from raapwaste_sim.pacing import PaceConfig
 from raapwaste_sim.world import SimWorld
 
 NODE_NAME = 'raapwaste_sim'
@@ -92,6 +93,14 @@ SIM_PARAMS: tuple[ParamSpec, ...] = (
               read_only=True),
     ParamSpec('gripper_state.rate_hz', 48.0, '/gripper/state per sim second.', 1.0, 240.0,
               read_only=True),
+    ParamSpec('pace.nodes', [], 'Nodes the sim waits for (lock-step): it never runs ahead of '
+              "the sim time they report on /raapwaste/pace by more than pace.max_lag_s; empty = "
+              "no pacing. The launch description fills it (its paced nodes).", read_only=True),
+    ParamSpec('pace.max_lag_s', 0.05, 'Sim time the clock may run ahead of the slowest paced '
+              'node, s.', 1e-3, 10.0, read_only=True),
+    ParamSpec('pace.silence_timeout_s', 10.0, 'Wall time after which a silent paced node no '
+              'longer holds the sim back (the trial is then not valid), s.', 0.1, 3600.0,
+              read_only=True),
     ParamSpec('drive.servo_lag_s', 0.01, 'Time constant of the joint drives\' position loop, '
               's (with velocity feed-forward); 0 = joints set to the command exactly.', 0.0,
               1.0, read_only=True),
@@ -141,6 +150,7 @@ class SimSettings:
     real_time_factor: float
     sim: SimConfig
     controller: ControllerConfig
+    pace: PaceConfig
     ground_truth_detections: bool
     ground_truth_rate_hz: float
     camera_enabled: bool
@@ -200,11 +210,15 @@ class SimSettings:
                 allow_nonzero_velocity_at_trajectory_end=v[
                     'controller.allow_nonzero_velocity_at_trajectory_end'],
                 splice_at_start_time=v['controller.splice_at_start_time'])
+            pace = PaceConfig(nodes=tuple(str(n) for n in v['pace.nodes'] if n),
+                              max_lag_s=v['pace.max_lag_s'],
+                              silence_timeout_s=v['pace.silence_timeout_s'])
         except ValueError as exc:
             raise SimConfigError(str(exc)) from exc
         return SimSettings(
             robot=v['robot'], gripper=v['gripper'], config_dir=config_dir, seed=int(v['seed']),
             real_time_factor=float(v['real_time_factor']), sim=sim, controller=controller,
+            pace=pace,
             ground_truth_detections=(bool(v['ground_truth_detections'])
                                      or v['detector'] == 'ground_truth'),
             ground_truth_rate_hz=float(v['ground_truth.rate_hz']),

@@ -34,9 +34,10 @@ LEVEL = {package: level for level, packages in enumerate(LAYERS) for package in 
 ROS_IMPORTS = ('rclpy', 'raapwaste_msgs', 'builtin_interfaces', 'sensor_msgs', 'geometry_msgs',
                'trajectory_msgs', 'std_msgs', 'std_srvs', 'diagnostic_msgs', 'rosgraph_msgs',
                'rcl_interfaces', 'action_msgs')
-ADAPTER_NAMES = ('node', 'conversions', 'cli', 'stamps', 'node_main', 'parameters')
+ADAPTER_NAMES = ('node', 'conversions', 'cli', 'stamps', 'node_main', 'parameters',
+                 'pace_report')
 """Modules that are ROS adapters by name: nodes (``node.py``, ``*_node.py``), the message
-conversions, command lines, and the runtime's ROS base."""
+conversions, command lines, and the runtime's ROS base (its pace reporter among them)."""
 ROS_CORES_ALLOWED = {
     'raapwaste_bags/stream.py': 'checks a bag by deserialising its CDR messages',
     'raapwaste_bags/writer.py': 'serialises messages into the bag',

@@ -25,17 +25,22 @@ nodes:
       real_time_factor: ${real_time_factor}
       detector: ${detector}
       camera.enabled: ${camera_enabled}
+      pace.nodes: ${paced_nodes}  # lock-step: the sim never runs ahead of these by more than
+                                  # pace.max_lag_s (config/sim.yaml)
   - name: raapwaste_perception
     executable: raapwaste-perception
     params_files: [config/common.yaml, config/perception.yaml]
     only_if: {detector: perception}
+    paced: true
   - name: raapwaste_grasp_generator
     executable: raapwaste-grasp-generator
+    paced: true
     params_files: [config/common.yaml, config/grasp_generator.yaml]
     parameters:
       gripper: ${gripper}
   - name: raapwaste_scheduler
     executable: raapwaste-scheduler
+    paced: true
     params_files: [config/common.yaml, config/scheduler.yaml, 'config/scheduler/${robot}.yaml']
     parameters:
       robot: ${robot}
@@ -43,11 +48,13 @@ nodes:
       rule: ${rule}
   - name: raapwaste_executor
     executable: raapwaste-executor
+    paced: true
     params_files: [config/common.yaml, config/executor.yaml]
     parameters:
       robot: ${robot}
   - name: raapwaste_sorting_controller
     executable: raapwaste-sorting-controller
+    paced: true
     params_files: [config/common.yaml, config/sorting_controller.yaml]
     parameters:
       robot: ${robot}
