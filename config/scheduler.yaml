@@ -3,7 +3,6 @@
 raapwaste_scheduler:
   ros__parameters:
     rule: spt                     # fifo | lifo | spt | sspt | lpt | sd | ld (changeable at run time)
-    planning_time_scale: 1.0      # sim s per wall s of planning when the sim is paced
     belt_speed_mps: 0.35          # conveyor speed along +x of the conveyor frame
     # Horizon: contact 0.6 .. 5.2 s after the start time. An object seen by the camera
     # (x = -1.2 m) reaches the robots' upstream reach (x = -0.5 .. -0.8 m) 1.2 .. 3.2 s later

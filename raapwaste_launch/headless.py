@@ -83,7 +83,8 @@ def node_parameters(options: TrialOptions,
 def report_dict(report: MetricsReport, trial: Mapping[str, Any],
                 run: Mapping[str, Any]) -> dict[str, Any]:
     """The metrics node's ``report.json`` content, plus ``mode`` and ``run`` (how it ran)."""
-    return {**report_document(report, trial), 'mode': MODE, 'run': dict(run)}
+    return {**report_document(report, trial, real_time_factor=run.get('real_time_factor')),
+            'mode': MODE, 'run': dict(run)}
 
 
 @dataclass

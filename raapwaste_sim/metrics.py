@@ -28,6 +28,7 @@ of pieces spawned (perception ids).
 from __future__ import annotations
 
 import json
+import math
 from collections import Counter
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field, replace
@@ -124,18 +125,22 @@ def headline(report: MetricsReport) -> dict[str, float]:
 
 def report_document(report: MetricsReport, trial: Mapping[str, object],
                     rejected: Mapping[str, int] | None = None,
-                    pacing: Mapping[str, object] | None = None) -> dict[str, object]:
+                    pacing: Mapping[str, object] | None = None,
+                    real_time_factor: float | None = None) -> dict[str, object]:
     """``report.json``: ``metrics`` (the headline), ``counts`` and ``by_material`` (the counts
     behind it), ``rejected`` (inputs not counted, by reason; ``rejected`` adds the caller's
     own), ``trial`` (its settings), ``pacing`` (how the graph kept pace, from
-    :mod:`raapwaste_sim.pacing`, or None), and ``valid`` (False when the pacing says so)."""
+    :mod:`raapwaste_sim.pacing`, or None), ``valid`` (False when the pacing says so) and
+    ``real_time_factor_reached`` (sim s per wall s over the trial, None unknown)."""
     full = report.to_dict()
     merged = Counter(report.rejected)
     merged.update(rejected or {})
     return {'metrics': headline(report), 'counts': full['totals'],
             'by_material': full['by_material'], 'rejected': dict(sorted(merged.items())),
             'trial': dict(trial), 'pacing': dict(pacing) if pacing is not None else None,
-            'valid': bool(pacing.get('valid', True)) if pacing is not None else True}
+            'valid': bool(pacing.get('valid', True)) if pacing is not None else True,
+            'real_time_factor_reached': (round(real_time_factor, 3) if real_time_factor is not None
+                                         and math.isfinite(real_time_factor) else None)}
 
 
 def _percent(part: int, whole: int) -> float:

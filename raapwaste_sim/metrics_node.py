@@ -177,9 +177,7 @@ class MetricsNode(Node):
         partial = path.with_suffix('.json.partial')
         pacing = None if self._pacing is None else {**self._pacing,
                                                      'late_plans': self._late_plans}
-        document = {**report_document(report, self._trial, unknown, pacing),
-                    'real_time_factor_reached': (round(self._speed, 3)
-                                                 if math.isfinite(self._speed) else None)}
+        document = report_document(report, self._trial, unknown, pacing, self._speed)
         partial.write_text(json.dumps(document, indent=2, sort_keys=True))
         if not document['valid']:
             self.get_logger().error(f'trial NOT VALID: the graph did not keep pace ({pacing})')
