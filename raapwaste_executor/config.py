@@ -93,14 +93,16 @@ PARAMS: tuple[ParamSpec, ...] = dataclass_specs(ExecutorConfig, {
         0, 1),
 }) + (
     ParamSpec('robot', 'ur5e', "Robot model (config/robots/<robot>.yaml) whose joint limits "
-              'every plan must keep.', read_only=True),
+              "every plan must keep; '' = none (limits not checked: a test cell's own joints).",
+              read_only=True),
     ParamSpec('config_dir', '', "config/ directory of the robot model; '' = the repository's.",
               read_only=True),
 )
 
 
-def robot_limits(values: Mapping[str, Any]) -> RobotLimits:
-    """The joint limits of the robot the parameters ``robot`` and ``config_dir`` name.
+def robot_limits(values: Mapping[str, Any]) -> RobotLimits | None:
+    """The joint limits of the robot the parameters ``robot`` and ``config_dir`` name (None
+    for ``robot`` '': no limits are checked).
 
     Raises:
         ConfigurationError: no such robot, naming the ones there are.
@@ -108,6 +110,8 @@ def robot_limits(values: Mapping[str, Any]) -> RobotLimits:
     from raapwaste_robots import available_robots, load_robot
     from raapwaste_robots.model import RobotConfigError
 
+    if not values.get('robot', 'ur5e'):
+        return None
     config_dir = values.get('config_dir') or None
     try:
         return RobotLimits.of(load_robot(str(values.get('robot', 'ur5e')),

@@ -137,6 +137,9 @@ class ExecutorNode(Node):
         values = declare_parameters(self, PARAMS)
         self.config = ExecutorConfig.from_values(values)
         self._limits = robot_limits(values)
+        if self._limits is None:
+            self.get_logger().warning("parameter robot is '': plans are not checked against "
+                                      'any joint limits')
         self._pace = PaceReporter(self)  # the sim waits for it (lock-step pacing)
         self._lock = threading.RLock()
         self._latch = ProtectiveStopLatch()

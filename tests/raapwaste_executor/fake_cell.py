@@ -34,8 +34,10 @@ from raapwaste_runtime.node_main import run_node
 
 JOINTS = ('j1', 'j2')
 COMMAND = [sys.executable, '-m', 'tests.raapwaste_executor.fake_cell']
+# The fake cell's joints are no robot's: its plans are not checked against a model's limits.
 EXECUTOR_COMMAND = [sys.executable, '-m', 'raapwaste_executor.node', '--ros-args',
-                    '--params-file', 'config/executor.yaml', '-p', 'use_sim_time:=true']
+                    '--params-file', 'config/executor.yaml', '-p', 'use_sim_time:=true',
+                    '-p', "robot:=''"]
 START_S = 100.0
 LATCHED = QoSProfile(depth=100, reliability=QoSReliabilityPolicy.RELIABLE,
                      durability=QoSDurabilityPolicy.TRANSIENT_LOCAL)

@@ -175,14 +175,14 @@ def test_a_push_in_the_sim_aborts_on_disturbance_and_stops_the_robot(cell: Cell)
     assert cell.standstill()
 
 
-def test_a_goal_the_controller_refuses_ends_controller_failed(cell: Cell) -> None:
+def test_a_plan_for_other_joints_is_refused_before_the_controller_sees_it(cell: Cell) -> None:
     from raapwaste_msgs.action import ExecutePlan
 
-    # Only the first joint: joint_trajectory_controller refuses partial goals at goal response.
+    # Only the first joint: not the robot's joints, so the executor's limit check refuses it
+    # (joint_trajectory_controller would refuse the partial goal at goal response).
     result = cell.result(cell.send(cell.plan(cell.now_s() + 1.0, joints=1))).result
-    assert result.outcome == ExecutePlan.Result.CONTROLLER_FAILED, result.message
-    assert 'controller rejected the segment' in result.message
-    assert result.segments_completed == 0
+    assert result.outcome == ExecutePlan.Result.INVALID_PLAN, result.message
+    assert "are not the robot's" in result.message and result.segments_completed == 0
 
 
 def test_cancel_stops_the_real_robot_and_ends_cancelled(cell: Cell) -> None:
