@@ -48,12 +48,16 @@ class EventListener:
         self.node.create_subscription(SimEvent, '/raapwaste/sim/events', self.events.append,
                                       QoSProfile(depth=1000))
 
-    def spin_while(self, process: NodeProcess, timeout_s: float) -> bool:
+    def spin_while(self, process: NodeProcess, timeout_s: float, until: Any = None) -> bool:
+        """Spin while ``process`` runs (at most ``timeout_s``, or until ``until()``); True when
+        it ended."""
         import rclpy
 
         deadline = time.monotonic() + timeout_s
         while process.alive() and time.monotonic() < deadline:
             rclpy.spin_once(self.node, timeout_sec=0.05)
+            if until is not None and until():
+                return False
         for _ in range(20):  # the last events may still be on their way
             rclpy.spin_once(self.node, timeout_sec=0.01)
         return not process.alive()
@@ -75,15 +79,22 @@ def listener(rclpy_context: Any) -> Iterator[EventListener]:
 
 
 def run_trial_process(robot: str, tmp_path: Path, listener: EventListener,
-                      gripper: str = 'vacuum') -> dict[str, Any]:
+                      gripper: str = 'vacuum', real_time_factor: str = str(REAL_TIME_FACTOR),
+                      during: Any = None) -> dict[str, Any]:
     """``raapwaste run`` for ``robot`` and ``gripper``; the report, after the ground-truth
-    checks."""
+    checks. ``during(listener)``, if given, runs once the first object is placed."""
     cmd = [venv_bin('raapwaste'), 'run', '--robot', robot, '--gripper', gripper,
            '--duration-s', str(DURATION_S),
-           '--real-time-factor', str(REAL_TIME_FACTOR), '--placement-rate', '20',
+           '--real-time-factor', real_time_factor, '--placement-rate', '20',
            '--report-dir', str(tmp_path / 'report')]
     trial = NodeProcess(cmd, f'trial_{robot}_{gripper}', tmp_path)
     try:
+        if during is not None:
+            from raapwaste_msgs.msg import SimEvent
+
+            assert listener.spin_while(trial, WALL_LIMIT_S,
+                                       until=lambda: listener.of_kind(SimEvent.PLACED)) is False
+            during(listener, trial)
         ended = listener.spin_while(trial, WALL_LIMIT_S)
     finally:
         code = trial.stop()
@@ -115,6 +126,23 @@ def assert_sorted_by_ground_truth(report: dict[str, Any], listener: EventListene
     assert report['metrics']['sorting_throughput_per_min'] == pytest.approx(
         counts['placed_correct'] / (DURATION_S / 60.0))
     assert_every_piece_accounted(report)
+    assert_paced(report)
+
+
+PACED = {'raapwaste_grasp_generator', 'raapwaste_scheduler', 'raapwaste_executor',
+         'raapwaste_sorting_controller'}
+
+
+def assert_paced(report: dict[str, Any]) -> None:
+    """The sim kept within its bound of every paced node: the trial is valid."""
+    pacing = report['pacing']
+    assert pacing is not None and report['valid'], pacing
+    assert set(pacing['nodes']) == PACED
+    # the sim checks the pace before each batch of 4 steps; the figures are rounded to 1e-4
+    allowed_s = pacing['max_lag_bound_s'] + 4 / 240.0 + 1e-4
+    for name, node in pacing['nodes'].items():
+        assert not node['silent'] and node['max_lag_s'] <= allowed_s, (name, node)
+    assert report['real_time_factor_reached'] > 0.0
 
 
 @pytest.mark.parametrize('gripper', ['vacuum', 'finger'])
@@ -132,3 +160,48 @@ def test_delta_trial_sorts_objects_into_their_bins(ros_domain: int, listener: Ev
     report = run_trial_process('delta', tmp_path, listener, gripper)
     assert report['trial']['gripper'] == gripper
     assert_sorted_by_ground_truth(report, listener, min_placed=4)
+
+
+def test_at_max_speed_the_graph_keeps_pace(ros_domain: int, listener: EventListener,
+                                           tmp_path: Path) -> None:
+    """``--real-time-factor max``: the sim runs as fast as the slowest node keeps up."""
+    report = run_trial_process('delta', tmp_path, listener, real_time_factor='max')
+    assert_sorted_by_ground_truth(report, listener, min_placed=4)
+
+
+def test_while_the_protective_stop_is_latched_the_tree_sends_no_plans(
+        ros_domain: int, listener: EventListener, tmp_path: Path) -> None:
+    """The stop latched mid-trial: the tree holds (the executor refuses at most the plan
+    already on its way), and sorts again after the reset."""
+    import rclpy
+    from std_msgs.msg import Bool
+    from std_srvs.srv import Trigger
+
+    from raapwaste_msgs.msg import SimEvent
+
+    node = listener.node
+    stop = node.create_publisher(Bool, '/raapwaste/protective_stop', 10)
+    reset = node.create_client(Trigger, '/raapwaste/reset_protective_stop')
+    placed_during_stop: list[int] = []
+
+    def stop_then_reset(events: EventListener, trial: NodeProcess) -> None:
+        for _ in range(5):
+            stop.publish(Bool(data=True))
+            rclpy.spin_once(node, timeout_sec=0.05)
+        events.spin_while(trial, 3.0, until=lambda: False)  # a plan under way may still end
+        before = len(events.of_kind(SimEvent.PLACED))
+        events.spin_while(trial, 8.0, until=lambda: False)
+        placed_during_stop.append(len(events.of_kind(SimEvent.PLACED)) - before)
+        assert reset.wait_for_service(timeout_sec=10.0)
+        future = reset.call_async(Trigger.Request())
+        while not future.done():
+            rclpy.spin_once(node, timeout_sec=0.05)
+
+    report = run_trial_process('ur5e', tmp_path, listener, during=stop_then_reset)
+    output = (tmp_path / 'trial_ur5e_vacuum.log').read_text(errors='replace')
+    assert placed_during_stop == [0]
+    assert 'protective stop latched' in output and 'sorting again' in output, output[-4000:]
+    # Before: the tree sent about 5 plans a second for the executor to refuse.
+    assert output.count('plan ended PROTECTIVELY_STOPPED') <= 2, output[-4000:]
+    assert len(listener.of_kind(SimEvent.PLACED)) > 1  # sorting went on after the reset
+    assert_every_piece_accounted(report)
