@@ -16,10 +16,12 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from raapwaste_robots.loader import available_robots
 from raapwaste_runtime.paths import REPO
 
 TRIAL_DESCRIPTION = REPO / 'config' / 'launch' / 'sorting_trial.yaml'
-ROBOTS = ('ur5e', 'delta', 'gantry')
+ROBOTS = available_robots()
+"""The robots of config/robots/ (the shipped configs)."""
 GRIPPERS = ('vacuum', 'finger')
 DETECTORS = ('ground_truth', 'perception')
 

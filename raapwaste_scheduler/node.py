@@ -18,7 +18,7 @@ from rclpy.parameter import Parameter
 from raapwaste_msgs.msg import GraspCandidateArray
 from raapwaste_msgs.srv import GetPlan
 from raapwaste_robots.collision import CollisionWorld
-from raapwaste_robots.loader import load_cell, load_robot
+from raapwaste_robots.loader import available_robots, load_cell, load_robot
 from raapwaste_robots.model import RobotConfigError
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.pace_report import PaceReporter
@@ -40,7 +40,7 @@ from raapwaste_scheduler.scheduler import Scheduler
 
 GRASPS_TOPIC = '/raapwaste/grasps'
 PLAN_SERVICE = '/raapwaste/get_plan'
-ROBOTS = ('ur5e', 'delta', 'gantry')
+ROBOTS = available_robots()
 
 NODE_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('robot', 'ur5e', 'Robot model (config/robots/<robot>.yaml).', choices=ROBOTS,
