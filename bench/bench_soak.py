@@ -3,24 +3,57 @@
     .venv/bin/python -m bench.bench_soak                      # delta, PR 60, 60 min of wall time
     .venv/bin/python -m bench.bench_soak --duration-min 20 --json
 
-Target: no node's resident memory grows past its plateau (its figure at ``--plateau-min``) by
-more than ``--growth-limit-pct``; and the report's invariant holds: every spawned piece in
-exactly one terminal bucket. Long: ``./raapwaste bench`` runs it only when named.
+The trial runs for the wall minutes asked, then gets Ctrl-C. Target: no node's resident memory
+grows past its plateau (its figure at ``--plateau-min``) by more than ``--growth-limit-pct``,
+and the invariant holds in every live metrics message: every spawned piece in exactly one
+terminal bucket. Long: ``./raapwaste bench`` runs it only when named.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
-REPO = Path(__file__).resolve().parent.parent
-BUCKETS = ('placed_correct', 'placed_wrong', 'dropped', 'fell_off_belt', 'left_belt',
+from bench.bench_trial import TopicWatch, free_domain
+from raapwaste_runtime.paths import REPO
+
+BUCKETS = ('placed_correct', 'placed_wrong_bin', 'dropped', 'fell_off_belt', 'left_belt',
            'on_belt_at_end', 'held_at_end')
+"""The terminal buckets of /raapwaste/metrics' counts: every spawned piece is in one."""
+INTERRUPTED = 130
+"""``raapwaste run``'s exit code after the Ctrl-C that ends the soak."""
+
+
+class InvariantWatch:
+    """Checks every live metrics message on ``domain``: spawned = the sum of the buckets."""
+
+    def __init__(self, domain: int) -> None:
+        from raapwaste_msgs.msg import SortingMetrics
+
+        self.messages = 0
+        self.broken: list[str] = []
+        self.last: Any = None
+        self._watch = TopicWatch(domain, {'/raapwaste/metrics': (SortingMetrics, self._on)})
+
+    def _on(self, msg: Any) -> None:
+        self.messages += 1
+        self.last = msg
+        for counts in (msg.total, *msg.per_material):
+            held = sum(getattr(counts, b) for b in BUCKETS)
+            if counts.spawned != held and len(self.broken) < 20:
+                self.broken.append(f'{msg.elapsed_s:.1f} s, {counts.material}: spawned '
+                                   f'{counts.spawned}, in buckets {held}')
+
+    def close(self) -> None:
+        self._watch.close()
 
 
 def children(pid: int) -> dict[int, str]:
@@ -51,30 +84,37 @@ def rss_mb(pid: int) -> float | None:
 
 
 def soak(duration_min: float, robot: str, rate: float, sample_s: float
-         ) -> tuple[dict[str, list[tuple[float, float]]], dict[str, object] | None, int]:
-    """Run the trial; RSS samples (minute, MB) per node, the report, the exit code."""
+         ) -> tuple[dict[str, list[tuple[float, float]]], InvariantWatch, int]:
+    """Run the trial for ``duration_min`` of wall time, then Ctrl-C it; RSS samples
+    (minute, MB) per node, what the live metrics said, the exit code."""
     out = Path(tempfile.mkdtemp(prefix='raapwaste-soak-'))
-    cmd = [sys.executable, '-m', 'raapwaste_launch', 'run', '--robot', robot,
-           '--placement-rate', str(rate), '--duration-s', str(duration_min * 60.0),
+    # Sim time never runs ahead of wall time at factor 1, so the trial outlasts the soak.
+    cmd = [str(REPO / '.venv' / 'bin' / 'raapwaste'), 'run', '--robot', robot,
+           '--placement-rate', str(rate), '--duration-s', str(duration_min * 60.0 + 600.0),
            '--real-time-factor', '1', '--report-dir', str(out)]
-    log = open(out / 'trial.log', 'w')
-    proc = subprocess.Popen(cmd, cwd=REPO, stdout=log, stderr=subprocess.STDOUT)
     samples: dict[str, list[tuple[float, float]]] = {}
-    t0 = time.monotonic()
-    next_s = 0.0
-    while proc.poll() is None:
-        now = time.monotonic() - t0
-        if now >= next_s:
-            for pid, name in children(proc.pid).items():
-                mb = rss_mb(pid)
-                if mb is not None:
-                    samples.setdefault(name, []).append((now / 60.0, mb))
-            next_s += sample_s
-        time.sleep(1.0)
-    log.close()
-    report_path = out / 'report.json'
-    report = json.loads(report_path.read_text()) if report_path.exists() else None
-    return samples, report, int(proc.returncode)
+    with free_domain() as domain, open(out / 'trial.log', 'w') as log:
+        env = {**os.environ, 'ROS_DOMAIN_ID': str(domain),
+               'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+        watch = InvariantWatch(domain)
+        proc = subprocess.Popen(cmd, cwd=REPO, stdout=log, stderr=subprocess.STDOUT, env=env)
+        t0 = time.monotonic()
+        next_s = 0.0
+        while proc.poll() is None:
+            now = time.monotonic() - t0
+            if now >= duration_min * 60.0:
+                proc.send_signal(signal.SIGINT)
+                proc.wait(timeout=60.0)
+                break
+            if now >= next_s:
+                for pid, name in children(proc.pid).items():
+                    mb = rss_mb(pid)
+                    if mb is not None:
+                        samples.setdefault(name, []).append((now / 60.0, mb))
+                next_s += sample_s
+            time.sleep(1.0)
+        watch.close()
+    return samples, watch, int(proc.returncode)
 
 
 def at(series: list[tuple[float, float]], minute: float) -> float:
@@ -93,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
                         help='allowed growth past the plateau (allocator noise)')
     parser.add_argument('--json', action='store_true')
     args = parser.parse_args(argv)
-    samples, report, code = soak(args.duration_min, args.robot, args.placement_rate,
+    samples, watch, code = soak(args.duration_min, args.robot, args.placement_rate,
                                  args.sample_period_s)
     plateau_min = min(args.plateau_min, args.duration_min / 2.0)
     nodes = {}
@@ -105,16 +145,18 @@ def main(argv: list[str] | None = None) -> int:
                        'max_after_plateau_mb': round(max(later), 1),
                        'final_mb': round(series[-1][1], 1), 'growth_pct': round(growth, 2),
                        'ok': growth <= args.growth_limit_pct}
-    invariant = None
-    if report is not None:
-        counts = report['counts']
-        invariant = counts['spawned'] == sum(counts[b] for b in BUCKETS)
+    last = watch.last
+    invariant = watch.messages > 0 and not watch.broken
+    metrics = None if last is None else {
+        'sim_s': round(last.elapsed_s, 1), 'st_per_min': round(last.sorting_throughput_per_min, 2),
+        'sr_pct': round(last.sorting_ratio_pct, 1), 'gs_pct': round(last.grasping_success_pct, 1),
+        **{k: getattr(last.total, k) for k in ('spawned', *BUCKETS)}}
     figures = {'duration_min': args.duration_min, 'robot': args.robot,
                'placement_rate_per_min': args.placement_rate, 'exit_code': code,
-               'plateau_min': plateau_min, 'nodes': nodes, 'invariant_holds': invariant,
-               'metrics': report['metrics'] if report else None,
-               'rejected': report.get('rejected') if report else None,
-               'ok': code == 0 and bool(invariant) and all(n['ok'] for n in nodes.values())}
+               'plateau_min': plateau_min, 'nodes': nodes, 'metrics_messages': watch.messages,
+               'invariant_holds': invariant, 'invariant_broken': watch.broken,
+               'metrics': metrics,
+               'ok': code == INTERRUPTED and invariant and all(n['ok'] for n in nodes.values())}
     if args.json:
         print(json.dumps(figures))
     else:
@@ -126,8 +168,9 @@ def main(argv: list[str] | None = None) -> int:
             print(f'{name:32} {n["first_mb"]:8.1f} {n["plateau_mb"]:8.1f} '
                   f'{n["max_after_plateau_mb"]:10.1f} {n["final_mb"]:8.1f} '
                   f'{n["growth_pct"]:7.2f}%{"" if n["ok"] else "  GROWS"}')
-        print(f'invariant spawned = sum of buckets: {invariant}; '
-              f'metrics: {figures["metrics"]}; rejected: {figures["rejected"]}')
+        print(f'invariant spawned = sum of buckets in all {watch.messages} metrics messages: '
+              f'{invariant} {watch.broken[:3]}')
+        print(f'last metrics: {metrics}')
     return 0 if figures['ok'] else 1
 
 

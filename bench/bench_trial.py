@@ -23,6 +23,7 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from contextlib import AbstractContextManager
 from pathlib import Path
 from typing import Any
@@ -39,31 +40,24 @@ def free_domain() -> AbstractContextManager[int]:
     return hold_domain(range(101, 0, -1))
 
 
-class ClockWatch:
-    """Listens to /clock on ``domain``: first and last (wall, sim) pairs."""
+class TopicWatch:
+    """Listens on ``domain`` to ``topics`` (name -> (message type, callback)) in a thread."""
 
-    def __init__(self, domain: int) -> None:
+    def __init__(self, domain: int, topics: dict[str, tuple[Any, Callable[[Any], None]]]
+                 ) -> None:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.qos import qos_profile_sensor_data
-        from rosgraph_msgs.msg import Clock
 
-        self.first: tuple[float, float] | None = None
-        self.last: tuple[float, float] | None = None
         self._context = rclpy.Context()
         rclpy.init(context=self._context, domain_id=domain)
-        self._node = rclpy.create_node('bench_trial_clock', context=self._context)
-        self._node.create_subscription(Clock, '/clock', self._on_clock, qos_profile_sensor_data)
+        self._node = rclpy.create_node('bench_topic_watch', context=self._context)
+        for name, (msg_type, callback) in topics.items():
+            self._node.create_subscription(msg_type, name, callback, qos_profile_sensor_data)
         self._executor = SingleThreadedExecutor(context=self._context)
         self._executor.add_node(self._node)
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
-
-    def _on_clock(self, msg: Any) -> None:
-        sample = (time.monotonic(), msg.clock.sec + 1e-9 * msg.clock.nanosec)
-        if self.first is None:
-            self.first = sample
-        self.last = sample
 
     def _spin(self) -> None:
         while self._context.ok():
@@ -72,16 +66,36 @@ class ClockWatch:
             except Exception:  # noqa: BLE001 - the context went down under the spin
                 return
 
+    def close(self) -> None:
+        import rclpy
+
+        rclpy.try_shutdown(context=self._context)
+        self._thread.join(timeout=2.0)
+
+
+class ClockWatch:
+    """Listens to /clock on ``domain``: first and last (wall, sim) pairs."""
+
+    def __init__(self, domain: int) -> None:
+        from rosgraph_msgs.msg import Clock
+
+        self.first: tuple[float, float] | None = None
+        self.last: tuple[float, float] | None = None
+        self._watch = TopicWatch(domain, {'/clock': (Clock, self._on_clock)})
+
+    def _on_clock(self, msg: Any) -> None:
+        sample = (time.monotonic(), msg.clock.sec + 1e-9 * msg.clock.nanosec)
+        if self.first is None:
+            self.first = sample
+        self.last = sample
+
     def factor(self) -> float:
         if self.first is None or self.last is None or self.last[0] <= self.first[0]:
             return 0.0
         return (self.last[1] - self.first[1]) / (self.last[0] - self.first[0])
 
     def close(self) -> None:
-        import rclpy
-
-        rclpy.try_shutdown(context=self._context)
-        self._thread.join(timeout=2.0)
+        self._watch.close()
 
 
 def run_one(robot: str, rule: str, rate: float, args: argparse.Namespace,

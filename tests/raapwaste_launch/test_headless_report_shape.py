@@ -52,3 +52,20 @@ def test_headless_report_matches_the_metrics_nodes_file(rclpy_context: object,
     msg = metrics_msg(report, 0.0)
     assert headless['metrics']['placement_rate_per_min'] == pytest.approx(
         msg.placement_rate_per_min)
+
+
+def test_the_live_metrics_carry_every_terminal_bucket() -> None:
+    """/raapwaste/metrics adds up as the report does: spawned = the sum of the buckets."""
+    from raapwaste_sim.conversions import metrics_msg
+
+    events = [SimEvent(1.0, EventKind.SPAWNED, 1, Material.STONE),
+              SimEvent(1.5, EventKind.SPAWNED, 2, Material.WOOD),
+              SimEvent(2.0, EventKind.SPAWNED, 3, Material.STONE),
+              SimEvent(5.0, EventKind.GRASPED, 1, Material.STONE),
+              SimEvent(6.0, EventKind.DROPPED, 3, Material.STONE)]
+    msg = metrics_msg(compute_metrics(events, [1, 2, 3], 60.0, {}), 60.0)
+    buckets = ('placed_correct', 'placed_wrong_bin', 'dropped', 'fell_off_belt', 'left_belt',
+               'on_belt_at_end', 'held_at_end')
+    for counts in (msg.total, *msg.per_material):
+        assert counts.spawned == sum(getattr(counts, b) for b in buckets), counts.material
+    assert (msg.total.held_at_end, msg.total.on_belt_at_end, msg.total.fell_off_belt) == (1, 1, 1)
