@@ -17,8 +17,9 @@ merged parameters each node would get (:func:`node_parameters`), without their m
   the shape of the metrics node's ``report.json`` plus ``mode`` and ``run``.
 
 Planning time: in the graph, the sim keeps running while the scheduler thinks. Here the sim waits
-for the decision and the answer is due ``planning_time_scale`` x its wall time later in sim time
-(1: as a graph at real-time factor 1; 0: planning takes no sim time, fully reproducible).
+for the decision and the answer is due ``planning_time_scale`` x its CPU time later in sim time
+(1: as in the paced graph; 0: planning takes no sim time, fully reproducible). CPU time, not
+wall time, so that a loaded machine does not slow the cell down.
 """
 
 from __future__ import annotations
@@ -165,7 +166,7 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
     Args:
         options: The trial (as ``raapwaste run`` takes it; ``real_time_factor`` is ignored:
             as fast as possible). With ``report_dir`` set, ``report.json`` is written there.
-        planning_time_scale: Sim seconds per wall second of each scheduler decision.
+        planning_time_scale: Sim seconds per CPU second of each scheduler decision.
         out: Where the progress lines go (None: nowhere).
 
     Raises:
@@ -243,7 +244,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         '\n')[0])
     add_trial_arguments(parser)
     parser.add_argument('--planning-time-scale', type=float, default=1.0,
-                        help='sim s per wall s of planning (0 = planning takes no sim time), '
+                        help='sim s per CPU s of planning (0 = planning takes no sim time), '
                              'in [0, 100]')
     parser.add_argument('--json', action='store_true', help='print the report as JSON')
     args = parser.parse_args(argv)

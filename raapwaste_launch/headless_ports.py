@@ -246,7 +246,7 @@ class HeadlessPorts:
         executor: The in-process executor.
         robot: The robot model (the way home).
         home_lead_s: Start of the way home after now.
-        planning_time_scale: Sim seconds a plan request takes per wall second of the decision
+        planning_time_scale: Sim seconds a plan request takes per CPU second of the decision
             (0: instantly; 1: as a graph running at real-time factor 1).
     """
 
@@ -282,14 +282,14 @@ class HeadlessPorts:
     # PlanRequester
     def request(self, start_state: JointStateSample, start_time_s: float,
                 exclude_object_ids: tuple[int, ...]) -> Ready[PlanReply]:
-        """``GetPlan``: the scheduler decides now; the answer is due after the decision's wall
-        time times ``planning_time_scale`` of sim time."""
+        """``GetPlan``: the scheduler decides now; the answer is due after the decision's CPU
+        time times ``planning_time_scale`` of sim time (as the paced graph charges it)."""
         self.stats.requests += 1
-        t0 = time.perf_counter()
+        t0, cpu0 = time.perf_counter(), time.thread_time()
         reply = self._decide(start_state, start_time_s, exclude_object_ids)
-        wall_s = time.perf_counter() - t0
-        self.stats.decision_wall_s += wall_s
-        return Ready(reply, self.now_s, self.now_s() + self.planning_time_scale * wall_s)
+        cpu_s = time.thread_time() - cpu0
+        self.stats.decision_wall_s += time.perf_counter() - t0
+        return Ready(reply, self.now_s, self.now_s() + self.planning_time_scale * cpu_s)
 
     def _decide(self, start_state: JointStateSample, start_time_s: float,
                 exclude: tuple[int, ...]) -> PlanReply:

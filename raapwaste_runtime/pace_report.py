@@ -2,50 +2,60 @@
 
 Every node of the closed loop makes one :class:`PaceReporter`. It publishes
 ``/raapwaste/pace`` (std_msgs/Header: ``frame_id`` the node's name, ``stamp`` the sim time
-reached) from a wall-clock timer in the node's own executor: when the node is idle, its clock;
-inside :meth:`PaceReporter.busy` (the scheduler's planning), the time the work began plus its
-wall time × ``sim_s_per_wall_s``. A node whose executor is stuck in a callback sends nothing,
-and the sim waits for it (``raapwaste_sim.pacing``).
+reached) from its own executor, on every ``/clock`` it receives and from a wall-clock timer
+whenever no report went out for ``REPORT_PERIOD_S``: when the node is idle, the clock;
+inside :meth:`PaceReporter.busy` (the scheduler's planning), the time the work began plus the
+CPU time the work's thread has used × ``sim_s_per_cpu_s``. CPU time, not wall time: on a
+shared machine the planner waits for a core, and that wait is the machine's, not the cell's
+(on a controller with a core of its own the two are the same). A node whose executor is stuck
+in a callback sends nothing, and the sim waits for it (``raapwaste_sim.pacing``).
 """
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING
 
-from raapwaste_runtime.stamps import s_to_time
+from raapwaste_runtime.stamps import s_to_time, time_to_s
 
 if TYPE_CHECKING:
     from rclpy.node import Node
 
 PACE_TOPIC = '/raapwaste/pace'
 REPORT_PERIOD_S = 0.01
-"""Wall time between two reports: well under the sim's lag bound at any real-time factor the
-graph keeps up with."""
+"""Longest wall time between two reports while the clock stands still or the node is busy.
+Reports on ``/clock`` let the sim go on as soon as every node has heard a tick, so the lag
+bound can stay small (a few ticks) at a high real-time factor."""
 
 
 class PaceReporter:
-    """Reports ``node``'s pace every ``REPORT_PERIOD_S`` of wall time.
+    """Reports ``node``'s pace on each ``/clock`` tick, and at least every ``REPORT_PERIOD_S``.
 
     Args:
         node: The node (on sim time).
-        sim_s_per_wall_s: How much sim time a wall second of :meth:`busy` work takes.
+        sim_s_per_cpu_s: How much sim time a CPU second of :meth:`busy` work takes.
     """
 
-    def __init__(self, node: Node, sim_s_per_wall_s: float = 1.0) -> None:
+    def __init__(self, node: Node, sim_s_per_cpu_s: float = 1.0) -> None:
         from rclpy.clock import Clock, ClockType
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from rosgraph_msgs.msg import Clock as ClockMsg
         from std_msgs.msg import Header
 
         self._node = node
-        self._scale = sim_s_per_wall_s
+        self._scale = sim_s_per_cpu_s
         self._lock = threading.Lock()
-        self._busy_since: tuple[float, float] | None = None  # (sim s, wall s)
+        self._busy_since: tuple[float, int, float] | None = None  # (sim s, CPU clock, CPU s)
         self._header = Header
+        self._published_wall_s = -math.inf
         self._publisher = node.create_publisher(Header, PACE_TOPIC, 10)
-        node.create_timer(REPORT_PERIOD_S, self._report,
+        node.create_subscription(ClockMsg, '/clock', self._on_clock,
+                                 QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        node.create_timer(REPORT_PERIOD_S, self._on_timer,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _now_s(self) -> float:
@@ -57,21 +67,33 @@ class PaceReporter:
             busy = self._busy_since
         if busy is None:
             return self._now_s()
-        start_s, wall0 = busy
-        return start_s + (time.monotonic() - wall0) * self._scale
+        start_s, cpu_clock, cpu0 = busy
+        return start_s + (time.clock_gettime(cpu_clock) - cpu0) * self._scale
 
     @contextmanager
     def busy(self) -> Iterator[None]:
-        """Work that takes sim time as it takes wall time (× ``sim_s_per_wall_s``)."""
+        """Work that takes sim time as it takes CPU time on this thread (× ``sim_s_per_cpu_s``)."""
+        cpu_clock = time.pthread_getcpuclockid(threading.get_ident())
         with self._lock:
-            self._busy_since = (self._now_s(), time.monotonic())
+            self._busy_since = (self._now_s(), cpu_clock, time.clock_gettime(cpu_clock))
         try:
             yield
         finally:
             with self._lock:
                 self._busy_since = None
 
-    def _report(self) -> None:
-        reached = self.reached_s()  # 0 before the first /clock: the sim may start
+    def _on_clock(self, msg: object) -> None:
+        with self._lock:
+            idle = self._busy_since is None
+        if idle:  # busy: the timer reports the work's progress
+            self._report(time_to_s(msg.clock))  # type: ignore[attr-defined]
+
+    def _on_timer(self) -> None:
+        if time.monotonic() - self._published_wall_s >= REPORT_PERIOD_S:
+            self._report(self.reached_s())
+
+    def _report(self, reached_s: float) -> None:
+        self._published_wall_s = time.monotonic()
+        # 0 before the first /clock: the sim may start
         self._publisher.publish(self._header(frame_id=self._node.get_name(),
-                                             stamp=s_to_time(max(reached, 0.0))))
+                                             stamp=s_to_time(max(reached_s, 0.0))))

@@ -49,8 +49,9 @@ NODE_PARAMS: tuple[ParamSpec, ...] = (
               choices=('vacuum', 'finger'), read_only=True),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics, s (node clock).', 0.05,
               60.0, read_only=True),
-    ParamSpec('planning_time_scale', 1.0, 'Sim s a wall s of planning takes when the sim is '
-              'paced (lock-step): 1 = as long as here and now, whatever the real-time factor.',
+    ParamSpec('planning_time_scale', 1.0, 'Sim s a CPU s of planning takes when the sim is '
+              'paced (lock-step): 1 = as long as the planner computed, whatever the real-time '
+              'factor and the load of the machine.',
               0.0, 100.0, read_only=True),
 )
 

@@ -2,8 +2,9 @@
 
 Each node of the closed loop reports the sim time its work has reached (``/raapwaste/pace``,
 :mod:`raapwaste_runtime.pacing`): its clock when it is idle; while the scheduler plans, the
-time the request came in plus the planning's wall time × ``planning_time_scale`` (planning
-takes the sim time it would take in the cell, however fast the sim runs). Before each batch
+time the request came in plus the planning's CPU time × ``planning_time_scale`` (planning
+takes the sim time it would take in the cell, however fast the sim runs and however loaded
+the machine is). Before each batch
 of physics steps the sim asks :meth:`Pacer.may_advance_to`; when a node lags, the sim waits
 for it, as a lock-step simulator waits for its controllers. A node that stays silent longer
 than ``silence_timeout_s`` of wall time stops holding the sim back (it is counted, and the
