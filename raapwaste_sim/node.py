@@ -36,14 +36,13 @@ from raapwaste_sim.errors import SimConfigError
 from raapwaste_sim.events import ground_truth_detections
 from raapwaste_sim.gripper import GripperCommandError
 from raapwaste_sim.gripper_schedule import GripperSchedule
-from raapwaste_sim.pacing import Pacer
+from raapwaste_sim.pacing import STEPS_PER_BATCH, Pacer
 from raapwaste_sim.rates import RateSchedule
 from raapwaste_sim.settings import NODE_NAME, SIM_PARAMS, SimSettings, build_world
 
 CONTROLLER_ACTION = '/joint_trajectory_controller/follow_joint_trajectory'
 GRIPPER_SERVICE = '/gripper/command'
 PUSH_SERVICE = '/raapwaste/sim/push'
-_STEPS_PER_LOCK = 4  # physics steps per lock hold: service/action callbacks get a turn between
 _FEEDBACK_PERIOD_S = 0.05  # wall time between action feedback messages
 _POLL_S = 0.002
 _PACE_POLL_S = 0.0005  # wall time between two looks at a lagging node's pace
@@ -141,14 +140,14 @@ class SimNode(Node):
         wall0, sim0 = time.monotonic(), world.t_s
         queue = self._gripper_queue
         pacer = self._pacer
-        batch_s = _STEPS_PER_LOCK * world.config.time_step_s
+        batch_s = STEPS_PER_BATCH * world.config.time_step_s
         while not self._stop.is_set():
             if pacer.enabled:
                 waited = self._await_pace(world.t_s + batch_s)
                 if waited > 0.0:  # the wall schedule starts again from here
                     wall0, sim0 = time.monotonic(), world.t_s
             with self._lock:
-                for _ in range(_STEPS_PER_LOCK):
+                for _ in range(STEPS_PER_BATCH):
                     queue.apply_due(world.gripper, world.t_s)  # the step from t runs with them
                     events = world.step()
                     t = world.t_s

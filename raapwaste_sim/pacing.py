@@ -21,6 +21,16 @@ from dataclasses import dataclass, field
 
 from raapwaste_sim.config import check_range
 
+STEPS_PER_BATCH = 4
+"""Physics steps the sim runs per look at the pace (and per hold of its lock)."""
+
+
+def smallest_lag_s(clock_period_s: float, time_step_s: float) -> float:
+    """The lag bound below which the paced sim would wait forever: a node reports no later
+    time than the last ``/clock`` it heard, up to a clock period behind the sim, and the sim
+    asks to go a whole batch of steps further."""
+    return clock_period_s + STEPS_PER_BATCH * time_step_s
+
 
 @dataclass(frozen=True)
 class PaceConfig:

@@ -31,7 +31,7 @@ from raapwaste_sim.config import (
 from raapwaste_sim.controller import ControllerConfig
 from raapwaste_sim.errors import SimConfigError
 from raapwaste_sim.mount import mount_from_model
-from raapwaste_sim.pacing import PaceConfig
+from raapwaste_sim.pacing import STEPS_PER_BATCH, PaceConfig, smallest_lag_s
 from raapwaste_sim.world import SimWorld
 
 NODE_NAME = 'raapwaste_sim'
@@ -215,6 +215,12 @@ class SimSettings:
                               silence_timeout_s=v['pace.silence_timeout_s'])
         except ValueError as exc:
             raise SimConfigError(str(exc)) from exc
+        floor_s = smallest_lag_s(1.0 / float(v['clock.rate_hz']), sim.time_step_s)
+        if pace.nodes and not pace.max_lag_s > floor_s:
+            raise SimConfigError(
+                f"pace.max_lag_s {pace.max_lag_s:g}: must be > {floor_s:.4f} s (a /clock period "
+                f"plus {STEPS_PER_BATCH} physics steps), or the sim waits for its paced nodes "
+                f'forever; allowed range ({floor_s:.4f}, 10]')
         return SimSettings(
             robot=v['robot'], gripper=v['gripper'], config_dir=config_dir, seed=int(v['seed']),
             real_time_factor=float(v['real_time_factor']), sim=sim, controller=controller,

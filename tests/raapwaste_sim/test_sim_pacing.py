@@ -3,6 +3,8 @@ the bound; a silent node stops holding it back and the trial is no longer valid.
 
 from __future__ import annotations
 
+import pytest
+
 from raapwaste_sim.pacing import PaceConfig, Pacer, summary_from_values
 
 CONFIG = PaceConfig(nodes=('scheduler', 'executor'), max_lag_s=0.05, silence_timeout_s=5.0)
@@ -44,3 +46,21 @@ def test_reports_of_nodes_not_paced_or_not_finite_are_ignored() -> None:
     assert not pacer.report('intruder', 1e9, wall_s=0.0)
     assert not pacer.report('executor', float('nan'), wall_s=0.0)
     assert not Pacer(PaceConfig()).enabled
+
+
+@pytest.mark.parametrize(('max_lag_s', 'refused'), [(0.02, True), (0.026, True), (0.03, False)])
+def test_a_lag_bound_the_sim_could_never_meet_is_refused_at_start_up(
+        max_lag_s: float, refused: bool) -> None:
+    """Below a /clock period (10 ms at 100 Hz) plus a batch of steps (4 at 240 Hz), no node
+    could ever report close enough: the paced sim would wait forever."""
+    from raapwaste_sim.errors import SimConfigError
+    from raapwaste_sim.settings import SIM_PARAMS, SimSettings
+
+    values = {spec.name: spec.default for spec in SIM_PARAMS}
+    values.update({'pace.nodes': ['raapwaste_executor'], 'pace.max_lag_s': max_lag_s,
+                   'clock.rate_hz': 100.0})
+    if refused:
+        with pytest.raises(SimConfigError, match=r'pace\.max_lag_s .* must be > 0\.0267'):
+            SimSettings.from_values(values)
+    else:
+        assert SimSettings.from_values(values).pace.max_lag_s == max_lag_s
