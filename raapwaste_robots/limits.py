@@ -7,7 +7,9 @@ function, so the planner never emits what the executor refuses.
 Checked per joint and point: the position within ``[lower, upper]``; the velocity and the
 acceleration the point gives (when it gives them) within their limits; and, between consecutive
 points (across segments too), the mean velocity the positions imply, and the mean acceleration
-the velocities imply, within the limits. The implied figures catch a plan that says nothing of
+the velocities imply, within the limits; points at one instant (a segment's start and the end
+before it, :data:`SAME_INSTANT_S`) must agree in position and, within a servo period's
+acceleration, in velocity. The implied figures catch a plan that says nothing of
 its speed: 3 rad in 1 ms is 3,000 rad/s whatever its velocities claim. Tolerances are relative
 (:data:`LIMIT_TOLERANCE` on the limits, for round-off of sampled time-optimal profiles) plus an
 absolute :data:`POSITION_TOLERANCE` on positions.
@@ -28,6 +30,14 @@ LIMIT_TOLERANCE = 1e-6
 """Relative slack on the velocity and acceleration limits."""
 POSITION_TOLERANCE = 1e-6
 """Slack on the position limits and on the implied motion between points, rad or m."""
+
+SAME_INSTANT_S = 1e-6
+"""Points closer in time than this are one instant: a segment's first point and the one before
+it. ROS stamps round to nanoseconds and a segment's offset plus its points' times round on
+their own, so 'the same time' is seldom exactly equal once a plan has crossed DDS."""
+SERVO_PERIOD_S = 1e-3
+"""At one instant the velocity may step by what the acceleration limit gives in a servo period
+(a drive's cycle); more is a jump the arm cannot make."""
 
 FloatArray = NDArray[np.float64]
 
@@ -116,16 +126,25 @@ def plan_limit_violation(plan: Plan, joint_names: Sequence[str],
         return None
     t = np.array(times)
     q = np.array(positions, dtype=np.float64)
-    # A segment begins where the one before ends, at the same time: the same point, or a jump.
-    same_time = np.flatnonzero(np.diff(t) <= 0.0) + 1
+    qd, qdd = _full(velocities), _full(accelerations)
+    # A segment begins where the one before ends, at the same instant: the same state, or a
+    # jump (in position, or in velocity beyond what a servo period allows).
+    same_time = np.flatnonzero(np.diff(t) <= SAME_INSTANT_S) + 1
     for i in same_time:
         jump = np.abs(q[i] - q[i - 1])
         if np.any(jump > POSITION_TOLERANCE):
             j = int(np.argmax(jump))
             return (f'{where[i]}: joint {joint_names[j]} jumps {q[i, j] - q[i - 1, j]:.4f} '
                     f'from {where[i - 1]} at the same time')
+        if qd is not None:
+            step = np.abs(qd[i] - qd[i - 1]) - limits.acceleration * SERVO_PERIOD_S
+            if np.any(step > 0.0):
+                j = int(np.argmax(step))
+                return (f'{where[i]}: joint {joint_names[j]} velocity jumps '
+                        f'{qd[i, j] - qd[i - 1, j]:.4f} from {where[i - 1]} at the same time '
+                        f'(allowed {limits.acceleration[j] * SERVO_PERIOD_S:.4f} in a servo '
+                        f'period)')
     kept = np.setdiff1d(np.arange(len(t)), same_time)
-    qd, qdd = _full(velocities), _full(accelerations)
     violation = first_limit_violation(q[kept], None if qd is None else qd[kept],
                                       None if qdd is None else qdd[kept], limits, t[kept])
     if violation is None:

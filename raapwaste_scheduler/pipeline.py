@@ -280,15 +280,16 @@ class PickPlacePipeline:
         grasp = pg.conveyor_T_grasp
         return self._cartesian(Stage.RETREAT, t_s.copy(),
                                [lifted(grasp, x, z) for x, z in zip(dx, dz)], q_from, pg,
-                               check_collision)
+                               check_collision, rest_at_end=True)
 
     def _cartesian(self, stage: Stage, t_s: FloatArray, poses: list[FloatArray],
                    q_ref: FloatArray, pg: ProjectedGrasp | None,
-                   check_collision: bool = True) -> JointSamples | PlanFailure:
+                   check_collision: bool = True, rest_at_start: bool = False,
+                   rest_at_end: bool = False) -> JointSamples | PlanFailure:
         qs = tj.ik_path(self.robot, poses, q_ref)
         if isinstance(qs, str):
             return _fail(stage, qs, pg)
-        samples = tj.differentiate(t_s, qs)
+        samples = tj.differentiate(t_s, qs, rest_at_start, rest_at_end)
         why = tj.limit_violation(samples, self.robot.limits, check_jerk=True)
         if why is not None:
             return _fail(stage, why, pg)
@@ -362,11 +363,14 @@ class PickPlacePipeline:
             qs = tj.ik_path(self.robot, poses, q_above)
             if isinstance(qs, str):
                 return _fail(Stage.PLACE_APPROACH, qs), descent_s
-            scale = tj.time_scale_needed(tj.differentiate(t_s, qs), self.robot.limits)
+            scale = tj.time_scale_needed(tj.differentiate(t_s, qs, True, True),
+                                         self.robot.limits)
             if scale <= 1.0 or attempt == 1:
                 break
             descent_s *= scale * 1.05
-        return self._cartesian(Stage.PLACE_APPROACH, t_s, poses, q_above, None), descent_s
+        # from rest above the bin, down, and the release dwell at rest
+        return self._cartesian(Stage.PLACE_APPROACH, t_s, poses, q_above, None,
+                               rest_at_start=True, rest_at_end=True), descent_s
 
     # -- stage 7 ------------------------------------------------------------------------------
 

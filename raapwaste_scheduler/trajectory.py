@@ -363,10 +363,22 @@ def start_derivative_weights(t_s: FloatArray) -> tuple[FloatArray, FloatArray]:
     return w1, np.array(edge)
 
 
-def differentiate(t_s: FloatArray, q: FloatArray) -> JointSamples:
-    """Velocities and accelerations of sampled positions (second-order finite differences)."""
+def differentiate(t_s: FloatArray, q: FloatArray, rest_at_start: bool = False,
+                  rest_at_end: bool = False) -> JointSamples:
+    """Velocities and accelerations of sampled positions (second-order finite differences).
+
+    ``rest_at_start``/``rest_at_end``: the path is known to start or end at rest (a descent
+    from rest above a bin, a lift that decelerates to a stop), so the velocity there is zero
+    exactly. The one-sided difference at an end sample extrapolates the steep start or stop of
+    the samples next to it (0.08 rad/s at the end of the delta's retreat), and the neighbouring
+    segment is at rest there: a jump in velocity between the two. The accelerations stay the
+    differences' (the profile's curvature there is real).
+    """
     qd = np.gradient(q, t_s, axis=0, edge_order=2)
     qdd = np.gradient(qd, t_s, axis=0, edge_order=2)
+    for index, at_rest in ((0, rest_at_start), (-1, rest_at_end)):
+        if at_rest:
+            qd[index] = 0.0
     return JointSamples(t_s, q, qd, qdd)
 
 

@@ -247,4 +247,5 @@ def build_world(settings: SimSettings) -> SimWorld:
     except RobotConfigError as exc:
         raise SimConfigError(f'robot/gripper: {exc}') from exc
     return SimWorld(settings.sim, mount_from_model(model), cell,
-                    np.random.default_rng(settings.seed), settings.controller)
+                    np.random.default_rng(settings.seed), settings.controller,
+                    event_history=False)

@@ -67,13 +67,15 @@ class SimWorld:
         client_factory: Makes the physics client in :meth:`setup` (DIRECT by default).
         riding: When still pieces on the belt move kinematically (default: on; disabled, every
             piece is always a dynamic body).
+        event_history: Keep every event for :attr:`events` (off for a node or a trial: each
+            step's events are handed out by :meth:`step`, and a long run would hold them all).
     """
 
     def __init__(self, config: SimConfig, robot: RobotMount, cell: CellDescription,
                  rng: np.random.Generator, controller_config: ControllerConfig | None = None,
                  drive_mode: DriveMode = DriveMode.KINEMATIC,
                  client_factory: ClientFactory = direct_client,
-                 riding: RidingConfig | None = None) -> None:
+                 riding: RidingConfig | None = None, event_history: bool = True) -> None:
         self._config = config
         self._robot = RobotBody(robot, drive_mode, config.time_step_s, config.drive)
         self._cell = cell
@@ -87,7 +89,10 @@ class SimWorld:
         self._t_s = 0.0
         self._steps = 0
         self._constraints: dict[int, int] = {}
-        self._events: list[SimEvent] = []
+        self._events: list[SimEvent] = []  # since the last step() returned them
+        # Every event of the trial, for tests and short studies; a node's world keeps none, or
+        # a long trial grows by every event it ever had.
+        self._history: list[SimEvent] | None = [] if event_history else None
         self._monitor: EventMonitor | None = None
         self._belt: scene.SlatBelt | None = None
         self._next_render_t_s = 0.0
@@ -163,8 +168,8 @@ class SimWorld:
 
     @property
     def events(self) -> tuple[SimEvent, ...]:
-        """Every event of the trial so far."""
-        return tuple(self._events)
+        """Every event of the trial so far (with ``event_history``; else none)."""
+        return tuple(self._history or ()) + tuple(self._events)
 
     @property
     def client(self) -> Any:
@@ -222,7 +227,6 @@ class SimWorld:
         """Advance ``n`` physics steps; return the events they produced."""
         self._connected()
         step_simulation = self._engine_step
-        start = len(self._events)
         dt = self._config.time_step_s
         riding, robot, pieces = self._riding, self._robot, self._pieces
         # MOTOR drive: the robot itself is dynamic, so every step runs the engine.
@@ -256,7 +260,10 @@ class SimWorld:
                                    or self._steps % riding.check_period_steps == 0):
                 self._check_riding_now = False
                 pieces.update_riding(robot, self._gripper.held_object_id, self._on_belt)
-        return self._events[start:]
+        events, self._events = self._events, []
+        if self._history is not None:
+            self._history.extend(events)
+        return events
 
     def run_until(self, t_s: float) -> list[SimEvent]:
         """Step until the clock reaches ``t_s``; return the events."""

@@ -97,3 +97,30 @@ def test_a_jump_between_segments_is_refused() -> None:
     why = plan_limit_violation(Plan(1, 0.0, (first, second)), NAMES, UR5E.limits)
     assert why is not None and 'jumps' in why and 'shoulder_lift_joint' in why
     assert math.isfinite(float(why.split('jumps ')[1].split()[0]))
+
+
+def two_segments(gap_s: float, step_rad_s: float) -> Plan:
+    """A motion in two segments, the second starting ``gap_s`` after the first ends (as the
+    stamps come out of DDS: a nanosecond either way, or a round-off), its first velocity
+    ``step_rad_s`` off the first's last."""
+    v = tuple(0.2 if i == 0 else 0.0 for i in range(len(HOME)))
+    stepped = tuple(x + step_rad_s if i == 0 else x for i, x in enumerate(v))
+    mid = moved(0, HOME[0] + 0.1)
+    first = Trajectory(NAMES, (TrajectoryPoint(0.0, HOME, zero()),
+                               TrajectoryPoint(1.0, mid, v)))
+    second = Trajectory(NAMES, (TrajectoryPoint(0.0, mid, stepped),
+                                TrajectoryPoint(1.0, moved(0, HOME[0] + 0.3), zero())))
+    return Plan(1, 10.0, (Segment('retreat', 0.0, first),
+                          Segment('pre_place', 1.0 + gap_s, second)))
+
+
+@pytest.mark.parametrize('gap_s', [0.0, 2.2e-16, 1e-9, -1e-9])
+def test_segments_meet_at_one_instant_however_the_stamps_rounded(gap_s: float) -> None:
+    """The same plan is judged the same whether its boundary times are equal, a round-off or a
+    nanosecond apart: a velocity step at the boundary is refused as a jump, never as an
+    'acceleration' of 1e14 rad/s² (the graph refused 11 % of the delta's plans so, headless
+    none)."""
+    assert plan_limit_violation(two_segments(gap_s, 0.0), NAMES, UR5E.limits) is None
+    why = plan_limit_violation(two_segments(gap_s, 0.08), NAMES, UR5E.limits)
+    assert why is not None and 'velocity jumps 0.0800' in why, why
+    assert "segment 1 ('pre_place') point 0" in why
