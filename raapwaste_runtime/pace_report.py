@@ -2,8 +2,7 @@
 
 Every node of the closed loop makes one :class:`PaceReporter`. It publishes
 ``/raapwaste/pace`` (std_msgs/Header: ``frame_id`` the node's name, ``stamp`` the sim time
-reached) from its own executor, on every ``/clock`` it receives and from a wall-clock timer
-whenever no report went out for ``REPORT_PERIOD_S``: when the node is idle, the clock;
+reached) from a wall-clock timer in the node's own executor: when the node is idle, its clock;
 inside :meth:`PaceReporter.busy` (the scheduler's planning), the time the work began plus the
 CPU time the work's thread has used × ``sim_s_per_cpu_s``. CPU time, not wall time: on a
 shared machine the planner waits for a core, and that wait is the machine's, not the cell's
@@ -13,27 +12,27 @@ in a callback sends nothing, and the sim waits for it (``raapwaste_sim.pacing``)
 
 from __future__ import annotations
 
-import math
 import threading
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING
 
-from raapwaste_runtime.stamps import s_to_time, time_to_s
+from raapwaste_runtime.stamps import s_to_time
 
 if TYPE_CHECKING:
     from rclpy.node import Node
 
 PACE_TOPIC = '/raapwaste/pace'
 REPORT_PERIOD_S = 0.01
-"""Longest wall time between two reports while the clock stands still or the node is busy.
-Reports on ``/clock`` let the sim go on as soon as every node has heard a tick, so the lag
-bound can stay small (a few ticks) at a high real-time factor."""
+"""Wall time between two reports: well under the sim's lag bound at any real-time factor the
+graph keeps up with. Not on every ``/clock`` tick: a node hears the clock before the backlog of
+its other messages, so reporting it at once let the sim run ahead of a loaded node's real
+progress (the delta's executor then judged the next plan's motion a disturbance)."""
 
 
 class PaceReporter:
-    """Reports ``node``'s pace on each ``/clock`` tick, and at least every ``REPORT_PERIOD_S``.
+    """Reports ``node``'s pace every ``REPORT_PERIOD_S`` of wall time.
 
     Args:
         node: The node (on sim time).
@@ -42,8 +41,6 @@ class PaceReporter:
 
     def __init__(self, node: Node, sim_s_per_cpu_s: float = 1.0) -> None:
         from rclpy.clock import Clock, ClockType
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
-        from rosgraph_msgs.msg import Clock as ClockMsg
         from std_msgs.msg import Header
 
         self._node = node
@@ -51,11 +48,8 @@ class PaceReporter:
         self._lock = threading.Lock()
         self._busy_since: tuple[float, int, float] | None = None  # (sim s, CPU clock, CPU s)
         self._header = Header
-        self._published_wall_s = -math.inf
         self._publisher = node.create_publisher(Header, PACE_TOPIC, 10)
-        node.create_subscription(ClockMsg, '/clock', self._on_clock,
-                                 QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
-        node.create_timer(REPORT_PERIOD_S, self._on_timer,
+        node.create_timer(REPORT_PERIOD_S, self._report,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _now_s(self) -> float:
@@ -82,18 +76,7 @@ class PaceReporter:
             with self._lock:
                 self._busy_since = None
 
-    def _on_clock(self, msg: object) -> None:
-        with self._lock:
-            idle = self._busy_since is None
-        if idle:  # busy: the timer reports the work's progress
-            self._report(time_to_s(msg.clock))  # type: ignore[attr-defined]
-
-    def _on_timer(self) -> None:
-        if time.monotonic() - self._published_wall_s >= REPORT_PERIOD_S:
-            self._report(self.reached_s())
-
-    def _report(self, reached_s: float) -> None:
-        self._published_wall_s = time.monotonic()
-        # 0 before the first /clock: the sim may start
+    def _report(self) -> None:
+        reached = self.reached_s()  # 0 before the first /clock: the sim may start
         self._publisher.publish(self._header(frame_id=self._node.get_name(),
-                                             stamp=s_to_time(max(reached_s, 0.0))))
+                                             stamp=s_to_time(max(reached, 0.0))))
