@@ -47,7 +47,7 @@ def cmd_launch(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     from raapwaste_launch.trial import TrialOptions, run_trial
 
-    return run_trial(TrialOptions.from_args(args))
+    return run_trial(TrialOptions.from_args(args), verbose=args.verbose)
 
 
 # Commands whose own parser takes every argument after the command's name; each imports its

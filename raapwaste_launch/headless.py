@@ -40,13 +40,15 @@ from raapwaste_bt.tree import create_root
 from raapwaste_executor.config import ExecutorConfig, robot_limits
 from raapwaste_launch import inprocess
 from raapwaste_launch.headless_ports import HeadlessPorts, InProcessExecutor
+from raapwaste_launch.progress import ProgressReport
 from raapwaste_launch.trial import TRIAL_DESCRIPTION, TrialOptions, add_trial_arguments, summary
 from raapwaste_perception.config import grasp_config
 from raapwaste_perception.grasp import GraspGenerator
 from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.loader import load_cell, load_robot
 from raapwaste_robots.materials import SORTED_MATERIALS
-from raapwaste_runtime.scoped import stdout_fd_to
+from raapwaste_runtime.quiet import VERBOSE_ENV
+from raapwaste_runtime.scoped import environment, stdout_fd_to
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.parameters import parameter_specs
 from raapwaste_scheduler.queue import PushOutcome
@@ -189,10 +191,18 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
                           'monitor': executor.config.monitor_rate_hz,
                           'tree': cell.sorting.tick_rate_hz})
     root = create_root(Ports(ports, ports, ports, ports, ports, ports), cell.sorting)
+    progress = None if out is None else ProgressReport(options.duration_s, 'trial', 's sim',
+                                                       out)
+    next_progress_s = 1.0
     world.setup()
     try:
         world_wall0 = time.perf_counter()
         while world.t_s < options.duration_s - 1e-9:
+            if progress is not None and world.t_s >= next_progress_s:
+                next_progress_s += 1.0
+                now = cell.metrics.report(world.t_s)
+                progress.update_to(world.t_s, f'ST {now.st_per_min:.1f}/min, SR '
+                                              f'{now.sr_percent:.0f} %')
             cell.metrics.add_events(world.step())
             t = world.t_s
             executor.poll_controller()
@@ -212,6 +222,9 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
                 root.tick_once()
         loop_wall_s = time.perf_counter() - world_wall0
     finally:
+        if progress is not None:
+            progress.update_to(world.t_s)
+            progress.close()
         world.close()
         cell.scheduler.close()
     report = cell.metrics.report(options.duration_s)
@@ -258,7 +271,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         # pybullet prints its build time and URDF warnings on fd 1: with --json, stdout holds
         # the one JSON object only
-        with stdout_fd_to(2) if args.json else contextlib.nullcontext():
+        with stdout_fd_to(2) if args.json else contextlib.nullcontext(), \
+                environment(**{VERBOSE_ENV: '1'}) if args.verbose else contextlib.nullcontext():
             result = run_headless_trial(options, args.planning_time_scale,
                                         out=sys.stderr if args.json else sys.stdout)
     except ValueError as err:

@@ -34,10 +34,13 @@ from typing import IO
 
 from raapwaste_launch.description import LaunchDescription, NodeSpec
 from raapwaste_runtime.node_main import LAUNCHER_PID_ENV, default_discovery_env
+from raapwaste_runtime.quiet import verbose
 
 COLOURS = ('\033[36m', '\033[32m', '\033[33m', '\033[35m', '\033[34m', '\033[91m', '\033[96m',
            '\033[92m')
 RESET = '\033[0m'
+LOG_FORMAT = '[{severity}] {message}'
+"""rcutils' line format for the nodes (with ``--verbose``: rcutils' own, with stamps)."""
 
 
 class LaunchExit(IntEnum):
@@ -117,13 +120,17 @@ class Launcher:
         self._env = {**os.environ, 'PYTHONUNBUFFERED': '1', **(env or {}),
                      LAUNCHER_PID_ENV: str(os.getpid())}
         default_discovery_env(self._env)
+        if not verbose():
+            # The launcher's prefix names the node: a line needs only its level and text.
+            self._env.setdefault('RCUTILS_CONSOLE_OUTPUT_FORMAT', LOG_FORMAT)
         self._shutdown_timeout_s = shutdown_timeout_s
         self._running: dict[str, _Running] = {}
         self._params_dir = Path()  # made by run
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._width = max(len(n.name) for n in description.nodes)
-        self.line_hook: Callable[[str, str], None] | None = None
+        self.line_hook: Callable[[str, str], bool] | None = None
+        """Sees each node's line first; returns True when it took the line (not printed)."""
 
     # -- output -----------------------------------------------------------------------------
     def _prefix(self, name: str) -> str:
@@ -140,9 +147,9 @@ class Launcher:
     def _pump(self, name: str, stream: IO[bytes]) -> None:
         for raw in iter(stream.readline, b''):
             line = raw.decode(errors='replace').rstrip('\n')
+            if self.line_hook is not None and self.line_hook(name, line):
+                continue
             self.say(name, line)
-            if self.line_hook is not None:
-                self.line_hook(name, line)
         stream.close()
 
     # -- processes --------------------------------------------------------------------------

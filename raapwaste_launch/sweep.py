@@ -31,8 +31,10 @@ from typing import IO, Any
 
 import yaml
 
+from raapwaste_launch.progress import ProgressReport
 from raapwaste_launch.sweep_stats import cells, failed_row, row_from_report, table, write_csv
 from raapwaste_launch.trial import GRIPPERS, REPO, ROBOTS, TrialOptions
+from raapwaste_runtime.quiet import VERBOSE_ENV, verbose
 from raapwaste_runtime.scoped import environment
 
 DEFAULT_CONFIG = REPO / 'config' / 'sweep.yaml'
@@ -127,6 +129,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help='headless: sim s per wall s of planning (0 = instant)')
     parser.add_argument('--out', help='output folder')
     parser.add_argument('--json', action='store_true', help='print one JSON summary on stdout')
+    parser.add_argument('--verbose', action='store_true',
+                        help="show the libraries' own output (pybullet's banner and warnings)")
     return parser
 
 
@@ -153,8 +157,11 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
 # -- running trials --------------------------------------------------------------------------
 
 def _quiet_worker() -> None:
-    """Pool initialiser: pybullet chatters on the C-level stdout (build time, URDF warnings);
-    drop it, so stdout stays the parent's (--json) and the progress line stays readable."""
+    """Pool initialiser: a worker's stdout is never the sweep's (that is the parent's, for
+    --json): library chatter goes to /dev/null, or with --verbose to stderr."""
+    if verbose():
+        os.dup2(2, 1)
+        return
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, 1)
     os.close(devnull)
@@ -200,32 +207,6 @@ def graph_row(options: TrialOptions, report_dir: Path) -> dict[str, Any]:
     return row_from_report(report, wall_s)
 
 
-class Progress:
-    """One status line on ``stream``, rewritten in place (plain text, no terminal control
-    beyond a carriage return)."""
-
-    def __init__(self, total: int, stream: IO[str], width: int = 24) -> None:
-        self.total = total
-        self.done = 0
-        self._stream = stream
-        self._width = width
-        self._t0 = time.monotonic()
-
-    def update(self, last: str = '') -> None:
-        elapsed = time.monotonic() - self._t0
-        filled = int(self._width * self.done / max(self.total, 1))
-        eta = elapsed / self.done * (self.total - self.done) if self.done else float('nan')
-        eta_text = f'{eta:5.0f} s' if self.done else '    ?'
-        line = (f'\r[{"#" * filled}{"." * (self._width - filled)}] {self.done}/{self.total} '
-                f'trials  {elapsed:6.0f} s  ETA {eta_text}  {last}')
-        self._stream.write(line[:160].ljust(100))
-        self._stream.flush()
-
-    def close(self) -> None:
-        self._stream.write('\n')
-        self._stream.flush()
-
-
 def _label(row: Mapping[str, Any]) -> str:
     return (f"{row['robot']} {row['rule']} PR {row['placement_rate_per_min']:g} seed "
             f"{row['seed']}: " + (f"ST {row['st_per_min']:.1f} SR {row['sr_pct']:.0f} %"
@@ -268,16 +249,14 @@ def sweep(config: SweepConfig, stream: IO[str] = sys.stderr,
                  else 'full graph (one process a node, DDS)')
     print(f'RaapWaste sweep, {mode_text}: {len(trials)} trials of {config.duration_s:g} s sim '
           f'time, {workers} at a time -> {out_dir}', file=stream, flush=True)
-    progress = Progress(len(trials), sys.stderr)
-    progress.update()
+    progress = ProgressReport(len(trials), 'sweep', 'trials', sys.stderr)
     rows: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     for row in run_grid(config, out_dir):
         rows.append(row)
         if on_row is not None:
             on_row(row)
-        progress.done += 1
-        progress.update(_label(row))
+        progress.advance(1, _label(row))
     progress.close()
     wall_s = time.perf_counter() - t0
     rows.sort(key=lambda r: (r['robot'], r['rule'], r['placement_rate_per_min'], r['seed']))
@@ -305,7 +284,8 @@ def sweep_main(argv: Sequence[str]) -> int:
     except ValueError as err:
         print(f'error: sweep: {err}', file=sys.stderr)
         return 2
-    summary = sweep(config, sys.stderr if args.json else sys.stdout)
+    with environment(**{VERBOSE_ENV: '1'}) if args.verbose else contextlib.nullcontext():
+        summary = sweep(config, sys.stderr if args.json else sys.stdout)
     if args.json:
         print(json.dumps(summary, sort_keys=True))
     return 1 if summary['failed'] else 0

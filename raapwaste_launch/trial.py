@@ -8,16 +8,22 @@ over and writes the JSON report; this module prints its headline figures.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import re
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from raapwaste_launch.progress import LineSink, ProgressReport, is_terminal
 from raapwaste_robots.loader import available_robots
 from raapwaste_runtime.paths import REPO
+from raapwaste_runtime.quiet import VERBOSE_ENV
+from raapwaste_runtime.scoped import environment
 
 TRIAL_DESCRIPTION = REPO / 'config' / 'launch' / 'sorting_trial.yaml'
 ROBOTS = available_robots()
@@ -115,6 +121,9 @@ def add_trial_arguments(parser: argparse.ArgumentParser) -> None:
                              '(camera images through raapwaste_perception)')
     parser.add_argument('--report-dir', default='',
                         help='where the report goes (default runs/<time>/<robot>-<rule>)')
+    parser.add_argument('--verbose', action='store_true',
+                        help="show the libraries' own output (pybullet's banner and URDF "
+                             'warnings) and rcutils\' full log lines')
 
 
 def summary(report: dict[str, Any]) -> str:
@@ -124,15 +133,51 @@ def summary(report: dict[str, Any]) -> str:
             f"GS {metrics['grasping_success_pct']:.1f} %")
 
 
-def run_trial(options: TrialOptions, description: Path = TRIAL_DESCRIPTION) -> int:
-    """Launch the trial's graph, wait for its end, print the figures; the exit code."""
+# The metrics node's progress line, '<t> of <duration> s: <counts>; ST ..., SR ..., GS ...',
+# and its last, 'trial over at <t> s: ST ..., SR ..., GS ...' (printed, not taken).
+_PROGRESS_LINE = re.compile(r'(\d+(?:\.\d+)?) of \d+(?:\.\d+)? s: [^;]*; (.*)$')
+_LAST_LINE = re.compile(r'trial over at (\d+(?:\.\d+)?) s: (.*)$')
+PROGRESS_NODE = 'raapwaste_metrics'
+
+
+def progress_hook(progress: ProgressReport) -> Callable[[str, str], bool]:
+    """A launcher line hook that moves the bar on the metrics node's progress lines (and takes
+    them: on a terminal the bar says it)."""
+    def hook(name: str, line: str) -> bool:
+        if name != PROGRESS_NODE:
+            return False
+        for pattern, taken in ((_PROGRESS_LINE, progress.is_bar), (_LAST_LINE, False)):
+            match = pattern.search(line)
+            if match is not None:
+                progress.update_to(float(match.group(1)), match.group(2))
+                return taken
+        return False
+    return hook
+
+
+def run_trial(options: TrialOptions, description: Path = TRIAL_DESCRIPTION,
+              verbose: bool = False) -> int:
+    """Launch the trial's graph, wait for its end, print the figures; the exit code.
+
+    On a terminal a bar shows the trial's sim time, its ETA and the figures so far, and the
+    nodes' lines scroll above it; elsewhere the metrics node's line each minute of sim time
+    says the same. ``verbose``: the libraries' own output too (``RAAPWASTE_VERBOSE``).
+    """
+    with environment(**{VERBOSE_ENV: '1'}) if verbose else contextlib.nullcontext():
+        return _run_trial(options, description)
+
+
+def _run_trial(options: TrialOptions, description: Path) -> int:
     from raapwaste_launch.description import LaunchDescriptionError, load_description
     from raapwaste_launch.launcher import Launcher, LaunchExit
 
+    terminal = is_terminal(sys.stdout)
     try:
         options.check()
-        overrides = dict(asdict(options))
+        overrides: dict[str, object] = dict(asdict(options))
         overrides['camera_enabled'] = options.detector == 'perception'
+        if terminal:  # the bar's steps: a hundred over the trial, at most one a sim second
+            overrides['progress_period_s'] = max(1.0, options.duration_s / 100.0)
         graph = load_description(description, overrides)
     except (LaunchDescriptionError, ValueError) as err:
         print(f'error: {err}', file=sys.stderr)
@@ -144,7 +189,16 @@ def run_trial(options: TrialOptions, description: Path = TRIAL_DESCRIPTION) -> i
     print(f'RaapWaste trial: {options.robot} + {options.gripper}, rule {options.rule}, '
           f'PR {options.placement_rate_per_min:g}/min, {options.duration_s:g} s sim time '
           f'({speed}), seed {options.seed}, detector {options.detector}', flush=True)
-    code = int(Launcher(graph).run())
+    if terminal:
+        progress = ProgressReport(options.duration_s, 'trial', 's sim', sys.stdout)
+        launcher = Launcher(graph, out=LineSink(progress, terminal=True))
+        launcher.line_hook = progress_hook(progress)
+        try:
+            code = int(launcher.run())
+        finally:
+            progress.close()
+    else:
+        code = int(Launcher(graph).run())
     report_path = report_dir / 'report.json'
     if code == 0 and report_path.exists():
         report = json.loads(report_path.read_text())

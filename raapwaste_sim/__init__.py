@@ -9,3 +9,10 @@ metrics (ST, SR, GS). Only ``node.py`` and ``conversions.py`` touch ROS.
 Frames: the conveyor frame is the pybullet world frame: x along belt travel, z up, belt top at
 z = 0, y = 0 on the belt centre line.
 """
+
+from raapwaste_runtime.quiet import c_output_quieted
+
+# pybullet prints its build banner on the C-level stdout when first imported; every module of
+# this package imports it after this one, so the banner stays behind --verbose everywhere.
+with c_output_quieted():
+    import pybullet  # noqa: F401

@@ -26,6 +26,7 @@ from pybullet_utils.bullet_client import BulletClient
 
 from raapwaste_robots.materials import Material
 from raapwaste_robots.model import CellDescription, JointStateSample
+from raapwaste_runtime.quiet import c_output_quieted
 from raapwaste_sim import scene
 from raapwaste_sim.camera import BeltCamera, CameraFrame
 from raapwaste_sim.config import SimConfig, material_bins_of
@@ -107,6 +108,10 @@ class SimWorld:
         """
         if self._pb is not None:
             return
+        with c_output_quieted():  # pybullet's argv[0]= on connect; the URDF's inertia warnings
+            self._connect()
+
+    def _connect(self) -> None:
         self._pb = self._client_factory()
         self._probe_shape = -1
         pb, cfg = self._pb, self._config

@@ -27,6 +27,7 @@ import sys
 import sysconfig
 import tomllib
 from pathlib import Path
+from typing import Any, TextIO
 
 ROOT = Path(__file__).resolve().parent.parent
 VENV = ROOT / '.venv'
@@ -95,6 +96,92 @@ def run(cmd: list[str], what: str, fix: str, env: dict[str, str] | None = None,
         raise SetupError(f'{what} failed (exit {proc.returncode}).\n{tail}\nFix: {fix}')
 
 
+class PipProgress:
+    """The pip step's progress from pip's own lines: a requirement is done when pip has
+    resolved it (``Collecting`` or ``Requirement already satisfied``), then installing is the
+    last stage.
+
+    This runs with the system python before the venv exists: a tqdm bar when the system python
+    has tqdm and stderr is a terminal, else a plain line every ``step`` requirements.
+    """
+
+    def __init__(self, total: int, stream: TextIO = sys.stderr, step: int = 25) -> None:
+        self.total = max(total, 1)
+        self.done = 0
+        self._seen: set[str] = set()
+        self._stream = stream
+        self._step = step
+        self._bar: Any = None
+        if _isatty(stream):
+            try:
+                from tqdm import tqdm  # the system python's, if it has one
+            except ImportError:
+                pass
+            else:
+                self._bar = tqdm(total=self.total, desc='[setup] pip', unit=' wheels',
+                                 file=stream)
+
+    def line(self, text: str) -> None:
+        """Take one line of pip's output."""
+        for prefix in ('Collecting ', 'Requirement already satisfied: '):
+            if text.startswith(prefix):
+                name = text[len(prefix):].split()[0].split('=')[0].split('<')[0].lower()
+                if name not in self._seen:
+                    self._seen.add(name)
+                    self._advance()
+                return
+        if text.startswith('Installing collected packages'):
+            count = len(text.partition(':')[2].split(','))
+            self.say(f'installing {count} wheels (the last stage)')
+
+    def _advance(self) -> None:
+        self.done = min(self.done + 1, self.total)
+        if self._bar is not None:
+            self._bar.update(1)
+        elif self.done % self._step == 0 or self.done == self.total:
+            self.say(f'pip: {self.done}/{self.total} requirements resolved')
+
+    def say(self, message: str) -> None:
+        if self._bar is not None:
+            self._bar.write(f'[setup] {message}', file=self._stream)
+        else:
+            log(message)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
+def _isatty(stream: TextIO) -> bool:
+    try:
+        return stream.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+def run_streamed(cmd: list[str], what: str, fix: str, on_line: Any, log_file: Path) -> None:
+    """Run a step's command, handing each line of its output to ``on_line`` as it comes and
+    keeping all of it in ``log_file``; on failure raise SetupError with its tail."""
+    log_file.parent.mkdir(parents=True, exist_ok=True)
+    tail: list[str] = []
+    with log_file.open('w') as out:
+        proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                text=True)
+        for line in proc.stdout or ():
+            out.write(line)
+            tail = (tail + [line.rstrip()])[-25:]
+            on_line(line.strip())
+        code = proc.wait()
+    if code != 0:
+        joined = '\n'.join(tail)
+        raise SetupError(f'{what} failed (exit {code}).\n{joined}\nFix: {fix}')
+
+
+def requirement_count(lock: Path) -> int:
+    return sum(1 for line in lock.read_text().splitlines()
+               if line.strip() and not line.lstrip().startswith('#'))
+
+
 def check_tools() -> None:
     if sys.version_info[:2] != (3, 11):
         raise SetupError(
@@ -122,10 +209,15 @@ def step_wheels(stamps: dict[str, str]) -> None:
     if stamps.get('wheels') == want:
         return
     log('installing the pinned wheels of requirements.lock (about a minute the first time)')
-    run([str(venv_python()), '-m', 'pip', 'install', '--disable-pip-version-check',
-         '-r', str(lock)], 'pip install -r requirements.lock',
-        'check the network connection to the package registry (pip must reach PyPI); '
-        'then run the command again, it resumes.', log_file=BUILD_DIR / 'setup-pip.log')
+    progress = PipProgress(requirement_count(lock))
+    try:
+        run_streamed([str(venv_python()), '-m', 'pip', 'install', '--disable-pip-version-check',
+                      '-r', str(lock)], 'pip install -r requirements.lock',
+                     'check the network connection to the package registry (pip must reach '
+                     'PyPI); then run the command again, it resumes.', progress.line,
+                     BUILD_DIR / 'setup-pip.log')
+    finally:
+        progress.close()
     stamps.pop('cmake-paths', None)
     stamps.pop('msgs', None)
     save_stamp(stamps, 'wheels', want)

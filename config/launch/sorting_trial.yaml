@@ -12,6 +12,7 @@ settings:
   detector: ground_truth        # ground_truth | perception
   camera_enabled: false         # render camera images (needed by perception; ~90 ms a frame)
   report_dir: runs/latest
+  progress_period_s: 60.0       # sim s between the metrics node's progress lines
 
 nodes:
   - name: raapwaste_sim
@@ -64,6 +65,7 @@ nodes:
     parameters:
       duration_s: ${duration_s}
       report_dir: ${report_dir}
+      progress_period_s: ${progress_period_s}
       robot: ${robot}
       rule: ${rule}
       placement_rate_per_min: ${placement_rate_per_min}

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import io
 import json
 import math
 from pathlib import Path
@@ -10,7 +9,6 @@ from pathlib import Path
 import pytest
 
 from raapwaste_launch.sweep import (
-    Progress,
     SweepConfig,
     build_parser,
     config_from_args,
@@ -127,18 +125,6 @@ def test_paired_differences_per_seed_and_per_cell() -> None:
     far = paired(a, [row(30.0, 95.0, 1, placed=30), row(31.0, 96.0, 2, placed=31)])
     assert not far['cells'][0]['within_noise']
     assert not any(p['within_noise'] for p in far['pairs'])
-
-
-def test_progress_is_one_line_rewritten_in_place() -> None:
-    stream = io.StringIO()
-    progress = Progress(4, stream)
-    progress.update()
-    progress.done = 2
-    progress.update('delta SPT PR 20 seed 1: ST 8.0 SR 50 %')
-    progress.close()
-    text = stream.getvalue()
-    assert text.count('\r') == 2 and text.count('\n') == 1
-    assert '2/4 trials' in text and '[############............]' in text
 
 
 def test_csv_columns_are_stable() -> None:
