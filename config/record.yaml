@@ -10,6 +10,7 @@ recorder:
       - /raapwaste/grasps
       - /raapwaste/sim/events
       - /raapwaste/metrics
+      - /raapwaste/executor/plan   # the plans begun: `raapwaste report BAG` draws them
       - /joint_states
       - /clock
     all_topics: false

@@ -43,10 +43,10 @@ from raapwaste_executor.records import GripperReply, JointStateSample, Outcome
 from raapwaste_executor.stop import ProtectiveStopLatch
 from raapwaste_executor.tracking import RealTimeFactor, RoundTrips, is_standstill
 from raapwaste_msgs.action import ExecutePlan, FollowJointTrajectory
-from raapwaste_msgs.msg import GripperState
+from raapwaste_msgs.msg import GripperState, ManipulationPlan
 from raapwaste_msgs.srv import CommandGripper
 from raapwaste_robots.plans import GripperCommand
-from raapwaste_runtime.diagnostic_names import EXECUTOR_STOP
+from raapwaste_runtime.diagnostic_names import EXECUTOR_STOP, PLAN_TOPIC
 from raapwaste_runtime.node_main import ACTION_RESULT_TIMEOUT_S, run_node
 from raapwaste_runtime.pace_report import PaceReporter
 from raapwaste_runtime.parameters import declare_parameters
@@ -126,6 +126,8 @@ class ExecutorNode(Node):
     ``/raapwaste/protective_stop`` (Bool, true = stop).
     Services: ``/raapwaste/protective_stop`` and ``/raapwaste/reset_protective_stop`` (Trigger).
     Publisher: ``/diagnostics`` (DiagnosticArray): the latch, standstill, outcome counts.
+    Publisher: ``/raapwaste/executor/plan`` (ManipulationPlan): each plan as it begins (its
+    first segment sent), for the trial's timeline and the live view.
     Parameters: see ``raapwaste_executor.config.PARAMS`` (``config/executor.yaml``).
 
     The protective stop is a software latch; real safety belongs to the certified robot
@@ -179,6 +181,8 @@ class ExecutorNode(Node):
         self.create_service(Trigger, STOP_NAME, self._on_stop_service, callback_group=group)
         self.create_service(Trigger, RESET_SERVICE, self._on_reset, callback_group=group)
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        # The plan whose first segment goes out now: the trial's timeline, the live view.
+        self._plan_pub = self.create_publisher(ManipulationPlan, PLAN_TOPIC, 10)
         self.create_timer(1.0 / self.config.monitor_rate_hz, self._on_tick, callback_group=group)
         self.create_timer(self.config.diagnostics_period_s, self._publish_diagnostics,
                           callback_group=group)
@@ -328,6 +332,8 @@ class ExecutorNode(Node):
         # The segment's trajectory goes to the controller exactly as the planner made it.
         goal = FollowJointTrajectory.Goal(trajectory=active.plan_msg.segments[index].trajectory)
         active.sent_s[index] = self._now_s()
+        if index == 0:
+            self._plan_pub.publish(active.plan_msg)
         future = self._controller.send_goal_async(goal)
         future.add_done_callback(lambda f: self._post(
             lambda: self._on_goal_response(active, index, f)))

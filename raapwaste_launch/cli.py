@@ -4,6 +4,7 @@
     raapwaste launch config/launch/sorting_trial.yaml [--set robot=delta ...]
     raapwaste record ... / raapwaste replay ...   (MCAP bags)
     raapwaste sweep ... / raapwaste headless ...   (grids of trials; one trial without DDS)
+    raapwaste report RUN_DIR|BAG   (a trial's timeline and ST/SR pictures)
 
 Each command returns an exit code and reports an error in one line, not a traceback.
 """
@@ -70,6 +71,12 @@ def _sweep(argv: list[str]) -> int:
     return sweep_main(argv)
 
 
+def _report(argv: list[str]) -> int:
+    from raapwaste_launch.report_cli import report_main
+
+    return report_main(argv)
+
+
 def _headless(argv: list[str]) -> int:
     from raapwaste_launch.headless import main as headless_main
 
@@ -80,6 +87,8 @@ DELEGATED: dict[str, tuple[Callable[[list[str]], int], str]] = {
     'record': (_record, 'record topics to an MCAP bag'),
     'replay': (_replay, 'replay an MCAP bag into the graph'),
     'sweep': (_sweep, 'run a grid of trials, CSV and plots'),
+    'report': (_report, "redraw a trial's timeline and ST/SR pictures from its report or a "
+               'bag'),
     'headless': (_headless, 'run one trial in one process without DDS (same libraries, for '
                  'speed)'),
 }

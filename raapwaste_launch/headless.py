@@ -47,6 +47,7 @@ from raapwaste_perception.grasp import GraspGenerator
 from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.loader import load_cell, load_robot
 from raapwaste_robots.materials import SORTED_MATERIALS
+from raapwaste_robots.model import RobotModel
 from raapwaste_runtime.quiet import VERBOSE_ENV
 from raapwaste_runtime.scoped import environment, stdout_fd_to
 from raapwaste_scheduler.config import SchedulerConfig
@@ -57,9 +58,12 @@ from raapwaste_sim.events import ground_truth_detections
 from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport, report_document
 from raapwaste_sim.rates import RateSchedule
 from raapwaste_sim.settings import SimSettings, build_world
+from raapwaste_sim.timeline import TimelineRecorder
 from raapwaste_sim.world import SimWorld
 
 MODE = 'headless (one process, no DDS)'
+SAMPLE_PERIOD_S = 1.0
+"""Sim seconds between the timeline's samples of ST and SR (the metrics node's publish period)."""
 SIM_NODE = 'raapwaste_sim'
 TRIAL_KEYS = ('robot', 'gripper', 'rule', 'placement_rate_per_min', 'seed', 'duration_s',
               'detector')
@@ -83,9 +87,11 @@ def node_parameters(options: TrialOptions,
 
 
 def report_dict(report: MetricsReport, trial: Mapping[str, Any],
-                run: Mapping[str, Any]) -> dict[str, Any]:
+                run: Mapping[str, Any],
+                timeline: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The metrics node's ``report.json`` content, plus ``mode`` and ``run`` (how it ran)."""
-    return {**report_document(report, trial, real_time_factor=run.get('real_time_factor')),
+    return {**report_document(report, trial, real_time_factor=run.get('real_time_factor'),
+                              timeline=timeline),
             'mode': MODE, 'run': dict(run)}
 
 
@@ -101,6 +107,8 @@ class _Cell:
     ports: HeadlessPorts
     sorting: SortingConfig
     metrics: MetricsAccumulator
+    robot: RobotModel
+    timeline: TimelineRecorder
 
 
 def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
@@ -130,8 +138,10 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     ports = HeadlessPorts(world, scheduler, executor, robot, sorting.home_lead_s,
                           planning_time_scale)
     bins = {m: cell.material_bins.get(m.value, m.value) for m in SORTED_MATERIALS}
+    timeline = TimelineRecorder([options.robot])
+    executor.on_plan = lambda plan: timeline.add_plan(options.robot, plan)
     return _Cell(world, settings, generator, scheduler, executor, ports, sorting,
-                 MetricsAccumulator(bins))
+                 MetricsAccumulator(bins), robot, timeline)
 
 
 def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:
@@ -193,17 +203,21 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
     root = create_root(Ports(ports, ports, ports, ports, ports, ports), cell.sorting)
     progress = None if out is None else ProgressReport(options.duration_s, 'trial', 's sim',
                                                        out)
-    next_progress_s = 1.0
+    next_sample_s = SAMPLE_PERIOD_S
     world.setup()
     try:
         world_wall0 = time.perf_counter()
         while world.t_s < options.duration_s - 1e-9:
-            if progress is not None and world.t_s >= next_progress_s:
-                next_progress_s += 1.0
+            if world.t_s >= next_sample_s:  # as the metrics node's timer: ST, SR so far
+                next_sample_s += SAMPLE_PERIOD_S
                 now = cell.metrics.report(world.t_s)
-                progress.update_to(world.t_s, f'ST {now.st_per_min:.1f}/min, SR '
-                                              f'{now.sr_percent:.0f} %')
-            cell.metrics.add_events(world.step())
+                cell.timeline.add_sample(world.t_s, now.st_per_min, now.sr_percent)
+                if progress is not None:
+                    progress.update_to(world.t_s, f'ST {now.st_per_min:.1f}/min, SR '
+                                                  f'{now.sr_percent:.0f} %')
+            events = world.step()
+            cell.metrics.add_events(events)
+            cell.timeline.add_events(events)
             t = world.t_s
             executor.poll_controller()
             if rates.is_due('joints', t):
@@ -228,6 +242,9 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
         world.close()
         cell.scheduler.close()
     report = cell.metrics.report(options.duration_s)
+    cell.timeline.add_sample(options.duration_s, report.st_per_min, report.sr_percent)
+    timeline = cell.timeline.document(options.duration_s, s.sim.belt.speed_mps,
+                                      {options.robot: cell.robot})
     import py_trees  # the tree's statistics live on its blackboard
     tree_stats = dict(py_trees.blackboard.Blackboard.get(f'{NAMESPACE}/stats'))
     wall_s = time.perf_counter() - wall0
@@ -237,14 +254,18 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
            'executor_outcomes': dict(executor.outcomes), 'tree': tree_stats,
            'sim_riding': world.riding_counts, **counts}
     trial = {k: asdict(options)[k] for k in TRIAL_KEYS}
-    result = report_dict(report, trial, run)
+    result = report_dict(report, trial, run, timeline)
     if options.report_dir:
         path = Path(options.report_dir) / 'report.json'
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(result, indent=2, sort_keys=True))
+        from raapwaste_launch.report_plots import draw_report
+        draw_report(result, path.parent)
     if out is not None:
         print(f'result ({MODE}): {summary(result)}   [{wall_s:.1f} s wall, real-time factor '
               f"{run['real_time_factor']:.1f}]" + (f'\nreport: {options.report_dir}/report.json'
+                                                   f'\npictures: {options.report_dir}/'
+                                                   'timeline.png, metrics.png'
                                                    if options.report_dir else ''),
               file=out, flush=True)
     return result

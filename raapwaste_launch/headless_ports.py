@@ -112,6 +112,9 @@ class InProcessExecutor:
         self._queue: PlanQueue[_Execution] = PlanQueue(lambda e: e.machine, config.queue_depth)
         self._last_goal: GoalHandle | None = None
         self.gripper_queue = GripperSchedule()  # the sim node's queue of timed commands
+        self.on_plan: Callable[[Plan], None] | None = None
+        """Told each plan as its first segment goes to the controller (the timeline), as the
+        node publishes it on /raapwaste/executor/plan."""
 
     def execute(self, plan: Plan) -> _Execution:
         """Accept a plan (as the action server: it begins at once, or waits behind the running
@@ -189,6 +192,8 @@ class InProcessExecutor:
     def send_segment(self, execution: _Execution, index: int) -> list[Command]:
         assert execution.plan is not None and execution.machine is not None
         world = self.world
+        if index == 0 and self.on_plan is not None:
+            self.on_plan(execution.plan)
         trajectory = inprocess.controller_goal(execution.plan.segments[index])
         goal = world.controller.submit(trajectory, world.t_s, world.joint_state().positions)
         self._last_goal = goal

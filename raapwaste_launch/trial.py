@@ -202,7 +202,11 @@ def _run_trial(options: TrialOptions, description: Path) -> int:
     report_path = report_dir / 'report.json'
     if code == 0 and report_path.exists():
         report = json.loads(report_path.read_text())
+        from raapwaste_launch.report_plots import draw_report
+        pictures = draw_report(report, report_dir)
         print(f'\nresult: {summary(report)}\nreport: {report_path}', flush=True)
+        if pictures:
+            print(f'pictures: {", ".join(str(p) for p in pictures)}', flush=True)
         pacing = report.get('pacing') or {}
         if pacing:
             lags = {name: node['max_lag_s'] for name, node in pacing.get('nodes', {}).items()}

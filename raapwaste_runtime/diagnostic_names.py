@@ -11,3 +11,6 @@ EXECUTOR_STOP = 'raapwaste_executor: protective stop'
 
 SIM_PACING = 'raapwaste_sim: pacing'
 """Values: ``raapwaste_sim.pacing.Pacer.summary`` flattened (``to_values``)."""
+
+PLAN_TOPIC = '/raapwaste/executor/plan'
+"""ManipulationPlan: each plan as the executor begins it (its first segment sent)."""

@@ -11,7 +11,13 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from raapwaste_msgs.action import FollowJointTrajectory
-from raapwaste_msgs.msg import DetectedObject, DetectedObjectArray, MaterialCounts, SortingMetrics
+from raapwaste_msgs.msg import (
+    DetectedObject,
+    DetectedObjectArray,
+    ManipulationPlan,
+    MaterialCounts,
+    SortingMetrics,
+)
 from raapwaste_msgs.msg import GripperCommand as GripperCommandMsg
 from raapwaste_msgs.msg import GripperState as GripperStateMsg
 from raapwaste_msgs.msg import SimEvent as SimEventMsg
@@ -23,6 +29,7 @@ from raapwaste_sim.controller import ControllerFeedback, JointTolerance, Traject
 from raapwaste_sim.events import EventKind, GroundTruthDetection, SimEvent
 from raapwaste_sim.gripper import GripperCommand, GripperKind, GripperState
 from raapwaste_sim.metrics import Counts, MetricsReport, headline
+from raapwaste_sim.timeline import SegmentSpan
 from raapwaste_sim.trajectory import TrajectoryPoint
 
 CONVEYOR_FRAME = 'conveyor'
@@ -182,3 +189,16 @@ def sim_event_from_msg(msg: SimEventMsg) -> SimEvent:
     p = msg.pose.position
     return SimEvent(time_to_s(msg.header.stamp), kind, object_id, material,
                     (p.x, p.y, p.z), msg.bin)
+
+
+def segment_spans_from_plan_msg(msg: ManipulationPlan) -> list[SegmentSpan]:
+    """The segments of a plan the executor began: each from its trajectory's stamp (its
+    absolute start) for its last point's time from start."""
+    spans = []
+    for segment in msg.segments:
+        start = time_to_s(segment.trajectory.header.stamp)
+        points = segment.trajectory.points
+        duration = (points[-1].time_from_start.sec + points[-1].time_from_start.nanosec * 1e-9
+                    if points else 0.0)
+        spans.append(SegmentSpan(segment.name, start, start + duration, int(msg.object_id)))
+    return spans

@@ -126,12 +126,15 @@ def headline(report: MetricsReport) -> dict[str, float]:
 def report_document(report: MetricsReport, trial: Mapping[str, object],
                     rejected: Mapping[str, int] | None = None,
                     pacing: Mapping[str, object] | None = None,
-                    real_time_factor: float | None = None) -> dict[str, object]:
+                    real_time_factor: float | None = None,
+                    timeline: Mapping[str, object] | None = None) -> dict[str, object]:
     """``report.json``: ``metrics`` (the headline), ``counts`` and ``by_material`` (the counts
     behind it), ``rejected`` (inputs not counted, by reason; ``rejected`` adds the caller's
     own), ``trial`` (its settings), ``pacing`` (how the graph kept pace, from
-    :mod:`raapwaste_sim.pacing`, or None), ``valid`` (False when the pacing says so) and
-    ``real_time_factor_reached`` (sim s per wall s over the trial, None unknown)."""
+    :mod:`raapwaste_sim.pacing`, or None), ``valid`` (False when the pacing says so),
+    ``real_time_factor_reached`` (sim s per wall s over the trial, None unknown) and, when
+    given, ``timeline`` (:meth:`raapwaste_sim.timeline.TimelineRecorder.document`: the
+    pieces' windows and ends, the robots' segments, ST and SR over time)."""
     full = report.to_dict()
     merged = Counter(report.rejected)
     merged.update(rejected or {})
@@ -140,7 +143,8 @@ def report_document(report: MetricsReport, trial: Mapping[str, object],
             'trial': dict(trial), 'pacing': dict(pacing) if pacing is not None else None,
             'valid': bool(pacing.get('valid', True)) if pacing is not None else True,
             'real_time_factor_reached': (round(real_time_factor, 3) if real_time_factor is not None
-                                         and math.isfinite(real_time_factor) else None)}
+                                         and math.isfinite(real_time_factor) else None),
+            **({'timeline': dict(timeline)} if timeline is not None else {})}
 
 
 def _percent(part: int, whole: int) -> float:

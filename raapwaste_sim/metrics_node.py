@@ -17,16 +17,18 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
-from raapwaste_msgs.msg import DetectedObjectArray, SimEvent, SortingMetrics
+from raapwaste_msgs.msg import DetectedObjectArray, ManipulationPlan, SimEvent, SortingMetrics
 from raapwaste_robots import load_cell
+from raapwaste_robots.loader import load_robot
 from raapwaste_robots.materials import SORTED_MATERIALS
-from raapwaste_robots.model import RobotConfigError
-from raapwaste_runtime.diagnostic_names import EXECUTOR_STOP, SIM_PACING
+from raapwaste_robots.model import RobotConfigError, RobotModel
+from raapwaste_runtime.diagnostic_names import EXECUTOR_STOP, PLAN_TOPIC, SIM_PACING
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.parameters import ParamSpec, declare_parameters
 from raapwaste_sim import conversions as conv
 from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport, report_document
 from raapwaste_sim.pacing import summary_from_values
+from raapwaste_sim.timeline import TimelineRecorder
 
 _GRACE_S = 0.5
 UNKNOWN_EVENT = 'SimEvent of an unknown code'
@@ -60,7 +62,8 @@ class MetricsNode(Node):
     """Node ``raapwaste_metrics`` (runs on sim time).
 
     Subscriptions: ``/raapwaste/sim/events`` (SimEvent, reliable, depth 1000),
-    ``/raapwaste/detections`` (DetectedObjectArray).
+    ``/raapwaste/detections`` (DetectedObjectArray), ``/raapwaste/executor/plan``
+    (ManipulationPlan: the timeline's segments).
     Publisher: ``/raapwaste/metrics`` (SortingMetrics) at ``publish_rate_hz``.
     At ``duration_s`` of sim time it writes ``<report_dir>/report.json``
     (:func:`raapwaste_sim.metrics.report_document`; an event of unknown code is rejected there
@@ -96,6 +99,11 @@ class MetricsNode(Node):
         self._progress_period_s = float(v['progress_period_s'])
         self._next_progress_s = self._progress_period_s
         self._unknown_events = 0
+        # The timeline: the same events, the plans as the executor began them, ST and SR at
+        # each publish; the pickable windows come from the robot's model when the report is made.
+        self._timeline = TimelineRecorder([str(v['robot'])] if v['robot'] else [])
+        self._belt_speed_mps = cell.belt_speed_mps
+        self.create_subscription(ManipulationPlan, PLAN_TOPIC, self._on_plan, 10)
         self._trial = {name: v[name] for name in (
             'robot', 'gripper', 'rule', 'placement_rate_per_min', 'seed', 'duration_s',
             'detector')}
@@ -114,6 +122,12 @@ class MetricsNode(Node):
         # sim runs on through the grace period and the graph's shutdown) is after the trial.
         if self._duration_s <= 0 or event.t_s <= self._duration_s:
             self._acc.add_event(event)
+            self._timeline.add_event(event)
+
+    def _on_plan(self, msg: ManipulationPlan) -> None:
+        robot = str(self._trial['robot']) or 'robot'
+        for span in conv.segment_spans_from_plan_msg(msg):
+            self._timeline.add_segment(robot, span)
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         """The sim's pacing figures and the executor's late plans, for the report."""
@@ -137,6 +151,8 @@ class MetricsNode(Node):
         elapsed = min(t, self._duration_s) if self._duration_s > 0 else t
         report = self._acc.report(elapsed)
         self._publisher.publish(conv.metrics_msg(report, t))
+        if t > 0.0:
+            self._timeline.add_sample(elapsed, report.st_per_min, report.sr_percent)
         if 0.0 < self._next_progress_s <= elapsed and (
                 self._duration_s <= 0 or elapsed < self._duration_s):
             self._next_progress_s += self._progress_period_s * math.ceil(
@@ -177,12 +193,29 @@ class MetricsNode(Node):
         partial = path.with_suffix('.json.partial')
         pacing = None if self._pacing is None else {**self._pacing,
                                                      'late_plans': self._late_plans}
-        document = report_document(report, self._trial, unknown, pacing, self._speed)
+        self._timeline.add_sample(self._duration_s, report.st_per_min, report.sr_percent)
+        document = report_document(report, self._trial, unknown, pacing, self._speed,
+                                   self._timeline.document(self._duration_s,
+                                                           self._belt_speed_mps,
+                                                           self._robot_models()))
         partial.write_text(json.dumps(document, indent=2, sort_keys=True))
         if not document['valid']:
             self.get_logger().error(f'trial NOT VALID: the graph did not keep pace ({pacing})')
         partial.replace(path)
         self.get_logger().info(f'report written to {path}')
+
+
+    def _robot_models(self) -> dict[str, RobotModel]:
+        """The trial's robot (for the pieces' pickable windows); none if it cannot load."""
+        robot, gripper = str(self._trial['robot']), str(self._trial['gripper']) or 'vacuum'
+        if not robot:
+            return {}
+        try:
+            return {robot: load_robot(robot, gripper)}
+        except (RobotConfigError, OSError, ValueError) as exc:
+            self.get_logger().warning(f'no pickable windows in the timeline: robot {robot!r} '
+                                      f'did not load ({exc})')
+            return {}
 
 
 def main(args: Sequence[str] | None = None) -> int:

@@ -43,7 +43,10 @@ def test_headless_report_matches_the_metrics_nodes_file(rclpy_context: object,
     finally:
         node.destroy_node()
     graph = json.loads((tmp_path / 'report.json').read_text())
-    headless = json.loads(json.dumps(report_dict(report, TRIAL, {'wall_s': 1.0})))
+    from raapwaste_sim.timeline import TimelineRecorder
+
+    timeline = TimelineRecorder([str(TRIAL['robot'])]).document(60.0, 0.35)
+    headless = json.loads(json.dumps(report_dict(report, TRIAL, {'wall_s': 1.0}, timeline)))
     assert keys(headless) - keys(graph) == {'/mode', '/run/wall_s'}
     assert keys(graph) <= keys(headless)
     assert headless['mode'] == MODE
