@@ -3,6 +3,7 @@
     raapwaste sweep [--config config/sweep.yaml] [--robots ur5e delta] [--rules FIFO SPT]
                     [--placement-rates 5 10 ...] [--seeds 1 2] [--duration-s 600]
                     [--mode headless|graph] [--workers N] [--out DIR] [--json]
+                    [--cluster tcp://HOST:8786]
 
 ``--mode headless`` (default) runs each trial in one process without DDS
 (:mod:`raapwaste_launch.headless`), ``--workers`` of them at a time (a process pool,
@@ -10,7 +11,10 @@
 (:func:`raapwaste_launch.trial.run_trial`, real-time factor 2), one trial at a time. A progress
 line on stderr; into the output folder: ``sweep.csv`` (one row per trial), ``st_vs_pr.png`` and
 ``sr_vs_pr.png`` (the paper's Figures 7 and 8) and ``summary.json``. With ``--json`` that summary
-is the only thing on stdout. Values come from the config file's ``raapwaste_sweep:
+is the only thing on stdout. ``--cluster tcp://HOST:8786`` runs the headless trials on a Dask
+distributed cluster instead (:mod:`raapwaste_launch.sweep_runner`): rows stream into the CSV as
+trials finish, a failed or lost trial is retried once, and a re-run skips the trials already in
+the CSV. Values come from the config file's ``raapwaste_sweep:
 ros__parameters:``, then the options.
 """
 
@@ -24,7 +28,6 @@ import sys
 import time
 import traceback
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import IO, Any
@@ -32,6 +35,16 @@ from typing import IO, Any
 import yaml
 
 from raapwaste_launch.progress import ProgressReport
+from raapwaste_launch.sweep_runner import (
+    Backend,
+    CsvStream,
+    DaskBackend,
+    PoolBackend,
+    done_keys,
+    done_rows,
+    run_trials,
+    trial_key,
+)
 from raapwaste_launch.sweep_stats import cells, failed_row, row_from_report, table, write_csv
 from raapwaste_launch.trial import GRIPPERS, REPO, ROBOTS, TrialOptions
 from raapwaste_runtime.quiet import VERBOSE_ENV, verbose
@@ -56,6 +69,9 @@ class SweepConfig:
     workers: int = 0
     planning_time_scale: float = 1.0
     output_dir: str = 'runs/sweep'
+    cluster: str = ''
+    """A Dask scheduler's address (tcp://HOST:8786) to run the headless trials on; '' = a
+    local process pool."""
 
     def check(self) -> None:
         """Raises ValueError naming the bad value and what is allowed."""
@@ -80,6 +96,12 @@ class SweepConfig:
             raise ValueError(f'workers {self.workers}: in [0, 256] (0 = os.cpu_count())')
         if not self.planning_time_scale >= 0:
             raise ValueError(f'planning_time_scale {self.planning_time_scale}: must be >= 0')
+        if self.cluster and not self.cluster.startswith(('tcp://', 'tls://')):
+            raise ValueError(f'cluster {self.cluster!r}: a Dask scheduler address, '
+                             'tcp://HOST:PORT or tls://HOST:PORT')
+        if self.cluster and self.mode != 'headless':
+            raise ValueError(f'cluster {self.cluster!r}: runs headless trials only (mode '
+                             f'{self.mode!r})')
 
     @property
     def worker_count(self) -> int:
@@ -128,6 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--planning-time-scale', type=float,
                         help='headless: sim s per wall s of planning (0 = instant)')
     parser.add_argument('--out', help='output folder')
+    parser.add_argument('--cluster', metavar='tcp://HOST:8786',
+                        help='run the headless trials on this Dask scheduler\'s workers '
+                             '(default: a local process pool)')
     parser.add_argument('--json', action='store_true', help='print one JSON summary on stdout')
     parser.add_argument('--verbose', action='store_true',
                         help="show the libraries' own output (pybullet's banner and warnings)")
@@ -143,7 +168,7 @@ def config_from_args(args: argparse.Namespace) -> SweepConfig:
                        ('seeds', args.seeds), ('duration_s', args.duration_s),
                        ('mode', args.mode), ('workers', args.workers),
                        ('planning_time_scale', args.planning_time_scale),
-                       ('output_dir', args.out)):
+                       ('output_dir', args.out), ('cluster', args.cluster)):
         if value is not None:
             values[key] = value
     for key in ('robots', 'rules', 'placement_rates_per_min', 'seeds'):
@@ -213,26 +238,33 @@ def _label(row: Mapping[str, Any]) -> str:
                                   if not row['error'] else 'FAILED'))
 
 
-def run_grid(config: SweepConfig, out_dir: Path | None = None) -> Iterator[dict[str, Any]]:
-    """Yield each trial's row as it finishes (headless: a process pool; graph: in order)."""
-    trials = config.trials()
+def run_grid(config: SweepConfig, out_dir: Path | None = None,
+             trials: Sequence[TrialOptions] | None = None,
+             stream: IO[str] = sys.stderr) -> Iterator[dict[str, Any]]:
+    """Yield each trial's row as it finishes (headless: a process pool or the Dask cluster,
+    each failed or lost trial retried once; graph: in order)."""
+    trials = config.trials() if trials is None else list(trials)
+    if not trials:
+        return
     if config.mode == 'graph':
         for options in trials:
             name = f'{options.robot}-{options.rule}-pr{options.placement_rate_per_min:g}-' \
                    f'seed{options.seed}'
             yield graph_row(options, (out_dir or Path(config.output_dir)) / 'trials' / name)
         return
-    with ProcessPoolExecutor(max_workers=min(config.worker_count, len(trials)),
-                             initializer=_quiet_worker) as pool:
-        # Longest first (many objects, the slower-planning arm), so no long trial runs alone
-        # at the end while the other workers idle.
-        order = sorted(trials, key=lambda t: (-t.placement_rate_per_min, t.robot != 'ur5e'))
-        pending: set[Future[dict[str, Any]]] = {
-            pool.submit(headless_row, asdict(t), config.planning_time_scale) for t in order}
-        while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in finished:
-                yield future.result()
+    backend: Backend = (DaskBackend(config.cluster) if config.cluster else
+                        PoolBackend(min(config.worker_count, len(trials)), _quiet_worker))
+    # Longest first (many objects, the slower-planning arm), so no long trial runs alone at the
+    # end while the other workers idle.
+    order = sorted(trials, key=lambda t: (-t.placement_rate_per_min, t.robot != 'ur5e'))
+
+    def retry(options: TrialOptions, error: str) -> None:
+        print(f'\nretrying {options.robot} {options.rule} PR {options.placement_rate_per_min:g} '
+              f'seed {options.seed} once: {error[:200]}', file=stream, flush=True)
+    try:
+        yield from run_trials(backend, headless_row, order, config.planning_time_scale, retry)
+    finally:
+        backend.close()
 
 
 def sweep(config: SweepConfig, stream: IO[str] = sys.stderr,
@@ -243,28 +275,41 @@ def sweep(config: SweepConfig, stream: IO[str] = sys.stderr,
     out_dir = Path(config.output_dir)
     if not out_dir.is_absolute():
         out_dir = REPO / out_dir
-    trials = config.trials()
-    workers = 1 if config.mode == 'graph' else min(config.worker_count, len(trials))
+    csv_path = out_dir / 'sweep.csv'
+    # Resume: the trials of an earlier run already in the CSV (without an error) are kept and
+    # not run again; the CSV is rewritten with them, and each new row is appended as it comes.
+    earlier = done_rows(csv_path)
+    grid = {trial_key({**asdict(t), 'mode': config.mode}): t for t in config.trials()}
+    rows: list[dict[str, Any]] = [r for r in earlier if trial_key(r) in grid]
+    trials = [t for key, t in grid.items() if key not in done_keys(rows)]
+    write_csv(rows, csv_path)
+    workers = 1 if config.mode == 'graph' else min(config.worker_count, max(len(trials), 1))
     mode_text = ('headless (one process, no DDS)' if config.mode == 'headless'
                  else 'full graph (one process a node, DDS)')
+    where = f'on the Dask cluster {config.cluster}' if config.cluster else f'{workers} at a time'
     print(f'RaapWaste sweep, {mode_text}: {len(trials)} trials of {config.duration_s:g} s sim '
-          f'time, {workers} at a time -> {out_dir}', file=stream, flush=True)
-    progress = ProgressReport(len(trials), 'sweep', 'trials', sys.stderr)
-    rows: list[dict[str, Any]] = []
+          f'time, {where} -> {out_dir}' + (f' ({len(rows)} already in {csv_path.name}: '
+                                          'skipped)' if rows else ''), file=stream, flush=True)
+    progress = ProgressReport(max(len(trials), 1), 'sweep', 'trials', sys.stderr)
     t0 = time.perf_counter()
-    for row in run_grid(config, out_dir):
-        rows.append(row)
-        if on_row is not None:
-            on_row(row)
-        progress.advance(1, _label(row))
-    progress.close()
+    csv_stream = CsvStream(csv_path)
+    try:
+        for row in run_grid(config, out_dir, trials, stream):
+            rows.append(row)
+            csv_stream.append(row)
+            if on_row is not None:
+                on_row(row)
+            progress.advance(1, _label(row))
+    finally:
+        csv_stream.close()
+        progress.close()
     wall_s = time.perf_counter() - t0
     rows.sort(key=lambda r: (r['robot'], r['rule'], r['placement_rate_per_min'], r['seed']))
-    csv_path = out_dir / 'sweep.csv'
     write_csv(rows, csv_path)
     cell_list = cells(rows)
     plots = plot_cells(cell_list, out_dir, mode_text)
-    summary = {'mode': mode_text, 'trials': len(rows),
+    summary = {'mode': mode_text, 'trials': len(rows), 'ran': len(trials),
+               'resumed': len(rows) - len(trials), 'cluster': config.cluster,
                'failed': sum(1 for r in rows if r['error']), 'wall_s': wall_s,
                'workers': workers, 'duration_s': config.duration_s, 'csv': str(csv_path),
                'plots': [str(p) for p in plots], 'cells': [c.as_dict() for c in cell_list],
