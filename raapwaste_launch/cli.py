@@ -48,7 +48,7 @@ def cmd_launch(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     from raapwaste_launch.trial import TrialOptions, run_trial
 
-    return run_trial(TrialOptions.from_args(args), verbose=args.verbose)
+    return run_trial(TrialOptions.from_args(args), verbose=args.verbose, view=args.view)
 
 
 # Commands whose own parser takes every argument after the command's name; each imports its

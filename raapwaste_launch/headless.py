@@ -28,7 +28,7 @@ import contextlib
 import json
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -37,22 +37,27 @@ from raapwaste_bt.behaviours import NAMESPACE
 from raapwaste_bt.config import SortingConfig
 from raapwaste_bt.ports import GripperStatus, Ports
 from raapwaste_bt.tree import create_root
+from raapwaste_bt.tree import snapshot as tree_snapshot
 from raapwaste_executor.config import ExecutorConfig, robot_limits
 from raapwaste_launch import inprocess
 from raapwaste_launch.headless_ports import HeadlessPorts, InProcessExecutor
+from raapwaste_launch.headless_view import VIEW_PERIOD_S, HeadlessView
 from raapwaste_launch.progress import ProgressReport
 from raapwaste_launch.trial import TRIAL_DESCRIPTION, TrialOptions, add_trial_arguments, summary
+from raapwaste_launch.viewer import CellView
 from raapwaste_perception.config import grasp_config
 from raapwaste_perception.grasp import GraspGenerator
 from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.loader import load_cell, load_robot
 from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_robots.model import RobotModel
+from raapwaste_robots.plans import Plan
 from raapwaste_runtime.quiet import VERBOSE_ENV
 from raapwaste_runtime.scoped import environment, stdout_fd_to
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.parameters import parameter_specs
 from raapwaste_scheduler.queue import PushOutcome
+from raapwaste_scheduler.records import GraspCandidate
 from raapwaste_scheduler.scheduler import Scheduler
 from raapwaste_sim.events import ground_truth_detections
 from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport, report_document
@@ -62,6 +67,8 @@ from raapwaste_sim.timeline import TimelineRecorder
 from raapwaste_sim.world import SimWorld
 
 MODE = 'headless (one process, no DDS)'
+VIEW_PORT = 8765
+"""The live view's port on localhost (Foxglove's default)."""
 SAMPLE_PERIOD_S = 1.0
 """Sim seconds between the timeline's samples of ST and SR (the metrics node's publish period)."""
 SIM_NODE = 'raapwaste_sim'
@@ -109,6 +116,7 @@ class _Cell:
     metrics: MetricsAccumulator
     robot: RobotModel
     timeline: TimelineRecorder
+    on_grasp: Callable[[GraspCandidate], None] | None = None
 
 
 def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
@@ -144,6 +152,23 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
                  MetricsAccumulator(bins), robot, timeline)
 
 
+def _live_view(cell: _Cell, view: CellView, out: IO[str] | None) -> HeadlessView:
+    """The Foxglove view of the trial, fed by the trial's own objects."""
+    live = HeadlessView(view, cell.world, cell.settings.sim.belt.speed_mps)
+    previous = cell.executor.on_plan
+
+    def on_plan(plan: Plan) -> None:
+        if previous is not None:
+            previous(plan)
+        live.on_plan(plan)
+    cell.executor.on_plan = on_plan
+    cell.on_grasp = live.on_grasp
+    if out is not None:
+        print(f'Foxglove live view on ws://127.0.0.1:{view.port} (layout: '
+              'config/foxglove/raapwaste.json)', file=out, flush=True)
+    return live
+
+
 def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:
     """The sim's ground-truth detector → the grasp generator → the scheduler's queue."""
     world = cell.world
@@ -165,13 +190,16 @@ def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:
         if grasp.gripper_kind is not kind:
             counts['grasps_rejected'] += 1
             continue
+        if cell.on_grasp is not None:
+            cell.on_grasp(grasp)
         result = cell.scheduler.push(grasp)
         counts['grasps_rejected' if result.outcome is PushOutcome.REJECTED
                else 'grasps_queued'] += 1
 
 
 def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
-                       out: IO[str] | None = None) -> dict[str, Any]:
+                       out: IO[str] | None = None,
+                       view: CellView | None = None) -> dict[str, Any]:
     """Run one trial headless; the report (see :func:`report_dict`).
 
     Args:
@@ -179,6 +207,7 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
             as fast as possible). With ``report_dir`` set, ``report.json`` is written there.
         planning_time_scale: Sim seconds per wall second of each scheduler decision.
         out: Where the progress lines go (None: nowhere).
+        view: The live view in Foxglove to feed (None: none); the caller closes it.
 
     Raises:
         HeadlessError: The detector is not ``ground_truth``.
@@ -204,14 +233,22 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
     progress = None if out is None else ProgressReport(options.duration_s, 'trial', 's sim',
                                                        out)
     next_sample_s = SAMPLE_PERIOD_S
+    live = None if view is None else _live_view(cell, view, out)
+    next_view_s = 0.0
     world.setup()
     try:
         world_wall0 = time.perf_counter()
         while world.t_s < options.duration_s - 1e-9:
+            if live is not None and world.t_s >= next_view_s:
+                next_view_s += VIEW_PERIOD_S
+                live.update()
             if world.t_s >= next_sample_s:  # as the metrics node's timer: ST, SR so far
                 next_sample_s += SAMPLE_PERIOD_S
                 now = cell.metrics.report(world.t_s)
                 cell.timeline.add_sample(world.t_s, now.st_per_min, now.sr_percent)
+                if live is not None:
+                    live.metrics(world.t_s, now)
+                    live.tree(world.t_s, tree_snapshot(root))
                 if progress is not None:
                     progress.update_to(world.t_s, f'ST {now.st_per_min:.1f}/min, SR '
                                                   f'{now.sr_percent:.0f} %')
@@ -292,10 +329,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         # pybullet prints its build time and URDF warnings on fd 1: with --json, stdout holds
         # the one JSON object only
+        view = None
+        if args.view:
+            from raapwaste_robots.loader import load_robot
+
+            view = CellView(load_robot(options.robot, options.gripper), load_cell(), VIEW_PORT)
         with stdout_fd_to(2) if args.json else contextlib.nullcontext(), \
                 environment(**{VERBOSE_ENV: '1'}) if args.verbose else contextlib.nullcontext():
-            result = run_headless_trial(options, args.planning_time_scale,
-                                        out=sys.stderr if args.json else sys.stdout)
+            try:
+                result = run_headless_trial(options, args.planning_time_scale,
+                                            out=sys.stderr if args.json else sys.stdout,
+                                            view=view)
+            finally:
+                if view is not None:
+                    view.close()
     except ValueError as err:
         print(f'error: {err}', file=sys.stderr)
         return 2

@@ -121,6 +121,9 @@ def add_trial_arguments(parser: argparse.ArgumentParser) -> None:
                              '(camera images through raapwaste_perception)')
     parser.add_argument('--report-dir', default='',
                         help='where the report goes (default runs/<time>/<robot>-<rule>)')
+    parser.add_argument('--view', action='store_true',
+                        help='serve the live view in Foxglove on ws://127.0.0.1:8765 (layout: '
+                             'config/foxglove/raapwaste.json)')
     parser.add_argument('--verbose', action='store_true',
                         help="show the libraries' own output (pybullet's banner and URDF "
                              'warnings) and rcutils\' full log lines')
@@ -156,18 +159,19 @@ def progress_hook(progress: ProgressReport) -> Callable[[str, str], bool]:
 
 
 def run_trial(options: TrialOptions, description: Path = TRIAL_DESCRIPTION,
-              verbose: bool = False) -> int:
+              verbose: bool = False, view: bool = False) -> int:
     """Launch the trial's graph, wait for its end, print the figures; the exit code.
 
     On a terminal a bar shows the trial's sim time, its ETA and the figures so far, and the
     nodes' lines scroll above it; elsewhere the metrics node's line each minute of sim time
     says the same. ``verbose``: the libraries' own output too (``RAAPWASTE_VERBOSE``).
+    ``view``: the graph gets the node ``raapwaste_viewer`` (the live view in Foxglove).
     """
     with environment(**{VERBOSE_ENV: '1'}) if verbose else contextlib.nullcontext():
-        return _run_trial(options, description)
+        return _run_trial(options, description, view)
 
 
-def _run_trial(options: TrialOptions, description: Path) -> int:
+def _run_trial(options: TrialOptions, description: Path, view: bool = False) -> int:
     from raapwaste_launch.description import LaunchDescriptionError, load_description
     from raapwaste_launch.launcher import Launcher, LaunchExit
 
@@ -176,6 +180,7 @@ def _run_trial(options: TrialOptions, description: Path) -> int:
         options.check()
         overrides: dict[str, object] = dict(asdict(options))
         overrides['camera_enabled'] = options.detector == 'perception'
+        overrides['view'] = view
         if terminal:  # the bar's steps: a hundred over the trial, at most one a sim second
             overrides['progress_period_s'] = max(1.0, options.duration_s / 100.0)
         graph = load_description(description, overrides)

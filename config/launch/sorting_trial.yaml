@@ -13,6 +13,7 @@ settings:
   camera_enabled: false         # render camera images (needed by perception; ~90 ms a frame)
   report_dir: runs/latest
   progress_period_s: 60.0       # sim s between the metrics node's progress lines
+  view: false                   # the live view in Foxglove (raapwaste-viewer), ws://127.0.0.1:8765
 
 nodes:
   - name: raapwaste_sim
@@ -73,3 +74,10 @@ nodes:
       detector: ${detector}
       gripper: ${gripper}
     ends_launch: true
+  - name: raapwaste_viewer
+    executable: raapwaste-viewer
+    only_if: {view: true}
+    params_files: [config/common.yaml]
+    parameters:
+      robot: ${robot}
+      gripper: ${gripper}

@@ -1,0 +1,89 @@
+"""Benchmark: what the live view in Foxglove costs the trial, in real-time factor.
+
+The same trial (UR5e, SPT, PR 20, seed 1, ``--real-time-factor max``: as fast as the paced
+graph keeps up) runs without and with the view (``raapwaste run --view``: the node
+``raapwaste-viewer`` serving ws://127.0.0.1), alternating, ``--repeats`` times each; the figure
+is the drop of the median real-time factor reached (the target: at most 10 %). No client is
+connected: the view's cost without one is what every ``--view`` run pays; a connected client
+adds the encoding of what it subscribes to (``--mode headless`` measures the view fed in
+process, where that cost is the trial's own).
+
+Usage: python -m bench.bench_viewer [--duration-s 60] [--repeats 2] [--mode graph|headless]
+       [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import statistics
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+from raapwaste_launch.trial import MAX_REAL_TIME_FACTOR, TrialOptions
+
+
+def graph_factor(duration_s: float, view: bool, folder: Path) -> float:
+    from raapwaste_launch.trial import run_trial
+
+    options = TrialOptions(duration_s=duration_s, real_time_factor=MAX_REAL_TIME_FACTOR,
+                           report_dir=str(folder))
+    with contextlib.redirect_stdout(io.StringIO()):
+        code = run_trial(options, view=view)
+    if code != 0:
+        raise RuntimeError(f'the trial (view {view}) exited {code}')
+    return float(json.loads((folder / 'report.json').read_text())['real_time_factor_reached'])
+
+
+def headless_factor(duration_s: float, view: bool, folder: Path) -> float:
+    from raapwaste_launch.headless import run_headless_trial
+    from raapwaste_launch.viewer import CellView
+    from raapwaste_robots import load_cell
+    from raapwaste_robots.loader import load_robot
+
+    options = TrialOptions(duration_s=duration_s, report_dir='')
+    cell_view = CellView(load_robot('ur5e'), load_cell(), port=0) if view else None
+    try:
+        report = run_headless_trial(options, 0.0, view=cell_view)
+    finally:
+        if cell_view is not None:
+            cell_view.close()
+    return float(report['run']['real_time_factor'])
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--duration-s', type=float, default=60.0)
+    parser.add_argument('--repeats', type=int, default=2)
+    parser.add_argument('--mode', choices=('graph', 'headless'), default='graph')
+    parser.add_argument('--json', action='store_true')
+    args = parser.parse_args(argv)
+    measure = graph_factor if args.mode == 'graph' else headless_factor
+    factors: dict[str, list[float]] = {'without': [], 'with': []}
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(args.repeats):
+            for name in ('without', 'with'):
+                factors[name].append(measure(args.duration_s, name == 'with',
+                                             Path(tmp) / f'{name}-{i}'))
+    without, with_view = (statistics.median(factors[k]) for k in ('without', 'with'))
+    cost_pct = 100.0 * (without - with_view) / without
+    result = {'mode': args.mode, 'duration_s': args.duration_s, 'factors': factors,
+              'median_without': without, 'median_with': with_view, 'cost_pct': cost_pct,
+              'target_pct': 10.0, 'met': cost_pct <= 10.0}
+    if args.json:
+        print(json.dumps(result, sort_keys=True))
+        return 0
+    print(f'{args.mode} trial, {args.duration_s:g} s sim, real-time factor reached '
+          f'(median of {args.repeats}):')
+    print(f"  without the view {without:6.2f}   {factors['without']}")
+    print(f"  with the view    {with_view:6.2f}   {factors['with']}")
+    print(f"  cost {cost_pct:+.1f} % (target <= 10 %): {'met' if result['met'] else 'NOT met'}")
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
