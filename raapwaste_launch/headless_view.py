@@ -4,6 +4,7 @@ from the topics)."""
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from raapwaste_launch.viewer import CellView, GraspView, PieceView
@@ -62,7 +63,5 @@ class HeadlessView:
 
 
 def _hull_xy(points: np.ndarray) -> tuple[tuple[float, float], ...]:
-    import cv2
-
     hull = cv2.convexHull(points.astype(np.float32)).reshape(-1, 2)
     return tuple((float(x), float(y)) for x, y in hull)

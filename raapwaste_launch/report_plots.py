@@ -28,6 +28,8 @@ from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
+from raapwaste_robots import load_cell  # noqa: E402
+
 ROW_S = 120.0
 """Sim seconds per row of the timeline."""
 MATERIAL_COLOURS = {'stone': '#8c8c8c', 'wood': '#b07a46', 'plastic': '#3b8fd6'}
@@ -135,7 +137,7 @@ def draw_timeline(report: Mapping[str, Any], path: Path, row_s: float = ROW_S) -
     rows = max(1, math.ceil(duration / row_s - 1e-9))
     row_height = 0.32 * (n_lanes + 1.4 * len(robots)) + 0.7
     fig, axes = plt.subplots(rows, 1, figsize=(16, rows * row_height + 1.4), squeeze=False)
-    right_bins = dict(report.get('material_bins') or DEFAULT_BINS)
+    right_bins = dict(load_cell().material_bins)  # config/cell.yaml: material -> its bin
     for i, ax in enumerate(axes[:, 0]):
         t0 = i * row_s
         _draw_row(ax, timeline, t0, t0 + row_s if rows > 1 else max(duration, 1e-3), lanes,
@@ -163,10 +165,6 @@ def draw_timeline(report: Mapping[str, Any], path: Path, row_s: float = ROW_S) -
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
-
-
-DEFAULT_BINS = {'stone': 'bin_stone', 'wood': 'bin_wood', 'plastic': 'bin_plastic'}
-"""config/cell.yaml's material bins, for a report that does not carry its own."""
 
 
 def draw_metrics(report: Mapping[str, Any], path: Path) -> Path:

@@ -279,7 +279,7 @@ def sweep(config: SweepConfig, stream: IO[str] = sys.stderr,
     # Resume: the trials of an earlier run already in the CSV (without an error) are kept and
     # not run again; the CSV is rewritten with them, and each new row is appended as it comes.
     earlier = done_rows(csv_path)
-    grid = {trial_key({**asdict(t), 'mode': config.mode}): t for t in config.trials()}
+    grid = {trial_key(asdict(t)): t for t in config.trials()}
     rows: list[dict[str, Any]] = [r for r in earlier if trial_key(r) in grid]
     trials = [t for key, t in grid.items() if key not in done_keys(rows)]
     write_csv(rows, csv_path)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -133,8 +134,6 @@ class ViewerNode(Node):
                 self._held = -1
 
     def _on_grasps(self, msg: GraspCandidateArray) -> None:
-        import math
-
         for c in msg.candidates:
             q = c.pose.orientation
             yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
