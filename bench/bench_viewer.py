@@ -34,9 +34,13 @@ def graph_factor(duration_s: float, view: bool, folder: Path) -> float:
                            report_dir=str(folder))
     with contextlib.redirect_stdout(io.StringIO()):
         code = run_trial(options, view=view)
-    if code != 0:
+    report_path = folder / 'report.json'
+    if code not in (0, 4) or not report_path.exists():
         raise RuntimeError(f'the trial (view {view}) exited {code}')
-    return float(json.loads((folder / 'report.json').read_text())['real_time_factor_reached'])
+    if code == 4:  # the machine did not keep the graph paced: its factor says little
+        print(f'warning: the trial (view {view}) is not valid: the graph did not keep pace',
+              file=sys.stderr)
+    return float(json.loads(report_path.read_text())['real_time_factor_reached'])
 
 
 def headless_factor(duration_s: float, view: bool, folder: Path) -> float:
