@@ -4,23 +4,26 @@ The same trial (UR5e, SPT, PR 20, seed 1, ``--real-time-factor max``: as fast as
 graph keeps up) runs without and with the view (``raapwaste run --view``: the node
 ``raapwaste-viewer`` serving ws://127.0.0.1), alternating, ``--repeats`` times each; the figure
 is the drop of the median real-time factor reached (the target: at most 10 %). No client is
-connected: the view's cost without one is what every ``--view`` run pays; a connected client
-adds the encoding of what it subscribes to (``--mode headless`` measures the view fed in
-process, where that cost is the trial's own).
+connected: the view's cost without one is what every ``--view`` run pays (the view builds only
+what a client subscribes to); ``--mode headless --client`` measures the view fed in process with
+a client watching every channel, where the encoding is the trial's own cost.
 
 Usage: python -m bench.bench_viewer [--duration-s 60] [--repeats 2] [--mode graph|headless]
-       [--json]
+       [--client] [--json]
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import io
 import json
 import statistics
 import sys
 import tempfile
+import threading
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -43,7 +46,27 @@ def graph_factor(duration_s: float, view: bool, folder: Path) -> float:
     return float(json.loads(report_path.read_text())['real_time_factor_reached'])
 
 
-def headless_factor(duration_s: float, view: bool, folder: Path) -> float:
+def watch_everything(port: int, stop: threading.Event) -> None:
+    """A Foxglove client that subscribes to every channel and reads all it is sent."""
+    from websockets.sync.client import connect
+
+    with connect(f'ws://127.0.0.1:{port}', subprotocols=['foxglove.sdk.v1']) as ws:
+        subscribed: set[int] = set()
+        while not stop.is_set():
+            try:
+                frame = ws.recv(timeout=0.5)
+            except TimeoutError:
+                continue
+            if isinstance(frame, str) and json.loads(frame).get('op') == 'advertise':
+                ids = [c['id'] for c in json.loads(frame)['channels']
+                       if c['id'] not in subscribed]
+                subscribed.update(ids)
+                ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                    {'id': i, 'channelId': i} for i in ids]}))
+
+
+def headless_factor(duration_s: float, view: bool, folder: Path,
+                    client: bool = False) -> float:
     from raapwaste_launch.headless import run_headless_trial
     from raapwaste_launch.viewer import CellView
     from raapwaste_robots import load_cell
@@ -51,9 +74,18 @@ def headless_factor(duration_s: float, view: bool, folder: Path) -> float:
 
     options = TrialOptions(duration_s=duration_s, report_dir='')
     cell_view = CellView(load_robot('ur5e'), load_cell(), port=0) if view else None
+    stop = threading.Event()
+    watcher = None
+    if cell_view is not None and client:
+        watcher = threading.Thread(target=watch_everything, args=(cell_view.port, stop))
+        watcher.start()
+        time.sleep(1.0)  # subscribed before the trial starts
     try:
         report = run_headless_trial(options, 0.0, view=cell_view)
     finally:
+        stop.set()
+        if watcher is not None:
+            watcher.join()
         if cell_view is not None:
             cell_view.close()
     return float(report['run']['real_time_factor'])
@@ -64,9 +96,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--duration-s', type=float, default=60.0)
     parser.add_argument('--repeats', type=int, default=2)
     parser.add_argument('--mode', choices=('graph', 'headless'), default='graph')
+    parser.add_argument('--client', action='store_true',
+                        help='headless: a client watches every channel during the trial')
     parser.add_argument('--json', action='store_true')
     args = parser.parse_args(argv)
-    measure = graph_factor if args.mode == 'graph' else headless_factor
+    measure = (graph_factor if args.mode == 'graph' else
+               functools.partial(headless_factor, client=args.client))
     factors: dict[str, list[float]] = {'without': [], 'with': []}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeats):
@@ -75,7 +110,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                                              Path(tmp) / f'{name}-{i}'))
     without, with_view = (statistics.median(factors[k]) for k in ('without', 'with'))
     cost_pct = 100.0 * (without - with_view) / without
-    result = {'mode': args.mode, 'duration_s': args.duration_s, 'factors': factors,
+    result = {'mode': args.mode, 'client': args.client, 'duration_s': args.duration_s,
+              'factors': factors,
               'median_without': without, 'median_with': with_view, 'cost_pct': cost_pct,
               'target_pct': 10.0, 'met': cost_pct <= 10.0}
     if args.json:

@@ -248,7 +248,7 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
                 cell.timeline.add_sample(world.t_s, now.st_per_min, now.sr_percent)
                 if live is not None:
                     live.metrics(world.t_s, now)
-                    live.tree(world.t_s, tree_snapshot(root))
+                    live.tree(world.t_s, lambda: tree_snapshot(root))
                 if progress is not None:
                     progress.update_to(world.t_s, f'ST {now.st_per_min:.1f}/min, SR '
                                                   f'{now.sr_percent:.0f} %')

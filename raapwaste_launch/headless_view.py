@@ -4,10 +4,12 @@ from the topics)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import cv2
 import numpy as np
 
-from raapwaste_launch.viewer import CellView, GraspView, PieceView
+from raapwaste_launch.viewer import TOPICS, CellView, GraspView, PieceView
 from raapwaste_robots.plans import Plan
 from raapwaste_scheduler.records import GraspCandidate
 from raapwaste_sim.metrics import MetricsReport
@@ -38,8 +40,11 @@ class HeadlessView:
 
     def update(self) -> None:
         world, t = self._world, self._world.t_s
-        state = world.joint_state()
-        self.view.show_robot(t, state.positions)
+        self.view.show_robot(t, world.joint_state().positions)
+        if self.view.watched(TOPICS[3]):
+            self.view.show_grasps(t, self._grasps.values(), self._speed)
+        if not self.view.watched(TOPICS[2]):
+            return
         pieces = []
         for snap in world.object_snapshots():  # the true poses: a held piece hangs from the TCP
             pose = np.asarray(snap.conveyor_T_object, dtype=float)
@@ -50,7 +55,6 @@ class HeadlessView:
         self.view.show_pieces(t, pieces)
         live = {p.object_id for p in pieces}
         self._grasps = {k: g for k, g in self._grasps.items() if k in live}
-        self.view.show_grasps(t, self._grasps.values(), self._speed)
 
     def metrics(self, t_s: float, report: MetricsReport) -> None:
         c = report.totals
@@ -58,8 +62,9 @@ class HeadlessView:
                                      'sr_pct': report.sr_percent, 'gs_pct': report.gs_percent,
                                      'spawned': c.spawned, 'placed_correct': c.placed_correct})
 
-    def tree(self, t_s: float, snapshot: str) -> None:
-        self.view.show_tree(t_s, snapshot)
+    def tree(self, t_s: float, snapshot: Callable[[], str]) -> None:
+        if self.view.watched(TOPICS[7]):
+            self.view.show_tree(t_s, snapshot())
 
 
 def _hull_xy(points: np.ndarray) -> tuple[tuple[float, float], ...]:

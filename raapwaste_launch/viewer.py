@@ -192,6 +192,12 @@ class CellView:
     def close(self) -> None:
         self._server.stop()
 
+    def watched(self, topic: str) -> bool:
+        """Whether a client subscribes to ``topic`` now: what nobody watches is not built."""
+        channel = self._scene.get(topic) or {TOPICS[5]: self._image, TOPICS[6]: self._metrics,
+                                             TOPICS[7]: self._tree}[topic]
+        return bool(channel.has_sinks())
+
     def _entity(self, t_s: float, entity_id: str, **primitives: object) -> SceneEntity:
         return SceneEntity(timestamp=_stamp(t_s), frame_id=FRAME, id=entity_id, **primitives)
 
@@ -208,6 +214,8 @@ class CellView:
 
     def show_robot(self, t_s: float, q: Sequence[float]) -> None:
         """The robot's links at joint state ``q``."""
+        if not self.watched(TOPICS[1]):
+            return
         shapes = self._robot.collision_shapes(np.asarray(q, dtype=float))
         self._publish(TOPICS[1], t_s, [self._entity(t_s, 'robot',
                                                     **_primitives(shapes, _ROBOT))])
@@ -215,6 +223,8 @@ class CellView:
     def show_pieces(self, t_s: float, pieces: Iterable[PieceView],
                     tcp_m: Sequence[float] | None = None) -> None:
         """The pieces: on the belt where they are, a held one under the TCP."""
+        if not self.watched(TOPICS[2]):
+            return
         triangles = []
         for piece in pieces:
             outline, base_z, top_z = piece.outline_m, piece.base_z_m, piece.top_z_m
@@ -232,6 +242,8 @@ class CellView:
                     belt_speed_mps: float) -> None:
         """Each candidate as an arrow down onto its grasp, and its projections along the belt
         from now (``k`` steps of ``dt``)."""
+        if not self.watched(TOPICS[3]):
+            return
         arrows, spheres = [], []
         down = Rotation.from_euler('y', 90, degrees=True)  # an arrow's +x pointing down (-z)
         for g in grasps:
@@ -254,6 +266,8 @@ class CellView:
 
     def show_plan(self, t_s: float, joint_path: Sequence[Sequence[float]]) -> None:
         """The executing plan: the TCP's path through its joint positions."""
+        if not self.watched(TOPICS[4]):
+            return
         points = []
         for q in joint_path:
             x, y, z = (float(v) for v in self._robot.fk(np.asarray(q, dtype=float))[:3, 3])
@@ -265,13 +279,19 @@ class CellView:
 
     def show_image(self, t_s: float, width: int, height: int, encoding: str, step: int,
                    data: bytes) -> None:
+        if not self.watched(TOPICS[5]):
+            return
         self._image.log(RawImage(timestamp=_stamp(t_s), frame_id='camera', width=width,
                                  height=height, encoding=encoding, step=step, data=data),
                         log_time=int(t_s * 1e9))
 
     def show_metrics(self, t_s: float, values: Mapping[str, float]) -> None:
+        if not self.watched(TOPICS[6]):
+            return
         self._metrics.log(json.dumps({'t_s': t_s, **values}).encode(), log_time=int(t_s * 1e9))
 
     def show_tree(self, t_s: float, snapshot: str) -> None:
+        if not self.watched(TOPICS[7]):
+            return
         self._tree.log(json.dumps({'t_s': t_s, 'tree': snapshot}).encode(),
                        log_time=int(t_s * 1e9))

@@ -13,7 +13,7 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import String
 
-from raapwaste_launch.viewer import CellView, GraspView, PieceView
+from raapwaste_launch.viewer import TOPICS, CellView, GraspView, PieceView
 from raapwaste_msgs.msg import (
     DetectedObjectArray,
     GraspCandidateArray,
@@ -148,6 +148,8 @@ class ViewerNode(Node):
         self._grasps.pop(int(msg.object_id), None)  # planned: no longer a candidate
 
     def _on_image(self, msg: Image) -> None:
+        if not self._view.watched(TOPICS[5]):
+            return  # a frame is 0.9 MB: copied only for a client that watches it
         self._view.show_image(time_to_s(msg.header.stamp), int(msg.width), int(msg.height),
                               str(msg.encoding), int(msg.step), bytes(msg.data))
 
