@@ -29,7 +29,7 @@ import contextlib
 import json
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import IO, Any
@@ -38,27 +38,40 @@ from raapwaste_bt.behaviours import NAMESPACE
 from raapwaste_bt.config import SortingConfig
 from raapwaste_bt.ports import GripperStatus, Ports
 from raapwaste_bt.tree import create_root
+from raapwaste_bt.tree import snapshot as tree_snapshot
 from raapwaste_executor.config import ExecutorConfig, robot_limits
 from raapwaste_launch import inprocess
 from raapwaste_launch.headless_ports import HeadlessPorts, InProcessExecutor
+from raapwaste_launch.headless_view import VIEW_PERIOD_S, HeadlessView
+from raapwaste_launch.progress import ProgressReport
 from raapwaste_launch.trial import TRIAL_DESCRIPTION, TrialOptions, add_trial_arguments, summary
+from raapwaste_launch.viewer import CellView
 from raapwaste_perception.config import grasp_config
 from raapwaste_perception.grasp import GraspGenerator
 from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.loader import load_cell, load_robot
 from raapwaste_robots.materials import SORTED_MATERIALS
-from raapwaste_runtime.scoped import stdout_fd_to
+from raapwaste_robots.model import RobotModel
+from raapwaste_robots.plans import Plan
+from raapwaste_runtime.quiet import VERBOSE_ENV
+from raapwaste_runtime.scoped import environment, stdout_fd_to
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.parameters import parameter_specs
 from raapwaste_scheduler.queue import PushOutcome
+from raapwaste_scheduler.records import GraspCandidate
 from raapwaste_scheduler.scheduler import Scheduler
 from raapwaste_sim.events import ground_truth_detections
 from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport, report_document
 from raapwaste_sim.rates import RateSchedule
 from raapwaste_sim.settings import SimSettings, build_world
+from raapwaste_sim.timeline import TimelineRecorder
 from raapwaste_sim.world import SimWorld
 
 MODE = 'headless (one process, no DDS)'
+VIEW_PORT = 8765
+"""The live view's port on localhost (Foxglove's default)."""
+SAMPLE_PERIOD_S = 1.0
+"""Sim seconds between the timeline's samples of ST and SR (the metrics node's publish period)."""
 SIM_NODE = 'raapwaste_sim'
 TRIAL_KEYS = ('robot', 'gripper', 'rule', 'placement_rate_per_min', 'seed', 'duration_s',
               'detector')
@@ -82,9 +95,11 @@ def node_parameters(options: TrialOptions,
 
 
 def report_dict(report: MetricsReport, trial: Mapping[str, Any],
-                run: Mapping[str, Any]) -> dict[str, Any]:
+                run: Mapping[str, Any],
+                timeline: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The metrics node's ``report.json`` content, plus ``mode`` and ``run`` (how it ran)."""
-    return {**report_document(report, trial, real_time_factor=run.get('real_time_factor')),
+    return {**report_document(report, trial, real_time_factor=run.get('real_time_factor'),
+                              timeline=timeline),
             'mode': MODE, 'run': dict(run)}
 
 
@@ -100,6 +115,9 @@ class _Cell:
     ports: HeadlessPorts
     sorting: SortingConfig
     metrics: MetricsAccumulator
+    robot: RobotModel
+    timeline: TimelineRecorder
+    on_grasp: Callable[[GraspCandidate], None] | None = None
 
 
 def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
@@ -129,8 +147,27 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     ports = HeadlessPorts(world, scheduler, executor, robot, sorting.home_lead_s,
                           planning_time_scale)
     bins = {m: cell.material_bins.get(m.value, m.value) for m in SORTED_MATERIALS}
+    timeline = TimelineRecorder([options.robot])
+    executor.on_plan = lambda plan: timeline.add_plan(options.robot, plan)
     return _Cell(world, settings, generator, scheduler, executor, ports, sorting,
-                 MetricsAccumulator(bins))
+                 MetricsAccumulator(bins), robot, timeline)
+
+
+def _live_view(cell: _Cell, view: CellView, out: IO[str] | None) -> HeadlessView:
+    """The Foxglove view of the trial, fed by the trial's own objects."""
+    live = HeadlessView(view, cell.world, cell.settings.sim.belt.speed_mps)
+    previous = cell.executor.on_plan
+
+    def on_plan(plan: Plan) -> None:
+        if previous is not None:
+            previous(plan)
+        live.on_plan(plan)
+    cell.executor.on_plan = on_plan
+    cell.on_grasp = live.on_grasp
+    if out is not None:
+        print(f'Foxglove live view on ws://127.0.0.1:{view.port} (layout: '
+              'config/foxglove/raapwaste.json)', file=out, flush=True)
+    return live
 
 
 def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:
@@ -154,13 +191,16 @@ def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:
         if grasp.gripper_kind is not kind:
             counts['grasps_rejected'] += 1
             continue
+        if cell.on_grasp is not None:
+            cell.on_grasp(grasp)
         result = cell.scheduler.push(grasp)
         counts['grasps_rejected' if result.outcome is PushOutcome.REJECTED
                else 'grasps_queued'] += 1
 
 
 def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
-                       out: IO[str] | None = None) -> dict[str, Any]:
+                       out: IO[str] | None = None,
+                       view: CellView | None = None) -> dict[str, Any]:
     """Run one trial headless; the report (see :func:`report_dict`).
 
     Args:
@@ -168,6 +208,7 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
             as fast as possible). With ``report_dir`` set, ``report.json`` is written there.
         planning_time_scale: Sim seconds per CPU second of each scheduler decision.
         out: Where the progress lines go (None: nowhere).
+        view: The live view in Foxglove to feed (None: none); the caller closes it.
 
     Raises:
         HeadlessError: The detector is not ``ground_truth``.
@@ -190,11 +231,31 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
                           'monitor': executor.config.monitor_rate_hz,
                           'tree': cell.sorting.tick_rate_hz})
     root = create_root(Ports(ports, ports, ports, ports, ports, ports), cell.sorting)
+    progress = None if out is None else ProgressReport(options.duration_s, 'trial', 's sim',
+                                                       out)
+    next_sample_s = SAMPLE_PERIOD_S
+    live = None if view is None else _live_view(cell, view, out)
+    next_view_s = 0.0
     world.setup()
     try:
         world_wall0 = time.perf_counter()
         while world.t_s < options.duration_s - 1e-9:
-            cell.metrics.add_events(world.step())
+            if live is not None and world.t_s >= next_view_s:
+                next_view_s += VIEW_PERIOD_S
+                live.update()
+            if world.t_s >= next_sample_s:  # as the metrics node's timer: ST, SR so far
+                next_sample_s += SAMPLE_PERIOD_S
+                now = cell.metrics.report(world.t_s)
+                cell.timeline.add_sample(world.t_s, now.st_per_min, now.sr_percent)
+                if live is not None:
+                    live.metrics(world.t_s, now)
+                    live.tree(world.t_s, lambda: tree_snapshot(root))
+                if progress is not None:
+                    progress.update_to(world.t_s, f'ST {now.st_per_min:.1f}/min, SR '
+                                                  f'{now.sr_percent:.0f} %')
+            events = world.step()
+            cell.metrics.add_events(events)
+            cell.timeline.add_events(events)
             t = world.t_s
             executor.poll_controller()
             if rates.is_due('joints', t):
@@ -213,9 +274,15 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
                 root.tick_once()
         loop_wall_s = time.perf_counter() - world_wall0
     finally:
+        if progress is not None:
+            progress.update_to(world.t_s)
+            progress.close()
         world.close()
         cell.scheduler.close()
     report = cell.metrics.report(options.duration_s)
+    cell.timeline.add_sample(options.duration_s, report.st_per_min, report.sr_percent)
+    timeline = cell.timeline.document(options.duration_s, s.sim.belt.speed_mps,
+                                      {options.robot: cell.robot})
     import py_trees  # the tree's statistics live on its blackboard
     tree_stats = dict(py_trees.blackboard.Blackboard.get(f'{NAMESPACE}/stats'))
     wall_s = time.perf_counter() - wall0
@@ -225,14 +292,18 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
            'executor_outcomes': dict(executor.outcomes), 'tree': tree_stats,
            'sim_riding': world.riding_counts, **counts}
     trial = {k: asdict(options)[k] for k in TRIAL_KEYS}
-    result = report_dict(report, trial, run)
+    result = report_dict(report, trial, run, timeline)
     if options.report_dir:
         path = Path(options.report_dir) / 'report.json'
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(result, indent=2, sort_keys=True))
+        from raapwaste_launch.report_plots import draw_report
+        draw_report(result, path.parent)
     if out is not None:
         print(f'result ({MODE}): {summary(result)}   [{wall_s:.1f} s wall, real-time factor '
               f"{run['real_time_factor']:.1f}]" + (f'\nreport: {options.report_dir}/report.json'
+                                                   f'\npictures: {options.report_dir}/'
+                                                   'timeline.png, metrics.png'
                                                    if options.report_dir else ''),
               file=out, flush=True)
     return result
@@ -259,9 +330,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         # pybullet prints its build time and URDF warnings on fd 1: with --json, stdout holds
         # the one JSON object only
-        with stdout_fd_to(2) if args.json else contextlib.nullcontext():
-            result = run_headless_trial(options, args.planning_time_scale,
-                                        out=sys.stderr if args.json else sys.stdout)
+        view = None
+        if args.view:
+            from raapwaste_robots.loader import load_robot
+
+            view = CellView(load_robot(options.robot, options.gripper), load_cell(), VIEW_PORT)
+        with stdout_fd_to(2) if args.json else contextlib.nullcontext(), \
+                environment(**{VERBOSE_ENV: '1'}) if args.verbose else contextlib.nullcontext():
+            try:
+                result = run_headless_trial(options, args.planning_time_scale,
+                                            out=sys.stderr if args.json else sys.stdout,
+                                            view=view)
+            finally:
+                if view is not None:
+                    view.close()
     except ValueError as err:
         print(f'error: {err}', file=sys.stderr)
         return 2
