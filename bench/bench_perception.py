@@ -1,5 +1,12 @@
 """Perception benchmark: real CDW (cdw_stacked), the simulator's ground truth, synthetic scenes.
 
+The real part segments every cdw_stacked image with ``config/perception_cdw.yaml``'s values
+(the node's way: the frame's own belt colour, no learned belt model), scores the material
+classifier by 5-fold cross-validation grouped by image (the same procedure
+``raapwaste train-perception`` reports for the model it ships), and runs Algorithm 1 and both
+grippers of ``config/robots/grippers.yaml`` on the hand-drawn outlines. Each figure is printed
+beside its target and the wall time it took per frame.
+
 The sim part renders raapwaste_sim's camera (pybullet DIRECT) on a belt fed by its Poisson
 spawner and scores the node's default pipeline (shipped classifier) against the segmentation
 buffer and object poses (see ``raapwaste_perception.sim_eval``).
@@ -15,8 +22,11 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import statistics
 import sys
+import time
 
+from raapwaste_perception.config import read_ros_params, segmenter_config
 from raapwaste_perception.datasets import CDW_MM_PER_PX, cdw_stacked_path, load_cdw_stacked
 from raapwaste_perception.errors import DatasetError
 from raapwaste_perception.evaluation import (
@@ -25,36 +35,44 @@ from raapwaste_perception.evaluation import (
     cdw_segmentation,
     synthetic_run,
 )
-from raapwaste_perception.segmentation import SegmenterConfig
 from raapwaste_perception.sim_eval import sim_sequence_run
+from raapwaste_runtime.paths import CONFIG_DIR
 from raapwaste_runtime.scoped import stdout_fd_to
 
 SIM_SEEDS = (5, 11)
+TARGETS = {'accuracy': 0.90, 'mean_iou': 0.80, 'rubber_iou': 0.70, 'false_per_image': 0.5,
+           'centre_inside': 0.98, 'frame_ms_median': 20.0}
+"""Issue 16's targets on real CDW."""
 
-# the real images are 1024x960 px at ~1 mm/px: objects span 10^4 px, belt specks are small
-CDW_SEGMENTER = dict(diff_threshold=40.0, min_area_px=800, min_peak_px=15.0)
 
-
-def run(frames: int, sim_frames: int) -> dict[str, object]:
-    out: dict[str, object] = {}
+def run(frames: int, sim_frames: int, augment: int) -> dict[str, object]:
+    out: dict[str, object] = {'targets': TARGETS}
     try:
         images = load_cdw_stacked()
     except DatasetError as exc:
         out['cdw_stacked'] = {'skipped': str(exc)}
     else:
-        seg = {}
-        for name, dark in (('bright_only', 0.0), ('bright_and_dark', 12.0)):
-            s = cdw_segmentation(images, SegmenterConfig(dark_threshold=dark, **CDW_SEGMENTER))
-            seg[name] = {'mean_iou': s.mean_iou, 'share_iou_gt_0_5': s.share_above(0.5),
-                         'false_positives': s.false_positives,
-                         'mean_iou_by_label': s.mean_iou_by_label(),
-                         'per_object_iou': [round(v, 3) for _, v in s.per_object]}
-        cls = cdw_classification(images)
+        cfg = segmenter_config(read_ros_params(CONFIG_DIR / 'perception_cdw.yaml',
+                                               'raapwaste_perception'))
+        s = cdw_segmentation(images, cfg)
+        n_touch, iou_touch = s.touching()
+        seg = {'config': dataclasses.asdict(cfg), 'mean_iou': s.mean_iou,
+               'share_iou_gt_0_5': s.share_above(0.5), 'false_positives': s.false_positives,
+               'false_per_image': s.false_per_image, 'mean_iou_by_label': s.mean_iou_by_label(),
+               'touching_pieces': n_touch, 'touching_mean_iou': iou_touch,
+               'ms_median': statistics.median(s.ms_per_frame),
+               'ms_p95': sorted(s.ms_per_frame)[int(0.95 * (len(s.ms_per_frame) - 1))],
+               'frame_px': list(images[0].image.shape[:2]),
+               'per_object_iou': [round(v, 3) for _, v, _ in s.per_object]}
+        t0 = time.perf_counter()
+        cls = cdw_classification(augment=augment)
+        cls_s = time.perf_counter() - t0
         out['cdw_stacked'] = {
             'path': str(cdw_stacked_path()), 'images': len(images),
             'objects': sum(len(d.polygons) for d in images), 'segmentation': seg,
-            'classification': dataclasses.asdict(cls),
-            'grasp_algorithm1': dataclasses.asdict(cdw_grasps(images, mm_per_px=CDW_MM_PER_PX)),
+            'classification': {**dataclasses.asdict(cls), 'augment': augment,
+                               'wall_s': cls_s},
+            'grasps': dataclasses.asdict(cdw_grasps(images, mm_per_px=CDW_MM_PER_PX)),
         }
     out['sim_ground_truth'] = {str(seed): dataclasses.asdict(sim_sequence_run(
         frames=sim_frames, seed=seed)) for seed in SIM_SEEDS}
@@ -62,25 +80,58 @@ def run(frames: int, sim_frames: int) -> dict[str, object]:
     return out
 
 
+def _mark(value: float, target: float, higher_is_better: bool = True) -> str:
+    ok = value >= target if higher_is_better else value <= target
+    return 'met' if ok else 'NOT met'
+
+
 def _table(r: dict) -> str:
     lines = ['RaapWaste perception benchmark', '']
     cdw = r['cdw_stacked']
+    t = r['targets']
     if 'skipped' in cdw:
         lines.append(f'cdw_stacked: skipped ({cdw["skipped"]})')
     else:
-        lines.append(f'cdw_stacked: {cdw["images"]} images, {cdw["objects"]} objects')
-        for name, s in cdw['segmentation'].items():
-            by = ', '.join(f'{k} {v:.2f}' for k, v in s['mean_iou_by_label'].items())
-            lines.append(f'  mask IoU [{name:15s}] mean {s["mean_iou"]:.3f}  IoU>0.5 '
-                         f'{100 * s["share_iou_gt_0_5"]:.0f} %  FP {s["false_positives"]}  ({by})')
+        lines.append(f'cdw_stacked: {cdw["images"]} images {cdw["segmentation"]["frame_px"]} '
+                     f'px, {cdw["objects"]} objects (grouped by image; no figure tuned on a '
+                     'held-out fold)')
+        s = cdw['segmentation']
+        by = ', '.join(f'{k} {v:.2f}' for k, v in s['mean_iou_by_label'].items())
+        rubber = s['mean_iou_by_label'].get('rubber', 0.0)
+        lines += [
+            f'  segmentation        {s["ms_median"]:7.1f} ms/frame median (p95 '
+            f'{s["ms_p95"]:.1f}; target <= {t["frame_ms_median"]:g}: '
+            f'{_mark(s["ms_median"], t["frame_ms_median"], False)})',
+            f'    mask IoU mean     {s["mean_iou"]:.3f}  (target >= {t["mean_iou"]}: '
+            f'{_mark(s["mean_iou"], t["mean_iou"])}); IoU > 0.5 for '
+            f'{100 * s["share_iou_gt_0_5"]:.0f} % of the pieces',
+            f'    by class          {by}  (rubber target >= {t["rubber_iou"]}: '
+            f'{_mark(rubber, t["rubber_iou"])})',
+            f'    touching pieces   {s["touching_pieces"]}, mean IoU '
+            f'{s["touching_mean_iou"]:.3f}',
+            f'    false objects     {s["false_per_image"]:.2f} per image ({s["false_positives"]}'
+            f' in all; target <= {t["false_per_image"]}: '
+            f'{_mark(s["false_per_image"], t["false_per_image"], False)})']
         c = cdw['classification']
-        lines.append(f'  4-class accuracy {100 * c["accuracy"]:.1f} % on {c["n_test"]} held-out '
-                     f'regions ({c["split"]})')
-        lines.append(f'    classes {c["classes"]}, confusion (rows true) {c["confusion"]}')
-        g = cdw['grasp_algorithm1']
-        lines.append(f'  Algorithm 1 on {g["n"]} polygons @ {g["mm_per_px"]} mm/px, opening '
-                     f'{g["max_opening_m"]} m: centre inside {100 * g["centre_inside"]:.0f} %, '
-                     f'width fits {100 * g["width_fits"]:.0f} %, both {100 * g["both"]:.0f} %')
+        lines += [
+            f'  classification      {c["n"]} regions, {c["split"]}; training folds '
+            f'augmented x{c["augment"]} ({c["wall_s"]:.0f} s)',
+            f'    4-class accuracy  {100 * c["accuracy"]:.1f} %  (target >= '
+            f'{100 * t["accuracy"]:.0f} %: {_mark(c["accuracy"], t["accuracy"])})',
+            f'    at confidence >= {c["min_confidence"]}: {100 * c["unknown_share"]:.1f} % '
+            f'unknown (left on the belt), {100 * c["accuracy_when_known"]:.1f} % of the rest '
+            'right',
+            f'    classes {c["classes"]}, confusion (rows true) {c["confusion"]}']
+        g = cdw['grasps']
+        lines += [
+            f'  Algorithm 1 on {g["n"]} outlines @ {g["mm_per_px"]} mm/px: centre M inside '
+            f'{100 * g["centre_inside"]:.1f} % (target >= {100 * t["centre_inside"]:.0f} %: '
+            f'{_mark(g["centre_inside"], t["centre_inside"])})',
+            f'    finger pick width (median/p95/max) {g["pick_width_mm"]} mm, opening needed '
+            f'{g["opening_needed_mm"]} mm, stroke {g["finger_stroke_mm"]:g} mm']
+        for share in g['grippers']:
+            lines.append(f'    {share["gripper"]:7s} can take {100 * share["can_take"]:.0f} % '
+                         f'of the pieces ({share["detail"]})')
     lines += ['', 'raapwaste_sim camera 640x480 (pybullet TinyRenderer), moving belt, 5 Hz:']
     for seed, m in r['sim_ground_truth'].items():
         lines += [f'  seed {seed}: {m["frames"]} frames, {m["objects_seen"]} pieces fully seen, '
@@ -109,10 +160,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--json', action='store_true', help='one JSON object on stdout')
     ap.add_argument('--frames', type=int, default=90, help='synthetic frames (default 90)')
     ap.add_argument('--sim-frames', type=int, default=100, help='sim frames per seed')
+    ap.add_argument('--augment', type=int, default=6,
+                    help='augmented copies per training region in the cross-validation')
     args = ap.parse_args(argv)
     # pybullet's C library prints to file descriptor 1 on connect; keep stdout for the JSON
     with stdout_fd_to(2):
-        result = run(args.frames, args.sim_frames)
+        result = run(args.frames, args.sim_frames, args.augment)
     print(json.dumps(result) if args.json else _table(result))
     return 0
 

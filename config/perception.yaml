@@ -39,6 +39,12 @@ raapwaste_perception:
     tracking.gate_m: 0.04
     tracking.max_missed_frames: 3
     tracking.exit_x_m: 10.0
-    classifier.model_path: default       # default = raapwaste_perception/data/material_classifier.npz
-    classifier.min_confidence: 0.6
+    # default (= sim): raapwaste_perception/data/material_classifier_sim.joblib, trained on the
+    # sim's camera; cdw: the model trained on real CDW images (concrete/brick/wood/rubber)
+    classifier.model_path: default
+    classifier.min_confidence: 0.6       # below: 'unknown', the piece is left on the belt
+    # the classifier's labels -> the cell's sorting classes (stone, wood, plastic): the sim's
+    # own materials, and the real classes of the cdw model
+    classifier.label_map: [stone=stone, wood=wood, plastic=plastic, concrete=stone,
+                           brick=stone, rubber=plastic]
     diagnostics_period_s: 1.0

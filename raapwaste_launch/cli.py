@@ -76,12 +76,22 @@ def _headless(argv: list[str]) -> int:
     return headless_main(argv)
 
 
+def _train_perception(argv: list[str]) -> int:
+    from raapwaste_perception.train_classifier import main as train_main
+
+    # 'raapwaste train-perception PATH ...' trains on a LabelMe folder; 'sim' on the sim
+    return train_main(argv if argv[:1] == ['sim'] or argv[:1] == ['labelme']
+                      or argv[:1] in (['-h'], ['--help']) else ['labelme', *argv])
+
+
 DELEGATED: dict[str, tuple[Callable[[list[str]], int], str]] = {
     'record': (_record, 'record topics to an MCAP bag'),
     'replay': (_replay, 'replay an MCAP bag into the graph'),
     'sweep': (_sweep, 'run a grid of trials, CSV and plots'),
     'headless': (_headless, 'run one trial in one process without DDS (same libraries, for '
                  'speed)'),
+    'train-perception': (_train_perception, 'retrain the material classifier: PATH (a LabelMe '
+                         'folder of real images, e.g. cdw_stacked) or sim'),
 }
 
 

@@ -1,26 +1,39 @@
 """Material classification of segmented objects from colour and texture.
 
-:func:`extract_features` turns an object's pixels into a fixed, material-agnostic vector:
-hue histogram weighted by saturation, saturation and value histograms, CIE Lab means and
-spreads, and texture measures of the lightness channel (gradient energy, Laplacian energy,
-Laws' texture energies, grain coherence of the structure tensor). :class:`SoftmaxClassifier`
-is a multinomial logistic regression on the standardised features, fitted with L-BFGS (scipy);
-its top probability is the confidence, and below ``min_confidence`` the answer is 'unknown'.
-The labels are whatever the training data says (stone/wood/plastic in the cell, concrete/brick/
-wood/rubber on the real dataset).
+:func:`extract_features` turns an object's pixels into a fixed, material-agnostic vector, taken
+on a frame already normalised against the belt (:mod:`raapwaste_perception.colour`) and on a
+crop downscaled by ``FeatureConfig.scale`` (texture at a fixed grain, and fast):
+
+- colour in CIE Lab (perceptual): mean, spread and the 10/50/90 % quantiles of L, a, b;
+- texture: uniform, rotation-invariant local binary patterns (scikit-image) at radii 1 and 2;
+  grey-level co-occurrence contrast, homogeneity, energy and correlation at distances 1 and 2,
+  averaged over four directions; gradient energy and grain coherence (structure tensor).
+
+:class:`TextureClassifier` wraps a scikit-learn estimator (standardised features -> RBF support
+vector machine, probabilities calibrated by Platt scaling on folds grouped by image); its top
+probability is the confidence, and below ``min_confidence`` the answer is 'unknown': a piece
+the robot should leave rather than mis-sort. The labels are whatever the training data says
+(concrete/brick/wood/rubber on real CDW, stone/wood/plastic in the sim); the map onto the cell's
+sorting classes is configuration (``classifier.label_map``).
+
+A model is a :class:`MaterialModel`: the estimator plus its metadata (data, licence, versions,
+cross-validation scores), stored as ``NAME.joblib`` and a readable ``NAME.json`` beside it.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
 import cv2
+import joblib
 import numpy as np
+import sklearn
 from numpy.typing import NDArray
-from scipy.optimize import minimize
+from skimage.feature import graycomatrix, graycoprops, local_binary_pattern
 
 from raapwaste_perception.errors import ModelError, require_range
 
@@ -28,11 +41,13 @@ UInt8Image = NDArray[np.uint8]
 FloatArray = NDArray[np.float64]
 
 UNKNOWN = 'unknown'
-FEATURE_VERSION = 1
-_HUE_BINS, _SAT_BINS, _VAL_BINS = 12, 4, 4
-_LAWS = {'L5': [1, 4, 6, 4, 1], 'E5': [-1, -2, 0, 2, 1], 'S5': [-1, 0, 2, 0, -1],
-         'R5': [1, -4, 6, -4, 1]}
-_LAWS_PAIRS = (('L5', 'E5'), ('E5', 'L5'), ('E5', 'E5'), ('S5', 'S5'), ('R5', 'R5'))
+FEATURE_VERSION = 2
+_LBP = ((8, 1.0), (8, 2.0))
+_GLCM_DISTANCES = (1, 2)
+_GLCM_ANGLES = (0.0, np.pi / 4, np.pi / 2, 3 * np.pi / 4)
+_GLCM_LEVELS = 32
+_GLCM_PROPS = ('contrast', 'homogeneity', 'energy', 'correlation')
+FEATURE_SIZE = 3 * 5 + sum(p + 2 for p, _ in _LBP) + len(_GLCM_PROPS) * len(_GLCM_DISTANCES) + 3
 
 
 class MaskRegion(Protocol):
@@ -57,7 +72,7 @@ class Classification:
 
 
 class MaterialClassifier(Protocol):
-    """Image + object region -> material label and confidence."""
+    """Belt-normalised image + object region -> material label and confidence."""
 
     @property
     def classes(self) -> tuple[str, ...]: ...
@@ -65,146 +80,149 @@ class MaterialClassifier(Protocol):
     def classify(self, image: UInt8Image, region: MaskRegion) -> Classification: ...
 
 
-FEATURE_SIZE = _HUE_BINS + _SAT_BINS + _VAL_BINS + 6 + 4 + len(_LAWS_PAIRS) + 1
+@dataclass(frozen=True)
+class FeatureConfig:
+    """How features are taken.
+
+    Attributes:
+        scale: The object's crop is resized by this factor first: the texture measures see
+            grain at a fixed size in pixels, so a camera of another resolution sets it to keep
+            about the same mm per pixel (cdw_stacked: ~1 mm/px, scale 0.5 -> 2 mm/px).
+    """
+
+    scale: float = 0.5
+
+    def __post_init__(self) -> None:
+        require_range('scale', self.scale, 0.05, 4.0)
 
 
-def extract_features(image: UInt8Image, region: MaskRegion) -> FloatArray:
+DEFAULT_FEATURES = FeatureConfig()
+
+
+def extract_features(image: UInt8Image, region: MaskRegion,
+                     config: FeatureConfig = DEFAULT_FEATURES) -> FloatArray:
     """Colour/texture feature vector of one object (length :data:`FEATURE_SIZE`).
 
-    The mask is eroded by two pixels first so the belt seen at the outline does not leak into
-    the texture; a mask too thin for that keeps its pixels. Returns zeros for an empty mask.
+    ``image`` is the belt-normalised frame. The mask is eroded by one pixel (after scaling)
+    so the belt seen at the outline does not leak into the texture; a mask too thin for that
+    keeps its pixels. Returns zeros for an empty mask.
     """
     u0, v0, w, h = region.bbox
-    pad = 3  # the texture filters need a margin around the crop
-    img_h, img_w = image.shape[:2]
-    a0, b0 = max(u0 - pad, 0), max(v0 - pad, 0)
-    a1, b1 = min(u0 + w + pad, img_w), min(v0 + h + pad, img_h)
-    crop = image[b0:b1, a0:a1]
-    mask = np.zeros(crop.shape[:2], np.uint8)
-    mask[v0 - b0:v0 - b0 + h, u0 - a0:u0 - a0 + w] = region.mask
-    inner = cv2.erode(mask, np.ones((5, 5), np.uint8))
+    crop = np.asarray(image)[v0:v0 + h, u0:u0 + w]
+    mask = np.asarray(region.mask, dtype=np.uint8)[:crop.shape[0], :crop.shape[1]]
+    if crop.size == 0 or not mask.any():
+        return np.zeros(FEATURE_SIZE)
+    if config.scale != 1.0:
+        size = (max(1, round(crop.shape[1] * config.scale)),
+                max(1, round(crop.shape[0] * config.scale)))
+        crop = cv2.resize(crop, size, interpolation=cv2.INTER_AREA)
+        mask = cv2.resize(mask, size, interpolation=cv2.INTER_NEAREST)
+    inner = cv2.erode(mask, np.ones((3, 3), np.uint8))
     if inner.sum() >= 20:
         mask = inner
     sel = mask.astype(bool)
-    if not sel.any() or crop.size == 0:
+    if not sel.any():
         return np.zeros(FEATURE_SIZE)
-    hsv = cv2.cvtColor(crop, cv2.COLOR_BGR2HSV)[sel].astype(np.float64)
-    lab = cv2.cvtColor(crop, cv2.COLOR_BGR2LAB)[sel].astype(np.float64)
-    sat = hsv[:, 1] / 255.0
-    hue_hist = np.histogram(hsv[:, 0], bins=_HUE_BINS, range=(0, 180), weights=sat)[0]
-    hue_hist = hue_hist / max(len(sat), 1)  # so grey objects keep a small hue mass
-    sat_hist = np.histogram(hsv[:, 1], bins=_SAT_BINS, range=(0, 256))[0] / len(sat)
-    val_hist = np.histogram(hsv[:, 2], bins=_VAL_BINS, range=(0, 256))[0] / len(sat)
-    lab_stats = np.concatenate([lab.mean(axis=0) / 255.0, lab.std(axis=0) / 64.0])
-    light = cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY).astype(np.float32) / 255.0
-    gx = cv2.Sobel(light, cv2.CV_32F, 1, 0, ksize=3)
-    gy = cv2.Sobel(light, cv2.CV_32F, 0, 1, ksize=3)
-    lap = cv2.Laplacian(light, cv2.CV_32F, ksize=3)
-    mag = np.sqrt(gx[sel] ** 2 + gy[sel] ** 2)
-    local_mean = cv2.blur(light, (7, 7))
-    local_sd = np.sqrt(np.maximum(cv2.blur(light * light, (7, 7)) - local_mean ** 2, 0))
-    tex = [mag.mean(), mag.std(), np.abs(lap[sel]).mean(), local_sd[sel].mean()]
-    centred = light - local_mean  # Laws' energies are taken on the locally de-meaned image
-    laws = []
-    for a, b in _LAWS_PAIRS:
-        resp = cv2.sepFilter2D(centred, cv2.CV_32F, np.float32(_LAWS[b]), np.float32(_LAWS[a]))
-        laws.append(float(np.abs(resp[sel]).mean()))
-    jxx, jyy, jxy = float((gx[sel] ** 2).mean()), float((gy[sel] ** 2).mean()), float(
-        (gx[sel] * gy[sel]).mean())
-    # coherence of the mean structure tensor: 1 for a single grain direction, 0 for isotropic
+    lab = cv2.cvtColor(crop, cv2.COLOR_BGR2LAB)[sel].astype(np.float64) / 255.0
+    colour = [lab.mean(axis=0), lab.std(axis=0),
+              np.percentile(lab, [10, 50, 90], axis=0).ravel()]
+    grey = cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY)
+    lbp = []
+    for points, radius in _LBP:
+        codes = local_binary_pattern(grey, points, radius, 'uniform')[sel].astype(np.int64)
+        lbp.append(np.bincount(codes, minlength=points + 2)[:points + 2] / len(codes))
+    # co-occurrences inside the mask only: level 0 is reserved for the outside and dropped
+    levels = (grey.astype(np.int32) * (_GLCM_LEVELS - 1) // 256 + 1).astype(np.uint8)
+    levels[~sel] = 0
+    glcm = graycomatrix(levels, list(_GLCM_DISTANCES), list(_GLCM_ANGLES),
+                        levels=_GLCM_LEVELS, symmetric=True).astype(np.float64)
+    glcm[0, :, :, :] = 0
+    glcm[:, 0, :, :] = 0
+    glcm /= np.maximum(glcm.sum(axis=(0, 1), keepdims=True), 1.0)
+    co = [graycoprops(glcm, p).mean(axis=1) for p in _GLCM_PROPS]
+    g = grey.astype(np.float32) / 255.0
+    gx = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3)[sel]
+    gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3)[sel]
+    mag = np.hypot(gx, gy)
+    jxx, jyy, jxy = float((gx * gx).mean()), float((gy * gy).mean()), float((gx * gy).mean())
+    # coherence of the mean structure tensor: 1 for a single grain direction (wood), 0 for
+    # isotropic texture (concrete)
     coherence = np.hypot(jxx - jyy, 2 * jxy) / max(jxx + jyy, 1e-12)
-    return np.concatenate([hue_hist, sat_hist, val_hist, lab_stats, tex, np.sqrt(laws),
-                           [coherence]]).astype(np.float64)
+    out = np.concatenate([np.ravel(a) for a in (*colour, *lbp, *co)]
+                         + [[mag.mean(), mag.std(), coherence]])
+    return np.nan_to_num(out.astype(np.float64), nan=0.0, posinf=0.0, neginf=0.0)
 
 
 @dataclass(frozen=True)
-class SoftmaxModel:
-    """Parameters of a fitted multinomial logistic regression."""
+class MaterialModel:
+    """A fitted scikit-learn estimator (``predict_proba``) and what it was made from.
 
-    classes: tuple[str, ...]
-    mean: FloatArray
-    scale: FloatArray
-    weights: FloatArray  # (n_features, n_classes)
-    bias: FloatArray     # (n_classes,)
+    Attributes:
+        estimator: The fitted estimator; its ``classes_`` are the labels.
+        features: The feature settings it was trained with (inference uses the same).
+        metadata: Data, licence, library versions, cross-validation scores.
+    """
+
+    estimator: Any
+    features: FeatureConfig = DEFAULT_FEATURES
+    metadata: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def classes(self) -> tuple[str, ...]:
+        return tuple(str(c) for c in self.estimator.classes_)
 
     def probabilities(self, features: FloatArray) -> FloatArray:
         """Class probabilities of ``(N, F)`` features, ``(N, C)``."""
-        z = ((np.atleast_2d(features) - self.mean) / self.scale) @ self.weights + self.bias
-        z -= z.max(axis=1, keepdims=True)
-        e = np.exp(z)
-        return e / e.sum(axis=1, keepdims=True)
+        return np.asarray(self.estimator.predict_proba(np.atleast_2d(features)))
 
-    def save(self, path: Path) -> None:
-        """Write the model as a small ``.npz`` file."""
-        np.savez(path, classes=np.array(self.classes), mean=self.mean, scale=self.scale,
-                 weights=self.weights, bias=self.bias, version=FEATURE_VERSION)
+    def save(self, path: Path) -> Path:
+        """Write ``path`` (``.joblib``) and its metadata as ``.json`` beside it; returns the
+        JSON's path."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        meta = {**self.metadata, 'feature_version': FEATURE_VERSION,
+                'feature_scale': self.features.scale, 'classes': list(self.classes),
+                'scikit_learn': sklearn.__version__}
+        joblib.dump({'estimator': self.estimator, 'metadata': meta}, path, compress=3)
+        side = path.with_suffix('.json')
+        side.write_text(json.dumps(meta, indent=2, sort_keys=True) + '\n')
+        return side
 
     @classmethod
-    def load(cls, path: Path) -> SoftmaxModel:
-        """Read a model written by :meth:`save`.
+    def load(cls, path: Path) -> MaterialModel:
+        """Read a model written by :meth:`save` (a pickle: load only files you trust, such as
+        the shipped ones or your own).
 
         Raises:
-            ModelError: When the file is missing, unreadable or of another feature version.
+            ModelError: When the file is missing or unreadable, of another feature version,
+                or written by another scikit-learn version (retrain: one command, see the
+                README).
         """
         try:
-            with np.load(path, allow_pickle=False) as d:
-                if int(d['version']) != FEATURE_VERSION:
-                    raise ModelError(f'{path}: feature version {int(d["version"])}, '
-                                     f'this code reads {FEATURE_VERSION}')
-                return cls(classes=tuple(str(c) for c in d['classes']), mean=d['mean'],
-                           scale=d['scale'], weights=d['weights'], bias=d['bias'])
-        except (OSError, KeyError, ValueError) as exc:
+            doc = joblib.load(path)
+            meta = dict(doc['metadata'])
+            estimator = doc['estimator']
+        except (OSError, KeyError, ValueError, TypeError, EOFError, ImportError,
+                AttributeError) as exc:
             raise ModelError(f'cannot load classifier model {path}: {exc}') from exc
+        if int(meta.get('feature_version', -1)) != FEATURE_VERSION:
+            raise ModelError(f'{path}: feature version {meta.get("feature_version")}, this code '
+                             f'reads {FEATURE_VERSION}; retrain it')
+        if meta.get('scikit_learn') != sklearn.__version__:
+            raise ModelError(f'{path}: written by scikit-learn {meta.get("scikit_learn")}, this '
+                             f'is {sklearn.__version__}; retrain it')
+        return cls(estimator, FeatureConfig(float(meta['feature_scale'])), meta)
 
 
-def fit_softmax(features: FloatArray, labels: Sequence[str], l2: float = 1e-2) -> SoftmaxModel:
-    """Fit a multinomial logistic regression with L2 penalty ``l2`` on the weights.
-
-    Raises:
-        ModelError: With fewer than two classes or mismatched sizes.
-    """
-    x = np.asarray(features, dtype=np.float64)
-    if x.ndim != 2 or len(x) != len(labels) or len(x) == 0:
-        raise ModelError(f'features {x.shape} and {len(labels)} labels do not match')
-    classes = tuple(sorted(set(labels)))
-    if len(classes) < 2:
-        raise ModelError(f'need at least two classes to train, got {classes}')
-    require_range('l2', l2, 0.0, 1e6)
-    mean = x.mean(axis=0)
-    scale = x.std(axis=0)
-    scale[scale < 1e-9] = 1.0
-    xs = (x - mean) / scale
-    n, f = xs.shape
-    c = len(classes)
-    y = np.zeros((n, c))
-    y[np.arange(n), [classes.index(lab) for lab in labels]] = 1.0
-
-    def loss(theta: FloatArray) -> tuple[float, FloatArray]:
-        w, b = theta[:f * c].reshape(f, c), theta[f * c:]
-        z = xs @ w + b
-        z -= z.max(axis=1, keepdims=True)
-        log_p = z - np.log(np.exp(z).sum(axis=1, keepdims=True))
-        p = np.exp(log_p)
-        value = -float((y * log_p).sum()) / n + 0.5 * l2 * float((w * w).sum())
-        g = (p - y) / n
-        grad = np.concatenate([(xs.T @ g + l2 * w).ravel(), g.sum(axis=0)])
-        return value, grad
-
-    res = minimize(loss, np.zeros(f * c + c), jac=True, method='L-BFGS-B',
-                   options={'maxiter': 500})
-    w, b = res.x[:f * c].reshape(f, c), res.x[f * c:]
-    return SoftmaxModel(classes=classes, mean=mean, scale=scale, weights=w, bias=b)
-
-
-class SoftmaxClassifier:
-    """:class:`MaterialClassifier` on :func:`extract_features` and a :class:`SoftmaxModel`.
+class TextureClassifier:
+    """:class:`MaterialClassifier` on :func:`extract_features` and a :class:`MaterialModel`.
 
     Args:
         model: The fitted model.
         min_confidence: Below this top probability the answer is ``'unknown'``.
     """
 
-    def __init__(self, model: SoftmaxModel, min_confidence: float = 0.6) -> None:
+    def __init__(self, model: MaterialModel, min_confidence: float = 0.6) -> None:
         self.model = model
         self.min_confidence = require_range('min_confidence', min_confidence, 0.0, 1.0)
 
@@ -223,7 +241,46 @@ class SoftmaxClassifier:
         return Classification(best if conf >= self.min_confidence else UNKNOWN, conf, best)
 
     def classify(self, image: UInt8Image, region: MaskRegion) -> Classification:
-        return self.classify_features(extract_features(image, region))
+        return self.classify_features(extract_features(image, region, self.model.features))
+
+
+def make_estimator(groups: Sequence[int] | None = None, seed: int = 0) -> Any:
+    """The untrained estimator: standardised features -> RBF SVM, Platt-calibrated.
+
+    ``groups`` (e.g. the source image of each sample) keep augmented copies of one piece in
+    the same calibration fold, so the probabilities are those of unseen pieces.
+    """
+    from sklearn.calibration import CalibratedClassifierCV
+    from sklearn.model_selection import GroupKFold
+    from sklearn.pipeline import make_pipeline
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.svm import SVC
+
+    svm = make_pipeline(StandardScaler(), SVC(C=3.0, gamma='scale', random_state=seed))
+    cv: Any = 3
+    if groups is not None:
+        g = np.asarray(groups)
+        cv = list(GroupKFold(n_splits=min(3, len(set(g.tolist())))).split(g, g, g))
+    return CalibratedClassifierCV(svm, method='sigmoid', cv=cv, ensemble=False)
+
+
+def train(features: FloatArray, labels: Sequence[str], *, groups: Sequence[int] | None = None,
+          min_confidence: float = 0.6, feature_config: FeatureConfig = DEFAULT_FEATURES,
+          metadata: Mapping[str, Any] | None = None) -> TextureClassifier:
+    """Fit a classifier on precomputed features (see :func:`extract_features`).
+
+    Raises:
+        ModelError: With fewer than two classes or mismatched sizes.
+    """
+    x = np.asarray(features, dtype=np.float64)
+    if x.ndim != 2 or len(x) != len(labels) or len(x) == 0:
+        raise ModelError(f'features {x.shape} and {len(labels)} labels do not match')
+    if len(set(labels)) < 2:
+        raise ModelError(f'need at least two classes to train, got {sorted(set(labels))}')
+    est = make_estimator(groups)
+    est.fit(x, np.asarray(labels))
+    return TextureClassifier(MaterialModel(est, feature_config, dict(metadata or {})),
+                             min_confidence)
 
 
 @dataclass(frozen=True)
@@ -238,13 +295,7 @@ class Evaluation:
     n: int
 
 
-def train(features: FloatArray, labels: Sequence[str], *, min_confidence: float = 0.6,
-          l2: float = 1e-2) -> SoftmaxClassifier:
-    """Fit a classifier on precomputed features (see :func:`extract_features`)."""
-    return SoftmaxClassifier(fit_softmax(features, labels, l2=l2), min_confidence)
-
-
-def evaluate(classifier: SoftmaxClassifier, features: FloatArray,
+def evaluate(classifier: TextureClassifier, features: FloatArray,
              labels: Sequence[str]) -> Evaluation:
     """Score a classifier on held-out features."""
     classes = classifier.classes
@@ -261,13 +312,20 @@ def evaluate(classifier: SoftmaxClassifier, features: FloatArray,
                       classes=classes, confusion=conf, n=n)
 
 
-DEFAULT_MODEL_PATH = Path(__file__).resolve().parent / 'data' / 'material_classifier.npz'
-"""The shipped model (trained on the simulator's images by ``train_classifier``)."""
+DATA_DIR = Path(__file__).resolve().parent / 'data'
+SHIPPED_MODELS: Mapping[str, Path] = {
+    'sim': DATA_DIR / 'material_classifier_sim.joblib',
+    'cdw': DATA_DIR / 'material_classifier_cdw.joblib',
+}
+"""The models shipped with the package: ``sim`` is trained on raapwaste_sim's camera
+(stone/wood/plastic), ``cdw`` on the real cdw_stacked images (concrete/brick/wood/rubber)."""
+DEFAULT_MODEL_PATH = SHIPPED_MODELS['sim']
+"""The model ``classifier.model_path: default`` loads: the sim's, as the default run is one."""
 
 
-def load_classifier(path: str | Path, min_confidence: float = 0.6) -> SoftmaxClassifier | None:
-    """The classifier at ``path``; ``'default'`` is :data:`DEFAULT_MODEL_PATH`, ``'none'`` or
-    ``''`` is no classifier (None).
+def load_classifier(path: str | Path, min_confidence: float = 0.6) -> TextureClassifier | None:
+    """The classifier at ``path``: ``'default'`` is :data:`DEFAULT_MODEL_PATH`, a name of
+    :data:`SHIPPED_MODELS` that model, ``'none'`` or ``''`` no classifier (None).
 
     Raises:
         ModelError: When the file is missing or unreadable.
@@ -275,5 +333,8 @@ def load_classifier(path: str | Path, min_confidence: float = 0.6) -> SoftmaxCla
     name = str(path).strip()
     if name.lower() in ('', 'none'):
         return None
-    file = DEFAULT_MODEL_PATH if name.lower() == 'default' else Path(name)
-    return SoftmaxClassifier(SoftmaxModel.load(file), min_confidence)
+    if name.lower() == 'default':
+        file = DEFAULT_MODEL_PATH
+    else:
+        file = SHIPPED_MODELS.get(name.lower(), Path(name))
+    return TextureClassifier(MaterialModel.load(file), min_confidence)

@@ -9,8 +9,8 @@ configs. The defaults describe the simulator's camera (``raapwaste_sim.config.Ca
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -19,16 +19,19 @@ import yaml
 
 from raapwaste_perception.errors import PerceptionConfigError
 from raapwaste_perception.grasp import DEFAULT_MATERIAL_BINS, GraspConfig, GripperKind
+from raapwaste_perception.materials import DEFAULT_LABEL_MAP
 from raapwaste_perception.projection import CameraIntrinsics, downward_camera_pose
 from raapwaste_perception.segmentation import SegmenterConfig
 from raapwaste_perception.tracking import TrackerConfig
 from raapwaste_robots.config import RobotConfigError
 from raapwaste_robots.loader import load_gripper
+from raapwaste_robots.materials import Material, parse_material
 from raapwaste_runtime.parameters import ParamSpec
 
-_SEG_FIELDS = ('diff_threshold', 'dark_threshold', 'blur_px', 'open_px', 'close_px',
-               'min_area_px', 'max_area_fraction', 'split_touching', 'peak_ratio', 'min_peak_px',
-               'border_margin_px')
+_SEG_FIELDS = ('work_scale', 'normalise', 'diff_threshold', 'dark_threshold',
+               'texture_threshold', 'texture_window_px', 'texture_blur_px', 'blur_px', 'open_px',
+               'close_px', 'min_area_px', 'max_area_fraction', 'split_touching', 'peak_ratio',
+               'min_peak_px', 'border_margin_px')
 
 
 @dataclass(frozen=True)
@@ -44,6 +47,27 @@ class PerceptionSettings:
     model_path: str
     min_confidence: float
     belt_half_width_m: float = 0.3
+    label_map: Mapping[str, Material] = field(default_factory=lambda: dict(DEFAULT_LABEL_MAP))
+
+
+def parse_label_map(entries: Sequence[str]) -> dict[str, Material]:
+    """``['concrete=stone', ...]`` -> ``{'concrete': Material.STONE, ...}``.
+
+    Raises:
+        PerceptionConfigError: On an entry that is not ``label=material`` or names a material
+            the cell does not sort.
+    """
+    out: dict[str, Material] = {}
+    for entry in entries:
+        label, sep, material = str(entry).partition('=')
+        if not sep or not label.strip():
+            raise PerceptionConfigError(
+                f'classifier.label_map entry {entry!r} is not label=material')
+        try:
+            out[label.strip().lower()] = parse_material(material)
+        except ValueError as exc:
+            raise PerceptionConfigError(f'classifier.label_map entry {entry!r}: {exc}') from exc
+    return out
 
 
 def read_ros_params(path: Path, node_name: str) -> dict[str, Any]:
@@ -65,6 +89,13 @@ def _get(p: Mapping[str, Any], name: str) -> Any:
     return p[name]
 
 
+def segmenter_config(p: Mapping[str, Any]) -> SegmenterConfig:
+    """The segmenter's config from the ``segmentation.*`` entries of a flat parameter dict
+    (absent ones keep :class:`SegmenterConfig`'s defaults)."""
+    return SegmenterConfig(**{f: p[f'segmentation.{f}'] for f in _SEG_FIELDS
+                              if f'segmentation.{f}' in p})
+
+
 def perception_settings(p: Mapping[str, Any]) -> PerceptionSettings:
     """Build the settings from a flat parameter dict (names as in ``perception.yaml``)."""
     w, h = int(_get(p, 'camera.width_px')), int(_get(p, 'camera.height_px'))
@@ -76,8 +107,7 @@ def perception_settings(p: Mapping[str, Any]) -> PerceptionSettings:
         intr = CameraIntrinsics.from_fov(float(_get(p, 'camera.hfov_rad')), w, h)
     pose = downward_camera_pose(float(_get(p, 'camera.x_m')), float(_get(p, 'camera.y_m')),
                                 float(_get(p, 'camera.z_m')), float(p.get('camera.yaw_rad', 0)))
-    seg = SegmenterConfig(**{f: p[f'segmentation.{f}'] for f in _SEG_FIELDS
-                             if f'segmentation.{f}' in p})
+    seg = segmenter_config(p)
     trk = TrackerConfig(speed_mps=float(_get(p, 'tracking.speed_mps')),
                         gate_m=float(p.get('tracking.gate_m', 0.04)),
                         max_missed_frames=int(p.get('tracking.max_missed_frames', 3)),
@@ -87,7 +117,9 @@ def perception_settings(p: Mapping[str, Any]) -> PerceptionSettings:
                               background_history=int(p.get('segmentation.background_history', 15)),
                               tracker=trk, model_path=str(p.get('classifier.model_path', '')),
                               min_confidence=float(p.get('classifier.min_confidence', 0.6)),
-                              belt_half_width_m=0.5 * float(p.get('belt.width_m', 0.6)))
+                              belt_half_width_m=0.5 * float(p.get('belt.width_m', 0.6)),
+                              label_map=parse_label_map(p.get(
+                                  'classifier.label_map', DEFAULT_LABEL_ENTRIES)))
 
 
 def grasp_config(p: Mapping[str, Any], config_dir: Path | str | None = None) -> GraspConfig:
@@ -123,6 +155,10 @@ DEFAULT_MODEL = 'default'
 NO_MODEL = 'none'
 """``classifier.model_path`` value that turns classification off (every object 'unknown')."""
 
+DEFAULT_LABEL_ENTRIES: tuple[str, ...] = tuple(f'{k}={v.value}'
+                                              for k, v in DEFAULT_LABEL_MAP.items())
+"""``classifier.label_map``'s default: the sim's own materials and the real CDW classes."""
+
 PERCEPTION_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('camera.width_px', 640, 'Image width the camera is calibrated for, px; frames '
               'of another size are refused.', 1, 100_000),
@@ -151,6 +187,18 @@ PERCEPTION_PARAMS: tuple[ParamSpec, ...] = (
               'parallax, m.', -1.0, 1.0),
     ParamSpec('belt.width_m', 0.6, 'Belt width; pixels beside it are never objects, m.',
               0.01, 100.0),
+    ParamSpec('segmentation.work_scale', 1.0, 'The frame is resized by this factor before '
+              'segmenting; sizes below are pixels of the resized image.', 0.05, 1.0),
+    ParamSpec('segmentation.normalise', True, "Scale each channel so the belt's median "
+              'colour becomes a fixed grey first (colour constancy: thresholds hold under '
+              'another light or white balance).'),
+    ParamSpec('segmentation.texture_threshold', 0.0, "Local contrast, as a multiple of the "
+              "belt's median, that counts as object (0 = off); finds dark pieces on a dark "
+              'belt.', 0.0, 100.0),
+    ParamSpec('segmentation.texture_window_px', 5, 'Window of the local contrast, px (odd).',
+              1, 101),
+    ParamSpec('segmentation.texture_blur_px', 9, 'Smoothing of the local contrast, px (odd).',
+              1, 101),
     ParamSpec('segmentation.diff_threshold', 25.0, 'Colour distance to the belt that counts '
               'as object (max over B, G, R); 25 keeps the shaded rims of the sim\'s pieces '
               '(40 lost a small dark piece and 10 % of IoU).', 1.0, 255.0),
@@ -176,10 +224,14 @@ PERCEPTION_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('tracking.max_missed_frames', 3, 'Frames a track survives unseen.', 0, 10_000),
     ParamSpec('tracking.exit_x_m', 10.0, 'Tracks predicted beyond this x are dropped, m.',
               -1e4, 1e4),
-    ParamSpec('classifier.model_path', DEFAULT_MODEL, "Material classifier .npz; 'default' = "
-              "the shipped model, 'none' = no classification."),
+    ParamSpec('classifier.model_path', DEFAULT_MODEL, "Material classifier .joblib; 'default' "
+              "or 'sim' = the shipped sim model, 'cdw' = the shipped real-CDW model, 'none' = no "
+              "classification."),
     ParamSpec('classifier.min_confidence', 0.6, "Below this top probability the material is "
-              "'unknown'.", 0.0, 1.0),
+              "'unknown': a piece the robot leaves rather than mis-sorts.", 0.0, 1.0),
+    ParamSpec('classifier.label_map', list(DEFAULT_LABEL_ENTRIES), "Classifier label -> the "
+              "cell's sorting class, as 'label=material' (stone, wood or plastic); labels not "
+              "listed are 'unknown'."),
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics, s of wall time (so it '
               'reports even while /clock is missing).', 0.05, 3600.0),
 )

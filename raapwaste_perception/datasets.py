@@ -27,6 +27,9 @@ CDW_MM_PER_PX = 1.0
 """Assumed pixel scale of cdw_stacked: its largest brick piece spans 236 x 109 px, a standard
 brick is 240 x 115 mm, so about 1.0 mm per pixel (0.95-1.02)."""
 
+CDW_FEATURE_SCALE = 0.5
+"""Crop scale of the classifier's features on cdw_stacked: 2 mm per pixel of texture."""
+
 
 def cdw_stacked_path() -> Path:
     """Where the cdw_stacked folder is expected (it may be absent)."""

@@ -9,15 +9,18 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
+import cv2
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from raapwaste_perception.classification import evaluate, extract_features, train
+from raapwaste_perception.classification import FeatureConfig
 from raapwaste_perception.datasets import (
+    CDW_FEATURE_SCALE,
     CDW_MM_PER_PX,
     LabelledImage,
-    polygon_instance,
+    cdw_stacked_path,
     polygon_mask,
 )
 from raapwaste_perception.geometry import point_in_polygon
@@ -27,6 +30,12 @@ from raapwaste_perception.projection import BeltProjector, CameraIntrinsics, dow
 from raapwaste_perception.segmentation import BeltBackground, BeltSegmenter, SegmenterConfig
 from raapwaste_perception.synthetic import random_objects, render
 from raapwaste_perception.tracking import BeltTracker, TrackerConfig
+from raapwaste_perception.train_classifier import (
+    CrossValidation,
+    cross_validate,
+    feature_table,
+    labelme_regions,
+)
 from raapwaste_robots.loader import load_gripper
 from raapwaste_robots.materials import Material
 
@@ -49,124 +58,159 @@ def match_ious(pred: Sequence[np.ndarray], gt: Sequence[np.ndarray]) -> tuple[li
 
 @dataclass(frozen=True)
 class SegmentationScore:
-    """Mask IoU per ground-truth object (label, IoU) and false positives."""
+    """Mask IoU per ground-truth object (label, IoU, touches another piece), false positives
+    (predicted objects matched to none), images, and the segmenter's wall time per frame."""
 
-    per_object: tuple[tuple[str, float], ...]
+    per_object: tuple[tuple[str, float, bool], ...]
     false_positives: int
+    images: int = 1
+    ms_per_frame: tuple[float, ...] = ()
 
     @property
     def mean_iou(self) -> float:
-        return float(np.mean([v for _, v in self.per_object])) if self.per_object else 0.0
+        return float(np.mean([v for _, v, _ in self.per_object])) if self.per_object else 0.0
+
+    @property
+    def false_per_image(self) -> float:
+        return self.false_positives / max(self.images, 1)
 
     def share_above(self, threshold: float = 0.5) -> float:
-        return float(np.mean([v > threshold for _, v in self.per_object]))
+        return float(np.mean([v > threshold for _, v, _ in self.per_object]))
 
     def mean_iou_by_label(self) -> dict[str, float]:
-        labels = sorted({lab for lab, _ in self.per_object})
-        return {lab: float(np.mean([v for k, v in self.per_object if k == lab]))
+        labels = sorted({lab for lab, _, _ in self.per_object})
+        return {lab: float(np.mean([v for k, v, _ in self.per_object if k == lab]))
                 for lab in labels}
 
+    def touching(self) -> tuple[int, float]:
+        """Pieces that touch or overlap another, and their mean IoU."""
+        v = [iou for _, iou, t in self.per_object if t]
+        return len(v), float(np.mean(v)) if v else math.nan
 
-def cdw_segmentation(images: Sequence[LabelledImage],
-                     config: SegmenterConfig) -> SegmentationScore:
-    """Segment every image with a belt model = per-pixel median of all images (the belt shows
-    at each pixel in most of them; no belt-only frames are published)."""
-    bg = BeltBackground(history=len(images))
-    bg.learn([d.image for d in images])
+
+def touching_pieces(masks: Sequence[np.ndarray], gap_px: int = 3) -> list[bool]:
+    """For each ground-truth mask, whether another one lies within ``gap_px`` of it."""
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * gap_px + 1, 2 * gap_px + 1))
+    grown = [cv2.dilate(m.astype(np.uint8), kernel).astype(bool) for m in masks]
+    return [any(bool((grown[i] & masks[j]).any()) for j in range(len(masks)) if j != i)
+            for i in range(len(masks))]
+
+
+def cdw_segmentation(images: Sequence[LabelledImage], config: SegmenterConfig, *,
+                     learn_belt: bool = False) -> SegmentationScore:
+    """Segment every image as the node does, with the frame's own belt colour; with
+    ``learn_belt`` against a per-pixel belt model instead, the median of all images (the belt
+    shows at each pixel in most of them; no belt-only frames are published)."""
+    bg = None
+    if learn_belt:
+        bg = BeltBackground(history=len(images))
+        bg.learn([d.image for d in images])
     seg = BeltSegmenter(config, bg)
-    per: list[tuple[str, float]] = []
+    per: list[tuple[str, float, bool]] = []
     fp = 0
+    ms: list[float] = []
     for d in images:
         shape = d.image.shape[:2]
-        pred = [i.full_mask(shape) for i in seg.segment(d.image).instances]
+        t0 = time.perf_counter()
+        instances = seg.segment(d.image).instances
+        ms.append(1e3 * (time.perf_counter() - t0))
+        pred = [i.full_mask(shape) for i in instances]
         gt = [polygon_mask(p.points_px, shape) for p in d.polygons]
         ious, extra = match_ious(pred, gt)
-        per += [(p.label, v) for p, v in zip(d.polygons, ious)]
+        per += [(p.label, v, t) for p, v, t in zip(d.polygons, ious, touching_pieces(gt))]
         fp += extra
-    return SegmentationScore(tuple(per), fp)
+    return SegmentationScore(tuple(per), fp, len(images), tuple(ms))
+
+
+def cdw_classification(root: Path | None = None, *, augment: int = 6, folds: int = 5,
+                       min_confidence: float = 0.6, seed: int = 0) -> CrossValidation:
+    """Grouped k-fold cross-validation of the material classifier on the real set's
+    hand-drawn regions, exactly as ``raapwaste train-perception`` scores the model it ships
+    (augmented training folds, un-augmented held-out regions; no image in both)."""
+    regions = labelme_regions(root or cdw_stacked_path())
+    x, y, g, src = feature_table(regions, FeatureConfig(CDW_FEATURE_SCALE), augment, seed)
+    return cross_validate(x, y, g, src, folds=folds, min_confidence=min_confidence,
+                          config=FeatureConfig(CDW_FEATURE_SCALE))
 
 
 @dataclass(frozen=True)
-class ClassificationScore:
-    """Held-out 4-class accuracy and how the split was made."""
+class GripperShare:
+    """Which of the real pieces one gripper can take, from their hand-drawn outlines."""
 
-    accuracy: float
-    unknown_share: float
-    n_train: int
-    n_test: int
-    classes: tuple[str, ...]
-    confusion: list[list[int]]
-    split: str
-
-
-def cdw_classification(images: Sequence[LabelledImage], *, min_confidence: float = 0.0,
-                       folds: int = 5) -> ClassificationScore:
-    """Accuracy on the hand-drawn regions, grouped k-fold by image (no image in both train and
-    test); images sorted by name, image i in fold i mod k. ``min_confidence = 0`` scores the
-    plain 4-class answer."""
-    feats, labels, group = [], [], []
-    for k, d in enumerate(images):
-        for p in d.polygons:
-            feats.append(extract_features(d.image, polygon_instance(p.points_px,
-                                                                    d.image.shape[:2])))
-            labels.append(p.label)
-            group.append(k % folds)
-    x, g = np.array(feats), np.array(group)
-    classes = tuple(sorted(set(labels)))
-    conf = np.zeros((len(classes), len(classes)), int)
-    correct = unknown = n_test = 0
-    for f in range(folds):
-        tr, te = g != f, g == f
-        clf = train(x[tr], [lab for lab, t in zip(labels, tr) if t], min_confidence=min_confidence)
-        ev = evaluate(clf, x[te], [lab for lab, t in zip(labels, te) if t])
-        correct += round(ev.accuracy * ev.n)
-        unknown += round(ev.unknown_share * ev.n)
-        n_test += ev.n
-        for i, ci in enumerate(ev.classes):
-            for j, cj in enumerate(ev.classes):
-                conf[classes.index(ci), classes.index(cj)] += int(ev.confusion[i, j])
-    return ClassificationScore(accuracy=correct / n_test, unknown_share=unknown / n_test,
-                               n_train=len(labels) - len(labels) // folds, n_test=n_test,
-                               classes=classes, confusion=conf.tolist(),
-                               split=f'{folds}-fold by image (sorted names, image i -> fold '
-                                     f'i mod {folds}); every region scored once held out')
+    gripper: str
+    n: int
+    can_take: float
+    detail: str
 
 
 @dataclass(frozen=True)
 class GraspScore:
-    """Algorithm 1 on the hand-drawn polygons at an assumed pixel scale."""
+    """Algorithm 1 and both grippers on the hand-drawn polygons at an assumed pixel scale.
+
+    Attributes:
+        centre_inside: Share of pieces whose Algorithm-1 centre M lies inside the outline.
+        pick_width_mm: Algorithm 1's pick width (the rectangle's shorter side): median, p95
+            and max over the pieces.
+        opening_needed_mm: The finger pre-shape for it (width + the model's margin): median,
+            p95, max; against the stroke ``finger_stroke_mm``.
+        grippers: Share each gripper can take.
+    """
 
     n: int
-    centre_inside: float
-    width_fits: float
-    both: float
     mm_per_px: float
-    max_opening_m: float
+    centre_inside: float
+    pick_width_mm: tuple[float, float, float]
+    opening_needed_mm: tuple[float, float, float]
+    finger_stroke_mm: float
+    grippers: tuple[GripperShare, ...]
 
 
-def cdw_grasps(images: Sequence[LabelledImage], *, mm_per_px: float = CDW_MM_PER_PX,
-               max_opening_m: float | None = None) -> GraspScore:
-    """Share of Algorithm-1 grasps whose centre M lies inside the object and whose shorter
-    side fits the gripper's opening (None: the finger gripper's stroke less its pre-shape
-    margin, as the grasp generator refuses wider pieces)."""
-    if max_opening_m is None:
-        finger = load_gripper('finger')
-        max_opening_m = finger.opening_max_m - finger.preshape_margin_m
-    inside = fits = both = n = 0
+def _stats(values: Sequence[float]) -> tuple[float, float, float]:
+    v = np.asarray(values, dtype=np.float64)
+    return (round(float(np.median(v)), 1), round(float(np.percentile(v, 95)), 1),
+            round(float(v.max()), 1))
+
+
+def cdw_grasps(images: Sequence[LabelledImage], *,
+               mm_per_px: float = CDW_MM_PER_PX) -> GraspScore:
+    """Algorithm 1 on every outline, and the share each gripper of ``grippers.yaml`` can take:
+    the finger gripper when the grasp generator makes a grasp (the pre-shape fits the stroke),
+    the vacuum cup when the generator's cup point has the whole cup on the piece (a seal)."""
+    finger = load_gripper('finger')
+    vacuum = load_gripper('vacuum')
+    fingers = GraspGenerator(GraspConfig(gripper=GripperKind.FINGER, finger=finger,
+                                         min_size_m=0.0))
+    cup = GraspGenerator(GraspConfig(gripper=GripperKind.VACUUM, min_size_m=0.0))
+    inside = n = finger_ok = cup_ok = 0
+    widths: list[float] = []
+    openings: list[float] = []
     for d in images:
         for p in d.polygons:
             pts_m = p.points_px * (mm_per_px / 1000.0)
-            res = algorithm1(pts_m)
             n += 1
+            res = algorithm1(pts_m)
             if res.rect is None:
                 continue
-            ok_in = point_in_polygon(pts_m, res.rect.center)
-            ok_w = res.rect.width <= max_opening_m
-            inside += ok_in
-            fits += ok_w
-            both += ok_in and ok_w
-    return GraspScore(n=n, centre_inside=inside / n, width_fits=fits / n, both=both / n,
-                      mm_per_px=mm_per_px, max_opening_m=max_opening_m)
+            inside += point_in_polygon(pts_m, res.rect.center)
+            widths.append(1e3 * res.rect.width)
+            openings.append(1e3 * finger.preshape_opening_m(res.rect.width))
+            kw = dict(object_id=n, material=Material.STONE, stamp_s=0.0)
+            finger_ok += fingers.generate(pts_m, **kw).candidate is not None  # type: ignore
+            grasp = cup.generate(pts_m, **kw).candidate  # type: ignore[arg-type]
+            if grasp is not None:
+                margin = cv2.pointPolygonTest(pts_m.astype(np.float32).reshape(-1, 1, 2),
+                                              grasp.position_m[:2], True)
+                cup_ok += margin >= vacuum.cup_radius_m
+    shares = (
+        GripperShare('finger', n, finger_ok / n,
+                     f'pre-shape (width + {1e3 * finger.preshape_margin_m:g} mm) <= stroke '
+                     f'{1e3 * finger.opening_max_m:g} mm'),
+        GripperShare('vacuum', n, cup_ok / n,
+                     f'cup of radius {1e3 * vacuum.cup_radius_m:g} mm wholly on the piece at '
+                     'the cup point'))
+    return GraspScore(n=n, mm_per_px=mm_per_px, centre_inside=inside / n,
+                      pick_width_mm=_stats(widths), opening_needed_mm=_stats(openings),
+                      finger_stroke_mm=1e3 * finger.opening_max_m, grippers=shares)
 
 
 @dataclass(frozen=True)

@@ -116,7 +116,8 @@ class PerceptionNode(Node):
         projector = BeltProjector(intrinsics, st.conveyor_T_camera)
         roi = belt_roi(projector, st.belt_half_width_m, st.plane_z_m)
         return PerceptionPipeline(BeltSegmenter(st.segmenter, roi=roi), self._classifier,
-                                  projector, self._tracker, plane_z_m=st.plane_z_m)
+                                  projector, self._tracker, plane_z_m=st.plane_z_m,
+                                  label_map=st.label_map)
 
     def _on_camera_info(self, msg: CameraInfo) -> None:
         if not self._use_camera_info:

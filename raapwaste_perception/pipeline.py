@@ -1,19 +1,24 @@
 """One call per frame: image + stamp -> segment -> project -> track -> classify -> detections.
 
 Classification runs only on objects reported this frame (each physical object once), which
-keeps the per-frame cost at segmentation plus a few feature vectors.
+keeps the per-frame cost at segmentation plus a few feature vectors. It sees the frame
+normalised against the belt (:mod:`raapwaste_perception.colour`): the belt's colour is the
+median of the pixels outside this frame's objects, so a change of light or white balance does
+not move the classes. The classifier's labels map onto the cell's sorting classes through
+``label_map`` (configuration: ``classifier.label_map``).
 """
 
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from raapwaste_perception.classification import MaterialClassifier
+from raapwaste_perception.colour import belt_colour, normalise_to_belt
 from raapwaste_perception.materials import DEFAULT_LABEL_MAP, material_from_label
 from raapwaste_perception.projection import BeltProjector
 from raapwaste_perception.segmentation import DropReason, Instance, Segmenter
@@ -94,13 +99,16 @@ class PerceptionPipeline:
         upd = self.tracker.update(obs, stamp_s)
         v = self.tracker.config.speed_mps
         dets: list[Detection] = []
+        normalised = None
+        if upd.reports and self.classifier is not None:
+            normalised = self.normalised(image, seg.instances)
         for rep in upd.reports:
             inst = rep.observation.payload
             contour = self.projector.pixels_to_belt(inst.contour_px.astype(np.float64),
                                                     self.plane_z_m)
             contour.setflags(write=False)
-            if self.classifier is not None:
-                cls = self.classifier.classify(image, inst)
+            if self.classifier is not None and normalised is not None:
+                cls = self.classifier.classify(normalised, inst)
                 label, conf = cls.label, cls.confidence
             else:
                 label, conf = 'unknown', 0.0
@@ -110,3 +118,13 @@ class PerceptionPipeline:
                 centroid_m=rep.observation.centroid_m, stamp_s=float(stamp_s),
                 velocity_mps=(v, 0.0)))
         return FrameResult(tuple(dets), len(seg.instances), upd.ids, seg.dropped, upd.issues)
+
+    @staticmethod
+    def normalised(image: NDArray[np.uint8],
+                   instances: Sequence[Instance]) -> NDArray[np.uint8]:
+        """``image`` normalised against the belt: the pixels outside the instances' boxes."""
+        pieces = np.zeros(image.shape[:2], bool)
+        for inst in instances:
+            u, v, w, h = inst.bbox
+            pieces[v:v + h, u:u + w] = True
+        return normalise_to_belt(image, belt_colour(image, pieces))

@@ -1,12 +1,23 @@
 """Instance segmentation of objects on a dark, uniform belt with classical OpenCV.
 
-Steps of :class:`BeltSegmenter`: per-pixel colour difference to a background model of the belt
-(:class:`BeltBackground`: learned from belt-only frames, or a running median over recent frames,
-or, with neither, the image's own median colour since the belt covers most of the view) ->
-threshold -> morphological open (speckle) and close (gaps) -> hole filling -> connected
-components -> separation of touching objects (distance transform -> one seed per thick
-core -> each pixel to its nearest seed, a marker-based watershed on the distance map) -> contours.
-Components that are too small, degenerate or too large are dropped and counted by reason.
+Steps of :class:`BeltSegmenter`: downscale to the working resolution (``work_scale``) ->
+colour constancy (each channel scaled so the belt's median colour becomes a fixed reference,
+:mod:`raapwaste_perception.colour`) -> three cues, each against the belt, OR-ed:
+
+- colour: per-pixel colour difference to a background model of the belt
+  (:class:`BeltBackground`: learned from belt-only frames, or a running median over recent
+  frames, or, with neither, the frame's own median colour since the belt covers most of the
+  view), for bright and coloured pieces;
+- darkness: a one-sided, smoothed grey-level drop below the belt, for dark pieces;
+- texture: local contrast (standard deviation of grey in a small window, smoothed) as a
+  multiple of the belt's own (its median over the frame), for dark pieces on a dark belt
+  whose mean grey is the belt's but whose surface is rougher or carries edges (rubber);
+
+-> morphological open (speckle) and close (gaps) -> hole filling -> connected components ->
+separation of touching and stacked pieces (distance transform -> one seed per thick core ->
+each pixel to its nearest seed, a marker-based watershed on the distance map) -> contours,
+scaled back to the frame. Components that are too small, degenerate or too large are dropped and
+counted by reason. Sizes in :class:`SegmenterConfig` are pixels of the working image.
 
 Any learned segmenter can stand in for it by implementing :class:`Segmenter`.
 """
@@ -23,6 +34,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from raapwaste_perception.colour import belt_colour, normalise_to_belt
 from raapwaste_perception.errors import PerceptionConfigError, require_range
 
 UInt8Image = NDArray[np.uint8]
@@ -90,14 +102,24 @@ class Segmenter(Protocol):
 
 @dataclass(frozen=True)
 class SegmenterConfig:
-    """Parameters of :class:`BeltSegmenter` (pixels unless said otherwise).
+    """Parameters of :class:`BeltSegmenter` (pixels of the working image unless said otherwise).
 
     Attributes:
+        work_scale: The frame is resized by this factor before segmenting (1 = as is); masks
+            and contours are scaled back to the frame.
+        normalise: Scale each channel so the belt's median colour becomes
+            :data:`raapwaste_perception.colour.REFERENCE_BELT_BGR` first, so that the
+            thresholds below hold under another light or white balance.
         diff_threshold: Colour distance to the belt (max over B, G, R) that counts as object.
         dark_threshold: Grey level by which a pixel darker than the belt counts as object
             (0 = off); lower than ``diff_threshold`` to find dark rubber on a dark belt.
         dark_blur_px: Box-blur size for the dark test (odd).
         dark_open_px: Opening of the dark mask; removes shadow rims thinner than this.
+        texture_threshold: Local contrast, as a multiple of the belt's median local contrast,
+            that counts as object (0 = off).
+        texture_window_px: Window of the local standard deviation (odd).
+        texture_blur_px: Box blur of the local contrast before thresholding (odd): texture is
+            a property of an area, not of a pixel.
         blur_px: Box-blur size before differencing (odd; 1 = none); evens out belt texture.
         open_px: Structuring-element size of the opening that removes speckle.
         close_px: Size of the closing that bridges gaps inside an object.
@@ -108,9 +130,12 @@ class SegmenterConfig:
             this share of the component's largest value.
         min_peak_px: ... and at least this many pixels from the background (object half-width).
         border_margin_px: Width of the image frame in which a mask counts as touching the border.
-        approx_epsilon_px: Polygon simplification tolerance of the output contour (0 = none).
+        approx_epsilon_px: Polygon simplification tolerance of the output contour, pixels of
+            the frame (0 = none).
     """
 
+    work_scale: float = 1.0
+    normalise: bool = True
     diff_threshold: float = 40.0
     blur_px: int = 5
     open_px: int = 5
@@ -120,6 +145,9 @@ class SegmenterConfig:
     dark_threshold: float = 0.0
     dark_blur_px: int = 11
     dark_open_px: int = 21
+    texture_threshold: float = 0.0
+    texture_window_px: int = 5
+    texture_blur_px: int = 9
     split_touching: bool = True
     peak_ratio: float = 0.7
     min_peak_px: float = 6.0
@@ -127,10 +155,12 @@ class SegmenterConfig:
     approx_epsilon_px: float = 1.0
 
     def __post_init__(self) -> None:
+        require_range('work_scale', self.work_scale, 0.05, 1.0)
         require_range('diff_threshold', self.diff_threshold, 1.0, 255.0)
         require_range('dark_threshold', self.dark_threshold, 0.0, 255.0)
+        require_range('texture_threshold', self.texture_threshold, 0.0, 100.0)
         for name in ('blur_px', 'open_px', 'close_px', 'dark_blur_px',
-                     'dark_open_px'):
+                     'dark_open_px', 'texture_window_px', 'texture_blur_px'):
             require_range(name, getattr(self, name), 1, 101)
         require_range('min_area_px', self.min_area_px, 1, 10**8)
         require_range('max_area_fraction', self.max_area_fraction, 1e-6, 1.0)
@@ -199,13 +229,39 @@ class BeltSegmenter:
         self.roi = None if roi is None else np.asarray(roi, dtype=bool)
         self._roi_u8 = None if self.roi is None else self.roi.astype(np.uint8) * 255
 
+    def _working(self, image: UInt8Image) -> tuple[UInt8Image, UInt8Image | None,
+                                                   NDArray[np.uint8] | None]:
+        """The frame, the belt model and the ROI at the working resolution, normalised."""
+        cfg = self.config
+        model = self.background.model if self.background is not None else None
+        roi = self._roi_u8
+        if cfg.work_scale < 1.0:
+            w = max(1, round(image.shape[1] * cfg.work_scale))
+            h = max(1, round(image.shape[0] * cfg.work_scale))
+            image = cv2.resize(image, (w, h), interpolation=cv2.INTER_AREA)
+            if model is not None:
+                model = cv2.resize(model, (w, h), interpolation=cv2.INTER_AREA)
+            if roi is not None:
+                roi = cv2.resize(roi, (w, h), interpolation=cv2.INTER_NEAREST)
+        if cfg.normalise:
+            outside = None if roi is None else roi == 0
+            image = normalise_to_belt(image, belt_colour(image, outside))
+            if model is not None:
+                model = normalise_to_belt(model, belt_colour(model, outside))
+        return image, model, roi
+
     def foreground(self, image: UInt8Image) -> NDArray[np.uint8]:
-        """Binary (0/255) foreground mask after threshold, morphology and hole filling."""
+        """Binary (0/255) foreground mask after threshold, morphology and hole filling, at the
+        working resolution (``work_scale`` of the frame)."""
+        img, model, roi = self._working(image)
+        return self._foreground(img, model, roi)
+
+    def _foreground(self, image: UInt8Image, model: UInt8Image | None,
+                    roi: NDArray[np.uint8] | None) -> NDArray[np.uint8]:
         cfg = self.config
         img = cv2.blur(image, (cfg.blur_px, cfg.blur_px)) if cfg.blur_px > 1 else image
-        model = self.background.model if self.background is not None else None
         if model is None:
-            sample = img[::8, ::8] if self.roi is None else img[::8, ::8][self.roi[::8, ::8]]
+            sample = img[::8, ::8] if roi is None else img[::8, ::8][roi[::8, ::8] > 0]
             if sample.size == 0:
                 sample = img[::8, ::8]
             belt = np.median(sample.reshape(-1, 3), axis=0)
@@ -222,7 +278,7 @@ class BeltSegmenter:
             k = cfg.dark_blur_px
             grey = cv2.cvtColor(cv2.blur(image, (k, k)), cv2.COLOR_BGR2GRAY)
             if model is None:
-                ref: UInt8Image | float = float(np.median(grey[::8, ::8]))
+                ref = float(np.median(grey[::8, ::8]))
                 darker = cv2.subtract(np.full_like(grey, int(ref)), grey)
             else:
                 ref_img = cv2.cvtColor(cv2.blur(model, (k, k)), cv2.COLOR_BGR2GRAY)
@@ -231,8 +287,10 @@ class BeltSegmenter:
             # shadows next to bright pieces are thin rims; a wide opening keeps only bulk
             dark = cv2.morphologyEx(dark, cv2.MORPH_OPEN, _kernel(cfg.dark_open_px))
             fg = cv2.bitwise_or(fg, dark)
-        if self._roi_u8 is not None:
-            fg = cv2.bitwise_and(fg, self._roi_u8)
+        if cfg.texture_threshold > 0:
+            fg = cv2.bitwise_or(fg, self._texture(image, roi))
+        if roi is not None:
+            fg = cv2.bitwise_and(fg, roi)
         fg = cv2.morphologyEx(fg, cv2.MORPH_OPEN, _kernel(cfg.open_px))
         fg = cv2.morphologyEx(fg, cv2.MORPH_CLOSE, _kernel(cfg.close_px))
         # fill holes: a dark knot in wood or a shadow inside a stone belongs to the object
@@ -240,6 +298,25 @@ class BeltSegmenter:
         filled = np.zeros_like(fg)
         cv2.drawContours(filled, contours, -1, 255, thickness=cv2.FILLED)
         return filled
+
+    def _texture(self, image: UInt8Image, roi: NDArray[np.uint8] | None) -> NDArray[np.uint8]:
+        """Pixels whose smoothed local contrast exceeds ``texture_threshold`` times the belt's."""
+        cfg = self.config
+        grey = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY).astype(np.float32)
+        k = (cfg.texture_window_px, cfg.texture_window_px)
+        mean = cv2.blur(grey, k)
+        sd = cv2.sqrt(cv2.max(cv2.blur(grey * grey, k) - mean * mean, 0.0))
+        kb = cfg.texture_blur_px
+        tex = cv2.blur(sd, (kb, kb)) if kb > 1 else sd
+        sample = tex[::4, ::4] if roi is None else tex[::4, ::4][roi[::4, ::4] > 0]
+        # the belt covers most of the view, so the median contrast is the belt's; a floor of
+        # half a grey level keeps a noiseless (rendered) belt from calling every ripple texture
+        belt = max(float(np.median(sample)) if sample.size else 0.0, 0.5)
+        mask = (tex > cfg.texture_threshold * belt).astype(np.uint8) * 255
+        # the window and the blur spread a piece's texture beyond its outline by about half
+        # their supports; eroding by that much gives the outline back
+        grow = (cfg.texture_window_px + kb) // 2
+        return cv2.erode(mask, _kernel(grow)) if grow > 1 else mask
 
     def _split(self, comp: NDArray[np.uint8]) -> NDArray[np.int32]:
         """Label image of one component (ROI), touching objects split; 0 = background."""
@@ -272,9 +349,10 @@ class BeltSegmenter:
             dropped[DropReason.BAD_IMAGE] += 1
             return SegmentationResult((), dropped)
         cfg = self.config
-        h, w = img.shape[:2]
+        work, model, roi = self._working(img)
+        h, w = work.shape[:2]
         max_area = cfg.max_area_fraction * h * w
-        fg = self.foreground(img)
+        fg = self._foreground(work, model, roi)
         n, labels, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=8)
         instances: list[Instance] = []
         for i in range(1, n):
@@ -285,25 +363,42 @@ class BeltSegmenter:
             if area > max_area:
                 dropped[DropReason.TOO_LARGE] += 1
                 continue
-            roi = (labels[v0:v0 + bh, u0:u0 + bw] == i).astype(np.uint8)
+            roi_i = (labels[v0:v0 + bh, u0:u0 + bw] == i).astype(np.uint8)
             if cfg.split_touching:
                 # pad so the distance transform sees background around the object
-                padded = cv2.copyMakeBorder(roi, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
+                padded = cv2.copyMakeBorder(roi_i, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
                 parts = self._split(padded)[1:-1, 1:-1]
             else:
-                parts = roi.astype(np.int32)
+                parts = roi_i.astype(np.int32)
             for k in range(1, int(parts.max()) + 1):
-                inst = self._instance((parts == k), u0, v0, (h, w), dropped)
+                part = parts == k
+                if int(part.sum()) < cfg.min_area_px:
+                    dropped[DropReason.TOO_SMALL] += 1
+                    continue
+                inst = self._instance(part, u0, v0, img.shape[:2], dropped)
                 if inst is not None:
                     instances.append(inst)
         return SegmentationResult(tuple(instances), dropped)
 
     def _instance(self, part: NDArray[np.bool_], u0: int, v0: int, shape: tuple[int, int],
                   dropped: Counter[DropReason]) -> Instance | None:
+        """The instance of one part (working pixels, offset u0, v0) in frame pixels."""
         cfg = self.config
+        h, w = shape
+        if cfg.work_scale < 1.0:
+            inv = 1.0 / cfg.work_scale
+            fu0, fv0 = int(round(u0 * inv)), int(round(v0 * inv))
+            fw = min(int(round(part.shape[1] * inv)), w - fu0)
+            fh = min(int(round(part.shape[0] * inv)), h - fv0)
+            if fw <= 0 or fh <= 0:
+                dropped[DropReason.DEGENERATE] += 1
+                return None
+            up = cv2.resize(part.astype(np.uint8) * 255, (fw, fh),
+                            interpolation=cv2.INTER_LINEAR)
+            part, u0, v0 = up > 127, fu0, fv0
         area = int(part.sum())
-        if area < cfg.min_area_px:
-            dropped[DropReason.TOO_SMALL] += 1
+        if area == 0:
+            dropped[DropReason.DEGENERATE] += 1
             return None
         contours, _ = cv2.findContours(part.astype(np.uint8), cv2.RETR_EXTERNAL,
                                        cv2.CHAIN_APPROX_SIMPLE)
@@ -320,7 +415,6 @@ class BeltSegmenter:
         r0, r1, c0, c1 = rows.min(), rows.max() + 1, cols.min(), cols.max() + 1
         bbox = (u0 + int(c0), v0 + int(r0), int(c1 - c0), int(r1 - r0))
         m = cfg.border_margin_px
-        h, w = shape
         touches = bool(bbox[0] <= m or bbox[1] <= m or bbox[0] + bbox[2] >= w - m
                        or bbox[1] + bbox[3] >= h - m)
         contour = (c[:, 0, :] + np.array([u0, v0])).astype(np.int32)

@@ -59,7 +59,8 @@ def default_pipeline(projector: BeltProjector) -> PerceptionPipeline:
     roi = belt_roi(projector, st.belt_half_width_m, st.plane_z_m)
     return PerceptionPipeline(BeltSegmenter(st.segmenter, roi=roi),
                               load_classifier('default', st.min_confidence), projector,
-                              BeltTracker(st.tracker), plane_z_m=st.plane_z_m)
+                              BeltTracker(st.tracker), plane_z_m=st.plane_z_m,
+                              label_map=st.label_map)
 
 
 def sim_sequence_run(frames: int = 60, seed: int = 5, rate_per_min: float = 60.0,

@@ -18,7 +18,7 @@ import pytest
 
 from raapwaste_perception.classification import DEFAULT_MODEL_PATH, evaluate, load_classifier
 from raapwaste_perception.sim_eval import sim_sequence_run
-from raapwaste_perception.train_classifier import TEST_SEED, TRAIN_SEED, sim_features
+from raapwaste_perception.train_classifier import SIM_TRAIN_SEED, region_table, sim_regions
 
 pytestmark = pytest.mark.slow
 
@@ -37,8 +37,8 @@ def test_shipped_model_is_small_and_scores_95_percent_on_unseen_sim_scenes() -> 
     assert DEFAULT_MODEL_PATH.stat().st_size < 1_000_000
     clf = load_classifier('default')
     assert clf is not None and set(clf.classes) == {'stone', 'wood', 'plastic'}
-    seed = 3003  # neither the training nor the held-out seed of train_classifier
-    assert seed not in (TRAIN_SEED, TEST_SEED)
-    x, y = sim_features(12, seed)
+    seed = 3003  # not the training seed of train_classifier
+    assert seed != SIM_TRAIN_SEED
+    x, y = region_table(sim_regions(12, seed), clf.model.features)
     ev = evaluate(clf, x, y)
     assert ev.n >= 50 and ev.accuracy >= 0.95, ev

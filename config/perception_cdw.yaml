@@ -1,0 +1,20 @@
+# raapwaste-perception on a real CDW line like the cdw_stacked images (a dark rubber belt seen
+# from above at about 1 mm per pixel, 1024 x 960 px): pass it after config/perception.yaml,
+# with the camera's own intrinsics and pose. bench/bench_perception.py scores these values.
+raapwaste_perception:
+  ros__parameters:
+    camera.width_px: 1024
+    camera.height_px: 960
+    segmentation.work_scale: 0.5          # segment at 2 mm/px: ~4x faster, masks scaled back
+    segmentation.normalise: true          # belt -> fixed grey: thresholds hold under any light
+    segmentation.diff_threshold: 40.0     # bright and coloured pieces (brick, concrete, wood)
+    segmentation.dark_threshold: 0.0      # the texture cue finds the dark pieces instead
+    segmentation.texture_threshold: 2.0   # rubber: 3-5x the belt's local contrast
+    segmentation.texture_window_px: 5
+    segmentation.texture_blur_px: 9
+    segmentation.min_area_px: 200         # 800 mm^2 at 2 mm/px: below the smallest 25 mm piece
+    segmentation.split_touching: true
+    segmentation.peak_ratio: 0.7
+    segmentation.min_peak_px: 8.0         # pieces of >= 32 mm across are split off
+    classifier.model_path: cdw            # concrete / brick / wood / rubber
+    classifier.min_confidence: 0.6
