@@ -32,7 +32,7 @@ raapwaste_perception:
     segmentation.min_area_px: 150
     segmentation.max_area_fraction: 0.5
     segmentation.split_touching: true
-    segmentation.peak_ratio: 0.7
+    segmentation.split_ratio: 1.3
     segmentation.min_peak_px: 6.0
     segmentation.border_margin_px: 2
     tracking.speed_mps: 0.35

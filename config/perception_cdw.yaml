@@ -8,13 +8,15 @@ raapwaste_perception:
     segmentation.work_scale: 0.5          # segment at 2 mm/px: ~4x faster, masks scaled back
     segmentation.normalise: true          # belt -> fixed grey: thresholds hold under any light
     segmentation.diff_threshold: 40.0     # bright and coloured pieces (brick, concrete, wood)
-    segmentation.dark_threshold: 0.0      # the texture cue finds the dark pieces instead
-    segmentation.texture_threshold: 2.0   # rubber: 3-5x the belt's local contrast
+    segmentation.dark_threshold: 12.0     # dark pieces: 12 grey levels below the belt
+    # rubber shows 3-5x the belt's local contrast, but at 2.0 the texture cue's rims merged
+    # neighbouring pieces on cdw_stacked (mean IoU 0.60 against 0.74 without it): off
+    segmentation.texture_threshold: 0.0
     segmentation.texture_window_px: 5
     segmentation.texture_blur_px: 9
     segmentation.min_area_px: 200         # 800 mm^2 at 2 mm/px: below the smallest 25 mm piece
     segmentation.split_touching: true
-    segmentation.peak_ratio: 0.7
+    segmentation.split_ratio: 1.3
     segmentation.min_peak_px: 8.0         # pieces of >= 32 mm across are split off
     classifier.model_path: cdw            # concrete / brick / wood / rubber
     classifier.min_confidence: 0.6

@@ -30,7 +30,7 @@ from raapwaste_runtime.parameters import ParamSpec
 
 _SEG_FIELDS = ('work_scale', 'normalise', 'diff_threshold', 'dark_threshold',
                'texture_threshold', 'texture_window_px', 'texture_blur_px', 'blur_px', 'open_px',
-               'close_px', 'min_area_px', 'max_area_fraction', 'split_touching', 'peak_ratio',
+               'close_px', 'min_area_px', 'max_area_fraction', 'split_touching', 'split_ratio',
                'min_peak_px', 'border_margin_px')
 
 
@@ -212,8 +212,9 @@ PERCEPTION_PARAMS: tuple[ParamSpec, ...] = (
               'image.', 1e-6, 1.0),
     ParamSpec('segmentation.split_touching', True, 'Separate touching objects (distance '
               'transform seeds + marker partition).'),
-    ParamSpec('segmentation.peak_ratio', 0.7, 'Share of the largest distance-transform value '
-              'a seed must reach.', 0.05, 1.0),
+    ParamSpec('segmentation.split_ratio', 1.3, "A piece's half-width (a distance-transform "
+              "maximum) over the neck's that joins it to another, from which the two are split.",
+              1.01, 100.0),
     ParamSpec('segmentation.min_peak_px', 6.0, 'Smallest object half-width that seeds its own '
               'object, px.', 0.0, 1e4),
     ParamSpec('segmentation.border_margin_px', 2, 'Frame width in which a mask counts as not '

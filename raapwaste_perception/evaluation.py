@@ -97,10 +97,11 @@ def touching_pieces(masks: Sequence[np.ndarray], gap_px: int = 3) -> list[bool]:
 
 
 def cdw_segmentation(images: Sequence[LabelledImage], config: SegmenterConfig, *,
-                     learn_belt: bool = False) -> SegmentationScore:
-    """Segment every image as the node does, with the frame's own belt colour; with
-    ``learn_belt`` against a per-pixel belt model instead, the median of all images (the belt
-    shows at each pixel in most of them; no belt-only frames are published)."""
+                     learn_belt: bool = True) -> SegmentationScore:
+    """Segment every image against a per-pixel belt model (``learn_belt``): the median of all
+    images, as :class:`BeltBackground` keeps it over a moving belt (the belt shows at each pixel
+    in most of them; no belt-only frames are published); without it, against the frame's own
+    median belt colour."""
     bg = None
     if learn_belt:
         bg = BeltBackground(history=len(images))

@@ -14,9 +14,9 @@ colour constancy (each channel scaled so the belt's median colour becomes a fixe
   whose mean grey is the belt's but whose surface is rougher or carries edges (rubber);
 
 -> morphological open (speckle) and close (gaps) -> hole filling -> connected components ->
-separation of touching and stacked pieces (distance transform -> one seed per thick core ->
-each pixel to its nearest seed, a marker-based watershed on the distance map) -> contours,
-scaled back to the frame. Components that are too small, degenerate or too large are dropped and
+separation of touching and stacked pieces (distance transform -> one marker per core that
+stands ``split_ratio`` times above the neck joining it to another, h-maxima of the log
+distance -> watershed of the negated distance) -> contours, scaled back to the frame. Components that are too small, degenerate or too large are dropped and
 counted by reason. Sizes in :class:`SegmenterConfig` are pixels of the working image.
 
 Any learned segmenter can stand in for it by implementing :class:`Segmenter`.
@@ -33,6 +33,7 @@ from typing import Protocol
 import cv2
 import numpy as np
 from numpy.typing import NDArray
+from skimage.segmentation import watershed
 
 from raapwaste_perception.colour import belt_colour, normalise_to_belt
 from raapwaste_perception.errors import PerceptionConfigError, require_range
@@ -126,9 +127,11 @@ class SegmenterConfig:
         min_area_px: Smallest region kept.
         max_area_fraction: Largest region kept, as a share of the image.
         split_touching: Separate touching objects with distance transform + watershed.
-        peak_ratio: A distance-transform peak seeds its own object when its value is at least
-            this share of the component's largest value.
-        min_peak_px: ... and at least this many pixels from the background (object half-width).
+        split_ratio: A maximum of the distance transform (a piece's half-width) seeds its own
+            piece when it is at least this many times the saddle (the neck's half-width; both plus one pixel) that
+            joins it to a higher one.
+        min_peak_px: ... and at least this many pixels from the background (the half-width of
+            the smallest piece that is split off).
         border_margin_px: Width of the image frame in which a mask counts as touching the border.
         approx_epsilon_px: Polygon simplification tolerance of the output contour, pixels of
             the frame (0 = none).
@@ -149,7 +152,7 @@ class SegmenterConfig:
     texture_window_px: int = 5
     texture_blur_px: int = 9
     split_touching: bool = True
-    peak_ratio: float = 0.7
+    split_ratio: float = 1.3
     min_peak_px: float = 6.0
     border_margin_px: int = 2
     approx_epsilon_px: float = 1.0
@@ -164,10 +167,38 @@ class SegmenterConfig:
             require_range(name, getattr(self, name), 1, 101)
         require_range('min_area_px', self.min_area_px, 1, 10**8)
         require_range('max_area_fraction', self.max_area_fraction, 1e-6, 1.0)
-        require_range('peak_ratio', self.peak_ratio, 0.05, 1.0)
+        require_range('split_ratio', self.split_ratio, 1.01, 100.0)
         require_range('min_peak_px', self.min_peak_px, 0.0, 1e4)
         require_range('border_margin_px', self.border_margin_px, 0, 1000)
         require_range('approx_epsilon_px', self.approx_epsilon_px, 0.0, 100.0)
+
+
+def _reconstruct(marker: NDArray[np.float32], mask: NDArray[np.float32]) -> NDArray[np.float32]:
+    """Morphological reconstruction by dilation of ``marker`` under ``mask``: repeated 3x3
+    dilation until stable (on a distance map, about as many passes as the largest half-width,
+    each a fraction of a millisecond in OpenCV)."""
+    kernel = np.ones((3, 3), np.uint8)
+    rec = cv2.min(marker, mask)
+    for _ in range(4 * max(mask.shape)):
+        nxt = cv2.min(cv2.dilate(rec, kernel), mask)
+        if np.array_equal(nxt, rec):
+            break
+        rec = nxt
+    return rec
+
+
+def h_maxima(image: NDArray[np.floating], h: float) -> NDArray[np.bool_]:
+    """The h-maxima of ``image``: one connected marker per regional maximum whose dynamic
+    (height above the saddle to a higher maximum) is at least ``h``.
+
+    The regional maxima of the reconstruction of ``image - h`` under ``image``, themselves
+    found as the reconstruction's tops by a second, infinitesimal reconstruction (skimage's
+    ``h_maxima`` sorts every pixel and took ~100x longer on the same crops).
+    """
+    f = np.asarray(image, dtype=np.float32)
+    rec = _reconstruct(f - np.float32(h), f)
+    eps = np.float32(1e-3)
+    return (rec - _reconstruct(rec - eps, rec)) > eps / 2
 
 
 class BeltBackground:
@@ -321,22 +352,20 @@ class BeltSegmenter:
     def _split(self, comp: NDArray[np.uint8]) -> NDArray[np.int32]:
         """Label image of one component (ROI), touching objects split; 0 = background."""
         cfg = self.config
-        dist = cv2.distanceTransform(comp, cv2.DIST_L2, 5)
-        peak = float(dist.max())
-        seeds = (dist >= max(cfg.peak_ratio * peak, cfg.min_peak_px)).astype(np.uint8)
-        n, markers = cv2.connectedComponents(seeds)
+        # the exact Euclidean distance: the 5x5 mask's approximation puts false ridges on it
+        dist = cv2.distanceTransform(comp, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        if float(dist.max()) < cfg.min_peak_px:
+            return (comp > 0).astype(np.int32)
+        # a piece's core is a maximum of the distance that stands split_ratio times above the
+        # saddle (the neck) joining it to a higher one: h-maxima of log distance, so a small
+        # piece touching a big one is split as readily as two equal ones, and a bump on an
+        # irregular outline (a shallow saddle) is not
+        peaks = h_maxima(np.log1p(dist), float(np.log(cfg.split_ratio)))
+        peaks &= dist >= cfg.min_peak_px
+        n, markers = cv2.connectedComponents(peaks.astype(np.uint8))
         if n <= 2:  # background + one seed: nothing to split
             return (comp > 0).astype(np.int32)
-        # every object pixel joins its nearest seed: a marker-based partition of the distance
-        # map. (cv2.watershed floods by colour gradient and scipy's watershed_ift by arc
-        # cost; on a distance relief both let one seed or the background take the neck.)
-        _, nearest = cv2.distanceTransformWithLabels(
-            np.where(seeds > 0, 0, 255).astype(np.uint8), cv2.DIST_L2, 5,
-            labelType=cv2.DIST_LABEL_CCOMP)
-        lut = np.zeros(int(nearest.max()) + 1, np.int32)
-        lut[nearest[seeds > 0]] = markers[seeds > 0]
-        labels = np.where(comp > 0, lut[nearest], 0)
-        return labels.astype(np.int32)
+        return watershed(-dist, markers, mask=comp > 0).astype(np.int32)
 
     def segment(self, image: UInt8Image) -> SegmentationResult:
         """Segment one BGR frame into instances; never raises on a bad frame."""

@@ -263,11 +263,18 @@ def train_and_save(regions: Sequence[LabelledRegion], out: Path | None, *,
 
 
 def _data_description(root: Path) -> dict[str, Any]:
+    """The data set's name, origin and licence, from the first lines of its README that
+    start with 'Source' and 'Licence' (the licence name before a dash or a full stop)."""
     readme = root / 'README.md'
-    text = readme.read_text() if readme.is_file() else ''
-    licence = next((line.strip() for line in text.splitlines()
-                    if line.lower().startswith(('licence', 'license'))), 'not stated')
-    return {'source': 'labelme', 'path_name': root.name, 'licence': licence}
+    lines = readme.read_text().splitlines() if readme.is_file() else []
+
+    def field_of(prefix: tuple[str, ...]) -> str:
+        line = next((x.strip() for x in lines if x.lower().startswith(prefix)), '')
+        value = line.split(':', 1)[1] if ':' in line else line
+        return value.split(' \u2014 ')[0].split('. ')[0].strip() or 'not stated'
+
+    return {'source': 'labelme', 'name': root.name, 'origin': field_of(('source',)),
+            'licence': field_of(('licence', 'license'))}
 
 
 def main(argv: Iterable[str] | None = None) -> int:

@@ -107,5 +107,61 @@ def test_empty_belt_gives_no_instances() -> None:
 
 
 def test_bad_config_raises_naming_the_parameter() -> None:
-    with pytest.raises(ValueError, match='peak_ratio'):
-        SegmenterConfig(peak_ratio=0.0)
+    with pytest.raises(ValueError, match='split_ratio'):
+        SegmenterConfig(split_ratio=1.0)
+
+
+def _rough(shape: tuple[int, int], mean: float, sd: float, seed: int) -> np.ndarray:
+    """A dark, rough surface (rubber): the belt's mean grey, blotchy grain of ``sd``."""
+    rng = np.random.default_rng(seed)
+    grain = cv2.GaussianBlur(rng.normal(0, 1, shape).astype(np.float32), (0, 0), 1.5)
+    grain *= sd / max(float(grain.std()), 1e-6)
+    return np.clip(mean + grain, 0, 255).astype(np.uint8)[..., None].repeat(3, axis=2)
+
+
+def test_a_dark_piece_on_a_dark_belt_is_found_by_its_texture() -> None:
+    img = _belt(seed=3)  # mean 40, sd 3 per pixel: the belt's own grain is fine and faint
+    img[80:160, 100:220] = _rough((80, 120), 40.0, 12.0, seed=4)  # same mean grey, rough
+    assert BeltSegmenter(SegmenterConfig(dark_threshold=8)).segment(img).instances == ()
+    res = BeltSegmenter(SegmenterConfig(texture_threshold=2.0)).segment(img)
+    assert len(res.instances) == 1
+    truth = np.zeros(img.shape[:2], bool)
+    truth[80:160, 100:220] = True
+    found = res.instances[0].full_mask(img.shape[:2])
+    assert (truth & found).sum() / (truth | found).sum() >= 0.8
+
+
+def test_touching_pieces_of_different_size_are_split_at_the_neck() -> None:
+    # a brick-sized and a smaller rectangle touching corner to side, as pieces lie on a belt
+    img = _belt(seed=5)
+    big = cv2.boxPoints(((100, 120), (110, 60), 20)).astype(np.int32)
+    small = cv2.boxPoints(((188, 128), (60, 50), -10)).astype(np.int32)
+    cv2.fillPoly(img, [big], (90, 110, 170))
+    cv2.fillPoly(img, [small], (180, 180, 175))
+    merged = BeltSegmenter(SegmenterConfig(split_touching=False)).segment(img)
+    assert len(merged.instances) == 1
+    split = BeltSegmenter(SegmenterConfig()).segment(img)
+    assert len(split.instances) == 2
+
+
+@pytest.mark.parametrize('gains', [(0.6, 0.8, 1.2), (1.4, 1.4, 1.4), (0.5, 0.5, 0.5)])
+def test_a_colour_cast_does_not_change_the_segmentation(gains) -> None:
+    img = _belt(seed=6)
+    cv2.rectangle(img, (20, 30), (80, 70), (130, 130, 130), -1)
+    cv2.circle(img, (200, 120), 30, (40, 90, 150), -1)
+    cast = np.clip(img * np.array(gains), 0, 255).astype(np.uint8)
+    seg = BeltSegmenter(SegmenterConfig(diff_threshold=40.0))
+    plain = sorted(i.area_px for i in seg.segment(img).instances)
+    under = sorted(i.area_px for i in seg.segment(cast).instances)
+    assert len(plain) == len(under) == 2
+    assert under == pytest.approx(plain, rel=0.05)
+
+
+def test_a_working_scale_gives_masks_in_frame_pixels() -> None:
+    img = _belt(480, 640, seed=7)
+    cv2.rectangle(img, (100, 100), (259, 199), (200, 200, 200), -1)
+    res = BeltSegmenter(SegmenterConfig(work_scale=0.5)).segment(img)
+    assert len(res.instances) == 1
+    inst = res.instances[0]
+    assert inst.area_px == pytest.approx(160 * 100, rel=0.08)
+    assert inst.centroid_px == pytest.approx((179.5, 149.5), abs=2.0)
