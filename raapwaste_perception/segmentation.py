@@ -16,7 +16,8 @@ colour constancy (each channel scaled so the belt's median colour becomes a fixe
 -> morphological open (speckle) and close (gaps) -> hole filling -> connected components ->
 separation of touching and stacked pieces (distance transform -> one marker per core that
 stands ``split_ratio`` times above the neck joining it to another, h-maxima of the log
-distance -> watershed of the negated distance) -> contours, scaled back to the frame. Components that are too small, degenerate or too large are dropped and
+distance -> watershed of the negated distance) -> contours, scaled back to the frame.
+Components that are too small, degenerate or too large are dropped and
 counted by reason. Sizes in :class:`SegmenterConfig` are pixels of the working image.
 
 Any learned segmenter can stand in for it by implementing :class:`Segmenter`.
@@ -128,8 +129,8 @@ class SegmenterConfig:
         max_area_fraction: Largest region kept, as a share of the image.
         split_touching: Separate touching objects with distance transform + watershed.
         split_ratio: A maximum of the distance transform (a piece's half-width) seeds its own
-            piece when it is at least this many times the saddle (the neck's half-width; both plus one pixel) that
-            joins it to a higher one.
+            piece when it is at least this many times the saddle (the neck's half-width;
+            both plus one pixel) that joins it to a higher one.
         min_peak_px: ... and at least this many pixels from the background (the half-width of
             the smallest piece that is split off).
         border_margin_px: Width of the image frame in which a mask counts as touching the border.
