@@ -32,13 +32,19 @@ raapwaste_perception:
     segmentation.min_area_px: 150
     segmentation.max_area_fraction: 0.5
     segmentation.split_touching: true
-    segmentation.peak_ratio: 0.7
+    segmentation.split_ratio: 1.3
     segmentation.min_peak_px: 6.0
     segmentation.border_margin_px: 2
     tracking.speed_mps: 0.35
     tracking.gate_m: 0.04
     tracking.max_missed_frames: 3
     tracking.exit_x_m: 10.0
-    classifier.model_path: default       # default = raapwaste_perception/data/material_classifier.npz
-    classifier.min_confidence: 0.6
+    # default (= sim): raapwaste_perception/data/material_classifier_sim.joblib, trained on the
+    # sim's camera; cdw: the model trained on real CDW images (concrete/brick/wood/rubber)
+    classifier.model_path: default
+    classifier.min_confidence: 0.6       # below: 'unknown', the piece is left on the belt
+    # the classifier's labels -> the cell's sorting classes (stone, wood, plastic): the sim's
+    # own materials, and the real classes of the cdw model
+    classifier.label_map: [stone=stone, wood=wood, plastic=plastic, concrete=stone,
+                           brick=stone, rubber=plastic]
     diagnostics_period_s: 1.0
