@@ -12,9 +12,16 @@ For each robot, with the trial's scheduler parameters (``config/scheduler.yaml``
 A robot sorts a stream of pieces without losses only while its cycle is shorter than the
 window, so both figures decide SR and ST before any trial runs.
 
+Each robot runs in two set-ups side by side, so that a gain is a ratio measured in one run:
+its own cell with the default motion profile (the trial's default) and the shared cell with
+the conservative profile (the figures before the per-robot cells). The cycle also gives the
+largest base rotation of a transfer (the first joint's travel between the pick and the place
+configuration; meaningful for an arm whose first joint turns about the vertical).
+
 Prints a table and the map; with ``--json`` one JSON object on stdout.
 
-Usage: python -m bench.bench_cycle [--robots ur5e delta gantry] [--json] [--map]
+Usage: python -m bench.bench_cycle [--robots ur5e delta gantry] [--setups own/default
+shared/conservative] [--json] [--map]
 """
 
 from __future__ import annotations
@@ -30,6 +37,7 @@ import numpy as np
 
 from raapwaste_robots import available_robots, load_cell, load_robot
 from raapwaste_robots.collision import CollisionWorld
+from raapwaste_robots.loader import available_cells
 from raapwaste_scheduler.config import load_scheduler_config
 from raapwaste_scheduler.motions import StartState
 from raapwaste_scheduler.pipeline import PickPlacePipeline
@@ -75,6 +83,7 @@ def cycle(pipeline: PickPlacePipeline, kind: GripperKind) -> dict[str, Any]:
     """The earliest feasible plan from above each bin for pieces detected 1.2 m upstream."""
     robot, c = pipeline.robot, pipeline.config
     motions, waits, shares = [], [], Counter()
+    rotations: list[float] = []
     unplannable = 0
     serial = 0
     for q_bin in robot.place_configurations.values():
@@ -90,6 +99,11 @@ def cycle(pipeline: PickPlacePipeline, kind: GripperKind) -> dict[str, Any]:
                 continue
             motion = sum(s.trajectory.duration_s for s in plan.segments)
             motions.append(motion)
+            # the first joint's farthest excursion from the grasp: the transfer from the bin
+            # the robot starts above (the approach) and the one to the next bin (pre-place)
+            pick = plan.segments[0].trajectory.points[-1].positions[0]
+            rotations.append(max(abs(p.positions[0] - pick) for s in plan.segments
+                                 for p in s.trajectory.points))
             waits.append(plan.duration_s - motion)
             for segment in plan.segments:
                 shares[segment.name] += segment.trajectory.duration_s
@@ -99,31 +113,34 @@ def cycle(pipeline: PickPlacePipeline, kind: GripperKind) -> dict[str, Any]:
             'cycle_s_max': float(np.max(motions)) if motions else float('nan'),
             'capacity_per_min': 60.0 / float(np.mean(motions)) if motions else 0.0,
             'segment_share': {k: v / total for k, v in sorted(shares.items())},
+            'transfer_rotation_rad_max': max(rotations, default=float('nan')),
             'unplannable': unplannable}
 
 
-def bench_robot(name: str, gripper: str) -> dict[str, Any]:
-    """Pick map and cycle of one robot."""
-    robot = load_robot(name, gripper)
-    pipeline = PickPlacePipeline(robot, CollisionWorld(load_cell(), robot),
+def bench_robot(name: str, gripper: str, cell: str = 'shared',
+                motion_profile: str = 'default') -> dict[str, Any]:
+    """Pick map and cycle of one robot in ``cell`` with ``motion_profile``."""
+    robot = load_robot(name, gripper, cell=cell, motion_profile=motion_profile)
+    pipeline = PickPlacePipeline(robot, CollisionWorld(load_cell(name=cell), robot),
                                  load_scheduler_config(name))
     kind = robot.gripper.kind
     return {'map': pick_map(pipeline, kind), 'cycle': cycle(pipeline, kind)}
 
 
 def _table(results: dict[str, dict[str, Any]], show_map: bool) -> str:
-    lines = [f'{"robot":8} {"cycle s (min-max)":>20} {"capacity/min":>13} '
-             f'{"window s at y=-0.2/0/+0.2":>27} {"pickable":>9}']
+    lines = [f'{"robot cell/profile":30} {"cycle s (min-max)":>20} {"capacity/min":>13} '
+             f'{"window s at y=-0.2/0/+0.2":>27} {"pickable":>9} {"max base turn":>14}']
     for name, r in results.items():
         cyc, win = r['cycle'], r['map']['window_s_by_y']
-        lines.append(f'{name:8} {cyc["cycle_s_mean"]:7.2f} ({cyc["cycle_s_min"]:.2f}-'
+        lines.append(f'{name:30} {cyc["cycle_s_mean"]:7.2f} ({cyc["cycle_s_min"]:.2f}-'
                      f'{cyc["cycle_s_max"]:.2f}) {cyc["capacity_per_min"]:13.1f} '
                      f'{win["-0.20"]:9.2f} {win["+0.00"]:8.2f} {win["+0.20"]:8.2f} '
-                     f'{r["map"]["feasible_share"]:9.0%}')
+                     f'{r["map"]["feasible_share"]:9.0%} '
+                     f'{np.degrees(cyc["transfer_rotation_rad_max"]):11.0f} deg')
     lines.append('segment shares of the cycle:')
     for name, r in results.items():
         parts = ', '.join(f'{k} {v:.0%}' for k, v in r['cycle']['segment_share'].items())
-        lines.append(f'  {name:8} {parts}')
+        lines.append(f'  {name:30} {parts}')
     if show_map:
         for name, r in results.items():
             lines.append(f'pick map of {name}: x {X_M[0]:+.2f} .. {X_M[-1]:+.2f} m (step '
@@ -139,10 +156,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--robots', nargs='+', default=available_robots(),
                         choices=available_robots())
     parser.add_argument('--gripper', default='vacuum', choices=('vacuum', 'finger'))
+    parser.add_argument('--setups', nargs='+', default=('own/default', 'shared/conservative'),
+                        help="cell/motion-profile pairs; cell 'own' is the robot's own cell "
+                             f'(cells: {", ".join(available_cells())})')
     parser.add_argument('--map', action='store_true', help='print the pick maps too')
     parser.add_argument('--json', action='store_true', help='one JSON object on stdout')
     args = parser.parse_args(argv)
-    results = {name: bench_robot(name, args.gripper) for name in args.robots}
+    results = {}
+    for name in args.robots:
+        for setup in args.setups:
+            cell, _, profile = setup.partition('/')
+            cell = name if cell == 'own' else cell
+            results[f'{name} {cell}/{profile or "default"}'] = bench_robot(
+                name, args.gripper, cell, profile or 'default')
     if args.json:
         print(json.dumps({'gripper': args.gripper, 'robots': results}, sort_keys=True))
     else:

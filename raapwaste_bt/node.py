@@ -37,6 +37,7 @@ from raapwaste_msgs.action import ExecutePlan
 from raapwaste_msgs.msg import GripperState
 from raapwaste_msgs.srv import CommandGripper, GetPlan
 from raapwaste_robots.loader import load_robot
+from raapwaste_robots.selection import SELECTION_PARAMS
 from raapwaste_runtime.diagnostic_names import EXECUTOR_STOP
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.pace_report import PaceReporter
@@ -47,6 +48,7 @@ T = TypeVar('T')
 NODE_PARAMS: tuple[ParamSpec, ...] = PARAMS + (
     ParamSpec('robot', 'ur5e', 'Robot model (config/robots/<robot>.yaml), for the way home.'),
     ParamSpec('gripper', 'vacuum', 'Gripper kind.', choices=('vacuum', 'finger')),
+    *SELECTION_PARAMS,
     ParamSpec('snapshot_every_n_ticks', 5, 'Publish the tree snapshot every n ticks.', 1, 10000),
 )
 
@@ -158,7 +160,8 @@ class SortingControllerNode(Node):
         self._values = values
         self._pace = PaceReporter(self)  # the sim waits for it (lock-step pacing)
         try:
-            self._robot = load_robot(values['robot'], values['gripper'])
+            self._robot = load_robot(values['robot'], values['gripper'], cell=values['cell'],
+                                     motion_profile=values['motion_profile'])
         except Exception as err:  # the loader's errors name the file and key
             raise ConfigurationError(f'parameter robot = {values["robot"]!r}: {err}') from err
         self._kind = GripperKind(values['gripper'])

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from raapwaste_robots.limits import RobotLimits
+from raapwaste_robots.selection import CELL_PARAM, MOTION_PROFILE_PARAM, SELECTION_PARAMS
 from raapwaste_runtime.node_main import ConfigurationError
 from raapwaste_runtime.parameters import ParamSpec, config_from_values, dataclass_specs
 
@@ -97,6 +98,7 @@ PARAMS: tuple[ParamSpec, ...] = dataclass_specs(ExecutorConfig, {
               read_only=True),
     ParamSpec('config_dir', '', "config/ directory of the robot model; '' = the repository's.",
               read_only=True),
+    *SELECTION_PARAMS,
 )
 
 
@@ -114,8 +116,10 @@ def robot_limits(values: Mapping[str, Any]) -> RobotLimits | None:
         return None
     config_dir = values.get('config_dir') or None
     try:
-        return RobotLimits.of(load_robot(str(values.get('robot', 'ur5e')),
-                                         config_dir=config_dir))
+        return RobotLimits.of(load_robot(
+            str(values.get('robot', 'ur5e')), config_dir=config_dir,
+            cell=str(values.get('cell', CELL_PARAM.default)),
+            motion_profile=str(values.get('motion_profile', MOTION_PROFILE_PARAM.default))))
     except (RobotConfigError, OSError) as err:
         known = ', '.join(available_robots(config_dir))
         raise ConfigurationError(f'robot: {err} (robots: {known})') from err

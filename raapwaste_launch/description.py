@@ -5,6 +5,7 @@ A description is YAML (see ``config/launch/*.yaml``)::
     name: sorting_trial
     settings:                 # named values; ``${name}`` in any string below is replaced
       robot: ur5e
+      cell: ${robot}          # a setting may name another (after the overrides)
     nodes:
       - name: scheduler       # node name (also the log prefix)
         executable: raapwaste-scheduler
@@ -198,6 +199,9 @@ def load_description(path: Path, overrides: Mapping[str, Any] | None = None,
             raise LaunchDescriptionError(
                 f'{path}: no setting {key!r} to override; settings: {", ".join(sorted(settings))}')
         settings[key] = value
+    # settings that name other settings (``cell: ${robot}``), once, after the overrides
+    settings = {key: _substitute(value, settings, f'{path}: settings.{key}')
+                for key, value in settings.items()}
     root = base if base is not None else path.resolve().parent.parent.parent
     included = [(i, n) for i, n in enumerate(raw['nodes']) if _included(n, i, settings, str(path))]
     settings['paced_nodes'] = [n['name'] for _, n in included

@@ -60,7 +60,7 @@ from raapwaste_sim.world import SimWorld
 MODE = 'headless (one process, no DDS)'
 SIM_NODE = 'raapwaste_sim'
 TRIAL_KEYS = ('robot', 'gripper', 'rule', 'placement_rate_per_min', 'seed', 'duration_s',
-              'detector')
+              'detector', 'cell', 'motion_profile')
 """The metrics node's ``trial`` entries, in its order."""
 
 
@@ -73,7 +73,7 @@ def node_parameters(options: TrialOptions,
     """Each node's merged parameters, as the launcher writes them for the graph's trial."""
     from raapwaste_launch.description import load_description
 
-    overrides = dict(asdict(options))
+    overrides = options.description_overrides()
     overrides['real_time_factor'] = 0.0
     overrides['camera_enabled'] = False
     graph = load_description(description, overrides)
@@ -115,8 +115,10 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     names = {spec.name for spec in parameter_specs()}
     library = {k: v for k, v in sched_params.items() if k in names}
     library['rule'] = str(library.get('rule', options.rule)).lower()
-    robot = load_robot(str(sched_params['robot']), str(sched_params['gripper']))
-    cell = load_cell()
+    robot = load_robot(str(sched_params['robot']), str(sched_params['gripper']),
+                       cell=str(sched_params['cell']),
+                       motion_profile=str(sched_params['motion_profile']))
+    cell = load_cell(name=str(sched_params['cell']))
     scheduler = Scheduler(robot, CollisionWorld(cell, robot),
                           SchedulerConfig.from_parameters(library),
                           collision_factory=lambda: CollisionWorld(cell, robot))
@@ -223,7 +225,8 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
            'plans': ports.stats.plans, 'decision_wall_s': ports.stats.decision_wall_s,
            'executor_outcomes': dict(executor.outcomes), 'tree': tree_stats,
            'sim_riding': world.riding_counts, **counts}
-    trial = {k: asdict(options)[k] for k in TRIAL_KEYS}
+    trial = {**asdict(options), 'cell': cell.settings.cell}
+    trial = {k: trial[k] for k in TRIAL_KEYS}
     result = report_dict(report, trial, run)
     if options.report_dir:
         path = Path(options.report_dir) / 'report.json'
@@ -250,7 +253,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     options = TrialOptions(
         robot=args.robot, gripper=args.gripper, rule=args.rule,
         placement_rate_per_min=args.placement_rate, duration_s=args.duration_s, seed=args.seed,
-        real_time_factor=0.0, detector=args.detector, report_dir=args.report_dir)
+        real_time_factor=0.0, detector=args.detector, report_dir=args.report_dir,
+        cell=args.cell, motion_profile=args.motion_profile)
     if not 0.0 <= args.planning_time_scale <= 100.0:  # also refuses nan
         print(f'error: --planning-time-scale must be in [0, 100], got '
               f'{args.planning_time_scale}', file=sys.stderr)

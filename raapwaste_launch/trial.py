@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from raapwaste_robots.loader import available_robots
+from raapwaste_robots.selection import CELLS, MOTION_PROFILES
 from raapwaste_runtime.paths import REPO
 
 TRIAL_DESCRIPTION = REPO / 'config' / 'launch' / 'sorting_trial.yaml'
@@ -40,6 +41,17 @@ class TrialOptions:
     """Sim time per wall time; ``MAX_REAL_TIME_FACTOR`` (0): as fast as the graph keeps up."""
     detector: str = 'ground_truth'
     report_dir: str = ''
+    cell: str = ''
+    """A cell of config/cells/; '' = the launch description's choice (the robot's own)."""
+    motion_profile: str = 'default'
+
+    def description_overrides(self) -> dict[str, Any]:
+        """The settings this trial overrides in the launch description (all but an unset
+        cell, which the description chooses for the robot)."""
+        overrides = dict(asdict(self))
+        if not self.cell:
+            del overrides['cell']
+        return overrides
 
     @staticmethod
     def from_args(args: argparse.Namespace) -> TrialOptions:
@@ -49,7 +61,7 @@ class TrialOptions:
             robot=args.robot, gripper=args.gripper, rule=args.rule,
             placement_rate_per_min=args.placement_rate, duration_s=args.duration_s,
             seed=args.seed, real_time_factor=args.real_time_factor, detector=args.detector,
-            report_dir=report_dir)
+            report_dir=report_dir, cell=args.cell, motion_profile=args.motion_profile)
 
     def check(self, graph: bool = True) -> None:
         """Refuse bad values before any node starts; ``graph`` False skips the real-time factor
@@ -77,7 +89,9 @@ class TrialOptions:
             raise ValueError(f'--seed must be in [0, 2147483647], got {self.seed}')
         for option, value, allowed in (('--robot', self.robot, ROBOTS),
                                        ('--gripper', self.gripper, GRIPPERS),
-                                       ('--detector', self.detector, DETECTORS)):
+                                       ('--detector', self.detector, DETECTORS),
+                              ('--cell', self.cell or CELLS[0], CELLS),
+                              ('--motion-profile', self.motion_profile, MOTION_PROFILES)):
             if value not in allowed:
                 raise ValueError(f'{option} must be one of {", ".join(allowed)}, got {value!r}')
         if graph and not (self.real_time_factor == MAX_REAL_TIME_FACTOR
@@ -113,6 +127,13 @@ def add_trial_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--detector', choices=DETECTORS, default=default.detector,
                         help='ground_truth (detections from the sim state) or perception '
                              '(camera images through raapwaste_perception)')
+    parser.add_argument('--cell', choices=CELLS, default=default.cell,
+                        help="cell layout (config/cells/); default the robot's own, 'shared': "
+                             'the one cell every robot reaches')
+    parser.add_argument('--motion-profile', choices=MOTION_PROFILES,
+                        default=default.motion_profile,
+                        help="the robot's rate limits: default, or conservative (the limits of "
+                             'the figures before the per-robot cells)')
     parser.add_argument('--report-dir', default='',
                         help='where the report goes (default runs/<time>/<robot>-<rule>)')
 
@@ -131,7 +152,7 @@ def run_trial(options: TrialOptions, description: Path = TRIAL_DESCRIPTION) -> i
 
     try:
         options.check()
-        overrides = dict(asdict(options))
+        overrides = options.description_overrides()
         overrides['camera_enabled'] = options.detector == 'perception'
         graph = load_description(description, overrides)
     except (LaunchDescriptionError, ValueError) as err:

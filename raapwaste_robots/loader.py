@@ -1,9 +1,15 @@
-"""Build robot models, grippers and the cell from ``config/`` and ``urdf/``.
+"""Build robot models, grippers and the cells from ``config/`` and ``urdf/``.
 
 A robot is discovered from its file alone: ``config/robots/<name>.yaml`` names the class that
-implements it (``model: 'package.module:Class'``), its URDF, limits, base pose, home and place
-configurations and per-gripper tool offsets. Adding a robot therefore touches no code outside
-its own kinematics module.
+implements it (``model: 'package.module:Class'``), its URDF, limits and motion profiles, base
+pose, home and per-gripper tool offsets. Adding a robot therefore touches no code outside its
+own kinematics module.
+
+A cell is ``config/cells/<name>.yaml``: the belt, the bins or chutes, the material -> bin map,
+fixed frames and the camera, and, per robot that sorts in it, the joint configuration above
+each bin (``place_configurations.<robot>.<bin>``). The robot's own cell carries the robot's
+name (``cells/ur5e.yaml``: the cell an integrator designs around the UR5e); ``shared`` is the
+one cell every robot reaches, for like-for-like comparisons.
 """
 
 from __future__ import annotations
@@ -32,6 +38,10 @@ from raapwaste_robots.transforms import make_transform
 from raapwaste_robots.urdf import UrdfChain
 
 GRIPPER_KINDS = tuple(kind.value for kind in GripperKind)
+SHARED_CELL = 'shared'
+"""The cell of ``config/cells/shared.yaml``, within reach of every robot of ``config/robots/``."""
+DEFAULT_MOTION_PROFILE = 'default'
+"""The robot YAML's ``limits``; other profiles are its ``motion_profiles`` entries."""
 _SHAPE_PARAMS = {ShapeKind.BOX: 3, ShapeKind.CYLINDER: 2, ShapeKind.CAPSULE: 2,
                  ShapeKind.SPHERE: 1}
 
@@ -50,6 +60,18 @@ def available_robots(config_dir: Path | str | None = None) -> tuple[str, ...]:
             continue  # grippers.yaml and other non-robot files
         names.append(path.stem)
     return tuple(names)
+
+
+def available_cells(config_dir: Path | str | None = None) -> tuple[str, ...]:
+    """Names of every cell described in ``<config_dir>/cells/``."""
+    return tuple(path.stem for path in sorted((_config_dir(config_dir) / 'cells').glob('*.yaml')))
+
+
+def motion_profiles(name: str, config_dir: Path | str | None = None) -> tuple[str, ...]:
+    """The motion profiles of robot ``name``: ``default`` and its ``motion_profiles`` keys."""
+    sec = read_parameters(_config_dir(config_dir) / 'robots' / f'{name}.yaml', 'robot')
+    named = sec.section('motion_profiles').keys() if sec.has('motion_profiles') else []
+    return (DEFAULT_MOTION_PROFILE, *named)
 
 
 def pose_of(section: Section) -> FloatArray:
@@ -112,7 +134,9 @@ def load_gripper(name: str, config_dir: Path | str | None = None,
     )
 
 
-def _limits(sec: Section, n: int) -> JointLimits:
+def _limits(sec: Section, n: int, profile: Section | None = None) -> JointLimits:
+    """The ``limits`` section; a motion ``profile`` replaces any of its velocity, acceleration
+    and jerk lists (positions are the robot's, whatever the profile)."""
     lower = sec.reals('lower', n, -4 * math.pi, 4 * math.pi)
     upper = sec.reals('upper', n, -4 * math.pi, 4 * math.pi)
     for i in range(n):
@@ -120,9 +144,13 @@ def _limits(sec: Section, n: int) -> JointLimits:
             raise RobotConfigError(
                 f"{sec.source}: '{sec.prefix}.upper[{i}]' = {upper[i]}: must be greater than "
                 f"lower[{i}] = {lower[i]}")
-    return JointLimits(lower, upper, sec.reals('velocity', n, 1e-6, 100.0),
-                       sec.reals('acceleration', n, 1e-6, 1e4),
-                       sec.reals('jerk', n, 1e-6, 1e6))
+
+    def rates(key: str, high: float) -> FloatArray:
+        source = profile if profile is not None and profile.has(key) else sec
+        return source.reals(key, n, 1e-6, high)
+
+    return JointLimits(lower, upper, rates('velocity', 100.0), rates('acceleration', 1e4),
+                       rates('jerk', 1e6))
 
 
 def _configuration(sec: Section, key: str, limits: JointLimits) -> FloatArray:
@@ -136,7 +164,9 @@ def _configuration(sec: Section, key: str, limits: JointLimits) -> FloatArray:
 
 def load_robot(name: str, gripper: str = 'vacuum',
                config_dir: Path | str | None = None,
-               urdf_dir: Path | str | None = None) -> RobotModel:
+               urdf_dir: Path | str | None = None, *,
+               cell: str = SHARED_CELL,
+               motion_profile: str = DEFAULT_MOTION_PROFILE) -> RobotModel:
     """The robot model ``name`` with ``gripper`` mounted, from config and URDF.
 
     Args:
@@ -144,6 +174,10 @@ def load_robot(name: str, gripper: str = 'vacuum',
         gripper: a gripper of ``grippers.yaml`` the robot has a ``tool_offsets`` entry for.
         config_dir: the ``config/`` directory (default: the repository's).
         urdf_dir: where the URDFs are (default: ``<config_dir>/../urdf``).
+        cell: the cell of ``<config_dir>/cells/`` the robot sorts in; its place
+            configurations are the cell's for this robot.
+        motion_profile: ``default`` (the ``limits`` section) or a key of the robot's
+            ``motion_profiles`` (e.g. ``conservative``), whose rates replace the limits'.
 
     Raises:
         RobotConfigError: a missing file or key, or a value outside its allowed range.
@@ -158,14 +192,20 @@ def load_robot(name: str, gripper: str = 'vacuum',
     if len(set(joint_names)) != len(joint_names):
         raise RobotConfigError(f"{path}: 'robot.joint_names' = {joint_names}: must be unique")
     n = len(joint_names)
-    limits = _limits(sec.section('limits'), n)
+    profiles = motion_profiles(name, cdir)
+    if motion_profile not in profiles:
+        raise RobotConfigError(f"{path}: no motion profile '{motion_profile}'; allowed: "
+                               f'{profiles}')
+    limits = _limits(sec.section('limits'), n,
+                     None if motion_profile == DEFAULT_MOTION_PROFILE
+                     else sec.section('motion_profiles').section(motion_profile))
     offsets = sec.section('tool_offsets')
     if not offsets.has(gripper):
         raise RobotConfigError(
             f"{path}: 'robot.tool_offsets' has no entry for gripper '{gripper}'; "
             f'allowed: {offsets.keys()}')
     conveyor_T_base = pose_of(sec.section('base'))
-    places = sec.section('place_configurations')
+    places = _cell_places(cdir, cell, sec.string('name'))
     stand = sec.section('stand') if sec.has('stand') else None
     ignore = sec.strings('ignore_pairs') if sec.has('ignore_pairs') else ()
     pairs = []
@@ -196,6 +236,25 @@ def load_robot(name: str, gripper: str = 'vacuum',
     return _model_class(sec)(spec)
 
 
+def _cell_places(config_dir: Path, cell: str, robot: str) -> Section:
+    """The place configurations of ``robot`` in ``cell`` (refused when the cell has none)."""
+    sec = read_parameters(_cell_path(config_dir, cell), 'cell')
+    places = sec.section('place_configurations')
+    if not places.has(robot):
+        raise RobotConfigError(
+            f"{places.source}: cell '{cell}' has no place configurations for robot '{robot}' "
+            f'(it is laid out for: {places.keys()})')
+    return places.section(robot)
+
+
+def _cell_path(config_dir: Path, cell: str) -> Path:
+    path = config_dir / 'cells' / f'{cell}.yaml'
+    if not path.is_file():
+        raise RobotConfigError(f"cell '{cell}': no {path}; known cells: "
+                               f'{available_cells(config_dir)}')
+    return path
+
+
 def _model_class(sec: Section) -> type:
     target = sec.string('model')
     module_name, _, class_name = target.partition(':')
@@ -210,10 +269,11 @@ def _model_class(sec: Section) -> type:
     return cls
 
 
-def load_cell(config_dir: Path | str | None = None, path: Path | str | None = None
-              ) -> CellDescription:
-    """The cell (belt, bins, static frames, camera) of ``<config_dir>/cell.yaml``."""
-    file = Path(path) if path is not None else _config_dir(config_dir) / 'cell.yaml'
+def load_cell(config_dir: Path | str | None = None, path: Path | str | None = None,
+              name: str = SHARED_CELL) -> CellDescription:
+    """The cell (belt, bins, static frames, camera) ``<config_dir>/cells/<name>.yaml``, or
+    the file ``path``."""
+    file = Path(path) if path is not None else _cell_path(_config_dir(config_dir), name)
     sec = read_parameters(file, 'cell')
     belt = sec.section('belt')
     length = belt.real('length_m', 0.5, 100.0)
@@ -224,12 +284,14 @@ def load_cell(config_dir: Path | str | None = None, path: Path | str | None = No
                              make_transform((x_min + length / 2, 0.0, -thickness / 2)))]
     bins: dict[str, FloatArray] = {}
     sizes: dict[str, FloatArray] = {}
+    walls: dict[str, float] = {}
     bins_sec = sec.section('bins')
     for key in bins_sec.keys():
         bsec = bins_sec.section(key)
         bins[key] = pose_of(bsec)
         sizes[key] = bsec.reals('size_m', 3, 0.05, 5.0)
-        static += _bin_walls(key, bins[key], sizes[key], bsec.real('wall_m', 0.001, 0.2))
+        walls[key] = bsec.real('wall_m', 0.001, 0.2)
+        static += _bin_walls(key, bins[key], sizes[key], walls[key])
     if sec.has('static'):
         ssec = sec.section('static')
         static += [shape_of(ssec.section(key), key, np.eye(4)) for key in ssec.keys()]
@@ -241,8 +303,9 @@ def load_cell(config_dir: Path | str | None = None, path: Path | str | None = No
         belt_speed_mps=belt.real('speed_mps', 0.0, 5.0),
         bins=bins, static=tuple(static),
         belt_x_min_m=x_min, belt_thickness_m=thickness,
-        material_bins=material_bins, bin_sizes_m=sizes,
+        material_bins=material_bins, bin_sizes_m=sizes, bin_walls_m=walls,
         camera=None if camera is None else _camera(camera),
+        name=file.stem,
     )
 
 

@@ -322,3 +322,7 @@ class CellDescription:
     bin_sizes_m: dict[str, FloatArray] = field(default_factory=dict)
     """Bin name -> outer size (x, y, depth) in m."""
     camera: CameraDescription | None = None
+    bin_walls_m: dict[str, float] = field(default_factory=dict)
+    """Bin name -> wall thickness in m (the opening is the size less two walls)."""
+    name: str = 'shared'
+    """The cell's name (its file stem in ``config/cells/``)."""

@@ -20,6 +20,7 @@ from raapwaste_msgs.srv import GetPlan
 from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.loader import available_robots, load_cell, load_robot
 from raapwaste_robots.model import RobotConfigError
+from raapwaste_robots.selection import SELECTION_PARAMS
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.pace_report import PaceReporter
 from raapwaste_runtime.parameters import ParamSpec, check_value, declare_parameters
@@ -47,6 +48,7 @@ NODE_PARAMS: tuple[ParamSpec, ...] = (
               read_only=True),
     ParamSpec('gripper', 'vacuum', 'Gripper mounted on the robot (config/robots/grippers.yaml).',
               choices=('vacuum', 'finger'), read_only=True),
+    *SELECTION_PARAMS,
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics, s (node clock).', 0.05,
               60.0, read_only=True),
     ParamSpec('planning_time_scale', 1.0, 'Sim s a wall s of planning takes when the sim is '
@@ -90,8 +92,9 @@ class SchedulerNode(Node):
                    if k not in {spec.name for spec in NODE_PARAMS}}
         try:
             config = SchedulerConfig.from_parameters(library)
-            robot = load_robot(values['robot'], values['gripper'])
-            cell = load_cell()
+            robot = load_robot(values['robot'], values['gripper'], cell=values['cell'],
+                               motion_profile=values['motion_profile'])
+            cell = load_cell(name=values['cell'])
             world = CollisionWorld(cell, robot)
             self.scheduler = Scheduler(robot, world, config,
                                        collision_factory=lambda: CollisionWorld(cell, robot))

@@ -21,6 +21,7 @@ from raapwaste_msgs.msg import DetectedObjectArray, SimEvent, SortingMetrics
 from raapwaste_robots import load_cell
 from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_robots.model import RobotConfigError
+from raapwaste_robots.selection import CELL_PARAM, MOTION_PROFILE_PARAM
 from raapwaste_runtime.diagnostic_names import EXECUTOR_STOP, SIM_PACING
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.parameters import ParamSpec, declare_parameters
@@ -51,8 +52,10 @@ METRICS_PARAMS: tuple[ParamSpec, ...] = (
               600.0, read_only=True),
     ParamSpec('seed', 0, 'Seed of the trial (recorded in the report).', 0, 2**31 - 1,
               read_only=True),
-    ParamSpec('config_dir', '', "config/ directory (cell.yaml's material_bins); '' = the "
+    ParamSpec('config_dir', '', "config/ directory (the cell's material_bins); '' = the "
               "repository's.", read_only=True),
+    CELL_PARAM,
+    MOTION_PROFILE_PARAM,
 )
 
 
@@ -73,9 +76,10 @@ class MetricsNode(Node):
         self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, True)])
         v = declare_parameters(self, METRICS_PARAMS)
         try:
-            cell = load_cell(Path(v['config_dir']) if v['config_dir'] else None)
+            cell = load_cell(Path(v['config_dir']) if v['config_dir'] else None,
+                             name=v['cell'])
         except RobotConfigError as exc:
-            raise ConfigurationError(f'config_dir: {exc}') from exc
+            raise ConfigurationError(f'cell: {exc}') from exc
         bins = {m: cell.material_bins.get(m.value, m.value) for m in SORTED_MATERIALS}
         self._acc = MetricsAccumulator(bins)
         self._duration_s = float(v['duration_s'])
@@ -98,7 +102,7 @@ class MetricsNode(Node):
         self._unknown_events = 0
         self._trial = {name: v[name] for name in (
             'robot', 'gripper', 'rule', 'placement_rate_per_min', 'seed', 'duration_s',
-            'detector')}
+            'detector', 'cell', 'motion_profile')}
 
     def _now_s(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9

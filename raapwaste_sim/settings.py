@@ -19,6 +19,7 @@ import numpy as np
 from raapwaste_robots import load_cell, load_robot
 from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_robots.model import RobotConfigError
+from raapwaste_robots.selection import SELECTION_PARAMS
 from raapwaste_runtime.parameters import ParamSpec
 from raapwaste_sim.config import (
     CameraConfig,
@@ -43,6 +44,7 @@ SIM_PARAMS: tuple[ParamSpec, ...] = (
               choices=('vacuum', 'finger'), read_only=True),
     ParamSpec('config_dir', '', 'config/ directory; empty = the repository\'s.',
               read_only=True),
+    *SELECTION_PARAMS,
     ParamSpec('seed', 1, 'Seed of the trial\'s random generator (arrivals, shapes).', 0,
               2**31 - 1, read_only=True),
     ParamSpec('real_time_factor', 1.0, 'Sim time per wall time; 0 = as fast as possible, '
@@ -159,6 +161,8 @@ class SimSettings:
     gripper_state_rate_hz: float
     disturbance_offset: tuple[float, ...] = ()
     disturbance_duration_s: float = 0.5
+    cell: str = 'shared'
+    motion_profile: str = 'default'
 
     @staticmethod
     def from_values(values: Mapping[str, Any]) -> SimSettings:
@@ -176,9 +180,9 @@ class SimSettings:
                                  f'({names}), got {probs}')
         config_dir = Path(v['config_dir']) if v['config_dir'] else None
         try:
-            cell = load_cell(config_dir)
+            cell = load_cell(config_dir, name=str(v['cell']))
         except RobotConfigError as exc:
-            raise SimConfigError(f'config_dir: {exc}') from exc
+            raise SimConfigError(f'cell: {exc}') from exc
         try:
             sim = SimConfig(
                 belt=belt_config_from_cell(cell, speed_mps=float(v['belt.speed_mps'])),
@@ -217,6 +221,7 @@ class SimSettings:
             raise SimConfigError(str(exc)) from exc
         return SimSettings(
             robot=v['robot'], gripper=v['gripper'], config_dir=config_dir, seed=int(v['seed']),
+            cell=str(v['cell']), motion_profile=str(v['motion_profile']),
             real_time_factor=float(v['real_time_factor']), sim=sim, controller=controller,
             pace=pace,
             ground_truth_detections=(bool(v['ground_truth_detections'])
@@ -236,8 +241,9 @@ def build_world(settings: SimSettings) -> SimWorld:
         SimConfigError: The robot or gripper is unknown or its files are bad.
     """
     try:
-        model = load_robot(settings.robot, settings.gripper, settings.config_dir)
-        cell = load_cell(settings.config_dir)
+        model = load_robot(settings.robot, settings.gripper, settings.config_dir,
+                           cell=settings.cell, motion_profile=settings.motion_profile)
+        cell = load_cell(settings.config_dir, name=settings.cell)
     except RobotConfigError as exc:
         raise SimConfigError(f'robot/gripper: {exc}') from exc
     return SimWorld(settings.sim, mount_from_model(model), cell,

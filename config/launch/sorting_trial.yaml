@@ -3,6 +3,9 @@
 name: sorting_trial
 settings:
   robot: ur5e                   # ur5e | delta | gantry
+  cell: ${robot}                # the cell designed for the robot (config/cells/); shared: the one
+                                # cell every robot reaches
+  motion_profile: default       # default | conservative (config/robots/<robot>.yaml)
   gripper: vacuum               # vacuum | finger
   rule: spt                     # fifo | spt | lifo | sspt | lpt | sd | ld
   placement_rate_per_min: 20.0  # Poisson arrivals on the belt, objects/min
@@ -20,6 +23,8 @@ nodes:
     parameters:
       robot: ${robot}
       gripper: ${gripper}
+      cell: ${cell}
+      motion_profile: ${motion_profile}
       placement_rate_per_min: ${placement_rate_per_min}
       seed: ${seed}
       real_time_factor: ${real_time_factor}
@@ -45,6 +50,8 @@ nodes:
     parameters:
       robot: ${robot}
       gripper: ${gripper}
+      cell: ${cell}
+      motion_profile: ${motion_profile}
       rule: ${rule}
   - name: raapwaste_executor
     executable: raapwaste-executor
@@ -52,12 +59,16 @@ nodes:
     params_files: [config/common.yaml, config/executor.yaml]
     parameters:
       robot: ${robot}
+      cell: ${cell}
+      motion_profile: ${motion_profile}
   - name: raapwaste_sorting_controller
     executable: raapwaste-sorting-controller
     paced: true
     params_files: [config/common.yaml, config/sorting_controller.yaml]
     parameters:
       robot: ${robot}
+      cell: ${cell}
+      motion_profile: ${motion_profile}
   - name: raapwaste_metrics
     executable: raapwaste-metrics
     params_files: [config/common.yaml]
@@ -65,6 +76,8 @@ nodes:
       duration_s: ${duration_s}
       report_dir: ${report_dir}
       robot: ${robot}
+      cell: ${cell}
+      motion_profile: ${motion_profile}
       rule: ${rule}
       placement_rate_per_min: ${placement_rate_per_min}
       seed: ${seed}

@@ -23,6 +23,10 @@
         # in simulation; jerk 1500 rad/s^3 reaches it in 40 ms. Wrist 150 / 5000.
         acceleration: [60.0, 60.0, 60.0, 150.0]
         jerk: [1500.0, 1500.0, 1500.0, 5000.0]
+      # `--motion-profile conservative`: the same limits (they are already the planner's
+      # measured choice); named so that every robot takes the same profiles.
+      motion_profiles:
+        conservative: {}
       joint_weights: [1.0, 1.0, 1.0, 0.2]
       # conveyor_T_base: base plate centre 1.29 m above the belt, shifted 0.25 m towards the
       # bins (-y) so that the working cylinder (radius 0.675 m) covers the whole belt width
@@ -31,13 +35,7 @@
       base: {xyz_m: [0.0, -0.25, 1.29], rpy_rad: [0.0, 0.0, 0.0]}
       # Home: vacuum TCP 0.3 m over the belt centre line at x = 0, wrist 0 (ik, rounded 1e-4).
       home: [0.1333, -0.1918, 0.4331, 0.0]
-      # TCP 0.4 m above each bin's rim centre (vacuum), wrist 0; the piece is released there.
-      # 0.2 m above the rim, the joint-space approach from a bin to the belt swept the cup
-      # through the belt's edge for a third of the grasps (measured); from 0.4 m, 1 in 20.
-      place_configurations:
-        bin_stone: [0.7804, 0.3131, -0.3244, 0.0]
-        bin_wood: [-0.3015, 0.7966, 0.2656, 0.0]
-        bin_plastic: [0.4255, 0.9998, -0.3361, 0.0]
+      # The place configurations are the cell's: config/cells/<cell>.yaml.
       tool_offsets:
         vacuum: {xyz_m: [0.0, 0.0, 0.0], rpy_rad: [0.0, 0.0, 0.0]}
         finger: {xyz_m: [0.0, 0.0, 0.0], rpy_rad: [0.0, 0.0, 0.0]}

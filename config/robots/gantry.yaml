@@ -20,15 +20,16 @@
         # in 50 ms.
         acceleration: [10.0, 10.0, 8.0, 60.0]
         jerk: [200.0, 200.0, 160.0, 1200.0]
+      # `--motion-profile conservative`: the same limits (they are already the planner's
+      # measured choice); named so that every robot takes the same profiles.
+      motion_profiles:
+        conservative: {}
       joint_weights: [1.0, 1.0, 1.0, 0.1]
       # Bridge zero 1.3 m above the belt, y zero 0.3 m towards the bins: flange z from 0.05
       # to 0.85 m above the belt, y from -1.0 to 0.3 m (belt and bins).
       base: {xyz_m: [0.0, -0.3, 1.3], rpy_rad: [0.0, 0.0, 0.0]}
       home: [0.0, 0.3, 0.55, 0.0]            # vacuum TCP 0.15 m above the belt centre at x = 0
-      place_configurations:                   # TCP 0.2 m above each bin's rim centre
-        bin_stone: [-0.4, -0.2, 0.6, 0.0]
-        bin_wood: [0.4, -0.2, 0.6, 0.0]
-        bin_plastic: [0.0, -0.55, 0.6, 0.0]
+      # The place configurations are the cell's: config/cells/<cell>.yaml.
       tool_offsets:
         vacuum: {xyz_m: [0.0, 0.0, 0.0], rpy_rad: [0.0, 0.0, 0.0]}
         finger: {xyz_m: [0.0, 0.0, 0.0], rpy_rad: [0.0, 0.0, 0.0]}

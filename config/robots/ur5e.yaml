@@ -20,15 +20,25 @@
         velocity: [3.141592653589793, 3.141592653589793, 3.141592653589793, 3.141592653589793,
                    3.141592653589793, 3.141592653589793]
         # UR publishes no joint acceleration or jerk limits; these are the planner's choice.
-        # Acceleration (rad/s^2): 5 on the size-3 joints (base, shoulder, elbow; full speed in
-        # 0.63 s), 8 on the wrists (0.39 s). The shoulder's ~150 N m peak torque over the arm's
-        # ~5 kg m^2 inertia at full reach with 5 kg payload allows ~25 rad/s^2 less gravity:
-        # 5 keeps a margin > 3 for tracking and payload swing, and lies well above URScript's
-        # default movej a = 1.4 rad/s^2 that would make every cycle slow.
-        acceleration: [5.0, 5.0, 5.0, 8.0, 8.0, 8.0]
+        # Acceleration (rad/s^2): 10 on the size-3 joints (base, shoulder, elbow; full speed in
+        # 0.31 s), 8 on the wrists (0.39 s). The shoulder's ~150 N m peak torque over the arm's
+        # ~5 kg m^2 inertia at full reach with 5 kg payload allows ~30 rad/s^2: 10 keeps a
+        # margin of 3 for tracking and payload swing. The held piece then sees, at the cup
+        # 0.6 m from the base axis, 10 x 0.6 = 6 m/s^2 tangential while the base speeds up and
+        # pi^2 x 0.6 = 5.9 m/s^2 centripetal at full base speed: 6 to 8.5 m/s^2 (0.6 to 0.87 g)
+        # lateral, which a 1.5 kg piece on a 40 mm cup at -60 kPa holds (75 N of suction,
+        # about 0.5 x 75 = 37 N of friction against the 13 N of 1.5 kg x 8.5 m/s^2).
+        acceleration: [10.0, 10.0, 10.0, 8.0, 8.0, 8.0]
         # Jerk (rad/s^3): acceleration reached in 0.1 s, which keeps the suction cup's
         # lateral load smooth and excites no visible vibration on a pedestal mount.
-        jerk: [50.0, 50.0, 50.0, 80.0, 80.0, 80.0]
+        jerk: [100.0, 100.0, 100.0, 80.0, 80.0, 80.0]
+      # `--motion-profile conservative`: the limits before the per-robot cells (5 rad/s^2 on
+      # the size-3 joints, a margin > 5 to the torque limit; as UR's own ur_moveit_config), for
+      # like-for-like comparisons with earlier figures.
+      motion_profiles:
+        conservative:
+          acceleration: [5.0, 5.0, 5.0, 8.0, 8.0, 8.0]
+          jerk: [50.0, 50.0, 50.0, 80.0, 80.0, 80.0]
       # Weights of the joint distance used by nearest_ik: big joints move more mass.
       joint_weights: [2.0, 2.0, 1.5, 1.0, 1.0, 0.5]
       # conveyor_T_base: on a pedestal 0.45 m beside the belt centre, base -x facing the belt
@@ -38,16 +48,8 @@
       # Home: tool pointing down 0.35 m above the belt centre line at x = 0 (nearest_ik from
       # the classic [0, -pi/2, pi/2, -pi/2, -pi/2, 0]), rounded to 1e-4 rad.
       home: [-0.3007, -1.7166, 1.6742, -1.5284, -1.5708, -0.3007]
-      # Above each bin of config/cell.yaml: tool down, TCP 0.4 m above the rim centre (vacuum),
-      # the elbow-up, wrist-down branch of home (bin_plastic lies behind the base: pan ~ +160 deg).
-      # The piece is released there: a 150 mm piece under the cup clears the rim by 0.25 m, and
-      # a transfer between the belt and a bin at this height bends the arm less than 0.2 m
-      # above the rim (cycle 0.2 s shorter, measured).
-      place_configurations:
-        bin_stone: [1.3581, -1.8345, 1.8937, -1.63, -1.5708, 1.3581]
-        bin_wood: [-2.0322, -1.8345, 1.8937, -1.63, -1.5708, -2.0322]
-        bin_plastic: [2.8018, -1.8427, 1.8995, -1.6277, -1.5708, 2.8018]
       # Adapter between the flange (tool0) and each gripper's mount (ISO 9409-1-50-4-M6).
+      # The place configurations are the cell's: config/cells/<cell>.yaml.
       tool_offsets:
         vacuum: {xyz_m: [0.0, 0.0, 0.0], rpy_rad: [0.0, 0.0, 0.0]}
         finger: {xyz_m: [0.0, 0.0, 0.0], rpy_rad: [0.0, 0.0, 0.0]}

@@ -16,11 +16,14 @@ REPO = PACKAGE.parent
 
 def test_loader_discovers_a_robot_from_its_yaml_alone(tmp_path: Path) -> None:
     (tmp_path / 'config' / 'robots').mkdir(parents=True)
+    (tmp_path / 'config' / 'cells').mkdir(parents=True)
     for name in ('gantry.yaml', 'grippers.yaml'):
         shutil.copy(REPO / 'config' / 'robots' / name, tmp_path / 'config' / 'robots' / name)
+    # its own cell: where it places (a robot and the cell laid out for it)
+    shutil.copy(REPO / 'config' / 'cells' / 'gantry.yaml', tmp_path / 'config' / 'cells')
     shutil.copytree(REPO / 'urdf', tmp_path / 'urdf')
     assert available_robots(tmp_path / 'config') == ('gantry',)
-    gantry = load_robot('gantry', config_dir=tmp_path / 'config')
+    gantry = load_robot('gantry', config_dir=tmp_path / 'config', cell='gantry')
     assert isinstance(gantry, RobotModel)
     assert isinstance(gantry, DisplayableRobot)
     assert gantry.joint_names == ('gantry_x', 'gantry_y', 'gantry_z', 'gantry_rz')

@@ -64,7 +64,7 @@ def test_cell_has_belt_bins_material_map_and_camera() -> None:
 def test_every_place_configuration_is_above_its_bin() -> None:
     cell = load_cell()
     for name in available_robots():
-        robot = load_robot(name)
+        robot = load_robot(name)  # in the shared cell
         assert set(robot.place_configurations) == set(cell.bins)
         for bin_name, q in robot.place_configurations.items():
             tcp = robot.fk(q)[:3, 3]
@@ -80,8 +80,8 @@ def _edit(path: Path, old: str, new: str) -> None:
 
 @pytest.mark.parametrize('old, new, key', [
     ('velocity: [3.141592653589793,', 'velocity: [-1.0,', 'robot.limits.velocity[0]'),
-    ('acceleration: [5.0,', 'acceleration: [.nan,', 'robot.limits.acceleration[0]'),
-    ('jerk: [50.0, 50.0, 50.0, 80.0, 80.0, 80.0]', 'jerk: [50.0, 50.0]', 'robot.limits.jerk'),
+    ('acceleration: [10.0,', 'acceleration: [.nan,', 'robot.limits.acceleration[0]'),
+    ('jerk: [100.0, 100.0, 100.0, 80.0, 80.0, 80.0]', 'jerk: [50.0, 50.0]', 'robot.limits.jerk'),
     ('d1_m: 0.1625', 'd1_m: -3.0', 'robot.kinematics.d1_m'),
     ('reach_m: 0.85', "reach_m: 'far'", 'robot.workspace.reach_m'),
     ('home: [-0.3007,', 'home: [9.0,', 'robot.home'),
@@ -131,7 +131,7 @@ def test_bad_gripper_value_names_the_key(config_copy: Path) -> None:
 
 
 def test_bad_cell_value_names_the_key(config_copy: Path) -> None:
-    _edit(config_copy / 'cell.yaml', 'stone: bin_stone', 'stone: bin_gold')
+    _edit(config_copy / 'cells' / 'shared.yaml', 'stone: bin_stone', 'stone: bin_gold')
     with pytest.raises(RobotConfigError, match=r'cell\.material_bins\.stone'):
         load_cell(config_copy)
 

@@ -1,8 +1,11 @@
-# The sorting cell in the conveyor frame (the world frame): x along the belt in the direction
-# of travel, z up, belt top at z = 0, y = 0 on the belt centre line. Units SI.
-# Read by raapwaste_robots.load_cell(); a ROS parameter file so nodes can load it too.
+# The shared sorting cell (`--cell shared`): one layout every robot of config/robots/ reaches,
+# for like-for-like comparisons of robots and the paper-like set-up. Each robot also has a cell
+# designed around it (config/cells/<robot>.yaml), the trial's default.
+# Conveyor frame (the world frame): x along the belt in the direction of travel, z up, belt top
+# at z = 0, y = 0 on the belt centre line. Units SI.
+# Read by raapwaste_robots.load_cell(name='shared'); a ROS parameter file so nodes can load it.
 # The robot's own stand / frame is in its robot YAML (config/robots/<name>.yaml), and the
-# robot's base pose too: the cell stays the same whichever robot sorts.
+# robot's base pose too.
 /**:
   ros__parameters:
     cell:
@@ -36,3 +39,8 @@
         horizontal_fov_rad: 0.8   # about 0.85 m of belt at 1 m height: the full 0.6 m width
         width_px: 640
         height_px: 480
+      place_configurations:
+        delta:
+          bin_stone: [0.7804, 0.3131, -0.3244, 0.0]
+          bin_wood: [-0.3015, 0.7966, 0.2656, 0.0]
+          bin_plastic: [0.4255, 0.9998, -0.3361, 0.0]

@@ -1,0 +1,46 @@
+# The shared sorting cell (`--cell shared`): one layout every robot of config/robots/ reaches,
+# for like-for-like comparisons of robots and the paper-like set-up. Each robot also has a cell
+# designed around it (config/cells/<robot>.yaml), the trial's default.
+# Conveyor frame (the world frame): x along the belt in the direction of travel, z up, belt top
+# at z = 0, y = 0 on the belt centre line. Units SI.
+# Read by raapwaste_robots.load_cell(name='shared'); a ROS parameter file so nodes can load it.
+# The robot's own stand / frame is in its robot YAML (config/robots/<name>.yaml), and the
+# robot's base pose too.
+/**:
+  ros__parameters:
+    cell:
+      belt:
+        x_min_m: -5.0          # the belt runs x in [-5, 5]
+        length_m: 10.0
+        width_m: 0.6           # a common CDW sorting belt; y in [-0.3, 0.3]
+        thickness_m: 0.05      # collision slab below the top surface
+        speed_mps: 0.35
+      # Open-top bins beside the belt on the -y side (the UR5e's side), within reach of every
+      # robot of config/robots/. Pose = centre of the rim, z up; size = outer x, y, depth.
+      bins:
+        bin_stone: {xyz_m: [-0.62, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
+        bin_wood: {xyz_m: [-0.3, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
+        bin_plastic: {xyz_m: [0.3, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
+      material_bins:
+        stone: bin_stone
+        wood: bin_wood
+        plastic: bin_plastic
+      # Other fixed geometry (collision primitives; kind box/cylinder/capsule/sphere, params
+      # as raapwaste_robots.model.ShapeKind, pose of the primitive's centre).
+      static:
+        belt_frame: {kind: box, params: [10.0, 0.6, 0.7], xyz_m: [0.0, 0.0, -0.4]}
+      # Placeholder for the simulator engineer: camera upstream of the robot, looking straight
+      # down. Pose of the optical frame (z = view axis, x right / y down in the image): rpy
+      # [pi, 0, pi/2] gives image-right = conveyor +y, image-down = conveyor +x, so objects
+      # travel down the image.
+      camera:
+        xyz_m: [-1.2, 0.0, 1.0]
+        rpy_rad: [3.141592653589793, 0.0, 1.5707963267948966]
+        horizontal_fov_rad: 0.8   # about 0.85 m of belt at 1 m height: the full 0.6 m width
+        width_px: 640
+        height_px: 480
+      place_configurations:
+        ur5e:
+          bin_stone: [1.3865, -1.2555, 1.5583, -1.8736, -1.5708, 1.3865]
+          bin_wood: [1.178, -2.0989, 2.3043, -1.7762, -1.5708, 1.178]
+          bin_plastic: [-2.0967, -2.0989, 2.3043, -1.7762, -1.5708, -2.0967]
