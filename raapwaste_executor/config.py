@@ -17,6 +17,7 @@ class ExecutorConfig:
     """How plans are checked and monitored. Defaults follow MoveIt's trajectory execution."""
 
     start_tolerance_rad: float = 0.01
+    start_velocity_tolerance_rps: float = 0.1
     timeout_scaling: float = 1.1
     timeout_margin_s: float = 0.5
     disturbance_threshold_rad: float = 0.2
@@ -46,6 +47,11 @@ PARAMS: tuple[ParamSpec, ...] = dataclass_specs(ExecutorConfig, {
         'Largest distance of the first point from the measured joint state (MoveIt '
         'allowed_start_tolerance), rad.',
         0.0, 1.0),
+    'start_velocity_tolerance_rps': (
+        'Largest difference of the first point\'s velocity from the predicted one (the arm\'s, '
+        'or the running plan\'s at its end: a moving hand-over), rad/s; MoveIt checks the '
+        'position only, as the arm starts at rest there.',
+        0.0, 10.0),
     'timeout_scaling': (
         'A segment times out past scaling x expected + margin (MoveIt '
         'allowed_execution_duration_scaling).',

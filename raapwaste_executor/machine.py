@@ -196,10 +196,13 @@ class PlanExecution:
         return self._due_s(n - 1) + self.plan.segments[-1].trajectory.duration_s
 
     def final_state(self) -> JointStateSample:
-        """The last point of the last segment, at rest: a successor's start state."""
+        """The state predicted at the plan's end: its last point, with its velocities (a plan
+        that ends moving hands the arm over in motion), stamped with the end time: a
+        successor's start state."""
         trajectory = self.plan.segments[-1].trajectory
-        positions = trajectory.points[-1].positions
-        return JointStateSample(trajectory.joint_names, positions, (0.0,) * len(positions),
+        last = trajectory.points[-1]
+        velocities = last.velocities or (0.0,) * len(last.positions)
+        return JointStateSample(trajectory.joint_names, last.positions, tuple(velocities),
                                 self.end_time_s)
 
     def hand_over(self) -> None:
@@ -246,7 +249,7 @@ class PlanExecution:
         self._state = None if after_predecessor else state
         self._after_predecessor = after_predecessor
         refusal = check_plan(self.plan, now_s, state, self.config.start_tolerance_rad,
-                             self.limits)
+                             self.limits, self.config.start_velocity_tolerance_rps)
         if refusal is not None:
             return self._finish(*refusal)
         self.phase = Phase.WAITING

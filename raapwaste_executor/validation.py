@@ -71,15 +71,37 @@ def start_error_rad(plan: Plan, state: JointStateSample) -> float:
     return max(errors)
 
 
+HAND_OVER_TIME_TOLERANCE_S = 1e-3
+"""How far a moving hand-over's start may lie from the running plan's end, s: a controller
+holds the last point after a trajectory's end, so a moving arm's state at any other time is not
+the one predicted."""
+
+
+def start_velocity_error_rps(plan: Plan, state: JointStateSample) -> float:
+    """Largest |first point's velocity − the state's| over the plan's joints; a point or a
+    state without velocities counts as at rest (inf when a joint is missing)."""
+    measured = dict(zip(state.names, state.velocities or (0.0,) * len(state.names),
+                        strict=False))
+    first = plan.segments[0].trajectory
+    point = first.points[0]
+    velocities = point.velocities or (0.0,) * len(point.positions)
+    return max(abs(v - measured[name]) if name in measured else math.inf
+               for name, v in zip(first.joint_names, velocities, strict=True))
+
+
 def check_plan(plan: Plan, now_s: float, state: JointStateSample | None,
                start_tolerance_rad: float,
-               limits: RobotLimits | None = None) -> tuple[Outcome, str] | None:
+               limits: RobotLimits | None = None,
+               start_velocity_tolerance_rps: float = math.inf) -> tuple[Outcome, str] | None:
     """The refusal ``(outcome, reason)`` for a plan that must not start, else None.
 
     Order: malformed, or beyond ``limits`` (positions, velocities, accelerations:
-    :mod:`raapwaste_robots.limits`) → INVALID_PLAN; start time passed → LATE; first point
-    farther than ``start_tolerance_rad`` from ``state`` (MoveIt's allowed_start_tolerance) or
-    no state yet → START_STATE_MISMATCH.
+    :mod:`raapwaste_robots.limits`) → INVALID_PLAN; start time passed → LATE; no state yet, or
+    a first point farther than ``start_tolerance_rad`` from ``state`` (MoveIt's
+    allowed_start_tolerance), or moving faster or slower than it by more than
+    ``start_velocity_tolerance_rps``, or a moving ``state`` predicted for another time than
+    the plan's start (a moving hand-over starts at the running plan's end) →
+    START_STATE_MISMATCH.
     """
     try:
         validate_plan(plan)
@@ -98,4 +120,14 @@ def check_plan(plan: Plan, now_s: float, state: JointStateSample | None,
         return Outcome.START_STATE_MISMATCH, (
             f'first point is {error_rad:.4f} rad from the joint state '
             f'(allowed {start_tolerance_rad} rad)')
+    error_rps = start_velocity_error_rps(plan, state)
+    if error_rps > start_velocity_tolerance_rps:
+        return Outcome.START_STATE_MISMATCH, (
+            f"first point's velocity is {error_rps:.4f} rad/s from the joint state's "
+            f'(allowed {start_velocity_tolerance_rps} rad/s)')
+    moving = any(abs(v) > start_velocity_tolerance_rps for v in state.velocities)
+    if moving and abs(plan.start_time_s - state.stamp_s) > HAND_OVER_TIME_TOLERANCE_S:
+        return Outcome.START_STATE_MISMATCH, (
+            f'a moving hand-over must start when the state is predicted, at '
+            f'{state.stamp_s:.4f} s, not at {plan.start_time_s:.4f} s')
     return None

@@ -51,6 +51,7 @@ from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.parameters import parameter_specs
 from raapwaste_scheduler.queue import PushOutcome
 from raapwaste_scheduler.scheduler import Scheduler
+from raapwaste_sim.contacts import CellContact
 from raapwaste_sim.events import ground_truth_detections
 from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport, report_document
 from raapwaste_sim.rates import RateSchedule
@@ -81,10 +82,16 @@ def node_parameters(options: TrialOptions,
 
 
 def report_dict(report: MetricsReport, trial: Mapping[str, Any],
-                run: Mapping[str, Any]) -> dict[str, Any]:
-    """The metrics node's ``report.json`` content, plus ``mode`` and ``run`` (how it ran)."""
-    return {**report_document(report, trial, real_time_factor=run.get('real_time_factor')),
-            'mode': MODE, 'run': dict(run)}
+                run: Mapping[str, Any],
+                contacts: Sequence[CellContact] = ()) -> dict[str, Any]:
+    """The metrics node's ``report.json`` content, plus ``mode``, ``run`` (how it ran) and
+    ``robot_cell_contacts`` (every contact of the robot with the cell, by the sim's ground
+    truth): a trial with any is not ``valid``, whatever its figures."""
+    document = report_document(report, trial, real_time_factor=run.get('real_time_factor'))
+    return {**document, 'mode': MODE, 'run': dict(run),
+            'valid': bool(document.get('valid', True)) and not contacts,
+            'robot_cell_contacts': {'count': len(contacts),
+                                    'first': [asdict(c) for c in contacts[:20]]}}
 
 
 @dataclass
@@ -213,6 +220,7 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
             if rates.is_due('tree', t):
                 root.tick_once()
         loop_wall_s = time.perf_counter() - world_wall0
+        contacts = world.cell_contacts
     finally:
         world.close()
         cell.scheduler.close()
@@ -227,7 +235,7 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
            'sim_riding': world.riding_counts, **counts}
     trial = {**asdict(options), 'cell': cell.settings.cell}
     trial = {k: trial[k] for k in TRIAL_KEYS}
-    result = report_dict(report, trial, run)
+    result = report_dict(report, trial, run, contacts)
     if options.report_dir:
         path = Path(options.report_dir) / 'report.json'
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -270,6 +278,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     if args.json:
         print(json.dumps(result, sort_keys=True))
+    contacts = result['robot_cell_contacts']
+    if contacts['count']:
+        print(f"trial FAILED: the robot touched the cell {contacts['count']} times (first: "
+              f"{contacts['first'][0]})", file=sys.stderr)
+        from raapwaste_launch.launcher import LaunchExit
+
+        return int(LaunchExit.CELL_CONTACT)
     return 0
 
 

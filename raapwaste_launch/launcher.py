@@ -53,6 +53,8 @@ class LaunchExit(IntEnum):
     """A required node exited (or could not start); the rest were shut down."""
     NOT_VALID = 4
     """(``raapwaste run``) The trial ran, but the graph did not keep pace: not valid."""
+    CELL_CONTACT = 5
+    """(``raapwaste headless``) The trial ran, but the robot touched the cell: it failed."""
     INTERRUPTED = 130
     """Ctrl-C or SIGTERM."""
 

@@ -31,6 +31,7 @@ RANGES: dict[str, tuple[float, float]] = {
     'tracking_duration_s': (0.0, 5.0),
     'retreat_height_m': (0.0, 0.5),
     'retreat_duration_s': (0.05, 5.0),
+    'retreat_blend_fraction': (0.0, 0.9),
     'place_drop_height_m': (0.0, 0.5),
     'place_descent_duration_s': (0.05, 5.0),
     'release_duration_s': (0.0, 5.0),
@@ -67,6 +68,9 @@ class SchedulerConfig:
             the gripper's close time is used).
         retreat_height_m: Lift from the belt after the grasp.
         retreat_duration_s: Time of that lift (the tool decelerates along the belt meanwhile).
+        retreat_blend_fraction: The share of the lift's time the transfer to the bin takes
+            over, from the lift's moving state (0: the lift ends at rest and the transfer
+            starts from rest).
         place_drop_height_m: How far below the bin's place configuration the object is released.
         place_descent_duration_s: Time of the descent into the bin (and of its retreat).
         release_duration_s: Dwell at the drop pose while the gripper opens (at least the
@@ -94,6 +98,7 @@ class SchedulerConfig:
     tracking_duration_s: float = 0.15
     retreat_height_m: float = 0.08
     retreat_duration_s: float = 0.5
+    retreat_blend_fraction: float = 0.0
     place_drop_height_m: float = 0.05
     place_descent_duration_s: float = 0.25
     release_duration_s: float = 0.1
@@ -178,10 +183,11 @@ def _node_section(path: Path, node_name: str = 'raapwaste_scheduler') -> dict[st
 
 
 def load_scheduler_config(robot: str, config_dir: Path | None = None,
-                          **overrides: Any) -> SchedulerConfig:
+                          motion_profile: str = 'default', **overrides: Any) -> SchedulerConfig:
     """A trial's scheduler parameters for ``robot``, as the launch description merges them:
     ``config/scheduler.yaml``, then ``config/scheduler/<robot>.yaml`` when it exists (the
-    robot's motion timing), then ``overrides``.
+    robot's motion timing), then ``config/scheduler/profiles/<motion_profile>.yaml`` when it
+    exists (how the motions of that profile blend), then ``overrides``.
 
     Raises:
         SchedulerConfigError: A file without the scheduler's section, or a bad value.
@@ -190,7 +196,8 @@ def load_scheduler_config(robot: str, config_dir: Path | None = None,
 
     base = Path(config_dir) if config_dir is not None else DEFAULT_CONFIG_DIR
     merged: dict[str, Any] = {}
-    for path in (base / 'scheduler.yaml', base / 'scheduler' / f'{robot}.yaml'):
+    for path in (base / 'scheduler.yaml', base / 'scheduler' / f'{robot}.yaml',
+                 base / 'scheduler' / 'profiles' / f'{motion_profile}.yaml'):
         if path.is_file():
             merged.update(_node_section(path))
     merged.update(overrides)

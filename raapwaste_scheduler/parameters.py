@@ -26,6 +26,8 @@ _DESCRIPTIONS: dict[str, str] = {
                            "gripper's close time), s.",
     'retreat_height_m': 'Lift from the belt after the grasp, m.',
     'retreat_duration_s': 'Duration of that lift, s.',
+    'retreat_blend_fraction': 'Share of the lift the transfer to the bin takes over from the '
+                              'moving lift (0: lift and transfer meet at rest).',
     'place_drop_height_m': "Release this far below the bin's place configuration, m.",
     'place_descent_duration_s': 'Descent into the bin (slowed down when the limits need), s.',
     'release_duration_s': "Dwell while the gripper opens (at least its open time), s.",

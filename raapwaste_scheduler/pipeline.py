@@ -273,6 +273,43 @@ class PickPlacePipeline:
 
     # -- stage 3 ------------------------------------------------------------------------------
 
+    def blended(self, lift: JointSamples) -> JointSamples:
+        """The lift up to where the transfer takes over (``retreat_blend_s`` before its end; all
+        of it without blending): a prefix of the checked lift, ending in motion."""
+        blend_s = self.retreat_blend_s
+        if blend_s <= 0.0:
+            return lift
+        # the first sample at or after the take-over: never shorter than retreat_floor_s
+        k = max(1, int(np.searchsorted(lift.t_s, lift.duration_s - blend_s - 1e-9)))
+        return JointSamples(lift.t_s[:k + 1], lift.q[:k + 1], lift.qd[:k + 1], lift.qdd[:k + 1])
+
+    def pre_place_joint_floors_s(self, distance: FloatArray, axis: int = -1) -> FloatArray:
+        """Per joint, a lower bound of the pre-place motion over ``distance`` from the lift's
+        end to above the bin: rest to rest (jerk-limited, exact per joint) without blending;
+        with it, from any moving state (:func:`~raapwaste_scheduler.trajectory.
+        min_moving_to_rest_joint_s`) over the distance less what the blend's
+        ``retreat_blend_s`` at full speed could already cover, so it holds whether the
+        transfer blends or falls back to rest to rest."""
+        limits = self.robot.limits
+        blend_s = self.retreat_blend_s
+        if blend_s <= 0.0:
+            return tj.min_rest_to_rest_joint_s(distance, limits, axis)
+        shape = [1] * np.ndim(distance)
+        shape[axis] = -1
+        covered = limits.velocity.reshape(shape) * blend_s
+        return tj.min_moving_to_rest_joint_s(np.fmax(np.abs(distance) - covered, 0.0), limits,
+                                             axis)
+
+    @property
+    def retreat_blend_s(self) -> float:
+        """How long before the lift's end the transfer takes over (0: no blending)."""
+        return self.config.retreat_blend_fraction * self.config.retreat_duration_s
+
+    @property
+    def retreat_floor_s(self) -> float:
+        """The least time the lift takes in a plan (up to the blend, or all of it)."""
+        return self.config.retreat_duration_s - self.retreat_blend_s
+
     def retreat(self, pg: ProjectedGrasp, q_from: FloatArray,
                 check_collision: bool = True) -> JointSamples | PlanFailure:
         """(3) Lift from the belt, collision-checked on its samples."""
@@ -423,7 +460,7 @@ class PickPlacePipeline:
         # a multi-turn joint may end a turn away from this solution: use the wrapped distance
         d = np.where(self._multi_turn, (qs - q_above + math.pi) % (2.0 * math.pi) - math.pi,
                      qs - q_above)
-        times = tj.min_rest_to_rest_joint_s(d, self.robot.limits)
+        times = self.pre_place_joint_floors_s(d)
         return float(np.min(np.max(times, axis=1)))
 
     # -- the whole pipeline -------------------------------------------------------------------
@@ -495,8 +532,17 @@ class PickPlacePipeline:
         lift = self.retreat(pg, track.q[-1], check_collision=False)
         if isinstance(lift, PlanFailure):
             return lift
-        direct = self.direct_pre_place(lift.q[-1], place.q_above)
-        pre = direct if isinstance(direct, JointSamples) else None
+        pre = None
+        if self.retreat_blend_s > 0.0:  # the transfer takes over from the moving lift
+            cut = self.blended(lift)
+            moving = tj.ruckig_motion(cut.q[-1], place.q_above, self.robot.limits,
+                                      self.config.cartesian_dt_s, qd0=cut.qd[-1],
+                                      qdd0=cut.qdd[-1])
+            if isinstance(moving, JointSamples):
+                lift, pre = cut, moving
+        if pre is None:
+            direct = self.direct_pre_place(lift.q[-1], place.q_above)
+            pre = direct if isinstance(direct, JointSamples) else None
         # without the direct motion, the pre-place bound the planner's path cannot beat
         tail = pre.duration_s if pre is not None else \
             self.pre_place_bound_s(pg, reach.retreat_bound_q, place)
@@ -518,16 +564,24 @@ class PickPlacePipeline:
             if bad is not None:
                 return bad
         pre: JointSamples | PlanFailure
+        lift = draft.retreat
         if draft.pre_place is not None and \
                 self._check_collision(Stage.PRE_PLACE, draft.pre_place, pg) is None:
             pre = draft.pre_place
+        elif len(lift.t_s) < len(self.retreat_path.t_s):
+            # a blended transfer that collides: the whole lift to rest, then rest to rest
+            full = self.retreat(pg, draft.tracking.q[-1])
+            if isinstance(full, PlanFailure):
+                return full
+            lift = full
+            pre = self.pre_place(lift.q[-1], draft.place.q_above, pg)
         else:
             pre = self.planned_pre_place(draft.retreat.q[-1], draft.place.q_above, pg)
         if isinstance(pre, PlanFailure):
             return pre
         return assemble_plan(self.robot, self.config, self.bin_for(pg), pg, draft.start,
                              draft.delay_s, rule,
-                             (draft.approach, draft.tracking, draft.retreat, pre), draft.place)
+                             (draft.approach, draft.tracking, lift, pre), draft.place)
 
     def plan(self, pg: ProjectedGrasp, start: StartState, rule: str = '') -> \
             ManipulationPlan | PlanFailure:

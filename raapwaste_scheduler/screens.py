@@ -81,7 +81,7 @@ class PlanBounds:
             return [PlanFailure(place.stage, place.reason, pg.candidate.object_id, pg.t_s)
                     for pg in pgs]
         t0_s, hold_s = start.t_s, self.pipeline.hold_s
-        retreat_s = self.pipeline.config.retreat_duration_s
+        retreat_s = self.pipeline.retreat_floor_s
         return [pg.t_s - t0_s + hold_s + retreat_s + place for pg in pgs]
 
     def refined_bound_s(self, pg: ProjectedGrasp, start: StartState) -> float | PlanFailure:
@@ -193,8 +193,7 @@ class PlanBounds:
             d = np.abs(bounds.wrapped(d))
             known = ~np.isnan(d)
             # fmax drops the NaNs: an unknown joint moves 0, so it bounds nothing
-            times = tj.min_rest_to_rest_joint_s(np.fmax(d - 1e-6, 0.0), pipe.robot.limits,
-                                                axis=0)
+            times = pipe.pre_place_joint_floors_s(np.fmax(d - 1e-6, 0.0), axis=0)
         per_row = np.max(times, axis=0)
         per_row[np.min(by_joint, axis=0) == math.inf] = math.inf  # a branch without solution
         best = np.argmin(per_row, axis=1)

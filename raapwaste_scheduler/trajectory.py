@@ -91,17 +91,21 @@ _OTG = _Otg()
 
 def ruckig_motion(q0: FloatArray, q1: FloatArray, limits: JointLimits, dt_s: float,
                   qd1: FloatArray | None = None, qdd1: FloatArray | None = None,
-                  straight: bool = False) -> JointSamples | str:
-    """Time-optimal jerk-limited motion from rest at ``q0`` to ``(q1, qd1, qdd1)``.
+                  straight: bool = False, qd0: FloatArray | None = None,
+                  qdd0: FloatArray | None = None) -> JointSamples | str:
+    """Time-optimal jerk-limited motion from ``(q0, qd0, qdd0)`` (rest by default) to
+    ``(q1, qd1, qdd1)``.
 
     Args:
         straight: Phase-synchronise the joints so the path is the straight joint-space line
             (what a path planner validated), rest to rest only.
+        qd0, qdd0: A moving start (a blended transfer): Ruckig takes any start state within
+            the limits.
 
     Returns:
         The sampled motion, or a reason string when Ruckig cannot make it within limits.
     """
-    traj = _calculate(q0, q1, limits, qd1, qdd1, straight)
+    traj = _calculate(q0, q1, limits, qd1, qdd1, straight, qd0, qdd0)
     if isinstance(traj, str):
         return traj
     dof = len(q0)
@@ -126,15 +130,16 @@ def ruckig_duration_s(q0: FloatArray, q1: FloatArray, limits: JointLimits,
 
 
 def _calculate(q0: FloatArray, q1: FloatArray, limits: JointLimits, qd1: FloatArray | None,
-               qdd1: FloatArray | None, straight: bool) -> Trajectory | str:
+               qdd1: FloatArray | None, straight: bool, qd0: FloatArray | None = None,
+               qdd0: FloatArray | None = None) -> Trajectory | str:
     """The calculated Ruckig trajectory of :func:`ruckig_motion`, or the reason it fails.
 
     The trajectory is the thread's reusable instance: read it before the next call."""
     dof = len(q0)
     otg, inp, traj = _OTG.get(dof)
     inp.current_position = q0.tolist()
-    inp.current_velocity = [0.0] * dof
-    inp.current_acceleration = [0.0] * dof
+    inp.current_velocity = [0.0] * dof if qd0 is None else qd0.tolist()
+    inp.current_acceleration = [0.0] * dof if qdd0 is None else qdd0.tolist()
     inp.target_position = q1.tolist()
     inp.target_velocity = [0.0] * dof if qd1 is None else qd1.tolist()
     inp.target_acceleration = [0.0] * dof if qdd1 is None else qdd1.tolist()
@@ -231,6 +236,21 @@ def min_rest_to_rest_joint_s(distance: FloatArray, limits: JointLimits,
     middle = np.sqrt(d * (4.0 / a) + (a / j) ** 2) + a / j
     return np.where(d >= v * t_acc, cruise, np.where(d <= 2.0 * a ** 3 / (j * j), short,
                                                      middle))
+
+
+def min_moving_to_rest_joint_s(distance: FloatArray, limits: JointLimits,
+                               axis: int = -1) -> FloatArray:
+    """A lower bound of each joint's time over ``|distance|`` to rest from *any* start state
+    within the limits (joints along ``axis``): at best it already moves at full speed towards
+    the goal, cruises, and brakes at full deceleration (jerk ignored, which only shortens it):
+    ``d / v + v / 2a`` beyond the braking distance ``v^2 / 2a``, ``sqrt(2 d / a)`` within it.
+    Admissible for a motion that starts moving (a blended transfer)."""
+    d = np.abs(distance)
+    shape = [1] * d.ndim
+    shape[axis] = -1
+    v, a = (x.reshape(shape) for x in (limits.velocity, limits.acceleration))
+    braking = v * v / (2.0 * a)
+    return np.where(d >= braking, d / v + v / (2.0 * a), np.sqrt(2.0 * d / a))
 
 
 def from_rest_bound_s(q0: FloatArray, q1: FloatArray, limits: JointLimits) -> float:

@@ -35,6 +35,8 @@ class RobotMount:
         stand: The robot's static stand, conveyor frame; empty = the world adds a default one.
         velocity_limits: Per model joint, rad/s or m/s; empty = none.
         acceleration_limits: Per model joint, rad/s² or m/s²; empty = none.
+        ignore_pairs: (link, stand part) names that touch by design (a base on its pedestal):
+            not counted as robot-cell contacts.
     """
 
     urdf_path: Path
@@ -47,6 +49,7 @@ class RobotMount:
     stand: tuple[CollisionShape, ...] = ()
     velocity_limits: tuple[float, ...] = ()
     acceleration_limits: tuple[float, ...] = ()
+    ignore_pairs: tuple[tuple[str, str], ...] = ()
 
 
 def mount_from_model(model: RobotModel, urdf_path: Path | None = None,
@@ -70,4 +73,6 @@ def mount_from_model(model: RobotModel, urdf_path: Path | None = None,
         tool_link=str(link or ''), urdf_joint_map=joint_map if callable(joint_map) else None,
         stand=tuple(getattr(spec, 'stand', ()) or ()),
         velocity_limits=tuple(map(float, model.limits.velocity)),
-        acceleration_limits=tuple(map(float, model.limits.acceleration)))
+        acceleration_limits=tuple(map(float, model.limits.acceleration)),
+        ignore_pairs=tuple(tuple(sorted(pair)) for pair in getattr(spec, 'ignore_pairs', ())
+                           if len(pair) == 2))

@@ -284,6 +284,11 @@ class RobotBody:
         return (p[0] + r[0] * x + r[1] * y + r[2] * z, p[1] + r[3] * x + r[4] * y + r[5] * z,
                 p[2] + r[6] * x + r[7] * y + r[8] * z)
 
+    @property
+    def collision_links(self) -> tuple[int, ...]:
+        """The links with collision shapes (-1: the base), in :meth:`link_boxes`' order."""
+        return tuple(self._collision_links)
+
     def link_boxes(self) -> FloatArray:
         """Axis-aligned boxes of the links that collide, ``(n, 2, 3)``: min and max corners."""
         self.sync()

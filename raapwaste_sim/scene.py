@@ -207,35 +207,39 @@ def add_stand(client: Any, conveyor_T_base: FloatArray, belt: BeltConfig) -> lis
 
 
 def build_cell(client: Any, config: SimConfig, cell: CellDescription,
-               robot: RobotMount) -> tuple[SlatBelt, CellRegions]:
+               robot: RobotMount) -> tuple[SlatBelt, CellRegions, dict[int, str]]:
     """Floor, belt, the cell's static shapes and bins, and the robot's stand, into ``client``.
 
     The cell's ``'belt'`` slab is replaced by the moving slats; a cell without static shapes
     gets a default conveyor frame, a robot without a stand a default one (:func:`add_stand`).
 
     Returns:
-        The belt, and the regions that tell where a piece ended up.
+        The belt, the regions that tell where a piece ended up, and the fixed bodies (id ->
+        name) a robot must never touch (all but the slats).
     """
-    add_floor(client, config.belt)
+    fixed = {add_floor(client, config.belt): 'floor'}
     belt = SlatBelt(client, config.belt)
     static_names = {shape.name for shape in cell.static}
     for shape in cell.static:
         if shape.name != 'belt':
-            add_shape(client, shape, BIN_RGBA if '#' in shape.name else STEEL_RGBA)
+            fixed[add_shape(client, shape, BIN_RGBA if '#' in shape.name else STEEL_RGBA)] = \
+                shape.name
     if not cell.static:
-        add_conveyor_frame(client, config.belt)
+        fixed[add_conveyor_frame(client, config.belt)] = 'conveyor_frame'
     regions = []
     for name, conveyor_T_bin in cell.bins.items():
         default = (config.bins.size_x_m, config.bins.size_y_m, config.bins.depth_m)
         size = tuple(cell.bin_sizes_m.get(name, default))
         built = any(n.startswith(f'{name}#') for n in static_names)
-        region, _ = add_bin(client, name, np.asarray(conveyor_T_bin), size, config.bins.wall_m,
-                            build=not built)
+        region, walls = add_bin(client, name, np.asarray(conveyor_T_bin), size,
+                                config.bins.wall_m, build=not built)
         regions.append(region)
+        fixed.update({body: f'{name}#wall' for body in walls})
     for shape in robot.stand:
-        add_shape(client, shape)
+        fixed[add_shape(client, shape)] = shape.name
     if not robot.stand:
-        add_stand(client, robot.conveyor_T_base, config.belt)
+        fixed.update({body: 'stand' for body in add_stand(client, robot.conveyor_T_base,
+                                                          config.belt)})
     b = config.belt
     return belt, CellRegions(b.start_x_m, b.end_x_m, b.width_m / 2.0, b.floor_z_m,
-                             tuple(regions))
+                             tuple(regions)), fixed

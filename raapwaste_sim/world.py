@@ -29,6 +29,7 @@ from raapwaste_robots.model import CellDescription, JointStateSample
 from raapwaste_sim import scene
 from raapwaste_sim.camera import BeltCamera, CameraFrame
 from raapwaste_sim.config import SimConfig, material_bins_of
+from raapwaste_sim.contacts import CellContact, CellContactMonitor
 from raapwaste_sim.controller import ControllerConfig, JointTrajectoryController
 from raapwaste_sim.errors import SimNotConnectedError
 from raapwaste_sim.events import EventKind, EventMonitor, ObjectPhase, ObjectSnapshot, SimEvent
@@ -45,6 +46,9 @@ __all__ = ['ClientFactory', 'DriveMode', 'SimWorld', 'direct_client']
 ClientFactory = Callable[[], Any]
 
 _FINISHED_LINGER_S = 1.0
+_CONTACT_CHECK_PERIOD_STEPS = 4
+"""Robot-cell contacts are looked for at 60 Hz of a 240 Hz world: a link at the UR5e's
+2 m/s moves 3.3 cm between two checks, less than the bins' walls and frames are deep."""
 _FINISHED = (EventKind.PLACED, EventKind.DROPPED, EventKind.LEFT_BELT)
 
 
@@ -89,6 +93,7 @@ class SimWorld:
         self._constraints: dict[int, int] = {}
         self._events: list[SimEvent] = []
         self._monitor: EventMonitor | None = None
+        self._contacts: CellContactMonitor | None = None
         self._belt: scene.SlatBelt | None = None
         self._next_render_t_s = 0.0
         self._probe_shape = -1
@@ -113,12 +118,15 @@ class SimWorld:
         pb.resetSimulation()
         pb.setGravity(0.0, 0.0, -cfg.gravity_mps2)
         pb.setTimeStep(cfg.time_step_s)
-        self._belt, regions = scene.build_cell(pb, cfg, self._cell, self._robot.mount)
+        self._belt, regions, fixed = scene.build_cell(pb, cfg, self._cell, self._robot.mount)
         self._monitor = EventMonitor(regions)
         # Bound once: the client's attribute lookup costs as much as a cheap call, every step.
         self._engine_step = pb.stepSimulation
         self._robot.load(pb, self._t_s)
         self._pieces.connect(pb, self._belt)
+        robot = self._robot
+        self._contacts = CellContactMonitor(pb, robot.body_id, robot.collision_links, fixed,
+                                            robot.mount.ignore_pairs)
 
     def close(self) -> None:
         """Disconnect the physics client (idempotent)."""
@@ -179,6 +187,11 @@ class SimWorld:
         if self._monitor is None:
             raise SimNotConnectedError('call setup() first')
         return self._monitor
+
+    @property
+    def cell_contacts(self) -> tuple[CellContact, ...]:
+        """Every robot-cell contact so far (:mod:`raapwaste_sim.contacts`): must stay none."""
+        return () if self._contacts is None else tuple(self._contacts.contacts)
 
     @property
     def riding_counts(self) -> dict[str, int]:
@@ -252,6 +265,8 @@ class SimWorld:
             if self._belt is not None:
                 self._belt.after_step(dt)
             self._observe()
+            if self._steps % _CONTACT_CHECK_PERIOD_STEPS == 0 and self._contacts is not None:
+                self._contacts.check(self._t_s, robot.link_boxes())
             if riding.enabled and (self._check_riding_now
                                    or self._steps % riding.check_period_steps == 0):
                 self._check_riding_now = False

@@ -1,11 +1,9 @@
-# The shared sorting cell (`--cell shared`): one layout every robot of config/robots/ reaches,
-# for like-for-like comparisons of robots and the paper-like set-up. Each robot also has a cell
-# designed around it (config/cells/<robot>.yaml), the trial's default.
-# Conveyor frame (the world frame): x along the belt in the direction of travel, z up, belt top
-# at z = 0, y = 0 on the belt centre line. Units SI.
-# Read by raapwaste_robots.load_cell(name='shared'); a ROS parameter file so nodes can load it.
-# The robot's own stand / frame is in its robot YAML (config/robots/<name>.yaml), and the
-# robot's base pose too.
+# The delta's own cell (the trial's default for --robot delta): three chutes in a row beside the
+# belt on the bins' side, 2 cm off its edge, centred on the robot's axis, inside its working
+# cylinder; the piece is released 0.25 m over the rim (the shared cell's 0.4 m was for the
+# joint-space approach from bins 0.5 to 0.85 m off the belt centre). bench_cycle: 1.08 s mean
+# cycle against 1.18 s at 0.4 m and 1.28 s in the shared cell.
+# Conveyor frame (the world frame) and every other part as in config/cells/shared.yaml.
 /**:
   ros__parameters:
     cell:
@@ -15,12 +13,12 @@
         width_m: 0.6           # a common CDW sorting belt; y in [-0.3, 0.3]
         thickness_m: 0.05      # collision slab below the top surface
         speed_mps: 0.35
-      # Open-top bins beside the belt on the -y side (the UR5e's side), within reach of every
-      # robot of config/robots/. Pose = centre of the rim, z up; size = outer x, y, depth.
+      # Open-top chutes beside the belt on the -y side, 2 cm off its edge, 0.32 m apart; 0.3 m
+      # square. Pose = centre of the rim, z up; size = outer x, y, depth.
       bins:
-        bin_stone: {xyz_m: [-0.4, -0.5, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
-        bin_wood: {xyz_m: [0.4, -0.5, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
-        bin_plastic: {xyz_m: [0.0, -0.85, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
+        bin_stone: {xyz_m: [-0.32, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
+        bin_wood: {xyz_m: [0.0, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
+        bin_plastic: {xyz_m: [0.32, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
       material_bins:
         stone: bin_stone
         wood: bin_wood
@@ -39,8 +37,10 @@
         horizontal_fov_rad: 0.8   # about 0.85 m of belt at 1 m height: the full 0.6 m width
         width_px: 640
         height_px: 480
+      # TCP 0.25 m over each rim centre, wrist 0 (python -m raapwaste_robots.cell_check --robot
+      # delta --cell delta --height-above-rim-m 0.25).
       place_configurations:
         delta:
-          bin_stone: [0.7804, 0.3131, -0.3244, 0.0]
-          bin_wood: [-0.3015, 0.7966, 0.2656, 0.0]
-          bin_plastic: [0.4255, 0.9998, -0.3361, 0.0]
+          bin_stone: [0.7663, 0.4546, -0.0288, 0.0]
+          bin_wood: [0.3307, 0.5522, 0.0899, 0.0]
+          bin_plastic: [0.0102, 0.7947, 0.3803, 0.0]

@@ -1,11 +1,8 @@
-# The shared sorting cell (`--cell shared`): one layout every robot of config/robots/ reaches,
-# for like-for-like comparisons of robots and the paper-like set-up. Each robot also has a cell
-# designed around it (config/cells/<robot>.yaml), the trial's default.
-# Conveyor frame (the world frame): x along the belt in the direction of travel, z up, belt top
-# at z = 0, y = 0 on the belt centre line. Units SI.
-# Read by raapwaste_robots.load_cell(name='shared'); a ROS parameter file so nodes can load it.
-# The robot's own stand / frame is in its robot YAML (config/robots/<name>.yaml), and the
-# robot's base pose too.
+# The gantry's own cell (the trial's default for --robot gantry): three chutes in a row beside
+# the belt, 2 cm off its edge, under the bridge's y stroke; the piece is released 0.2 m over the
+# rim. bench_cycle: 1.78 s mean cycle against 1.98 s in the shared cell (its plastic bin
+# 0.85 m off the belt centre).
+# Conveyor frame (the world frame) and every other part as in config/cells/shared.yaml.
 /**:
   ros__parameters:
     cell:
@@ -15,12 +12,12 @@
         width_m: 0.6           # a common CDW sorting belt; y in [-0.3, 0.3]
         thickness_m: 0.05      # collision slab below the top surface
         speed_mps: 0.35
-      # Open-top bins beside the belt on the -y side (the UR5e's side), within reach of every
-      # robot of config/robots/. Pose = centre of the rim, z up; size = outer x, y, depth.
+      # Open-top chutes beside the belt on the -y side, 2 cm off its edge, 0.32 m apart; 0.3 m
+      # square. Pose = centre of the rim, z up; size = outer x, y, depth.
       bins:
-        bin_stone: {xyz_m: [-0.4, -0.5, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
-        bin_wood: {xyz_m: [0.4, -0.5, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
-        bin_plastic: {xyz_m: [0.0, -0.85, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
+        bin_stone: {xyz_m: [-0.32, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
+        bin_wood: {xyz_m: [0.0, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
+        bin_plastic: {xyz_m: [0.32, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
       material_bins:
         stone: bin_stone
         wood: bin_wood
@@ -39,8 +36,10 @@
         horizontal_fov_rad: 0.8   # about 0.85 m of belt at 1 m height: the full 0.6 m width
         width_px: 640
         height_px: 480
+      # TCP 0.2 m over each rim centre (python -m raapwaste_robots.cell_check --robot gantry
+      # --cell gantry --height-above-rim-m 0.2).
       place_configurations:
         gantry:
-          bin_stone: [-0.4, -0.2, 0.6, 0.0]
-          bin_wood: [0.4, -0.2, 0.6, 0.0]
-          bin_plastic: [0.0, -0.55, 0.6, 0.0]
+          bin_stone: [-0.32, -0.17, 0.6, 0.0]
+          bin_wood: [0.0, -0.17, 0.6, 0.0]
+          bin_plastic: [0.32, -0.17, 0.6, 0.0]

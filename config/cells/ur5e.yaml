@@ -1,11 +1,14 @@
-# The shared sorting cell (`--cell shared`): one layout every robot of config/robots/ reaches,
-# for like-for-like comparisons of robots and the paper-like set-up. Each robot also has a cell
-# designed around it (config/cells/<robot>.yaml), the trial's default.
-# Conveyor frame (the world frame): x along the belt in the direction of travel, z up, belt top
-# at z = 0, y = 0 on the belt centre line. Units SI.
-# Read by raapwaste_robots.load_cell(name='shared'); a ROS parameter file so nodes can load it.
-# The robot's own stand / frame is in its robot YAML (config/robots/<name>.yaml), and the
-# robot's base pose too.
+# The UR5e's own cell (the trial's default for --robot ur5e): chutes on the robot's side of the
+# belt, right at its edge and either side of the pedestal, where the arm reaches them from the
+# pick zone with the least base rotation its pedestal allows (bench_cycle: largest base turn of a
+# transfer). Chosen by measurement (bench_cycle, stone pieces from each chute): stone upstream
+# beside the pedestal (x = -0.3), wood downstream (x = +0.3), plastic further upstream
+# (x = -0.62): 3.14 s mean cycle (10 rad/s^2, no blending) against 3.20 s with stone and wood
+# both upstream; the cycle from the shared cell's bins (one behind the base, 160 deg of pan) at
+# the same limits is 3.25 s.
+# Closer to the belt than 2 cm the chute touches the belt frame; closer to the pedestal than
+# 5 cm, the pedestal (raapwaste_robots.cell_check).
+# Conveyor frame (the world frame) and every other part as in config/cells/shared.yaml.
 /**:
   ros__parameters:
     cell:
@@ -15,12 +18,13 @@
         width_m: 0.6           # a common CDW sorting belt; y in [-0.3, 0.3]
         thickness_m: 0.05      # collision slab below the top surface
         speed_mps: 0.35
-      # Open-top bins beside the belt on the -y side (the UR5e's side), within reach of every
-      # robot of config/robots/. Pose = centre of the rim, z up; size = outer x, y, depth.
+      # Open-top chutes beside the belt on the -y side, 2 cm off its edge; 0.3 m square (0.28 m
+      # opening for the 150 mm piece), rim 0.1 m below the belt top. Pose = centre of the rim,
+      # z up; size = outer x, y, depth.
       bins:
-        bin_stone: {xyz_m: [-0.62, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
-        bin_wood: {xyz_m: [-0.3, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
-        bin_plastic: {xyz_m: [0.3, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
+        bin_stone: {xyz_m: [-0.3, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
+        bin_wood: {xyz_m: [0.3, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
+        bin_plastic: {xyz_m: [-0.62, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
       material_bins:
         stone: bin_stone
         wood: bin_wood
@@ -39,8 +43,10 @@
         horizontal_fov_rad: 0.8   # about 0.85 m of belt at 1 m height: the full 0.6 m width
         width_px: 640
         height_px: 480
+      # Tool down, TCP 0.3 m over each rim centre (raapwaste_robots.cell_check prints them:
+      # python -m raapwaste_robots.cell_check --robot ur5e --cell ur5e --height-above-rim-m 0.3).
       place_configurations:
         ur5e:
-          bin_stone: [1.3865, -1.2555, 1.5583, -1.8736, -1.5708, 1.3865]
-          bin_wood: [1.178, -2.0989, 2.3043, -1.7762, -1.5708, 1.178]
-          bin_plastic: [-2.0967, -2.0989, 2.3043, -1.7762, -1.5708, -2.0967]
+          bin_stone: [1.178, -2.0989, 2.3043, -1.7762, -1.5708, 1.178]
+          bin_wood: [-2.0967, -2.0989, 2.3043, -1.7762, -1.5708, -2.0967]
+          bin_plastic: [1.3865, -1.2555, 1.5583, -1.8736, -1.5708, 1.3865]

@@ -46,7 +46,8 @@ nodes:
   - name: raapwaste_scheduler
     executable: raapwaste-scheduler
     paced: true
-    params_files: [config/common.yaml, config/scheduler.yaml, 'config/scheduler/${robot}.yaml']
+    params_files: [config/common.yaml, config/scheduler.yaml, 'config/scheduler/${robot}.yaml',
+                   'config/scheduler/profiles/${motion_profile}.yaml']
     parameters:
       robot: ${robot}
       gripper: ${gripper}

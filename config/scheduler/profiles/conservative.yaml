@@ -1,0 +1,6 @@
+# `--motion-profile conservative`: the motions of the figures before the per-robot cells
+# (every segment of the transfer starts and ends at rest), over config/scheduler.yaml and
+# config/scheduler/<robot>.yaml.
+raapwaste_scheduler:
+  ros__parameters:
+    retreat_blend_fraction: 0.0

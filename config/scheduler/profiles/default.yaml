@@ -1,0 +1,10 @@
+# How the scheduler's motions blend under `--motion-profile default`, over config/scheduler.yaml
+# and config/scheduler/<robot>.yaml (the launch description adds this file last). Measure a
+# change with `.venv/bin/python -m bench.bench_cycle --map`.
+raapwaste_scheduler:
+  ros__parameters:
+    # The transfer to the bin takes over from the lift half-way, where the tool has risen half
+    # the lift and rises fastest: Ruckig from the lift's moving state (position, velocity,
+    # acceleration) to above the bin. 0.5 takes 0.28 s off the UR5e's cycle in its own cell
+    # (bench_cycle: 3.14 -> 2.85 s); more lifts the piece too little before the transfer.
+    retreat_blend_fraction: 0.5
