@@ -1,5 +1,5 @@
 # raapwaste-grasp-generator: detections in, grasp candidates out.
-# The material -> bin map is the cell's: pass config/cell.yaml too (cell.material_bins.*).
+# The material -> bin map is the cell's: pass config/cells/shared.yaml too (cell.material_bins.*).
 raapwaste_grasp_generator:
   ros__parameters:
     # finger | vacuum: a gripper of config/robots/grippers.yaml, the one source of its

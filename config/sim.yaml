@@ -1,7 +1,7 @@
 # raapwaste-sim: the pybullet sorting cell (raapwaste_sim.node.SimNode).
 # Every name is declared, with description and range, in raapwaste_sim.settings.SIM_PARAMS.
 # Units SI (m, s, rad, Pa) unless the name says px. The belt geometry, bins and frames come from
-# config/cell.yaml, the robot from config/robots/<robot>.yaml.
+# the cell (config/cells/<cell>.yaml, parameter cell), the robot from config/robots/<robot>.yaml.
 raapwaste_sim:
   ros__parameters:
     robot: ur5e                       # config/robots/<robot>.yaml

@@ -2,7 +2,7 @@
 
 One interface (:class:`RobotModel`) shared by the scheduler and the simulator, robots built
 from ``config/robots/<name>.yaml`` + ``urdf/`` by :func:`load_robot`, the cell from
-``config/cell.yaml`` by :func:`load_cell`, and a python-fcl :class:`CollisionWorld`
+``config/cells/<cell>.yaml`` by :func:`load_cell`, and a python-fcl :class:`CollisionWorld`
 (import it from ``raapwaste_robots.collision``; it is not imported here so the kinematics need
 no compiled collision library). No rclpy.
 """

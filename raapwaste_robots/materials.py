@@ -1,7 +1,7 @@
 """The material classes of the cell: what the sim spawns, perception answers and bins hold.
 
 One enum for every package. :data:`SORTED_MATERIALS` are the classes the cell sorts into bins
-(``config/cell.yaml``'s ``material_bins`` names them); ``Material.UNKNOWN`` is perception's
+(a cell's ``material_bins`` names them, ``config/cells/``); ``Material.UNKNOWN`` is perception's
 answer when the classifier is not confident, and the messages carry it as ``'unknown'``. It is
 a member, not ``None``, so that a detection or a grasp has one material type whichever the
 answer, and a message's string maps back to a member. Nothing physical is unknown: the sim

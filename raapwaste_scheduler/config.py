@@ -57,7 +57,7 @@ class SchedulerConfig:
             (at least the descent: an earlier contact is never feasible).
 
         The default horizon, contact 0.6 to 5.2 s ahead (k = 24 x 0.2 s), covers an object
-        from the camera of ``config/cell.yaml`` (x = -1.2 m, its view from about -1.6 m) to
+        from the camera of ``config/cells/shared.yaml`` (x = -1.2 m, its view from about -1.6 m) to
         the robots' upstream reach (x = -0.5 to -0.8 m) at 0.35 m/s, 1.2 to 3.2 s, and a long
         approach from a bin (up to 1.5 s on the UR5e) after it: with 1 s (k = 10 x 0.1 s) the
         UR5e found no plan for an object just detected.

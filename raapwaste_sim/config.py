@@ -115,7 +115,7 @@ class CameraConfig:
     in the conveyor frame, as extrinsic roll-pitch-yaw about fixed x, y, z. The default,
     rpy = (pi, 0, -pi/2), looks straight down with image-top = +x (downstream) and
     image-right = -y, so objects travel up the image; its field of view is 40 deg vertical at
-    640x480 (raapwaste_perception's defaults describe exactly this camera). config/cell.yaml's
+    640x480 (raapwaste_perception's defaults describe exactly this camera). The cells'
     placeholder camera (rpy (pi, 0, pi/2), objects travelling down) is available through
     :func:`camera_config_from_cell`.
     """

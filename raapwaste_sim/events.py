@@ -76,7 +76,7 @@ class ObjectPhase(Enum):
 
 @dataclass(frozen=True)
 class BinRegion:
-    """A bin's inner volume; the frame is the centre of the bin's rim, z up (cell.yaml)."""
+    """A bin's inner volume; the frame is the centre of the bin's rim, z up (config/cells/)."""
 
     name: str
     conveyor_T_bin: FloatArray

@@ -30,7 +30,7 @@
       joint_weights: [1.0, 1.0, 1.0, 0.2]
       # conveyor_T_base: base plate centre 1.29 m above the belt, shifted 0.25 m towards the
       # bins (-y) so that the working cylinder (radius 0.675 m) covers the whole belt width
-      # (far edge corners at 0.62 m) and all three bins of config/cell.yaml. The cylinder's
+      # (far edge corners at 0.62 m) and all three bins of config/cells/shared.yaml. The cylinder's
       # top is 0.79 m below the base: flange z from 0.0 to 0.5 m above the belt.
       base: {xyz_m: [0.0, -0.25, 1.29], rpy_rad: [0.0, 0.0, 0.0]}
       # Home: vacuum TCP 0.3 m over the belt centre line at x = 0, wrist 0 (ik, rounded 1e-4).

@@ -43,7 +43,7 @@
       joint_weights: [2.0, 2.0, 1.5, 1.0, 1.0, 0.5]
       # conveyor_T_base: on a pedestal 0.45 m beside the belt centre, base -x facing the belt
       # (+y; a UR arm reaches along its base -x at zero pan), base plate at belt height.
-      # Reaches the belt centre line, the far belt edge (0.75 m) and every bin of cell.yaml.
+      # Reaches the belt centre line, the far belt edge (0.75 m) and every bin of config/cells/shared.yaml.
       base: {xyz_m: [0.0, -0.45, 0.0], rpy_rad: [0.0, 0.0, -1.5707963267948966]}
       # Home: tool pointing down 0.35 m above the belt centre line at x = 0 (nearest_ik from
       # the classic [0, -pi/2, pi/2, -pi/2, -pi/2, 0]), rounded to 1e-4 rad.

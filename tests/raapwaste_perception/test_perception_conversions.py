@@ -137,6 +137,6 @@ def test_spec_defaults_build_valid_configs_and_the_cell_bins_are_the_defaults() 
     defaults = {s.name: s.default for s in PERCEPTION_PARAMS}
     st = perception_settings(defaults)
     assert st.belt_half_width_m == 0.3 and st.conveyor_T_camera[2, 3] == 1.0
-    cell = read_ros_params(CONFIG / 'cell.yaml', '/**')['cell']['material_bins']
+    cell = read_ros_params(CONFIG / 'cells' / 'shared.yaml', '/**')['cell']['material_bins']
     cfg = grasp_config({s.name: s.default for s in GRASP_PARAMS})
     assert dict(cfg.material_bins) == cell

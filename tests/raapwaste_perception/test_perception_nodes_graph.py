@@ -238,7 +238,7 @@ def test_frames_the_queue_could_not_hold_are_counted_as_lost(
 @pytest.fixture
 def grasp_node(ros_domain: int, tmp_path: Path) -> Any:
     proc = start('raapwaste_perception.grasp_node',
-                 ['--ros-args', '--params-file', 'config/cell.yaml', '-p',
+                 ['--ros-args', '--params-file', 'config/cells/shared.yaml', '-p',
                   'use_sim_time:=true'], tmp_path, 'grasp_generator')
     yield proc
     proc.stop()

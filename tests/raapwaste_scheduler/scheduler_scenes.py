@@ -64,7 +64,7 @@ def available(names: tuple[str, ...] = ('fake',) + REAL_ROBOTS) -> list[str]:
 
 
 def camera_x_m() -> float:
-    """Belt x under the cell's camera (config/cell.yaml): where objects are first detected."""
+    """Belt x under the shared cell's camera: where objects are first detected."""
     from raapwaste_robots.loader import load_cell
 
     camera = load_cell().camera

@@ -25,9 +25,12 @@ def _spread_scene(sched: Scheduler, count: int = 8) -> None:
                          material=('stone', 'wood', 'plastic')[i % 3]))
 
 
+@pytest.mark.parametrize('blend', [0.0, 0.5])
 @pytest.mark.parametrize('name', ROBOTS)
-def test_each_bound_level_bounds_the_next_and_spt_equals_brute_force(name: str) -> None:
-    sched = scheduler(name, rule='spt', projection_count=10)
+def test_each_bound_level_bounds_the_next_and_spt_equals_brute_force(name: str,
+                                                                     blend: float) -> None:
+    """Also with the transfer blended into the lift (a moving start): the bounds hold."""
+    sched = scheduler(name, rule='spt', projection_count=10, retreat_blend_fraction=blend)
     _spread_scene(sched)
     c, pipe, bounds = sched.config, sched.pipeline, sched.bounds
     times = projection_times(c.min_lead_s, c.projection_count, c.projection_step_s)

@@ -1,0 +1,61 @@
+"""The transfer to the bin blends into the lift: it takes over from the lift's moving state,
+the plan stays within the robot's limits and continuous, and it is shorter than lift-then-
+transfer at rest; the bound of a moving start holds for any start state."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from raapwaste_robots.limits import plan_limit_violation
+from raapwaste_robots.model import JointLimits
+from raapwaste_scheduler import trajectory as tj
+from raapwaste_scheduler.motions import StartState
+from raapwaste_scheduler.projection import project, projection_times
+from raapwaste_scheduler.records import ManipulationPlan
+from tests.raapwaste_scheduler.scheduler_scenes import grasp, scheduler
+
+
+def _first_plan(blend: float, name: str = 'ur5e') -> ManipulationPlan:
+    sched = scheduler(name, rule='spt', retreat_blend_fraction=blend)
+    c = sched.config
+    times = projection_times(c.min_lead_s, c.projection_count, c.projection_step_s)
+    start = StartState(sched.robot.home, 0.0)
+    for pg in project(grasp(1, -0.3, 0.0), times, c.belt_speed_mps):
+        plan = sched.pipeline.plan(pg, start)
+        if isinstance(plan, ManipulationPlan):
+            return plan
+    raise AssertionError('no plan')
+
+
+@pytest.mark.parametrize('name', ['ur5e', 'delta', 'gantry'])
+def test_a_blended_transfer_starts_moving_within_limits_and_saves_time(name: str) -> None:
+    blended, at_rest = _first_plan(0.5, name), _first_plan(0.0, name)
+    sched = scheduler(name)
+    by_name = {s.name: s for s in blended.segments}
+    retreat_end = by_name['retreat'].trajectory.points[-1]
+    transfer_start = by_name['pre_place'].trajectory.points[0]
+    assert np.max(np.abs(retreat_end.velocities)) > 0.1  # handed over in motion
+    np.testing.assert_allclose(transfer_start.positions, retreat_end.positions, atol=1e-9)
+    np.testing.assert_allclose(transfer_start.velocities, retreat_end.velocities, atol=1e-6)
+    assert plan_limit_violation(blended, sched.robot.joint_names, sched.robot.limits) is None
+    motion = sum(s.trajectory.duration_s for s in blended.segments)
+    assert motion < sum(s.trajectory.duration_s for s in at_rest.segments)
+    rest_end = {s.name: s for s in at_rest.segments}['retreat'].trajectory.points[-1]
+    assert np.max(np.abs(rest_end.velocities)) < 0.05  # (finite differences at its end)
+
+
+def test_the_moving_start_bound_never_exceeds_ruckigs_duration_from_any_state() -> None:
+    limits = JointLimits(np.array([-10.0]), np.array([10.0]), np.array([3.0]), np.array([10.0]),
+                         np.array([100.0]))
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        q0, q1 = rng.uniform(-3.0, 3.0, 2)
+        qd0 = rng.uniform(-3.0, 3.0)
+        qdd0 = rng.uniform(-10.0, 10.0)
+        motion = tj.ruckig_motion(np.array([q0]), np.array([q1]), limits, 0.01,
+                                  qd0=np.array([qd0]), qdd0=np.array([qdd0]))
+        if isinstance(motion, str):
+            continue
+        bound = float(tj.min_moving_to_rest_joint_s(np.array([q1 - q0]), limits)[0])
+        assert bound <= motion.duration_s + 1e-9
