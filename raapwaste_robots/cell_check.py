@@ -5,8 +5,9 @@ A cell (``config/cells/<name>.yaml``) passes for a robot when:
 - every sorted material has a bin of its own (the material -> bin map, one bin per material);
 - every bin opens upwards and its opening holds the largest piece (:data:`LARGEST_PIECE_M`)
   with :data:`OPENING_MARGIN_M` to spare on each side;
-- no bin lies over the belt: its footprint is off the belt's width;
-- no bin touches the belt, the cell's fixed frames, the robot's stand or another bin;
+- no bin lies over the belt: its footprint is :data:`CLEARANCE_M` off the belt's width;
+- every bin is :data:`CLEARANCE_M` clear of the belt, the cell's fixed frames, the robot's
+  stand and the other bins;
 - the robot has a place configuration for every bin, within its joint limits, whose TCP lies
   over the bin's opening and above its rim, and which is collision-free with the whole cell.
 
@@ -40,6 +41,8 @@ LARGEST_PIECE_M = 0.15
 """The largest dimension of a piece (the sim's ``spawn.size_max_m``, the design's 150 mm)."""
 OPENING_MARGIN_M = 0.02
 """Room each side of the largest piece in a bin's opening."""
+CLEARANCE_M = 0.01
+"""Least gap between a bin and anything fixed: a real cell is built to a tolerance."""
 UPRIGHT_TOL = 1e-6
 """Largest tilt of a bin's z axis from the vertical (cosine shortfall)."""
 
@@ -97,17 +100,20 @@ def _bin_geometry(cell: CellDescription) -> list[CellProblem]:
         if size[2] < LARGEST_PIECE_M:
             problems.append(CellProblem(name, f'depth {size[2]:.3f} m < the largest piece'))
         low, high = _footprint(cell, name)
-        if low[1] < belt_half and high[1] > -belt_half:
-            problems.append(CellProblem(name, f'over the belt: y {low[1]:.3f} .. {high[1]:.3f} m '
+        if low[1] < belt_half + CLEARANCE_M and high[1] > -belt_half - CLEARANCE_M:
+            problems.append(CellProblem(name, f'over the belt (or nearer than {CLEARANCE_M} m): y '
+                                              f'{low[1]:.3f} .. {high[1]:.3f} m '
                                               f'within the belt +-{belt_half:.3f} m'))
     return problems
 
 
 def _collides(a: CollisionShape, b: CollisionShape) -> bool:
-    request, result = fcl.CollisionRequest(), fcl.CollisionResult()
-    return fcl.collide(fcl.CollisionObject(_geometry(a), _transform(a.conveyor_T_shape)),
-                       fcl.CollisionObject(_geometry(b), _transform(b.conveyor_T_shape)),
-                       request, result) > 0
+    """True when the two shapes are closer than :data:`CLEARANCE_M` (or touch)."""
+    request, result = fcl.DistanceRequest(), fcl.DistanceResult()
+    distance = fcl.distance(fcl.CollisionObject(_geometry(a), _transform(a.conveyor_T_shape)),
+                            fcl.CollisionObject(_geometry(b), _transform(b.conveyor_T_shape)),
+                            request, result)
+    return bool(distance < CLEARANCE_M - 1e-9)
 
 
 def _clearances(cell: CellDescription, robot: RobotModel) -> list[CellProblem]:
@@ -120,10 +126,12 @@ def _clearances(cell: CellDescription, robot: RobotModel) -> list[CellProblem]:
         walls = _bin_shape(cell, name)
         for shape in others:
             if any(_collides(w, shape) for w in walls):
-                problems.append(CellProblem(name, f'touches {shape.name}'))
+                problems.append(CellProblem(name, f'touches {shape.name} (or is nearer than '
+                                                  f'{CLEARANCE_M} m)'))
         for other in names[i + 1:]:
             if any(_collides(w, o) for w in walls for o in _bin_shape(cell, other)):
-                problems.append(CellProblem(name, f'touches {other}'))
+                problems.append(CellProblem(name, f'touches {other} (or is nearer than '
+                                                  f'{CLEARANCE_M} m)'))
     return problems
 
 

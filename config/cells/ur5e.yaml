@@ -1,13 +1,12 @@
-# The UR5e's own cell (the trial's default for --robot ur5e): chutes on the robot's side of the
-# belt, right at its edge and either side of the pedestal, where the arm reaches them from the
-# pick zone with the least base rotation its pedestal allows (bench_cycle: largest base turn of a
-# transfer). Chosen by measurement (bench_cycle, stone pieces from each chute): stone upstream
-# beside the pedestal (x = -0.3), wood downstream (x = +0.3), plastic further upstream
-# (x = -0.62): 3.14 s mean cycle (10 rad/s^2, no blending) against 3.20 s with stone and wood
-# both upstream; the cycle from the shared cell's bins (one behind the base, 160 deg of pan) at
-# the same limits is 3.25 s.
-# Closer to the belt than 2 cm the chute touches the belt frame; closer to the pedestal than
-# 5 cm, the pedestal (raapwaste_robots.cell_check).
+# The UR5e's own cell (the trial's default for --robot ur5e): three chutes on the robot's side of
+# the belt, 2 cm off its edge, in a row upstream of the pedestal, where the pieces arrive and
+# the SPT rule picks them: a transfer from an upstream pick turns the base at most ~50 deg
+# (bench_cycle's largest base turn; the shared cell's bin behind the base takes 171 deg).
+# Measured (bench_cycle, default profile): 2.67 s mean cycle, against 2.85 s with chutes either
+# side of the pedestal (x = -0.3 / +0.3 / -0.62: up to 178 deg, as a chute beside the base
+# downstream lies at pan -2.1 rad) and 3.74 s in the shared cell with the conservative profile.
+# Chutes 0.21 m along the belt, 0.225 m apart: the 150 mm piece fits their 0.19 m opening with
+# 2 cm each side (raapwaste_robots.cell_check); the one nearest the pedestal clears it by 4.5 cm.
 # Conveyor frame (the world frame) and every other part as in config/cells/shared.yaml.
 /**:
   ros__parameters:
@@ -18,13 +17,13 @@
         width_m: 0.6           # a common CDW sorting belt; y in [-0.3, 0.3]
         thickness_m: 0.05      # collision slab below the top surface
         speed_mps: 0.35
-      # Open-top chutes beside the belt on the -y side, 2 cm off its edge; 0.3 m square (0.28 m
-      # opening for the 150 mm piece), rim 0.1 m below the belt top. Pose = centre of the rim,
-      # z up; size = outer x, y, depth.
+      # Open-top chutes beside the belt on the -y side, 0.3 m across (2 cm off the belt's edge),
+      # 0.21 m along it, rim 0.1 m below the belt top. Pose = centre of the rim, z up; size =
+      # outer x, y, depth.
       bins:
-        bin_stone: {xyz_m: [-0.3, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
-        bin_wood: {xyz_m: [0.3, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
-        bin_plastic: {xyz_m: [-0.62, -0.47, -0.1], size_m: [0.3, 0.3, 0.4], wall_m: 0.01}
+        bin_stone: {xyz_m: [-0.25, -0.47, -0.1], size_m: [0.21, 0.3, 0.4], wall_m: 0.01}
+        bin_wood: {xyz_m: [-0.475, -0.47, -0.1], size_m: [0.21, 0.3, 0.4], wall_m: 0.01}
+        bin_plastic: {xyz_m: [-0.7, -0.47, -0.1], size_m: [0.21, 0.3, 0.4], wall_m: 0.01}
       material_bins:
         stone: bin_stone
         wood: bin_wood
@@ -47,6 +46,6 @@
       # python -m raapwaste_robots.cell_check --robot ur5e --cell ur5e --height-above-rim-m 0.3).
       place_configurations:
         ur5e:
-          bin_stone: [1.178, -2.0989, 2.3043, -1.7762, -1.5708, 1.178]
-          bin_wood: [-2.0967, -2.0989, 2.3043, -1.7762, -1.5708, -2.0967]
-          bin_plastic: [1.3865, -1.2555, 1.5583, -1.8736, -1.5708, 1.3865]
+          bin_stone: [1.0903, -2.2836, 2.3715, -1.6587, -1.5708, 1.0903]
+          bin_wood: [1.3287, -1.5956, 1.9546, -1.9297, -1.5708, 1.3287]
+          bin_plastic: [1.4078, -1.0676, 1.2866, -1.7898, -1.5708, 1.4078]
