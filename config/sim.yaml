@@ -7,6 +7,8 @@ raapwaste_sim:
     robot: ur5e                       # config/robots/<robot>.yaml
     gripper: vacuum                   # vacuum | finger
     config_dir: ''                    # '' = the repository's config/
+    cell: shared                      # config/cells/<cell>.yaml (a trial sets the robot's own)
+    motion_profile: default           # default | conservative (config/robots/<robot>.yaml)
     seed: 1                           # one seed, one reproducible trial
     real_time_factor: 1.0             # sim s per wall s; 0 = as fast as possible (open loop only)
     placement_rate_per_min: 20.0      # PR, Poisson arrivals
