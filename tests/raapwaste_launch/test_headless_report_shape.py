@@ -44,7 +44,9 @@ def test_headless_report_matches_the_metrics_nodes_file(rclpy_context: object,
         node.destroy_node()
     graph = json.loads((tmp_path / 'report.json').read_text())
     headless = json.loads(json.dumps(report_dict(report, TRIAL, {'wall_s': 1.0})))
-    assert keys(headless) - keys(graph) == {'/mode', '/run/wall_s'}
+    # the robot-cell contacts are headless's own: the graph's sim does not publish them yet
+    assert keys(headless) - keys(graph) == {'/mode', '/run/wall_s', '/robot_cell_contacts/count',
+                                            '/robot_cell_contacts/first'}
     assert keys(graph) <= keys(headless)
     assert headless['mode'] == MODE
     for name in ('metrics', 'counts', 'by_material', 'trial'):
