@@ -15,7 +15,8 @@ from raapwaste_sim.events import EventKind, SimEvent  # noqa: E402
 from raapwaste_sim.metrics import compute_metrics  # noqa: E402
 
 TRIAL = {'robot': 'delta', 'gripper': 'vacuum', 'rule': 'SPT', 'placement_rate_per_min': 20.0,
-         'seed': 1, 'duration_s': 60.0, 'detector': 'ground_truth'}
+         'seed': 1, 'duration_s': 60.0, 'detector': 'ground_truth', 'cell': 'delta',
+         'motion_profile': 'conservative'}
 
 
 def keys(value: object, prefix: str = '') -> set[str]:
