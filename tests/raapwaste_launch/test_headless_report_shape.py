@@ -55,3 +55,17 @@ def test_headless_report_matches_the_metrics_nodes_file(rclpy_context: object,
     msg = metrics_msg(report, 0.0)
     assert headless['metrics']['placement_rate_per_min'] == pytest.approx(
         msg.placement_rate_per_min)
+
+
+def test_a_trial_whose_robot_touched_the_cell_is_not_valid() -> None:
+    from raapwaste_sim.contacts import CellContact
+
+    events = [SimEvent(1.0, EventKind.SPAWNED, 1, Material.STONE)]
+    report = compute_metrics(events, [1], 60.0, {Material.STONE: 'bin_stone'})
+    hit = CellContact(12.5, 'wrist_1_link', 'bin_stone#wall_x_min', 0.004)
+    clean = report_dict(report, TRIAL, {'wall_s': 1.0})
+    failed = report_dict(report, TRIAL, {'wall_s': 1.0}, [hit])
+    assert clean['valid'] and clean['robot_cell_contacts'] == {'count': 0, 'first': []}
+    assert not failed['valid']
+    assert failed['robot_cell_contacts']['count'] == 1
+    assert failed['robot_cell_contacts']['first'][0]['body'] == 'bin_stone#wall_x_min'

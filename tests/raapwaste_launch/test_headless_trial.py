@@ -71,7 +71,10 @@ def test_report_says_headless_and_records_the_trial() -> None:
     assert report['mode'] == MODE == 'headless (one process, no DDS)'
     assert report['trial'] == {'robot': 'delta', 'gripper': 'vacuum', 'rule': 'SPT',
                                'placement_rate_per_min': 20.0, 'seed': 3, 'duration_s': 45.0,
-                               'detector': 'ground_truth'}
+                               'detector': 'ground_truth', 'cell': 'delta',
+                               'motion_profile': 'default'}  # the robot's own cell
+    assert report['robot_cell_contacts'] == {'count': 0, 'first': []}
+    assert report['valid']
     assert report['metrics']['elapsed_s'] == 45.0
     assert report['run']['plans'] > 0
     riding = report['run']['sim_riding']  # still pieces rode the belt kinematically
