@@ -1,12 +1,14 @@
 # raapwaste-sim: the pybullet sorting cell (raapwaste_sim.node.SimNode).
 # Every name is declared, with description and range, in raapwaste_sim.settings.SIM_PARAMS.
 # Units SI (m, s, rad, Pa) unless the name says px. The belt geometry, bins and frames come from
-# config/cell.yaml, the robot from config/robots/<robot>.yaml.
+# the cell (config/cells/<cell>.yaml, parameter cell), the robot from config/robots/<robot>.yaml.
 raapwaste_sim:
   ros__parameters:
     robot: ur5e                       # config/robots/<robot>.yaml
     gripper: vacuum                   # vacuum | finger
     config_dir: ''                    # '' = the repository's config/
+    cell: shared                      # config/cells/<cell>.yaml (a trial sets the robot's own)
+    motion_profile: default           # default | conservative (config/robots/<robot>.yaml)
     seed: 1                           # one seed, one reproducible trial
     real_time_factor: 1.0             # sim s per wall s; 0 = as fast as possible (open loop only)
     placement_rate_per_min: 20.0      # PR, Poisson arrivals

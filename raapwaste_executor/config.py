@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from raapwaste_robots.limits import RobotLimits
+from raapwaste_robots.selection import CELL_PARAM, MOTION_PROFILE_PARAM, SELECTION_PARAMS
 from raapwaste_runtime.node_main import ConfigurationError
 from raapwaste_runtime.parameters import ParamSpec, config_from_values, dataclass_specs
 
@@ -16,6 +17,7 @@ class ExecutorConfig:
     """How plans are checked and monitored. Defaults follow MoveIt's trajectory execution."""
 
     start_tolerance_rad: float = 0.01
+    start_velocity_tolerance_rps: float = 0.1
     timeout_scaling: float = 1.1
     timeout_margin_s: float = 0.5
     disturbance_threshold_rad: float = 0.2
@@ -45,6 +47,11 @@ PARAMS: tuple[ParamSpec, ...] = dataclass_specs(ExecutorConfig, {
         'Largest distance of the first point from the measured joint state (MoveIt '
         'allowed_start_tolerance), rad.',
         0.0, 1.0),
+    'start_velocity_tolerance_rps': (
+        'Largest difference of the first point\'s velocity from the predicted one (the arm\'s, '
+        'or the running plan\'s at its end: a moving hand-over), rad/s; MoveIt checks the '
+        'position only, as the arm starts at rest there.',
+        0.0, 10.0),
     'timeout_scaling': (
         'A segment times out past scaling x expected + margin (MoveIt '
         'allowed_execution_duration_scaling).',
@@ -97,6 +104,7 @@ PARAMS: tuple[ParamSpec, ...] = dataclass_specs(ExecutorConfig, {
               read_only=True),
     ParamSpec('config_dir', '', "config/ directory of the robot model; '' = the repository's.",
               read_only=True),
+    *SELECTION_PARAMS,
 )
 
 
@@ -114,8 +122,10 @@ def robot_limits(values: Mapping[str, Any]) -> RobotLimits | None:
         return None
     config_dir = values.get('config_dir') or None
     try:
-        return RobotLimits.of(load_robot(str(values.get('robot', 'ur5e')),
-                                         config_dir=config_dir))
+        return RobotLimits.of(load_robot(
+            str(values.get('robot', 'ur5e')), config_dir=config_dir,
+            cell=str(values.get('cell', CELL_PARAM.default)),
+            motion_profile=str(values.get('motion_profile', MOTION_PROFILE_PARAM.default))))
     except (RobotConfigError, OSError) as err:
         known = ', '.join(available_robots(config_dir))
         raise ConfigurationError(f'robot: {err} (robots: {known})') from err

@@ -60,6 +60,7 @@ from raapwaste_scheduler.parameters import parameter_specs
 from raapwaste_scheduler.queue import PushOutcome
 from raapwaste_scheduler.records import GraspCandidate
 from raapwaste_scheduler.scheduler import Scheduler
+from raapwaste_sim.contacts import CellContact
 from raapwaste_sim.events import ground_truth_detections
 from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport, report_document
 from raapwaste_sim.rates import RateSchedule
@@ -74,7 +75,7 @@ SAMPLE_PERIOD_S = 1.0
 """Sim seconds between the timeline's samples of ST and SR (the metrics node's publish period)."""
 SIM_NODE = 'raapwaste_sim'
 TRIAL_KEYS = ('robot', 'gripper', 'rule', 'placement_rate_per_min', 'seed', 'duration_s',
-              'detector')
+              'detector', 'cell', 'motion_profile')
 """The metrics node's ``trial`` entries, in its order."""
 
 
@@ -87,7 +88,7 @@ def node_parameters(options: TrialOptions,
     """Each node's merged parameters, as the launcher writes them for the graph's trial."""
     from raapwaste_launch.description import load_description
 
-    overrides = dict(asdict(options))
+    overrides = options.description_overrides()
     overrides['real_time_factor'] = 0.0
     overrides['camera_enabled'] = False
     graph = load_description(description, overrides)
@@ -96,11 +97,17 @@ def node_parameters(options: TrialOptions,
 
 def report_dict(report: MetricsReport, trial: Mapping[str, Any],
                 run: Mapping[str, Any],
-                timeline: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """The metrics node's ``report.json`` content, plus ``mode`` and ``run`` (how it ran)."""
-    return {**report_document(report, trial, real_time_factor=run.get('real_time_factor'),
-                              timeline=timeline),
-            'mode': MODE, 'run': dict(run)}
+                timeline: Mapping[str, Any] | None = None,
+                contacts: Sequence[CellContact] = ()) -> dict[str, Any]:
+    """The metrics node's ``report.json`` content, plus ``mode``, ``run`` (how it ran) and
+    ``robot_cell_contacts`` (every contact of the robot with the cell, by the sim's ground
+    truth): a trial with any is not ``valid``, whatever its figures."""
+    document = report_document(report, trial, real_time_factor=run.get('real_time_factor'),
+                               timeline=timeline)
+    return {**document, 'mode': MODE, 'run': dict(run),
+            'valid': bool(document.get('valid', True)) and not contacts,
+            'robot_cell_contacts': {'count': len(contacts),
+                                    'first': [asdict(c) for c in contacts[:20]]}}
 
 
 @dataclass
@@ -134,8 +141,10 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     names = {spec.name for spec in parameter_specs()}
     library = {k: v for k, v in sched_params.items() if k in names}
     library['rule'] = str(library.get('rule', options.rule)).lower()
-    robot = load_robot(str(sched_params['robot']), str(sched_params['gripper']))
-    cell = load_cell()
+    robot = load_robot(str(sched_params['robot']), str(sched_params['gripper']),
+                       cell=str(sched_params['cell']),
+                       motion_profile=str(sched_params['motion_profile']))
+    cell = load_cell(name=str(sched_params['cell']))
     scheduler = Scheduler(robot, CollisionWorld(cell, robot),
                           SchedulerConfig.from_parameters(library),
                           collision_factory=lambda: CollisionWorld(cell, robot))
@@ -273,6 +282,7 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
             if rates.is_due('tree', t):
                 root.tick_once()
         loop_wall_s = time.perf_counter() - world_wall0
+        contacts = world.cell_contacts
     finally:
         if progress is not None:
             progress.update_to(world.t_s)
@@ -291,8 +301,9 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
            'plans': ports.stats.plans, 'decision_wall_s': ports.stats.decision_wall_s,
            'executor_outcomes': dict(executor.outcomes), 'tree': tree_stats,
            'sim_riding': world.riding_counts, **counts}
-    trial = {k: asdict(options)[k] for k in TRIAL_KEYS}
-    result = report_dict(report, trial, run, timeline)
+    trial = {**asdict(options), 'cell': cell.settings.cell}
+    trial = {k: trial[k] for k in TRIAL_KEYS}
+    result = report_dict(report, trial, run, timeline, contacts)
     if options.report_dir:
         path = Path(options.report_dir) / 'report.json'
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -322,7 +333,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     options = TrialOptions(
         robot=args.robot, gripper=args.gripper, rule=args.rule,
         placement_rate_per_min=args.placement_rate, duration_s=args.duration_s, seed=args.seed,
-        real_time_factor=0.0, detector=args.detector, report_dir=args.report_dir)
+        real_time_factor=0.0, detector=args.detector, report_dir=args.report_dir,
+        cell=args.cell, motion_profile=args.motion_profile)
     if not 0.0 <= args.planning_time_scale <= 100.0:  # also refuses nan
         print(f'error: --planning-time-scale must be in [0, 100], got '
               f'{args.planning_time_scale}', file=sys.stderr)
@@ -349,6 +361,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     if args.json:
         print(json.dumps(result, sort_keys=True))
+    contacts = result['robot_cell_contacts']
+    if contacts['count']:
+        print(f"trial FAILED: the robot touched the cell {contacts['count']} times (first: "
+              f"{contacts['first'][0]})", file=sys.stderr)
+        from raapwaste_launch.launcher import LaunchExit
+
+        return int(LaunchExit.CELL_CONTACT)
     return 0
 
 

@@ -3,6 +3,9 @@
 name: sorting_trial
 settings:
   robot: ur5e                   # ur5e | delta | gantry
+  cell: ${robot}                # the cell designed for the robot (config/cells/); shared: the one
+                                # cell every robot reaches
+  motion_profile: default       # default | conservative (config/robots/<robot>.yaml)
   gripper: vacuum               # vacuum | finger
   rule: spt                     # fifo | spt | lifo | sspt | lpt | sd | ld
   placement_rate_per_min: 20.0  # Poisson arrivals on the belt, objects/min
@@ -22,6 +25,8 @@ nodes:
     parameters:
       robot: ${robot}
       gripper: ${gripper}
+      cell: ${cell}
+      motion_profile: ${motion_profile}
       placement_rate_per_min: ${placement_rate_per_min}
       seed: ${seed}
       real_time_factor: ${real_time_factor}
@@ -43,10 +48,13 @@ nodes:
   - name: raapwaste_scheduler
     executable: raapwaste-scheduler
     paced: true
-    params_files: [config/common.yaml, config/scheduler.yaml, 'config/scheduler/${robot}.yaml']
+    params_files: [config/common.yaml, config/scheduler.yaml, 'config/scheduler/${robot}.yaml',
+                   'config/scheduler/profiles/${motion_profile}.yaml']
     parameters:
       robot: ${robot}
       gripper: ${gripper}
+      cell: ${cell}
+      motion_profile: ${motion_profile}
       rule: ${rule}
   - name: raapwaste_executor
     executable: raapwaste-executor
@@ -54,12 +62,16 @@ nodes:
     params_files: [config/common.yaml, config/executor.yaml]
     parameters:
       robot: ${robot}
+      cell: ${cell}
+      motion_profile: ${motion_profile}
   - name: raapwaste_sorting_controller
     executable: raapwaste-sorting-controller
     paced: true
     params_files: [config/common.yaml, config/sorting_controller.yaml]
     parameters:
       robot: ${robot}
+      cell: ${cell}
+      motion_profile: ${motion_profile}
   - name: raapwaste_metrics
     executable: raapwaste-metrics
     params_files: [config/common.yaml]
@@ -68,6 +80,8 @@ nodes:
       report_dir: ${report_dir}
       progress_period_s: ${progress_period_s}
       robot: ${robot}
+      cell: ${cell}
+      motion_profile: ${motion_profile}
       rule: ${rule}
       placement_rate_per_min: ${placement_rate_per_min}
       seed: ${seed}

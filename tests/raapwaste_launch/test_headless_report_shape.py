@@ -15,7 +15,8 @@ from raapwaste_sim.events import EventKind, SimEvent  # noqa: E402
 from raapwaste_sim.metrics import compute_metrics  # noqa: E402
 
 TRIAL = {'robot': 'delta', 'gripper': 'vacuum', 'rule': 'SPT', 'placement_rate_per_min': 20.0,
-         'seed': 1, 'duration_s': 60.0, 'detector': 'ground_truth'}
+         'seed': 1, 'duration_s': 60.0, 'detector': 'ground_truth', 'cell': 'delta',
+         'motion_profile': 'conservative'}
 
 
 def keys(value: object, prefix: str = '') -> set[str]:
@@ -47,7 +48,9 @@ def test_headless_report_matches_the_metrics_nodes_file(rclpy_context: object,
 
     timeline = TimelineRecorder([str(TRIAL['robot'])]).document(60.0, 0.35)
     headless = json.loads(json.dumps(report_dict(report, TRIAL, {'wall_s': 1.0}, timeline)))
-    assert keys(headless) - keys(graph) == {'/mode', '/run/wall_s'}
+    # the robot-cell contacts are headless's own: the graph's sim does not publish them yet
+    assert keys(headless) - keys(graph) == {'/mode', '/run/wall_s', '/robot_cell_contacts/count',
+                                            '/robot_cell_contacts/first'}
     assert keys(graph) <= keys(headless)
     assert headless['mode'] == MODE
     for name in ('metrics', 'counts', 'by_material', 'trial'):
@@ -72,3 +75,17 @@ def test_the_live_metrics_carry_every_terminal_bucket() -> None:
     for counts in (msg.total, *msg.per_material):
         assert counts.spawned == sum(getattr(counts, b) for b in buckets), counts.material
     assert (msg.total.held_at_end, msg.total.on_belt_at_end, msg.total.fell_off_belt) == (1, 1, 1)
+
+
+def test_a_trial_whose_robot_touched_the_cell_is_not_valid() -> None:
+    from raapwaste_sim.contacts import CellContact
+
+    events = [SimEvent(1.0, EventKind.SPAWNED, 1, Material.STONE)]
+    report = compute_metrics(events, [1], 60.0, {Material.STONE: 'bin_stone'})
+    hit = CellContact(12.5, 'wrist_1_link', 'bin_stone#wall_x_min', 0.004)
+    clean = report_dict(report, TRIAL, {'wall_s': 1.0})
+    failed = report_dict(report, TRIAL, {'wall_s': 1.0}, [hit])
+    assert clean['valid'] and clean['robot_cell_contacts'] == {'count': 0, 'first': []}
+    assert not failed['valid']
+    assert failed['robot_cell_contacts']['count'] == 1
+    assert failed['robot_cell_contacts']['first'][0]['body'] == 'bin_stone#wall_x_min'
