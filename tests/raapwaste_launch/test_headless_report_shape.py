@@ -84,7 +84,7 @@ def test_a_trial_whose_robot_touched_the_cell_is_not_valid() -> None:
     report = compute_metrics(events, [1], 60.0, {Material.STONE: 'bin_stone'})
     hit = CellContact(12.5, 'wrist_1_link', 'bin_stone#wall_x_min', 0.004)
     clean = report_dict(report, TRIAL, {'wall_s': 1.0})
-    failed = report_dict(report, TRIAL, {'wall_s': 1.0}, [hit])
+    failed = report_dict(report, TRIAL, {'wall_s': 1.0}, contacts=[hit])
     assert clean['valid'] and clean['robot_cell_contacts'] == {'count': 0, 'first': []}
     assert not failed['valid']
     assert failed['robot_cell_contacts']['count'] == 1
