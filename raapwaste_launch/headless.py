@@ -47,9 +47,11 @@ from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.loader import load_cell, load_robot
 from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_runtime.scoped import stdout_fd_to
+from raapwaste_scheduler.clairvoyant import ClairvoyantBound, clairvoyant_bound
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.parameters import parameter_specs
 from raapwaste_scheduler.queue import PushOutcome
+from raapwaste_scheduler.records import GraspCandidate
 from raapwaste_scheduler.scheduler import Scheduler
 from raapwaste_sim.events import ground_truth_detections
 from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport, report_document
@@ -81,10 +83,20 @@ def node_parameters(options: TrialOptions,
 
 
 def report_dict(report: MetricsReport, trial: Mapping[str, Any],
-                run: Mapping[str, Any]) -> dict[str, Any]:
+                run: Mapping[str, Any], bound: Mapping[str, Any] | None = None
+                ) -> dict[str, Any]:
     """The metrics node's ``report.json`` content, plus ``mode`` and ``run`` (how it ran)."""
-    return {**report_document(report, trial, real_time_factor=run.get('real_time_factor')),
+    return {**report_document(report, trial, real_time_factor=run.get('real_time_factor'),
+                              bound=bound),
             'mode': MODE, 'run': dict(run)}
+
+
+def stream_bound(scheduler: Scheduler, stream: Sequence[GraspCandidate], duration_s: float,
+                 sorting: SortingConfig) -> ClairvoyantBound:
+    """The clairvoyant bound of a trial's stream, for its scheduler and tree: between two plans
+    the tree pauses at least ``handover_margin_s`` (pipelined) or ``plan_lead_s`` (fresh)."""
+    return clairvoyant_bound(scheduler, stream, duration_s,
+                             pause_s=min(sorting.handover_margin_s, sorting.plan_lead_s))
 
 
 @dataclass
@@ -99,6 +111,8 @@ class _Cell:
     ports: HeadlessPorts
     sorting: SortingConfig
     metrics: MetricsAccumulator
+    stream: list[GraspCandidate]
+    """Each piece's grasp as the scheduler got it first: the trial's stream."""
 
 
 def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
@@ -129,7 +143,7 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
                           planning_time_scale)
     bins = {m: cell.material_bins.get(m.value, m.value) for m in SORTED_MATERIALS}
     return _Cell(world, settings, generator, scheduler, executor, ports, sorting,
-                 MetricsAccumulator(bins))
+                 MetricsAccumulator(bins), [])
 
 
 def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:
@@ -154,8 +168,32 @@ def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:
             counts['grasps_rejected'] += 1
             continue
         result = cell.scheduler.push(grasp)
+        if result.outcome is PushOutcome.ADDED:
+            cell.stream.append(grasp)
         counts['grasps_rejected' if result.outcome is PushOutcome.REJECTED
                else 'grasps_queued'] += 1
+
+
+def trial_stream(options: TrialOptions) -> list[GraspCandidate]:
+    """The stream of a trial: each piece's grasp as the scheduler gets it, from the trial's
+    world stepped for ``options.duration_s`` with the robot idle at home (the camera and the
+    spawning lie upstream of every robot's reach, so the robot does not change the stream:
+    ``tests/raapwaste_launch/test_trial_bound.py`` checks it against trials)."""
+    cell = _build(options, 0.0)
+    world, s = cell.world, cell.settings
+    counts = {'grasps_queued': 0, 'grasps_rejected': 0, 'grasps_refused': 0}
+    reported: set[int] = set()
+    rates = RateSchedule({'truth': s.ground_truth_rate_hz})
+    world.setup()
+    try:
+        while world.t_s < options.duration_s - 1e-9:
+            cell.metrics.add_events(world.step())
+            if rates.is_due('truth', world.t_s):
+                _detect(cell, reported, counts)
+    finally:
+        world.close()
+        cell.scheduler.close()
+    return cell.stream
 
 
 def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
@@ -215,6 +253,7 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
         world.close()
         cell.scheduler.close()
     report = cell.metrics.report(options.duration_s)
+    bound = stream_bound(cell.scheduler, cell.stream, options.duration_s, cell.sorting)
     import py_trees  # the tree's statistics live on its blackboard
     tree_stats = dict(py_trees.blackboard.Blackboard.get(f'{NAMESPACE}/stats'))
     wall_s = time.perf_counter() - wall0
@@ -224,7 +263,7 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
            'executor_outcomes': dict(executor.outcomes), 'tree': tree_stats,
            'sim_riding': world.riding_counts, **counts}
     trial = {k: asdict(options)[k] for k in TRIAL_KEYS}
-    result = report_dict(report, trial, run)
+    result = report_dict(report, trial, run, bound.summary())
     if options.report_dir:
         path = Path(options.report_dir) / 'report.json'
         path.parent.mkdir(parents=True, exist_ok=True)

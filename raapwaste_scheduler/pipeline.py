@@ -253,6 +253,12 @@ class PickPlacePipeline:
             return _fail(Stage.APPROACH, motion, pg)
         return motion
 
+    def approach_duration_s(self, start_q: FloatArray, first: JointSamples) -> float | str:
+        """(2) The duration of :meth:`approach` (same Ruckig input, so the same value) without
+        sampling it, or why Ruckig cannot make it: what the synchronisation test needs."""
+        return tj.ruckig_duration_s(start_q, first.q[0], self.robot.limits, first.qd[0],
+                                    first.qdd[0])
+
     def _check_collision(self, stage: Stage, samples: JointSamples,
                          pg: ProjectedGrasp | None) -> PlanFailure | None:
         allowed = GRASP_CONTACT if stage is Stage.TRACKING else ()
@@ -477,8 +483,7 @@ class PickPlacePipeline:
         # The exact synchronisation test needs only the approach's duration: a late projection
         # (most failing drafts) is rejected before its approach is sampled. Same Ruckig input,
         # so the same duration and the same outcome as testing after the approach.
-        approach_s = tj.ruckig_duration_s(start.q, head.q[0], self.robot.limits, head.qd[0],
-                                          head.qdd[0])
+        approach_s = self.approach_duration_s(start.q, head)
         if not isinstance(approach_s, str):
             late = self.synchronise(pg, start, approach_s)
             if isinstance(late, PlanFailure):

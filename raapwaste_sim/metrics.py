@@ -126,21 +126,36 @@ def headline(report: MetricsReport) -> dict[str, float]:
 def report_document(report: MetricsReport, trial: Mapping[str, object],
                     rejected: Mapping[str, int] | None = None,
                     pacing: Mapping[str, object] | None = None,
-                    real_time_factor: float | None = None) -> dict[str, object]:
+                    real_time_factor: float | None = None,
+                    bound: Mapping[str, object] | None = None) -> dict[str, object]:
     """``report.json``: ``metrics`` (the headline), ``counts`` and ``by_material`` (the counts
     behind it), ``rejected`` (inputs not counted, by reason; ``rejected`` adds the caller's
     own), ``trial`` (its settings), ``pacing`` (how the graph kept pace, from
-    :mod:`raapwaste_sim.pacing`, or None), ``valid`` (False when the pacing says so) and
-    ``real_time_factor_reached`` (sim s per wall s over the trial, None unknown)."""
+    :mod:`raapwaste_sim.pacing`, or None), ``valid`` (False when the pacing says so),
+    ``real_time_factor_reached`` (sim s per wall s over the trial, None unknown) and ``bound``
+    (:func:`bound_entry`: the clairvoyant bound of the trial's stream and the efficiency, ST
+    over it; None when not computed)."""
     full = report.to_dict()
     merged = Counter(report.rejected)
     merged.update(rejected or {})
-    return {'metrics': headline(report), 'counts': full['totals'],
+    return {'bound': bound_entry(report, bound),
+            'metrics': headline(report), 'counts': full['totals'],
             'by_material': full['by_material'], 'rejected': dict(sorted(merged.items())),
             'trial': dict(trial), 'pacing': dict(pacing) if pacing is not None else None,
             'valid': bool(pacing.get('valid', True)) if pacing is not None else True,
             'real_time_factor_reached': (round(real_time_factor, 3) if real_time_factor is not None
                                          and math.isfinite(real_time_factor) else None)}
+
+
+def bound_entry(report: MetricsReport, bound: Mapping[str, object] | None
+                ) -> dict[str, object] | None:
+    """The report's ``bound``: the bound's figures (``pieces``, ``per_min`` ...: those of
+    ``raapwaste_scheduler.clairvoyant.ClairvoyantBound.summary``) and ``efficiency``, the
+    trial's ST over ``per_min`` (None when the bound is 0)."""
+    if bound is None:
+        return None
+    per_min = float(bound['per_min'])  # type: ignore[arg-type]
+    return {**bound, 'efficiency': report.st_per_min / per_min if per_min > 0 else None}
 
 
 def _percent(part: int, whole: int) -> float:
