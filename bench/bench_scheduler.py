@@ -2,13 +2,16 @@
 projection count k, with the share of time per stage; and serial vs threads vs processes for
 evaluating a batch of candidates.
 
-Usage: python bench/bench_scheduler.py [--robots ur5e delta gantry] [--rules fifo spt]
-       [--n 5 20 50] [--k 10 20] [--repeats 15] [--gripper vacuum|finger] [--json]
+Usage: python bench/bench_scheduler.py [--robots ur5e delta gantry]
+       [--rules fifo spt slack lookahead] [--n 5 20 50] [--k 10 20] [--repeats 15]
+       [--gripper vacuum|finger] [--json]
 Each repeat is a fresh random scene (seeded) with a cold stage-1 cache (the per-bin place
 motions, computed once per scheduler, stay warm), with the trial's parameters of each robot
-(``config/scheduler.yaml`` and ``config/scheduler/<robot>.yaml``). Target: SPT, n = 20,
-k = 20, median < 10 ms; the table says per robot whether it is met, and the machine's load
-(the machine is shared: a figure without its load says little).
+(``config/scheduler.yaml`` and ``config/scheduler/<robot>.yaml``). Targets at n = 20, k = 20:
+SPT's median < 10 ms, slack's and lookahead's <= 20 ms (the planning budget); the table says
+per robot whether each is met, and the machine's load (the machine is shared: a figure without
+its load says little). Beside the wall time, the decision's CPU time (the thread's: serial
+evaluation runs in it), which a loaded machine inflates far less.
 """
 
 from __future__ import annotations
@@ -36,8 +39,9 @@ from raapwaste_scheduler.records import GraspCandidate, GripperKind, ProjectedGr
 from raapwaste_scheduler.scheduler import Scheduler, downstream_limit_x_m
 
 MATERIALS = ('stone', 'wood', 'plastic')
-TARGET = {'rule': 'spt', 'n': 20, 'k': 20}
-TARGET_MEDIAN_MS = 10.0
+TARGET = {'n': 20, 'k': 20}
+TARGET_MEDIAN_MS = {'spt': 10.0, 'slack': 20.0, 'lookahead': 20.0}
+"""The targets: median decision latency at n = 20, k = 20, per rule."""
 
 
 def scene(robot: RobotModel, n: int, rng: np.random.Generator) -> list[GraspCandidate]:
@@ -73,6 +77,7 @@ def bench_decisions(robot_name: str, rule: str, n: int, k: int, repeats: int,
                       load_scheduler_config(robot.name, rule=rule, projection_count=k))
     rng = np.random.default_rng(1)
     latencies: list[float] = []
+    cpu_ms: list[float] = []
     stages: Counter[str] = Counter()
     planned = evaluated = 0
     for _ in range(repeats):
@@ -80,7 +85,9 @@ def bench_decisions(robot_name: str, rule: str, n: int, k: int, repeats: int,
         sched.pipeline.clear_cache()
         for cand in scene(robot, n, rng):
             sched.push(cand)
+        cpu0 = time.thread_time()
         plan = sched.decide(robot.home, 0.0)
+        cpu_ms.append((time.thread_time() - cpu0) * 1e3)
         stats = sched.last_stats
         assert stats is not None
         latencies.append(stats.latency_s * 1e3)
@@ -89,13 +96,14 @@ def bench_decisions(robot_name: str, rule: str, n: int, k: int, repeats: int,
         evaluated += stats.candidates_evaluated
     total = sum(stages.values()) or 1.0
     median = statistics.median(latencies)
-    is_target = (rule, n, k) == (TARGET['rule'], TARGET['n'], TARGET['k'])
+    target = TARGET_MEDIAN_MS.get(rule) if (n, k) == (TARGET['n'], TARGET['k']) else None
     return {'robot': robot_name, 'gripper': gripper, 'rule': rule, 'n': n, 'k': k,
             'repeats': repeats,
             'median_ms': median, 'p95_ms': percentile(latencies, 95),
+            'median_cpu_ms': statistics.median(cpu_ms), 'target_ms': target,
             'plans': planned, 'pipelines_per_decision': evaluated / repeats,
             'stage_share': {s: round(t / total, 3) for s, t in sorted(stages.items())},
-            'target_met': median < TARGET_MEDIAN_MS if is_target else None}
+            'target_met': median <= target if target is not None else None}
 
 
 def load_average() -> list[float]:
@@ -107,16 +115,19 @@ def load_average() -> list[float]:
 
 
 def target_lines(rows: list[dict[str, Any]]) -> list[str]:
-    """Per robot of the run, whether the target is met (or that the run did not measure it)."""
+    """Per robot and rule of the run with a target, whether it is met (or that the run did
+    not measure any)."""
     lines = []
     for robot in dict.fromkeys(r['robot'] for r in rows):
         hit = [r for r in rows if r['robot'] == robot and r['target_met'] is not None]
         if not hit:
-            lines.append(f'target {robot}: not measured (needs --rules spt --n 20 --k 20)')
-            continue
-        verdict = 'met' if hit[0]['target_met'] else 'NOT met'
-        lines.append(f'target {robot}: {verdict} (median {hit[0]["median_ms"]:.2f} ms, '
-                     f'target < {TARGET_MEDIAN_MS:g} ms)')
+            lines.append(f'target {robot}: not measured (needs --rules spt, slack or '
+                         'lookahead with --n 20 --k 20)')
+        for r in hit:
+            verdict = 'met' if r['target_met'] else 'NOT met'
+            lines.append(f'target {robot} {r["rule"]}: {verdict} (median {r["median_ms"]:.2f} '
+                         f'ms wall, {r["median_cpu_ms"]:.2f} ms CPU; target {r["target_ms"]:g} '
+                         'ms)')
     return lines
 
 
@@ -170,7 +181,7 @@ def bench_parallel(robot_name: str, count: int, workers: int = 2,
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--robots', nargs='+', default=['ur5e', 'delta', 'gantry'])
-    parser.add_argument('--rules', nargs='+', default=['fifo', 'spt'])
+    parser.add_argument('--rules', nargs='+', default=['fifo', 'spt', 'slack', 'lookahead'])
     parser.add_argument('--n', nargs='+', type=int, default=[5, 20, 50])
     parser.add_argument('--k', nargs='+', type=int, default=[10, 20])
     parser.add_argument('--repeats', type=int, default=15)
@@ -194,12 +205,12 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     print(f'gripper {args.gripper}; load average (1, 5, 15 min): {load_before} before, '
           f'{load_after} after ({os.cpu_count()} cores)')
-    print(f'{"robot":7} {"rule":5} {"n":>3} {"k":>3} {"median ms":>10} {"p95 ms":>8} '
-          f'{"plans":>6} {"pipelines":>9}  stage share')
+    print(f'{"robot":7} {"rule":9} {"n":>3} {"k":>3} {"median ms":>10} {"p95 ms":>8} '
+          f'{"CPU ms":>7} {"plans":>6} {"pipelines":>9}  stage share')
     for r in rows:
         share = ' '.join(f'{s}={v:.0%}' for s, v in r['stage_share'].items())
-        print(f'{r["robot"]:7} {r["rule"]:5} {r["n"]:3d} {r["k"]:3d} {r["median_ms"]:10.2f} '
-              f'{r["p95_ms"]:8.2f} {r["plans"]:3d}/{r["repeats"]:<2d} '
+        print(f'{r["robot"]:7} {r["rule"]:9} {r["n"]:3d} {r["k"]:3d} {r["median_ms"]:10.2f} '
+              f'{r["p95_ms"]:8.2f} {r["median_cpu_ms"]:7.2f} {r["plans"]:3d}/{r["repeats"]:<2d} '
               f'{r["pipelines_per_decision"]:9.1f}  {share}')
     for line in target_lines(rows):
         print(line)

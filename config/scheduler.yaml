@@ -2,7 +2,8 @@
 # Read by raapwaste_scheduler.config.SchedulerConfig (ranges there); SI units in the names.
 raapwaste_scheduler:
   ros__parameters:
-    rule: spt                     # fifo | lifo | spt | sspt | lpt | sd | ld (changeable at run time)
+    # fifo | lifo | spt | sspt | lpt | sd | ld | slack | lookahead (changeable at run time)
+    rule: spt
     belt_speed_mps: 0.35          # conveyor speed along +x of the conveyor frame
     # Horizon: contact 0.6 .. 5.2 s after the start time. An object seen by the camera
     # (x = -1.2 m) reaches the robots' upstream reach (x = -0.5 .. -0.8 m) 1.2 .. 3.2 s later
@@ -31,5 +32,10 @@ raapwaste_scheduler:
     planner_time_limit_s: 0.2
     parallel: serial              # serial | threads (threads ~= serial here: GIL-bound)
     workers: 2
+    # The rules that look past the next pick (docs/SCHEDULING.md): lookahead plans H picks
+    # ahead, keeping `beam` sequences at each step; both assume the tree's pause between plans.
+    lookahead_horizon: 3
+    lookahead_beam: 2
+    rule_pause_s: 0.15            # = raapwaste_sorting_controller's handover_margin_s
     materials: [stone, wood, plastic]
     bins: [bin_stone, bin_wood, bin_plastic]

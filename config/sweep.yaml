@@ -5,7 +5,7 @@ raapwaste_sweep:
   ros__parameters:
     robots: [ur5e, delta]          # ur5e | delta | gantry
     gripper: vacuum                # vacuum | finger
-    rules: [FIFO, SPT]             # FIFO | SPT | LIFO | SSPT | LPT | SD | LD
+    rules: [FIFO, SPT]             # FIFO | SPT | LIFO | SSPT | LPT | SD | LD | SLACK | LOOKAHEAD
     placement_rates_per_min: [5.0, 10.0, 15.0, 20.0, 25.0, 30.0]
     seeds: [1]                     # one trial per seed and grid cell
     duration_s: 600.0              # sim seconds per trial

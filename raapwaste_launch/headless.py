@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import sys
 import time
@@ -176,10 +177,23 @@ def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:
 
 def trial_stream(options: TrialOptions) -> list[GraspCandidate]:
     """The stream of a trial: each piece's grasp as the scheduler gets it, from the trial's
-    world stepped for ``options.duration_s`` with the robot idle at home (the camera and the
-    spawning lie upstream of every robot's reach, so the robot does not change the stream:
-    ``tests/raapwaste_launch/test_trial_bound.py`` checks it against trials)."""
-    cell = _build(options, 0.0)
+    world stepped for ``options.duration_s`` with the robot idle at home, and the ground-truth
+    detector. The camera and the spawning lie upstream of every robot's reach, so the robot
+    does not change the stream (to round-off: ``tests/raapwaste_launch/test_trial_bound.py``
+    checks it against a trial's)."""
+    return _idle_stream(options)[1]
+
+
+def seed_bound(options: TrialOptions) -> ClairvoyantBound:
+    """The clairvoyant bound of a trial's seed: of :func:`trial_stream`, for the trial's
+    scheduler and tree (what a graph trial's report carries; a headless trial's own stream is
+    the same)."""
+    cell, stream = _idle_stream(options)
+    return stream_bound(cell.scheduler, stream, options.duration_s, cell.sorting)
+
+
+def _idle_stream(options: TrialOptions) -> tuple[_Cell, list[GraspCandidate]]:
+    cell = _build(dataclasses.replace(options, detector='ground_truth'), 0.0)
     world, s = cell.world, cell.settings
     counts = {'grasps_queued': 0, 'grasps_rejected': 0, 'grasps_refused': 0}
     reported: set[int] = set()
@@ -193,7 +207,7 @@ def trial_stream(options: TrialOptions) -> list[GraspCandidate]:
     finally:
         world.close()
         cell.scheduler.close()
-    return cell.stream
+    return cell, cell.stream
 
 
 def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,

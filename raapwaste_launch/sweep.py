@@ -63,7 +63,8 @@ class SweepConfig:
         if self.gripper not in GRIPPERS:
             raise ValueError(f'gripper {self.gripper!r}: one of {list(GRIPPERS)}')
         if not self.rules:
-            raise ValueError('rules: at least one rule (FIFO, SPT, LIFO, SSPT, LPT, SD, LD)')
+            raise ValueError('rules: at least one rule (FIFO, SPT, LIFO, SSPT, LPT, SD, LD, '
+                             'SLACK, LOOKAHEAD)')
         if not self.placement_rates_per_min or not all(
                 0 < pr <= 120 for pr in self.placement_rates_per_min):
             raise ValueError(f'placement_rates_per_min {list(self.placement_rates_per_min)}: '

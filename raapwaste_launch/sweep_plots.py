@@ -17,11 +17,23 @@ PLOTS = {
            'ST against placement rate (cf. the paper\'s Fig. 7)'),
     'sr': ('sr_vs_pr.png', 'Sorting ratio SR [%]',
            'SR against placement rate (cf. the paper\'s Fig. 8)'),
+    'efficiency': ('efficiency_vs_pr.png', 'Efficiency: ST / clairvoyant bound',
+                   'Efficiency against placement rate'),
 }
 
 
+def _bound_line(robot_cells: Sequence[Cell]) -> list[tuple[float, float]]:
+    """The bound against PR (one per PR: the rules' trials share their streams)."""
+    by_pr: dict[float, float] = {}
+    for c in robot_cells:
+        if math.isfinite(c.bound_mean):
+            by_pr.setdefault(c.placement_rate_per_min, c.bound_mean)
+    return sorted(by_pr.items())
+
+
 def plot_cells(cell_list: Sequence[Cell], out_dir: Path, mode: str) -> list[Path]:
-    """Write ``st_vs_pr.png`` and ``sr_vs_pr.png`` into ``out_dir``; their paths."""
+    """Write ``st_vs_pr.png``, ``sr_vs_pr.png`` and ``efficiency_vs_pr.png`` into ``out_dir``
+    (ST's panels also draw the clairvoyant bound); their paths."""
     import matplotlib
 
     matplotlib.use('Agg')
@@ -50,8 +62,14 @@ def plot_cells(cell_list: Sequence[Cell], out_dir: Path, mode: str) -> list[Path
             if metric == 'st' and prs_all:  # every object sorted: ST = PR
                 top = max(prs_all)
                 ax.plot([0.0, top], [0.0, top], color='grey', linestyle=':', label='ST = PR')
+                bound = _bound_line([c for c in cell_list if c.robot == robot])
+                if bound:
+                    ax.plot(*zip(*bound), color='black', linestyle='--', marker='x',
+                            label='clairvoyant bound')
             if metric == 'sr':
                 ax.set_ylim(0.0, 105.0)
+            if metric == 'efficiency':
+                ax.set_ylim(0.0, 1.05)
             ax.set_title(robot)
             ax.set_xlabel('placement rate PR [objects/min]')
             ax.grid(True, alpha=0.3)

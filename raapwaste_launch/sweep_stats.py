@@ -18,14 +18,18 @@ COUNT_KEYS = ('spawned', 'detected', 'plan_executed', 'approached', 'grasped',
               'placed_correct', 'placed_wrong', 'missed', 'dropped', 'fell_off_belt',
               'left_belt', 'on_belt_at_end', 'held_at_end')
 COLUMNS = ('robot', 'gripper', 'rule', 'placement_rate_per_min', 'seed', 'duration_s', 'mode',
-           'st_per_min', 'sr_pct', 'gs_pct', *COUNT_KEYS, 'wall_s', 'real_time_factor',
-           'error')
+           'st_per_min', 'sr_pct', 'gs_pct', 'bound_per_min', 'efficiency', *COUNT_KEYS,
+           'wall_s', 'real_time_factor', 'error')
+BOUND_KEYS = ('bound_per_min', 'efficiency')
+"""The clairvoyant bound of the trial's stream (/min) and the rule's ST over it (NaN when the
+report has none)."""
 
 
 def row_from_report(report: Mapping[str, Any], wall_s: float, error: str = '') -> dict[str, Any]:
     """One CSV row from a trial's report (headless or the metrics node's ``report.json``)."""
     trial, metrics, counts = report['trial'], report['metrics'], report['counts']
     run = report.get('run', {})
+    bound = report.get('bound') or {}
     return {'robot': trial['robot'], 'gripper': trial['gripper'], 'rule': trial['rule'],
             'placement_rate_per_min': float(trial['placement_rate_per_min']),
             'seed': int(trial['seed']), 'duration_s': float(trial['duration_s']),
@@ -33,15 +37,22 @@ def row_from_report(report: Mapping[str, Any], wall_s: float, error: str = '') -
             'st_per_min': float(metrics['sorting_throughput_per_min']),
             'sr_pct': float(metrics['sorting_ratio_pct']),
             'gs_pct': float(metrics['grasping_success_pct']),
+            'bound_per_min': float(bound.get('per_min', math.nan)),
+            'efficiency': _number(bound.get('efficiency')),
             **{k: int(counts[k]) for k in COUNT_KEYS}, 'wall_s': wall_s,
             'real_time_factor': float(run.get('real_time_factor', math.nan)), 'error': error}
+
+
+def _number(value: Any) -> float:
+    return math.nan if value is None else float(value)
 
 
 def failed_row(trial: Mapping[str, Any], mode: str, wall_s: float, error: str) -> dict[str, Any]:
     """A row for a trial that produced no report."""
     row: dict[str, Any] = {k: trial.get(k, '') for k in COLUMNS}
     row.update({'mode': mode, 'st_per_min': math.nan, 'sr_pct': math.nan, 'gs_pct': math.nan,
-                'wall_s': wall_s, 'real_time_factor': math.nan, 'error': error})
+                'bound_per_min': math.nan, 'efficiency': math.nan, 'wall_s': wall_s,
+                'real_time_factor': math.nan, 'error': error})
     for key in COUNT_KEYS:
         row[key] = 0
     return row
@@ -63,8 +74,8 @@ def read_csv(path: Path) -> list[dict[str, Any]]:
         for raw in csv.DictReader(handle):
             row: dict[str, Any] = dict(raw)
             for key in ('placement_rate_per_min', 'duration_s', 'st_per_min', 'sr_pct',
-                        'gs_pct', 'wall_s', 'real_time_factor'):
-                row[key] = float(raw[key]) if raw[key] not in ('', None) else math.nan
+                        'gs_pct', *BOUND_KEYS, 'wall_s', 'real_time_factor'):
+                row[key] = float(raw[key]) if raw.get(key) not in ('', None) else math.nan
             for key in ('seed', *COUNT_KEYS):
                 row[key] = int(raw[key]) if raw[key] not in ('', None) else 0
             rows.append(row)
@@ -88,6 +99,11 @@ class Cell:
     sr_mean: float
     sr_sd: float
     gs_mean: float
+    bound_mean: float = math.nan
+    """The clairvoyant bound (/min), mean over the seeds (NaN: no trial has one)."""
+    efficiency_mean: float = math.nan
+    """ST over the bound, mean over the seeds' trials."""
+    efficiency_sd: float = math.nan
 
     def as_dict(self) -> dict[str, Any]:
         return dict(self.__dict__)
@@ -114,7 +130,13 @@ def cells(rows: Iterable[Mapping[str, Any]]) -> list[Cell]:
         gs_mean, _ = _mean_sd([float(r['gs_pct']) for r in group])
         if len(group) == 1:
             st_sd, sr_sd = _counting_noise(group[0])
-        out.append(Cell(robot, rule, pr, len(group), st_mean, st_sd, sr_mean, sr_sd, gs_mean))
+        bound = [float(r.get('bound_per_min', math.nan)) for r in group]
+        eff = [float(r.get('efficiency', math.nan)) for r in group]
+        bound_mean = _mean_sd(bound)[0] if all(map(math.isfinite, bound)) else math.nan
+        eff_mean, eff_sd = _mean_sd(eff) if all(map(math.isfinite, eff)) else (math.nan,
+                                                                                math.nan)
+        out.append(Cell(robot, rule, pr, len(group), st_mean, st_sd, sr_mean, sr_sd, gs_mean,
+                        bound_mean, eff_mean, eff_sd))
     return out
 
 
@@ -218,12 +240,12 @@ def paired(a_rows: Iterable[Mapping[str, Any]], b_rows: Iterable[Mapping[str, An
 def table(cell_list: Sequence[Cell]) -> str:
     """The ST/SR/GS table, one line per cell."""
     lines = [f"{'robot':<7}{'rule':<6}{'PR/min':>7}{'n':>3}{'ST/min':>9}{'±':>6}"
-             f"{'SR %':>8}{'±':>6}{'GS %':>8}"]
+             f"{'SR %':>8}{'±':>6}{'GS %':>8}{'bound':>8}{'eff %':>7}"]
     def sd(v: float) -> str:
         return f'{v:6.2f}' if math.isfinite(v) else '     -'
 
     for c in cell_list:
         lines.append(f'{c.robot:<7}{c.rule:<6}{c.placement_rate_per_min:>7g}{c.n:>3}'
                      f'{c.st_mean:>9.2f}{sd(c.st_sd)}{c.sr_mean:>8.1f}{sd(c.sr_sd)}'
-                     f'{c.gs_mean:>8.1f}')
+                     f'{c.gs_mean:>8.1f}{c.bound_mean:>8.2f}{100.0 * c.efficiency_mean:>7.1f}')
     return '\n'.join(lines)

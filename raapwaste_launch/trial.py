@@ -100,7 +100,8 @@ def add_trial_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--robot', choices=ROBOTS, default=default.robot)
     parser.add_argument('--gripper', choices=GRIPPERS, default=default.gripper)
     parser.add_argument('--rule', default=default.rule, type=str.lower,
-                        help='scheduling rule: fifo, spt, lifo, sspt, lpt, sd, ld (any case)')
+                        help='scheduling rule: fifo, spt, lifo, sspt, lpt, sd, ld, slack, '
+                             'lookahead (any case)')
     parser.add_argument('--placement-rate', type=float, default=default.placement_rate_per_min,
                         help='objects placed on the belt per minute (Poisson), default 20')
     parser.add_argument('--duration-s', type=float, default=default.duration_s,
@@ -122,6 +123,21 @@ def summary(report: dict[str, Any]) -> str:
     return (f"ST {metrics['sorting_throughput_per_min']:.1f}/min   "
             f"SR {metrics['sorting_ratio_pct']:.1f} %   "
             f"GS {metrics['grasping_success_pct']:.1f} %")
+
+
+def add_seed_bound(report_path: Path, options: TrialOptions) -> dict[str, Any]:
+    """The graph's ``report.json`` with the clairvoyant bound of the trial's seed added
+    (:func:`raapwaste_launch.headless.seed_bound`; the metrics node knows no stream), written
+    back."""
+    from raapwaste_launch.headless import seed_bound
+    from raapwaste_sim.metrics import bound_entry
+
+    report: dict[str, Any] = json.loads(report_path.read_text())
+    bound = seed_bound(options).summary()
+    report['bound'] = bound_entry(report['metrics']['sorting_throughput_per_min'],
+                                  {**bound, 'stream': 'ground_truth'})
+    report_path.write_text(json.dumps(report, indent=2, sort_keys=True))
+    return report
 
 
 def run_trial(options: TrialOptions, description: Path = TRIAL_DESCRIPTION) -> int:
@@ -147,7 +163,7 @@ def run_trial(options: TrialOptions, description: Path = TRIAL_DESCRIPTION) -> i
     code = int(Launcher(graph).run())
     report_path = report_dir / 'report.json'
     if code == 0 and report_path.exists():
-        report = json.loads(report_path.read_text())
+        report = add_seed_bound(report_path, options)
         print(f'\nresult: {summary(report)}\nreport: {report_path}', flush=True)
         pacing = report.get('pacing') or {}
         if pacing:

@@ -62,6 +62,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from raapwaste_scheduler import trajectory as tj
+from raapwaste_scheduler.horizon import place_end_q
 from raapwaste_scheduler.motions import StartState
 from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.records import FloatArray, GraspCandidate, PlanFailure
@@ -222,12 +223,10 @@ def rest_states(scheduler: Scheduler, bins: Sequence[str]) -> RestStates:
     pipe = scheduler.pipeline
     names, qs = [HOME], [np.asarray(scheduler.robot.home, dtype=float)]
     for name in dict.fromkeys(bins):
-        place = pipe.place(name)
-        if isinstance(place, PlanFailure):
-            continue
-        last = place.retreat if place.retreat is not None else place.approach
-        names.append(name)
-        qs.append(np.asarray(last.q[-1], dtype=float))
+        q_end = place_end_q(pipe, name)
+        if q_end is not None:
+            names.append(name)
+            qs.append(q_end)
     limits = scheduler.robot.limits
     home_s = [float(np.max(tj.min_rest_to_rest_joint_s(qs[0] - q, limits))) for q in qs]
     transfer = tuple(tuple(home_s[a] if b == 0 else math.inf for b in range(len(qs)))

@@ -39,6 +39,9 @@ RANGES: dict[str, tuple[float, float]] = {
     'planner_time_limit_s': (0.001, 10.0),
     'workers': (1, 64),
     'downstream_margin_m': (-1.0, 1.0),
+    'lookahead_horizon': (1, 10),
+    'lookahead_beam': (1, 10),
+    'rule_pause_s': (0.0, 10.0),
 }
 
 
@@ -80,6 +83,11 @@ class SchedulerConfig:
         workers: Worker count for the parallel modes.
         downstream_margin_m: Candidates whose x passed the workspace's downstream end by more
             than this are pruned.
+        lookahead_horizon: H, the picks the lookahead rule plans ahead (1: SPT's).
+        lookahead_beam: Sequences the lookahead rule keeps at each step, and its first picks
+            by duration.
+        rule_pause_s: The pause between two plans the slack and lookahead rules assume (the
+            sorting controller's handover_margin_s).
         material_bins: Material name -> bin name.
     """
 
@@ -105,6 +113,9 @@ class SchedulerConfig:
     parallel: str = 'serial'
     workers: int = 2
     downstream_margin_m: float = 0.0
+    lookahead_horizon: int = 3
+    lookahead_beam: int = 2
+    rule_pause_s: float = 0.15
     material_bins: Mapping[str, str] = field(default_factory=lambda: {
         'stone': 'bin_stone', 'wood': 'bin_wood', 'plastic': 'bin_plastic'})
 
@@ -115,9 +126,10 @@ class SchedulerConfig:
                     not math.isfinite(value) or not low <= value <= high:
                 raise SchedulerConfigError(
                     f'parameter {name!r} = {value!r} must be a number in [{low}, {high}]')
-        if not isinstance(self.projection_count, int):
-            raise SchedulerConfigError(
-                f'parameter \'projection_count\' = {self.projection_count!r} must be an integer')
+        for name in ('projection_count', 'lookahead_horizon', 'lookahead_beam'):
+            if not isinstance(getattr(self, name), int):
+                raise SchedulerConfigError(
+                    f'parameter {name!r} = {getattr(self, name)!r} must be an integer')
         if self.parallel not in PARALLEL_MODES:
             raise SchedulerConfigError(
                 f'parameter \'parallel\' = {self.parallel!r} must be one of {PARALLEL_MODES}')

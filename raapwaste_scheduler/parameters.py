@@ -37,6 +37,11 @@ _DESCRIPTIONS: dict[str, str] = {
     'parallel': 'Evaluation of candidates: serial or threads.',
     'workers': 'Worker threads when parallel is threads.',
     'downstream_margin_m': "Prune candidates past the workspace's downstream end + this, m.",
+    'lookahead_horizon': 'H: picks the lookahead rule plans ahead (1: as SPT).',
+    'lookahead_beam': 'Sequences the lookahead rule keeps at each step, and its first picks '
+                      'by duration.',
+    'rule_pause_s': "Pause between two plans the slack and lookahead rules assume (the "
+                    "sorting controller's handover_margin_s), s.",
 }
 
 

@@ -138,7 +138,7 @@ def report_document(report: MetricsReport, trial: Mapping[str, object],
     full = report.to_dict()
     merged = Counter(report.rejected)
     merged.update(rejected or {})
-    return {'bound': bound_entry(report, bound),
+    return {'bound': bound_entry(report.st_per_min, bound),
             'metrics': headline(report), 'counts': full['totals'],
             'by_material': full['by_material'], 'rejected': dict(sorted(merged.items())),
             'trial': dict(trial), 'pacing': dict(pacing) if pacing is not None else None,
@@ -147,15 +147,15 @@ def report_document(report: MetricsReport, trial: Mapping[str, object],
                                          and math.isfinite(real_time_factor) else None)}
 
 
-def bound_entry(report: MetricsReport, bound: Mapping[str, object] | None
+def bound_entry(st_per_min: float, bound: Mapping[str, object] | None
                 ) -> dict[str, object] | None:
-    """The report's ``bound``: the bound's figures (``pieces``, ``per_min`` ...: those of
+    """A report's ``bound``: the bound's figures (``pieces``, ``per_min`` ...: those of
     ``raapwaste_scheduler.clairvoyant.ClairvoyantBound.summary``) and ``efficiency``, the
     trial's ST over ``per_min`` (None when the bound is 0)."""
     if bound is None:
         return None
     per_min = float(bound['per_min'])  # type: ignore[arg-type]
-    return {**bound, 'efficiency': report.st_per_min / per_min if per_min > 0 else None}
+    return {**bound, 'efficiency': st_per_min / per_min if per_min > 0 else None}
 
 
 def _percent(part: int, whole: int) -> float:

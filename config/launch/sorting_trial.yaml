@@ -4,7 +4,7 @@ name: sorting_trial
 settings:
   robot: ur5e                   # ur5e | delta | gantry
   gripper: vacuum               # vacuum | finger
-  rule: spt                     # fifo | spt | lifo | sspt | lpt | sd | ld
+  rule: spt                     # fifo | spt | lifo | sspt | lpt | sd | ld | slack | lookahead
   placement_rate_per_min: 20.0  # Poisson arrivals on the belt, objects/min
   duration_s: 600.0             # trial length, sim seconds
   seed: 1
