@@ -3,6 +3,7 @@
     ./raapwaste bench                 # all, readable tables
     ./raapwaste bench robots --json   # bench_robots.py only, one JSON object {name: figures}
     ./raapwaste bench soak            # the hour-long soak, which only runs when named
+    ./raapwaste bench rules           # the rules against the clairvoyant bound (hours)
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import sys
 from pathlib import Path
 
 BENCH = Path(__file__).resolve().parent
-LONG = ('soak',)
+LONG = ('soak', 'rules')
 """Benchmarks of an hour or more: run only when named."""
 
 

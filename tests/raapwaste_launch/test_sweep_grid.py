@@ -1,4 +1,5 @@
-"""raapwaste sweep: a tiny headless grid writes the CSV and both plots; options and config."""
+"""raapwaste sweep: a tiny headless grid writes the CSV (with the clairvoyant bound) and the
+plots; options and config."""
 
 from __future__ import annotations
 
@@ -41,7 +42,10 @@ def test_tiny_headless_grid_writes_csv_plots_and_json(tmp_path: Path,
     assert row['st_per_min'] > 0.0 and row['placed_correct'] > 0
     assert row['st_per_min'] == pytest.approx(row['placed_correct'] / (40.0 / 60.0))
     assert row['plan_executed'] <= row['detected'] <= row['spawned']
-    for name in ('st_vs_pr.png', 'sr_vs_pr.png'):
+    assert row['st_per_min'] <= row['bound_per_min']
+    assert row['efficiency'] == pytest.approx(row['st_per_min'] / row['bound_per_min'])
+    assert 'eff %' in captured.err
+    for name in ('st_vs_pr.png', 'sr_vs_pr.png', 'efficiency_vs_pr.png'):
         assert (tmp_path / name).read_bytes()[:8] == PNG_MAGIC
     assert json.loads((tmp_path / 'summary.json').read_text())['cells'] == summary['cells']
 

@@ -72,24 +72,30 @@ def camera_x_m() -> float:
     return float(camera.conveyor_T_camera[0, 3])
 
 
+def stream_arrivals(count: int, period_s: float = 3.0, seed: int = 0) -> list[GraspCandidate]:
+    """The objects of :func:`run_stream`: detected under the camera every ``period_s``
+    (jittered), materials in turn."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    x_cam = camera_x_m()
+    t_seen = [i * period_s + float(rng.uniform(-0.5, 0.5)) + 0.5 for i in range(count)]
+    return [grasp(i, x_cam, float(rng.uniform(-0.15, 0.15)), t_detect_s=t,
+                  material=('stone', 'wood', 'plastic')[i % 3])
+            for i, t in enumerate(t_seen)]
+
+
 def run_stream(sched: Scheduler, count: int, period_s: float = 3.0,
                seed: int = 0) -> list[object]:
     """A closed loop without the sim: ``count`` objects detected under the camera every
     ``period_s`` (jittered), pushed when seen; the robot plans one plan after another, each
     from the previous plan's end state and time, and waits 0.2 s when nothing is feasible.
     Returns the plans in order."""
-    import numpy as np
-
-    rng = np.random.default_rng(seed)
-    x_cam = camera_x_m()
-    t_seen = [i * period_s + float(rng.uniform(-0.5, 0.5)) + 0.5 for i in range(count)]
-    arrivals = [grasp(i, x_cam, float(rng.uniform(-0.15, 0.15)), t_detect_s=t,
-                      material=('stone', 'wood', 'plastic')[i % 3])
-                for i, t in enumerate(t_seen)]
+    arrivals = stream_arrivals(count, period_s, seed)
     q, t_s = sched.robot.home, 0.0
     plans: list[object] = []
     pushed = 0
-    t_end = t_seen[-1] + 8.0  # the last object has long left every workspace by then
+    t_end = arrivals[-1].t_detect_s + 8.0  # the last object has long left every workspace
     while t_s < t_end:
         while pushed < count and arrivals[pushed].t_detect_s <= t_s:
             sched.push(arrivals[pushed])
