@@ -45,9 +45,17 @@ def cmd_launch(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from raapwaste_launch.headless import add_seed_bound
     from raapwaste_launch.trial import TrialOptions, run_trial
 
-    return run_trial(TrialOptions.from_args(args))
+    options = TrialOptions.from_args(args)
+    code = run_trial(options)
+    report = Path(options.report_dir) / 'report.json'
+    if code == 0 and report.exists():
+        bound = add_seed_bound(report, options)['bound']
+        print(f"clairvoyant bound of the seed's stream: {bound['per_min']:.1f}/min, efficiency "
+              f"{bound['efficiency']}", flush=True)
+    return code
 
 
 # Commands whose own parser takes every argument after the command's name; each imports its

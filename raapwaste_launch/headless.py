@@ -55,7 +55,12 @@ from raapwaste_scheduler.queue import PushOutcome
 from raapwaste_scheduler.records import GraspCandidate
 from raapwaste_scheduler.scheduler import Scheduler
 from raapwaste_sim.events import ground_truth_detections
-from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport, report_document
+from raapwaste_sim.metrics import (
+    MetricsAccumulator,
+    MetricsReport,
+    bound_entry,
+    report_document,
+)
 from raapwaste_sim.rates import RateSchedule
 from raapwaste_sim.settings import SimSettings, build_world
 from raapwaste_sim.world import SimWorld
@@ -190,6 +195,16 @@ def seed_bound(options: TrialOptions) -> ClairvoyantBound:
     the same)."""
     cell, stream = _idle_stream(options)
     return stream_bound(cell.scheduler, stream, options.duration_s, cell.sorting)
+
+
+def add_seed_bound(report_path: Path, options: TrialOptions) -> dict[str, Any]:
+    """A graph trial's ``report.json`` with the clairvoyant bound of its seed added
+    (:func:`seed_bound`: the metrics node sees no grasps), written back; the report."""
+    report: dict[str, Any] = json.loads(report_path.read_text())
+    bound = {**seed_bound(options).summary(), 'stream': 'ground_truth'}
+    report['bound'] = bound_entry(report['metrics']['sorting_throughput_per_min'], bound)
+    report_path.write_text(json.dumps(report, indent=2, sort_keys=True))
+    return report
 
 
 def _idle_stream(options: TrialOptions) -> tuple[_Cell, list[GraspCandidate]]:

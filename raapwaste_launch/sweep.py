@@ -197,8 +197,9 @@ def graph_row(options: TrialOptions, report_dir: Path) -> dict[str, Any]:
     path = report_dir / 'report.json'
     if code != 0 or not path.exists():
         return failed_row(asdict(options), 'graph', wall_s, f'exit {code}; no {path}')
-    report = json.loads(path.read_text())
-    return row_from_report(report, wall_s)
+    from raapwaste_launch.headless import add_seed_bound
+
+    return row_from_report(add_seed_bound(path, options), wall_s)
 
 
 class Progress:

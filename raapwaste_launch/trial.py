@@ -125,21 +125,6 @@ def summary(report: dict[str, Any]) -> str:
             f"GS {metrics['grasping_success_pct']:.1f} %")
 
 
-def add_seed_bound(report_path: Path, options: TrialOptions) -> dict[str, Any]:
-    """The graph's ``report.json`` with the clairvoyant bound of the trial's seed added
-    (:func:`raapwaste_launch.headless.seed_bound`; the metrics node knows no stream), written
-    back."""
-    from raapwaste_launch.headless import seed_bound
-    from raapwaste_sim.metrics import bound_entry
-
-    report: dict[str, Any] = json.loads(report_path.read_text())
-    bound = seed_bound(options).summary()
-    report['bound'] = bound_entry(report['metrics']['sorting_throughput_per_min'],
-                                  {**bound, 'stream': 'ground_truth'})
-    report_path.write_text(json.dumps(report, indent=2, sort_keys=True))
-    return report
-
-
 def run_trial(options: TrialOptions, description: Path = TRIAL_DESCRIPTION) -> int:
     """Launch the trial's graph, wait for its end, print the figures; the exit code."""
     from raapwaste_launch.description import LaunchDescriptionError, load_description
@@ -163,7 +148,7 @@ def run_trial(options: TrialOptions, description: Path = TRIAL_DESCRIPTION) -> i
     code = int(Launcher(graph).run())
     report_path = report_dir / 'report.json'
     if code == 0 and report_path.exists():
-        report = add_seed_bound(report_path, options)
+        report = json.loads(report_path.read_text())
         print(f'\nresult: {summary(report)}\nreport: {report_path}', flush=True)
         pacing = report.get('pacing') or {}
         if pacing:
