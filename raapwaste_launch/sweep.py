@@ -8,8 +8,9 @@
 (:mod:`raapwaste_launch.headless`), ``--workers`` of them at a time (a process pool,
 ``os.cpu_count()`` by default). ``--mode graph`` runs the full node graph
 (:func:`raapwaste_launch.trial.run_trial`, real-time factor 2), one trial at a time. A progress
-line on stderr; into the output folder: ``sweep.csv`` (one row per trial), ``st_vs_pr.png`` and
-``sr_vs_pr.png`` (the paper's Figures 7 and 8) and ``summary.json``. With ``--json`` that summary
+line on stderr; into the output folder: ``sweep.csv`` (one row per trial, with the clairvoyant
+bound of its stream and the efficiency), ``st_vs_pr.png`` and ``sr_vs_pr.png`` (the paper's
+Figures 7 and 8), ``efficiency_vs_pr.png`` and ``summary.json``. With ``--json`` that summary
 is the only thing on stdout. Values come from the config file's ``raapwaste_sweep:
 ros__parameters:``, then the options.
 """
