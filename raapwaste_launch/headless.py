@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import sys
 import time
@@ -55,6 +56,7 @@ from raapwaste_robots.model import RobotModel
 from raapwaste_robots.plans import Plan
 from raapwaste_runtime.quiet import VERBOSE_ENV
 from raapwaste_runtime.scoped import environment, stdout_fd_to
+from raapwaste_scheduler.clairvoyant import ClairvoyantBound, clairvoyant_bound
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.parameters import parameter_specs
 from raapwaste_scheduler.queue import PushOutcome
@@ -62,7 +64,12 @@ from raapwaste_scheduler.records import GraspCandidate
 from raapwaste_scheduler.scheduler import Scheduler
 from raapwaste_sim.contacts import CellContact
 from raapwaste_sim.events import ground_truth_detections
-from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport, report_document
+from raapwaste_sim.metrics import (
+    MetricsAccumulator,
+    MetricsReport,
+    bound_entry,
+    report_document,
+)
 from raapwaste_sim.rates import RateSchedule
 from raapwaste_sim.settings import SimSettings, build_world
 from raapwaste_sim.timeline import TimelineRecorder
@@ -98,16 +105,25 @@ def node_parameters(options: TrialOptions,
 def report_dict(report: MetricsReport, trial: Mapping[str, Any],
                 run: Mapping[str, Any],
                 timeline: Mapping[str, Any] | None = None,
-                contacts: Sequence[CellContact] = ()) -> dict[str, Any]:
+                contacts: Sequence[CellContact] = (),
+                bound: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The metrics node's ``report.json`` content, plus ``mode``, ``run`` (how it ran) and
     ``robot_cell_contacts`` (every contact of the robot with the cell, by the sim's ground
     truth): a trial with any is not ``valid``, whatever its figures."""
     document = report_document(report, trial, real_time_factor=run.get('real_time_factor'),
-                               timeline=timeline)
+                               timeline=timeline, bound=bound)
     return {**document, 'mode': MODE, 'run': dict(run),
             'valid': bool(document.get('valid', True)) and not contacts,
             'robot_cell_contacts': {'count': len(contacts),
                                     'first': [asdict(c) for c in contacts[:20]]}}
+
+
+def stream_bound(scheduler: Scheduler, stream: Sequence[GraspCandidate], duration_s: float,
+                 sorting: SortingConfig) -> ClairvoyantBound:
+    """The clairvoyant bound of a trial's stream, for its scheduler and tree: between two plans
+    the tree pauses at least ``handover_margin_s`` (pipelined) or ``plan_lead_s`` (fresh)."""
+    return clairvoyant_bound(scheduler, stream, duration_s,
+                             pause_s=min(sorting.handover_margin_s, sorting.plan_lead_s))
 
 
 @dataclass
@@ -124,6 +140,8 @@ class _Cell:
     metrics: MetricsAccumulator
     robot: RobotModel
     timeline: TimelineRecorder
+    stream: list[GraspCandidate]
+    """Each piece's grasp as the scheduler got it first: the trial's stream."""
     on_grasp: Callable[[GraspCandidate], None] | None = None
 
 
@@ -159,7 +177,7 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     timeline = TimelineRecorder([options.robot])
     executor.on_plan = lambda plan: timeline.add_plan(options.robot, plan)
     return _Cell(world, settings, generator, scheduler, executor, ports, sorting,
-                 MetricsAccumulator(bins), robot, timeline)
+                 MetricsAccumulator(bins), robot, timeline, [])
 
 
 def _live_view(cell: _Cell, view: CellView, out: IO[str] | None) -> HeadlessView:
@@ -203,8 +221,55 @@ def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:
         if cell.on_grasp is not None:
             cell.on_grasp(grasp)
         result = cell.scheduler.push(grasp)
+        if result.outcome is PushOutcome.ADDED:
+            cell.stream.append(grasp)
         counts['grasps_rejected' if result.outcome is PushOutcome.REJECTED
                else 'grasps_queued'] += 1
+
+
+def trial_stream(options: TrialOptions) -> list[GraspCandidate]:
+    """The stream of a trial: each piece's grasp as the scheduler gets it, from the trial's
+    world stepped for ``options.duration_s`` with the robot idle at home, and the ground-truth
+    detector. The camera and the spawning lie upstream of every robot's reach, so the robot
+    does not change the stream (to round-off: ``tests/raapwaste_launch/test_trial_bound.py``
+    checks it against a trial's)."""
+    return _idle_stream(options)[1]
+
+
+def seed_bound(options: TrialOptions) -> ClairvoyantBound:
+    """The clairvoyant bound of a trial's seed: of :func:`trial_stream`, for the trial's
+    scheduler and tree (what a graph trial's report carries; a headless trial's own stream is
+    the same)."""
+    cell, stream = _idle_stream(options)
+    return stream_bound(cell.scheduler, stream, options.duration_s, cell.sorting)
+
+
+def add_seed_bound(report_path: Path, options: TrialOptions) -> dict[str, Any]:
+    """A graph trial's ``report.json`` with the clairvoyant bound of its seed added
+    (:func:`seed_bound`: the metrics node sees no grasps), written back; the report."""
+    report: dict[str, Any] = json.loads(report_path.read_text())
+    bound = {**seed_bound(options).summary(), 'stream': 'ground_truth'}
+    report['bound'] = bound_entry(report['metrics']['sorting_throughput_per_min'], bound)
+    report_path.write_text(json.dumps(report, indent=2, sort_keys=True))
+    return report
+
+
+def _idle_stream(options: TrialOptions) -> tuple[_Cell, list[GraspCandidate]]:
+    cell = _build(dataclasses.replace(options, detector='ground_truth'), 0.0)
+    world, s = cell.world, cell.settings
+    counts = {'grasps_queued': 0, 'grasps_rejected': 0, 'grasps_refused': 0}
+    reported: set[int] = set()
+    rates = RateSchedule({'truth': s.ground_truth_rate_hz})
+    world.setup()
+    try:
+        while world.t_s < options.duration_s - 1e-9:
+            cell.metrics.add_events(world.step())
+            if rates.is_due('truth', world.t_s):
+                _detect(cell, reported, counts)
+    finally:
+        world.close()
+        cell.scheduler.close()
+    return cell, cell.stream
 
 
 def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
@@ -293,6 +358,7 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
     cell.timeline.add_sample(options.duration_s, report.st_per_min, report.sr_percent)
     timeline = cell.timeline.document(options.duration_s, s.sim.belt.speed_mps,
                                       {options.robot: cell.robot})
+    bound = stream_bound(cell.scheduler, cell.stream, options.duration_s, cell.sorting)
     import py_trees  # the tree's statistics live on its blackboard
     tree_stats = dict(py_trees.blackboard.Blackboard.get(f'{NAMESPACE}/stats'))
     wall_s = time.perf_counter() - wall0
@@ -303,7 +369,7 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
            'sim_riding': world.riding_counts, **counts}
     trial = {**asdict(options), 'cell': cell.settings.cell}
     trial = {k: trial[k] for k in TRIAL_KEYS}
-    result = report_dict(report, trial, run, timeline, contacts)
+    result = report_dict(report, trial, run, timeline, contacts, bound.summary())
     if options.report_dir:
         path = Path(options.report_dir) / 'report.json'
         path.parent.mkdir(parents=True, exist_ok=True)

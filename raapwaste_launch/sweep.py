@@ -9,8 +9,9 @@
 (:mod:`raapwaste_launch.headless`), ``--workers`` of them at a time (a process pool,
 ``os.cpu_count()`` by default). ``--mode graph`` runs the full node graph
 (:func:`raapwaste_launch.trial.run_trial`, real-time factor 2), one trial at a time. A progress
-line on stderr; into the output folder: ``sweep.csv`` (one row per trial), ``st_vs_pr.png`` and
-``sr_vs_pr.png`` (the paper's Figures 7 and 8) and ``summary.json``. With ``--json`` that summary
+line on stderr; into the output folder: ``sweep.csv`` (one row per trial, with the clairvoyant
+bound of its stream and the efficiency), ``st_vs_pr.png`` and ``sr_vs_pr.png`` (the paper's
+Figures 7 and 8), ``efficiency_vs_pr.png`` and ``summary.json``. With ``--json`` that summary
 is the only thing on stdout. ``--cluster tcp://HOST:8786`` runs the headless trials on a Dask
 distributed cluster instead (:mod:`raapwaste_launch.sweep_runner`): rows stream into the CSV as
 trials finish, a failed or lost trial is retried once, and a re-run skips the trials already in
@@ -81,7 +82,8 @@ class SweepConfig:
         if self.gripper not in GRIPPERS:
             raise ValueError(f'gripper {self.gripper!r}: one of {list(GRIPPERS)}')
         if not self.rules:
-            raise ValueError('rules: at least one rule (FIFO, SPT, LIFO, SSPT, LPT, SD, LD)')
+            raise ValueError('rules: at least one rule (FIFO, SPT, LIFO, SSPT, LPT, SD, LD, '
+                             'SLACK, LOOKAHEAD)')
         if not self.placement_rates_per_min or not all(
                 0 < pr <= 120 for pr in self.placement_rates_per_min):
             raise ValueError(f'placement_rates_per_min {list(self.placement_rates_per_min)}: '
@@ -228,8 +230,9 @@ def graph_row(options: TrialOptions, report_dir: Path) -> dict[str, Any]:
     path = report_dir / 'report.json'
     if code != 0 or not path.exists():
         return failed_row(asdict(options), 'graph', wall_s, f'exit {code}; no {path}')
-    report = json.loads(path.read_text())
-    return row_from_report(report, wall_s)
+    from raapwaste_launch.headless import add_seed_bound
+
+    return row_from_report(add_seed_bound(path, options), wall_s)
 
 
 def _label(row: Mapping[str, Any]) -> str:

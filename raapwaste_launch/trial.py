@@ -120,7 +120,8 @@ def add_trial_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--robot', choices=ROBOTS, default=default.robot)
     parser.add_argument('--gripper', choices=GRIPPERS, default=default.gripper)
     parser.add_argument('--rule', default=default.rule, type=str.lower,
-                        help='scheduling rule: fifo, spt, lifo, sspt, lpt, sd, ld (any case)')
+                        help='scheduling rule: fifo, spt, lifo, sspt, lpt, sd, ld, slack, '
+                             'lookahead (any case)')
     parser.add_argument('--placement-rate', type=float, default=default.placement_rate_per_min,
                         help='objects placed on the belt per minute (Poisson), default 20')
     parser.add_argument('--duration-s', type=float, default=default.duration_s,

@@ -7,7 +7,7 @@ settings:
                                 # cell every robot reaches
   motion_profile: default       # default | conservative (config/robots/<robot>.yaml)
   gripper: vacuum               # vacuum | finger
-  rule: spt                     # fifo | spt | lifo | sspt | lpt | sd | ld
+  rule: spt                     # fifo | spt | lifo | sspt | lpt | sd | ld | slack | lookahead
   placement_rate_per_min: 20.0  # Poisson arrivals on the belt, objects/min
   duration_s: 600.0             # trial length, sim seconds
   seed: 1
