@@ -40,7 +40,7 @@ raapwaste_sim:
     joint_states.rate_hz: 80.0
     gripper_state.rate_hz: 48.0
     # Lock-step pacing (raapwaste_sim.pacing): the launch description names the paced nodes.
-    pace.nodes: []                        # empty: the sim alone runs unpaced
+    pace.nodes: ['']                      # none (ROS 2 cannot type an empty list): unpaced
     pace.max_lag_s: 0.2                   # sim s the clock may run ahead of the slowest one
     pace.silence_timeout_s: 10.0          # wall s; then the trial is not valid
     drive.servo_lag_s: 0.01               # position loop with velocity feed-forward

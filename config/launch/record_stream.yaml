@@ -16,7 +16,7 @@ settings:
   seed: 7                        # placement sequence of the sim (fixed: reproducible stream)
   placement_rate_per_min: 30.0   # Poisson arrivals, objects/min: several objects in 20 s
   camera_rate_hz: 3.0            # frames per sim second (light on a loaded machine: no frame lost)
-  real_time_factor: 1.0          # sim s per wall s; perception keeps up with every frame
+  real_time_factor: 0.5          # sim s per wall s; perception (about 0.2 s a frame) answers every frame
 
 nodes:
   # The recorder first, so it is listening before the sim's first frame.

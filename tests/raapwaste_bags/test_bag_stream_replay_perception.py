@@ -108,8 +108,14 @@ def test_replayed_camera_gives_the_recorded_detections(listener: Any, tmp_path: 
             replay.stop()
         perception.stop()
     got = heard_objects(heard)
-    assert [(o.object_id, o.material, o.stamp_ns) for o in got] == [
-        (o.object_id, o.material, o.stamp_ns) for o in recorded.objects]
+    # The same objects, materials and stamps; the tracker's ids up to a one-to-one renaming
+    # (the recording's perception came up a few frames into the stream, the replay's before it,
+    # so its tracker had counted the first frames' candidates already).
+    assert [(o.material, o.stamp_ns) for o in got] == [
+        (o.material, o.stamp_ns) for o in recorded.objects]
+    renaming = {mine.object_id: theirs.object_id for mine, theirs in zip(got, recorded.objects)}
+    assert len(set(renaming.values())) == len(renaming)
+    assert [renaming[o.object_id] for o in got] == [o.object_id for o in recorded.objects]
     for mine, theirs in zip(got, recorded.objects, strict=True):
         assert math.dist(mine.centroid_m, theirs.centroid_m) <= CENTROID_TOLERANCE_M, (
             mine, theirs)
