@@ -213,7 +213,9 @@ def _run_pending_tasks(executor: Any) -> None:
     their turn, at most ``CALLBACK_DRAIN_S``: destroyed unrun, each would leave "coroutine ...
     was never awaited" in the log. Once stopping, they end at once."""
     deadline = time.monotonic() + CALLBACK_DRAIN_S
-    while time.monotonic() < deadline and any(
+    # A context shut down already (by the node, or an external shutdown) cannot spin: its
+    # tasks are lost with it, and spinning would raise instead of ending the node cleanly.
+    while executor.context.ok() and time.monotonic() < deadline and any(
             not task.done() for task, *_ in list(getattr(executor, '_tasks', ()))):
         executor.spin_once(timeout_sec=0.01)
 

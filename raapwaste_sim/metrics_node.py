@@ -9,13 +9,13 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock as RosClock
 from rclpy.clock import ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
+from rclpy.task import Future
 
 from raapwaste_msgs.msg import DetectedObjectArray, ManipulationPlan, SimEvent, SortingMetrics
 from raapwaste_robots import load_cell
@@ -24,7 +24,7 @@ from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_robots.model import RobotConfigError, RobotModel
 from raapwaste_robots.selection import CELL_PARAM, MOTION_PROFILE_PARAM
 from raapwaste_runtime.diagnostic_names import EXECUTOR_STOP, PLAN_TOPIC, SIM_PACING
-from raapwaste_runtime.node_main import ConfigurationError, run_node
+from raapwaste_runtime.node_main import EXIT_OK, ConfigurationError, run_node
 from raapwaste_runtime.parameters import ParamSpec, declare_parameters
 from raapwaste_sim import conversions as conv
 from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport, report_document
@@ -99,7 +99,8 @@ class MetricsNode(Node):
         self.create_subscription(DetectedObjectArray, '/raapwaste/detections',
                                  self._on_detections, 10)
         self.create_timer(float(v['publish_period_s']), self._on_timer)
-        self._done = False
+        self._over = False  # the trial's time is up; the report follows after _GRACE_S
+        self.done: Future = Future()  # completes with the exit code once the report is out
         self._progress_period_s = float(v['progress_period_s'])
         self._next_progress_s = self._progress_period_s
         self._unknown_events = 0
@@ -147,7 +148,7 @@ class MetricsNode(Node):
             self._acc.add_detection(int(obj.id), self._sim_ids)
 
     def _on_timer(self) -> None:
-        if self._done:
+        if self._over:
             return
         t = self._now_s()
         if t > 0.0 and self._first_tick is None:
@@ -168,7 +169,7 @@ class MetricsNode(Node):
                 f'{c.on_belt_at_end} on the belt; ST {report.st_per_min:.1f}/min, '
                 f'SR {report.sr_percent:.1f} %, GS {report.gs_percent:.1f} %')
         if self._duration_s > 0 and t >= self._duration_s:
-            self._done = True
+            self._over = True
             if self._first_tick is not None:
                 t0, wall0 = self._first_tick
                 self._speed = (t - t0) / max(time.monotonic() - wall0, 1e-9)
@@ -185,7 +186,7 @@ class MetricsNode(Node):
         self.get_logger().info(
             f'trial over at {self._duration_s:.1f} s: ST {report.st_per_min:.2f}/min, SR '
             f'{report.sr_percent:.1f} %, GS {report.gs_percent:.1f} %')
-        rclpy.try_shutdown(context=self.context)  # this node's context, not whatever is default
+        self.done.set_result(EXIT_OK)
 
     def _write(self, report: MetricsReport) -> None:
         if not self._report_dir:

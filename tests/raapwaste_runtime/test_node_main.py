@@ -1,4 +1,5 @@
-"""``run_node``: a ``-p`` on the command line wins over the parameter files, wherever it stands."""
+"""``run_node``: a ``-p`` on the command line wins over the parameter files, wherever it stands;
+a node whose context ends under it still ends cleanly."""
 
 from __future__ import annotations
 
@@ -49,3 +50,32 @@ def test_a_command_line_parameter_changes_what_the_node_runs(before: bool,
     finally:
         proc.terminate()
         proc.wait(timeout=20)
+
+
+_ENDS_ITS_OWN_CONTEXT = '''
+import sys
+import rclpy
+from rclpy.node import Node
+from raapwaste_runtime.node_main import run_node
+
+class EndsItsContext(Node):
+    def __init__(self):
+        super().__init__('ends_its_context')
+        self.create_timer(0.05, self._end)
+
+    def _end(self):
+        async def never_run():
+            pass
+        self.executor.create_task(never_run)  # pending when the context goes
+        rclpy.try_shutdown(context=self.context)
+
+sys.exit(run_node(EndsItsContext, sys.argv))
+'''
+
+
+@pytest.mark.graph
+def test_a_context_ended_under_a_pending_task_ends_the_node_cleanly(ros_domain: int) -> None:
+    proc = subprocess.run([sys.executable, '-c', _ENDS_ITS_OWN_CONTEXT], cwd=REPO,
+                          capture_output=True, text=True, timeout=60, env=dict(os.environ))
+    assert proc.returncode == 0, proc.stderr
+    assert 'Traceback' not in proc.stderr, proc.stderr
