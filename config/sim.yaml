@@ -18,6 +18,7 @@ raapwaste_sim:
     spawn.lateral_limit_m: 0.22
     spawn.size_min_m: 0.025           # largest dimension of a piece in [min, max]
     spawn.size_max_m: 0.15
+    spawn.shape_bank_size: 256        # the first pieces' shapes, reused by later ones (bounded memory)
     spawn.material_probs: [0.3333333333, 0.3333333333, 0.3333333334]  # stone, wood, plastic
     camera.enabled: true              # false: no images (e.g. trials with ground_truth detections)
     camera.rate_hz: 5.0               # frames per sim second; a frame costs ~0.1 s of wall time

@@ -68,9 +68,18 @@ def _default_material_probs() -> Mapping[Material, float]:
     return MappingProxyType({m: 1.0 / 3.0 for m in SORTED_MATERIALS})
 
 
+SHAPE_BANK_MAX = 100_000
+"""Most distinct piece shapes a trial may have (each holds ~20 kB in the physics engine)."""
+
+
 @dataclass(frozen=True)
 class SpawnConfig:
-    """Object arrivals: a Poisson process with placement rate PR, normal lateral position."""
+    """Object arrivals: a Poisson process with placement rate PR, normal lateral position.
+
+    Past its first ``shape_bank_size`` pieces, a trial's pieces reuse their shapes: pybullet
+    frees neither the shapes nor the bodies it made, so a shape per piece would grow the sim
+    by ~20 kB a piece for as long as the trial runs.
+    """
 
     rate_per_min: float = 20.0
     spawn_x_m: float = -2.0
@@ -83,6 +92,7 @@ class SpawnConfig:
     grippable_max_m: float = 0.08
     material_probs: Mapping[Material, float] = field(default_factory=_default_material_probs)
     max_spawn_delay_s: float = 5.0
+    shape_bank_size: int = 256
 
     def __post_init__(self) -> None:
         check_range('spawn.rate_per_min', self.rate_per_min, 0.0, 600.0)
@@ -96,6 +106,7 @@ class SpawnConfig:
         check_range('spawn.size_max_m', self.size_max_m, self.size_min_m, 1.0)
         check_range('spawn.grippable_max_m', self.grippable_max_m, 0.005, 1.0)
         check_range('spawn.max_spawn_delay_s', self.max_spawn_delay_s, 0.0, 600.0)
+        check_range('spawn.shape_bank_size', self.shape_bank_size, 1, SHAPE_BANK_MAX)
         if not self.material_probs:
             raise SimConfigError('spawn.material_probs is empty; give at least one material')
         for material, prob in self.material_probs.items():

@@ -8,8 +8,10 @@ smallest dimension is vertical so it lies stably on the belt.
 
 Arrivals are a Poisson process with placement rate PR: exponential inter-arrival times of mean
 60 / PR seconds. One injected ``numpy.random.Generator`` drives everything in a fixed order per
-object (arrival gap, material, lateral position, yaw, shape), so a seed makes a trial
-reproducible.
+object (arrival gap, material, lateral position, yaw, shape, colour), so a seed makes a trial
+reproducible. The first ``shape_bank_size`` pieces have shapes of their own; each later piece
+takes one of theirs at random (a draw in place of the shape), so the physics engine holds a
+bounded number of shapes however long the trial runs.
 """
 
 from __future__ import annotations
@@ -58,6 +60,7 @@ class ObjectSpec:
         object_id: Stable id of the piece in this trial (1, 2, 3, ...; 0 = no object).
         material: Its material class.
         shape: Its geometry.
+        shape_index: Which of the trial's bank of shapes it is (pieces of one index share it).
         mass_kg: density × volume.
         arrival_t_s: Sim time it is due on the belt.
         y_m: Lateral position on the belt.
@@ -68,6 +71,7 @@ class ObjectSpec:
     object_id: int
     material: Material
     shape: PieceShape
+    shape_index: int
     mass_kg: float
     arrival_t_s: float
     y_m: float
@@ -141,6 +145,7 @@ class ObjectGenerator:
         self._config = config
         self._rng = rng
         self._t_s = start_t_s
+        self._shapes: list[PieceShape] = []  # the bank: the first pieces' shapes
         self._next_id = 1  # 0 is left free: messages use it for 'no object'
         materials = [m for m, p in config.material_probs.items() if p > 0.0]
         probs = np.array([config.material_probs[m] for m in materials], dtype=np.float64)
@@ -167,12 +172,17 @@ class ObjectGenerator:
              yaw_rad: float) -> ObjectSpec:
         """A piece of ``material`` with the given placement (shape and colour still random)."""
         spec = MATERIALS[material]
-        shape = make_piece_shape(self._rng, self._config)
+        if len(self._shapes) < self._config.shape_bank_size:
+            shape_index, shape = len(self._shapes), make_piece_shape(self._rng, self._config)
+            self._shapes.append(shape)
+        else:
+            shape_index = int(self._rng.integers(len(self._shapes)))
+            shape = self._shapes[shape_index]
         jitter = self._rng.uniform(-spec.rgb_jitter, spec.rgb_jitter, size=3)
         rgb = np.clip(np.array(spec.rgb) + jitter, 0.0, 1.0)
         object_id = self._next_id
         self._next_id += 1
         return ObjectSpec(
-            object_id=object_id, material=material, shape=shape,
+            object_id=object_id, material=material, shape=shape, shape_index=shape_index,
             mass_kg=spec.density_kg_m3 * shape.volume_m3, arrival_t_s=arrival_t_s, y_m=y_m,
             yaw_rad=yaw_rad, rgba=(float(rgb[0]), float(rgb[1]), float(rgb[2]), 1.0))

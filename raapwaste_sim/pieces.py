@@ -34,6 +34,8 @@ from raapwaste_sim.trajectory import FloatArray
 
 _SPAWN_GAP_M = 0.005
 _FIRST_CHECK_REACH_M = 0.1
+_PARKING_OFFSET_M = 100.0  # past the belt's end and under the floor
+_PARKING_SPACING_M = 1.0  # more than any piece is wide
 
 
 @dataclass
@@ -74,10 +76,13 @@ class BeltPieces:
         self._riding_now = 0
         self._lag_steps = 0
         self._previous_boxes: FloatArray | None = None
+        self._collision_shapes: dict[int, int] = {}  # shape bank index -> engine shape id
+        self._parked: dict[int, list[int]] = {}  # shape bank index -> bodies out of play
 
     def connect(self, pb: Any, belt: scene.SlatBelt) -> None:
         """Use ``pb`` from now on, with its belt; the first arrival is drawn."""
         self._pb, self._belt = pb, belt
+        self._collision_shapes, self._parked = {}, {}
         self._previous_boxes, self._lag_steps = None, 0
         self._riding_now = sum(1 for b in self._bodies.values() if b.riding)
         self._next_spec = self._generator.next()
@@ -127,6 +132,11 @@ class BeltPieces:
         return self._riding_now == len(self._bodies)
 
     @property
+    def engine_bodies(self) -> int:
+        """Piece bodies the engine holds: in play and parked for reuse."""
+        return len(self._bodies) + sum(map(len, self._parked.values()))
+
+    @property
     def riding_counts(self) -> dict[str, int]:
         """How often pieces went to sleep on the belt and woke again; how many ride now."""
         return {**self._counts, 'riding': self._riding_now}
@@ -160,18 +170,35 @@ class BeltPieces:
         shape = spec.shape
         rotation = Rotation.from_euler('z', spec.yaw_rad)
         z = -float((shape.vertices_m @ rotation.as_matrix().T)[:, 2].min()) + cfg.drop_height_m
-        col = pb.createCollisionShape(pybullet.GEOM_MESH, vertices=shape.vertices_m.tolist())
-        vis = pb.createVisualShape(pybullet.GEOM_MESH, vertices=shape.vertices_m.tolist(),
-                                   indices=shape.triangles.reshape(-1).tolist(),
-                                   rgbaColor=list(spec.rgba))
         x = cfg.spawn_x_m if x_m is None else x_m
-        body = int(pb.createMultiBody(spec.mass_kg, col, vis, basePosition=[x, spec.y_m, z],
-                                      baseOrientation=list(rotation.as_quat())))
-        pb.changeDynamics(body, -1, lateralFriction=MATERIALS[spec.material].friction)
+        position, orientation = [x, spec.y_m, z], list(rotation.as_quat())
+        parked = self._parked.get(spec.shape_index)
+        if parked:
+            body = parked.pop()
+            pb.resetBasePositionAndOrientation(body, position, orientation)
+            pb.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+            pb.changeVisualShape(body, -1, rgbaColor=list(spec.rgba))
+        else:
+            body = self._new_body(spec, position, orientation)
+        pb.changeDynamics(body, -1, mass=spec.mass_kg,
+                          lateralFriction=MATERIALS[spec.material].friction)
         radius = float(np.linalg.norm(shape.vertices_m, axis=1).max())
         self._bodies[spec.object_id] = PieceBody(spec, body, radius)
         self.body_to_object[body] = spec.object_id
         return x, spec.y_m, z
+
+    def _new_body(self, spec: ObjectSpec, position: list[float],
+                  orientation: list[float]) -> int:
+        pb, shape = self._pb, spec.shape
+        col = self._collision_shapes.get(spec.shape_index)
+        if col is None:  # bodies of one bank shape share its collision shape
+            col = self._collision_shapes[spec.shape_index] = pb.createCollisionShape(
+                pybullet.GEOM_MESH, vertices=shape.vertices_m.tolist())
+        vis = pb.createVisualShape(pybullet.GEOM_MESH, vertices=shape.vertices_m.tolist(),
+                                   indices=shape.triangles.reshape(-1).tolist(),
+                                   rgbaColor=list(spec.rgba))
+        return int(pb.createMultiBody(spec.mass_kg, col, vis, basePosition=position,
+                                      baseOrientation=orientation))
 
     def _spawn_blocked(self, spec: ObjectSpec) -> bool:
         self.catch_up()
@@ -190,13 +217,25 @@ class BeltPieces:
         self._bodies[object_id].finished_at_s = t_s
 
     def remove_finished(self, t_s: float, linger_s: float) -> None:
-        """Take out of the engine the pieces finished at least ``linger_s`` ago."""
+        """Take out of play the pieces finished at least ``linger_s`` ago.
+
+        Their bodies are parked, static and far apart out of every view, for the next piece
+        of the same bank shape: pybullet frees neither the shapes of a removed body nor the
+        memory behind them, so removing bodies would grow the sim for as long as it runs.
+        """
         for oid in [oid for oid, b in self._bodies.items()
                     if b.finished_at_s is not None and t_s - b.finished_at_s >= linger_s]:
             body = self._bodies.pop(oid)
             self._riding_now -= body.riding  # never: riding pieces do not finish
             self.body_to_object.pop(body.body_id, None)
-            self._pb.removeBody(body.body_id)
+            self._pb.changeDynamics(body.body_id, -1, mass=0.0)
+            # One spot per body: static bodies side by side would still pair in the broadphase.
+            self._pb.resetBasePositionAndOrientation(
+                body.body_id, [self._config.belt.end_x_m + _PARKING_OFFSET_M
+                               + _PARKING_SPACING_M * body.body_id, 0.0,
+                               self._config.belt.floor_z_m - _PARKING_OFFSET_M], [0, 0, 0, 1])
+            self._pb.resetBaseVelocity(body.body_id, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+            self._parked.setdefault(body.spec.shape_index, []).append(body.body_id)
 
     # -- riding --------------------------------------------------------------------------------
 

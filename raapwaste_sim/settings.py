@@ -22,6 +22,7 @@ from raapwaste_robots.model import RobotConfigError
 from raapwaste_robots.selection import SELECTION_PARAMS
 from raapwaste_runtime.parameters import ParamSpec
 from raapwaste_sim.config import (
+    SHAPE_BANK_MAX,
     CameraConfig,
     DriveConfig,
     GripperSimConfig,
@@ -64,6 +65,9 @@ SIM_PARAMS: tuple[ParamSpec, ...] = (
               1.0, read_only=True),
     ParamSpec('spawn.size_max_m', 0.15, 'Largest largest-dimension of a piece, m.', 0.005,
               1.0, read_only=True),
+    ParamSpec('spawn.shape_bank_size', 256, 'Pieces with shapes of their own; later pieces '
+              'reuse theirs (pybullet keeps every shape it made until the sim ends).', 1,
+              SHAPE_BANK_MAX, read_only=True),
     ParamSpec('spawn.material_probs', [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0],
               'Probabilities of stone, wood, plastic (normalised).', 0.0, 1.0,
               read_only=True),
@@ -191,6 +195,7 @@ class SimSettings:
                     lateral_sigma_m=v['spawn.lateral_sigma_m'],
                     lateral_limit_m=v['spawn.lateral_limit_m'],
                     size_min_m=v['spawn.size_min_m'], size_max_m=v['spawn.size_max_m'],
+                    shape_bank_size=int(v['spawn.shape_bank_size']),
                     material_probs=MappingProxyType(
                         dict(zip(SORTED_MATERIALS, map(float, probs))))),
                 camera=CameraConfig(

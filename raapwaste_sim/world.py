@@ -204,6 +204,11 @@ class SimWorld:
         return () if self._contacts is None else tuple(self._contacts.contacts)
 
     @property
+    def engine_bodies(self) -> int:
+        """Piece bodies the engine holds (in play and parked): bounded however long it runs."""
+        return self._pieces.engine_bodies
+
+    @property
     def riding_counts(self) -> dict[str, int]:
         """How often pieces went to sleep on the belt and woke again; how many ride now."""
         return self._pieces.riding_counts

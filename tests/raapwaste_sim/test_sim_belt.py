@@ -12,6 +12,7 @@ from raapwaste_robots.materials import Material
 from raapwaste_sim.config import BeltConfig, SimConfig, SpawnConfig
 from raapwaste_sim.errors import SimNotConnectedError
 from raapwaste_sim.events import EventKind
+from raapwaste_sim.materials import MATERIALS
 from raapwaste_sim.world import SimWorld
 
 
@@ -59,3 +60,25 @@ def test_world_refuses_use_before_setup(gantry_urdf: Path) -> None:
     with pytest.raises(SimNotConnectedError):
         world.step()
     np.testing.assert_allclose(world.joint_state().positions, [0.0, 0.0, 0.3])
+
+
+def test_bodies_of_finished_pieces_serve_the_next_pieces(gantry_urdf: Path) -> None:
+    config = SimConfig(spawn=SpawnConfig(rate_per_min=0.0, shape_bank_size=2))
+    with make_world(gantry_urdf, config) as world:
+        end_x = world.config.belt.end_x_m
+        seen = []
+        for material in [Material.STONE, Material.WOOD, Material.PLASTIC] * 5:
+            spec = world.make_object(material)
+            oid = world.spawn(spec, x_m=end_x - 0.2)
+            body = world._pieces.body_id(oid)
+            mass, friction = world._pb.getDynamicsInfo(body, -1)[:2]
+            assert mass == pytest.approx(spec.mass_kg)
+            assert friction == pytest.approx(MATERIALS[material].friction)
+            colour = world._pb.getVisualShapeData(body)[0][7]
+            assert colour == pytest.approx(spec.rgba)
+            seen.append(body)
+            world.step(240 * 3)  # off the belt's end, and out of play
+            assert EventKind.LEFT_BELT in [e.kind for e in world.events if e.object_id == oid]
+            assert oid not in world.object_ids()
+        assert world.engine_bodies <= 2
+        assert len(set(seen)) <= 2

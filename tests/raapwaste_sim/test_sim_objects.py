@@ -77,6 +77,21 @@ def test_material_distribution_is_configurable() -> None:
     assert mats.count(Material.STONE) / len(mats) == pytest.approx(0.7, abs=0.04)
 
 
+def test_later_pieces_reuse_the_shapes_of_the_first() -> None:
+    specs = draw(400, shape_bank_size=8)
+    assert [s.shape_index for s in specs[:8]] == list(range(8))
+    assert {s.shape_index for s in specs[8:]} == set(range(8))
+    unbanked = draw(8)  # within the bank: the shapes of a trial before there was a bank
+    assert all(np.array_equal(a.shape.vertices_m, b.shape.vertices_m)
+               for a, b in zip(specs, unbanked))
+    for index in range(8):
+        same = [s for s in specs if s.shape_index == index]
+        assert all(s.shape is same[0].shape for s in same)
+        assert len({s.rgba for s in same}) == len(same)  # the colour is each piece's own
+    shapes = {s.shape_index: s.shape.vertices_m for s in specs}
+    assert not np.array_equal(shapes[0], shapes[1])
+
+
 def test_rate_zero_gives_no_arrivals() -> None:
     assert draw(1, rate_per_min=0.0) == [None]
 
@@ -86,6 +101,7 @@ def test_rate_zero_gives_no_arrivals() -> None:
     ({'size_min_m': 0.2, 'size_max_m': 0.1}, 'spawn.size_max_m'),
     ({'material_probs': MappingProxyType({Material.STONE: 0.0})}, 'spawn.material_probs'),
     ({'lateral_sigma_m': float('nan')}, 'spawn.lateral_sigma_m'),
+    ({'shape_bank_size': 0}, 'spawn.shape_bank_size'),
 ])
 def test_bad_spawn_config_names_the_parameter(kwargs: dict, name: str) -> None:
     with pytest.raises(SimConfigError, match=name.replace('.', r'\.')):
