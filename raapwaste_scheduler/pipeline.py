@@ -60,6 +60,10 @@ from raapwaste_scheduler.trajectory import JointSamples
 T = TypeVar('T')
 _MISS = object()
 """A cache miss (None is a valid cached value)."""
+_SWEEP_STEPS = 25
+"""Grid steps between two sweeps of the per-projection cache (5 s at 0.2 s)."""
+_CACHE_MAX = 50_000
+"""Entries past which the per-projection cache is dropped whole, whatever their times."""
 
 
 def _fail(stage: Stage, reason: str, pg: ProjectedGrasp | None = None) -> PlanFailure:
@@ -87,7 +91,8 @@ class PickPlacePipeline:
         limits = robot.limits
         self._multi_turn = (limits.upper - limits.lower) >= 2.0 * math.pi
         self._place: dict[str, PlaceMotion | PlanFailure] = {}
-        self._cache: dict[tuple[object, ...], object] = {}
+        self._cache: dict[tuple[str, object, int], object] = {}  # (kind, grasp, grid index)
+        self._cache_from = -math.inf  # projection grid index of the oldest entry kept
         self._vouched: tuple[frozenset[int], tuple[ProjectedGrasp, ...]] = (frozenset(), ())
         """Projections whose workspace test :meth:`vouch_inside` took as passed (by id), and
         them."""
@@ -96,6 +101,22 @@ class PickPlacePipeline:
         """Forget the cached per-projection results (the per-bin place motions are kept)."""
         self._cache.clear()
 
+    @property
+    def oldest_cached_t_s(self) -> float:
+        """The earliest projection time with cached results (inf: none)."""
+        oldest = min((key[2] for key in self._cache), default=None)
+        return math.inf if oldest is None else oldest * self.config.projection_step_s
+
+    def forget_before(self, t_s: float) -> None:
+        """Forget the results of projections before ``t_s``: no plan can pick there any more.
+        Swept at most once per ``_SWEEP_STEPS`` grid steps, so a decision pays nothing."""
+        index = math.floor(t_s / self.config.projection_step_s)
+        if index < self._cache_from + _SWEEP_STEPS:
+            return
+        self._cache = {key: value for key, value in self._cache.items()
+                       if key[2] >= index}
+        self._cache_from = index
+
     def cached(self, kind: str, pg: ProjectedGrasp, compute: Callable[[], T]) -> T:
         """``compute()`` once per projected pose and ``kind``: one cache for the stages and
         the bounds (the grid-aligned projections recur from decision to decision)."""
@@ -103,7 +124,7 @@ class PickPlacePipeline:
         hit = self._cache.get(key, _MISS)
         if hit is _MISS:
             hit = compute()
-            if len(self._cache) > 50_000:  # bound memory on long runs
+            if len(self._cache) > _CACHE_MAX:  # a backstop: forget_before keeps it small
                 self._cache.clear()
             self._cache[key] = hit
         return hit  # type: ignore[return-value]

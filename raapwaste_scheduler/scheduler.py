@@ -43,6 +43,9 @@ from raapwaste_scheduler.records import (
 from raapwaste_scheduler.rules import Rule, get_rule
 from raapwaste_scheduler.screens import PlanBounds
 
+CACHE_KEEP_S = 10.0
+"""How long before a decision's start the pipeline keeps its per-projection results, s."""
+
 
 @dataclass(frozen=True)
 class DecisionStats:
@@ -184,6 +187,8 @@ class Scheduler:
             self._stats(rule, 0, 0, None, t0)
             return NoPlan(bad, kind=NoPlanKind.BAD_REQUEST)
         pruned = self.queue.prune(t_start_s, c.max_age_s, c.belt_speed_mps, self.downstream_x_m)
+        # A fresh request may start up to a plan's length before a pipelined one: keep that.
+        self.pipeline.forget_before(t_start_s - CACHE_KEEP_S)
         queued = [(rank, cand) for rank, cand in self.queue.snapshot()
                   if cand.object_id not in exclude]
         if not queued:

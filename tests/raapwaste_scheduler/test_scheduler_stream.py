@@ -3,13 +3,16 @@ each robot planning one plan after another from the previous plan's end state an
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from raapwaste_scheduler.assembly import plan_violation
 from raapwaste_scheduler.config import SchedulerConfig
+from raapwaste_scheduler.pipeline import _SWEEP_STEPS
 from raapwaste_scheduler.records import ManipulationPlan
-from raapwaste_scheduler.scheduler import Scheduler
+from raapwaste_scheduler.scheduler import CACHE_KEEP_S, Scheduler
 from tests.raapwaste_scheduler.scheduler_scenes import (
     REAL_ROBOTS,
     available,
@@ -40,3 +43,17 @@ def test_defaults_keep_planning_a_camera_fed_stream(name: str) -> None:
         assert np.allclose(plan.segments[0].trajectory.points[0].positions, q)
         assert plan_violation(plan, robot, world, config.collision_dt_s) is None
         q, t_s = plan.end_positions, plan.end_time_s
+
+
+def test_the_pipeline_forgets_the_projections_no_plan_can_pick_any_more() -> None:
+    """A long stream does not grow the per-projection cache: what lies before a decision's
+    start (less CACHE_KEEP_S, swept every few seconds) is forgotten."""
+    loaded = robot_and_world('delta')
+    assert loaded is not None
+    sched = Scheduler(*loaded, SchedulerConfig())
+    plans = run_stream(sched, 20)
+    last_start_s = plans[-1].t_request_s  # type: ignore[attr-defined]
+    sweep_s = _SWEEP_STEPS * sched.config.projection_step_s
+    assert sched.pipeline.oldest_cached_t_s >= last_start_s - CACHE_KEEP_S - sweep_s
+    sched.pipeline.forget_before(1e9)
+    assert sched.pipeline.oldest_cached_t_s == math.inf
