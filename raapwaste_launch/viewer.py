@@ -133,21 +133,24 @@ def _primitives(shapes: Iterable[CollisionShape], colour: Color) -> dict[str, li
     return out
 
 
-def _prism(outline: Sequence[tuple[float, float]], top_z: float,
-           colour: tuple[float, float, float], base_z: float = 0.0) -> TriangleListPrimitive:
-    """A piece's outline extruded from ``base_z`` (the belt) to its top: the triangles of its
-    sides and top (a fan: the outlines are convex hulls)."""
-    points: list[Point3] = []
+def prism_vertices(outline: Sequence[tuple[float, float]], top_z: float,
+                   base_z: float = 0.0) -> list[tuple[float, float, float]]:
+    """A piece's outline extruded from ``base_z`` (the belt) to its top: the vertices of the
+    triangles of its sides and top, three by three (a fan: the outlines are convex hulls)."""
+    vertices: list[tuple[float, float, float]] = []
     n = len(outline)
     for i in range(n):
         (x0, y0), (x1, y1) = outline[i], outline[(i + 1) % n]
-        for a, b, c in (((x0, y0, base_z), (x1, y1, base_z), (x1, y1, top_z)),
-                        ((x0, y0, 0.0), (x1, y1, top_z), (x0, y0, top_z))):
-            points += [Point3(x=a[0], y=a[1], z=a[2]), Point3(x=b[0], y=b[1], z=b[2]),
-                       Point3(x=c[0], y=c[1], z=c[2])]
+        vertices += [(x0, y0, base_z), (x1, y1, base_z), (x1, y1, top_z),
+                     (x0, y0, base_z), (x1, y1, top_z), (x0, y0, top_z)]
     for i in range(1, n - 1):
-        for x, y in (outline[0], outline[i], outline[i + 1]):
-            points.append(Point3(x=x, y=y, z=top_z))
+        vertices += [(x, y, top_z) for x, y in (outline[0], outline[i], outline[i + 1])]
+    return vertices
+
+
+def _prism(outline: Sequence[tuple[float, float]], top_z: float,
+           colour: tuple[float, float, float], base_z: float = 0.0) -> TriangleListPrimitive:
+    points = [Point3(x=x, y=y, z=z) for x, y, z in prism_vertices(outline, top_z, base_z)]
     r, g, b = colour
     return TriangleListPrimitive(points=points, color=Color(r=r, g=g, b=b, a=1.0))
 

@@ -16,7 +16,7 @@ from websockets.sync.client import connect
 
 from raapwaste_launch.headless import run_headless_trial
 from raapwaste_launch.trial import TrialOptions
-from raapwaste_launch.viewer import TOPICS, CellView
+from raapwaste_launch.viewer import TOPICS, CellView, prism_vertices
 from raapwaste_robots import load_cell
 from raapwaste_robots.loader import load_robot
 
@@ -90,3 +90,10 @@ def test_a_client_decodes_every_channel_of_a_short_trial() -> None:
     assert metrics[-1]['t_s'] > 10.0 and 'st_per_min' in metrics[-1]
     tree = received['/raapwaste/view/tree'][-1]
     assert 'tree' in tree and tree['tree']
+
+
+def test_a_held_piece_is_drawn_between_its_base_and_its_top() -> None:
+    outline = [(0.0, 0.0), (0.1, 0.0), (0.1, 0.05)]
+    vertices = prism_vertices(outline, top_z=0.5, base_z=0.42)
+    assert len(vertices) == 3 * (2 * len(outline) + len(outline) - 2)
+    assert {z for _, _, z in vertices} == {0.42, 0.5}
