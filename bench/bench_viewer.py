@@ -67,13 +67,10 @@ def watch_everything(port: int, stop: threading.Event) -> None:
 
 def headless_factor(duration_s: float, view: bool, folder: Path,
                     client: bool = False) -> float:
-    from raapwaste_launch.headless import run_headless_trial
-    from raapwaste_launch.viewer import CellView
-    from raapwaste_robots import load_cell
-    from raapwaste_robots.loader import load_robot
+    from raapwaste_launch.headless import run_headless_trial, trial_view
 
     options = TrialOptions(duration_s=duration_s, report_dir='')
-    cell_view = CellView(load_robot('ur5e'), load_cell(), port=0) if view else None
+    cell_view = trial_view(options, port=0) if view else None
     stop = threading.Event()
     watcher = None
     if cell_view is not None and client:

@@ -52,7 +52,7 @@ from raapwaste_perception.grasp import GraspGenerator
 from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.loader import load_cell, load_robot
 from raapwaste_robots.materials import SORTED_MATERIALS
-from raapwaste_robots.model import RobotModel
+from raapwaste_robots.model import CellDescription, RobotModel
 from raapwaste_robots.plans import Plan
 from raapwaste_runtime.quiet import VERBOSE_ENV
 from raapwaste_runtime.scoped import environment, stdout_fd_to
@@ -159,10 +159,7 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     names = {spec.name for spec in parameter_specs()}
     library = {k: v for k, v in sched_params.items() if k in names}
     library['rule'] = str(library.get('rule', options.rule)).lower()
-    robot = load_robot(str(sched_params['robot']), str(sched_params['gripper']),
-                       cell=str(sched_params['cell']),
-                       motion_profile=str(sched_params['motion_profile']))
-    cell = load_cell(name=str(sched_params['cell']))
+    robot, cell = _robot_and_cell(sched_params)
     scheduler = Scheduler(robot, CollisionWorld(cell, robot),
                           SchedulerConfig.from_parameters(library),
                           collision_factory=lambda: CollisionWorld(cell, robot))
@@ -178,6 +175,23 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     executor.on_plan = lambda plan: timeline.add_plan(options.robot, plan)
     return _Cell(world, settings, generator, scheduler, executor, ports, sorting,
                  MetricsAccumulator(bins), robot, timeline, [])
+
+
+def _robot_and_cell(sched_params: Mapping[str, Any]) -> tuple[RobotModel, CellDescription]:
+    """The robot and the cell the trial's scheduler plans for."""
+    robot = load_robot(str(sched_params['robot']), str(sched_params['gripper']),
+                       cell=str(sched_params['cell']),
+                       motion_profile=str(sched_params['motion_profile']))
+    return robot, load_cell(name=str(sched_params['cell']))
+
+
+def trial_view(options: TrialOptions, port: int = VIEW_PORT) -> CellView:
+    """The live view of the trial ``options`` describe: its robot, its cell, its scheduler's
+    projections (the caller closes it)."""
+    sched_params = node_parameters(options)['raapwaste_scheduler']
+    robot, cell = _robot_and_cell(sched_params)
+    return CellView(robot, cell, port, projections=(int(sched_params['projection_count']),
+                                                    float(sched_params['projection_step_s'])))
 
 
 def _live_view(cell: _Cell, view: CellView, out: IO[str] | None) -> HeadlessView:
@@ -408,11 +422,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         # pybullet prints its build time and URDF warnings on fd 1: with --json, stdout holds
         # the one JSON object only
-        view = None
-        if args.view:
-            from raapwaste_robots.loader import load_robot
-
-            view = CellView(load_robot(options.robot, options.gripper), load_cell(), VIEW_PORT)
+        view = trial_view(options) if args.view else None
         with stdout_fd_to(2) if args.json else contextlib.nullcontext(), \
                 environment(**{VERBOSE_ENV: '1'}) if args.verbose else contextlib.nullcontext():
             try:

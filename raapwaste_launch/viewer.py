@@ -192,6 +192,11 @@ class CellView:
                                              server_listener=_Listener())
         self.port = int(self._server.port)
 
+    @property
+    def cell(self) -> CellDescription:
+        """The cell drawn: its belt and bins."""
+        return self._cell
+
     def close(self) -> None:
         self._server.stop()
 

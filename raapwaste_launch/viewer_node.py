@@ -24,6 +24,7 @@ from raapwaste_msgs.msg import (
 from raapwaste_robots import load_cell
 from raapwaste_robots.loader import load_robot
 from raapwaste_robots.model import RobotConfigError
+from raapwaste_robots.selection import SELECTION_PARAMS
 from raapwaste_runtime.diagnostic_names import PLAN_TOPIC
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.parameters import ParamSpec, declare_parameters
@@ -34,6 +35,7 @@ VIEWER_PARAMS: tuple[ParamSpec, ...] = (
               read_only=True),
     ParamSpec('gripper', 'vacuum', 'Gripper kind.', choices=('vacuum', 'finger'),
               read_only=True),
+    *SELECTION_PARAMS,
     ParamSpec('port', 8765, 'Port of the Foxglove WebSocket server (0: any free port).', 0,
               65535, read_only=True),
     ParamSpec('host', '127.0.0.1', 'Address the server listens on (localhost: this machine '
@@ -65,8 +67,9 @@ class ViewerNode(Node):
         self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, True)])
         v = declare_parameters(self, VIEWER_PARAMS)
         try:
-            self._robot = load_robot(str(v['robot']), str(v['gripper']))
-            cell = load_cell()
+            self._robot = load_robot(str(v['robot']), str(v['gripper']), cell=str(v['cell']),
+                                     motion_profile=str(v['motion_profile']))
+            cell = load_cell(name=str(v['cell']))
         except RobotConfigError as exc:
             raise ConfigurationError(f'robot: {exc}') from exc
         self._speed = cell.belt_speed_mps

@@ -95,3 +95,5 @@ nodes:
     parameters:
       robot: ${robot}
       gripper: ${gripper}
+      cell: ${cell}
+      motion_profile: ${motion_profile}

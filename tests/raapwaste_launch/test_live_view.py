@@ -11,10 +11,11 @@ import time
 from collections import defaultdict
 from typing import Any
 
+import numpy as np
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from websockets.sync.client import connect
 
-from raapwaste_launch.headless import run_headless_trial
+from raapwaste_launch.headless import run_headless_trial, trial_view
 from raapwaste_launch.trial import TrialOptions
 from raapwaste_launch.viewer import TOPICS, CellView, prism_vertices
 from raapwaste_robots import load_cell
@@ -97,3 +98,18 @@ def test_a_held_piece_is_drawn_between_its_base_and_its_top() -> None:
     vertices = prism_vertices(outline, top_z=0.5, base_z=0.42)
     assert len(vertices) == 3 * (2 * len(outline) + len(outline) - 2)
     assert {z for _, _, z in vertices} == {0.42, 0.5}
+
+
+def test_the_view_draws_the_cell_the_trial_runs_in() -> None:
+    own = trial_view(TrialOptions(robot='ur5e'), port=0)
+    shared = trial_view(TrialOptions(robot='ur5e', cell='shared'), port=0)
+    try:
+        for view, name in ((own, 'ur5e'), (shared, 'shared')):
+            expected = load_cell(name=name).bins
+            assert view.cell.bins.keys() == expected.keys()
+            assert all(np.array_equal(view.cell.bins[b], expected[b]) for b in expected)
+        assert not all(np.array_equal(own.cell.bins[b], shared.cell.bins[b])
+                       for b in own.cell.bins)
+    finally:
+        own.close()
+        shared.close()
