@@ -29,6 +29,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from raapwaste_robots import load_cell  # noqa: E402
+from raapwaste_robots.loader import SHARED_CELL  # noqa: E402
 
 ROW_S = 120.0
 """Sim seconds per row of the timeline."""
@@ -137,7 +138,9 @@ def draw_timeline(report: Mapping[str, Any], path: Path, row_s: float = ROW_S) -
     rows = max(1, math.ceil(duration / row_s - 1e-9))
     row_height = 0.32 * (n_lanes + 1.4 * len(robots)) + 0.7
     fig, axes = plt.subplots(rows, 1, figsize=(16, rows * row_height + 1.4), squeeze=False)
-    right_bins = dict(load_cell().material_bins)  # config/cell.yaml: material -> its bin
+    # the trial's cell (config/cells/): material -> its bin
+    right_bins = dict(load_cell(name=str(report.get('trial', {}).get('cell') or SHARED_CELL))
+                      .material_bins)
     for i, ax in enumerate(axes[:, 0]):
         t0 = i * row_s
         _draw_row(ax, timeline, t0, t0 + row_s if rows > 1 else max(duration, 1e-3), lanes,
