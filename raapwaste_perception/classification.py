@@ -244,7 +244,7 @@ class TextureClassifier:
         return self.classify_features(extract_features(image, region, self.model.features))
 
 
-def make_estimator(groups: Sequence[int] | None = None, seed: int = 0) -> Any:
+def make_estimator(groups: Sequence[int] | None = None) -> Any:
     """The untrained estimator: standardised features -> RBF SVM, Platt-calibrated.
 
     ``groups`` (e.g. the source image of each sample) keep augmented copies of one piece in
@@ -256,7 +256,7 @@ def make_estimator(groups: Sequence[int] | None = None, seed: int = 0) -> Any:
     from sklearn.preprocessing import StandardScaler
     from sklearn.svm import SVC
 
-    svm = make_pipeline(StandardScaler(), SVC(C=3.0, gamma='scale', random_state=seed))
+    svm = make_pipeline(StandardScaler(), SVC(C=3.0, gamma='scale', random_state=0))
     cv: Any = 3
     if groups is not None:
         g = np.asarray(groups)

@@ -23,15 +23,6 @@ from raapwaste_scheduler.records import FloatArray, ManipulationPlan, PlanFailur
 from raapwaste_scheduler.screens import stacked_grasps
 
 
-@dataclass(frozen=True)
-class Reachable:
-    """An object's earliest pick from a start, by the cheap tests: its projection time and a
-    lower bound of the plan's end (absolute times)."""
-
-    t_pick_s: float
-    end_s: float
-
-
 def place_end_q(pipeline: PickPlacePipeline, bin_name: str) -> FloatArray | None:
     """Where a plan to ``bin_name`` leaves the robot at rest: the end of the bin's place
     motions (None when the pipeline cannot place there)."""
@@ -76,12 +67,13 @@ def start_after(ev: Evaluator, plan: ManipulationPlan) -> StartState:
                       plan.end_time_s + ev.pipeline.config.rule_pause_s)
 
 
-def earliest(ev: Evaluator, start: StartState, obj: ObjectCandidates,
-             window: Window) -> Reachable | None:
-    """The object's first projection from ``start`` (on the global grid, within the window and
-    the k projections a decision from there holds) that passes the pipeline's cheap tests
-    (stage 1, the approach's bound against the arrival), with the refined lower bound of its
-    plan's end; None when none does. One projection at a time: most pass at the first."""
+def earliest_end_s(ev: Evaluator, start: StartState, obj: ObjectCandidates,
+                   window: Window) -> float | None:
+    """The refined lower bound of the plan's end (absolute time) at the object's first
+    projection from ``start`` (on the global grid, within the window and the k projections a
+    decision from there holds) that passes the pipeline's cheap tests (stage 1, the approach's
+    bound against the arrival); None when none does. One projection at a time: most pass at
+    the first."""
     c = ev.pipeline.config
     t_first = max(start.t_s + c.min_lead_s, window.open_s)
     if not math.isfinite(t_first):
@@ -95,13 +87,5 @@ def earliest(ev: Evaluator, start: StartState, obj: ObjectCandidates,
         bound = ev.bounds.refined_bound_s(pg, start)
         ev.bounds_evaluated += 1
         if not isinstance(bound, PlanFailure):
-            return Reachable(pg.t_s, start.t_s + bound)
+            return start.t_s + bound
     return None
-
-
-def absorb(ev: Evaluator, other: Evaluator) -> None:
-    """Count what ``other`` evaluated in ``ev``'s statistics."""
-    ev.bounds_evaluated += other.bounds_evaluated
-    ev.candidates_evaluated += other.candidates_evaluated
-    for label, seconds in other.stage_time_s.items():
-        ev.stage_time_s[label] += seconds

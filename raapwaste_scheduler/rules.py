@@ -108,12 +108,12 @@ class LeastSlack:
             if tried >= _SLACK_TRIES:
                 break
             w = window[obj.candidate.object_id]
-            if horizon.earliest(ev, then, obj, w) is not None or \
-                    horizon.earliest(ev, ev.start, obj, w) is None:
+            if horizon.earliest_end_s(ev, then, obj, w) is not None or \
+                    horizon.earliest_end_s(ev, ev.start, obj, w) is None:
                 continue  # not lost after SPT's plan, or out of reach now anyway
             tried += 1
             plan = next(ev.by_duration([obj]), None)
-            if plan is not None and horizon.earliest(
+            if plan is not None and horizon.earliest_end_s(
                     ev, horizon.start_after(ev, plan), kept[0],
                     window[spt.object_id]) is not None:
                 return plan
@@ -157,14 +157,14 @@ class Lookahead:
                     oid = obj.candidate.object_id
                     if oid in path.picked:
                         continue
-                    reach = horizon.earliest(ev, path.start, obj, window[oid])
-                    if reach is None:
+                    end_s = horizon.earliest_end_s(ev, path.start, obj, window[oid])
+                    if end_s is None:
                         continue
                     q_end = horizon.place_end_q(ev.pipeline, ev.pipeline.bin_for(
                         obj.projections[0])) if obj.projections else None
                     if q_end is not None:
-                        grown.append(_Path(StartState(q_end, reach.end_s + c.rule_pause_s),
-                                           path.picked | {oid}, reach.end_s,
+                        grown.append(_Path(StartState(q_end, end_s + c.rule_pause_s),
+                                           path.picked | {oid}, end_s,
                                            oid if path.first < 0 else path.first))
             if not grown:
                 break
