@@ -91,8 +91,7 @@ def _bin_geometry(cell: CellDescription) -> list[CellProblem]:
         if pose[2, 2] < 1.0 - UPRIGHT_TOL:
             tilt_deg = np.degrees(np.arccos(np.clip(pose[2, 2], -1.0, 1.0)))
             problems.append(CellProblem(name, f'opening tilted {tilt_deg:.1f} deg from up'))
-        size, wall = cell.bin_sizes_m[name], cell.bin_walls_m.get(name, 0.0)
-        opening = size[:2] - 2 * wall
+        size, opening = cell.bin_sizes_m[name], cell.bin_opening_m(name)
         need = LARGEST_PIECE_M + 2 * OPENING_MARGIN_M
         if opening.min() < need:
             problems.append(CellProblem(name, f'opening {opening[0]:.3f} x {opening[1]:.3f} m '
@@ -146,7 +145,7 @@ def _places(cell: CellDescription, robot: RobotModel) -> list[CellProblem]:
         if not robot.limits.within(q):
             problems.append(CellProblem(name, 'place configuration beyond the joint limits'))
         tcp_in_bin = np.linalg.inv(pose) @ robot.fk(q)[:, 3]
-        inner = (cell.bin_sizes_m[name][:2] - 2 * cell.bin_walls_m.get(name, 0.0)) / 2
+        inner = cell.bin_opening_m(name) / 2
         if np.any(np.abs(tcp_in_bin[:2]) > inner - LARGEST_PIECE_M / 2):
             problems.append(CellProblem(name, f'place TCP {tcp_in_bin[:2].round(3).tolist()} m '
                                               'from the rim centre: a piece there overhangs '

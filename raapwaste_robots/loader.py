@@ -69,7 +69,12 @@ def available_cells(config_dir: Path | str | None = None) -> tuple[str, ...]:
 
 def motion_profiles(name: str, config_dir: Path | str | None = None) -> tuple[str, ...]:
     """The motion profiles of robot ``name``: ``default`` and its ``motion_profiles`` keys."""
-    sec = read_parameters(_config_dir(config_dir) / 'robots' / f'{name}.yaml', 'robot')
+    return _profiles_of(read_parameters(_config_dir(config_dir) / 'robots' / f'{name}.yaml',
+                                        'robot'))
+
+
+def _profiles_of(robot_section: Section) -> tuple[str, ...]:
+    sec = robot_section
     named = sec.section('motion_profiles').keys() if sec.has('motion_profiles') else []
     return (DEFAULT_MOTION_PROFILE, *named)
 
@@ -192,7 +197,7 @@ def load_robot(name: str, gripper: str = 'vacuum',
     if len(set(joint_names)) != len(joint_names):
         raise RobotConfigError(f"{path}: 'robot.joint_names' = {joint_names}: must be unique")
     n = len(joint_names)
-    profiles = motion_profiles(name, cdir)
+    profiles = _profiles_of(sec)
     if motion_profile not in profiles:
         raise RobotConfigError(f"{path}: no motion profile '{motion_profile}'; allowed: "
                                f'{profiles}')

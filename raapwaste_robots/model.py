@@ -326,3 +326,7 @@ class CellDescription:
     """Bin name -> wall thickness in m (the opening is the size less two walls)."""
     name: str = 'shared'
     """The cell's name (its file stem in ``config/cells/``)."""
+
+    def bin_opening_m(self, name: str) -> FloatArray:
+        """The inner size (x, y) of bin ``name``'s opening: its outer size less two walls."""
+        return self.bin_sizes_m[name][:2] - 2 * self.bin_walls_m.get(name, 0.0)

@@ -231,8 +231,9 @@ def build_cell(client: Any, config: SimConfig, cell: CellDescription,
         default = (config.bins.size_x_m, config.bins.size_y_m, config.bins.depth_m)
         size = tuple(cell.bin_sizes_m.get(name, default))
         built = any(n.startswith(f'{name}#') for n in static_names)
-        region, walls = add_bin(client, name, np.asarray(conveyor_T_bin), size,
-                                config.bins.wall_m, build=not built)
+        wall_m = cell.bin_walls_m.get(name, config.bins.wall_m)  # the cell's, as checked
+        region, walls = add_bin(client, name, np.asarray(conveyor_T_bin), size, wall_m,
+                                build=not built)
         regions.append(region)
         fixed.update({body: f'{name}#wall' for body in walls})
     for shape in robot.stand:
