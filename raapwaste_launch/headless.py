@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
+import functools
 import json
 import sys
 import time
@@ -253,7 +254,14 @@ def trial_stream(options: TrialOptions) -> list[GraspCandidate]:
 def seed_bound(options: TrialOptions) -> ClairvoyantBound:
     """The clairvoyant bound of a trial's seed: of :func:`trial_stream`, for the trial's
     scheduler and tree (what a graph trial's report carries; a headless trial's own stream is
-    the same)."""
+    the same). Computed once per process for the trials that differ only in their rule, their
+    pace or their report folder (a sweep's): none of these changes it."""
+    return _seed_bound(dataclasses.replace(options, rule=TrialOptions.rule, report_dir='',
+                                           real_time_factor=TrialOptions.real_time_factor))
+
+
+@functools.lru_cache(maxsize=16)
+def _seed_bound(options: TrialOptions) -> ClairvoyantBound:
     cell, stream = _idle_stream(options)
     return stream_bound(cell.scheduler, stream, options.duration_s, cell.sorting)
 

@@ -46,6 +46,12 @@ def test_the_idle_robots_stream_is_the_trials() -> None:
     assert idle.options == report('spt')['bound']['options']
 
 
+def test_a_seeds_bound_is_computed_once_for_all_rules() -> None:
+    first = seed_bound(replace(SHORT, rule='fifo', report_dir='a'))
+    assert seed_bound(replace(SHORT, rule='lookahead', report_dir='b')) is first
+    assert seed_bound(replace(SHORT, seed=SHORT.seed + 1)) is not first
+
+
 def test_the_stream_is_each_piece_once_in_detection_order() -> None:
     stream = trial_stream(replace(SHORT, duration_s=20.0))
     ids = [c.object_id for c in stream]
