@@ -33,7 +33,7 @@ def test_segmentation_iou_on_bright_materials(images) -> None:
     by = s.mean_iou_by_label()
     # measured 0.88 / 0.81 / 0.86; rubber (0.19) is as dark as the belt (open in issue 16)
     for label in ('brick', 'concrete', 'wood'):
-        assert by[label] > 0.75
+        assert by[label] > 0.8
     assert s.false_per_image < 1.0
 
 
