@@ -33,9 +33,9 @@ raapwaste_scheduler:
     parallel: serial              # serial | threads (threads ~= serial here: GIL-bound)
     workers: 2
     # The rules that look past the next pick (docs/SCHEDULING.md): lookahead plans H picks
-    # ahead, keeping `beam` sequences at each step; both assume the tree's pause between plans.
+    # ahead, keeping `beam` sequences at each step; both assume the tree's pause between plans
+    # (handover_margin_s, in config/common.yaml).
     lookahead_horizon: 3
     lookahead_beam: 2
-    rule_pause_s: 0.15            # = raapwaste_sorting_controller's handover_margin_s
     materials: [stone, wood, plastic]
     bins: [bin_stone, bin_wood, bin_plastic]

@@ -4,7 +4,7 @@ raapwaste_sorting_controller:
   ros__parameters:
     tick_rate_hz: 20.0          # results tick the tree at once (no waiting for the timer)
     plan_lead_s: 0.5            # fresh plan: start this long after now
-    handover_margin_s: 0.15     # pipelined plan: start this long after the current plan's end
+    # handover_margin_s: in config/common.yaml (the scheduler's rules assume the same pause)
     queue_next_plan: true       # the pipelined plan waits at the executor behind the running one
     handover_lag_factor: 2.5    # without the queue: or this times the measured end-to-result lag
     handover_lag_decay: 0.9

@@ -15,7 +15,7 @@ class SortingConfig:
 
     tick_rate_hz: float = 20.0
     plan_lead_s: float = 0.5
-    handover_margin_s: float = 0.3
+    handover_margin_s: float = 0.15
     handover_lag_factor: float = 2.5
     handover_lag_decay: float = 0.9
     min_start_lead_s: float = 0.02

@@ -42,7 +42,7 @@ RANGES: dict[str, tuple[float, float]] = {
     'downstream_margin_m': (-1.0, 1.0),
     'lookahead_horizon': (1, 10),
     'lookahead_beam': (1, 10),
-    'rule_pause_s': (0.0, 10.0),
+    'handover_margin_s': (0.0, 10.0),
 }
 
 
@@ -90,8 +90,8 @@ class SchedulerConfig:
         lookahead_horizon: H, the picks the lookahead rule plans ahead (1: SPT's).
         lookahead_beam: Sequences the lookahead rule keeps at each step, and its first picks
             by duration.
-        rule_pause_s: The pause between two plans the slack and lookahead rules assume (the
-            sorting controller's handover_margin_s).
+        handover_margin_s: The pause between two plans the slack and lookahead rules assume:
+            the sorting controller's, which shares the parameter (config/common.yaml).
         material_bins: Material name -> bin name.
     """
 
@@ -120,7 +120,7 @@ class SchedulerConfig:
     downstream_margin_m: float = 0.0
     lookahead_horizon: int = 3
     lookahead_beam: int = 2
-    rule_pause_s: float = 0.15
+    handover_margin_s: float = 0.15
     material_bins: Mapping[str, str] = field(default_factory=lambda: {
         'stone': 'bin_stone', 'wood': 'bin_wood', 'plastic': 'bin_plastic'})
 

@@ -2,7 +2,7 @@
 plan, each object's deadline in the decision's horizon, and its earliest pick from a start by
 the pipeline's cheap tests and bounds (no motion sampled).
 
-The hypothetical starts are the robot at rest at a plan's end state, ``rule_pause_s`` after
+The hypothetical starts are the robot at rest at a plan's end state, ``handover_margin_s`` after
 its end (the tree's pause between pipelined plans); their projections lie on the same global
 grid as the decision's, so the pipeline's per-projection cache (stage 1, the bounds) serves
 them all, and the decision's workspace windows bound where to look.
@@ -62,9 +62,9 @@ def windows(ev: Evaluator) -> dict[int, Window]:
 
 
 def start_after(ev: Evaluator, plan: ManipulationPlan) -> StartState:
-    """The robot at rest at ``plan``'s end state, ``rule_pause_s`` after its end."""
+    """The robot at rest at ``plan``'s end state, ``handover_margin_s`` after its end."""
     return StartState(np.asarray(plan.end_positions, dtype=float),
-                      plan.end_time_s + ev.pipeline.config.rule_pause_s)
+                      plan.end_time_s + ev.pipeline.config.handover_margin_s)
 
 
 def earliest_end_s(ev: Evaluator, start: StartState, obj: ObjectCandidates,

@@ -42,8 +42,8 @@ _DESCRIPTIONS: dict[str, str] = {
     'lookahead_horizon': 'H: picks the lookahead rule plans ahead (1: as SPT).',
     'lookahead_beam': 'Sequences the lookahead rule keeps at each step, and its first picks '
                       'by duration.',
-    'rule_pause_s': "Pause between two plans the slack and lookahead rules assume (the "
-                    "sorting controller's handover_margin_s), s.",
+    'handover_margin_s': "Pause between two plans the slack and lookahead rules assume (the "
+                         "sorting controller's, from config/common.yaml), s.",
 }
 
 

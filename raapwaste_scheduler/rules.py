@@ -163,7 +163,7 @@ class Lookahead:
                     q_end = horizon.place_end_q(ev.pipeline, ev.pipeline.bin_for(
                         obj.projections[0])) if obj.projections else None
                     if q_end is not None:
-                        grown.append(_Path(StartState(q_end, end_s + c.rule_pause_s),
+                        grown.append(_Path(StartState(q_end, end_s + c.handover_margin_s),
                                            path.picked | {oid}, end_s,
                                            oid if path.first < 0 else path.first))
             if not grown:

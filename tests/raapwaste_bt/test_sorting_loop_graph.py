@@ -58,7 +58,7 @@ def test_objects_are_sorted_with_pipelined_plans(ros_domain: int, rclpy_context:
         NodeProcess(EXECUTOR_COMMAND + ['-p', 'timeout_margin_s:=2.0'], 'raapwaste_executor',
                     tmp_path),
         NodeProcess([sys.executable, '-m', 'raapwaste_bt.node', '--ros-args', '--params-file',
-                     'config/sorting_controller.yaml', '-p', 'use_sim_time:=true'],
+                     'config/common.yaml', '--params-file', 'config/sorting_controller.yaml'],
                     'sorting_controller', tmp_path)]
     node = rclpy.create_node('fake_scheduler', context=rclpy_context)
     planned: list[tuple[Any, Any]] = []
@@ -94,8 +94,8 @@ def test_objects_are_sorted_with_pipelined_plans(ros_domain: int, rclpy_context:
         # Later plans were asked for from the previous plan's end state, at its end time
         # plus the handover margin (or more: the margin grows with the measured lag), while
         # it ran (a loaded machine may drop one in time).
-        margin_s = yaml.safe_load((REPO / 'config' / 'sorting_controller.yaml').read_text())[
-            'raapwaste_sorting_controller']['ros__parameters']['handover_margin_s']
+        margin_s = yaml.safe_load((REPO / 'config' / 'common.yaml').read_text())[
+            '/**']['ros__parameters']['handover_margin_s']
         pipelined = 0
         for (_, previous), (request, _) in zip(planned, planned[1:], strict=False):
             last = previous.segments[-1]
