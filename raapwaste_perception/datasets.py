@@ -18,7 +18,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from raapwaste_perception.errors import DatasetError
-from raapwaste_perception.segmentation import Instance
 from raapwaste_runtime.paths import REPO
 
 FloatArray = NDArray[np.float64]
@@ -89,13 +88,3 @@ def polygon_mask(points_px: FloatArray, shape: tuple[int, int]) -> NDArray[np.bo
     mask = np.zeros(shape, np.uint8)
     cv2.fillPoly(mask, [np.round(points_px).astype(np.int32)], 1)
     return mask.astype(bool)
-
-
-def polygon_instance(points_px: FloatArray, shape: tuple[int, int]) -> Instance:
-    """An :class:`Instance` from a hand-drawn polygon, to classify ground-truth regions."""
-    full = polygon_mask(points_px, shape)
-    rows, cols = np.nonzero(full)
-    r0, r1, c0, c1 = rows.min(), rows.max() + 1, cols.min(), cols.max() + 1
-    return Instance(contour_px=np.round(points_px).astype(np.int32),
-                    bbox=(int(c0), int(r0), int(c1 - c0), int(r1 - r0)),
-                    mask=full[r0:r1, c0:c1], area_px=int(full.sum()), touches_border=False)

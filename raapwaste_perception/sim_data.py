@@ -19,7 +19,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from raapwaste_perception.projection import BeltProjector, CameraIntrinsics
-from raapwaste_perception.segmentation import Instance
 
 _STAND_IN_URDF = """<?xml version="1.0"?>
 <robot name="perception_stand_in">
@@ -113,19 +112,6 @@ def render_frame(world: object, margin_px: int = 3) -> SimFrame:
                                      full))
     return SimFrame(float(frame.stamp_s), np.ascontiguousarray(frame.rgb[:, :, ::-1]),
                     tuple(truths))
-
-
-def mask_instance(mask: NDArray[np.bool_]) -> Instance:
-    """An :class:`Instance` of a full-image mask (contour from OpenCV), to classify truth."""
-    import cv2
-
-    rows, cols = np.nonzero(mask)
-    r0, r1, c0, c1 = rows.min(), rows.max() + 1, cols.min(), cols.max() + 1
-    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL,
-                                   cv2.CHAIN_APPROX_SIMPLE)
-    c = max(contours, key=cv2.contourArea)[:, 0, :].astype(np.int32)
-    return Instance(contour_px=c, bbox=(int(c0), int(r0), int(c1 - c0), int(r1 - r0)),
-                    mask=mask[r0:r1, c0:c1], area_px=int(mask.sum()), touches_border=False)
 
 
 def scattered_scenes(n_scenes: int, seed: int, per_scene: int = 6) -> Iterator[SimFrame]:
