@@ -30,8 +30,7 @@ class HeadlessView:
         view.show_cell(0.0)
 
     def on_grasp(self, grasp: GraspCandidate) -> None:
-        self._grasps[grasp.object_id] = GraspView(grasp.object_id, grasp.x_m, grasp.y_m,
-                                                  grasp.z_m, grasp.yaw_rad, grasp.t_detect_s)
+        self._grasps[grasp.object_id] = GraspView.of(grasp)
 
     def on_plan(self, plan: Plan) -> None:
         self._grasps.pop(plan.object_id, None)

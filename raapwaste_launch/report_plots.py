@@ -28,12 +28,12 @@ from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
+from raapwaste_launch.palette import MATERIAL_RGB, UNKNOWN_RGB  # noqa: E402
 from raapwaste_robots import load_cell  # noqa: E402
 from raapwaste_robots.loader import SHARED_CELL  # noqa: E402
 
 ROW_S = 120.0
 """Sim seconds per row of the timeline."""
-MATERIAL_COLOURS = {'stone': '#8c8c8c', 'wood': '#b07a46', 'plastic': '#3b8fd6'}
 SEGMENT_KINDS = {  # the plan's segment names -> the lane's kinds
     'approach': 'approach', 'tracking': 'tracking', 'retreat': 'retreat',
     'pre_place': 'transfer', 'place_approach': 'release', 'place_retreat': 'release',
@@ -81,7 +81,7 @@ def _draw_row(ax: Axes, timeline: Mapping[str, Any], t0: float, t1: float,
     robot_y = {name: -1.2 - 1.1 * i for i, name in enumerate(robots)}
     for piece, lane, span in zip(timeline['pieces'], lanes, intervals):
         y = n_lanes - 1 - lane
-        colour = MATERIAL_COLOURS.get(piece['material'], '#666666')
+        colour = MATERIAL_RGB.get(piece['material'], UNKNOWN_RGB)
         ax.plot(span, [y, y], color=colour, linewidth=0.8, linestyle=':', zorder=1)
         window = (piece.get('windows_s') or {}).get(first_robot)
         if window is not None:
@@ -149,7 +149,7 @@ def draw_timeline(report: Mapping[str, Any], path: Path, row_s: float = ROW_S) -
             ax.set_xlabel('sim time [s]', fontsize=9)
     fig.suptitle(_title(report, 'timeline'), fontsize=11, y=0.995)
     handles: list[Any] = [Patch(color=c, alpha=0.55, label=f'{m}: pickable window')
-                          for m, c in MATERIAL_COLOURS.items()]
+                          for m, c in MATERIAL_RGB.items()]
     handles += [Line2D([], [], marker='^', color='#1a9641', ls='', label='grasped'),
                 Line2D([], [], marker='x', color='#d7191c', ls='', mew=1.8, label='missed'),
                 Line2D([], [], marker='s', color='#1a9641', ls='', label='in its bin'),

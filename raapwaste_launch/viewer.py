@@ -50,14 +50,14 @@ from foxglove.messages import (
 )
 from scipy.spatial.transform import Rotation
 
+from raapwaste_launch.palette import MATERIAL_RGB, UNKNOWN_RGB
 from raapwaste_robots.model import CellDescription, CollisionShape, RobotModel, ShapeKind
+from raapwaste_scheduler.records import GraspCandidate
 
 FRAME = 'conveyor'
 TOPICS = ('/raapwaste/view/cell', '/raapwaste/view/robot', '/raapwaste/view/pieces',
           '/raapwaste/view/grasps', '/raapwaste/view/plan', '/camera/image',
           '/raapwaste/view/metrics', '/raapwaste/view/tree')
-MATERIAL_COLOURS = {'stone': (0.55, 0.55, 0.55), 'wood': (0.69, 0.48, 0.27),
-                    'plastic': (0.23, 0.56, 0.84)}
 _GREY = Color(r=0.35, g=0.37, b=0.4, a=1.0)
 _BIN = Color(r=0.25, g=0.5, b=0.3, a=0.45)
 _ROBOT = Color(r=0.95, g=0.6, b=0.1, a=1.0)
@@ -91,6 +91,12 @@ class GraspView:
     z_m: float
     yaw_rad: float
     stamp_s: float
+
+    @staticmethod
+    def of(grasp: GraspCandidate) -> GraspView:
+        """The view of the scheduler's grasp record (at its detection time)."""
+        return GraspView(grasp.object_id, grasp.x_m, grasp.y_m, grasp.z_m, grasp.yaw_rad,
+                         grasp.t_detect_s)
 
 
 def _stamp(t_s: float) -> Timestamp:
@@ -242,8 +248,8 @@ class CellView:
                 outline = tuple((x - cx + tcp_m[0], y - cy + tcp_m[1]) for x, y in outline)
                 base_z, top_z = tcp_m[2] - piece.top_z_m, tcp_m[2]
             if len(outline) >= 3:
-                triangles.append(_prism(outline, top_z, MATERIAL_COLOURS.get(
-                    piece.material, (0.8, 0.2, 0.8)), base_z))
+                triangles.append(_prism(outline, top_z, MATERIAL_RGB.get(
+                    piece.material, UNKNOWN_RGB), base_z))
         self._publish(TOPICS[2], t_s, [self._entity(t_s, 'pieces', triangles=triangles)])
 
     def show_grasps(self, t_s: float, grasps: Iterable[GraspView],

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -29,6 +28,7 @@ from raapwaste_runtime.diagnostic_names import PLAN_TOPIC
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.parameters import ParamSpec, declare_parameters
 from raapwaste_runtime.stamps import time_to_s
+from raapwaste_scheduler.conversions import grasp_from_msg
 
 VIEWER_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('robot', 'ur5e', 'Robot model (config/robots/<robot>.yaml): its links and TCP.',
@@ -138,11 +138,11 @@ class ViewerNode(Node):
 
     def _on_grasps(self, msg: GraspCandidateArray) -> None:
         for c in msg.candidates:
-            q = c.pose.orientation
-            yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-            self._grasps[int(c.object_id)] = GraspView(
-                int(c.object_id), float(c.pose.position.x), float(c.pose.position.y),
-                float(c.pose.position.z), yaw, time_to_s(c.header.stamp))
+            grasp = grasp_from_msg(c)
+            if isinstance(grasp, str):  # the scheduler refuses it too: nothing to draw
+                self.get_logger().debug(f'grasp not drawn: {grasp}')
+                continue
+            self._grasps[grasp.object_id] = GraspView.of(grasp)
 
     def _on_plan(self, msg: ManipulationPlan) -> None:
         path = [tuple(p.positions) for s in msg.segments for p in s.trajectory.points]
