@@ -199,7 +199,6 @@ def segment_spans_from_plan_msg(msg: ManipulationPlan) -> list[SegmentSpan]:
     for segment in msg.segments:
         start = time_to_s(segment.trajectory.header.stamp)
         points = segment.trajectory.points
-        duration = (points[-1].time_from_start.sec + points[-1].time_from_start.nanosec * 1e-9
-                    if points else 0.0)
+        duration = time_to_s(points[-1].time_from_start) if points else 0.0
         spans.append(SegmentSpan(segment.name, start, start + duration, int(msg.object_id)))
     return spans
