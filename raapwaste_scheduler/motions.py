@@ -104,6 +104,9 @@ class Draft:
     place: PlaceMotion
     duration_s: float
     """The plan's duration if the direct pre-place motion is free, else a lower bound."""
+    full_retreat: JointSamples | None = None
+    """The whole lift to rest when ``retreat`` is its blended cut (the fallback if the moving
+    transfer collides); None when ``retreat`` is the whole lift."""
 
 
 class ToolPath(NamedTuple):

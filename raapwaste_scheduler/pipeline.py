@@ -541,14 +541,14 @@ class PickPlacePipeline:
         lift = self.retreat(pg, track.q[-1], check_collision=False)
         if isinstance(lift, PlanFailure):
             return lift
-        pre = None
+        pre, full_lift = None, None
         if self.retreat_blend_s > 0.0:  # the transfer takes over from the moving lift
             cut = self.blended(lift)
             moving = tj.ruckig_motion(cut.q[-1], place.q_above, self.robot.limits,
                                       self.config.cartesian_dt_s, qd0=cut.qd[-1],
                                       qdd0=cut.qdd[-1])
             if isinstance(moving, JointSamples):
-                lift, pre = cut, moving
+                lift, pre, full_lift = cut, moving, lift
         if pre is None:
             direct = self.direct_pre_place(lift.q[-1], place.q_above)
             pre = direct if isinstance(direct, JointSamples) else None
@@ -557,7 +557,8 @@ class PickPlacePipeline:
             self.pre_place_bound_s(pg, reach.retreat_bound_q, place)
         duration = (pg.t_s - self.config.descent_duration_s - start.t_s +
                     track.duration_s + lift.duration_s + tail + place.duration_s)
-        return Draft(pg, start, reach, delay, approach, track, lift, pre, place, duration)
+        return Draft(pg, start, reach, delay, approach, track, lift, pre, place, duration,
+                     full_lift)
 
     def verify(self, draft: Draft, rule: str = '') -> ManipulationPlan | PlanFailure:
         """Collision checks of the draft's motions (approach, tracking, retreat, pre-place;
@@ -577,12 +578,12 @@ class PickPlacePipeline:
         if draft.pre_place is not None and \
                 self._check_collision(Stage.PRE_PLACE, draft.pre_place, pg) is None:
             pre = draft.pre_place
-        elif len(lift.t_s) < len(self.retreat_path.t_s):
+        elif draft.full_retreat is not None:
             # a blended transfer that collides: the whole lift to rest, then rest to rest
-            full = self.retreat(pg, draft.tracking.q[-1])
-            if isinstance(full, PlanFailure):
-                return full
-            lift = full
+            lift = draft.full_retreat
+            bad = self._check_collision(Stage.RETREAT, lift, pg)
+            if bad is not None:
+                return bad
             pre = self.pre_place(lift.q[-1], draft.place.q_above, pg)
         else:
             pre = self.planned_pre_place(draft.retreat.q[-1], draft.place.q_above, pg)

@@ -4,6 +4,8 @@ transfer at rest; the bound of a moving start holds for any start state."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -12,7 +14,7 @@ from raapwaste_robots.model import JointLimits
 from raapwaste_scheduler import trajectory as tj
 from raapwaste_scheduler.motions import StartState
 from raapwaste_scheduler.projection import project, projection_times
-from raapwaste_scheduler.records import ManipulationPlan
+from raapwaste_scheduler.records import ManipulationPlan, PlanFailure, Stage
 from tests.raapwaste_scheduler.scheduler_scenes import grasp, scheduler
 
 
@@ -59,3 +61,36 @@ def test_the_moving_start_bound_never_exceeds_ruckigs_duration_from_any_state() 
             continue
         bound = float(tj.min_moving_to_rest_joint_s(np.array([q1 - q0]), limits)[0])
         assert bound <= motion.duration_s + 1e-9
+
+
+def test_a_blended_transfer_that_collides_falls_back_to_the_whole_lift_at_rest() -> None:
+    """When the moving transfer collides, the plan lifts all the way to rest and transfers
+    from there: the lift at rest of the unblended plan, within limits."""
+    sched = scheduler('ur5e', rule='spt', retreat_blend_fraction=0.5)
+    pipe = sched.pipeline
+    check = pipe._check_collision
+    refused = []
+
+    def moving_transfer_collides(stage: Stage, samples: Any, pg: Any) -> Any:
+        if stage is Stage.PRE_PLACE and abs(samples.qd[0]).max() > 0.1:
+            refused.append(samples)
+            return PlanFailure(stage, 'collides (test)')
+        return check(stage, samples, pg)
+
+    pipe._check_collision = moving_transfer_collides  # type: ignore[method-assign]
+    c = sched.config
+    start = StartState(sched.robot.home, 0.0)
+    for pg in project(grasp(1, -0.3, 0.0), projection_times(c.min_lead_s, c.projection_count,
+                                                            c.projection_step_s),
+                      c.belt_speed_mps):
+        plan = pipe.plan(pg, start)
+        if isinstance(plan, ManipulationPlan):
+            break
+    else:
+        raise AssertionError('no plan')
+    assert refused
+    at_rest = {s.name: s for s in _first_plan(0.0).segments}['retreat'].trajectory
+    retreat = {s.name: s for s in plan.segments}['retreat'].trajectory
+    assert retreat.duration_s == pytest.approx(at_rest.duration_s)
+    assert np.max(np.abs(retreat.points[-1].velocities)) < 1e-9  # at rest
+    assert plan_limit_violation(plan, sched.robot.joint_names, sched.robot.limits) is None
