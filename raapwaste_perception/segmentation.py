@@ -260,27 +260,47 @@ class BeltSegmenter:
         self.background = background
         self.roi = None if roi is None else np.asarray(roi, dtype=bool)
         self._roi_u8 = None if self.roi is None else self.roi.astype(np.uint8) * 255
+        # The belt model and the ROI at the working resolution, normalised: they change only
+        # with the frame size or when the background learns, not with every frame.
+        self._prepared: tuple[tuple[int, ...], object, UInt8Image | None,
+                              NDArray[np.uint8] | None] | None = None
 
     def _working(self, image: UInt8Image) -> tuple[UInt8Image, UInt8Image | None,
                                                    NDArray[np.uint8] | None]:
         """The frame, the belt model and the ROI at the working resolution, normalised."""
         cfg = self.config
-        model = self.background.model if self.background is not None else None
-        roi = self._roi_u8
+        model, roi = self._prepared_model_and_roi(image.shape)
         if cfg.work_scale < 1.0:
-            w = max(1, round(image.shape[1] * cfg.work_scale))
-            h = max(1, round(image.shape[0] * cfg.work_scale))
-            image = cv2.resize(image, (w, h), interpolation=cv2.INTER_AREA)
-            if model is not None:
-                model = cv2.resize(model, (w, h), interpolation=cv2.INTER_AREA)
-            if roi is not None:
-                roi = cv2.resize(roi, (w, h), interpolation=cv2.INTER_NEAREST)
+            image = cv2.resize(image, self._working_size(image.shape),
+                               interpolation=cv2.INTER_AREA)
         if cfg.normalise:
-            outside = None if roi is None else roi == 0
-            image = normalise_to_belt(image, belt_colour(image, outside))
-            if model is not None:
-                model = normalise_to_belt(model, belt_colour(model, outside))
+            image = normalise_to_belt(image, belt_colour(image, None if roi is None
+                                                         else roi == 0))
         return image, model, roi
+
+    def _working_size(self, shape: tuple[int, ...]) -> tuple[int, int]:
+        scale = self.config.work_scale
+        return max(1, round(shape[1] * scale)), max(1, round(shape[0] * scale))
+
+    def _prepared_model_and_roi(self, shape: tuple[int, ...]) -> tuple[
+            UInt8Image | None, NDArray[np.uint8] | None]:
+        source = self.background.model if self.background is not None else None
+        cached = self._prepared
+        if cached is not None and cached[0] == shape and cached[1] is source:
+            return cached[2], cached[3]
+        cfg = self.config
+        model, roi = source, self._roi_u8
+        if cfg.work_scale < 1.0:
+            size = self._working_size(shape)
+            if model is not None:
+                model = cv2.resize(model, size, interpolation=cv2.INTER_AREA)
+            if roi is not None:
+                roi = cv2.resize(roi, size, interpolation=cv2.INTER_NEAREST)
+        if cfg.normalise and model is not None:
+            model = normalise_to_belt(model, belt_colour(model, None if roi is None
+                                                         else roi == 0))
+        self._prepared = (tuple(shape), source, model, roi)
+        return model, roi
 
     def foreground(self, image: UInt8Image) -> NDArray[np.uint8]:
         """Binary (0/255) foreground mask after threshold, morphology and hole filling, at the
