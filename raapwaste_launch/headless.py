@@ -47,7 +47,7 @@ from raapwaste_launch.headless_ports import HeadlessPorts, InProcessExecutor
 from raapwaste_launch.headless_view import VIEW_PERIOD_S, HeadlessView
 from raapwaste_launch.progress import ProgressReport
 from raapwaste_launch.trial import TRIAL_DESCRIPTION, TrialOptions, add_trial_arguments, summary
-from raapwaste_launch.viewer import CellView
+from raapwaste_launch.viewer import VIEW_PORT, CellView
 from raapwaste_perception.config import grasp_config
 from raapwaste_perception.grasp import GraspGenerator
 from raapwaste_robots.collision import CollisionWorld
@@ -77,8 +77,6 @@ from raapwaste_sim.timeline import TimelineRecorder
 from raapwaste_sim.world import SimWorld
 
 MODE = 'headless (one process, no DDS)'
-VIEW_PORT = 8765
-"""The live view's port on localhost (Foxglove's default)."""
 SAMPLE_PERIOD_S = 1.0
 """Sim seconds between the timeline's samples of ST and SR (the metrics node's publish period)."""
 SIM_NODE = 'raapwaste_sim'

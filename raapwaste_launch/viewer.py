@@ -55,6 +55,8 @@ from raapwaste_robots.model import CellDescription, CollisionShape, RobotModel, 
 from raapwaste_scheduler.records import GraspCandidate
 
 FRAME = 'conveyor'
+VIEW_PORT = 8765
+"""The live view's port on localhost (Foxglove's default)."""
 TOPICS = ('/raapwaste/view/cell', '/raapwaste/view/robot', '/raapwaste/view/pieces',
           '/raapwaste/view/grasps', '/raapwaste/view/plan', '/camera/image',
           '/raapwaste/view/metrics', '/raapwaste/view/tree')
@@ -172,7 +174,7 @@ class CellView:
         projections: ``(k, dt_s)`` of the grasps' projections along the belt (the scheduler's).
     """
 
-    def __init__(self, robot: RobotModel, cell: CellDescription, port: int = 8765,
+    def __init__(self, robot: RobotModel, cell: CellDescription, port: int = VIEW_PORT,
                  host: str = '127.0.0.1', projections: tuple[int, float] = (24, 0.2),
                  name: str = 'RaapWaste') -> None:
         self._robot = robot

@@ -12,7 +12,7 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import String
 
-from raapwaste_launch.viewer import TOPICS, CellView, GraspView, PieceView
+from raapwaste_launch.viewer import TOPICS, VIEW_PORT, CellView, GraspView, PieceView
 from raapwaste_msgs.msg import (
     DetectedObjectArray,
     GraspCandidateArray,
@@ -36,7 +36,7 @@ VIEWER_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('gripper', 'vacuum', 'Gripper kind.', choices=('vacuum', 'finger'),
               read_only=True),
     *SELECTION_PARAMS,
-    ParamSpec('port', 8765, 'Port of the Foxglove WebSocket server (0: any free port).', 0,
+    ParamSpec('port', VIEW_PORT, 'Port of the Foxglove WebSocket server (0: any free port).', 0,
               65535, read_only=True),
     ParamSpec('host', '127.0.0.1', 'Address the server listens on (localhost: this machine '
               'only).', read_only=True),
