@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
+import functools
 import json
 import sys
 import time
@@ -46,13 +47,13 @@ from raapwaste_launch.headless_ports import HeadlessPorts, InProcessExecutor
 from raapwaste_launch.headless_view import VIEW_PERIOD_S, HeadlessView
 from raapwaste_launch.progress import ProgressReport
 from raapwaste_launch.trial import TRIAL_DESCRIPTION, TrialOptions, add_trial_arguments, summary
-from raapwaste_launch.viewer import CellView
+from raapwaste_launch.viewer import VIEW_PORT, CellView
 from raapwaste_perception.config import grasp_config
 from raapwaste_perception.grasp import GraspGenerator
 from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.loader import load_cell, load_robot
 from raapwaste_robots.materials import SORTED_MATERIALS
-from raapwaste_robots.model import RobotModel
+from raapwaste_robots.model import CellDescription, RobotModel
 from raapwaste_robots.plans import Plan
 from raapwaste_runtime.quiet import VERBOSE_ENV
 from raapwaste_runtime.scoped import environment, stdout_fd_to
@@ -76,8 +77,6 @@ from raapwaste_sim.timeline import TimelineRecorder
 from raapwaste_sim.world import SimWorld
 
 MODE = 'headless (one process, no DDS)'
-VIEW_PORT = 8765
-"""The live view's port on localhost (Foxglove's default)."""
 SAMPLE_PERIOD_S = 1.0
 """Sim seconds between the timeline's samples of ST and SR (the metrics node's publish period)."""
 SIM_NODE = 'raapwaste_sim'
@@ -159,10 +158,7 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     names = {spec.name for spec in parameter_specs()}
     library = {k: v for k, v in sched_params.items() if k in names}
     library['rule'] = str(library.get('rule', options.rule)).lower()
-    robot = load_robot(str(sched_params['robot']), str(sched_params['gripper']),
-                       cell=str(sched_params['cell']),
-                       motion_profile=str(sched_params['motion_profile']))
-    cell = load_cell(name=str(sched_params['cell']))
+    robot, cell = _robot_and_cell(sched_params)
     scheduler = Scheduler(robot, CollisionWorld(cell, robot),
                           SchedulerConfig.from_parameters(library),
                           collision_factory=lambda: CollisionWorld(cell, robot))
@@ -178,6 +174,23 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     executor.on_plan = lambda plan: timeline.add_plan(options.robot, plan)
     return _Cell(world, settings, generator, scheduler, executor, ports, sorting,
                  MetricsAccumulator(bins), robot, timeline, [])
+
+
+def _robot_and_cell(sched_params: Mapping[str, Any]) -> tuple[RobotModel, CellDescription]:
+    """The robot and the cell the trial's scheduler plans for."""
+    robot = load_robot(str(sched_params['robot']), str(sched_params['gripper']),
+                       cell=str(sched_params['cell']),
+                       motion_profile=str(sched_params['motion_profile']))
+    return robot, load_cell(name=str(sched_params['cell']))
+
+
+def trial_view(options: TrialOptions, port: int = VIEW_PORT) -> CellView:
+    """The live view of the trial ``options`` describe: its robot, its cell, its scheduler's
+    projections (the caller closes it)."""
+    sched_params = node_parameters(options)['raapwaste_scheduler']
+    robot, cell = _robot_and_cell(sched_params)
+    return CellView(robot, cell, port, projections=(int(sched_params['projection_count']),
+                                                    float(sched_params['projection_step_s'])))
 
 
 def _live_view(cell: _Cell, view: CellView, out: IO[str] | None) -> HeadlessView:
@@ -239,7 +252,14 @@ def trial_stream(options: TrialOptions) -> list[GraspCandidate]:
 def seed_bound(options: TrialOptions) -> ClairvoyantBound:
     """The clairvoyant bound of a trial's seed: of :func:`trial_stream`, for the trial's
     scheduler and tree (what a graph trial's report carries; a headless trial's own stream is
-    the same)."""
+    the same). Computed once per process for the trials that differ only in their rule, their
+    pace or their report folder (a sweep's): none of these changes it."""
+    return _seed_bound(dataclasses.replace(options, rule=TrialOptions.rule, report_dir='',
+                                           real_time_factor=TrialOptions.real_time_factor))
+
+
+@functools.lru_cache(maxsize=16)
+def _seed_bound(options: TrialOptions) -> ClairvoyantBound:
     cell, stream = _idle_stream(options)
     return stream_bound(cell.scheduler, stream, options.duration_s, cell.sorting)
 
@@ -408,11 +428,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         # pybullet prints its build time and URDF warnings on fd 1: with --json, stdout holds
         # the one JSON object only
-        view = None
-        if args.view:
-            from raapwaste_robots.loader import load_robot
-
-            view = CellView(load_robot(options.robot, options.gripper), load_cell(), VIEW_PORT)
+        view = trial_view(options) if args.view else None
         with stdout_fd_to(2) if args.json else contextlib.nullcontext(), \
                 environment(**{VERBOSE_ENV: '1'}) if args.verbose else contextlib.nullcontext():
             try:

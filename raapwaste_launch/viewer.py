@@ -50,14 +50,16 @@ from foxglove.messages import (
 )
 from scipy.spatial.transform import Rotation
 
+from raapwaste_launch.palette import MATERIAL_RGB, UNKNOWN_RGB
 from raapwaste_robots.model import CellDescription, CollisionShape, RobotModel, ShapeKind
+from raapwaste_scheduler.records import GraspCandidate
 
 FRAME = 'conveyor'
+VIEW_PORT = 8765
+"""The live view's port on localhost (Foxglove's default)."""
 TOPICS = ('/raapwaste/view/cell', '/raapwaste/view/robot', '/raapwaste/view/pieces',
           '/raapwaste/view/grasps', '/raapwaste/view/plan', '/camera/image',
           '/raapwaste/view/metrics', '/raapwaste/view/tree')
-MATERIAL_COLOURS = {'stone': (0.55, 0.55, 0.55), 'wood': (0.69, 0.48, 0.27),
-                    'plastic': (0.23, 0.56, 0.84)}
 _GREY = Color(r=0.35, g=0.37, b=0.4, a=1.0)
 _BIN = Color(r=0.25, g=0.5, b=0.3, a=0.45)
 _ROBOT = Color(r=0.95, g=0.6, b=0.1, a=1.0)
@@ -91,6 +93,12 @@ class GraspView:
     z_m: float
     yaw_rad: float
     stamp_s: float
+
+    @staticmethod
+    def of(grasp: GraspCandidate) -> GraspView:
+        """The view of the scheduler's grasp record (at its detection time)."""
+        return GraspView(grasp.object_id, grasp.x_m, grasp.y_m, grasp.z_m, grasp.yaw_rad,
+                         grasp.t_detect_s)
 
 
 def _stamp(t_s: float) -> Timestamp:
@@ -133,21 +141,24 @@ def _primitives(shapes: Iterable[CollisionShape], colour: Color) -> dict[str, li
     return out
 
 
-def _prism(outline: Sequence[tuple[float, float]], top_z: float,
-           colour: tuple[float, float, float], base_z: float = 0.0) -> TriangleListPrimitive:
-    """A piece's outline extruded from ``base_z`` (the belt) to its top: the triangles of its
-    sides and top (a fan: the outlines are convex hulls)."""
-    points: list[Point3] = []
+def prism_vertices(outline: Sequence[tuple[float, float]], top_z: float,
+                   base_z: float = 0.0) -> list[tuple[float, float, float]]:
+    """A piece's outline extruded from ``base_z`` (the belt) to its top: the vertices of the
+    triangles of its sides and top, three by three (a fan: the outlines are convex hulls)."""
+    vertices: list[tuple[float, float, float]] = []
     n = len(outline)
     for i in range(n):
         (x0, y0), (x1, y1) = outline[i], outline[(i + 1) % n]
-        for a, b, c in (((x0, y0, base_z), (x1, y1, base_z), (x1, y1, top_z)),
-                        ((x0, y0, 0.0), (x1, y1, top_z), (x0, y0, top_z))):
-            points += [Point3(x=a[0], y=a[1], z=a[2]), Point3(x=b[0], y=b[1], z=b[2]),
-                       Point3(x=c[0], y=c[1], z=c[2])]
+        vertices += [(x0, y0, base_z), (x1, y1, base_z), (x1, y1, top_z),
+                     (x0, y0, base_z), (x1, y1, top_z), (x0, y0, top_z)]
     for i in range(1, n - 1):
-        for x, y in (outline[0], outline[i], outline[i + 1]):
-            points.append(Point3(x=x, y=y, z=top_z))
+        vertices += [(x, y, top_z) for x, y in (outline[0], outline[i], outline[i + 1])]
+    return vertices
+
+
+def _prism(outline: Sequence[tuple[float, float]], top_z: float,
+           colour: tuple[float, float, float], base_z: float = 0.0) -> TriangleListPrimitive:
+    points = [Point3(x=x, y=y, z=z) for x, y, z in prism_vertices(outline, top_z, base_z)]
     r, g, b = colour
     return TriangleListPrimitive(points=points, color=Color(r=r, g=g, b=b, a=1.0))
 
@@ -163,7 +174,7 @@ class CellView:
         projections: ``(k, dt_s)`` of the grasps' projections along the belt (the scheduler's).
     """
 
-    def __init__(self, robot: RobotModel, cell: CellDescription, port: int = 8765,
+    def __init__(self, robot: RobotModel, cell: CellDescription, port: int = VIEW_PORT,
                  host: str = '127.0.0.1', projections: tuple[int, float] = (24, 0.2),
                  name: str = 'RaapWaste') -> None:
         self._robot = robot
@@ -188,6 +199,11 @@ class CellView:
         self._server = foxglove.start_server(name=name, host=host, port=port, context=ctx,
                                              server_listener=_Listener())
         self.port = int(self._server.port)
+
+    @property
+    def cell(self) -> CellDescription:
+        """The cell drawn: its belt and bins."""
+        return self._cell
 
     def close(self) -> None:
         self._server.stop()
@@ -234,8 +250,8 @@ class CellView:
                 outline = tuple((x - cx + tcp_m[0], y - cy + tcp_m[1]) for x, y in outline)
                 base_z, top_z = tcp_m[2] - piece.top_z_m, tcp_m[2]
             if len(outline) >= 3:
-                triangles.append(_prism(outline, top_z, MATERIAL_COLOURS.get(
-                    piece.material, (0.8, 0.2, 0.8)), base_z))
+                triangles.append(_prism(outline, top_z, MATERIAL_RGB.get(
+                    piece.material, UNKNOWN_RGB), base_z))
         self._publish(TOPICS[2], t_s, [self._entity(t_s, 'pieces', triangles=triangles)])
 
     def show_grasps(self, t_s: float, grasps: Iterable[GraspView],

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -13,7 +12,7 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import String
 
-from raapwaste_launch.viewer import TOPICS, CellView, GraspView, PieceView
+from raapwaste_launch.viewer import TOPICS, VIEW_PORT, CellView, GraspView, PieceView
 from raapwaste_msgs.msg import (
     DetectedObjectArray,
     GraspCandidateArray,
@@ -24,17 +23,20 @@ from raapwaste_msgs.msg import (
 from raapwaste_robots import load_cell
 from raapwaste_robots.loader import load_robot
 from raapwaste_robots.model import RobotConfigError
+from raapwaste_robots.selection import SELECTION_PARAMS
 from raapwaste_runtime.diagnostic_names import PLAN_TOPIC
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.parameters import ParamSpec, declare_parameters
 from raapwaste_runtime.stamps import time_to_s
+from raapwaste_scheduler.conversions import grasp_from_msg
 
 VIEWER_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('robot', 'ur5e', 'Robot model (config/robots/<robot>.yaml): its links and TCP.',
               read_only=True),
     ParamSpec('gripper', 'vacuum', 'Gripper kind.', choices=('vacuum', 'finger'),
               read_only=True),
-    ParamSpec('port', 8765, 'Port of the Foxglove WebSocket server (0: any free port).', 0,
+    *SELECTION_PARAMS,
+    ParamSpec('port', VIEW_PORT, 'Port of the Foxglove WebSocket server (0: any free port).', 0,
               65535, read_only=True),
     ParamSpec('host', '127.0.0.1', 'Address the server listens on (localhost: this machine '
               'only).', read_only=True),
@@ -65,8 +67,9 @@ class ViewerNode(Node):
         self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, True)])
         v = declare_parameters(self, VIEWER_PARAMS)
         try:
-            self._robot = load_robot(str(v['robot']), str(v['gripper']))
-            cell = load_cell()
+            self._robot = load_robot(str(v['robot']), str(v['gripper']), cell=str(v['cell']),
+                                     motion_profile=str(v['motion_profile']))
+            cell = load_cell(name=str(v['cell']))
         except RobotConfigError as exc:
             raise ConfigurationError(f'robot: {exc}') from exc
         self._speed = cell.belt_speed_mps
@@ -135,11 +138,11 @@ class ViewerNode(Node):
 
     def _on_grasps(self, msg: GraspCandidateArray) -> None:
         for c in msg.candidates:
-            q = c.pose.orientation
-            yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-            self._grasps[int(c.object_id)] = GraspView(
-                int(c.object_id), float(c.pose.position.x), float(c.pose.position.y),
-                float(c.pose.position.z), yaw, time_to_s(c.header.stamp))
+            grasp = grasp_from_msg(c)
+            if isinstance(grasp, str):  # the scheduler refuses it too: nothing to draw
+                self.get_logger().debug(f'grasp not drawn: {grasp}')
+                continue
+            self._grasps[grasp.object_id] = GraspView.of(grasp)
 
     def _on_plan(self, msg: ManipulationPlan) -> None:
         path = [tuple(p.positions) for s in msg.segments for p in s.trajectory.points]

@@ -2,7 +2,7 @@
 plan, each object's deadline in the decision's horizon, and its earliest pick from a start by
 the pipeline's cheap tests and bounds (no motion sampled).
 
-The hypothetical starts are the robot at rest at a plan's end state, ``rule_pause_s`` after
+The hypothetical starts are the robot at rest at a plan's end state, ``handover_margin_s`` after
 its end (the tree's pause between pipelined plans); their projections lie on the same global
 grid as the decision's, so the pipeline's per-projection cache (stage 1, the bounds) serves
 them all, and the decision's workspace windows bound where to look.
@@ -21,15 +21,6 @@ from raapwaste_scheduler.pipeline import PickPlacePipeline
 from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.records import FloatArray, ManipulationPlan, PlanFailure
 from raapwaste_scheduler.screens import stacked_grasps
-
-
-@dataclass(frozen=True)
-class Reachable:
-    """An object's earliest pick from a start, by the cheap tests: its projection time and a
-    lower bound of the plan's end (absolute times)."""
-
-    t_pick_s: float
-    end_s: float
 
 
 def place_end_q(pipeline: PickPlacePipeline, bin_name: str) -> FloatArray | None:
@@ -71,17 +62,18 @@ def windows(ev: Evaluator) -> dict[int, Window]:
 
 
 def start_after(ev: Evaluator, plan: ManipulationPlan) -> StartState:
-    """The robot at rest at ``plan``'s end state, ``rule_pause_s`` after its end."""
+    """The robot at rest at ``plan``'s end state, ``handover_margin_s`` after its end."""
     return StartState(np.asarray(plan.end_positions, dtype=float),
-                      plan.end_time_s + ev.pipeline.config.rule_pause_s)
+                      plan.end_time_s + ev.pipeline.config.handover_margin_s)
 
 
-def earliest(ev: Evaluator, start: StartState, obj: ObjectCandidates,
-             window: Window) -> Reachable | None:
-    """The object's first projection from ``start`` (on the global grid, within the window and
-    the k projections a decision from there holds) that passes the pipeline's cheap tests
-    (stage 1, the approach's bound against the arrival), with the refined lower bound of its
-    plan's end; None when none does. One projection at a time: most pass at the first."""
+def earliest_end_s(ev: Evaluator, start: StartState, obj: ObjectCandidates,
+                   window: Window) -> float | None:
+    """The refined lower bound of the plan's end (absolute time) at the object's first
+    projection from ``start`` (on the global grid, within the window and the k projections a
+    decision from there holds) that passes the pipeline's cheap tests (stage 1, the approach's
+    bound against the arrival); None when none does. One projection at a time: most pass at
+    the first."""
     c = ev.pipeline.config
     t_first = max(start.t_s + c.min_lead_s, window.open_s)
     if not math.isfinite(t_first):
@@ -95,13 +87,5 @@ def earliest(ev: Evaluator, start: StartState, obj: ObjectCandidates,
         bound = ev.bounds.refined_bound_s(pg, start)
         ev.bounds_evaluated += 1
         if not isinstance(bound, PlanFailure):
-            return Reachable(pg.t_s, start.t_s + bound)
+            return start.t_s + bound
     return None
-
-
-def absorb(ev: Evaluator, other: Evaluator) -> None:
-    """Count what ``other`` evaluated in ``ev``'s statistics."""
-    ev.bounds_evaluated += other.bounds_evaluated
-    ev.candidates_evaluated += other.candidates_evaluated
-    for label, seconds in other.stage_time_s.items():
-        ev.stage_time_s[label] += seconds
