@@ -55,7 +55,7 @@ class PaceConfig:
 class _Node:
     reached_s: float = -math.inf  # the sim time its work has reached
     heard_wall_s: float | None = None  # wall time of its last report
-    max_lag_s: float = 0.0  # largest lag seen at a check
+    max_lag_s: float = 0.0  # largest lag the clock ran at (never past the bound)
     held_wall_s: float = 0.0  # wall time the sim waited for it
     silent: bool = False
 
@@ -87,7 +87,7 @@ class Pacer:
         return True
 
     def may_advance_to(self, t_s: float, wall_s: float) -> bool:
-        """Whether the clock may go on to ``t_s`` now; records the lags as it looks.
+        """Whether the clock may go on to ``t_s`` now; records the lags it then runs at.
 
         Before every paced node has reported once, the sim waits (the graph is starting),
         up to the silence timeout from the first call.
@@ -102,11 +102,14 @@ class Pacer:
             if wall_s - heard > self.config.silence_timeout_s:
                 state.silent = True  # it no longer holds the sim back
                 continue
-            if state.heard_wall_s is not None:
-                state.max_lag_s = max(state.max_lag_s, t_s - state.reached_s)
             if t_s - state.reached_s > self.config.max_lag_s:
                 holding.append(state)
-        return not holding
+        if holding:
+            return False
+        for state in self._nodes.values():  # the lags the clock runs at, within the bound
+            if not state.silent and state.heard_wall_s is not None:
+                state.max_lag_s = max(state.max_lag_s, t_s - state.reached_s)
+        return True
 
     def waited(self, wall_s: float, t_s: float) -> None:
         """The sim waited ``wall_s`` before it could go on to ``t_s``: charge the nodes it

@@ -138,8 +138,8 @@ def assert_paced(report: dict[str, Any]) -> None:
     pacing = report['pacing']
     assert pacing is not None and report['valid'], pacing
     assert set(pacing['nodes']) == PACED
-    # the sim checks the pace before each batch of 4 steps; the figures are rounded to 1e-4
-    allowed_s = pacing['max_lag_bound_s'] + 4 / 240.0 + 1e-4
+    # the clock never runs past the bound; the figures are rounded to 1e-4
+    allowed_s = pacing['max_lag_bound_s'] + 1e-4
     for name, node in pacing['nodes'].items():
         assert not node['silent'] and node['max_lag_s'] <= allowed_s, (name, node)
     assert report['real_time_factor_reached'] > 0.0

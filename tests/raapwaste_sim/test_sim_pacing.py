@@ -24,7 +24,9 @@ def test_the_clock_waits_for_the_slowest_node() -> None:
     assert summary['valid'] and summary['waits'] == 1
     nodes = summary['nodes']
     assert isinstance(nodes, dict)
-    assert nodes['executor']['max_lag_s'] == 0.06 and nodes['executor']['held_wall_s'] == 0.02
+    # the clock ran 0.04 s ahead of the executor at most: the 0.06 it asked for, it waited out
+    assert nodes['executor']['max_lag_s'] == pytest.approx(0.04)
+    assert nodes['executor']['held_wall_s'] == 0.02
     assert nodes['scheduler']['held_wall_s'] == 0.0
 
 
