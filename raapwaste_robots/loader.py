@@ -73,8 +73,8 @@ def motion_profiles(name: str, config_dir: Path | str | None = None) -> tuple[st
                                         'robot'))
 
 
-def _profiles_of(robot_section: Section) -> tuple[str, ...]:
-    sec = robot_section
+def _profiles_of(sec: Section) -> tuple[str, ...]:
+    """``default`` and the ``motion_profiles`` keys of a robot file's ``robot`` section."""
     named = sec.section('motion_profiles').keys() if sec.has('motion_profiles') else []
     return (DEFAULT_MOTION_PROFILE, *named)
 
