@@ -1,7 +1,9 @@
 """Helpers for tests that talk over DDS: a private ROS_DOMAIN_ID each, node processes.
 
 A domain id is held through an exclusive lock file for as long as the test runs, so tests of
-two pytest runs on one machine (a developer's and CI's) never share a domain.
+two pytest runs on one machine (a developer's and CI's) never share a domain. A node a test
+started never outlives the test's domain: whatever still runs when the domain is released is
+stopped, and every node names the test process as its launcher, so it ends if pytest dies.
 """
 
 from __future__ import annotations
@@ -18,12 +20,14 @@ from pathlib import Path
 from typing import Any
 
 from raapwaste_runtime.domains import hold_domain
+from raapwaste_runtime.node_main import LAUNCHER_PID_ENV
 from raapwaste_runtime.scoped import environment
 
 REPO = Path(__file__).resolve().parent.parent
 DDS_PROFILE = REPO / 'config' / 'fastdds.xml'
 # The benchmarks take ids from the top (101 down); tests pick at random from these.
 DOMAIN_IDS = range(1, 101)
+_RUNNING: list[NodeProcess] = []  # started and not yet stopped, across every test of this run
 
 
 @contextmanager
@@ -34,7 +38,13 @@ def private_domain() -> Iterator[int]:
     with hold_domain(candidates) as domain, environment(
             ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
             FASTRTPS_DEFAULT_PROFILES_FILE=str(DDS_PROFILE)):
-        yield domain
+        try:
+            yield domain
+        finally:
+            # A test that failed before its own stop() would leave its nodes on this domain,
+            # and they would talk to the next test that draws it.
+            for node in list(_RUNNING):
+                node.stop()
 
 
 def venv_bin(name: str) -> str:
@@ -52,7 +62,9 @@ class NodeProcess:
         self._log = open(self.log_path, 'w')
         self.proc = subprocess.Popen(
             list(cmd), stdout=self._log, stderr=subprocess.STDOUT, cwd=REPO,
-            env={**os.environ, **(env or {})}, start_new_session=True)
+            env={**os.environ, LAUNCHER_PID_ENV: str(os.getpid()), **(env or {})},
+            start_new_session=True)
+        _RUNNING.append(self)
 
     def output(self) -> str:
         self._log.flush()
@@ -71,6 +83,8 @@ class NodeProcess:
                 os.killpg(self.proc.pid, signal.SIGKILL)
                 self.proc.wait(timeout=timeout_s)
         self._log.close()
+        if self in _RUNNING:
+            _RUNNING.remove(self)
         return int(self.proc.returncode)
 
 

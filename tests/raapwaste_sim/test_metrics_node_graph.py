@@ -48,20 +48,37 @@ def test_report_written_and_node_exits_at_trial_end(ros_domain: int, rclpy_conte
     settle = time.monotonic() + 1.0
     while time.monotonic() < settle:
         rclpy.spin_once(peer, timeout_sec=0.05)
+    # What no sim said: an unknown code, a piece never spawned, a detection of nothing; and,
+    # below, a second spawn. Each topic keeps its order, so the last message of each is one
+    # the live metrics show, and the trial ends only once they do.
+    events.publish(SimEvent(event=99, object_id=4))
+    events.publish(SimEvent(event=SimEvent.GRASPED, object_id=9, material='wood'))
+    detections.publish(DetectedObjectArray(objects=[DetectedObject(id=42)]))
     for oid, material, bin_name in ((1, 'stone', 'bin_stone'), (2, 'wood', 'bin_stone')):
         events.publish(SimEvent(event=SimEvent.SPAWNED, object_id=oid, material=material))
         events.publish(SimEvent(event=SimEvent.GRASPED, object_id=oid, material=material))
         events.publish(SimEvent(event=SimEvent.PLACED, object_id=oid, material=material,
                                 bin=bin_name))
         detections.publish(DetectedObjectArray(objects=[DetectedObject(id=oid)]))
+    events.publish(SimEvent(event=SimEvent.SPAWNED, object_id=1, material='stone'))
     events.publish(SimEvent(event=SimEvent.SPAWNED, object_id=3, material='plastic'))
     events.publish(SimEvent(event=SimEvent.MISSED, object_id=3, material='plastic'))
-    events.publish(SimEvent(event=99, object_id=4))
-    # What no sim said: a piece never spawned, a second spawn, a detection of nothing.
-    events.publish(SimEvent(event=SimEvent.GRASPED, object_id=9, material='wood'))
-    events.publish(SimEvent(event=SimEvent.SPAWNED, object_id=1, material='stone'))
-    detections.publish(DetectedObjectArray(objects=[DetectedObject(id=42)]))
-    t_s = 100.0
+
+
+    def heard_all() -> bool:
+        return any(m.total.spawned == 3 and m.total.approached == 3 and m.total.detected == 2
+                   for m in live)
+
+    # The clock stays short of the trial's end until the node has heard every message: a
+    # reliable reader that matched late gets its first samples only at the writer's next
+    # heartbeat, which can be after a trial that ended at once.
+    t_s = 0.1
+    while not heard_all() and time.monotonic() < deadline:
+        clock.publish(Clock(clock=Time(sec=int(t_s), nanosec=int((t_s % 1) * 1e9))))
+        t_s = min(t_s + 0.05, 4.0)
+        rclpy.spin_once(peer, timeout_sec=0.01)
+    assert heard_all(), (live[-1].total if live else 'no live metrics', node.output())
+    t_s = 5.0
     while node.alive() and time.monotonic() < deadline:
         clock.publish(Clock(clock=Time(sec=int(t_s), nanosec=int((t_s % 1) * 1e9))))
         t_s += 0.05
