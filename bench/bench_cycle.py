@@ -121,8 +121,10 @@ def bench_robot(name: str, gripper: str, cell: str = 'shared',
                 motion_profile: str = 'default') -> dict[str, Any]:
     """Pick map and cycle of one robot in ``cell`` with ``motion_profile``."""
     robot = load_robot(name, gripper, cell=cell, motion_profile=motion_profile)
-    pipeline = PickPlacePipeline(robot, CollisionWorld(load_cell(name=cell), robot),
-                                 load_scheduler_config(name, motion_profile=motion_profile))
+    cell_description = load_cell(name=cell)
+    pipeline = PickPlacePipeline(robot, CollisionWorld(cell_description, robot),
+                                 load_scheduler_config(name, motion_profile=motion_profile),
+                                 cell_description)
     kind = robot.gripper.kind
     return {'map': pick_map(pipeline, kind), 'cycle': cycle(pipeline, kind)}
 

@@ -72,9 +72,11 @@ def percentile(values: list[float], q: float) -> float:
 def bench_decisions(robot_name: str, rule: str, n: int, k: int, repeats: int,
                     gripper: str = 'vacuum') -> dict[str, Any]:
     robot = load_robot(robot_name, gripper)
-    world = CollisionWorld(load_cell(), robot)
+    cell = load_cell()
+    world = CollisionWorld(cell, robot)
     sched = Scheduler(robot, world,
-                      load_scheduler_config(robot.name, rule=rule, projection_count=k))
+                      load_scheduler_config(robot.name, rule=rule, projection_count=k),
+                      cell=cell)
     rng = np.random.default_rng(1)
     latencies: list[float] = []
     cpu_ms: list[float] = []

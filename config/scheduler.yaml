@@ -26,6 +26,11 @@ raapwaste_scheduler:
     place_descent_duration_s: 0.25  # (when > 0) slowed down automatically when the limits need
     release_duration_s: 0.1       # dwell while the gripper opens (>= open time)
     place_retreat: true
+    # Release while the transfer still moves, as early as the piece's fall still lands whole
+    # in the bin (config/scheduler/profiles/ turns it on per motion profile), the piece let go
+    # up to this much earlier or later than planned (the sim's 240 Hz step is 4 ms).
+    release_in_passing: false
+    release_timing_tolerance_s: 0.01
     cartesian_dt_s: 0.02          # sampling of every trajectory
     collision_dt_s: 0.05          # collision checks at most this far apart along a motion
     planner: rrtconnect           # OMPL fallback of the pre-place motion: rrtconnect | rrtstar | bitstar | prm

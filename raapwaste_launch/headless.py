@@ -161,7 +161,7 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     robot, cell = _robot_and_cell(sched_params)
     scheduler = Scheduler(robot, CollisionWorld(cell, robot),
                           SchedulerConfig.from_parameters(library),
-                          collision_factory=lambda: CollisionWorld(cell, robot))
+                          collision_factory=lambda: CollisionWorld(cell, robot), cell=cell)
     executor_params = params['raapwaste_executor']
     executor = InProcessExecutor(world, ExecutorConfig.from_values(executor_params),
                                  robot_limits(executor_params))

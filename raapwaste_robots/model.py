@@ -200,6 +200,15 @@ class GripperModel:
         """From holding to letting go: the fingers open by the margin; a cup vents."""
         return self.travel_time_s(self.preshape_margin_m, closing=False)
 
+    @property
+    def letting_go_s(self) -> tuple[float, float]:
+        """The earliest and the latest time after a release command at which the piece leaves
+        the gripper: fingers let go as they part and surely once open by the margin; a cup
+        holds until it has vented."""
+        if self.kind is GripperKind.FINGER:
+            return 0.0, self.release_open_s
+        return self.open_time_s, self.open_time_s
+
     def preshape_opening_m(self, width_m: float) -> float:
         """The opening the fingers pre-shape to for a piece ``width_m`` wide."""
         return width_m + self.preshape_margin_m

@@ -29,10 +29,13 @@ from raapwaste_scheduler.trajectory import JointSamples
 def assemble_plan(robot: RobotModel, config: SchedulerConfig, bin_name: str,
                   pg: ProjectedGrasp, start: StartState, delay_s: float, rule: str,
                   motions: tuple[JointSamples, JointSamples, JointSamples, JointSamples],
-                  place: PlaceMotion) -> ManipulationPlan:
+                  place: PlaceMotion, release_in_transfer_s: float | None = None
+                  ) -> ManipulationPlan:
     """Cut the stage motions into the plan's segments so that every gripper command falls
     on a segment end: tracking ends at contact (the hold after it opens the retreat), the
-    place approach ends at the release (the dwell after it opens the place retreat).
+    place approach ends at the release (the dwell after it opens the place retreat). A
+    release in passing (at ``release_in_transfer_s`` into the transfer, a sample time) ends
+    the pre-place there: the rest of the transfer opens the place retreat.
 
     The gripper commands are the robot's gripper's: the finger closes on the object and opens
     to the grasp opening, the cup grips at the gripper's pressure and vents."""
@@ -53,11 +56,15 @@ def assemble_plan(robot: RobotModel, config: SchedulerConfig, bin_name: str,
         (SegmentName.APPROACH, (approach,), GripperAction.NONE),
         (SegmentName.TRACKING, (contact[0],), GripperAction.GRASP),
         (SegmentName.RETREAT, (contact[1], lift), GripperAction.NONE)]
-    dwell_and_up = (release[1],) if place_up is None else (release[1], place_up)
+    dwell_and_up: tuple[JointSamples, ...] = (release[1],) if place_up is None else \
+        (release[1], place_up)
     if release[0].duration_s > 0.0:
         pieces += [(SegmentName.PRE_PLACE, (pre,), GripperAction.NONE),
                    (SegmentName.PLACE_APPROACH, (release[0],), GripperAction.RELEASE)]
     else:  # released from above the bin: no descent, the release ends the pre-place
+        if release_in_transfer_s is not None:
+            pre, rest = _split(pre, release_in_transfer_s)
+            dwell_and_up = (rest, *dwell_and_up)
         pieces.append((SegmentName.PRE_PLACE, (pre,), GripperAction.RELEASE))
     pieces.append((SegmentName.PLACE_RETREAT, dwell_and_up, GripperAction.NONE))
     t_start = start.t_s + delay_s

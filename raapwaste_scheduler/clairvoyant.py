@@ -263,6 +263,10 @@ def pick_options(scheduler: Scheduler, stream: Sequence[GraspCandidate], duratio
             continue
         screen = scheduler.bounds.workspace_screen(pgs)
         after_release_s = place.duration_s - place.release_t_s
+        # a release in passing may come as soon as the transfer starts: the piece is let go
+        # no earlier than the hold, the lift's least time and the gripper's opening after
+        # the pick, whatever the plan's end
+        let_go_s = pipe.hold_s + pipe.retreat_floor_s + pipe.release_s
         for j, pg in enumerate(pgs):
             if screen is not None and screen[j] < 0:
                 continue  # surely outside the workspace
@@ -273,7 +277,8 @@ def pick_options(scheduler: Scheduler, stream: Sequence[GraspCandidate], duratio
             if isinstance(head, PlanFailure):
                 continue
             end_s = scheduler.bounds.placement_bound_s(pg, StartState(rests.q[0], 0.0))
-            if end_s is None or end_s - after_release_s > duration_s:
+            if end_s is None or (pg.t_s + let_go_s if place.in_passing
+                                 else end_s - after_release_s) > duration_s:
                 continue
             latest = []
             for q in rests.q:

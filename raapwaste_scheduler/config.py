@@ -35,6 +35,7 @@ RANGES: dict[str, tuple[float, float]] = {
     'place_drop_height_m': (0.0, 0.5),
     'place_descent_duration_s': (0.05, 5.0),
     'release_duration_s': (0.0, 5.0),
+    'release_timing_tolerance_s': (0.0, 0.5),
     'cartesian_dt_s': (0.001, 0.2),
     'collision_dt_s': (0.001, 0.5),
     'planner_time_limit_s': (0.001, 10.0),
@@ -79,6 +80,11 @@ class SchedulerConfig:
         release_duration_s: Dwell at the drop pose while the gripper opens (at least the
             gripper's open time is used).
         place_retreat: Whether to lift back out of the bin after the release.
+        release_in_passing: Release while the transfer still moves, as early as the piece's
+            free fall still lands in the bin (:mod:`raapwaste_scheduler.release`), instead of
+            at rest above it; only where the release is from above the bin (no descent).
+        release_timing_tolerance_s: How much earlier or later than planned the piece may
+            leave the gripper and still land in the bin, s.
         cartesian_dt_s: Sampling step of Cartesian segments and of trajectories.
         collision_dt_s: Collision checks are made on samples at most this far apart.
         planner: OMPL planner used when the direct pre-place motion collides.
@@ -111,6 +117,8 @@ class SchedulerConfig:
     place_descent_duration_s: float = 0.25
     release_duration_s: float = 0.1
     place_retreat: bool = True
+    release_in_passing: bool = False
+    release_timing_tolerance_s: float = 0.01
     cartesian_dt_s: float = 0.02
     collision_dt_s: float = 0.05
     planner: str = 'rrtconnect'

@@ -81,11 +81,20 @@ class PlaceMotion:
     approach: JointSamples
     release_t_s: float
     retreat: JointSamples | None
+    in_passing: bool = False
+    """The release may be commanded during the transfer (released from above the bin, with
+    release in passing on): then ``approach`` is the dwell of a release at rest, the
+    fallback, and the place may take no time after the transfer at all."""
 
     @property
     def duration_s(self) -> float:
         return self.approach.duration_s + (0.0 if self.retreat is None else
                                            self.retreat.duration_s)
+
+    @property
+    def floor_s(self) -> float:
+        """The least time the place takes after the transfer (for the plan's lower bounds)."""
+        return 0.0 if self.in_passing else self.duration_s
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,7 +112,8 @@ class Draft:
     """The direct motion; None when Ruckig could not make it (the planner will)."""
     place: PlaceMotion
     duration_s: float
-    """The plan's duration if the direct pre-place motion is free, else a lower bound."""
+    """The plan's duration if the direct pre-place motion is free and the release is not in
+    passing, else a lower bound (a release in passing counted as taking no time)."""
     full_retreat: JointSamples | None = None
     """The whole lift to rest when ``retreat`` is its blended cut (the fallback if the moving
     transfer collides); None when ``retreat`` is the whole lift."""

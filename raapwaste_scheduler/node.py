@@ -98,7 +98,8 @@ class SchedulerNode(Node):
             cell = load_cell(name=values['cell'])
             world = CollisionWorld(cell, robot)
             self.scheduler = Scheduler(robot, world, config,
-                                       collision_factory=lambda: CollisionWorld(cell, robot))
+                                       collision_factory=lambda: CollisionWorld(cell, robot),
+                                       cell=cell)
         except (SchedulerConfigError, RobotConfigError) as err:
             raise ConfigurationError(str(err)) from err
         self._kind = robot.gripper.kind

@@ -32,6 +32,10 @@ _DESCRIPTIONS: dict[str, str] = {
     'place_descent_duration_s': 'Descent into the bin (slowed down when the limits need), s.',
     'release_duration_s': "Dwell while the gripper opens (at least its open time), s.",
     'place_retreat': 'Lift back out of the bin after the release.',
+    'release_in_passing': 'Release while the transfer still decelerates, as early as the '
+                          "piece's fall still lands in the bin (from above the bin only).",
+    'release_timing_tolerance_s': 'The piece lands in the bin if it leaves the gripper up to '
+                                  'this much earlier or later than planned, s.',
     'cartesian_dt_s': 'Sampling step of every trajectory, s.',
     'collision_dt_s': 'Collision checks at most this far apart along a motion, s.',
     'planner': 'OMPL planner of the pre-place fallback path.',

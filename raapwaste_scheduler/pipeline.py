@@ -34,7 +34,7 @@ from typing import TypeVar
 import numpy as np
 
 from raapwaste_robots.collision import GRASP_CONTACT
-from raapwaste_robots.model import IKResult, RobotModel
+from raapwaste_robots.model import CellDescription, IKResult, RobotModel
 from raapwaste_scheduler import trajectory as tj
 from raapwaste_scheduler.assembly import assemble_plan
 from raapwaste_scheduler.config import SchedulerConfig
@@ -55,6 +55,7 @@ from raapwaste_scheduler.records import (
     ProjectedGrasp,
     Stage,
 )
+from raapwaste_scheduler.release import Opening, release_command_s
 from raapwaste_scheduler.trajectory import JointSamples
 
 T = TypeVar('T')
@@ -77,7 +78,9 @@ class PickPlacePipeline:
     """The stages over one robot, its collision world and the scheduler parameters."""
 
     def __init__(self, robot: RobotModel, collision: CollisionChecker,
-                 config: SchedulerConfig) -> None:
+                 config: SchedulerConfig, cell: CellDescription | None = None) -> None:
+        """``cell``: the bins' openings, for a release in passing (without it, or with
+        ``release_in_passing`` off, every release is at rest above the bin)."""
         self.robot = robot
         self.collision = collision
         self.config = config
@@ -91,6 +94,8 @@ class PickPlacePipeline:
         limits = robot.limits
         self._multi_turn = (limits.upper - limits.lower) >= 2.0 * math.pi
         self._place: dict[str, PlaceMotion | PlanFailure] = {}
+        self._openings = {name: Opening.of(cell, name) for name in cell.bins} \
+            if cell is not None and config.release_in_passing else {}
         self._cache: dict[tuple[str, object, int], object] = {}  # (kind, grasp, grid index)
         self._cache_from = -math.inf  # projection grid index of the oldest entry kept
         self._vouched: tuple[frozenset[int], tuple[ProjectedGrasp, ...]] = (frozenset(), ())
@@ -399,10 +404,8 @@ class PickPlacePipeline:
         drop = lifted(above, 0.0, -c.place_drop_height_m)
         if c.place_drop_height_m <= 0.0 or not self.robot.workspace(drop).inside:
             # the robot cannot go lower here (a delta at its floor): release from above
-            hold = tj.phase_times((self.release_s,), c.cartesian_dt_s)
-            still = np.repeat(q_above[None, :], len(hold), axis=0)
-            return PlaceMotion(q_above, JointSamples(hold, still, np.zeros_like(still),
-                                                     np.zeros_like(still)), 0.0, None)
+            return PlaceMotion(q_above, self._rest_at(q_above, self.release_s), 0.0, None,
+                               in_passing=bin_name in self._openings)
         down, descent_s = self._place_descent(above, q_above, c.place_descent_duration_s)
         if isinstance(down, PlanFailure):
             return down
@@ -413,6 +416,28 @@ class PickPlacePipeline:
             up = JointSamples(t_d - down.t_s[n - 1::-1], down.q[n - 1::-1],
                               -down.qd[n - 1::-1], down.qdd[n - 1::-1])
         return PlaceMotion(q_above, down, descent_s, up)
+
+    def _rest_at(self, q: FloatArray, duration_s: float) -> JointSamples:
+        """The arm held still at ``q`` for ``duration_s`` (one sample when 0)."""
+        t_s = tj.phase_times((duration_s,), self.config.cartesian_dt_s)
+        still = np.repeat(np.asarray(q, dtype=float)[None, :], len(t_s), axis=0)
+        return JointSamples(t_s, still, np.zeros_like(still), np.zeros_like(still))
+
+    def release_in_passing(self, bin_name: str, transfer: JointSamples,
+                           place: PlaceMotion) -> tuple[float | None, PlaceMotion]:
+        """When the release is commanded along ``transfer`` (None: at its end, as ``place``
+        has it), and the place motion after the transfer: the dwell the gripper still needs
+        at rest, if any."""
+        if not place.in_passing:
+            return None, place
+        c_s = release_command_s(self.robot, transfer, self._openings[bin_name],
+                                self.robot.gripper.letting_go_s,
+                                self.config.release_timing_tolerance_s)
+        dwell_s = max(0.0, c_s + self.release_s - transfer.duration_s)
+        if dwell_s >= self.release_s - 1e-9:
+            return None, place
+        return c_s, PlaceMotion(place.q_above, self._rest_at(place.q_above, dwell_s), 0.0,
+                                None)
 
     def _place_descent(self, above: FloatArray, q_above: FloatArray,
                        descent_s: float) -> tuple[JointSamples | PlanFailure, float]:
@@ -577,7 +602,7 @@ class PickPlacePipeline:
         tail = pre.duration_s if pre is not None else \
             self.pre_place_bound_s(pg, reach.retreat_bound_q, place)
         duration = (pg.t_s - self.config.descent_duration_s - start.t_s +
-                    track.duration_s + lift.duration_s + tail + place.duration_s)
+                    track.duration_s + lift.duration_s + tail + place.floor_s)
         return Draft(pg, start, reach, delay, approach, track, lift, pre, place, duration,
                      full_lift)
 
@@ -610,9 +635,11 @@ class PickPlacePipeline:
             pre = self.planned_pre_place(draft.retreat.q[-1], draft.place.q_above, pg)
         if isinstance(pre, PlanFailure):
             return pre
-        return assemble_plan(self.robot, self.config, self.bin_for(pg), pg, draft.start,
-                             draft.delay_s, rule,
-                             (draft.approach, draft.tracking, lift, pre), draft.place)
+        bin_name = self.bin_for(pg)
+        release_at_s, place = self.release_in_passing(bin_name, pre, draft.place)
+        return assemble_plan(self.robot, self.config, bin_name, pg, draft.start,
+                             draft.delay_s, rule, (draft.approach, draft.tracking, lift, pre),
+                             place, release_at_s)
 
     def plan(self, pg: ProjectedGrasp, start: StartState, rule: str = '') -> \
             ManipulationPlan | PlanFailure:

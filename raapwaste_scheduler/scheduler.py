@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from raapwaste_robots.model import RobotModel
+from raapwaste_robots.model import CellDescription, RobotModel
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.errors import SchedulerConfigError, UnknownRuleError
 from raapwaste_scheduler.evaluation import Evaluator, Mapper, ObjectCandidates, serial_map
@@ -100,7 +100,8 @@ class Scheduler:
 
     def __init__(self, robot: RobotModel, collision: CollisionChecker,
                  config: SchedulerConfig | None = None, queue: GraspQueue | None = None,
-                 collision_factory: Callable[[], CollisionChecker] | None = None) -> None:
+                 collision_factory: Callable[[], CollisionChecker] | None = None,
+                 cell: CellDescription | None = None) -> None:
         """Args:
             robot: The robot model (pure, shared).
             collision: Its collision world, used by the serial evaluation.
@@ -109,11 +110,13 @@ class Scheduler:
             collision_factory: Makes one collision world per worker thread when
                 ``parallel`` is 'threads' (fcl worlds are not thread-safe); without it
                 ``collision`` is shared and must be.
+            cell: The cell, whose bins' openings a release in passing aims at (without it,
+                every release is at rest above the bin).
         """
         self.config = config or SchedulerConfig()
         if self.config.parallel == 'threads' and collision_factory is not None:
             collision = PerThreadChecker(collision_factory)
-        self.pipeline = PickPlacePipeline(robot, collision, self.config)
+        self.pipeline = PickPlacePipeline(robot, collision, self.config, cell)
         self.bounds = PlanBounds(self.pipeline)
         for bin_name in robot.place_configurations:  # once per bin, now rather than mid-decision
             self.pipeline.place(bin_name)

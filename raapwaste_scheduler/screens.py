@@ -55,14 +55,16 @@ class PlanBounds:
     # -- bounds -------------------------------------------------------------------------------
 
     def place_duration_s(self, pg: ProjectedGrasp) -> float | PlanFailure:
-        """Duration of the bin's place segments, or the failure of stage 5/6."""
+        """The least duration of the bin's place segments after the transfer
+        (:attr:`~raapwaste_scheduler.motions.PlaceMotion.floor_s`), or the failure of stage
+        5/6."""
         pipe = self.pipeline
         name = pipe.bin_for(pg)
         hit = self._place_s.get(name)
         if hit is None:  # once per bin: the free bound asks for every projection
             place = pipe.place(name)
             hit = self._place_s[name] = place if isinstance(place, PlanFailure) else \
-                place.duration_s
+                place.floor_s
         return hit
 
     def lower_bound_s(self, pg: ProjectedGrasp, start: StartState) -> float | PlanFailure:

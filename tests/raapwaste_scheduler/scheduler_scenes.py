@@ -40,9 +40,14 @@ def grasp(object_id: int, x_m: float, y_m: float = 0.0, t_detect_s: float = 0.0,
 
 
 def scheduler(name: str, **config: object) -> Scheduler:
-    """A scheduler over robot ``name``."""
+    """A scheduler over robot ``name`` (a real one in the shared cell)."""
     robot, world = robot_and_world(name)
-    return Scheduler(robot, world, SchedulerConfig(**config))  # type: ignore[arg-type]
+    cell = None
+    if name != 'fake':
+        from raapwaste_robots.loader import load_cell
+
+        cell = load_cell()
+    return Scheduler(robot, world, SchedulerConfig(**config), cell=cell)  # type: ignore[arg-type]
 
 
 def upstream_limit_x_m(robot: RobotModel, y_m: float = 0.0, z_m: float = 0.05) -> float:

@@ -25,12 +25,16 @@ def _spread_scene(sched: Scheduler, count: int = 8) -> None:
                          material=('stone', 'wood', 'plastic')[i % 3]))
 
 
-@pytest.mark.parametrize('blend', [0.0, 0.5])
+@pytest.mark.parametrize('blend, in_passing', [(0.0, False), (0.5, False), (0.5, True)],
+                         ids=['rest', 'blended', 'blended-release-in-passing'])
 @pytest.mark.parametrize('name', ROBOTS)
-def test_each_bound_level_bounds_the_next_and_spt_equals_brute_force(name: str,
-                                                                     blend: float) -> None:
-    """Also with the transfer blended into the lift (a moving start): the bounds hold."""
-    sched = scheduler(name, rule='spt', projection_count=10, retreat_blend_fraction=blend)
+def test_each_bound_level_bounds_the_next_and_spt_equals_brute_force(
+        name: str, blend: float, in_passing: bool) -> None:
+    """Also with the transfer blended into the lift (a moving start), and with the release
+    in passing (a place that may take no time): the bounds hold."""
+    sched = scheduler(name, rule='spt', projection_count=10, retreat_blend_fraction=blend,
+                      release_in_passing=in_passing,
+                      **({'place_drop_height_m': 0.0} if in_passing else {}))
     _spread_scene(sched)
     c, pipe, bounds = sched.config, sched.pipeline, sched.bounds
     times = projection_times(c.min_lead_s, c.projection_count, c.projection_step_s)

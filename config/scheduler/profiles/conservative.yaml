@@ -4,3 +4,4 @@
 raapwaste_scheduler:
   ros__parameters:
     retreat_blend_fraction: 0.0
+    release_in_passing: false

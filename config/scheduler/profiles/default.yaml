@@ -8,3 +8,7 @@ raapwaste_scheduler:
     # acceleration) to above the bin. 0.5 takes 0.28 s off the UR5e's cycle in its own cell
     # (bench_cycle: 3.14 -> 2.85 s); more lifts the piece too little before the transfer.
     retreat_blend_fraction: 0.5
+    # The cup vents (the fingers open) while the transfer still decelerates, as early as the
+    # piece's free fall still lands whole in the bin's opening (raapwaste_scheduler.release):
+    # the dwell at rest above the bin goes.
+    release_in_passing: true
