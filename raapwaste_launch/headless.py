@@ -63,7 +63,7 @@ from raapwaste_scheduler.parameters import parameter_specs
 from raapwaste_scheduler.queue import PushOutcome
 from raapwaste_scheduler.records import GraspCandidate
 from raapwaste_scheduler.scheduler import Scheduler
-from raapwaste_sim.contacts import CellContact
+from raapwaste_sim.contacts import CellContact, ContactSummary
 from raapwaste_sim.events import ground_truth_detections
 from raapwaste_sim.metrics import (
     MetricsAccumulator,
@@ -110,11 +110,9 @@ def report_dict(report: MetricsReport, trial: Mapping[str, Any],
     ``robot_cell_contacts`` (every contact of the robot with the cell, by the sim's ground
     truth): a trial with any is not ``valid``, whatever its figures."""
     document = report_document(report, trial, real_time_factor=run.get('real_time_factor'),
-                               timeline=timeline, bound=bound)
-    return {**document, 'mode': MODE, 'run': dict(run),
-            'valid': bool(document.get('valid', True)) and not contacts,
-            'robot_cell_contacts': {'count': len(contacts),
-                                    'first': [asdict(c) for c in contacts[:20]]}}
+                               timeline=timeline, bound=bound,
+                               contacts=ContactSummary.of(contacts))
+    return {**document, 'mode': MODE, 'run': dict(run)}
 
 
 def stream_bound(scheduler: Scheduler, stream: Sequence[GraspCandidate], duration_s: float,

@@ -57,7 +57,8 @@ class LaunchExit(IntEnum):
     NOT_VALID = 4
     """(``raapwaste run``) The trial ran, but the graph did not keep pace: not valid."""
     CELL_CONTACT = 5
-    """(``raapwaste headless``) The trial ran, but the robot touched the cell: it failed."""
+    """(``raapwaste run`` and ``headless``) The trial ran, but the robot touched the cell: it
+    failed."""
     INTERRUPTED = 130
     """Ctrl-C or SIGTERM."""
 

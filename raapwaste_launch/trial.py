@@ -240,6 +240,12 @@ def _run_trial(options: TrialOptions, description: Path, view: bool = False) -> 
             print(f'pacing: largest lag per node {lags} s (bound {pacing["max_lag_bound_s"]} s), '
                   f'{pacing.get("late_plans", 0)} late plans, real-time factor reached '
                   f'{report.get("real_time_factor_reached")}', flush=True)
+        contacts = (report.get('robot_cell_contacts') or {}).get('count', 0)
+        if contacts:
+            first = report['robot_cell_contacts']['first'][:1]
+            print(f'trial FAILED: the robot touched the cell {contacts} times (first: {first})',
+                  file=sys.stderr)
+            return int(LaunchExit.CELL_CONTACT)
         if not report.get('valid', True):
             print('trial NOT VALID: a node fell silent and the graph did not keep pace; its '
                   "figures are the machine's, not the cell's", file=sys.stderr)

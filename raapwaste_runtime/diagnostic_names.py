@@ -14,3 +14,6 @@ SIM_PACING = 'raapwaste_sim: pacing'
 
 PLAN_TOPIC = '/raapwaste/executor/plan'
 """ManipulationPlan: each plan as the executor begins it (its first segment sent)."""
+
+SIM_CONTACTS = 'raapwaste_sim: cell contacts'
+"""Values: ``raapwaste_sim.contacts.ContactSummary.to_values`` (``count``, ``contact_<i>``)."""

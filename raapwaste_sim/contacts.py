@@ -16,7 +16,7 @@ engine's contact manifold is not kept up to date: the closest-point query is, wh
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -34,6 +34,46 @@ class CellContact:
     """The cell body's name (``bin_stone#floor``, ``belt_frame``, ``pedestal``, ``floor``...)."""
     depth_m: float
     """Penetration at the first check that saw it (>= 0)."""
+
+
+FIRST_CONTACTS_KEPT = 20
+"""Contacts a summary lists (its count counts them all)."""
+
+
+@dataclass(frozen=True)
+class ContactSummary:
+    """A trial's robot-cell contacts for its report and for ``/diagnostics``: how many, and
+    the first :data:`FIRST_CONTACTS_KEPT`. Any contact fails the trial."""
+
+    count: int = 0
+    first: tuple[CellContact, ...] = ()
+
+    @classmethod
+    def of(cls, contacts: Sequence[CellContact]) -> ContactSummary:
+        return cls(len(contacts), tuple(contacts[:FIRST_CONTACTS_KEPT]))
+
+    def to_dict(self) -> dict[str, object]:
+        """The report's ``robot_cell_contacts``."""
+        return {'count': self.count, 'first': [asdict(c) for c in self.first]}
+
+    def to_values(self) -> dict[str, str]:
+        """As a diagnostic status's key-value pairs (``count``, ``contact_<i>``)."""
+        values = {'count': str(self.count)}
+        for i, c in enumerate(self.first):
+            values[f'contact_{i}'] = f'{c.t_s!r};{c.link};{c.body};{c.depth_m!r}'
+        return values
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, str]) -> ContactSummary:
+        """Inverse of :meth:`to_values`; a malformed entry raises ValueError."""
+        first = []
+        for i in range(FIRST_CONTACTS_KEPT):
+            text = values.get(f'contact_{i}')
+            if text is None:
+                break
+            t_s, link, body, depth = text.split(';')
+            first.append(CellContact(float(t_s), link, body, float(depth)))
+        return cls(int(values.get('count', '0')), tuple(first))
 
 
 class CellContactMonitor:

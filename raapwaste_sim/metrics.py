@@ -35,6 +35,7 @@ from dataclasses import asdict, dataclass, field, replace
 from enum import Enum
 
 from raapwaste_robots.materials import SORTED_MATERIALS, Material
+from raapwaste_sim.contacts import ContactSummary
 from raapwaste_sim.events import EventKind, SimEvent
 
 UNKNOWN = 'unknown'
@@ -128,7 +129,8 @@ def report_document(report: MetricsReport, trial: Mapping[str, object],
                     pacing: Mapping[str, object] | None = None,
                     real_time_factor: float | None = None,
                     timeline: Mapping[str, object] | None = None,
-                    bound: Mapping[str, object] | None = None) -> dict[str, object]:
+                    bound: Mapping[str, object] | None = None,
+                    contacts: ContactSummary | None = None) -> dict[str, object]:
     """``report.json``: ``metrics`` (the headline), ``counts`` and ``by_material`` (the counts
     behind it), ``rejected`` (inputs not counted, by reason; ``rejected`` adds the caller's
     own), ``trial`` (its settings), ``pacing`` (how the graph kept pace, from
@@ -137,7 +139,8 @@ def report_document(report: MetricsReport, trial: Mapping[str, object],
     ``timeline`` (:meth:`raapwaste_sim.timeline.TimelineRecorder.document`: the pieces' windows
     and ends, the robots' segments, ST and SR over time), and ``bound`` (:func:`bound_entry`:
     the clairvoyant bound of the trial's stream and the efficiency, ST over it; None when not
-    computed)."""
+    computed), and ``robot_cell_contacts`` (:class:`~raapwaste_sim.contacts.ContactSummary`:
+    any contact makes the trial not ``valid``; none when not given)."""
     full = report.to_dict()
     merged = Counter(report.rejected)
     merged.update(rejected or {})
@@ -145,7 +148,9 @@ def report_document(report: MetricsReport, trial: Mapping[str, object],
             'metrics': headline(report), 'counts': full['totals'],
             'by_material': full['by_material'], 'rejected': dict(sorted(merged.items())),
             'trial': dict(trial), 'pacing': dict(pacing) if pacing is not None else None,
-            'valid': bool(pacing.get('valid', True)) if pacing is not None else True,
+            'valid': (bool(pacing.get('valid', True)) if pacing is not None else True) and
+                     (contacts is None or contacts.count == 0),
+            'robot_cell_contacts': (contacts or ContactSummary()).to_dict(),
             'real_time_factor_reached': (round(real_time_factor, 3) if real_time_factor is not None
                                          and math.isfinite(real_time_factor) else None),
             **({'timeline': dict(timeline)} if timeline is not None else {})}

@@ -23,16 +23,23 @@ from raapwaste_robots.loader import load_robot
 from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_robots.model import RobotConfigError, RobotModel
 from raapwaste_robots.selection import CELL_PARAM, MOTION_PROFILE_PARAM
-from raapwaste_runtime.diagnostic_names import EXECUTOR_STOP, PLAN_TOPIC, SIM_PACING
+from raapwaste_runtime.diagnostic_names import (
+    EXECUTOR_STOP,
+    PLAN_TOPIC,
+    SIM_CONTACTS,
+    SIM_PACING,
+)
 from raapwaste_runtime.node_main import EXIT_OK, ConfigurationError, run_node
 from raapwaste_runtime.parameters import ParamSpec, declare_parameters
 from raapwaste_sim import conversions as conv
+from raapwaste_sim.contacts import ContactSummary
 from raapwaste_sim.metrics import MetricsAccumulator, MetricsReport, report_document
 from raapwaste_sim.pacing import summary_from_values
 from raapwaste_sim.timeline import TimelineRecorder
 
 _GRACE_S = 0.5
 UNKNOWN_EVENT = 'SimEvent of an unknown code'
+BAD_CONTACTS = 'malformed cell-contact diagnostics'
 
 METRICS_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('duration_s', 600.0, 'Trial length in sim seconds; at its end the report is '
@@ -99,6 +106,8 @@ class MetricsNode(Node):
         self.create_subscription(DetectedObjectArray, '/raapwaste/detections',
                                  self._on_detections, 10)
         self.create_timer(float(v['publish_period_s']), self._on_timer)
+        self._contacts = ContactSummary()  # the sim's latest word on robot-cell contacts
+        self._bad_contacts = 0
         self._over = False  # the trial's time is up; the report follows after _GRACE_S
         self.done: Future = Future()  # completes with the exit code once the report is out
         self._progress_period_s = float(v['progress_period_s'])
@@ -140,6 +149,13 @@ class MetricsNode(Node):
             values = {kv.key: kv.value for kv in status.values}
             if status.name == SIM_PACING:
                 self._pacing = summary_from_values(values)
+            elif status.name == SIM_CONTACTS:
+                try:
+                    self._contacts = ContactSummary.from_values(values)
+                except ValueError as err:  # a bad input never crashes: counted and logged
+                    self._bad_contacts += 1
+                    self.get_logger().warning(f'malformed cell contacts ignored: {err}',
+                                              throttle_duration_sec=5.0)
             elif status.name == EXECUTOR_STOP:
                 self._late_plans = int(values.get('outcome_late', '0') or 0)
 
@@ -194,6 +210,8 @@ class MetricsNode(Node):
         path = Path(self._report_dir) / 'report.json'
         path.parent.mkdir(parents=True, exist_ok=True)
         unknown = {UNKNOWN_EVENT: self._unknown_events} if self._unknown_events else {}
+        if self._bad_contacts:
+            unknown[BAD_CONTACTS] = self._bad_contacts
         # Written aside and renamed, so a reader never sees half a report.
         partial = path.with_suffix('.json.partial')
         pacing = None if self._pacing is None else {**self._pacing,
@@ -202,9 +220,14 @@ class MetricsNode(Node):
         document = report_document(report, self._trial, unknown, pacing, self._speed,
                                    self._timeline.document(self._duration_s,
                                                            self._belt_speed_mps,
-                                                           self._robot_models()))
+                                                           self._robot_models()),
+                                   contacts=self._contacts)
         partial.write_text(json.dumps(document, indent=2, sort_keys=True))
-        if not document['valid']:
+        if self._contacts.count:
+            self.get_logger().error(f'trial FAILED: the robot touched the cell '
+                                    f'{self._contacts.count} times (first: '
+                                    f'{self._contacts.first[:1]})')
+        elif not document['valid']:
             self.get_logger().error(f'trial NOT VALID: the graph did not keep pace ({pacing})')
         partial.replace(path)
         self.get_logger().info(f'report written to {path}')

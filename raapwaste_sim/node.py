@@ -26,11 +26,12 @@ from std_srvs.srv import Trigger
 from raapwaste_msgs.action import FollowJointTrajectory
 from raapwaste_msgs.msg import DetectedObjectArray, GripperState, SimEvent
 from raapwaste_msgs.srv import CommandGripper
-from raapwaste_runtime.diagnostic_names import SIM_PACING
+from raapwaste_runtime.diagnostic_names import SIM_CONTACTS, SIM_PACING
 from raapwaste_runtime.node_main import ACTION_RESULT_TIMEOUT_S, ConfigurationError, run_node
 from raapwaste_runtime.pace_report import PACE_TOPIC
 from raapwaste_runtime.parameters import declare_parameters
 from raapwaste_sim import conversions as conv
+from raapwaste_sim.contacts import ContactSummary
 from raapwaste_sim.controller import GoalHandle, GoalStatus
 from raapwaste_sim.errors import SimConfigError
 from raapwaste_sim.events import ground_truth_detections
@@ -46,6 +47,7 @@ PUSH_SERVICE = '/raapwaste/sim/push'
 _FEEDBACK_PERIOD_S = 0.05  # wall time between action feedback messages
 _POLL_S = 0.002
 _PACE_POLL_S = 0.0005  # wall time between two looks at a lagging node's pace
+_DIAGNOSTICS_PERIOD_S = 0.25  # wall time between two /diagnostics messages
 
 
 class SimNode(Node):
@@ -100,9 +102,10 @@ class SimNode(Node):
         self._pace_lock = threading.Lock()
         self.create_subscription(Header, PACE_TOPIC, self._on_pace, 100, callback_group=group)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        if self._pacer.enabled:
-            self.create_timer(1.0, self._publish_pace, callback_group=group,
-                              clock=RosClock(clock_type=ClockType.STEADY_TIME))
+        # wall time: the figures flow however the sim's clock goes; often enough that a
+        # contact in a trial's last instants reaches the report within the metrics' grace
+        self.create_timer(_DIAGNOSTICS_PERIOD_S, self._publish_diagnostics, callback_group=group,
+                          clock=RosClock(clock_type=ClockType.STEADY_TIME))
         self._reported: set[int] = set()
         self._submitted: dict[int, GoalHandle] = {}  # by id() of the goal message
         self._goals_rejected = 0
@@ -188,16 +191,26 @@ class SimNode(Node):
         with self._pace_lock:
             self._pacer.report(msg.frame_id, conv.time_to_s(msg.stamp), time.monotonic())
 
-    def _publish_pace(self) -> None:
-        """The pacing figures on ``/diagnostics`` (the metrics node puts them in the report)."""
-        with self._pace_lock:
-            values, valid = self._pacer.to_values(), self._pacer.valid
-        status = DiagnosticStatus(
-            level=DiagnosticStatus.OK if valid else DiagnosticStatus.ERROR,
-            name=SIM_PACING, hardware_id=NODE_NAME,
-            message='paced' if valid else 'a paced node fell silent',
-            values=[KeyValue(key=k, value=v) for k, v in values.items()])
-        array = DiagnosticArray(status=[status])
+    def _publish_diagnostics(self) -> None:
+        """The pacing figures (when paced) and the robot-cell contacts on ``/diagnostics``
+        (the metrics node puts them in the report)."""
+        statuses = []
+        if self._pacer.enabled:
+            with self._pace_lock:
+                values, valid = self._pacer.to_values(), self._pacer.valid
+            statuses.append(DiagnosticStatus(
+                level=DiagnosticStatus.OK if valid else DiagnosticStatus.ERROR,
+                name=SIM_PACING, hardware_id=NODE_NAME,
+                message='paced' if valid else 'a paced node fell silent',
+                values=[KeyValue(key=k, value=v) for k, v in values.items()]))
+        contacts = ContactSummary.of(self._world.cell_contacts)
+        touched = DiagnosticStatus(
+            level=DiagnosticStatus.ERROR if contacts.count else DiagnosticStatus.OK,
+            name=SIM_CONTACTS, hardware_id=NODE_NAME,
+            message=f'the robot touched the cell {contacts.count} times' if contacts.count
+            else 'no contact',
+            values=[KeyValue(key=k, value=v) for k, v in contacts.to_values().items()])
+        array = DiagnosticArray(status=[*statuses, touched])
         array.header.stamp = conv.s_to_time(self._world.t_s)
         self._diagnostics_pub.publish(array)
 

@@ -82,3 +82,61 @@ def test_report_is_written_when_the_trial_time_is_over(
         metrics.destroy_node()
         feeder.destroy_node()
         thread.join(timeout=5.0)
+
+
+def test_a_robot_cell_contact_the_sim_reports_fails_the_trial(rclpy_context: object,
+                                                              tmp_path: Path) -> None:
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+    from raapwaste_runtime.diagnostic_names import SIM_CONTACTS
+    from raapwaste_sim.contacts import CellContact, ContactSummary
+    from raapwaste_sim.metrics_node import BAD_CONTACTS, MetricsNode
+
+    metrics = MetricsNode(parameter_overrides=[
+        Parameter('duration_s', Parameter.Type.DOUBLE, 5.0),
+        Parameter('report_dir', Parameter.Type.STRING, str(tmp_path))])
+    feeder = Node('metrics_contacts_feeder')
+    clock = feeder.create_publisher(Clock, '/clock', 10)
+    diagnostics = feeder.create_publisher(DiagnosticArray, '/diagnostics', 10)
+    touched = ContactSummary.of([CellContact(2.5, 'wrist_3_link', 'bin_stone#wall_y_min', 0.004)]
+                                * 3)
+
+    def status(values: dict[str, str]) -> DiagnosticArray:
+        return DiagnosticArray(status=[DiagnosticStatus(
+            name=SIM_CONTACTS, values=[KeyValue(key=k, value=v) for k, v in values.items()])])
+
+    executor = MultiThreadedExecutor(num_threads=2)
+    executor.add_node(metrics)
+    executor.add_node(feeder)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        report_path = tmp_path / 'report.json'
+        deadline = time.monotonic() + 20.0
+        t = 0.0
+        diagnostics.publish(status({'count': 'x', 'contact_0': 'no;fields'}))  # never a crash
+        while not report_path.exists():
+            assert time.monotonic() < deadline
+            diagnostics.publish(status(touched.to_values()))  # the sim's latest word, repeated
+            t += 0.5
+            clock.publish(conv.clock_msg(t))
+            time.sleep(0.05)
+        report = json.loads(report_path.read_text())
+        assert report['robot_cell_contacts'] == touched.to_dict()
+        assert report['robot_cell_contacts']['count'] == 3 and not report['valid']
+        assert report['rejected'][BAD_CONTACTS] >= 1
+    finally:
+        executor.shutdown()
+        metrics.destroy_node()
+        feeder.destroy_node()
+        thread.join(timeout=5.0)
+
+
+def test_a_contact_summary_survives_the_diagnostics_round_trip() -> None:
+    from raapwaste_sim.contacts import FIRST_CONTACTS_KEPT, CellContact, ContactSummary
+
+    contacts = [CellContact(0.1 * i, f'link_{i}', 'belt_frame', 1e-3 * i) for i in range(30)]
+    summary = ContactSummary.of(contacts)
+    assert summary.count == 30 and len(summary.first) == FIRST_CONTACTS_KEPT
+    assert ContactSummary.from_values(summary.to_values()) == summary
+    assert ContactSummary.from_values({}) == ContactSummary()
