@@ -96,3 +96,25 @@ def wait_for(predicate: Any, timeout_s: float, period_s: float = 0.05) -> bool:
             return True
         time.sleep(period_s)
     return bool(predicate())
+
+
+@contextmanager
+def spinning(*nodes: Any, threads: int = 2) -> Iterator[None]:
+    """In-process ``nodes`` spun by a multi-threaded executor in the background; destroyed
+    after."""
+    import threading
+
+    from rclpy.executors import MultiThreadedExecutor
+
+    executor = MultiThreadedExecutor(num_threads=threads)
+    for node in nodes:
+        executor.add_node(node)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        executor.shutdown()
+        for node in nodes:
+            node.destroy_node()
+        thread.join(timeout=5.0)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import threading
 import time
 from pathlib import Path
 
@@ -11,7 +10,6 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy')
 
-from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import QoSProfile  # noqa: E402
@@ -19,6 +17,7 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 
 from raapwaste_msgs.msg import DetectedObject, DetectedObjectArray, SimEvent, SortingMetrics  # noqa: E402
 from raapwaste_sim import conversions as conv  # noqa: E402
+from tests.ros_helpers import spinning  # noqa: E402
 
 
 def event(t: float, code: int, oid: int, material: str, bin_name: str = '') -> SimEvent:
@@ -40,12 +39,7 @@ def test_report_is_written_when_the_trial_time_is_over(
     detections = feeder.create_publisher(DetectedObjectArray, '/raapwaste/detections', 10)
     live: list[SortingMetrics] = []
     feeder.create_subscription(SortingMetrics, '/raapwaste/metrics', live.append, 10)
-    executor = MultiThreadedExecutor(num_threads=2)
-    executor.add_node(metrics)
-    executor.add_node(feeder)
-    thread = threading.Thread(target=executor.spin, daemon=True)
-    thread.start()
-    try:
+    with spinning(metrics, feeder):
         deadline = time.monotonic() + 10.0
         while metrics.count_publishers('/raapwaste/sim/events') == 0 or (
                 feeder.count_subscribers('/raapwaste/sim/events') == 0):
@@ -77,11 +71,6 @@ def test_report_is_written_when_the_trial_time_is_over(
         progress = [line for line in capfd.readouterr().err.splitlines() if ' of 60 s: ' in line]
         assert len(progress) == 2, progress  # at 20 and 40 s of sim time
         assert '2 spawned, 1 sorted, 1 on the belt' in progress[-1], progress
-    finally:
-        executor.shutdown()
-        metrics.destroy_node()
-        feeder.destroy_node()
-        thread.join(timeout=5.0)
 
 
 def test_a_robot_cell_contact_the_sim_reports_fails_the_trial(rclpy_context: object,
@@ -105,12 +94,7 @@ def test_a_robot_cell_contact_the_sim_reports_fails_the_trial(rclpy_context: obj
         return DiagnosticArray(status=[DiagnosticStatus(
             name=SIM_CONTACTS, values=[KeyValue(key=k, value=v) for k, v in values.items()])])
 
-    executor = MultiThreadedExecutor(num_threads=2)
-    executor.add_node(metrics)
-    executor.add_node(feeder)
-    thread = threading.Thread(target=executor.spin, daemon=True)
-    thread.start()
-    try:
+    with spinning(metrics, feeder):
         report_path = tmp_path / 'report.json'
         deadline = time.monotonic() + 20.0
         t = 0.0
@@ -125,11 +109,6 @@ def test_a_robot_cell_contact_the_sim_reports_fails_the_trial(rclpy_context: obj
         assert report['robot_cell_contacts'] == touched.to_dict()
         assert report['robot_cell_contacts']['count'] == 3 and not report['valid']
         assert report['rejected'][BAD_CONTACTS] >= 1
-    finally:
-        executor.shutdown()
-        metrics.destroy_node()
-        feeder.destroy_node()
-        thread.join(timeout=5.0)
 
 
 def test_a_contact_summary_survives_the_diagnostics_round_trip() -> None:

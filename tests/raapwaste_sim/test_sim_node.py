@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import threading
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -13,7 +12,6 @@ import yaml
 rclpy = pytest.importorskip('rclpy')
 
 from rclpy.action import ActionClient  # noqa: E402
-from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.qos import qos_profile_sensor_data  # noqa: E402
@@ -29,6 +27,7 @@ from raapwaste_robots import load_robot  # noqa: E402
 from raapwaste_runtime.parameters import check_value  # noqa: E402
 from raapwaste_sim import conversions as conv  # noqa: E402
 from raapwaste_sim.settings import SIM_PARAMS  # noqa: E402
+from tests.ros_helpers import spinning  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -61,18 +60,8 @@ def graph(rclpy_context: object) -> Iterator[tuple[Node, dict[str, list]]]:
                              ('/raapwaste/detections', DetectedObjectArray, 'detections')]:
         qos = qos_profile_sensor_data if key == 'image' else 10
         client.create_subscription(kind, topic, lambda m, k=key: got[k].append(m), qos)
-    executor = MultiThreadedExecutor(num_threads=6)
-    executor.add_node(sim)
-    executor.add_node(client)
-    thread = threading.Thread(target=executor.spin, daemon=True)
-    thread.start()
-    try:
+    with spinning(sim, client, threads=6):
         yield client, got
-    finally:
-        executor.shutdown()
-        sim.destroy_node()
-        client.destroy_node()
-        thread.join(timeout=5.0)
 
 
 def test_sim_yaml_holds_every_parameter_in_range() -> None:
