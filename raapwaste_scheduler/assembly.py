@@ -83,7 +83,8 @@ def assemble_plan(robot: RobotModel, config: SchedulerConfig, bin_name: str,
     return ManipulationPlan(
         cand.object_id, t_start, tuple(segments), initial, target_bin=bin_name,
         t_request_s=start.t_s, t_pick_s=pg.t_s, conveyor_T_pick=pg.conveyor_T_grasp,
-        duration_s=t_start + t0 - start.t_s, rule=rule, projection_index=pg.index)
+        duration_s=t_start + t0 - start.t_s, rule=rule, projection_index=pg.index,
+        material=cand.material)
 
 
 def _segment(name: SegmentName, part: JointSamples, t0_s: float, plan_start_s: float,

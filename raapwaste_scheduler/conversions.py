@@ -128,10 +128,10 @@ def pose_msg(conveyor_T_tcp: FloatArray) -> Pose:
     return pose
 
 
-def plan_msg(plan: ManipulationPlan, material: str, stamp_s: float) -> ManipulationPlanMsg:
+def plan_msg(plan: ManipulationPlan, stamp_s: float) -> ManipulationPlanMsg:
     """The library plan as a ``ManipulationPlan`` message."""
     msg = ManipulationPlanMsg(
-        object_id=plan.object_id, material=material, target_bin=plan.target_bin,
+        object_id=plan.object_id, material=plan.material, target_bin=plan.target_bin,
         start_time=s_to_time(plan.start_time_s),
         segments=[segment_msg(s) for s in plan.segments],
         initial_gripper_command=gripper_msg(plan.initial_gripper_command),

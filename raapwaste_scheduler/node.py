@@ -103,7 +103,6 @@ class SchedulerNode(Node):
         except (SchedulerConfigError, RobotConfigError) as err:
             raise ConfigurationError(str(err)) from err
         self._kind = robot.gripper.kind
-        self._materials: dict[int, str] = {}
         self._counters: Counter[str] = Counter()
         self._failures: Counter[str] = Counter()
         self._lock = threading.Lock()  # counters: written by the three groups
@@ -161,7 +160,6 @@ class SchedulerNode(Node):
             if result.outcome is PushOutcome.REJECTED:
                 self._rejected(result.reason)
             else:
-                self._materials[grasp.object_id] = grasp.material
                 self._count(f'grasps_{result.outcome.value}')
 
     def _rejected(self, reason: str) -> None:
@@ -200,8 +198,7 @@ class SchedulerNode(Node):
                 self._failures.update({s.value: n for s, n in stats.failures_by_stage.items()})
         if not isinstance(result, ManipulationPlan):
             return no_plan_response(result, 0.0)
-        return GetPlan.Response(has_plan=True, plan=plan_msg(
-            result, self._materials.get(result.object_id, ''), self._now_s()))
+        return GetPlan.Response(has_plan=True, plan=plan_msg(result, self._now_s()))
 
     def _publish_diagnostics(self) -> None:
         with self._lock:

@@ -142,6 +142,7 @@ class ManipulationPlan(Plan):
         rule: Name of the rule that chose it ('' when planned directly).
         projection_index: Which of the k projections it was planned for.
         candidates_evaluated: Projected candidates the rule ran through the pipeline.
+        material: The object's material class, as its grasp candidate said.
     """
 
     target_bin: str
@@ -152,6 +153,7 @@ class ManipulationPlan(Plan):
     rule: str = ''
     projection_index: int = 0
     candidates_evaluated: int = 0
+    material: str = ''
 
     def segment(self, name: SegmentName) -> Segment | None:
         """The segment called ``name``, or None when the plan has none."""

@@ -65,7 +65,7 @@ def test_the_executor_takes_the_scheduler_plan_as_plan_msg_then_plan_from_msg() 
     from raapwaste_scheduler.conversions import plan_msg
 
     plan = delta_plan()
-    assert_plans_agree(plan, plan_from_msg(plan_msg(plan, 'stone', 0.0)))
+    assert_plans_agree(plan, plan_from_msg(plan_msg(plan, 0.0)))
 
 
 def test_single_segment_plan_equals_the_trees_message_then_plan_from_msg() -> None:
@@ -86,7 +86,8 @@ def test_controller_goals_equal_the_forwarded_segment_messages() -> None:
     from raapwaste_sim.conversions import trajectory_goal_from_msg
 
     plan = delta_plan()
-    msg = plan_msg(plan, 'stone', 0.0)
+    msg = plan_msg(plan, 0.0)
+    assert msg.material == plan.material == 'stone'  # the candidate's, carried by the plan
     for segment, segment_msg in zip(plan.segments, msg.segments, strict=True):
         goal = inprocess.controller_goal(segment)
         expected = trajectory_goal_from_msg(FollowJointTrajectory.Goal(
@@ -105,7 +106,7 @@ def test_ticket_equals_the_trees_ticket_from_plan() -> None:
     from raapwaste_scheduler.conversions import plan_msg
 
     plan = delta_plan()
-    expected = ticket_from_plan(plan_msg(plan, 'stone', 0.0))
+    expected = ticket_from_plan(plan_msg(plan, 0.0))
     got = inprocess.ticket(plan)
     assert got.object_id == expected.object_id
     assert got.start_time_s == pytest.approx(expected.start_time_s, abs=1e-8)
