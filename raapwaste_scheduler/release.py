@@ -1,9 +1,9 @@
 """Release in passing: where a piece let go by a moving tool lands, and when the tool may let go.
 
 A cup that vents (or fingers that open) while the transfer still decelerates towards the
-place configuration saves the dwell at rest above the bin. The piece leaves the gripper
-``release_s`` after the command, with the tool's velocity, and falls freely; it must enter the
-bin's opening whole. The test is conservative in every unknown:
+place configuration saves the dwell at rest above the bin. The piece leaves the gripper some
+time after the command, with the tool's velocity at that instant, and falls freely; it must
+enter the bin's opening whole. The test is conservative in every unknown:
 
 * the piece's lowest point hangs anywhere from 0 to :data:`~raapwaste_robots.cell_check.
   LARGEST_PIECE_M` below the TCP (the lower it hangs, the shorter its fall and its flight:
