@@ -120,6 +120,10 @@ class Scheduler:
         self.bounds = PlanBounds(self.pipeline)
         for bin_name in robot.place_configurations:  # once per bin, now rather than mid-decision
             self.pipeline.place(bin_name)
+        # OMPL, the pre-place motion's fallback, loads now too: at its first use mid-decision
+        # the import took 1.2 s of that decision, and the node's memory stepped up by 8 MB
+        # half an hour into a trial (issue 18's soak read it as growth)
+        import raapwaste_scheduler.planning  # noqa: F401
         self.queue = queue or GraspQueue()
         self.rule: Rule = self._rule(self.config.rule)
         self.downstream_x_m = downstream_limit_x_m(robot) + self.config.downstream_margin_m

@@ -57,3 +57,22 @@ def test_the_pipeline_forgets_the_projections_no_plan_can_pick_any_more() -> Non
     assert sched.pipeline.oldest_cached_t_s >= last_start_s - CACHE_KEEP_S - sweep_s
     sched.pipeline.forget_before(1e9)
     assert sched.pipeline.oldest_cached_t_s == math.inf
+
+
+def test_the_path_planner_is_loaded_with_the_scheduler_not_at_its_first_fallback() -> None:
+    """Loaded at its first use, OMPL took 1.2 s of a decision and stepped the node's memory up
+    by 8 MB half an hour into a trial. A fresh interpreter: the import must not be cached."""
+    import subprocess
+    import sys
+
+    script = ('import sys\n'
+              'from raapwaste_robots.collision import CollisionWorld\n'
+              'from raapwaste_robots.loader import load_cell, load_robot\n'
+              'from raapwaste_scheduler.scheduler import Scheduler\n'
+              'robot = load_robot("delta", "vacuum")\n'
+              'assert "raapwaste_scheduler.planning" not in sys.modules\n'
+              'Scheduler(robot, CollisionWorld(load_cell(), robot))\n'
+              'print("raapwaste_scheduler.planning" in sys.modules)\n')
+    out = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True,
+                         check=True, timeout=120)
+    assert out.stdout.strip().endswith('True'), out.stdout + out.stderr
