@@ -29,11 +29,12 @@ def blackboard_defaults() -> dict[str, Any]:
     return {
         'now_s': 0.0, 'joint_state': None, 'gripper': None,
         'plan': None, 'plan_serial': 0, 'execution': None, 'plan_execution': None,
-        'report': None, 'failure': '',
+        'report': None, 'failure': '', 'grasp_held_for': -1,
         'last_succeeded': -1, 'next_plan': None, 'next_for': -1, 'next_request': None,
         'next_execution': None,
         'handover_lag_s': 0.0,
         'attempts': {}, 'excluded': (), 'stats': {'sorted': 0, 'failed': 0, 'skipped': 0,
+                                                  'placed_unverified': 0,
                                                   'missed_grasps': 0, 'pipelined': 0,
                                                   'waits_at_home': 0, 'protective_stops': 0},
     }
@@ -335,8 +336,8 @@ class VerifyGrasp(_Behaviour):
 
     def __init__(self, ports: Ports, config: SortingConfig) -> None:
         super().__init__('Verify grasp', ports, config,
-                         reads=('now_s', 'execution', 'gripper'),
-                         writes=('failure', 'stats'))
+                         reads=('now_s', 'execution', 'gripper', 'plan_serial'),
+                         writes=('failure', 'stats', 'grasp_held_for'))
         self._since_s: float | None = None
 
     def initialise(self) -> None:
@@ -354,6 +355,7 @@ class VerifyGrasp(_Behaviour):
         gripper = self.bb.gripper
         if gripper is not None and gripper.object_held:
             self.feedback_message = 'object held'
+            self.bb.grasp_held_for = self.bb.plan_serial
             return Status.SUCCESS
         if gripper is None or gripper.stamp_s < self._since_s:
             # Only a state from after the grasp can say it missed: topics lag the action.
@@ -366,11 +368,14 @@ class VerifyGrasp(_Behaviour):
 
 
 class VerifyPlaced(_Behaviour):
-    """The plan succeeded and the gripper let go: the object is placed."""
+    """The plan succeeded and the gripper let go: the object is placed. Counted as sorted
+    when the grasp was seen held; a plan that ended before any gripper state newer than its
+    grasp arrived (the topic lagging the action) counts as ``placed_unverified``."""
 
     def __init__(self, ports: Ports, config: SortingConfig) -> None:
         super().__init__('Verify placed', ports, config,
-                         reads=('now_s', 'plan', 'plan_serial', 'report', 'gripper'),
+                         reads=('now_s', 'plan', 'plan_serial', 'report', 'gripper',
+                                'grasp_held_for'),
                          writes=('failure', 'stats', 'attempts', 'last_succeeded',
                                  'handover_lag_s'))
 
@@ -384,7 +389,10 @@ class VerifyPlaced(_Behaviour):
             self.bb.failure = 'object still held after the place'
             self.feedback_message = self.bb.failure
             return Status.FAILURE
-        self.bb.stats['sorted'] += 1
+        # no evidence of a miss is no miss, but no evidence of the grasp either: such a plan
+        # counts apart from the sorted ones
+        verified = self.bb.grasp_held_for == self.bb.plan_serial
+        self.bb.stats['sorted' if verified else 'placed_unverified'] += 1
         # How late after the plan's end the tree learns of it: the next pipelined plan's
         # goal goes out now and needs as long again to arrive. A decaying maximum follows
         # the graph's speed without forgetting one slow round trip at once.

@@ -162,8 +162,9 @@ def test_a_gripper_state_older_than_the_grasp_is_no_evidence_of_a_miss() -> None
     stale = GripperStatus(False, stamp_s=0.0)
     cell.status = lambda: stale  # type: ignore[method-assign]
     root = create_root(cell.ports(), CONFIG)
-    run(root, cell, 2.0 * PLAN_DURATION_S, until=lambda: stats()['sorted'] >= 1)
+    run(root, cell, 2.0 * PLAN_DURATION_S, until=lambda: stats()['placed_unverified'] >= 1)
     assert stats()['missed_grasps'] == 0 and 'cancel' not in cell.log
+    assert stats()['sorted'] == 0  # nor evidence of the grasp: not counted as sorted
 
 
 def test_while_the_protective_stop_is_latched_no_plan_is_requested_or_sent() -> None:

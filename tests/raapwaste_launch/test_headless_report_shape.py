@@ -48,9 +48,8 @@ def test_headless_report_matches_the_metrics_nodes_file(rclpy_context: object,
 
     timeline = TimelineRecorder([str(TRIAL['robot'])]).document(60.0, 0.35)
     headless = json.loads(json.dumps(report_dict(report, TRIAL, {'wall_s': 1.0}, timeline)))
-    # the robot-cell contacts are headless's own: the graph's sim does not publish them yet
-    assert keys(headless) - keys(graph) == {'/mode', '/run/wall_s', '/robot_cell_contacts/count',
-                                            '/robot_cell_contacts/first'}
+    # both carry the robot-cell contacts now: the graph's sim sends them on /diagnostics
+    assert keys(headless) - keys(graph) == {'/mode', '/run/wall_s'}
     assert keys(graph) <= keys(headless)
     assert headless['mode'] == MODE
     for name in ('metrics', 'counts', 'by_material', 'trial'):
