@@ -65,9 +65,9 @@ def landing_offset_m(opening: Opening, position_m: FloatArray, velocity_mps: Flo
         return None
     v_up = float(up @ velocity_mps)
     fall_s = (v_up + math.sqrt(v_up * v_up + 2.0 * GRAVITY_MPS2 * height)) / GRAVITY_MPS2
-    # a free fall along -z of the conveyor frame (the rim is level: the cell check says so)
+    # a free fall along -z of the conveyor frame; the rim is level (the cell check says so),
+    # so the point's height does not move it in the rim's x, y
     landing = np.asarray(position_m, dtype=float) + np.asarray(velocity_mps) * fall_s
-    landing[2] -= 0.5 * GRAVITY_MPS2 * fall_s * fall_s + hang_m
     return (rim[:3, :3].T @ (landing - rim[:3, 3]))[:2]
 
 

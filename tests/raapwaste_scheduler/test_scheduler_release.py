@@ -8,6 +8,7 @@ import pytest
 from raapwaste_robots.model import CellDescription
 from raapwaste_robots.plans import GripperAction
 from raapwaste_scheduler.assembly import plan_violation, segment_samples
+from raapwaste_scheduler.motions import PlaceMotion
 from raapwaste_scheduler.records import ManipulationPlan, SegmentName
 from raapwaste_scheduler.release import (
     GRAVITY_MPS2,
@@ -106,4 +107,4 @@ def test_a_plan_lets_go_during_the_transfer_where_the_piece_still_lands_in_the_b
 def test_without_a_cell_every_release_is_at_rest() -> None:
     sched = scheduler('fake', rule='spt', place_drop_height_m=0.0, release_in_passing=True)
     place = sched.pipeline.place(next(iter(sched.robot.place_configurations)))
-    assert not isinstance(place, Exception) and not place.in_passing
+    assert isinstance(place, PlaceMotion) and not place.in_passing
