@@ -6,7 +6,7 @@ Layers, bottom up (docs/ARCHITECTURE.md):
 0. ``raapwaste_runtime``: node main, parameters, time stamps, paths;
 1. ``raapwaste_robots``: robot and gripper models, the cell;
 2. the cores beside one another, each with its node adapter: ``raapwaste_executor``,
-   ``raapwaste_scheduler``, ``raapwaste_sim``, ``raapwaste_bags``;
+   ``raapwaste_scheduler``, ``raapwaste_sim``, ``raapwaste_bags``, ``raapwaste_line``;
 3. what drives or learns from them: ``raapwaste_bt`` (asks the scheduler, runs the executor),
    ``raapwaste_perception`` (its classifier trains on the sim's renders);
 4. ``raapwaste_launch``: the CLI, the launcher, trials, headless, sweeps.
@@ -26,7 +26,8 @@ REPO = Path(__file__).resolve().parent.parent
 LAYERS: tuple[tuple[str, ...], ...] = (
     ('raapwaste_runtime',),
     ('raapwaste_robots',),
-    ('raapwaste_executor', 'raapwaste_scheduler', 'raapwaste_sim', 'raapwaste_bags'),
+    ('raapwaste_executor', 'raapwaste_scheduler', 'raapwaste_sim', 'raapwaste_bags',
+     'raapwaste_line'),
     ('raapwaste_bt', 'raapwaste_perception'),
     ('raapwaste_launch',),
 )
