@@ -12,6 +12,7 @@ raapwaste_sim:
     seed: 1                           # one seed, one reproducible trial
     real_time_factor: 1.0             # sim s per wall s; 0 = as fast as possible (open loop only)
     placement_rate_per_min: 20.0      # PR, Poisson arrivals
+    line.station_spacing_m: 2.0       # a line of robots (--robot delta,ur5e): each one this far downstream of the one before
     belt.speed_mps: 0.35
     spawn.x_m: -2.0                   # placement line, 0.8 m upstream of the camera centre
     spawn.lateral_sigma_m: 0.08       # lateral position ~ N(0, sigma), clipped to +-limit

@@ -13,10 +13,16 @@ import py_trees
 from py_trees.common import Access, Status
 
 from raapwaste_bt.config import SortingConfig
-from raapwaste_bt.ports import ExecutionHandle, Pending, PlanReply, Ports
+from raapwaste_bt.ports import (
+    BLACKBOARD_NAMESPACE,
+    ExecutionHandle,
+    Pending,
+    PlanReply,
+    Ports,
+)
 from raapwaste_executor.records import Outcome
 
-NAMESPACE = '/sorting'
+NAMESPACE = BLACKBOARD_NAMESPACE
 NO_MOTION_OUTCOMES = frozenset({Outcome.LATE, Outcome.START_STATE_MISMATCH,
                                 Outcome.INVALID_PLAN})
 """Outcomes refused before the robot moved: nothing to undo but the plan."""
@@ -48,7 +54,7 @@ class _Behaviour(py_trees.behaviour.Behaviour):
         super().__init__(name)
         self.ports = ports
         self.config = config
-        self.bb = self.attach_blackboard_client(name=name, namespace=NAMESPACE)
+        self.bb = self.attach_blackboard_client(name=name, namespace=ports.blackboard)
         for key in reads:
             self.bb.register_key(key=key, access=Access.READ)
         for key in writes:

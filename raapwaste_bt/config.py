@@ -29,6 +29,9 @@ class SortingConfig:
     wait_at_home: bool = True
     queue_next_plan: bool = True
     home_lead_s: float = 0.3
+    claim_lapse_s: float = 1.0
+    claim_announce_period_s: float = 0.1
+    claim_keep_s: float = 30.0
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]) -> SortingConfig:
@@ -66,6 +69,16 @@ PARAMS: tuple[ParamSpec, ...] = dataclass_specs(SortingConfig, {
     'release_timeout_s': ('Longest wait for a release, s.', 0.01, 60.0),
     'home_timeout_s': ('Longest wait for the return home, s.', 0.01, 600.0),
     'home_lead_s': ('Start of the way home after now, s.', 0.0, 10.0),
+    'claim_lapse_s': (
+        'In a line of robots, a robot not heard for this long is gone, and its claims on pieces '
+        'with it, s.', 0.05, 60.0),
+    'claim_keep_s': (
+        'In a line of robots, a piece this robot took stays claimed this long after its grasp, '
+        's: longer than the piece takes to pass the robots downstream, whose queues hold it.',
+        1.0, 3600.0),
+    'claim_announce_period_s': (
+        "In a line of robots, the period of this robot's claim announcement (its heartbeat), "
+        's; it is also sent at every change.', 0.005, 10.0),
     'wait_at_home': (
         'With no plan, move home (above the belt) and wait there rather than above the last bin.'),
     'queue_next_plan': (

@@ -8,6 +8,7 @@ Every call starts work and returns at once; the tree polls the returned handle o
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Protocol, TypeVar
 
@@ -40,6 +41,8 @@ class PlanTicket:
     end_time_s: float
     end_state: JointStateSample
     payload: Any = None
+    grasp_time_s: float = math.nan
+    """When the plan grasps its piece (nan: unknown; a claim then takes the start time)."""
 
 
 @dataclass(frozen=True)
@@ -126,9 +129,14 @@ class SafetyState(Protocol):
         ...
 
 
+BLACKBOARD_NAMESPACE = '/sorting'
+"""Where a tree keeps its keys on py_trees' blackboard, which is one per process."""
+
+
 @dataclass(frozen=True)
 class Ports:
-    """Everything the tree is connected to."""
+    """Everything the tree is connected to, and where its keys live on the blackboard (one
+    namespace per tree, when several trees share a process: the robots of a headless line)."""
 
     clock: Clock
     planner: PlanRequester
@@ -136,3 +144,4 @@ class Ports:
     gripper: Gripper
     robot: RobotState
     safety: SafetyState
+    blackboard: str = BLACKBOARD_NAMESPACE

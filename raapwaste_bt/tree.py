@@ -43,9 +43,9 @@ from raapwaste_bt.ports import Ports
 from raapwaste_bt.timing import SimTimeout, SimTimer
 
 
-def reset_blackboard() -> None:
-    """Set every key of the tree to its starting value."""
-    client = py_trees.blackboard.Client(name='Sorting setup', namespace=NAMESPACE)
+def reset_blackboard(namespace: str = NAMESPACE) -> None:
+    """Set every key of the tree in ``namespace`` to its starting value."""
+    client = py_trees.blackboard.Client(name='Sorting setup', namespace=namespace)
     for key, value in blackboard_defaults().items():
         client.register_key(key=key, access=Access.WRITE)
         client.set(key, value, overwrite=True)
@@ -54,7 +54,7 @@ def reset_blackboard() -> None:
 def create_root(ports: Ports, config: SortingConfig | None = None) -> py_trees.behaviour.Behaviour:
     """Build the sorting tree on ``ports`` (and reset its blackboard keys)."""
     config = config or SortingConfig()
-    reset_blackboard()
+    reset_blackboard(ports.blackboard)
     clock = ports.clock
     execute = ExecutePlan(ports, config)
     run = py_trees.composites.Parallel(

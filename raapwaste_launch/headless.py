@@ -32,11 +32,11 @@ import json
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from raapwaste_bt.behaviours import NAMESPACE
+from raapwaste_bt.claiming import LineClaims
 from raapwaste_bt.config import SortingConfig
 from raapwaste_bt.ports import GripperStatus, Ports
 from raapwaste_bt.tree import create_root
@@ -48,9 +48,11 @@ from raapwaste_launch.headless_view import VIEW_PERIOD_S, HeadlessView
 from raapwaste_launch.progress import ProgressReport
 from raapwaste_launch.trial import TRIAL_DESCRIPTION, TrialOptions, add_trial_arguments, summary
 from raapwaste_launch.viewer import VIEW_PORT, CellView
+from raapwaste_line.claims import ClaimBook
 from raapwaste_perception.config import grasp_config
 from raapwaste_perception.grasp import GraspGenerator
 from raapwaste_robots.collision import CollisionWorld
+from raapwaste_robots.line import line_material_bins
 from raapwaste_robots.loader import load_cell, load_robot
 from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_robots.model import CellDescription, RobotModel
@@ -72,7 +74,7 @@ from raapwaste_sim.metrics import (
     report_document,
 )
 from raapwaste_sim.rates import RateSchedule
-from raapwaste_sim.settings import SimSettings, build_world
+from raapwaste_sim.settings import SimSettings, build_line_world
 from raapwaste_sim.timeline import TimelineRecorder
 from raapwaste_sim.world import SimWorld
 
@@ -124,22 +126,54 @@ def stream_bound(scheduler: Scheduler, stream: Sequence[GraspCandidate], duratio
 
 
 @dataclass
-class _Cell:
-    """Everything one trial is made of."""
+class _Stack:
+    """One robot's nodes in the trial: a line has one per robot, upstream first."""
 
-    world: SimWorld
-    settings: SimSettings
+    index: int
+    name: str
+    """``robot<k>``, k = 1 upstream: the robot's namespace in a line's graph."""
+    model_name: str
+    offset_m: float
+    """Where the robot stands along the belt from where its cell file puts it
+    (:mod:`raapwaste_robots.line`): its grasps are moved into its station frame by this."""
     generator: GraspGenerator
     scheduler: Scheduler
     executor: InProcessExecutor
     ports: HeadlessPorts
     sorting: SortingConfig
-    metrics: MetricsAccumulator
     robot: RobotModel
+    claims: LineClaims | None = None
+    """The robot's claiming (a line of more than one robot), between its tree and its ports."""
+    announce_now: bool = False
+    stream: list[GraspCandidate] = field(default_factory=list)
+    """Each piece's grasp as the scheduler got it first: the robot's stream."""
+
+    def tree_ports(self) -> Ports:
+        ports = self.ports
+        planner = ports if self.claims is None else self.claims
+        executor = ports if self.claims is None else self.claims
+        return Ports(ports, planner, executor, ports, ports, ports,
+                     blackboard=f'/{self.name}/sorting' if self.claims else '/sorting')
+
+
+@dataclass
+class _Cell:
+    """Everything one trial is made of."""
+
+    world: SimWorld
+    settings: SimSettings
+    stacks: list[_Stack]
+    metrics: MetricsAccumulator
     timeline: TimelineRecorder
-    stream: list[GraspCandidate]
-    """Each piece's grasp as the scheduler got it first: the trial's stream."""
     on_grasp: Callable[[GraspCandidate], None] | None = None
+
+    @property
+    def first(self) -> _Stack:
+        return self.stacks[0]
+
+    @property
+    def line(self) -> bool:
+        return len(self.stacks) > 1
 
 
 def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
@@ -147,31 +181,80 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
         raise HeadlessError(f'--detector {options.detector!r}: headless mode runs the '
                             "ground-truth detector only (no camera); use --mode graph")
     options.check(graph=False)
-    params = node_parameters(options)
-    settings = SimSettings.from_values(params[SIM_NODE])
-    world = build_world(settings)
-    grasp_params = dict(params['raapwaste_grasp_generator'])
-    generator = GraspGenerator(grasp_config(grasp_params))
+    robots = options.robots
+    params = [node_parameters(dataclasses.replace(options, robot=r)) for r in robots]
+    sim_settings = [SimSettings.from_values(p[SIM_NODE]) for p in params]
+    settings = sim_settings[0]
+    offsets = [k * settings.station_spacing_m for k in range(len(robots))]
+    world = build_line_world(sim_settings, offsets)
+    names = [f'robot{k + 1}' for k in range(len(robots))] if len(robots) > 1 else list(robots)
+    timeline = TimelineRecorder(names)
+    stacks = [_stack(k, names[k], robots[k], offsets[k], params[k], options, world,
+                     planning_time_scale, timeline)
+              for k in range(len(robots))]
+    if len(stacks) > 1:
+        for stack in stacks:
+            _claiming(stack, world, stacks)
+    cells = [load_cell(name=str(p['raapwaste_scheduler']['cell'])) for p in params]
+    right = line_material_bins(cells)
+    bins = {m: right.get(m.value, (m.value,)) for m in SORTED_MATERIALS}
+    return _Cell(world, settings, stacks, MetricsAccumulator(bins), timeline)
+
+
+def _stack(index: int, name: str, model_name: str, offset_m: float,
+           params: Mapping[str, Mapping[str, Any]], options: TrialOptions, world: SimWorld,
+           planning_time_scale: float, timeline: TimelineRecorder) -> _Stack:
+    """Robot ``index``'s nodes, from the parameters its own single-robot trial would have."""
+    generator = GraspGenerator(grasp_config(dict(params['raapwaste_grasp_generator'])))
     sched_params = params['raapwaste_scheduler']
-    names = {spec.name for spec in parameter_specs()}
-    library = {k: v for k, v in sched_params.items() if k in names}
+    spec_names = {spec.name for spec in parameter_specs()}
+    library = {k: v for k, v in sched_params.items() if k in spec_names}
     library['rule'] = str(library.get('rule', options.rule)).lower()
     robot, cell = _robot_and_cell(sched_params)
     scheduler = Scheduler(robot, CollisionWorld(cell, robot),
                           SchedulerConfig.from_parameters(library),
                           collision_factory=lambda: CollisionWorld(cell, robot), cell=cell)
     executor_params = params['raapwaste_executor']
-    executor = InProcessExecutor(world, ExecutorConfig.from_values(executor_params),
+    view = world.station_view(index)
+    executor = InProcessExecutor(view, ExecutorConfig.from_values(executor_params),
                                  robot_limits(executor_params))
-    bt_params = params['raapwaste_sorting_controller']
-    sorting = SortingConfig.from_values(bt_params)  # checked against the node's specs
-    ports = HeadlessPorts(world, scheduler, executor, robot, sorting.home_lead_s,
+    sorting = SortingConfig.from_values(params['raapwaste_sorting_controller'])
+    ports = HeadlessPorts(view, scheduler, executor, robot, sorting.home_lead_s,
                           planning_time_scale)
-    bins = {m: cell.material_bins.get(m.value, m.value) for m in SORTED_MATERIALS}
-    timeline = TimelineRecorder([options.robot])
-    executor.on_plan = lambda plan: timeline.add_plan(options.robot, plan)
-    return _Cell(world, settings, generator, scheduler, executor, ports, sorting,
-                 MetricsAccumulator(bins), robot, timeline, [])
+    executor.on_plan = lambda plan: timeline.add_plan(name, plan)
+    return _Stack(index, name, model_name, offset_m, generator, scheduler, executor, ports,
+                  sorting, robot)
+
+
+def _claiming(stack: _Stack, world: SimWorld, line: Sequence[_Stack]) -> None:
+    """Give ``stack`` its claim book and claiming ports (a robot of a line). In one process
+    an announcement reaches the others at once, so a change is announced, and acknowledged,
+    before the call that made it returns."""
+    def changed() -> None:
+        stack.announce_now = True
+        while any(s.announce_now for s in line):
+            _exchange_claims(line, due=False)
+
+    sorting = stack.sorting
+    # It starts with the line: no peer to listen for first.
+    book = ClaimBook(stack.index + 1, sorting.claim_lapse_s,
+                     started_s=world.t_s - sorting.claim_lapse_s,
+                     stale_after_s=sorting.claim_keep_s)
+    stack.claims = LineClaims(book, stack.ports, stack.ports, stack.ports, changed)
+
+
+def _exchange_claims(stacks: Sequence[_Stack], due: bool) -> None:
+    """Deliver the announcements of the robots that announce now (all when ``due``, else those
+    whose book changed) to every other robot, at once: one process, no transport to lose them.
+    An announcement that asks for an acknowledgement makes its listeners announce next."""
+    speakers = [s for s in stacks if s.claims is not None and (due or s.announce_now)]
+    for speaker in speakers:
+        speaker.announce_now = False
+        assert speaker.claims is not None
+        announcement = speaker.claims.announcement()
+        for listener in stacks:
+            if listener is not speaker and listener.claims is not None:
+                listener.announce_now |= listener.claims.hear(announcement)
 
 
 def _robot_and_cell(sched_params: Mapping[str, Any]) -> tuple[RobotModel, CellDescription]:
@@ -194,13 +277,13 @@ def trial_view(options: TrialOptions, port: int = VIEW_PORT) -> CellView:
 def _live_view(cell: _Cell, view: CellView, out: IO[str] | None) -> HeadlessView:
     """The Foxglove view of the trial, fed by the trial's own objects."""
     live = HeadlessView(view, cell.world, cell.settings.sim.belt.speed_mps)
-    previous = cell.executor.on_plan
+    previous = cell.first.executor.on_plan
 
     def on_plan(plan: Plan) -> None:
         if previous is not None:
             previous(plan)
         live.on_plan(plan)
-    cell.executor.on_plan = on_plan
+    cell.first.executor.on_plan = on_plan
     cell.on_grasp = live.on_grasp
     if out is not None:
         print(f'Foxglove live view on ws://127.0.0.1:{view.port} (layout: '
@@ -209,33 +292,36 @@ def _live_view(cell: _Cell, view: CellView, out: IO[str] | None) -> HeadlessView
 
 
 def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:
-    """The sim's ground-truth detector → the grasp generator → the scheduler's queue."""
+    """The sim's ground-truth detector → each robot's grasp generator → its scheduler's queue
+    (the grasp moved into the robot's station frame)."""
     world = cell.world
     new = [d for d in ground_truth_detections(world.t_s, world.object_snapshots(),
                                               world.camera.belt_x_range_m())
            if d.object_id not in reported]
-    kind = cell.ports.kind
     for detection in new:
         reported.add(detection.object_id)
         cell.metrics.add_detection(detection.object_id, True)
-        outcome = cell.generator.generate(
-            detection.contour_m, object_id=detection.object_id,
-            material=detection.material, stamp_s=detection.stamp_s,
-            height_m=detection.top_z_m)
-        if outcome.candidate is None:
-            counts['grasps_refused'] += 1
-            continue
-        grasp = inprocess.scheduler_grasp(outcome.candidate)
-        if grasp.gripper_kind is not kind:
-            counts['grasps_rejected'] += 1
-            continue
-        if cell.on_grasp is not None:
-            cell.on_grasp(grasp)
-        result = cell.scheduler.push(grasp)
-        if result.outcome is PushOutcome.ADDED:
-            cell.stream.append(grasp)
-        counts['grasps_rejected' if result.outcome is PushOutcome.REJECTED
-               else 'grasps_queued'] += 1
+        for stack in cell.stacks:
+            outcome = stack.generator.generate(
+                detection.contour_m, object_id=detection.object_id,
+                material=detection.material, stamp_s=detection.stamp_s,
+                height_m=detection.top_z_m)
+            if outcome.candidate is None:
+                counts['grasps_refused'] += 1
+                continue
+            grasp = inprocess.scheduler_grasp(outcome.candidate)
+            if stack.offset_m:
+                grasp = dataclasses.replace(grasp, x_m=grasp.x_m - stack.offset_m)
+            if grasp.gripper_kind is not stack.ports.kind:
+                counts['grasps_rejected'] += 1
+                continue
+            if cell.on_grasp is not None and stack.index == 0:
+                cell.on_grasp(grasp)
+            result = stack.scheduler.push(grasp)
+            if result.outcome is PushOutcome.ADDED:
+                stack.stream.append(grasp)
+            counts['grasps_rejected' if result.outcome is PushOutcome.REJECTED
+                   else 'grasps_queued'] += 1
 
 
 def trial_stream(options: TrialOptions) -> list[GraspCandidate]:
@@ -259,7 +345,7 @@ def seed_bound(options: TrialOptions) -> ClairvoyantBound:
 @functools.lru_cache(maxsize=16)
 def _seed_bound(options: TrialOptions) -> ClairvoyantBound:
     cell, stream = _idle_stream(options)
-    return stream_bound(cell.scheduler, stream, options.duration_s, cell.sorting)
+    return stream_bound(cell.first.scheduler, stream, options.duration_s, cell.first.sorting)
 
 
 def add_seed_bound(report_path: Path, options: TrialOptions) -> dict[str, Any]:
@@ -286,8 +372,9 @@ def _idle_stream(options: TrialOptions) -> tuple[_Cell, list[GraspCandidate]]:
                 _detect(cell, reported, counts)
     finally:
         world.close()
-        cell.scheduler.close()
-    return cell, cell.stream
+        for stack in cell.stacks:
+            stack.scheduler.close()
+    return cell, cell.first.stream
 
 
 def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
@@ -314,15 +401,19 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
         print(f'RaapWaste trial, {MODE}: {options.robot} + {options.gripper}, rule '
               f'{options.rule}, PR {options.placement_rate_per_min:g}/min, '
               f'{options.duration_s:g} s sim time, seed {options.seed}', file=out, flush=True)
-    world, ports, executor, s = cell.world, cell.ports, cell.executor, cell.settings
+    world, s, stacks = cell.world, cell.settings, cell.stacks
     counts = {'grasps_queued': 0, 'grasps_rejected': 0, 'grasps_refused': 0}
     reported: set[int] = set()
-    # the sim node's rates (the same schedule) and the executor's and the tree's timers
+    # the sim node's rates (the same schedule) and the executor's and the tree's timers: each
+    # robot's at its own rates
+    first = cell.first
     rates = RateSchedule({'joints': s.joint_states_rate_hz, 'gripper': s.gripper_state_rate_hz,
                           'truth': s.ground_truth_rate_hz,
-                          'monitor': executor.config.monitor_rate_hz,
-                          'tree': cell.sorting.tick_rate_hz})
-    root = create_root(Ports(ports, ports, ports, ports, ports, ports), cell.sorting)
+                          'claims': 1.0 / first.sorting.claim_announce_period_s})
+    robot_rates = [RateSchedule({'monitor': st.executor.config.monitor_rate_hz,
+                                 'tree': st.sorting.tick_rate_hz}) for st in stacks]
+    roots = [create_root(st.tree_ports(), st.sorting) for st in stacks]
+    root = roots[0]
     progress = None if out is None else ProgressReport(options.duration_s, 'trial', 's sim',
                                                        out)
     next_sample_s = SAMPLE_PERIOD_S
@@ -349,21 +440,27 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
             cell.metrics.add_events(events)
             cell.timeline.add_events(events)
             t = world.t_s
-            executor.poll_controller()
-            if rates.is_due('joints', t):
-                state = world.joint_state()
-                ports.latest_state = state
-                executor.on_joint_state(state)
-            if rates.is_due('gripper', t):
-                held = world.gripper.held_object_id
-                ports.latest_gripper = GripperStatus(held >= 0, max(held, 0), t)
-                executor.on_gripper_state(held >= 0, t)
+            joints, gripper = rates.is_due('joints', t), rates.is_due('gripper', t)
+            for stack in stacks:
+                stack.executor.poll_controller()
+                robot, ports = stack.ports.world, stack.ports
+                if joints:
+                    state = robot.joint_state()
+                    ports.latest_state = state
+                    stack.executor.on_joint_state(state)
+                if gripper:
+                    held = robot.gripper.held_object_id
+                    ports.latest_gripper = GripperStatus(held >= 0, max(held, 0), t)
+                    stack.executor.on_gripper_state(held >= 0, t)
             if rates.is_due('truth', t):
                 _detect(cell, reported, counts)
-            if rates.is_due('monitor', t):
-                executor.on_tick()
-            if rates.is_due('tree', t):
-                root.tick_once()
+            if cell.line:
+                _exchange_claims(stacks, rates.is_due('claims', t))
+            for stack, robot_root, robot_rate in zip(stacks, roots, robot_rates):
+                if robot_rate.is_due('monitor', t):
+                    stack.executor.on_tick()
+                if robot_rate.is_due('tree', t):
+                    robot_root.tick_once()
         loop_wall_s = time.perf_counter() - world_wall0
         contacts = world.cell_contacts
     finally:
@@ -371,23 +468,26 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
             progress.update_to(world.t_s)
             progress.close()
         world.close()
-        cell.scheduler.close()
+        for stack in stacks:
+            stack.scheduler.close()
     report = cell.metrics.report(options.duration_s)
     cell.timeline.add_sample(options.duration_s, report.st_per_min, report.sr_percent)
     timeline = cell.timeline.document(options.duration_s, s.sim.belt.speed_mps,
-                                      {options.robot: cell.robot})
-    bound = stream_bound(cell.scheduler, cell.stream, options.duration_s, cell.sorting)
-    import py_trees  # the tree's statistics live on its blackboard
-    tree_stats = dict(py_trees.blackboard.Blackboard.get(f'{NAMESPACE}/stats'))
+                                      {st.name: st.robot for st in stacks},
+                                      {st.name: st.offset_m for st in stacks})
+    # The bound is one robot's (a line's is not built): a line's report carries none.
+    bound = None if cell.line else stream_bound(first.scheduler, first.stream,
+                                                options.duration_s, first.sorting)
     wall_s = time.perf_counter() - wall0
     run = {'wall_s': wall_s, 'real_time_factor': options.duration_s / max(loop_wall_s, 1e-9),
-           'planning_time_scale': planning_time_scale, 'plan_requests': ports.stats.requests,
-           'plans': ports.stats.plans, 'decision_wall_s': ports.stats.decision_wall_s,
-           'executor_outcomes': dict(executor.outcomes), 'tree': tree_stats,
+           'planning_time_scale': planning_time_scale, **_stack_run(first),
            'sim_riding': world.riding_counts, **counts}
     trial = {**asdict(options), 'cell': cell.settings.cell}
     trial = {k: trial[k] for k in TRIAL_KEYS}
-    result = report_dict(report, trial, run, timeline, contacts, bound.summary())
+    result = report_dict(report, trial, run, timeline, contacts,
+                         None if bound is None else bound.summary())
+    if cell.line:
+        result['line'] = _line_entry(cell, options.duration_s)
     if options.report_dir:
         path = Path(options.report_dir) / 'report.json'
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -402,6 +502,34 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
                                                    if options.report_dir else ''),
               file=out, flush=True)
     return result
+
+
+def _stack_run(stack: _Stack) -> dict[str, Any]:
+    """How one robot's nodes ran: its planner port, executor and tree."""
+    import py_trees  # the tree's statistics live on its blackboard
+
+    ports, namespace = stack.ports, stack.tree_ports().blackboard
+    return {'plan_requests': ports.stats.requests, 'plans': ports.stats.plans,
+            'decision_wall_s': ports.stats.decision_wall_s,
+            'executor_outcomes': dict(stack.executor.outcomes),
+            'tree': dict(py_trees.blackboard.Blackboard.get(f'{namespace}/stats'))}
+
+
+def _line_entry(cell: _Cell, duration_s: float) -> dict[str, Any]:
+    """A line's report section: each robot's figures (by the sim's ground truth: who grasped
+    what it placed), its claiming, its nodes' run; and the pieces grasped by two robots."""
+    per_robot = cell.metrics.per_robot([st.name for st in cell.stacks], duration_s)
+    robots = {}
+    for stack in cell.stacks:
+        claims = stack.claims
+        assert claims is not None
+        robots[stack.name] = {
+            'robot': stack.model_name, 'offset_m': stack.offset_m, **per_robot[stack.name],
+            'claims': asdict(claims.book.counts), 'claiming': asdict(claims.stats),
+            'run': _stack_run(stack)}
+    return {'robots': robots, 'picked_twice': cell.metrics.picked_twice,
+            'claims_lost': sum(r['claims']['lost'] for r in robots.values()),
+            'claims_lapsed': sum(r['claims']['claims_lapsed'] for r in robots.values())}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

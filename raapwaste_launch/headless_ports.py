@@ -1,4 +1,4 @@
-"""The sorting tree's ports and the executor, in process, on one :class:`SimWorld`.
+"""The sorting tree's ports and the executor, in process, on one robot of a :class:`SimWorld`.
 
 Each class mirrors one node's adapter on its library, with the world's calls where the node
 has a message: :class:`InProcessExecutor` drives :class:`~raapwaste_executor.machine.
@@ -44,7 +44,7 @@ from raapwaste_scheduler.scheduler import Scheduler, start_of_request
 from raapwaste_sim.controller import ErrorCode, GoalHandle, GoalStatus
 from raapwaste_sim.gripper import GripperCommandError
 from raapwaste_sim.gripper_schedule import GripperSchedule
-from raapwaste_sim.world import SimWorld
+from raapwaste_sim.world import StationView
 
 T = TypeVar('T')
 
@@ -97,12 +97,13 @@ class InProcessExecutor:
     """``raapwaste_executor.node.ExecutorNode`` without the action: the machine on the world.
 
     Args:
-        world: The sim (its controller and gripper stand for the action and the service).
+        world: The robot in the sim (its controller and gripper stand for the action and the
+            service).
         config: The executor's parameters (``config/executor.yaml``).
         limits: The robot's joint limits every plan must keep (the node's ``robot``).
     """
 
-    def __init__(self, world: SimWorld, config: ExecutorConfig,
+    def __init__(self, world: StationView, config: ExecutorConfig,
                  limits: RobotLimits | None = None) -> None:
         self.world = world
         self.config = config
@@ -246,7 +247,7 @@ class HeadlessPorts:
     cell.
 
     Args:
-        world: The sim.
+        world: The robot in the sim.
         scheduler: The scheduler library object (the GetPlan service's).
         executor: The in-process executor.
         robot: The robot model (the way home).
@@ -255,7 +256,7 @@ class HeadlessPorts:
             (0: instantly; 1: as a graph running at real-time factor 1).
     """
 
-    def __init__(self, world: SimWorld, scheduler: Scheduler, executor: InProcessExecutor,
+    def __init__(self, world: StationView, scheduler: Scheduler, executor: InProcessExecutor,
                  robot: RobotModel, home_lead_s: float,
                  planning_time_scale: float) -> None:
         self.world = world

@@ -48,7 +48,8 @@ def ticket(plan: Plan) -> PlanTicket:
         positions = plan.end_positions
         state = JointStateSample(plan.segments[-1].trajectory.joint_names, positions,
                                  tuple(0.0 for _ in positions), plan.end_time_s)
-    return PlanTicket(plan.object_id, plan.start_time_s, plan.end_time_s, state, plan)
+    return PlanTicket(plan.object_id, plan.start_time_s, plan.end_time_s, state, plan,
+                      plan.grasp_time_s)
 
 
 def single_segment_plan(name: str, trajectory: Trajectory, start_time_s: float) -> Plan:

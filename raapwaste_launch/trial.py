@@ -31,6 +31,8 @@ ROBOTS = available_robots()
 """The robots of config/robots/ (the shipped configs)."""
 GRIPPERS = ('vacuum', 'finger')
 DETECTORS = ('ground_truth', 'perception')
+MAX_LINE = 4
+"""The most robots a line has: with 2 m between them, four fill the belt's 10 m."""
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,11 @@ class TrialOptions:
     cell: str = ''
     """A cell of config/cells/; '' = the launch description's choice (the robot's own)."""
     motion_profile: str = 'default'
+
+    @property
+    def robots(self) -> tuple[str, ...]:
+        """The robots of the line, upstream first (``--robot delta,ur5e``); one for a cell."""
+        return tuple(name.strip() for name in self.robot.split(','))
 
     def description_overrides(self) -> dict[str, Any]:
         """The settings this trial overrides in the launch description (all but an unset
@@ -93,8 +100,18 @@ class TrialOptions:
                              f'{self.rule!r}')
         if not 0 <= self.seed <= 2 ** 31 - 1:  # the sim's declared range of `seed`
             raise ValueError(f'--seed must be in [0, 2147483647], got {self.seed}')
-        for option, value, allowed in (('--robot', self.robot, ROBOTS),
-                                       ('--gripper', self.gripper, GRIPPERS),
+        for robot in self.robots:
+            if robot not in ROBOTS:
+                raise ValueError(f'--robot must be one of {", ".join(ROBOTS)}, or several of '
+                                 f'them joined by commas (a line, upstream first), got '
+                                 f'{self.robot!r}')
+        if len(self.robots) > MAX_LINE:
+            raise ValueError(f'--robot: a line has at most {MAX_LINE} robots, got '
+                             f'{len(self.robots)} ({self.robot!r})')
+        if graph and len(self.robots) > 1:
+            raise ValueError(f'--robot {self.robot}: a line of robots runs headless only so '
+                             'far (raapwaste headless); the graph runs one robot')
+        for option, value, allowed in (('--gripper', self.gripper, GRIPPERS),
                                        ('--detector', self.detector, DETECTORS),
                               ('--cell', self.cell or CELLS[0], CELLS),
                               ('--motion-profile', self.motion_profile, MOTION_PROFILES)):
@@ -117,7 +134,9 @@ def real_time_factor(text: str) -> float:
 
 def add_trial_arguments(parser: argparse.ArgumentParser) -> None:
     default = TrialOptions()
-    parser.add_argument('--robot', choices=ROBOTS, default=default.robot)
+    parser.add_argument('--robot', default=default.robot,
+                        help=f'the robot: {", ".join(ROBOTS)}; or a line of them along the '
+                             'belt, upstream first, joined by commas (ur5e,ur5e; delta,ur5e)')
     parser.add_argument('--gripper', choices=GRIPPERS, default=default.gripper)
     parser.add_argument('--rule', default=default.rule, type=str.lower,
                         help='scheduling rule: fifo, spt, lifo, sspt, lpt, sd, ld, slack, '

@@ -25,7 +25,9 @@ Every robot runs the same protocol on its own :class:`ClaimBook`; nothing is cen
   it has heard every live peer once, so it does not claim what another robot already holds.
 - **Silence lapses.** A peer not heard for ``lapse_s`` is dropped with all its claims
   (:meth:`ClaimBook.expire`): the pieces are free for the others. An own claim whose predicted
-  pick lies more than ``stale_after_s`` in the past is dropped too: its plan ended long ago.
+  pick lies more than ``stale_after_s`` in the past is dropped too. A robot keeps the claim on
+  a piece it took until then, so that ``stale_after_s`` must cover the time a piece takes to
+  pass the robots downstream: until then it is in their queues.
 
 Times are one clock for all robots (the sim clock, or synchronised wall time), in seconds.
 """
@@ -261,6 +263,10 @@ class ClaimBook:
     def held_by_others(self, object_id: int, now_s: float) -> bool:
         """Whether a live peer holds ``object_id`` (this robot must not plan for it)."""
         return any(object_id in peer.claims for peer in self._live_peers(now_s))
+
+    def claimed_by_others(self, now_s: float) -> frozenset[int]:
+        """Every piece a live peer holds (this robot plans for none of them)."""
+        return frozenset(o for peer in self._live_peers(now_s) for o in peer.claims)
 
     def holder(self, object_id: int, now_s: float) -> Claim | None:
         """The winning claim on ``object_id`` as this book sees it (None = free)."""

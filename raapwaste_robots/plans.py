@@ -101,6 +101,15 @@ class Plan:
         return self.start_time_s + last.t_offset_s + last.trajectory.duration_s
 
     @property
+    def grasp_time_s(self) -> float:
+        """When the grasp is commanded (the end of the first segment that ends with GRASP);
+        the start time for a plan without one."""
+        for segment in self.segments:
+            if segment.gripper_command_at_end.action is GripperAction.GRASP:
+                return self.start_time_s + segment.t_offset_s + segment.trajectory.duration_s
+        return self.start_time_s
+
+    @property
     def end_positions(self) -> tuple[float, ...]:
         """The last point's positions (empty for a plan without points)."""
         if not self.segments or not self.segments[-1].trajectory.points:

@@ -56,6 +56,8 @@ class SimEvent:
     position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     bin_name: str = ''
     detail: str = ''
+    robot: int = 0
+    """The robot's place in the line (0 = the first) for its gripper's events."""
 
 
 class ObjectPhase(Enum):

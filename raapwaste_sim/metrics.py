@@ -30,9 +30,10 @@ from __future__ import annotations
 import json
 import math
 from collections import Counter
-from collections.abc import Iterable, Mapping
+from collections.abc import Collection, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from enum import Enum
+from typing import Any
 
 from raapwaste_robots.materials import SORTED_MATERIALS, Material
 from raapwaste_sim.contacts import ContactSummary
@@ -175,12 +176,18 @@ class MetricsAccumulator:
     """Live metrics: feed events and detections as they come, ask for a report any time.
 
     Args:
-        material_bins: The right bin for each material; a material missing here belongs in the
-            bin named after it (``Material.STONE`` → ``'stone'``).
+        material_bins: The right bin for each material, or its right bins (a line has one per
+            robot); a material missing here belongs in the bin named after it
+            (``Material.STONE`` → ``'stone'``).
     """
 
-    def __init__(self, material_bins: Mapping[Material, str] | None = None) -> None:
-        self._bins = {m: (material_bins or {}).get(m, m.value) for m in SORTED_MATERIALS}
+    def __init__(self, material_bins: Mapping[Material, str | Collection[str]] | None = None
+                 ) -> None:
+        given = material_bins or {}
+        self._bins = {m: _names(given.get(m, m.value)) for m in SORTED_MATERIALS}
+        self._grasper: dict[int, int] = {}  # piece → the robot that grasped it last
+        self._pickers: dict[int, set[int]] = {}  # piece → every robot that grasped it
+        self._placed_by: Counter[tuple[int, bool]] = Counter()  # (robot, right bin)
         self._material: dict[int, Material | None] = {}
         self._fate: dict[int, Fate] = {}  # every spawned piece, in order
         self._detected: set[int] = set()
@@ -225,6 +232,8 @@ class MetricsAccumulator:
             else:
                 self._unattributed_misses += 1
         elif kind is EventKind.GRASPED:
+            self._grasper[oid] = event.robot
+            self._pickers.setdefault(oid, set()).add(event.robot)
             self._approached.add(oid)
             self._grasped.add(oid)
             self._released.discard(oid)
@@ -233,8 +242,10 @@ class MetricsAccumulator:
             self._released.add(oid)  # in the HELD bucket until it lands
         elif kind is EventKind.PLACED:
             material = self._material.get(oid)
-            right = material is not None and self._bins.get(material) == event.bin_name
+            right = material is not None and event.bin_name in self._bins[material]
             self._fate[oid] = Fate.PLACED_CORRECT if right else Fate.PLACED_WRONG
+            if oid in self._grasper:
+                self._placed_by[self._grasper[oid], right] += 1
             self._released_in_bin.add(oid)
             self._released.discard(oid)
         elif kind is EventKind.DROPPED:
@@ -289,6 +300,24 @@ class MetricsAccumulator:
             rejected={reason.value: n for reason, n in sorted(
                 rejected.items(), key=lambda item: item[0].value)})
 
+    def per_robot(self, robots: Sequence[str], duration_s: float) -> dict[str, dict[str, Any]]:
+        """Per robot of a line (named in line order): pieces it grasped, placed in the right
+        bin and in a wrong one, and its ST (/min)."""
+        minutes = duration_s / 60.0
+        out = {}
+        for index, name in enumerate(robots):
+            right = self._placed_by[index, True]
+            out[name] = {
+                'grasped': sum(1 for by in self._pickers.values() if index in by),
+                'placed_correct': right, 'placed_wrong_bin': self._placed_by[index, False],
+                'st_per_min': right / minutes if minutes > 0.0 else 0.0}
+        return out
+
+    @property
+    def picked_twice(self) -> int:
+        """Pieces that more than one robot grasped (a line's claims must keep this 0)."""
+        return sum(1 for by in self._pickers.values() if len(by) > 1)
+
     def _counts(self, material: Material | None) -> Counts:
         def count(ids: Iterable[int]) -> int:
             return sum(1 for oid in ids if material is None or self._material.get(oid) is material)
@@ -304,6 +333,10 @@ class MetricsAccumulator:
             plan_executed=count(o for o in detected if o in self._released_in_bin),
             approached=approached, grasped=grasped, missed=approached - grasped,
             **{fate.value: fates[fate] for fate in Fate})
+
+
+def _names(bins: str | Collection[str]) -> frozenset[str]:
+    return frozenset((bins,) if isinstance(bins, str) else bins)
 
 
 def compute_metrics(events: Iterable[SimEvent], detected_ids: Iterable[int], duration_s: float,

@@ -7,11 +7,12 @@ A :class:`RobotMount` is plain data, so tests can mount a URDF of their own. Use
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from raapwaste_robots.line import shifted, shifted_shape
 from raapwaste_robots.model import CollisionShape, GripperModel, RobotModel
 from raapwaste_sim.trajectory import FloatArray
 
@@ -76,3 +77,12 @@ def mount_from_model(model: RobotModel, urdf_path: Path | None = None,
         acceleration_limits=tuple(map(float, model.limits.acceleration)),
         ignore_pairs=tuple(tuple(sorted(pair)) for pair in getattr(spec, 'ignore_pairs', ())
                            if len(pair) == 2))
+
+
+def at_offset(mount: RobotMount, offset_m: float) -> RobotMount:
+    """``mount`` and its stand moved ``offset_m`` along the belt (its place in a line:
+    :mod:`raapwaste_robots.line`)."""
+    if offset_m == 0.0:
+        return mount
+    return replace(mount, conveyor_T_base=shifted(mount.conveyor_T_base, offset_m),
+                   stand=tuple(shifted_shape(s, offset_m) for s in mount.stand))

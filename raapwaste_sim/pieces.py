@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Collection, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -265,20 +265,20 @@ class BeltPieces:
         if body.riding:
             self._wake(body)
 
-    def update_riding(self, robot: RobotBody, held_object_id: int | None,
+    def update_riding(self, robots: Sequence[RobotBody], held_object_ids: Collection[int],
                       on_belt: Callable[[int], bool]) -> None:
         """Put still pieces with nothing near to sleep; wake sleeping ones something nears.
 
         Args:
-            robot: Its links and TCP wake what they near.
-            held_object_id: The piece in the gripper (never still).
+            robots: Their links and TCPs wake what they near.
+            held_object_ids: The pieces in the grippers (never still).
             on_belt: Whether a piece lies on the belt (only those may sleep).
         """
         cfg, pb = self._riding, self._pb
         belt = self._config.belt
         period_s = cfg.check_period_steps * self._config.time_step_s
         live = list(self.live())
-        wakers, still = self._wakers(live, period_s, robot, held_object_id, on_belt)
+        wakers, still = self._wakers(live, period_s, robots, held_object_ids, on_belt)
         riding = [b for b in live if b.riding]
         candidates = [b for b in still if b.still_checks >= self._settle_checks]
         checked = riding + candidates
@@ -300,10 +300,10 @@ class BeltPieces:
             elif not body.riding and gap >= cfg.sleep_margin_m and not at_end:
                 self._sleep(body)
 
-    def _wakers(self, live: list[PieceBody], period_s: float, robot: RobotBody,
-                held_object_id: int | None, on_belt: Callable[[int], bool]
+    def _wakers(self, live: list[PieceBody], period_s: float, robots: Sequence[RobotBody],
+                held: Collection[int], on_belt: Callable[[int], bool]
                 ) -> tuple[Wakers, list[PieceBody]]:
-        """The robot's link boxes, the TCP and the moving pieces; and the still pieces.
+        """The robots' link boxes, the TCPs and the moving pieces; and the still pieces.
 
         Reaches: twice what each travelled (links) or would travel (pieces, relative to the
         belt) in one check period, plus the belt's travel, since sleeping pieces move too.
@@ -315,7 +315,7 @@ class BeltPieces:
                 continue
             linear, angular = pb.getBaseVelocity(body.body_id)
             oid = body.spec.object_id
-            if (oid != held_object_id and on_belt(oid)
+            if (oid not in held and on_belt(oid)
                     and is_still(linear, angular, belt_v, self._riding)):
                 body.still_checks += 1
                 still.append(body)
@@ -326,7 +326,7 @@ class BeltPieces:
             relative = math.hypot(linear[0] - belt_v, linear[1], linear[2])
             spin = math.sqrt(angular[0] ** 2 + angular[1] ** 2 + angular[2] ** 2)
             reaches.append((2.0 * relative + spin * body.radius_m) * period_s)
-        boxes = robot.link_boxes()
+        boxes = np.concatenate([robot.link_boxes() for robot in robots])
         previous = self._previous_boxes
         # First check: no motion known yet; assume a fast robot.
         moved = (np.full(len(boxes), _FIRST_CHECK_REACH_M)
@@ -334,9 +334,10 @@ class BeltPieces:
                  else np.abs(boxes - previous).max(axis=(1, 2)))
         self._previous_boxes = boxes
         box_reach = 2.0 * moved + belt_v * period_s
-        centres.append(robot.tcp_position())
-        radii.append(max(robot.mount.gripper.cup_radius_m, 0.02))
-        reaches.append(float(box_reach.max(initial=0.0)))
+        for robot in robots:
+            centres.append(robot.tcp_position())
+            radii.append(max(robot.mount.gripper.cup_radius_m, 0.02))
+            reaches.append(float(box_reach.max(initial=0.0)))
         wakers = Wakers(boxes[:, 0], boxes[:, 1], box_reach, np.array(centres, dtype=np.float64),
                         np.array(radii), np.array(reaches))
         return wakers, still

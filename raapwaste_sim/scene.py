@@ -207,8 +207,9 @@ def add_stand(client: Any, conveyor_T_base: FloatArray, belt: BeltConfig) -> lis
 
 
 def build_cell(client: Any, config: SimConfig, cell: CellDescription,
-               robot: RobotMount) -> tuple[SlatBelt, CellRegions, dict[int, str]]:
-    """Floor, belt, the cell's static shapes and bins, and the robot's stand, into ``client``.
+               robots: Sequence[RobotMount]) -> tuple[SlatBelt, CellRegions, dict[int, str]]:
+    """Floor, belt, the cell's static shapes and bins, and each robot's stand, into
+    ``client``.
 
     The cell's ``'belt'`` slab is replaced by the moving slats; a cell without static shapes
     gets a default conveyor frame, a robot without a stand a default one (:func:`add_stand`).
@@ -236,11 +237,12 @@ def build_cell(client: Any, config: SimConfig, cell: CellDescription,
                                 build=not built)
         regions.append(region)
         fixed.update({body: f'{name}#wall' for body in walls})
-    for shape in robot.stand:
-        fixed[add_shape(client, shape)] = shape.name
-    if not robot.stand:
-        fixed.update({body: 'stand' for body in add_stand(client, robot.conveyor_T_base,
-                                                          config.belt)})
+    for robot in robots:
+        for shape in robot.stand:
+            fixed[add_shape(client, shape)] = shape.name
+        if not robot.stand:
+            fixed.update({body: 'stand' for body in add_stand(client, robot.conveyor_T_base,
+                                                              config.belt)})
     b = config.belt
     return belt, CellRegions(b.start_x_m, b.end_x_m, b.width_m / 2.0, b.floor_z_m,
                              tuple(regions)), fixed

@@ -8,7 +8,7 @@ frozen records, and :func:`build_world` makes the (unconnected) :class:`SimWorld
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from raapwaste_robots import load_cell, load_robot
+from raapwaste_robots.line import line_cell
 from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_robots.model import RobotConfigError
 from raapwaste_robots.selection import SELECTION_PARAMS
@@ -32,7 +33,7 @@ from raapwaste_sim.config import (
 )
 from raapwaste_sim.controller import ControllerConfig
 from raapwaste_sim.errors import SimConfigError
-from raapwaste_sim.mount import mount_from_model
+from raapwaste_sim.mount import at_offset, mount_from_model
 from raapwaste_sim.pacing import STEPS_PER_BATCH, PaceConfig, smallest_lag_s
 from raapwaste_sim.world import SimWorld
 
@@ -54,6 +55,9 @@ SIM_PARAMS: tuple[ParamSpec, ...] = (
               0.0, 1000.0),
     ParamSpec('placement_rate_per_min', 20.0, 'PR: Poisson arrivals, objects per minute.',
               0.0, 600.0, read_only=True),
+    ParamSpec('line.station_spacing_m', 2.0, 'In a line of robots, how far downstream of the '
+              'one before each robot stands (with its cell), m along the belt.', 0.5, 20.0,
+              read_only=True),
     ParamSpec('belt.speed_mps', 0.35, 'Belt speed along +x, m/s.', 0.0, 5.0, read_only=True),
     ParamSpec('spawn.x_m', -2.0, 'Where objects are placed on the belt, m (conveyor x).',
               -100.0, 100.0, read_only=True),
@@ -167,6 +171,8 @@ class SimSettings:
     disturbance_duration_s: float = 0.5
     cell: str = 'shared'
     motion_profile: str = 'default'
+    station_spacing_m: float = 2.0
+    """In a line, robot k stands k x this downstream of the first (see raapwaste_robots.line)."""
 
     @staticmethod
     def from_values(values: Mapping[str, Any]) -> SimSettings:
@@ -233,6 +239,7 @@ class SimSettings:
         return SimSettings(
             robot=v['robot'], gripper=v['gripper'], config_dir=config_dir, seed=int(v['seed']),
             cell=str(v['cell']), motion_profile=str(v['motion_profile']),
+            station_spacing_m=float(v['line.station_spacing_m']),
             real_time_factor=float(v['real_time_factor']), sim=sim, controller=controller,
             pace=pace,
             ground_truth_detections=(bool(v['ground_truth_detections'])
@@ -251,12 +258,28 @@ def build_world(settings: SimSettings) -> SimWorld:
     Raises:
         SimConfigError: The robot or gripper is unknown or its files are bad.
     """
+    return build_line_world([settings], [0.0])
+
+
+def build_line_world(stations: Sequence[SimSettings], offsets_m: Sequence[float]) -> SimWorld:
+    """The world of a line (not yet connected): robot k with its gripper and cell from
+    ``stations[k]``, ``offsets_m[k]`` along the belt (:mod:`raapwaste_robots.line`); the belt,
+    the pieces, the seed and the controller from the first.
+
+    Raises:
+        SimConfigError: A robot or gripper is unknown, its files are bad, or the cells' belts
+            differ.
+    """
+    mounts, cells = [], []
     try:
-        model = load_robot(settings.robot, settings.gripper, settings.config_dir,
-                           cell=settings.cell, motion_profile=settings.motion_profile)
-        cell = load_cell(settings.config_dir, name=settings.cell)
-    except RobotConfigError as exc:
-        raise SimConfigError(f'robot/gripper: {exc}') from exc
-    return SimWorld(settings.sim, mount_from_model(model), cell,
-                    np.random.default_rng(settings.seed), settings.controller,
-                    event_history=False)
+        for settings, offset_m in zip(stations, offsets_m):
+            model = load_robot(settings.robot, settings.gripper, settings.config_dir,
+                               cell=settings.cell, motion_profile=settings.motion_profile)
+            mounts.append(at_offset(mount_from_model(model), offset_m))
+            cells.append(load_cell(settings.config_dir, name=settings.cell))
+        cell = line_cell(cells, offsets_m)
+    except (RobotConfigError, ValueError) as exc:
+        raise SimConfigError(f'robot/gripper/cell: {exc}') from exc
+    first = stations[0]
+    return SimWorld(first.sim, mounts, cell, np.random.default_rng(first.seed),
+                    first.controller, event_history=False)

@@ -144,14 +144,18 @@ class TimelineRecorder:
         self._samples.append((t_s, st_per_min, sr_pct))
 
     def document(self, duration_s: float, belt_speed_mps: float,
-                 models: Mapping[str, RobotModel] | None = None) -> dict[str, object]:
+                 models: Mapping[str, RobotModel] | None = None,
+                 offsets_m: Mapping[str, float] | None = None) -> dict[str, object]:
         """The report's ``timeline`` section; with ``models``, each piece's pickable window
-        for each robot (computed now: a few ms a piece)."""
+        for each robot (computed now: a few ms a piece), a robot of a line standing at its
+        ``offsets_m`` along the belt (default 0)."""
         pieces = []
         for piece in sorted(self._pieces.values(), key=lambda p: p.object_id):
             until = piece.end_t_s if piece.end_t_s is not None else duration_s
             for name, model in (models or {}).items():
-                piece.windows_s[name] = pickable_window(model, piece.spawn_position_m,
+                x, y, z = piece.spawn_position_m
+                offset_m = (offsets_m or {}).get(name, 0.0)
+                piece.windows_s[name] = pickable_window(model, (x - offset_m, y, z),
                                                         piece.spawned_t_s, belt_speed_mps,
                                                         until)
             entry = asdict(piece)

@@ -6,18 +6,25 @@ generator, the controller, the camera model); :meth:`SimWorld.setup` connects a 
 (:func:`raapwaste_sim.scene.build_cell`); :meth:`SimWorld.close` disconnects.
 
 Each :meth:`SimWorld.step` (``time_step_s``, 240 Hz by default) does, in order: spawn due
-objects; run the trajectory controller on the measured joints and drive the robot
-(:mod:`raapwaste_sim.robot_body`); run the gripper's attach rules; step the physics; advance the
+objects; for each robot, run its trajectory controller on the measured joints, drive it
+(:mod:`raapwaste_sim.robot_body`) and run its gripper's attach rules; step the physics; advance the
 clock ``t_s``; move belt slats that ran off the end back to the start; derive ground-truth
 events from the object states; every few steps, let still pieces on the belt ride kinematically
 and wake those something comes near (:mod:`raapwaste_sim.pieces`). Finished pieces (placed,
 dropped, off the belt's end) leave the engine at once when no camera renders them, else after a
 second (to be seen falling).
+
+A line of several robots along the belt is one world with one :class:`RobotStation` per robot
+(its body, controller, gripper and contact monitor), in line order: pass a sequence of mounts.
+The world's own robot accessors (:attr:`SimWorld.controller`, :meth:`SimWorld.joint_state`,
+...) are the first station's.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -42,7 +49,8 @@ from raapwaste_sim.riding import RidingConfig
 from raapwaste_sim.robot_body import DriveMode, RobotBody
 from raapwaste_sim.trajectory import FloatArray
 
-__all__ = ['ClientFactory', 'DriveMode', 'SimWorld', 'direct_client']
+__all__ = ['ClientFactory', 'DriveMode', 'RobotStation', 'SimWorld', 'StationView',
+           'direct_client']
 
 ClientFactory = Callable[[], Any]
 
@@ -58,12 +66,80 @@ def direct_client() -> Any:
     return BulletClient(connection_mode=pybullet.DIRECT)
 
 
+@dataclass
+class RobotStation:
+    """One robot of the world: its body, trajectory controller, gripper and contact monitor.
+
+    ``index`` is its place in the line (0 = most upstream); the events of its gripper carry it.
+    """
+
+    index: int
+    body: RobotBody
+    controller: JointTrajectoryController
+    gripper: SimGripper
+    contacts: CellContactMonitor | None = None
+    constraints: dict[int, int] = field(default_factory=dict)
+    """Held piece → its constraint."""
+
+
+class StationView:
+    """One robot of a world as its executor and its tree see it: the clock, and its
+    controller, gripper, joint state and TCP."""
+
+    def __init__(self, world: SimWorld, index: int) -> None:
+        self._world, self.index = world, index
+        self._station = world.stations[index]
+
+    @property
+    def t_s(self) -> float:
+        return self._world.t_s
+
+    @property
+    def controller(self) -> JointTrajectoryController:
+        return self._station.controller
+
+    @property
+    def gripper(self) -> SimGripper:
+        return self._station.gripper
+
+    def joint_state(self) -> JointStateSample:
+        return self._world.joint_state(self.index)
+
+    def tcp_pose(self) -> FloatArray:
+        return self._world.tcp_pose(self.index)
+
+
+class _StationHost:
+    """The world as one station's gripper sees it (:class:`~raapwaste_sim.gripper.GripperHost`)."""
+
+    def __init__(self, world: SimWorld, station: RobotStation) -> None:
+        self._world, self._station = world, station
+
+    def tcp_pose(self) -> FloatArray:
+        self._world._connected()
+        return self._station.body.tcp_pose()
+
+    def object_snapshots(self) -> list[ObjectSnapshot]:
+        return self._world.object_snapshots()
+
+    def surface_distance(self, object_id: int, point_m: Sequence[float] | FloatArray,
+                         max_distance_m: float) -> float:
+        return self._world.surface_distance(object_id, point_m, max_distance_m)
+
+    def attach(self, object_id: int) -> None:
+        self._world._attach(self._station, object_id)
+
+    def detach(self, object_id: int) -> None:
+        self._world._detach(self._station, object_id)
+
+
 class SimWorld:
     """The cell: belt, bins, stand, robot, objects, camera, controller, gripper and clock.
 
     Args:
         config: Sim parameters.
-        robot: The robot to mount.
+        robot: The robot to mount, or the robots of a line (upstream first), each with its
+            own base pose.
         cell: Bin poses and static shapes (conveyor frame); its belt values are checked against
             ``config.belt`` (the sim's config is authoritative).
         rng: The trial's random generator (object arrivals and shapes).
@@ -76,30 +152,35 @@ class SimWorld:
             step's events are handed out by :meth:`step`, and a long run would hold them all).
     """
 
-    def __init__(self, config: SimConfig, robot: RobotMount, cell: CellDescription,
+    def __init__(self, config: SimConfig, robot: RobotMount | Sequence[RobotMount],
+                 cell: CellDescription,
                  rng: np.random.Generator, controller_config: ControllerConfig | None = None,
                  drive_mode: DriveMode = DriveMode.KINEMATIC,
                  client_factory: ClientFactory = direct_client,
                  riding: RidingConfig | None = None, event_history: bool = True) -> None:
         self._config = config
-        self._robot = RobotBody(robot, drive_mode, config.time_step_s, config.drive)
+        mounts = (robot,) if isinstance(robot, RobotMount) else tuple(robot)
+        if not mounts:
+            raise ValueError('a world needs at least one robot')
+        self._stations = tuple(
+            RobotStation(i, RobotBody(m, drive_mode, config.time_step_s, config.drive),
+                         JointTrajectoryController(m.joint_names, controller_config),
+                         SimGripper(m.gripper, config.gripper))
+            for i, m in enumerate(mounts))
+        self._hosts = tuple(_StationHost(self, st) for st in self._stations)
         self._cell = cell
         self._client_factory = client_factory
         self._riding = riding if riding is not None else RidingConfig()
         self._pieces = BeltPieces(config, ObjectGenerator(config.spawn, rng), self._riding)
-        self._controller = JointTrajectoryController(robot.joint_names, controller_config)
-        self._gripper = SimGripper(robot.gripper, config.gripper)
         self._camera = BeltCamera(config.camera)
         self._pb: Any = None
         self._t_s = 0.0
         self._steps = 0
-        self._constraints: dict[int, int] = {}
         self._events: list[SimEvent] = []  # since the last step() returned them
         # Every event of the trial, for tests and short studies; a node's world keeps none, or
         # a long trial grows by every event it ever had.
         self._history: list[SimEvent] | None = [] if event_history else None
         self._monitor: EventMonitor | None = None
-        self._contacts: CellContactMonitor | None = None
         self._belt: scene.SlatBelt | None = None
         self._next_render_t_s = 0.0
         self._probe_shape = -1
@@ -128,15 +209,18 @@ class SimWorld:
         pb.resetSimulation()
         pb.setGravity(0.0, 0.0, -cfg.gravity_mps2)
         pb.setTimeStep(cfg.time_step_s)
-        self._belt, regions, fixed = scene.build_cell(pb, cfg, self._cell, self._robot.mount)
+        self._belt, regions, fixed = scene.build_cell(
+            pb, cfg, self._cell, [st.body.mount for st in self._stations])
         self._monitor = EventMonitor(regions)
         # Bound once: the client's attribute lookup costs as much as a cheap call, every step.
         self._engine_step = pb.stepSimulation
-        self._robot.load(pb, self._t_s)
+        for station in self._stations:
+            station.body.load(pb, self._t_s)
         self._pieces.connect(pb, self._belt)
-        robot = self._robot
-        self._contacts = CellContactMonitor(pb, robot.body_id, robot.collision_links, fixed,
-                                            robot.mount.ignore_pairs)
+        for station in self._stations:
+            robot = station.body
+            station.contacts = CellContactMonitor(pb, robot.body_id, robot.collision_links,
+                                                  fixed, robot.mount.ignore_pairs)
 
     def close(self) -> None:
         """Disconnect the physics client (idempotent)."""
@@ -168,12 +252,21 @@ class SimWorld:
         return material_bins_of(self._config, self._cell)
 
     @property
+    def stations(self) -> tuple[RobotStation, ...]:
+        """The robots, in line order (one for a single-robot cell)."""
+        return self._stations
+
+    def station_view(self, index: int = 0) -> StationView:
+        """Robot ``index`` (line order) as its executor and tree see it."""
+        return StationView(self, index)
+
+    @property
     def controller(self) -> JointTrajectoryController:
-        return self._controller
+        return self._stations[0].controller
 
     @property
     def gripper(self) -> SimGripper:
-        return self._gripper
+        return self._stations[0].gripper
 
     @property
     def camera(self) -> BeltCamera:
@@ -189,7 +282,8 @@ class SimWorld:
         """The connected pybullet client (for tests and tools; the world owns it)."""
         pb = self._connected()
         self._pieces.catch_up()
-        self._robot.sync()
+        for station in self._stations:
+            station.body.sync()
         return pb
 
     @property
@@ -200,8 +294,10 @@ class SimWorld:
 
     @property
     def cell_contacts(self) -> tuple[CellContact, ...]:
-        """Every robot-cell contact so far (:mod:`raapwaste_sim.contacts`): must stay none."""
-        return () if self._contacts is None else tuple(self._contacts.contacts)
+        """Every robot-cell contact so far, of every robot (:mod:`raapwaste_sim.contacts`):
+        must stay none."""
+        return tuple(c for st in self._stations if st.contacts is not None
+                     for c in st.contacts.contacts)
 
     @property
     def engine_bodies(self) -> int:
@@ -213,9 +309,9 @@ class SimWorld:
         """How often pieces went to sleep on the belt and woke again; how many ride now."""
         return self._pieces.riding_counts
 
-    def joint_state(self) -> JointStateSample:
-        """The joint state now, as ``/joint_states`` reports it."""
-        return self._robot.joint_state(self._t_s)
+    def joint_state(self, station: int = 0) -> JointStateSample:
+        """The joint state of robot ``station`` now, as ``/joint_states`` reports it."""
+        return self._stations[station].body.joint_state(self._t_s)
 
     def object_ids(self) -> tuple[int, ...]:
         """Ids of the objects that exist in the physics engine now."""
@@ -239,10 +335,11 @@ class SimWorld:
                                self.object_pose(b.spec.object_id), b.spec.shape.vertices_m)
                 for b in list(self._pieces.live())]
 
-    def tcp_pose(self) -> FloatArray:
-        """``conveyor_T_tcp`` from the tool link's pose in the engine and the gripper offset."""
+    def tcp_pose(self, station: int = 0) -> FloatArray:
+        """``conveyor_T_tcp`` of robot ``station``, from its tool link's pose in the engine and
+        the gripper offset."""
         self._connected()
-        return self._robot.tcp_pose()
+        return self._stations[station].body.tcp_pose()
 
     # -- stepping ------------------------------------------------------------------------------
 
@@ -251,40 +348,49 @@ class SimWorld:
         self._connected()
         step_simulation = self._engine_step
         dt = self._config.time_step_s
-        riding, robot, pieces = self._riding, self._robot, self._pieces
+        riding, pieces, stations = self._riding, self._pieces, self._stations
         # MOTOR drive: the robot itself is dynamic, so every step runs the engine.
-        kinematic = riding.enabled and robot.kinematic
+        kinematic = riding.enabled and all(st.body.kinematic for st in stations)
         for _ in range(n):
             self._spawn_due()
-            command = self._controller.update(self._t_s, robot.q, robot.qd)
+            commands = [st.controller.update(self._t_s, st.body.q, st.body.qd)
+                        for st in stations]
             # Every piece riding (none dynamic, none held): a physics step would only move the
             # kinematic bodies. Skip it; they are moved on when next needed (catch_up).
             idle = kinematic and pieces.all_riding
             if not idle:
                 pieces.catch_up()
-            robot.drive(command.positions, command.velocities, self._t_s, engine=not idle)
-            for event in self._gripper.update(dt, self):
-                self._on_gripper_event(event.kind, event.object_id, event.detail)
-            if idle and not pieces.all_riding:  # the gripper took a piece: step after all
+            for station, host, command in zip(stations, self._hosts, commands):
+                station.body.drive(command.positions, command.velocities, self._t_s,
+                                   engine=not idle)
+                for event in station.gripper.update(dt, host):
+                    self._on_gripper_event(station, event.kind, event.object_id, event.detail)
+            if idle and not pieces.all_riding:  # a gripper took a piece: step after all
                 idle = False
                 pieces.catch_up()
-                robot.drive(command.positions, command.velocities, self._t_s)
+                for station, command in zip(stations, commands):
+                    station.body.drive(command.positions, command.velocities, self._t_s)
             if idle:
                 pieces.skip_step()
             else:
                 step_simulation()
-            robot.stepped()
+            for station in stations:
+                station.body.stepped()
             self._steps += 1
             self._t_s = self._steps * dt
             if self._belt is not None:
                 self._belt.after_step(dt)
             self._observe()
-            if self._steps % _CONTACT_CHECK_PERIOD_STEPS == 0 and self._contacts is not None:
-                self._contacts.check(self._t_s, robot.link_boxes())
+            if self._steps % _CONTACT_CHECK_PERIOD_STEPS == 0:
+                for station in stations:
+                    if station.contacts is not None:
+                        station.contacts.check(self._t_s, station.body.link_boxes())
             if riding.enabled and (self._check_riding_now
                                    or self._steps % riding.check_period_steps == 0):
                 self._check_riding_now = False
-                pieces.update_riding(robot, self._gripper.held_object_id, self._on_belt)
+                pieces.update_riding([st.body for st in stations],
+                                     {st.gripper.held_object_id for st in stations},
+                                     self._on_belt)
         events, self._events = self._events, []
         if self._history is not None:
             self._history.extend(events)
@@ -308,9 +414,10 @@ class SimWorld:
         """A piece from the trial's generator, placed as asked (for scripted tests)."""
         return self._pieces.make(material, self._t_s, y_m, yaw_rad)
 
-    def disturb(self, offset: Sequence[float], duration_s: float) -> None:
-        """Push the robot: add ``offset`` (model joints) to the driven positions for a while."""
-        self._robot.disturb(offset, self._t_s + duration_s)
+    def disturb(self, offset: Sequence[float], duration_s: float, station: int = 0) -> None:
+        """Push robot ``station``: add ``offset`` (model joints) to its driven positions for a
+        while."""
+        self._stations[station].body.disturb(offset, self._t_s + duration_s)
         self._check_riding_now = True  # the robot jumps: wake what it may hit at once
 
     def camera_due(self) -> bool:
@@ -325,7 +432,7 @@ class SimWorld:
         """Render the camera now (tens of ms: TinyRenderer)."""
         return self._camera.render(self.client, self._t_s, self._pieces.body_to_object)
 
-    # -- GripperHost ---------------------------------------------------------------------------
+    # -- GripperHost (of the first robot; each station's gripper has its own host) -------------
 
     def surface_distance(self, object_id: int, point_m: Sequence[float] | FloatArray,
                          max_distance_m: float) -> float:
@@ -339,17 +446,23 @@ class SimWorld:
         return min((h[8] for h in hits), default=float('inf'))
 
     def attach(self, object_id: int) -> None:
+        self._attach(self._stations[0], object_id)
+
+    def detach(self, object_id: int) -> None:
+        self._detach(self._stations[0], object_id)
+
+    def _attach(self, station: RobotStation, object_id: int) -> None:
         self._connected()
         self._pieces.wake(object_id)  # the TCP wakes it first; this is a safety net
-        self._constraints[object_id] = self._robot.hold(
+        station.constraints[object_id] = station.body.hold(
             self._pieces.body_id(object_id), self._pieces.pose(object_id),
             self._config.gripper.attach_max_force_n)
 
-    def detach(self, object_id: int) -> None:
+    def _detach(self, station: RobotStation, object_id: int) -> None:
         self._connected()
-        constraint = self._constraints.pop(object_id, None)
+        constraint = station.constraints.pop(object_id, None)
         if constraint is not None:
-            self._robot.release(constraint, self._pieces.body_id(object_id))
+            station.body.release(constraint, self._pieces.body_id(object_id))
 
     # -- internals -----------------------------------------------------------------------------
 
@@ -367,17 +480,19 @@ class SimWorld:
     def _on_belt(self, object_id: int) -> bool:
         return self.monitor.phase(object_id) is ObjectPhase.ON_BELT
 
-    def _on_gripper_event(self, kind: GripperEventKind, object_id: int, detail: str) -> None:
+    def _on_gripper_event(self, station: RobotStation, kind: GripperEventKind, object_id: int,
+                          detail: str) -> None:
         monitor = self.monitor
         if kind is GripperEventKind.MISSED:
-            position = self.tcp_pose()[:3, 3]
-            self._events.append(monitor.missed(self._t_s, object_id, position, detail))
-            return
-        position = self.object_pose(object_id)[:3, 3]
-        if kind is GripperEventKind.ATTACHED:
-            self._events.append(monitor.grasped(self._t_s, object_id, position))
+            position = station.body.tcp_pose()[:3, 3]
+            event = monitor.missed(self._t_s, object_id, position, detail)
         else:
-            self._events.append(monitor.released(self._t_s, object_id, position))
+            position = self.object_pose(object_id)[:3, 3]
+            event = (monitor.grasped(self._t_s, object_id, position)
+                     if kind is GripperEventKind.ATTACHED
+                     else monitor.released(self._t_s, object_id, position))
+        self._events.append(dataclasses.replace(event, robot=station.index)
+                            if station.index else event)
 
     def _observe(self) -> None:
         pieces = self._pieces

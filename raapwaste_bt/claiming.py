@@ -1,0 +1,204 @@
+"""A robot of a line claims each piece before it commits a plan for it: the tree's ports,
+wrapped.
+
+:class:`LineClaims` sits between the sorting tree and the robot's planner and executor ports,
+with the robot's :class:`~raapwaste_line.claims.ClaimBook`:
+
+- a plan request excludes every piece another robot holds;
+- a plan the scheduler returns is claimed (at its grasp time) before the tree sees it; a piece
+  someone else took meanwhile comes back as no plan, with the reason;
+- a plan runs only while its claim holds; a claim lost to a better one (a race, resolved by
+  the book) cancels the plan before it starts, or counts it when it had started;
+- a plan that fails or is cancelled releases its claim: the piece is free for the robots
+  downstream. A plan that succeeds keeps it until the book lets it go stale: the piece is in a
+  bin, and the robots downstream, whose queues still hold it, must leave it. A plan the tree
+  never ran is void once its start time has passed (a plan is valid only if started then),
+  and so is its claim.
+
+The transport is the caller's: it sends :meth:`LineClaims.announcement` (at every change and
+periodically) and hands each peer's announcement to :meth:`LineClaims.hear`. Plain Python.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from raapwaste_bt.ports import (
+    Clock,
+    ExecutionHandle,
+    ExecutionReport,
+    Pending,
+    PlanExecutor,
+    PlanReply,
+    PlanRequester,
+    PlanTicket,
+)
+from raapwaste_executor.records import JointStateSample, Outcome
+from raapwaste_line.claims import Announcement, ClaimBook, ClaimRefusal
+
+
+@dataclass
+class ClaimingStats:
+    """What the claiming did to this robot's plans."""
+
+    plans_refused: int = 0
+    """Plans dropped because another robot held the piece by the time they came."""
+    cancelled_before_start: int = 0
+    """Plans cancelled before their start because their claim was lost."""
+    lost_after_start: int = 0
+    """Claims lost while their plan already ran (should stay 0: see ``confirmed``)."""
+    unconfirmed_at_start: int = 0
+    """Plans sent before every live peer acknowledged their claim."""
+    taken: int = 0
+    """Plans that succeeded: their claims stay until they go stale."""
+    refusals: dict[str, int] = field(default_factory=dict)
+
+
+class _Refused:
+    """An execution refused before it reached the executor."""
+
+    def __init__(self, message: str) -> None:
+        self._report = ExecutionReport(Outcome.CANCELLED, message)
+
+    def done(self) -> bool:
+        return True
+
+    def result(self) -> ExecutionReport:
+        return self._report
+
+    def segment(self) -> str:
+        return ''
+
+    def cancel(self) -> None:
+        return None
+
+
+class _ClaimedReply:
+    """The scheduler's reply, with its plan claimed (or dropped) when first read."""
+
+    def __init__(self, pending: Pending[PlanReply], claims: LineClaims) -> None:
+        self._pending, self._claims = pending, claims
+        self._reply: PlanReply | None = None
+
+    def done(self) -> bool:
+        return self._reply is not None or self._pending.done()
+
+    def result(self) -> PlanReply:
+        if self._reply is None:
+            self._reply = self._claims._claim(self._pending.result())
+        return self._reply
+
+
+class LineClaims:
+    """One robot's claiming, as a planner and an executor port of its tree.
+
+    Args:
+        book: The robot's claim book.
+        clock: The robot's clock (the line's one clock).
+        planner: The robot's planner port.
+        executor: The robot's executor port.
+        on_change: Told when the book changed (a claim made or released): send an
+            announcement now.
+    """
+
+    def __init__(self, book: ClaimBook, clock: Clock, planner: PlanRequester,
+                 executor: PlanExecutor, on_change: Callable[[], None] | None = None) -> None:
+        self.book = book
+        self.clock = clock
+        self.planner = planner
+        self.executor = executor
+        self.on_change = on_change
+        self.stats = ClaimingStats()
+        self._running: dict[int, tuple[PlanTicket, ExecutionHandle]] = {}
+        self._offered: dict[int, PlanTicket] = {}  # claimed, handed to the tree, not yet run
+
+    # -- PlanRequester ---------------------------------------------------------------------------
+
+    def request(self, start_state: JointStateSample, start_time_s: float,
+                exclude_object_ids: tuple[int, ...]) -> _ClaimedReply:
+        self.poll()
+        others = self.book.claimed_by_others(self.clock.now_s())
+        exclude = tuple(sorted(set(exclude_object_ids) | others))
+        return _ClaimedReply(self.planner.request(start_state, start_time_s, exclude), self)
+
+    def _claim(self, reply: PlanReply) -> PlanReply:
+        ticket = reply.plan
+        if ticket is None or ticket.object_id <= 0:
+            return reply
+        pick_t_s = ticket.grasp_time_s if math.isfinite(ticket.grasp_time_s) \
+            else ticket.start_time_s
+        outcome = self.book.claim(ticket.object_id, pick_t_s, self.clock.now_s())
+        if isinstance(outcome, ClaimRefusal):
+            self.stats.plans_refused += 1
+            self.stats.refusals[outcome.value] = self.stats.refusals.get(outcome.value, 0) + 1
+            return PlanReply(None, f'object {ticket.object_id}: {outcome.value}')
+        self._offered[ticket.object_id] = ticket
+        self._changed()
+        return reply
+
+    # -- PlanExecutor ----------------------------------------------------------------------------
+
+    def execute(self, plan: PlanTicket) -> ExecutionHandle:
+        self.poll()
+        if plan.object_id > 0 and not self.book.holds(plan.object_id):
+            self.stats.cancelled_before_start += 1
+            return _Refused(f'object {plan.object_id}: the claim was lost to another robot')
+        if plan.object_id > 0 and not self.book.confirmed(plan.object_id, self.clock.now_s()):
+            self.stats.unconfirmed_at_start += 1
+        handle = self.executor.execute(plan)
+        if plan.object_id > 0:
+            self._offered.pop(plan.object_id, None)
+            self._running[plan.object_id] = (plan, handle)
+        return handle
+
+    def go_home(self, start_state: JointStateSample) -> ExecutionHandle:
+        return self.executor.go_home(start_state)
+
+    # -- the line --------------------------------------------------------------------------------
+
+    def announcement(self) -> Announcement:
+        """This robot's announcement to send now."""
+        return self.book.announcement(self.clock.now_s())
+
+    def hear(self, announcement: Announcement) -> bool:
+        """Take a peer's announcement; cancel the plans whose claim it took. True when an
+        early announcement is due (the peer waits for an acknowledgement)."""
+        now_s = self.clock.now_s()
+        outcome = self.book.hear(announcement, now_s)
+        for object_id in outcome.lost:
+            self._offered.pop(object_id, None)
+            running = self._running.pop(object_id, None)
+            if running is None:
+                continue
+            ticket, handle = running
+            if now_s < ticket.start_time_s:
+                self.stats.cancelled_before_start += 1
+            else:
+                self.stats.lost_after_start += 1
+            handle.cancel()
+        return outcome.acknowledge
+
+    def poll(self) -> None:
+        """Release the claims of the plans that ended, and of those never run by their start
+        time; let silent peers' claims lapse."""
+        now_s = self.clock.now_s()
+        ended = [o for o, (_, handle) in self._running.items() if handle.done()]
+        for object_id in list(ended):
+            _, handle = self._running.pop(object_id)
+            if handle.result().outcome is Outcome.SUCCEEDED:
+                ended.remove(object_id)  # taken: the claim stays until it goes stale
+                self.stats.taken += 1
+        void = [o for o, ticket in self._offered.items()
+                if now_s > ticket.start_time_s and o not in self._running]
+        for object_id in void:
+            del self._offered[object_id]
+        released = [o for o in ended + void if self.book.release(o)]
+        self.book.expire(now_s)
+        if released:
+            self._changed()
+
+    def _changed(self) -> None:
+        if self.on_change is not None:
+            self.on_change()

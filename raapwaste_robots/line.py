@@ -1,0 +1,99 @@
+"""A line of robots along one belt: where each stands, and the one cell they make together.
+
+Robot k of a line (0 = the most upstream) stands ``offset_m`` downstream of where its own cell
+file and robot file put it: its stand, its bins or chutes and its place configurations move
+with it. So each robot's stack (grasp generator, scheduler, executor, tree) works unchanged in
+its *station frame*, the conveyor frame shifted by its offset along the belt; only the grasps
+it gets are moved into that frame (x − offset), and the sim puts its body and its cell at the
+offset.
+
+The line's cell (what the sim builds) is the first robot's cell, plus every further robot's
+bins and their walls, shifted, with the bin names tagged by the robot's place
+(:func:`station_bin`). The belt, its frame and the camera are the first cell's: they are the
+line's. Plain Python.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import numpy as np
+
+from raapwaste_robots.model import CellDescription, CollisionShape, FloatArray
+
+STATION_TAG = '@'
+"""Separates a bin's name in its robot's cell from the robot's place in the line."""
+
+
+def station_bin(name: str, index: int) -> str:
+    """The name, in the line's cell, of bin ``name`` of robot ``index`` (the first robot's
+    bins keep their names: a line of one is the robot's own cell)."""
+    return name if index == 0 else f'{name}{STATION_TAG}{index + 1}'
+
+
+def shifted(T: FloatArray, offset_m: float) -> FloatArray:
+    """``T`` moved ``offset_m`` along the belt (+x of the conveyor frame)."""
+    out = np.array(T, dtype=np.float64)
+    out[0, 3] += offset_m
+    return out
+
+
+def shifted_shape(shape: CollisionShape, offset_m: float, name: str = '') -> CollisionShape:
+    return dataclasses.replace(shape, name=name or shape.name,
+                               conveyor_T_shape=shifted(shape.conveyor_T_shape, offset_m))
+
+
+def line_cell(cells: Sequence[CellDescription], offsets_m: Sequence[float]) -> CellDescription:
+    """The one cell of a line: robot k's cell ``cells[k]`` at ``offsets_m[k]``.
+
+    Raises:
+        ValueError: No cell, a count that differs from the offsets', or robots whose belt
+            differs from the first's (one belt runs past all of them).
+    """
+    if not cells or len(cells) != len(offsets_m):
+        raise ValueError(f'a line needs one offset per cell: {len(cells)} cells, '
+                         f'{len(offsets_m)} offsets')
+    first = cells[0]
+    belt = (first.belt_x_min_m, first.belt_length_m, first.belt_width_m, first.belt_speed_mps)
+    bins = {station_bin(n, 0): shifted(T, offsets_m[0]) for n, T in first.bins.items()}
+    static = [shifted_shape(s, offsets_m[0]) if _bin_of(s.name, first) else s
+              for s in first.static]
+    sizes = dict(first.bin_sizes_m)
+    walls = dict(first.bin_walls_m)
+    for index, (cell, offset) in enumerate(zip(cells, offsets_m)):
+        here = (cell.belt_x_min_m, cell.belt_length_m, cell.belt_width_m, cell.belt_speed_mps)
+        if here != belt:
+            raise ValueError(f'cell {cell.name!r} of robot {index + 1}: its belt {here} is not '
+                             f"the line's {belt} (x_min, length, width, speed)")
+        if index == 0:
+            continue
+        for name, T in cell.bins.items():
+            tagged = station_bin(name, index)
+            bins[tagged] = shifted(T, offset)
+            if name in cell.bin_sizes_m:
+                sizes[tagged] = cell.bin_sizes_m[name]
+            if name in cell.bin_walls_m:
+                walls[tagged] = cell.bin_walls_m[name]
+        for shape in cell.static:
+            owner = _bin_of(shape.name, cell)
+            if owner:  # a bin's floor and walls: '<bin>#<part>'
+                part = shape.name[len(owner):]
+                static.append(shifted_shape(shape, offset, station_bin(owner, index) + part))
+    return dataclasses.replace(first, bins=bins, static=tuple(static), bin_sizes_m=sizes,
+                               bin_walls_m=walls, name='+'.join(c.name for c in cells))
+
+
+def line_material_bins(cells: Sequence[CellDescription]) -> dict[str, tuple[str, ...]]:
+    """Material class name → its right bins in the line's cell, one per robot that sorts it."""
+    out: dict[str, list[str]] = {}
+    for index, cell in enumerate(cells):
+        for material, name in cell.material_bins.items():
+            out.setdefault(material, []).append(station_bin(name, index))
+    return {material: tuple(names) for material, names in out.items()}
+
+
+def _bin_of(shape_name: str, cell: CellDescription) -> str:
+    """The bin a static shape is part of ('' for the belt's and the cell's frames)."""
+    owner, tag, _ = shape_name.partition('#')
+    return owner if tag and owner in cell.bins else ''
