@@ -197,7 +197,7 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
             _claiming(stack, world, stacks)
     cells = [load_cell(name=str(p['raapwaste_scheduler']['cell'])) for p in params]
     right = line_material_bins(cells)
-    bins = {m: right.get(m.value, (m.value,)) for m in SORTED_MATERIALS}
+    bins = {m: right[m.value] for m in SORTED_MATERIALS}
     return _Cell(world, settings, stacks, MetricsAccumulator(bins), timeline)
 
 

@@ -20,6 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_robots.model import CellDescription, CollisionShape, FloatArray
 
 STATION_TAG = '@'
@@ -80,17 +81,33 @@ def line_cell(cells: Sequence[CellDescription], offsets_m: Sequence[float]) -> C
             if owner:  # a bin's floor and walls: '<bin>#<part>'
                 part = shape.name[len(owner):]
                 static.append(shifted_shape(shape, offset, station_bin(owner, index) + part))
+    _refuse_overlaps(bins, sizes)
     return dataclasses.replace(first, bins=bins, static=tuple(static), bin_sizes_m=sizes,
                                bin_walls_m=walls, name='+'.join(c.name for c in cells))
 
 
+def _refuse_overlaps(bins: dict[str, FloatArray], sizes: dict[str, FloatArray]) -> None:
+    """Two robots' bins may not share floor space (the spacing is too small for the cells)."""
+    boxes = {}
+    for name, T in bins.items():
+        if name in sizes:
+            half = np.asarray(sizes[name][:2], dtype=np.float64) / 2.0
+            boxes[name] = (T[:2, 3] - half, T[:2, 3] + half)
+    names = sorted(boxes)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            (lo_a, hi_a), (lo_b, hi_b) = boxes[a], boxes[b]
+            if np.all(lo_a < hi_b - 1e-9) and np.all(lo_b < hi_a - 1e-9):
+                raise ValueError(f'bins {a} and {b} overlap: the robots stand too close for '
+                                 'their cells (line.station_spacing_m)')
+
+
 def line_material_bins(cells: Sequence[CellDescription]) -> dict[str, tuple[str, ...]]:
-    """Material class name → its right bins in the line's cell, one per robot that sorts it."""
-    out: dict[str, list[str]] = {}
-    for index, cell in enumerate(cells):
-        for material, name in cell.material_bins.items():
-            out.setdefault(material, []).append(station_bin(name, index))
-    return {material: tuple(names) for material, names in out.items()}
+    """Sorted material class name → its right bins in the line's cell, one per robot (a cell
+    that maps no bin to a material has it go to the bin named after it)."""
+    return {m.value: tuple(station_bin(cell.material_bins.get(m.value, m.value), index)
+                           for index, cell in enumerate(cells))
+            for m in SORTED_MATERIALS}
 
 
 def _bin_of(shape_name: str, cell: CellDescription) -> str:
