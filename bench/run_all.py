@@ -4,6 +4,7 @@
     ./raapwaste bench robots --json   # bench_robots.py only, one JSON object {name: figures}
     ./raapwaste bench soak            # the hour-long soak, which only runs when named
     ./raapwaste bench rules           # the rules against the clairvoyant bound (hours)
+    ./raapwaste bench line            # lines of two robots against one (an hour or more)
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import sys
 from pathlib import Path
 
 BENCH = Path(__file__).resolve().parent
-LONG = ('soak', 'rules')
+LONG = ('soak', 'rules', 'line')
 """Benchmarks of an hour or more: run only when named."""
 
 

@@ -47,7 +47,7 @@ from raapwaste_launch.sweep_runner import (
     trial_key,
 )
 from raapwaste_launch.sweep_stats import cells, failed_row, row_from_report, table, write_csv
-from raapwaste_launch.trial import GRIPPERS, REPO, ROBOTS, TrialOptions
+from raapwaste_launch.trial import GRIPPERS, REPO, ROBOTS, TrialOptions, check_line
 from raapwaste_runtime.quiet import VERBOSE_ENV, verbose
 from raapwaste_runtime.scoped import environment
 
@@ -76,9 +76,10 @@ class SweepConfig:
 
     def check(self) -> None:
         """Raises ValueError naming the bad value and what is allowed."""
-        bad_robots = [r for r in self.robots if r not in ROBOTS]
-        if not self.robots or bad_robots:
-            raise ValueError(f'robots {list(self.robots)}: each one of {list(ROBOTS)}')
+        if not self.robots:
+            raise ValueError(f'robots: at least one of {list(ROBOTS)} (or a line: ur5e,ur5e)')
+        for robot in self.robots:
+            check_line('robots', robot)
         if self.gripper not in GRIPPERS:
             raise ValueError(f'gripper {self.gripper!r}: one of {list(GRIPPERS)}')
         if not self.rules:
@@ -140,7 +141,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--config', default=None,
                         help=f'sweep parameter file (default {DEFAULT_CONFIG.relative_to(REPO)}'
                              ' if it exists)')
-    parser.add_argument('--robots', nargs='+', choices=ROBOTS)
+    parser.add_argument('--robots', nargs='+',
+                        help=f'each one of {", ".join(ROBOTS)}, or a line of them joined by '
+                             'commas, upstream first (ur5e,ur5e)')
     parser.add_argument('--gripper', choices=GRIPPERS)
     parser.add_argument('--rules', nargs='+')
     parser.add_argument('--placement-rates', nargs='+', type=float, dest='placement_rates',

@@ -19,7 +19,7 @@ COUNT_KEYS = ('spawned', 'detected', 'plan_executed', 'approached', 'grasped',
               'left_belt', 'on_belt_at_end', 'held_at_end')
 COLUMNS = ('robot', 'gripper', 'rule', 'placement_rate_per_min', 'seed', 'duration_s', 'mode',
            'st_per_min', 'sr_pct', 'gs_pct', 'bound_per_min', 'efficiency', *COUNT_KEYS,
-           'wall_s', 'real_time_factor', 'error')
+           'picked_twice', 'wall_s', 'real_time_factor', 'error')
 BOUND_KEYS = ('bound_per_min', 'efficiency')
 """The clairvoyant bound of the trial's stream (/min) and the rule's ST over it (NaN when the
 report has none)."""
@@ -39,7 +39,9 @@ def row_from_report(report: Mapping[str, Any], wall_s: float, error: str = '') -
             'gs_pct': float(metrics['grasping_success_pct']),
             'bound_per_min': float(bound.get('per_min', math.nan)),
             'efficiency': _number(bound.get('efficiency')),
-            **{k: int(counts[k]) for k in COUNT_KEYS}, 'wall_s': wall_s,
+            **{k: int(counts[k]) for k in COUNT_KEYS},
+            'picked_twice': int((report.get('line') or {}).get('picked_twice', 0)),
+            'wall_s': wall_s,
             'real_time_factor': float(run.get('real_time_factor', math.nan)), 'error': error}
 
 
@@ -53,7 +55,7 @@ def failed_row(trial: Mapping[str, Any], mode: str, wall_s: float, error: str) -
     row.update({'mode': mode, 'st_per_min': math.nan, 'sr_pct': math.nan, 'gs_pct': math.nan,
                 'bound_per_min': math.nan, 'efficiency': math.nan, 'wall_s': wall_s,
                 'real_time_factor': math.nan, 'error': error})
-    for key in COUNT_KEYS:
+    for key in (*COUNT_KEYS, 'picked_twice'):
         row[key] = 0
     return row
 
@@ -76,8 +78,8 @@ def read_csv(path: Path) -> list[dict[str, Any]]:
             for key in ('placement_rate_per_min', 'duration_s', 'st_per_min', 'sr_pct',
                         'gs_pct', *BOUND_KEYS, 'wall_s', 'real_time_factor'):
                 row[key] = float(raw[key]) if raw.get(key) not in ('', None) else math.nan
-            for key in ('seed', *COUNT_KEYS):
-                row[key] = int(raw[key]) if raw[key] not in ('', None) else 0
+            for key in ('seed', *COUNT_KEYS, 'picked_twice'):
+                row[key] = int(raw[key]) if raw.get(key) not in ('', None) else 0
             rows.append(row)
     return rows
 

@@ -55,8 +55,12 @@ class TrialOptions:
 
     @property
     def robots(self) -> tuple[str, ...]:
-        """The robots of the line, upstream first (``--robot delta,ur5e``); one for a cell."""
-        return tuple(name.strip() for name in self.robot.split(','))
+        """The robots of the line, upstream first (``--robot delta,ur5e``); one for a cell.
+
+        Raises:
+            ValueError: An unknown robot, or too many (:func:`check_line`).
+        """
+        return check_line('--robot', self.robot)
 
     def description_overrides(self) -> dict[str, Any]:
         """The settings this trial overrides in the launch description (all but an unset
@@ -100,14 +104,7 @@ class TrialOptions:
                              f'{self.rule!r}')
         if not 0 <= self.seed <= 2 ** 31 - 1:  # the sim's declared range of `seed`
             raise ValueError(f'--seed must be in [0, 2147483647], got {self.seed}')
-        for robot in self.robots:
-            if robot not in ROBOTS:
-                raise ValueError(f'--robot must be one of {", ".join(ROBOTS)}, or several of '
-                                 f'them joined by commas (a line, upstream first), got '
-                                 f'{self.robot!r}')
-        if len(self.robots) > MAX_LINE:
-            raise ValueError(f'--robot: a line has at most {MAX_LINE} robots, got '
-                             f'{len(self.robots)} ({self.robot!r})')
+        check_line('--robot', self.robot)
         if graph and len(self.robots) > 1:
             raise ValueError(f'--robot {self.robot}: a line of robots runs headless only so '
                              'far (raapwaste headless); the graph runs one robot')
@@ -125,6 +122,23 @@ class TrialOptions:
 
 MAX_REAL_TIME_FACTOR = 0.0
 """The sim's real-time factor 0: as fast as the paced graph keeps up."""
+
+
+def check_line(option: str, robot: str) -> tuple[str, ...]:
+    """The robots of ``robot`` (one, or a line joined by commas, upstream first).
+
+    Raises:
+        ValueError: A robot is unknown or the line too long (the message names ``option``).
+    """
+    robots = tuple(name.strip() for name in robot.split(','))
+    for name in robots:
+        if name not in ROBOTS:
+            raise ValueError(f'{option} must be one of {", ".join(ROBOTS)}, or several of them '
+                             f'joined by commas (a line, upstream first), got {robot!r}')
+    if len(robots) > MAX_LINE:
+        raise ValueError(f'{option}: a line has at most {MAX_LINE} robots, got {len(robots)} '
+                         f'({robot!r})')
+    return robots
 
 
 def real_time_factor(text: str) -> float:
