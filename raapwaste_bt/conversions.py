@@ -7,15 +7,24 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from raapwaste_bt.ports import ExecutionReport, GripperStatus, PlanReply, PlanTicket
 from raapwaste_executor.records import JointStateSample, Outcome
+from raapwaste_line.claims import Announcement, Claim
 from raapwaste_msgs.action import ExecutePlan
-from raapwaste_msgs.msg import GripperState, ManipulationPlan, PlanSegment
+from raapwaste_msgs.msg import (
+    ClaimAnnouncement,
+    GripperCommand,
+    GripperState,
+    ManipulationPlan,
+    PieceClaim,
+    PlanSegment,
+)
 from raapwaste_msgs.srv import GetPlan
 from raapwaste_robots.plans import Trajectory
 from raapwaste_runtime.stamps import s_to_duration, s_to_time, time_to_s
 
 
 def ticket_from_plan(msg: ManipulationPlan) -> PlanTicket:
-    """Start, end and end state of a plan; the message rides along as the payload."""
+    """Start, end, end state and grasp time of a plan (``raapwaste_robots.plans.Plan``'s
+    ``grasp_time_s``); the message rides along as the payload."""
     start_s = time_to_s(msg.start_time)
     if not msg.segments or not msg.segments[-1].trajectory.points:
         return PlanTicket(int(msg.object_id), start_s, start_s, JointStateSample((), ()), msg)
@@ -25,7 +34,40 @@ def ticket_from_plan(msg: ManipulationPlan) -> PlanTicket:
     end_state = JointStateSample(tuple(last.trajectory.joint_names),
                                  tuple(end_point.positions),
                                  tuple(0.0 for _ in end_point.positions), end_s)
-    return PlanTicket(int(msg.object_id), start_s, end_s, end_state, msg)
+    grasp_s = next((start_s + time_to_s(seg.t_offset) + _duration_s(seg)
+                    for seg in msg.segments
+                    if seg.gripper_command_at_end.action == GripperCommand.ACTION_GRASP),
+                   start_s)
+    return PlanTicket(int(msg.object_id), start_s, end_s, end_state, msg, grasp_s)
+
+
+def _duration_s(segment: PlanSegment) -> float:
+    points = segment.trajectory.points
+    return time_to_s(points[-1].time_from_start) if points else 0.0
+
+
+def announcement_msg(announcement: Announcement) -> ClaimAnnouncement:
+    """A robot's claim announcement, for /raapwaste/line/claims."""
+    return ClaimAnnouncement(
+        stamp=s_to_time(announcement.stamp_s), robot_id=announcement.robot_id,
+        sequence=announcement.sequence,
+        claims=[PieceClaim(robot_id=c.robot_id, object_id=c.object_id,
+                           predicted_pick=s_to_time(c.pick_t_s),
+                           claimed=s_to_time(c.claimed_t_s)) for c in announcement.claims],
+        heard_robot_ids=[robot for robot, _ in announcement.heard],
+        heard_sequences=[sequence for _, sequence in announcement.heard])
+
+
+def announcement_from_msg(msg: ClaimAnnouncement) -> Announcement | str:
+    """The announcement in ``msg``, or why it is malformed (the book refuses the rest)."""
+    if len(msg.heard_robot_ids) != len(msg.heard_sequences):
+        return (f'robot {msg.robot_id}: {len(msg.heard_robot_ids)} heard robots but '
+                f'{len(msg.heard_sequences)} sequences')
+    claims = tuple(Claim(int(c.robot_id), int(c.object_id), time_to_s(c.predicted_pick),
+                         time_to_s(c.claimed)) for c in msg.claims)
+    heard = tuple((int(r), int(q)) for r, q in zip(msg.heard_robot_ids, msg.heard_sequences))
+    return Announcement(int(msg.robot_id), time_to_s(msg.stamp), int(msg.sequence), claims,
+                        heard)
 
 
 def plan_request(start_state: JointStateSample, start_time_s: float,

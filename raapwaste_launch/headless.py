@@ -29,6 +29,7 @@ import contextlib
 import dataclasses
 import functools
 import json
+import math
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -145,6 +146,8 @@ class _Stack:
     claims: LineClaims | None = None
     """The robot's claiming (a line of more than one robot), between its tree and its ports."""
     announce_now: bool = False
+    dead: bool = False
+    """Its stack has died (a failure injected): it does nothing any more, says nothing."""
     stream: list[GraspCandidate] = field(default_factory=list)
     """Each piece's grasp as the scheduler got it first: the robot's stream."""
 
@@ -232,7 +235,7 @@ def _claiming(stack: _Stack, world: SimWorld, line: Sequence[_Stack]) -> None:
     before the call that made it returns."""
     def changed() -> None:
         stack.announce_now = True
-        while any(s.announce_now for s in line):
+        while any(s.announce_now and not s.dead for s in line):
             _exchange_claims(line, due=False)
 
     sorting = stack.sorting
@@ -247,13 +250,14 @@ def _exchange_claims(stacks: Sequence[_Stack], due: bool) -> None:
     """Deliver the announcements of the robots that announce now (all when ``due``, else those
     whose book changed) to every other robot, at once: one process, no transport to lose them.
     An announcement that asks for an acknowledgement makes its listeners announce next."""
-    speakers = [s for s in stacks if s.claims is not None and (due or s.announce_now)]
+    speakers = [s for s in stacks
+                if s.claims is not None and not s.dead and (due or s.announce_now)]
     for speaker in speakers:
         speaker.announce_now = False
         assert speaker.claims is not None
         announcement = speaker.claims.announcement()
         for listener in stacks:
-            if listener is not speaker and listener.claims is not None:
+            if listener is not speaker and listener.claims is not None and not listener.dead:
                 listener.announce_now |= listener.claims.hear(announcement)
 
 
@@ -268,6 +272,9 @@ def _robot_and_cell(sched_params: Mapping[str, Any]) -> tuple[RobotModel, CellDe
 def trial_view(options: TrialOptions, port: int = VIEW_PORT) -> CellView:
     """The live view of the trial ``options`` describe: its robot, its cell, its scheduler's
     projections (the caller closes it)."""
+    if len(options.robots) > 1:
+        raise HeadlessError(f'--view with --robot {options.robot}: the live view shows one '
+                            "robot; a line's is not built yet")
     sched_params = node_parameters(options)['raapwaste_scheduler']
     robot, cell = _robot_and_cell(sched_params)
     return CellView(robot, cell, port, projections=(int(sched_params['projection_count']),
@@ -379,7 +386,8 @@ def _idle_stream(options: TrialOptions) -> tuple[_Cell, list[GraspCandidate]]:
 
 def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
                        out: IO[str] | None = None,
-                       view: CellView | None = None) -> dict[str, Any]:
+                       view: CellView | None = None,
+                       failures: Mapping[str, float] | None = None) -> dict[str, Any]:
     """Run one trial headless; the report (see :func:`report_dict`).
 
     Args:
@@ -388,6 +396,9 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
         planning_time_scale: Sim seconds per CPU second of each scheduler decision.
         out: Where the progress lines go (None: nowhere).
         view: The live view in Foxglove to feed (None: none); the caller closes it.
+        failures: In a line, robots whose stack dies (``robot1``) at a sim time (s): from
+            then on its tree, executor and claims are silent, its arm finishes the segment
+            it had and holds still, and the others go on.
 
     Raises:
         HeadlessError: The detector is not ``ground_truth``.
@@ -397,6 +408,7 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
         raise HeadlessError(f'planning_time_scale must be >= 0, got {planning_time_scale}')
     wall0 = time.perf_counter()
     cell = _build(options, planning_time_scale)
+    fail_at = _failure_times(cell, failures or {})
     if out is not None:
         print(f'RaapWaste trial, {MODE}: {options.robot} + {options.gripper}, rule '
               f'{options.rule}, PR {options.placement_rate_per_min:g}/min, '
@@ -442,6 +454,9 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
             t = world.t_s
             joints, gripper = rates.is_due('joints', t), rates.is_due('gripper', t)
             for stack in stacks:
+                stack.dead = t >= fail_at[stack.index]
+            alive = [st for st in stacks if not st.dead]
+            for stack in alive:
                 stack.executor.poll_controller()
                 robot, ports = stack.ports.world, stack.ports
                 if joints:
@@ -457,6 +472,8 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
             if cell.line:
                 _exchange_claims(stacks, rates.is_due('claims', t))
             for stack, robot_root, robot_rate in zip(stacks, roots, robot_rates):
+                if stack.dead:
+                    continue
                 if robot_rate.is_due('monitor', t):
                     stack.executor.on_tick()
                 if robot_rate.is_due('tree', t):
@@ -488,6 +505,8 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
                          None if bound is None else bound.summary())
     if cell.line:
         result['line'] = _line_entry(cell, options.duration_s)
+        result['line']['failures'] = [{'robot': st.name, 't_s': fail_at[st.index]}
+                                      for st in stacks if fail_at[st.index] < math.inf]
     if options.report_dir:
         path = Path(options.report_dir) / 'report.json'
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -502,6 +521,33 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
                                                    if options.report_dir else ''),
               file=out, flush=True)
     return result
+
+
+def _failure_times(cell: _Cell, failures: Mapping[str, float]) -> dict[int, float]:
+    """Each robot's time of death (inf: none), from ``{robot<k>: t_s}``.
+
+    Raises:
+        HeadlessError: A failure names no robot of the line, or its time is not a number ≥ 0.
+    """
+    names = {st.name: st.index for st in cell.stacks}
+    out = dict.fromkeys(names.values(), math.inf)
+    for name, t_s in failures.items():
+        if not cell.line or name not in names:
+            raise HeadlessError(f'--fail-robot {name}: names a robot of a line: '
+                                f'{", ".join(names) if cell.line else "(no line)"}')
+        if not (math.isfinite(t_s) and t_s >= 0.0):
+            raise HeadlessError(f'--fail-robot {name}@{t_s}: the time must be a number >= 0 s')
+        out[names[name]] = float(t_s)
+    return out
+
+
+def failure(text: str) -> tuple[str, float]:
+    """``--fail-robot robot1@300`` → ('robot1', 300.0)."""
+    name, at, t_s = text.partition('@')
+    try:
+        return name.strip(), float(t_s) if at else math.nan
+    except ValueError:
+        return name.strip(), math.nan
 
 
 def _stack_run(stack: _Stack) -> dict[str, Any]:
@@ -541,6 +587,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help='sim s per CPU s of planning (0 = planning takes no sim time), '
                              'in [0, 100]')
     parser.add_argument('--json', action='store_true', help='print the report as JSON')
+    parser.add_argument('--fail-robot', type=failure, action='append', default=[],
+                        metavar='ROBOT@T',
+                        help='in a line, kill robot ROBOT\'s stack (robot1, robot2, ...) at sim '
+                             'time T s: its claims lapse and the others go on (repeatable)')
     args = parser.parse_args(argv)
     options = TrialOptions(
         robot=args.robot, gripper=args.gripper, rule=args.rule,
@@ -560,7 +610,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             try:
                 result = run_headless_trial(options, args.planning_time_scale,
                                             out=sys.stderr if args.json else sys.stdout,
-                                            view=view)
+                                            view=view, failures=dict(args.fail_robot))
             finally:
                 if view is not None:
                     view.close()

@@ -22,6 +22,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/MaterialCounts.msg"
   "msg/SimEvent.msg"
   "msg/SortingMetrics.msg"
+  "msg/PieceClaim.msg"
+  "msg/ClaimAnnouncement.msg"
   "srv/GetPlan.srv"
   "srv/CommandGripper.srv"
   "action/FollowJointTrajectory.action"

@@ -5,12 +5,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from raapwaste_bt.conversions import single_segment_plan, ticket_from_plan
+from raapwaste_bt.conversions import (
+    announcement_from_msg,
+    announcement_msg,
+    single_segment_plan,
+    ticket_from_plan,
+)
 from raapwaste_bt.errors import HomeMotionError
 from raapwaste_bt.home import home_trajectory
 from raapwaste_executor.conversions import plan_from_msg
 from raapwaste_executor.records import JointStateSample
 from raapwaste_executor.validation import validate_plan
+from raapwaste_line.claims import Announcement, Claim
 from raapwaste_robots.loader import load_robot
 from raapwaste_robots.model import RobotModel
 
@@ -46,3 +52,16 @@ def test_a_home_plan_is_a_valid_plan_whose_ticket_ends_at_home(ur5e: RobotModel)
     assert ticket.end_time_s == pytest.approx(12.5 + trajectory.duration_s, abs=1e-6)
     assert np.allclose(ticket.end_state.positions, ur5e.home, atol=1e-6)
     assert ticket.payload is msg
+
+
+def test_a_claim_announcement_survives_its_message() -> None:
+    announcement = Announcement(2, 12.5, 7, (Claim(2, 41, 14.25, 12.0), Claim(2, 43, 15.5, 12.4)),
+                                ((1, 19), (3, 4)))
+    assert announcement_from_msg(announcement_msg(announcement)) == announcement
+
+
+def test_a_malformed_announcement_is_named_not_raised() -> None:
+    msg = announcement_msg(Announcement(1, 3.0, 2, (), ((2, 5),)))
+    msg.heard_sequences = []
+    reason = announcement_from_msg(msg)
+    assert isinstance(reason, str) and '1 heard robots but 0 sequences' in reason

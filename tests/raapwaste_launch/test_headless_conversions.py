@@ -113,6 +113,8 @@ def test_ticket_equals_the_trees_ticket_from_plan() -> None:
     assert got.end_time_s == pytest.approx(expected.end_time_s, abs=1e-8)
     assert got.end_state.names == expected.end_state.names
     np.testing.assert_allclose(got.end_state.positions, expected.end_state.positions)
+    assert got.grasp_time_s == pytest.approx(expected.grasp_time_s, abs=1e-8)
+    assert plan.start_time_s < got.grasp_time_s < plan.end_time_s
 
 
 @pytest.mark.parametrize('command', [

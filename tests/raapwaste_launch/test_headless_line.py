@@ -61,3 +61,24 @@ def test_a_bad_line_is_refused_before_anything_starts(robot: str, message: str) 
 def test_the_graph_refuses_a_line_it_cannot_run_yet() -> None:
     with pytest.raises(ValueError, match='headless only'):
         TrialOptions(robot='delta,ur5e').check(graph=True)
+
+
+def test_when_a_robots_stack_dies_its_claims_lapse_and_the_line_goes_on() -> None:
+    report = run_headless_trial(LINE, planning_time_scale=0.0, failures={'robot1': 15.0})
+    line = report['line']
+    assert line['failures'] == [{'robot': 'robot1', 't_s': 15.0}]
+    second = line['robots']['robot2']
+    assert second['claims']['peers_lapsed'] == 1  # once: the dead say nothing more
+    assert line['claims_lapsed'] >= 1
+    assert line['picked_twice'] == 0
+    # Downstream took what the dead robot no longer did.
+    assert second['placed_correct'] > line_report()['line']['robots']['robot2']['placed_correct']
+    assert_every_piece_accounted(report)
+
+
+def test_a_failure_must_name_a_robot_of_the_line() -> None:
+    from raapwaste_launch.headless import HeadlessError
+
+    with pytest.raises(HeadlessError, match='names a robot of a line'):
+        run_headless_trial(TrialOptions(robot='delta', duration_s=1.0), 0.0,
+                           failures={'robot1': 0.5})
