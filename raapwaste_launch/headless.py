@@ -196,7 +196,15 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
                      planning_time_scale, timeline)
               for k in range(len(robots))]
     if len(stacks) > 1:
+        speed_mps = settings.sim.belt.speed_mps
         for stack in stacks:
+            # A piece it took must stay claimed until it is past the last robot's reach.
+            needed_s = (offsets[-1] - stack.offset_m) / max(speed_mps, 1e-9) + 10.0
+            if stack.sorting.claim_keep_s < needed_s:
+                raise HeadlessError(
+                    f'{stack.name}: claim_keep_s {stack.sorting.claim_keep_s:g} s is shorter '
+                    f'than a piece takes to pass the robots downstream at '
+                    f'{speed_mps:g} m/s; it must be >= {needed_s:.0f} s')
             _claiming(stack, world, stacks)
     cells = [load_cell(name=str(p['raapwaste_scheduler']['cell'])) for p in params]
     right = line_material_bins(cells)

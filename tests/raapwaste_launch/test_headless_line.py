@@ -82,3 +82,19 @@ def test_a_failure_must_name_a_robot_of_the_line() -> None:
     with pytest.raises(HeadlessError, match='names a robot of a line'):
         run_headless_trial(TrialOptions(robot='delta', duration_s=1.0), 0.0,
                            failures={'robot1': 0.5})
+
+
+def test_a_claim_kept_too_short_for_the_line_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    import dataclasses
+
+    from raapwaste_bt.config import SortingConfig
+    from raapwaste_launch import headless
+
+    real = SortingConfig.from_values
+
+    def short(values: Any) -> SortingConfig:
+        return dataclasses.replace(real(values), claim_keep_s=5.0)
+
+    monkeypatch.setattr(headless.SortingConfig, 'from_values', staticmethod(short))
+    with pytest.raises(headless.HeadlessError, match='claim_keep_s 5 s .* must be >= 16 s'):
+        run_headless_trial(TrialOptions(robot='delta,delta', duration_s=1.0), 0.0)
