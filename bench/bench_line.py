@@ -27,7 +27,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from bench.bench_rules import _finite, _flag
+from bench.bench_rules import finite, met_text
 from raapwaste_launch.sweep import SweepConfig, run_grid
 from raapwaste_launch.sweep_stats import Cell, cells, write_csv
 from raapwaste_launch.trial import TrialOptions
@@ -80,8 +80,8 @@ def table(rows: Sequence[dict[str, Any]], picked_twice: int) -> str:
         lines.append(f"{r['robot']:<7}{r['placement_rate_per_min']:>5g}{r['st_one']:>8.2f}"
                      f"{r['st_two']:>8.2f}{r['scaling'] or 0.0:>6.2f}{r['sr_one']:>8.1f}"
                      f"{r['sr_two']:>8.1f}"
-                     f"{'-' if target is None else f'{target:g} ' + _flag(r['sr_met']):>11}"
-                     f"{_flag(r['scaling_met']):>14}")
+                     f"{'-' if target is None else f'{target:g} ' + met_text(r['sr_met']):>11}"
+                     f"{met_text(r['scaling_met']):>14}")
     lines.append(f'pieces grasped by two robots, all trials: {picked_twice} (target 0)')
     return '\n'.join(lines)
 
@@ -122,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     picked_twice = sum(int(r['picked_twice']) for r in rows)
     failed = sum(1 for r in rows if r['error'])
     if args.json:
-        json.dump(_finite({'cells': [c.as_dict() for c in cell_list], 'targets': targets,
+        json.dump(finite({'cells': [c.as_dict() for c in cell_list], 'targets': targets,
                            'picked_twice': picked_twice, 'failed': failed,
                            'wall_s': time.perf_counter() - t0,
                            'config': {'pairs': args.pairs, 'seeds': args.seeds,

@@ -61,18 +61,19 @@ def verdicts(cell_list: Sequence[Cell]) -> list[dict[str, Any]]:
     return out
 
 
-def _finite(value: Any) -> Any:
+def finite(value: Any) -> Any:
     """``value`` with NaN and infinities as None (strict JSON)."""
     if isinstance(value, float) and not math.isfinite(value):
         return None
     if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
+        return {k: finite(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_finite(v) for v in value]
+        return [finite(v) for v in value]
     return value
 
 
-def _flag(value: bool | None) -> str:
+def met_text(value: bool | None) -> str:
+    """A target as the tables print it: met, NOT met, or - (not applicable)."""
     return '-' if value is None else ('met' if value else 'NOT met')
 
 
@@ -89,9 +90,9 @@ def table(cell_list: Sequence[Cell], rows: Sequence[dict[str, Any]]) -> str:
     for r in rows:
         gain = r['gain_over_spt']
         lines.append(f"{r['robot']:<7}{r['placement_rate_per_min']:>4g}"
-                     f"{str(r['best_new_rule']):>10}{_flag(r['efficiency_met']):>9}"
+                     f"{str(r['best_new_rule']):>10}{met_text(r['efficiency_met']):>9}"
                      f"{'-' if gain is None else f'{100 * gain:+.1f} %':>10}"
-                     f"{_flag(r['gain_met']):>19}{_flag(r['sr_with_st_met']):>12}")
+                     f"{met_text(r['gain_met']):>19}{met_text(r['sr_with_st_met']):>12}")
     return '\n'.join(lines)
 
 
@@ -127,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     targets = verdicts(cell_list)
     failed = sum(1 for r in rows if r['error'])
     if args.json:
-        json.dump(_finite({'cells': [c.as_dict() for c in cell_list], 'targets': targets,
+        json.dump(finite({'cells': [c.as_dict() for c in cell_list], 'targets': targets,
                    'failed': failed, 'wall_s': time.perf_counter() - t0,
                    'config': {'robots': args.robots, 'rates': args.rates, 'seeds': args.seeds,
                               'duration_s': args.duration_s, 'rules': args.rules}}),

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from raapwaste_bt.ports import (
     Clock,
@@ -53,7 +53,6 @@ class ClaimingStats:
     """Plans sent before every live peer acknowledged their claim."""
     taken: int = 0
     """Plans that succeeded: their claims stay until they go stale."""
-    refusals: dict[str, int] = field(default_factory=dict)
 
 
 class _Refused:
@@ -132,7 +131,6 @@ class LineClaims:
         outcome = self.book.claim(ticket.object_id, pick_t_s, self.clock.now_s())
         if isinstance(outcome, ClaimRefusal):
             self.stats.plans_refused += 1
-            self.stats.refusals[outcome.value] = self.stats.refusals.get(outcome.value, 0) + 1
             return PlanReply(None, f'object {ticket.object_id}: {outcome.value}')
         self._offered[ticket.object_id] = ticket
         self._changed()
@@ -184,17 +182,18 @@ class LineClaims:
         """Release the claims of the plans that ended, and of those never run by their start
         time; let silent peers' claims lapse."""
         now_s = self.clock.now_s()
-        ended = [o for o, (_, handle) in self._running.items() if handle.done()]
-        for object_id in list(ended):
+        freed = []
+        for object_id in [o for o, (_, handle) in self._running.items() if handle.done()]:
             _, handle = self._running.pop(object_id)
             if handle.result().outcome is Outcome.SUCCEEDED:
-                ended.remove(object_id)  # taken: the claim stays until it goes stale
-                self.stats.taken += 1
-        void = [o for o, ticket in self._offered.items()
-                if now_s > ticket.start_time_s and o not in self._running]
-        for object_id in void:
+                self.stats.taken += 1  # the claim stays until it goes stale
+            else:
+                freed.append(object_id)
+        for object_id in [o for o, t in self._offered.items() if now_s > t.start_time_s]:
             del self._offered[object_id]
-        released = [o for o in ended + void if self.book.release(o)]
+            if object_id not in self._running:  # a second plan for a piece its first runs for
+                freed.append(object_id)
+        released = [o for o in freed if self.book.release(o)]
         self.book.expire(now_s)
         if released:
             self._changed()

@@ -39,7 +39,7 @@ from typing import IO, Any
 
 from raapwaste_bt.claiming import LineClaims
 from raapwaste_bt.config import SortingConfig
-from raapwaste_bt.ports import GripperStatus, Ports
+from raapwaste_bt.ports import BLACKBOARD_NAMESPACE, GripperStatus, Ports
 from raapwaste_bt.tree import create_root
 from raapwaste_bt.tree import snapshot as tree_snapshot
 from raapwaste_executor.config import ExecutorConfig, robot_limits
@@ -51,7 +51,7 @@ from raapwaste_launch.trial import TRIAL_DESCRIPTION, TrialOptions, add_trial_ar
 from raapwaste_launch.viewer import VIEW_PORT, CellView
 from raapwaste_line.claims import ClaimBook
 from raapwaste_perception.config import grasp_config
-from raapwaste_perception.grasp import GraspGenerator
+from raapwaste_perception.grasp import GraspGenerator, GraspOutcome
 from raapwaste_robots.collision import CollisionWorld
 from raapwaste_robots.line import line_material_bins
 from raapwaste_robots.loader import load_cell, load_robot
@@ -143,6 +143,8 @@ class _Stack:
     ports: HeadlessPorts
     sorting: SortingConfig
     robot: RobotModel
+    cell: CellDescription
+    """The cell the robot's scheduler plans for (its own file's, in its station frame)."""
     claims: LineClaims | None = None
     """The robot's claiming (a line of more than one robot), between its tree and its ports."""
     announce_now: bool = False
@@ -156,7 +158,8 @@ class _Stack:
         planner = ports if self.claims is None else self.claims
         executor = ports if self.claims is None else self.claims
         return Ports(ports, planner, executor, ports, ports, ports,
-                     blackboard=f'/{self.name}/sorting' if self.claims else '/sorting')
+                     blackboard=f'/{self.name}{BLACKBOARD_NAMESPACE}' if self.claims
+                     else BLACKBOARD_NAMESPACE)
 
 
 @dataclass
@@ -192,8 +195,9 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     world = build_line_world(sim_settings, offsets)
     names = [f'robot{k + 1}' for k in range(len(robots))] if len(robots) > 1 else list(robots)
     timeline = TimelineRecorder(names)
+    generators: dict[str, GraspGenerator] = {}
     stacks = [_stack(k, names[k], robots[k], offsets[k], params[k], options, world,
-                     planning_time_scale, timeline)
+                     planning_time_scale, timeline, generators)
               for k in range(len(robots))]
     if len(stacks) > 1:
         speed_mps = settings.sim.belt.speed_mps
@@ -206,17 +210,23 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
                     f'than a piece takes to pass the robots downstream at '
                     f'{speed_mps:g} m/s; it must be >= {needed_s:.0f} s')
             _claiming(stack, world, stacks)
-    cells = [load_cell(name=str(p['raapwaste_scheduler']['cell'])) for p in params]
-    right = line_material_bins(cells)
+    right = line_material_bins([stack.cell for stack in stacks])
     bins = {m: right[m.value] for m in SORTED_MATERIALS}
     return _Cell(world, settings, stacks, MetricsAccumulator(bins), timeline)
 
 
 def _stack(index: int, name: str, model_name: str, offset_m: float,
            params: Mapping[str, Mapping[str, Any]], options: TrialOptions, world: SimWorld,
-           planning_time_scale: float, timeline: TimelineRecorder) -> _Stack:
-    """Robot ``index``'s nodes, from the parameters its own single-robot trial would have."""
-    generator = GraspGenerator(grasp_config(dict(params['raapwaste_grasp_generator'])))
+           planning_time_scale: float, timeline: TimelineRecorder,
+           generators: dict[str, GraspGenerator]) -> _Stack:
+    """Robot ``index``'s nodes, from the parameters its own single-robot trial would have;
+    robots whose grasp generators have the same parameters share one (``generators``, by
+    their parameters)."""
+    grasp_params = dict(params['raapwaste_grasp_generator'])
+    key = repr(sorted(grasp_params.items()))
+    if key not in generators:
+        generators[key] = GraspGenerator(grasp_config(grasp_params))
+    generator = generators[key]
     sched_params = params['raapwaste_scheduler']
     spec_names = {spec.name for spec in parameter_specs()}
     library = {k: v for k, v in sched_params.items() if k in spec_names}
@@ -234,7 +244,7 @@ def _stack(index: int, name: str, model_name: str, offset_m: float,
                           planning_time_scale)
     executor.on_plan = lambda plan: timeline.add_plan(name, plan)
     return _Stack(index, name, model_name, offset_m, generator, scheduler, executor, ports,
-                  sorting, robot)
+                  sorting, robot, cell)
 
 
 def _claiming(stack: _Stack, world: SimWorld, line: Sequence[_Stack]) -> None:
@@ -316,11 +326,14 @@ def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:
     for detection in new:
         reported.add(detection.object_id)
         cell.metrics.add_detection(detection.object_id, True)
+        outcomes: dict[int, GraspOutcome] = {}  # by generator: robots may share one
         for stack in cell.stacks:
-            outcome = stack.generator.generate(
-                detection.contour_m, object_id=detection.object_id,
-                material=detection.material, stamp_s=detection.stamp_s,
-                height_m=detection.top_z_m)
+            outcome = outcomes.get(id(stack.generator))
+            if outcome is None:
+                outcome = outcomes[id(stack.generator)] = stack.generator.generate(
+                    detection.contour_m, object_id=detection.object_id,
+                    material=detection.material, stamp_s=detection.stamp_s,
+                    height_m=detection.top_z_m)
             if outcome.candidate is None:
                 counts['grasps_refused'] += 1
                 continue
@@ -551,11 +564,11 @@ def _failure_times(cell: _Cell, failures: Mapping[str, float]) -> dict[int, floa
 
 def failure(text: str) -> tuple[str, float]:
     """``--fail-robot robot1@300`` → ('robot1', 300.0)."""
-    name, at, t_s = text.partition('@')
+    name, _, t_s = text.partition('@')
     try:
-        return name.strip(), float(t_s) if at else math.nan
+        return name.strip(), float(t_s)
     except ValueError:
-        return name.strip(), math.nan
+        raise argparse.ArgumentTypeError(f'{text!r}: ROBOT@T, e.g. robot1@300') from None
 
 
 def _stack_run(stack: _Stack) -> dict[str, Any]:

@@ -161,7 +161,7 @@ class ClaimBook:
     # -- this robot's claims ---------------------------------------------------------------------
 
     def claim(self, object_id: int, pick_t_s: float, now_s: float) -> Claim | ClaimRefusal:
-        """Claim ``object_id`` for a pick at ``pick_t_s``; announce the book after it.
+        """Claim ``object_id`` for a pick at ``pick_t_s`` (then send :meth:`announcement`).
 
         A piece this robot holds already gets the new pick time (a new plan for it), keeping
         the time it was first claimed. A piece a live peer holds is refused.
@@ -172,7 +172,7 @@ class ClaimBook:
         if now_s < self.listening_until_s:
             self.counts.refused += 1
             return ClaimRefusal.LISTENING
-        if any(object_id in peer.claims for peer in self._live_peers(now_s)):
+        if self.held_by_others(object_id, now_s):
             self.counts.refused += 1
             return ClaimRefusal.HELD
         previous = self._own.get(object_id)
@@ -203,7 +203,7 @@ class ClaimBook:
         first = self._first_announced.get(object_id)
         if object_id not in self._own or first is None:
             return False
-        return all(peer.acked >= first for peer in self._live_peers(now_s))
+        return all(peer.acked >= first for peer in self._live_peers(now_s).values())
 
     def announcement(self, now_s: float) -> Announcement:
         """The announcement to send now: every claim held, the last sequence heard from each
@@ -211,8 +211,8 @@ class ClaimBook:
         self._sequence += 1
         for object_id in self._own:
             self._first_announced.setdefault(object_id, self._sequence)
-        heard = tuple((robot, peer.sequence) for robot, peer in sorted(self._peers.items())
-                      if now_s - peer.heard_t_s <= self.lapse_s)
+        heard = tuple((robot, peer.sequence)
+                      for robot, peer in sorted(self._live_peers(now_s).items()))
         return Announcement(self.robot_id, float(now_s), self._sequence, self.own_claims,
                             heard)
 
@@ -262,15 +262,15 @@ class ClaimBook:
 
     def held_by_others(self, object_id: int, now_s: float) -> bool:
         """Whether a live peer holds ``object_id`` (this robot must not plan for it)."""
-        return any(object_id in peer.claims for peer in self._live_peers(now_s))
+        return any(object_id in peer.claims for peer in self._live_peers(now_s).values())
 
     def claimed_by_others(self, now_s: float) -> frozenset[int]:
         """Every piece a live peer holds (this robot plans for none of them)."""
-        return frozenset(o for peer in self._live_peers(now_s) for o in peer.claims)
+        return frozenset(o for peer in self._live_peers(now_s).values() for o in peer.claims)
 
     def holder(self, object_id: int, now_s: float) -> Claim | None:
         """The winning claim on ``object_id`` as this book sees it (None = free)."""
-        claims = [peer.claims[object_id] for peer in self._live_peers(now_s)
+        claims = [peer.claims[object_id] for peer in self._live_peers(now_s).values()
                   if object_id in peer.claims]
         if object_id in self._own:
             claims.append(self._own[object_id])
@@ -287,8 +287,10 @@ class ClaimBook:
         self._first_announced.pop(object_id, None)
         return self._own.pop(object_id, None)
 
-    def _live_peers(self, now_s: float) -> list[_Peer]:
-        return [peer for peer in self._peers.values() if now_s - peer.heard_t_s <= self.lapse_s]
+    def _live_peers(self, now_s: float) -> dict[int, _Peer]:
+        """The peers heard within ``lapse_s`` of ``now_s``, by robot id."""
+        return {robot: peer for robot, peer in self._peers.items()
+                if now_s - peer.heard_t_s <= self.lapse_s}
 
     def _unusable(self, announcement: Announcement) -> str:
         if announcement.robot_id == self.robot_id:

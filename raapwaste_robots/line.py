@@ -57,18 +57,15 @@ def line_cell(cells: Sequence[CellDescription], offsets_m: Sequence[float]) -> C
                          f'{len(offsets_m)} offsets')
     first = cells[0]
     belt = (first.belt_x_min_m, first.belt_length_m, first.belt_width_m, first.belt_speed_mps)
-    bins = {station_bin(n, 0): shifted(T, offsets_m[0]) for n, T in first.bins.items()}
-    static = [shifted_shape(s, offsets_m[0]) if _bin_of(s.name, first) else s
-              for s in first.static]
-    sizes = dict(first.bin_sizes_m)
-    walls = dict(first.bin_walls_m)
+    static: list[CollisionShape] = []
+    bins: dict[str, FloatArray] = {}
+    sizes: dict[str, FloatArray] = {}
+    walls: dict[str, float] = {}
     for index, (cell, offset) in enumerate(zip(cells, offsets_m)):
         here = (cell.belt_x_min_m, cell.belt_length_m, cell.belt_width_m, cell.belt_speed_mps)
         if here != belt:
             raise ValueError(f'cell {cell.name!r} of robot {index + 1}: its belt {here} is not '
                              f"the line's {belt} (x_min, length, width, speed)")
-        if index == 0:
-            continue
         for name, T in cell.bins.items():
             tagged = station_bin(name, index)
             bins[tagged] = shifted(T, offset)
@@ -81,6 +78,8 @@ def line_cell(cells: Sequence[CellDescription], offsets_m: Sequence[float]) -> C
             if owner:  # a bin's floor and walls: '<bin>#<part>'
                 part = shape.name[len(owner):]
                 static.append(shifted_shape(shape, offset, station_bin(owner, index) + part))
+            elif index == 0:  # the belt's own frames: the first cell's are the line's
+                static.append(shape)
     _refuse_overlaps(bins, sizes)
     return dataclasses.replace(first, bins=bins, static=tuple(static), bin_sizes_m=sizes,
                                bin_walls_m=walls, name='+'.join(c.name for c in cells))

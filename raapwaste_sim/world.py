@@ -116,8 +116,7 @@ class _StationHost:
         self._world, self._station = world, station
 
     def tcp_pose(self) -> FloatArray:
-        self._world._connected()
-        return self._station.body.tcp_pose()
+        return self._world.tcp_pose(self._station.index)
 
     def object_snapshots(self) -> list[ObjectSnapshot]:
         return self._world.object_snapshots()
@@ -432,7 +431,7 @@ class SimWorld:
         """Render the camera now (tens of ms: TinyRenderer)."""
         return self._camera.render(self.client, self._t_s, self._pieces.body_to_object)
 
-    # -- GripperHost (of the first robot; each station's gripper has its own host) -------------
+    # -- what each station's gripper host asks of the world -----------------------------------
 
     def surface_distance(self, object_id: int, point_m: Sequence[float] | FloatArray,
                          max_distance_m: float) -> float:
@@ -444,12 +443,6 @@ class SimWorld:
                                    distance=max_distance_m, collisionShapeB=self._probe_shape,
                                    collisionShapePositionB=list(map(float, point_m)))
         return min((h[8] for h in hits), default=float('inf'))
-
-    def attach(self, object_id: int) -> None:
-        self._attach(self._stations[0], object_id)
-
-    def detach(self, object_id: int) -> None:
-        self._detach(self._stations[0], object_id)
 
     def _attach(self, station: RobotStation, object_id: int) -> None:
         self._connected()
