@@ -71,14 +71,19 @@ def test_report_written_and_node_exits_at_trial_end(ros_domain: int, rclpy_conte
 
     # The clock stays short of the trial's end until the node has heard every message: a
     # reliable reader that matched late gets its first samples only at the writer's next
-    # heartbeat, which can be after a trial that ended at once.
-    t_s = 0.1
+    # heartbeat, which can be after a trial that ended at once. It keeps moving, slowly (0.2 s
+    # of sim time per wall s, up to 4.9 s), so the node's sim-time timer goes on publishing
+    # live metrics however late the last samples come; a clock held still would stop it.
+    # Each phase has its own deadline: on a loaded machine discovery alone can take most of one.
+    start = time.monotonic()
+    deadline = start + 30
     while not heard_all() and time.monotonic() < deadline:
+        t_s = min(0.1 + 0.2 * (time.monotonic() - start), 4.9)
         clock.publish(Clock(clock=Time(sec=int(t_s), nanosec=int((t_s % 1) * 1e9))))
-        t_s = min(t_s + 0.05, 4.0)
         rclpy.spin_once(peer, timeout_sec=0.01)
     assert heard_all(), (live[-1].total if live else 'no live metrics', node.output())
     t_s = 5.0
+    deadline = time.monotonic() + 30
     while node.alive() and time.monotonic() < deadline:
         clock.publish(Clock(clock=Time(sec=int(t_s), nanosec=int((t_s % 1) * 1e9))))
         t_s += 0.05
