@@ -1,7 +1,8 @@
 """Lines of robots against one robot: ST, SR and double picks, headless trials over seeds.
 
 Usage: python -m bench.bench_line [--pairs ur5e:20,60 delta:60,120] [--seeds 1 2 3]
-       [--duration-s 600] [--rule spt] [--workers 2] [--out runs/bench_line] [--json]
+       [--duration-s 600] [--rule spt] [--mode headless|graph] [--workers 2]
+       [--out runs/bench_line] [--json]
 
 Each pair ``robot:rates`` runs the robot alone and a line of two of it (``robot,robot``, the
 second ``line.station_spacing_m`` downstream) at each rate, over the seeds. Targets (issue
@@ -13,8 +14,11 @@ second ``line.station_spacing_m`` downstream) at each rate, over the seeds. Targ
   scales >= 1.8x from one robot to two;
 - no piece grasped by two robots, in any trial.
 
-Trials plan in no sim time (``planning_time_scale`` 0: reproducible). CPU-heavy: a 600 s
-trial of a line takes minutes; the CSV goes to ``--out``.
+Headless trials plan in no sim time (``planning_time_scale`` 0: reproducible). ``--mode
+graph`` runs each trial as the whole node graph instead (one stack of processes per robot,
+claims over DDS, the sim paced by its slowest node: planning takes its CPU time), one trial
+at a time. CPU-heavy: a 600 s trial of a line takes minutes headless and about twenty
+minutes as a graph on two cores; the CSV goes to ``--out``.
 """
 
 from __future__ import annotations
@@ -93,6 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--seeds', nargs='+', type=int, default=[1, 2, 3])
     parser.add_argument('--duration-s', type=float, default=600.0)
     parser.add_argument('--rule', default='spt')
+    parser.add_argument('--mode', choices=('headless', 'graph'), default='headless')
     parser.add_argument('--workers', type=int, default=2)
     parser.add_argument('--out', default='runs/bench_line')
     parser.add_argument('--json', action='store_true', help='one JSON object on stdout')
@@ -103,10 +108,10 @@ def main(argv: list[str] | None = None) -> int:
               for name, rates in pairs.items() for robot in (name, f'{name},{name}')
               for pr in rates for seed in args.seeds]
     for options in trials:
-        options.check(graph=False)
+        options.check(graph=args.mode == 'graph')
     config = SweepConfig(robots=tuple(sorted({t.robot for t in trials})),
                          rules=(args.rule,), seeds=tuple(args.seeds),
-                         duration_s=args.duration_s, workers=args.workers,
+                         duration_s=args.duration_s, mode=args.mode, workers=args.workers,
                          planning_time_scale=0.0, output_dir=args.out)
     t0 = time.perf_counter()
     rows = []
@@ -126,11 +131,12 @@ def main(argv: list[str] | None = None) -> int:
                            'picked_twice': picked_twice, 'failed': failed,
                            'wall_s': time.perf_counter() - t0,
                            'config': {'pairs': args.pairs, 'seeds': args.seeds,
-                                      'duration_s': args.duration_s, 'rule': args.rule}}),
+                                      'duration_s': args.duration_s, 'rule': args.rule,
+                                      'mode': args.mode}}),
                   sys.stdout, allow_nan=False)
         print()
         return 0
-    print(f'{len(rows)} trials of {args.duration_s:g} s, seeds {args.seeds}, rule '
+    print(f'{len(rows)} {args.mode} trials of {args.duration_s:g} s, seeds {args.seeds}, rule '
           f'{args.rule}, {failed} failed, {time.perf_counter() - t0:.0f} s wall')
     print(table(targets, picked_twice))
     return 0

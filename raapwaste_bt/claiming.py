@@ -16,7 +16,10 @@ with the robot's :class:`~raapwaste_line.claims.ClaimBook`:
   and so is its claim.
 
 The transport is the caller's: it sends :meth:`LineClaims.announcement` (at every change and
-periodically) and hands each peer's announcement to :meth:`LineClaims.hear`. Plain Python.
+periodically) and hands each peer's announcement to :meth:`LineClaims.hear`. Over a network
+(``await_confirmation``) a plan is held back until every live peer has acknowledged its claim
+(:meth:`~raapwaste_line.claims.ClaimBook.confirmed`), and void if its start time comes first;
+in one process the acknowledgements come before the call returns. Plain Python.
 """
 
 from __future__ import annotations
@@ -50,7 +53,8 @@ class ClaimingStats:
     lost_after_start: int = 0
     """Claims lost while their plan already ran (should stay 0: see ``confirmed``)."""
     unconfirmed_at_start: int = 0
-    """Plans sent before every live peer acknowledged their claim."""
+    """Plans sent before every live peer acknowledged their claim (or, when awaiting
+    confirmation, void because their start came first)."""
     taken: int = 0
     """Plans that succeeded: their claims stay until they go stale."""
 
@@ -72,6 +76,55 @@ class _Refused:
 
     def cancel(self) -> None:
         return None
+
+
+class _AwaitingConfirmation:
+    """A plan held back until its claim is confirmed, then handed to the executor; void (a
+    cancellation) when its start time comes first, or when the claim is lost or the tree
+    cancels it meanwhile."""
+
+    def __init__(self, claims: LineClaims, plan: PlanTicket) -> None:
+        self._claims = claims
+        self._plan = plan
+        self._inner: ExecutionHandle | None = None
+        self._report: ExecutionReport | None = None
+
+    def advance(self) -> None:
+        """Send the plan once confirmed, or void it (called at every look and every news)."""
+        if self._inner is not None or self._report is not None:
+            return
+        claims, plan = self._claims, self._plan
+        now_s = claims.clock.now_s()
+        if not claims.book.holds(plan.object_id):
+            self._void(f'object {plan.object_id}: the claim was lost to another robot')
+        elif claims.book.confirmed(plan.object_id, now_s):
+            self._inner = claims.executor.execute(plan)
+        elif now_s >= plan.start_time_s:
+            claims.stats.unconfirmed_at_start += 1
+            self._void(f'object {plan.object_id}: its claim was not confirmed by every robot '
+                       'before the plan\'s start')
+
+    def _void(self, message: str) -> None:
+        self._report = ExecutionReport(Outcome.CANCELLED, message)
+
+    def done(self) -> bool:
+        self.advance()
+        return self._report is not None or (self._inner is not None and self._inner.done())
+
+    def result(self) -> ExecutionReport:
+        if self._inner is not None:
+            return self._inner.result()
+        return self._report or ExecutionReport(Outcome.CANCELLED, 'not done')
+
+    def segment(self) -> str:
+        return self._inner.segment() if self._inner is not None else ''
+
+    def cancel(self) -> None:
+        if self._inner is not None:
+            self._inner.cancel()
+        elif self._report is None:
+            self._void(f'object {self._plan.object_id}: cancelled before its claim was '
+                       'confirmed')
 
 
 class _ClaimedReply:
@@ -100,11 +153,15 @@ class LineClaims:
         executor: The robot's executor port.
         on_change: Told when the book changed (a claim made or released): send an
             announcement now.
+        await_confirmation: Hold each plan back until its claim is confirmed (a line over a
+            network, where acknowledgements take time).
     """
 
     def __init__(self, book: ClaimBook, clock: Clock, planner: PlanRequester,
-                 executor: PlanExecutor, on_change: Callable[[], None] | None = None) -> None:
+                 executor: PlanExecutor, on_change: Callable[[], None] | None = None,
+                 await_confirmation: bool = False) -> None:
         self.book = book
+        self.await_confirmation = await_confirmation
         self.clock = clock
         self.planner = planner
         self.executor = executor
@@ -143,9 +200,15 @@ class LineClaims:
         if plan.object_id > 0 and not self.book.holds(plan.object_id):
             self.stats.cancelled_before_start += 1
             return _Refused(f'object {plan.object_id}: the claim was lost to another robot')
+        handle: ExecutionHandle
         if plan.object_id > 0 and not self.book.confirmed(plan.object_id, self.clock.now_s()):
-            self.stats.unconfirmed_at_start += 1
-        handle = self.executor.execute(plan)
+            if self.await_confirmation:
+                handle = _AwaitingConfirmation(self, plan)
+            else:
+                self.stats.unconfirmed_at_start += 1
+                handle = self.executor.execute(plan)
+        else:
+            handle = self.executor.execute(plan)
         if plan.object_id > 0:
             self._offered.pop(plan.object_id, None)
             self._running[plan.object_id] = (plan, handle)
@@ -176,6 +239,9 @@ class LineClaims:
             else:
                 self.stats.lost_after_start += 1
             handle.cancel()
+        for _, handle in self._running.values():
+            if isinstance(handle, _AwaitingConfirmation):
+                handle.advance()  # the news may be the acknowledgement it waits for
         return outcome.acknowledge
 
     def poll(self) -> None:

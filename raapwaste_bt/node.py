@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable, Sequence
+from dataclasses import asdict
 from typing import Any, Generic, TypeVar
 
 import py_trees
@@ -18,8 +19,11 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
+from raapwaste_bt.claiming import LineClaims
 from raapwaste_bt.config import PARAMS, SortingConfig
 from raapwaste_bt.conversions import (
+    announcement_from_msg,
+    announcement_msg,
     execution_report,
     gripper_status,
     plan_reply,
@@ -33,23 +37,35 @@ from raapwaste_bt.tree import create_root, snapshot
 from raapwaste_executor.conversions import gripper_command_to_msg, joint_state_from_msg
 from raapwaste_executor.gripper import GripperKind, release_command
 from raapwaste_executor.records import JointStateSample, Outcome
+from raapwaste_line.claims import ClaimBook
 from raapwaste_msgs.action import ExecutePlan
-from raapwaste_msgs.msg import GripperState
+from raapwaste_msgs.msg import ClaimAnnouncement, GripperState
 from raapwaste_msgs.srv import CommandGripper, GetPlan
 from raapwaste_robots.loader import load_robot
 from raapwaste_robots.selection import SELECTION_PARAMS
-from raapwaste_runtime.diagnostic_names import EXECUTOR_STOP
+from raapwaste_runtime.diagnostic_names import (
+    EXECUTOR_STOP,
+    LINE_CLAIMS,
+    qualified_name,
+)
 from raapwaste_runtime.node_main import ConfigurationError, run_node
 from raapwaste_runtime.pace_report import PaceReporter
 from raapwaste_runtime.parameters import ParamSpec, declare_parameters
 
 T = TypeVar('T')
+CLAIMS_TOPIC = '/raapwaste/line/claims'
+"""The line's one claims topic: every robot's announcements (raapwaste_msgs/ClaimAnnouncement)."""
+
+MAX_LINE_ROBOTS = 16
 
 NODE_PARAMS: tuple[ParamSpec, ...] = PARAMS + (
     ParamSpec('robot', 'ur5e', 'Robot model (config/robots/<robot>.yaml), for the way home.'),
     ParamSpec('gripper', 'vacuum', 'Gripper kind.', choices=('vacuum', 'finger')),
     *SELECTION_PARAMS,
     ParamSpec('snapshot_every_n_ticks', 5, 'Publish the tree snapshot every n ticks.', 1, 10000),
+    ParamSpec('line.robot_id', 0, 'In a line of robots, this robot\'s place (1 = upstream): it '
+              f'claims each piece on {CLAIMS_TOPIC} before it commits a plan for it; 0 = a robot '
+              'alone, which claims nothing.', 0, MAX_LINE_ROBOTS, read_only=True),
 )
 
 
@@ -143,11 +159,20 @@ class SortingControllerNode(Node):
 
     Node name: ``raapwaste_sorting_controller``.
 
-    Service client: ``/raapwaste/get_plan`` (GetPlan): plans, pipelined while one runs.
-    Action client: ``/raapwaste/execute_plan`` (ExecutePlan): plans and the way home.
-    Service client: ``/gripper/command`` (CommandGripper): release during recovery.
-    Subscriptions: ``/joint_states`` (JointState), ``/gripper/state`` (GripperState).
-    Publishers: ``/raapwaste/bt/snapshot`` (String, the tree with statuses), ``/diagnostics``.
+    Names are relative (written here at the root): in a line each robot's stack has its own
+    (``/robot1/raapwaste/get_plan``).
+
+    Service client: ``raapwaste/get_plan`` (GetPlan): plans, pipelined while one runs.
+    Action client: ``raapwaste/execute_plan`` (ExecutePlan): plans and the way home.
+    Service client: ``gripper/command`` (CommandGripper): release during recovery.
+    Subscriptions: ``joint_states`` (JointState), ``gripper/state`` (GripperState),
+    ``/diagnostics`` (its own executor's protective stop, by ``hardware_id``).
+    Publishers: ``raapwaste/bt/snapshot`` (String, the tree with statuses), ``/diagnostics``.
+    In a line (``line.robot_id`` > 0): publisher and subscription ``/raapwaste/line/claims``
+    (ClaimAnnouncement; :mod:`raapwaste_bt.claiming` and :mod:`raapwaste_line.claims`): the
+    announcement goes out at every change and every ``claim_announce_period_s`` of sim time
+    (the robot's heartbeat), and a plan waits for its claim's confirmation before it goes to
+    the executor.
     Parameters: ``raapwaste_bt.config.PARAMS`` plus robot, gripper, snapshot_every_n_ticks
     (``config/sorting_controller.yaml``). A release in recovery opens the fingers over their
     whole stroke (the gripper model's, ``config/robots/grippers.yaml``).
@@ -173,18 +198,63 @@ class SortingControllerNode(Node):
         self._logged_serial = 0
         self._was_connected = False
         self._logged_feedback = ''
-        self._plan_client = self.create_client(GetPlan, '/raapwaste/get_plan')
-        self._gripper_client = self.create_client(CommandGripper, '/gripper/command')
-        self._execute_client = ActionClient(self, ExecutePlan, '/raapwaste/execute_plan')
-        self.create_subscription(JointState, '/joint_states', self._on_joint_state, 10)
-        self.create_subscription(GripperState, '/gripper/state', self._on_gripper_state, 10)
-        self._snapshot_pub = self.create_publisher(String, '/raapwaste/bt/snapshot', 10)
+        self._plan_client = self.create_client(GetPlan, 'raapwaste/get_plan')
+        self._gripper_client = self.create_client(CommandGripper, 'gripper/command')
+        self._execute_client = ActionClient(self, ExecutePlan, 'raapwaste/execute_plan')
+        self.create_subscription(JointState, 'joint_states', self._on_joint_state, 10)
+        self.create_subscription(GripperState, 'gripper/state', self._on_gripper_state, 10)
+        self._snapshot_pub = self.create_publisher(String, 'raapwaste/bt/snapshot', 10)
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._stop_reason: str | None = None
         self._stop_logged: str | None = None
+        self._executor_id = qualified_name(self.get_namespace(), 'raapwaste_executor')
+        self._id = qualified_name(self.get_namespace(), self.get_name())
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
-        self.root = create_root(Ports(self, self, self, self, self, self), self.config)
+        self.claims = self._line_claims(int(values['line.robot_id']))
+        planner: Any = self if self.claims is None else self.claims
+        self.root = create_root(Ports(self, planner, planner, self, self, self), self.config)
         self.create_timer(1.0 / self.config.tick_rate_hz, self._tick)
+
+    def _line_claims(self, robot_id: int) -> LineClaims | None:
+        """The robot's claiming in a line, over ``CLAIMS_TOPIC`` (None for a robot alone)."""
+        if robot_id == 0:
+            return None
+        config = self.config
+        book = ClaimBook(robot_id, config.claim_lapse_s, started_s=self.now_s(),
+                         stale_after_s=config.claim_keep_s)
+        claims = LineClaims(book, self, self, self, self._announce, await_confirmation=True)
+        self._listening = False  # the book listens from the first tick on a running clock
+        self._bad_announcements = 0
+        self._claims_pub = self.create_publisher(ClaimAnnouncement, CLAIMS_TOPIC, 50)
+        self.create_subscription(ClaimAnnouncement, CLAIMS_TOPIC, self._on_announcement, 50)
+        self.create_timer(config.claim_announce_period_s, self._heartbeat)
+        self.get_logger().info(f'robot {robot_id} of a line: claiming on {CLAIMS_TOPIC}')
+        return claims
+
+    def _heartbeat(self) -> None:
+        """The periodic announcement, after the claims of ended plans are released and silent
+        peers have lapsed."""
+        if self.claims is not None:
+            self.claims.poll()
+            self._announce()
+
+    def _announce(self) -> None:
+        """This robot's announcement (its heartbeat, and the news of each change)."""
+        if self.claims is not None:
+            self._claims_pub.publish(announcement_msg(self.claims.announcement()))
+
+    def _on_announcement(self, msg: ClaimAnnouncement) -> None:
+        claims = self.claims
+        if claims is None or int(msg.robot_id) == claims.book.robot_id:
+            return
+        announcement = announcement_from_msg(msg)
+        if isinstance(announcement, str):
+            self._bad_announcements += 1  # a bad input never crashes: counted and logged
+            self.get_logger().warning(f'malformed claim announcement ignored: {announcement}',
+                                      throttle_duration_sec=5.0)
+            return
+        if claims.hear(announcement):
+            self._announce()  # the peer waits for the acknowledgement
 
     # --- ports --------------------------------------------------------------------------
 
@@ -245,9 +315,10 @@ class SortingControllerNode(Node):
         self._gripper_status = gripper_status(msg, self.now_s())
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
-        """The executor's protective stop, from its diagnostics (latched, and why)."""
+        """The executor's protective stop, from its diagnostics (latched, and why): this
+        robot's executor's (``/diagnostics`` carries every robot's in a line)."""
         for status in msg.status:
-            if status.name != EXECUTOR_STOP:
+            if status.name != EXECUTOR_STOP or status.hardware_id != self._executor_id:
                 continue
             values = {kv.key: kv.value for kv in status.values}
             latched = values.get('protective_stop_latched') == 'True'
@@ -261,8 +332,9 @@ class SortingControllerNode(Node):
                 self.get_logger().info('executor and scheduler found: sorting')
             self._was_connected = True
         elif self._ticks % int(5 * self.config.tick_rate_hz) == 0:
-            self.get_logger().info('waiting for /raapwaste/execute_plan and '
-                                   '/raapwaste/get_plan')
+            self.get_logger().info(
+                f'waiting for {self.resolve_service_name("raapwaste/execute_plan")} and '
+                f'{self._plan_client.srv_name}')
         return self._was_connected
 
     def _tick_now(self) -> None:
@@ -282,6 +354,11 @@ class SortingControllerNode(Node):
         if not self._connected():
             self._ticks += 1
             return
+        if self.claims is not None and not self._listening:
+            # It listens for its peers a lapse from now: the clock may have read 0 when made.
+            self._listening = True
+            book = self.claims.book
+            book.listening_until_s = max(book.listening_until_s, self.now_s() + book.lapse_s)
         self.root.tick_once()
         self._ticks += 1
         self._log_changes()
@@ -333,12 +410,29 @@ class SortingControllerNode(Node):
                   'tip': self.root.tip().name if self.root.tip() else ''}
         status = DiagnosticStatus(
             level=DiagnosticStatus.OK, name='raapwaste_sorting_controller: tree',
-            hardware_id='raapwaste_sorting_controller',
+            hardware_id=self._id,
             message=f'{self.root.status.name}; {stats["sorted"]} sorted',
             values=[KeyValue(key=k, value=v) for k, v in values.items()])
-        array = DiagnosticArray(status=[status])
+        array = DiagnosticArray(status=[status, *self._claim_statuses()])
         array.header.stamp = self.get_clock().now().to_msg()
         self._diagnostics.publish(array)
+
+
+    def _claim_statuses(self) -> list[DiagnosticStatus]:
+        """The claiming's counts (a robot of a line): the metrics node puts them in the
+        report's ``line``."""
+        if self.claims is None:
+            return []
+        counts = {**{f'book.{k}': str(v) for k, v in asdict(self.claims.book.counts).items()},
+                  **{f'plans.{k}': str(v) for k, v in asdict(self.claims.stats).items()},
+                  'robot_id': str(self.claims.book.robot_id),
+                  'peers': ','.join(str(p) for p in self.claims.book.peers),
+                  'malformed_announcements': str(self._bad_announcements)}
+        return [DiagnosticStatus(
+            level=DiagnosticStatus.OK, name=LINE_CLAIMS,
+            hardware_id=self._id,
+            message=f'{len(self.claims.book.own_claims)} claims held',
+            values=[KeyValue(key=k, value=v) for k, v in counts.items()])]
 
 
 def main(args: Sequence[str] | None = None) -> int:

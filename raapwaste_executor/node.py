@@ -46,17 +46,18 @@ from raapwaste_msgs.action import ExecutePlan, FollowJointTrajectory
 from raapwaste_msgs.msg import GripperState, ManipulationPlan
 from raapwaste_msgs.srv import CommandGripper
 from raapwaste_robots.plans import GripperCommand
-from raapwaste_runtime.diagnostic_names import EXECUTOR_STOP, PLAN_TOPIC
+from raapwaste_runtime.diagnostic_names import EXECUTOR_STOP, PLAN_NAME, qualified_name
 from raapwaste_runtime.node_main import ACTION_RESULT_TIMEOUT_S, run_node
 from raapwaste_runtime.pace_report import PaceReporter
 from raapwaste_runtime.parameters import declare_parameters
 from raapwaste_runtime.stamps import s_to_time, time_to_s
 
-CONTROLLER_ACTION = '/joint_trajectory_controller/follow_joint_trajectory'
-EXECUTE_ACTION = '/raapwaste/execute_plan'
-GRIPPER_SERVICE = '/gripper/command'
-STOP_NAME = '/raapwaste/protective_stop'
-RESET_SERVICE = '/raapwaste/reset_protective_stop'
+# Relative names: in a line each robot's stack has its own (/robot1/...).
+CONTROLLER_ACTION = 'joint_trajectory_controller/follow_joint_trajectory'
+EXECUTE_ACTION = 'raapwaste/execute_plan'
+GRIPPER_SERVICE = 'gripper/command'
+STOP_NAME = 'raapwaste/protective_stop'
+RESET_SERVICE = 'raapwaste/reset_protective_stop'
 POLL_PERIOD_S = 0.02
 """Wall-clock period the action thread checks for cancel; every deadline is in node time."""
 FEEDBACK_PERIOD_S = 0.1
@@ -107,7 +108,8 @@ class _Active:
 class ExecutorNode(Node):
     """Executes ManipulationPlans: waits, forwards, grips, monitors, stops.
 
-    Node name: ``raapwaste_executor``.
+    Node name: ``raapwaste_executor``. Its names are relative (written here at the root): in a
+    line, each robot's executor has its own (``/robot1/raapwaste/execute_plan``).
 
     Action server: ``/raapwaste/execute_plan`` (ExecutePlan): one goal runs, and ``queue_depth``
     (0 or 1) more may wait behind it (``raapwaste_executor.plan_queue``: the next pipelined plan
@@ -170,9 +172,9 @@ class ExecutorNode(Node):
             goal_callback=self._on_goal, cancel_callback=lambda _h: CancelResponse.ACCEPT,
             result_timeout=int(ACTION_RESULT_TIMEOUT_S),
             callback_group=ReentrantCallbackGroup())
-        self.create_subscription(JointState, '/joint_states', self._on_joint_state, 10,
+        self.create_subscription(JointState, 'joint_states', self._on_joint_state, 10,
                                  callback_group=group)
-        self.create_subscription(GripperState, '/gripper/state', self._on_gripper_state, 10,
+        self.create_subscription(GripperState, 'gripper/state', self._on_gripper_state, 10,
                                  callback_group=group)
         self.create_subscription(Bool, STOP_NAME, self._on_stop_topic, 10, callback_group=group)
         # Answers posted from other threads are carried out at once (not at the next tick):
@@ -182,7 +184,7 @@ class ExecutorNode(Node):
         self.create_service(Trigger, RESET_SERVICE, self._on_reset, callback_group=group)
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         # The plan whose first segment goes out now: the trial's timeline, the live view.
-        self._plan_pub = self.create_publisher(ManipulationPlan, PLAN_TOPIC, 10)
+        self._plan_pub = self.create_publisher(ManipulationPlan, PLAN_NAME, 10)
         self.create_timer(1.0 / self.config.monitor_rate_hz, self._on_tick, callback_group=group)
         self.create_timer(self.config.diagnostics_period_s, self._publish_diagnostics,
                           callback_group=group)
@@ -489,7 +491,7 @@ class ExecutorNode(Node):
             }
         status = DiagnosticStatus(
             level=DiagnosticStatus.ERROR if latch.latched else DiagnosticStatus.OK,
-            name=EXECUTOR_STOP, hardware_id='raapwaste_executor',
+            name=EXECUTOR_STOP, hardware_id=qualified_name(self.get_namespace(), self.get_name()),
             message=('PROTECTIVE STOP latched: ' + latch.reason) if latch.latched else 'ready',
             values=[KeyValue(key=k, value=v) for k, v in values.items()])
         array = DiagnosticArray(status=[status])

@@ -54,6 +54,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     report = Path(options.report_dir) / 'report.json'
     if code == 0 and report.exists():
         bound = add_seed_bound(report, options)['bound']
+        if bound is None:  # a line's: the bound is one robot's
+            return code
         print(f"clairvoyant bound of the seed's stream: {bound['per_min']:.1f}/min, efficiency "
               f"{bound['efficiency']}", flush=True)
     return code

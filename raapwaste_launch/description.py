@@ -17,8 +17,23 @@ A description is YAML (see ``config/launch/*.yaml``)::
         ends_launch: false    # when it exits with 0, the launch is over (e.g. a trial runner)
         only_if: {detector: perception}   # started only when these settings have these values
         paced: true           # the sim waits for it (lock-step): it is in ${paced_nodes}
+        per_robot: true       # one copy per robot of a line (below)
+        required_in_line: false  # a per-robot copy in a line is required only with this
+    line:                     # a line of robots along one belt (optional)
+      robots: robot           # the setting that names them, joined by commas, upstream first
+      per_robot: [cell]       # settings that may give one value per robot the same way
+      spacing_m: ${station_spacing_m}  # how far downstream of the one before each stands
 
-``${paced_nodes}`` is a setting of its own: the names of the nodes started that are ``paced``.
+``${paced_nodes}`` is a setting of its own: the names of the nodes started that are ``paced``
+(qualified by their namespace: ``robot1/raapwaste_scheduler``).
+
+In a line of N > 1 robots, a ``per_robot`` node is started N times, copy k in the namespace
+``/robot<k>`` (k = 1 upstream), its ``${robots}`` and ``per_robot`` settings bound to robot k's
+value, and four settings of its own: ``${line_robot_id}`` k (0 for a robot alone),
+``${line_robots}`` N, ``${station_offset_m}`` (k - 1) x ``spacing_m`` and ``${namespace}``.
+A copy is not ``required`` unless ``required_in_line``: one robot's death does not end the
+line. The other nodes (one sim, one metrics) get the joined values. A line of one is the
+description as if it had no ``line``.
 
 Pure code: no rclpy, no processes.
 """
@@ -33,10 +48,13 @@ from typing import Any
 
 import yaml
 
+from raapwaste_robots.line import station_name, station_values
+
 _SUBSTITUTION = re.compile(r'\$\{([A-Za-z_][A-Za-z0-9_]*)\}')
 _NODE_KEYS = {'name', 'executable', 'params_files', 'parameters', 'remaps', 'required',
               'respawn', 'respawn_delay_s', 'max_respawns', 'ends_launch', 'args', 'only_if',
-              'paced'}
+              'paced', 'per_robot', 'required_in_line'}
+_LINE_KEYS = {'robots', 'per_robot', 'spacing_m'}
 
 
 class LaunchDescriptionError(ValueError):
@@ -49,6 +67,8 @@ class NodeSpec:
 
     name: str
     executable: str
+    namespace: str = ''
+    """'' (the root) or ``/robot<k>`` for a robot's copy in a line."""
     params_files: tuple[Path, ...] = ()
     parameters: Mapping[str, Any] = field(default_factory=dict)
     remaps: Mapping[str, str] = field(default_factory=dict)
@@ -58,6 +78,12 @@ class NodeSpec:
     respawn_delay_s: float = 1.0
     max_respawns: int = 3
     ends_launch: bool = False
+
+    @property
+    def qualified_name(self) -> str:
+        """The node's name with its namespace (``robot1/raapwaste_scheduler``): unique in a
+        description, the launcher's name for it, and what it reports its pace as."""
+        return f'{self.namespace.strip("/")}/{self.name}' if self.namespace else self.name
 
     def merged_parameters(self) -> dict[str, Any]:
         """This node's parameters: its files' ``/**`` and own sections in order, then overrides.
@@ -87,10 +113,13 @@ class NodeSpec:
         that file is passed; without it, the files and ``-p`` overrides are passed as given.
         """
         out = list(self.args) + ['--ros-args', '-r', f'__node:={self.name}']
+        if self.namespace:
+            out += ['-r', f'__ns:={self.namespace}']
         if params_dir is not None:
-            path = params_dir / f'{self.name}.yaml'
-            path.write_text(yaml.safe_dump({self.name: {'ros__parameters':
-                                                        self.merged_parameters()}}))
+            path = params_dir / f'{self.qualified_name.replace("/", ".")}.yaml'
+            # '/**': a node's name alone does not match it in a namespace; the file is its own
+            path.write_text(yaml.safe_dump({'/**': {'ros__parameters':
+                                                    self.merged_parameters()}}))
             out += ['--params-file', str(path)]
         else:
             for file in self.params_files:
@@ -139,7 +168,7 @@ def _setting(name: str, settings: Mapping[str, Any], where: str) -> Any:
 
 
 def _node(raw: Any, index: int, base: Path, settings: Mapping[str, Any],
-          source: str) -> NodeSpec:
+          source: str, in_line: bool = False) -> NodeSpec:
     where = f'{source}: nodes[{index}]'
     if not isinstance(raw, dict):
         raise LaunchDescriptionError(f'{where}: expected a mapping, got {raw!r}')
@@ -158,10 +187,13 @@ def _node(raw: Any, index: int, base: Path, settings: Mapping[str, Any],
     delay = float(raw.get('respawn_delay_s', 1.0))
     if delay < 0:
         raise LaunchDescriptionError(f'{where}.respawn_delay_s: must be >= 0, got {delay}')
+    required = bool(raw.get('required_in_line', False)) if in_line else bool(
+        raw.get('required', True))
     return NodeSpec(
-        name=raw['name'], executable=raw['executable'], params_files=files,
+        name=raw['name'], executable=raw['executable'],
+        namespace=str(settings.get('namespace', '')) if in_line else '', params_files=files,
         parameters=dict(raw.get('parameters') or {}), remaps=dict(raw.get('remaps') or {}),
-        args=tuple(str(a) for a in raw.get('args', [])), required=bool(raw.get('required', True)),
+        args=tuple(str(a) for a in raw.get('args', [])), required=required,
         respawn=bool(raw.get('respawn', False)), respawn_delay_s=delay,
         max_respawns=int(raw.get('max_respawns', 3)),
         ends_launch=bool(raw.get('ends_launch', False)))
@@ -203,11 +235,17 @@ def load_description(path: Path, overrides: Mapping[str, Any] | None = None,
     settings = {key: _substitute(value, settings, f'{path}: settings.{key}')
                 for key, value in settings.items()}
     root = base if base is not None else path.resolve().parent.parent.parent
+    robots = _line(raw.get('line'), settings, str(path))
     included = [(i, n) for i, n in enumerate(raw['nodes']) if _included(n, i, settings, str(path))]
-    settings['paced_nodes'] = [n['name'] for _, n in included
-                               if isinstance(n, dict) and n.get('paced') is True]
-    nodes = tuple(_node(n, i, root, settings, str(path)) for i, n in included)
-    names = [n.name for n in nodes]
+    copies = [(i, n, robot) for i, n in included
+              for robot in (robots if isinstance(n, dict) and n.get('per_robot') else [None])]
+    settings['paced_nodes'] = [
+        f'{robot["namespace"].strip("/")}/{n["name"]}' if robot and robot['namespace']
+        else n['name'] for _, n, robot in copies if isinstance(n, dict) and n.get('paced') is True]
+    nodes = tuple(_node(n, i, root, {**settings, **(robot or {})}, str(path),
+                        in_line=bool(robot and robot['namespace']))
+                  for i, n, robot in copies)
+    names = [n.qualified_name for n in nodes]
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise LaunchDescriptionError(f'{path}: node names used twice: {duplicates}')
@@ -215,7 +253,35 @@ def load_description(path: Path, overrides: Mapping[str, Any] | None = None,
                              settings=settings)
 
 
+def _line(raw: Any, settings: Mapping[str, Any], source: str) -> list[dict[str, Any]]:
+    """Each robot's own settings (one robot without a ``line``)."""
+    alone = {'line_robot_id': 0, 'line_robots': 1, 'station_offset_m': 0.0, 'namespace': ''}
+    if raw is None:
+        return [alone]
+    where = f'{source}: line'
+    if not isinstance(raw, dict) or set(raw) - _LINE_KEYS or 'robots' not in raw:
+        raise LaunchDescriptionError(f'{where}: a mapping with "robots" and optionally '
+                                     f'"per_robot" and "spacing_m" is needed, got {raw!r}')
+    line = _substitute(raw, settings, where)
+    key = str(line['robots'])
+    names = str(_setting(key, settings, where)).split(',')
+    count = len(names)
+    if count == 1:
+        return [alone]
+    per_robot = [key, *[str(n) for n in line.get('per_robot') or []]]
+    try:
+        spacing_m = float(line.get('spacing_m', 0.0))
+        values = {name: station_values(_setting(name, settings, where), count, name)
+                  for name in per_robot}
+    except (TypeError, ValueError) as err:
+        raise LaunchDescriptionError(f'{where}: {err}') from err
+    return [{**{name: values[name][k] for name in per_robot}, 'line_robot_id': k + 1,
+             'line_robots': count, 'station_offset_m': k * spacing_m,
+             'namespace': '/' + station_name(k, count)} for k in range(count)]
+
+
 def with_node(description: LaunchDescription, spec: NodeSpec) -> LaunchDescription:
     """The description with ``spec`` added (or replacing the node of the same name)."""
-    nodes = tuple(n for n in description.nodes if n.name != spec.name) + (spec,)
+    nodes = tuple(n for n in description.nodes
+                  if n.qualified_name != spec.qualified_name) + (spec,)
     return replace(description, nodes=nodes)

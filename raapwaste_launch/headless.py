@@ -47,7 +47,13 @@ from raapwaste_launch import inprocess
 from raapwaste_launch.headless_ports import HeadlessPorts, InProcessExecutor
 from raapwaste_launch.headless_view import VIEW_PERIOD_S, HeadlessView
 from raapwaste_launch.progress import ProgressReport
-from raapwaste_launch.trial import TRIAL_DESCRIPTION, TrialOptions, add_trial_arguments, summary
+from raapwaste_launch.trial import (
+    TRIAL_DESCRIPTION,
+    TrialOptions,
+    add_trial_arguments,
+    line_summary,
+    summary,
+)
 from raapwaste_launch.viewer import VIEW_PORT, CellView
 from raapwaste_line.claims import ClaimBook
 from raapwaste_perception.config import grasp_config
@@ -75,7 +81,7 @@ from raapwaste_sim.metrics import (
     report_document,
 )
 from raapwaste_sim.rates import RateSchedule
-from raapwaste_sim.settings import SimSettings, build_line_world
+from raapwaste_sim.settings import SimSettings, build_line_world, station_offsets
 from raapwaste_sim.timeline import TimelineRecorder
 from raapwaste_sim.world import SimWorld
 
@@ -191,7 +197,7 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     params = [node_parameters(dataclasses.replace(options, robot=r)) for r in robots]
     sim_settings = [SimSettings.from_values(p[SIM_NODE]) for p in params]
     settings = sim_settings[0]
-    offsets = [k * settings.station_spacing_m for k in range(len(robots))]
+    offsets = station_offsets(sim_settings)
     world = build_line_world(sim_settings, offsets)
     names = [f'robot{k + 1}' for k in range(len(robots))] if len(robots) > 1 else list(robots)
     timeline = TimelineRecorder(names)
@@ -337,9 +343,7 @@ def _detect(cell: _Cell, reported: set[int], counts: dict[str, int]) -> None:
             if outcome.candidate is None:
                 counts['grasps_refused'] += 1
                 continue
-            grasp = inprocess.scheduler_grasp(outcome.candidate)
-            if stack.offset_m:
-                grasp = dataclasses.replace(grasp, x_m=grasp.x_m - stack.offset_m)
+            grasp = inprocess.scheduler_grasp(outcome.candidate).in_station_frame(stack.offset_m)
             if grasp.gripper_kind is not stack.ports.kind:
                 counts['grasps_rejected'] += 1
                 continue
@@ -378,8 +382,12 @@ def _seed_bound(options: TrialOptions) -> ClairvoyantBound:
 
 def add_seed_bound(report_path: Path, options: TrialOptions) -> dict[str, Any]:
     """A graph trial's ``report.json`` with the clairvoyant bound of its seed added
-    (:func:`seed_bound`: the metrics node sees no grasps), written back; the report."""
+    (:func:`seed_bound`: the metrics node sees no grasps), written back; the report. The bound
+    is one robot's: a line's report keeps ``bound`` null, as headless's does."""
     report: dict[str, Any] = json.loads(report_path.read_text())
+    if len(options.robots) > 1:
+        report['bound'] = None
+        return report
     bound = {**seed_bound(options).summary(), 'stream': 'ground_truth'}
     report['bound'] = bound_entry(report['metrics']['sorting_throughput_per_min'], bound)
     report_path.write_text(json.dumps(report, indent=2, sort_keys=True))
@@ -541,6 +549,8 @@ def run_headless_trial(options: TrialOptions, planning_time_scale: float = 1.0,
                                                    'timeline.png, metrics.png'
                                                    if options.report_dir else ''),
               file=out, flush=True)
+        if cell.line:
+            print(line_summary(result['line']), file=out, flush=True)
     return result
 
 
@@ -583,20 +593,17 @@ def _stack_run(stack: _Stack) -> dict[str, Any]:
 
 
 def _line_entry(cell: _Cell, duration_s: float) -> dict[str, Any]:
-    """A line's report section: each robot's figures (by the sim's ground truth: who grasped
-    what it placed), its claiming, its nodes' run; and the pieces grasped by two robots."""
-    per_robot = cell.metrics.per_robot([st.name for st in cell.stacks], duration_s)
+    """A line's report section (:meth:`MetricsAccumulator.line_entry`): each robot's figures,
+    its claiming, its nodes' run."""
     robots = {}
     for stack in cell.stacks:
         claims = stack.claims
         assert claims is not None
         robots[stack.name] = {
-            'robot': stack.model_name, 'offset_m': stack.offset_m, **per_robot[stack.name],
+            'robot': stack.model_name, 'offset_m': stack.offset_m,
             'claims': asdict(claims.book.counts), 'claiming': asdict(claims.stats),
             'run': _stack_run(stack)}
-    return {'robots': robots, 'picked_twice': cell.metrics.picked_twice,
-            'claims_lost': sum(r['claims']['lost'] for r in robots.values()),
-            'claims_lapsed': sum(r['claims']['claims_lapsed'] for r in robots.values())}
+    return cell.metrics.line_entry(robots, duration_s)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -131,14 +131,14 @@ class Launcher:
         self._params_dir = Path()  # made by run
         self._lock = threading.Lock()
         self._stop = threading.Event()
-        self._width = max(len(n.name) for n in description.nodes)
+        self._width = max(len(n.qualified_name) for n in description.nodes)
         self.line_hook: Callable[[str, str], bool] | None = None
         """Sees each node's line first; returns True when it took the line (not printed)."""
 
     # -- output -----------------------------------------------------------------------------
     def _prefix(self, name: str) -> str:
-        index = [n.name for n in self.description.nodes].index(name) if name in [
-            n.name for n in self.description.nodes] else 0
+        names = [n.qualified_name for n in self.description.nodes]
+        index = names.index(name) if name in names else 0
         text = f'[{name:<{self._width}}]'
         return f'{COLOURS[index % len(COLOURS)]}{text}{RESET}' if self._colour else text
 
@@ -162,11 +162,12 @@ class Launcher:
             proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                     env=self._env, start_new_session=True)
         except (OSError, ValueError) as err:
-            self.say(spec.name, f'cannot start {spec.executable}: {err}')
+            self.say(spec.qualified_name, f'cannot start {spec.executable}: {err}')
             raise
-        self._running[spec.name] = _Running(spec, proc, respawns)
-        threading.Thread(target=self._pump, args=(spec.name, proc.stdout), daemon=True).start()
-        self.say(spec.name, f'started (pid {proc.pid})')
+        name = spec.qualified_name
+        self._running[name] = _Running(spec, proc, respawns)
+        threading.Thread(target=self._pump, args=(name, proc.stdout), daemon=True).start()
+        self.say(name, f'started (pid {proc.pid})')
 
     def _signal_all(self, sig: int) -> None:
         for running in self._running.values():

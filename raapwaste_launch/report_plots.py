@@ -30,6 +30,7 @@ from matplotlib.patches import Patch  # noqa: E402
 
 from raapwaste_launch.palette import MATERIAL_RGB, UNKNOWN_RGB  # noqa: E402
 from raapwaste_robots import load_cell  # noqa: E402
+from raapwaste_robots.line import line_material_bins, station_values  # noqa: E402
 from raapwaste_robots.loader import SHARED_CELL  # noqa: E402
 
 ROW_S = 120.0
@@ -75,7 +76,7 @@ def _piece_interval(piece: Mapping[str, Any], robot: str) -> tuple[float, float]
 
 def _draw_row(ax: Axes, timeline: Mapping[str, Any], t0: float, t1: float,
               lanes: list[int], intervals: list[tuple[float, float]], robots: list[str],
-              right_bins: Mapping[str, str]) -> None:
+              right_bins: Mapping[str, tuple[str, ...]]) -> None:
     n_lanes = max(lanes, default=-1) + 1
     first_robot = robots[0] if robots else ''
     robot_y = {name: -1.2 - 1.1 * i for i, name in enumerate(robots)}
@@ -98,7 +99,7 @@ def _draw_row(ax: Axes, timeline: Mapping[str, Any], t0: float, t1: float,
             ax.plot([t], [y], marker='x', color='#d7191c', markersize=7, mew=1.8, zorder=4)
         end, end_t = piece.get('end'), piece.get('end_t_s')
         if end == 'placed' and end_t is not None:
-            right = right_bins.get(piece['material']) == piece.get('bin_name')
+            right = piece.get('bin_name') in right_bins.get(piece['material'], ())
             ax.plot([end_t], [y], marker='s', markersize=5, zorder=4, color='#1a9641',
                     markerfacecolor='#1a9641' if right else 'none')
         elif end == 'dropped' and end_t is not None:
@@ -138,9 +139,10 @@ def draw_timeline(report: Mapping[str, Any], path: Path, row_s: float = ROW_S) -
     rows = max(1, math.ceil(duration / row_s - 1e-9))
     row_height = 0.32 * (n_lanes + 1.4 * len(robots)) + 0.7
     fig, axes = plt.subplots(rows, 1, figsize=(16, rows * row_height + 1.4), squeeze=False)
-    # the trial's cell (config/cells/): material -> its bin
-    right_bins = dict(load_cell(name=str(report.get('trial', {}).get('cell') or SHARED_CELL))
-                      .material_bins)
+    # the trial's cells (config/cells/; a line's, one per robot): material -> its bins
+    cells = station_values(str(report.get('trial', {}).get('cell') or SHARED_CELL),
+                           max(len(robots), 1), 'cell')
+    right_bins = line_material_bins([load_cell(name=name) for name in cells])
     for i, ax in enumerate(axes[:, 0]):
         t0 = i * row_s
         _draw_row(ax, timeline, t0, t0 + row_s if rows > 1 else max(duration, 1e-3), lanes,

@@ -105,9 +105,6 @@ class TrialOptions:
         if not 0 <= self.seed <= 2 ** 31 - 1:  # the sim's declared range of `seed`
             raise ValueError(f'--seed must be in [0, 2147483647], got {self.seed}')
         check_line('--robot', self.robot)
-        if graph and len(self.robots) > 1:
-            raise ValueError(f'--robot {self.robot}: a line of robots runs headless only so '
-                             'far (raapwaste headless); the graph runs one robot')
         for option, value, allowed in (('--gripper', self.gripper, GRIPPERS),
                                        ('--detector', self.detector, DETECTORS),
                               ('--cell', self.cell or CELLS[0], CELLS),
@@ -191,6 +188,19 @@ def summary(report: dict[str, Any]) -> str:
             f"GS {metrics['grasping_success_pct']:.1f} %")
 
 
+def line_summary(line: dict[str, Any]) -> str:
+    """A line's figures in a few lines: each robot's ST and placed pieces, what the claiming
+    did, and the robots that failed."""
+    rows = [f"  {name} ({r['robot']}, {r['offset_m']:g} m): ST {r['st_per_min']:.1f}/min, "
+            f"{r['placed_correct']} placed right, {r['placed_wrong_bin']} in a wrong bin"
+            for name, r in line['robots'].items()]
+    failures = ', '.join(f"{f['robot']} at {f['t_s']:.1f} s" for f in line.get('failures', []))
+    return '\n'.join([
+        'line:', *rows,
+        f"  picked twice {line['picked_twice']}, claims lost {line['claims_lost']}, claims "
+        f"lapsed {line['claims_lapsed']}" + (f'; failed: {failures}' if failures else '')])
+
+
 # The metrics node's progress line, '<t> of <duration> s: <counts>; ST ..., SR ..., GS ...',
 # and its last, 'trial over at <t> s: ST ..., SR ..., GS ...' (printed, not taken).
 _PROGRESS_LINE = re.compile(r'(\d+(?:\.\d+)?) of \d+(?:\.\d+)? s: [^;]*; (.*)$')
@@ -233,6 +243,9 @@ def _run_trial(options: TrialOptions, description: Path, view: bool = False) -> 
     terminal = is_terminal(sys.stdout)
     try:
         options.check()
+        if view and len(options.robots) > 1:
+            raise ValueError(f'--view with --robot {options.robot}: the live view shows one '
+                             "robot; a line's is not built yet")
         overrides = options.description_overrides()
         overrides['camera_enabled'] = options.detector == 'perception'
         overrides['view'] = view
@@ -265,6 +278,8 @@ def _run_trial(options: TrialOptions, description: Path, view: bool = False) -> 
         from raapwaste_launch.report_plots import draw_report
         pictures = draw_report(report, report_dir)
         print(f'\nresult: {summary(report)}\nreport: {report_path}', flush=True)
+        if report.get('line'):
+            print(line_summary(report['line']), flush=True)
         if pictures:
             print(f'pictures: {", ".join(str(p) for p in pictures)}', flush=True)
         pacing = report.get('pacing') or {}

@@ -25,7 +25,8 @@ from raapwaste_runtime.pace_report import PaceReporter
 from raapwaste_runtime.parameters import declare_parameters
 
 DETECTIONS_TOPIC = '/raapwaste/detections'
-GRASPS_TOPIC = '/raapwaste/grasps'
+GRASPS_TOPIC = 'raapwaste/grasps'
+"""Relative: in a line each robot's grasp generator (its gripper's) feeds its own scheduler."""
 
 
 class GraspGeneratorNode(Node):
@@ -35,7 +36,7 @@ class GraspGeneratorNode(Node):
 
     Subscription: ``/raapwaste/detections`` (raapwaste_msgs/DetectedObjectArray).
     Publishers:
-        ``/raapwaste/grasps`` (raapwaste_msgs/GraspCandidateArray, frame ``conveyor``, the
+        ``raapwaste/grasps`` (raapwaste_msgs/GraspCandidateArray, frame ``conveyor``, the
         detections' header stamp): one array per detection array (may be empty); each
         candidate keeps its detection's stamp and belt velocity, tool z down.
         ``/diagnostics`` (diagnostic_msgs/DiagnosticArray) every ``diagnostics_period_s`` of

@@ -25,6 +25,30 @@ from raapwaste_robots.model import CellDescription, CollisionShape, FloatArray
 
 STATION_TAG = '@'
 """Separates a bin's name in its robot's cell from the robot's place in the line."""
+LINE_SEPARATOR = ','
+"""Joins the robots of a line in one value, upstream first (``delta,ur5e``)."""
+
+
+def station_name(index: int, count: int) -> str:
+    """The name of robot ``index`` (0 upstream) of a line of ``count``: ``robot<k>``, k from 1,
+    which is its namespace in the graph; '' for a line of one (a cell: the root namespace)."""
+    return f'robot{index + 1}' if count > 1 else ''
+
+
+def station_values(value: str, count: int, name: str) -> tuple[str, ...]:
+    """One value per robot of a line of ``count`` from ``value``: the same for all, or one
+    each joined by commas (``robot: delta,ur5e`` with ``cell: shared`` or ``cell: delta,ur5e``).
+
+    Raises:
+        ValueError: A list of another length (the message names the parameter ``name``).
+    """
+    values = tuple(v.strip() for v in str(value).split(LINE_SEPARATOR))
+    if len(values) == 1:
+        return values * count
+    if len(values) != count or not all(values):
+        raise ValueError(f'{name} {value!r}: one value for every robot of the line, or one '
+                         f'each joined by commas ({count} robots)')
+    return values
 
 
 def station_bin(name: str, index: int) -> str:

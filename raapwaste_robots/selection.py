@@ -9,6 +9,8 @@ conservative`` is the layout and limits of the figures before the per-robot cell
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from raapwaste_robots.loader import (
     DEFAULT_MOTION_PROFILE,
     SHARED_CELL,
@@ -33,3 +35,6 @@ MOTION_PROFILE_PARAM = ParamSpec(
     "limits) or one of its motion_profiles (config/robots/<robot>.yaml).",
     choices=MOTION_PROFILES, read_only=True)
 SELECTION_PARAMS = (CELL_PARAM, MOTION_PROFILE_PARAM)
+LINE_SELECTION_PARAMS = tuple(replace(spec, joined=True) for spec in SELECTION_PARAMS)
+"""The same for the nodes that serve a whole line (the sim, the metrics): one value for every
+robot, or one each joined by commas (``cell: delta,ur5e``)."""

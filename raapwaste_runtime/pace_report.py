@@ -1,13 +1,14 @@
 """A node's pace report: the sim time its work has reached, for the sim's lock-step pacing.
 
 Every node of the closed loop makes one :class:`PaceReporter`. It publishes
-``/raapwaste/pace`` (std_msgs/Header: ``frame_id`` the node's name, ``stamp`` the sim time
-reached) from a wall-clock timer in the node's own executor: when the node is idle, its clock;
-inside :meth:`PaceReporter.busy` (the scheduler's planning), the time the work began plus the
-CPU time the work's thread has used × ``sim_s_per_cpu_s``. CPU time, not wall time: on a
-shared machine the planner waits for a core, and that wait is the machine's, not the cell's
-(on a controller with a core of its own the two are the same). A node whose executor is stuck
-in a callback sends nothing, and the sim waits for it (``raapwaste_sim.pacing``).
+``/raapwaste/pace`` (std_msgs/Header: ``frame_id`` the node's name with its namespace,
+``stamp`` the sim time reached) from a wall-clock timer in the node's own executor: when the
+node is idle, its clock; inside :meth:`PaceReporter.busy` (the scheduler's planning), the time
+the work began plus the CPU time the work's thread has used × ``sim_s_per_cpu_s``. CPU time,
+not wall time: on a shared machine the planner waits for a core, and that wait is the
+machine's, not the cell's (on a controller with a core of its own the two are the same). A
+node whose executor is stuck in a callback sends nothing, and the sim waits for it
+(``raapwaste_sim.pacing``).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import TYPE_CHECKING
 
+from raapwaste_runtime.diagnostic_names import qualified_name
 from raapwaste_runtime.stamps import s_to_time
 
 if TYPE_CHECKING:
@@ -44,6 +46,7 @@ class PaceReporter:
         from std_msgs.msg import Header
 
         self._node = node
+        self._name = qualified_name(node.get_namespace(), node.get_name())
         self._scale = sim_s_per_cpu_s
         self._lock = threading.Lock()
         self._busy_since: tuple[float, int, float] | None = None  # (sim s, CPU clock, CPU s)
@@ -78,5 +81,5 @@ class PaceReporter:
 
     def _report(self) -> None:
         reached = self.reached_s()  # 0 before the first /clock: the sim may start
-        self._publisher.publish(self._header(frame_id=self._node.get_name(),
+        self._publisher.publish(self._header(frame_id=self._name,
                                              stamp=s_to_time(max(reached, 0.0))))

@@ -38,10 +38,13 @@ class ParamSpec:
     max_value: float | None = None
     choices: tuple[str, ...] = ()
     read_only: bool = False
+    joined: bool = False
+    """The value may join several of the ``choices`` by commas: one per robot of a line."""
 
     def allowed(self) -> str:
         if self.choices:
-            return 'one of ' + ', '.join(repr(c) for c in self.choices)
+            joined = ', or several joined by commas' if self.joined else ''
+            return 'one of ' + ', '.join(repr(c) for c in self.choices) + joined
         lo = '-inf' if self.min_value is None else f'{self.min_value:g}'
         hi = 'inf' if self.max_value is None else f'{self.max_value:g}'
         return f'[{lo}, {hi}]'
@@ -57,7 +60,8 @@ def check_value(spec: ParamSpec, value: Any) -> None:
     if isinstance(value, bool) or not isinstance(value, expected):
         raise ConfigurationError(
             f'parameter {spec.name!r}: expected {type(spec.default).__name__}, got {value!r}')
-    if spec.choices and value not in spec.choices:
+    items = [v.strip() for v in str(value).split(',')] if spec.joined else [value]
+    if spec.choices and any(item not in spec.choices for item in items):
         raise ConfigurationError(
             f'parameter {spec.name!r} = {value!r} is not allowed: {spec.allowed()}')
     numbers = value if isinstance(value, (list, tuple)) else [value]

@@ -39,8 +39,8 @@ from raapwaste_scheduler.queue import PushOutcome
 from raapwaste_scheduler.records import ManipulationPlan
 from raapwaste_scheduler.scheduler import Scheduler
 
-GRASPS_TOPIC = '/raapwaste/grasps'
-PLAN_SERVICE = '/raapwaste/get_plan'
+GRASPS_TOPIC = 'raapwaste/grasps'
+PLAN_SERVICE = 'raapwaste/get_plan'
 ROBOTS = available_robots()
 
 NODE_PARAMS: tuple[ParamSpec, ...] = (
@@ -51,6 +51,10 @@ NODE_PARAMS: tuple[ParamSpec, ...] = (
     *SELECTION_PARAMS,
     ParamSpec('diagnostics_period_s', 1.0, 'Period of /diagnostics, s (node clock).', 0.05,
               60.0, read_only=True),
+    ParamSpec('station.offset_m', 0.0, 'In a line of robots, how far downstream of where its '
+              'cell file puts it the robot stands, m along the belt: the grasps, in the '
+              "belt's frame, are moved into the robot's by this (0: a robot alone).", 0.0, 100.0,
+              read_only=True),
     ParamSpec('planning_time_scale', 1.0, 'Sim s a CPU s of planning takes when the sim is '
               'paced (lock-step): 1 = as long as the planner computed, whatever the real-time '
               'factor and the load of the machine.',
@@ -63,9 +67,12 @@ class SchedulerNode(Node):
 
     Node name: ``raapwaste_scheduler``.
 
-    Subscription: ``/raapwaste/grasps`` (GraspCandidateArray): every candidate is queued (an
-    update of an object replaces its grasp); unusable ones are counted and logged.
-    Service: ``/raapwaste/get_plan`` (GetPlan): the active rule's plan for the robot at rest at
+    Names are relative: in a line, each robot's stack has its own (``/robot1/...``).
+
+    Subscription: ``raapwaste/grasps`` (GraspCandidateArray): every candidate is queued (an
+    update of an object replaces its grasp), moved by ``station.offset_m`` into the robot's
+    frame in a line; unusable ones are counted and logged.
+    Service: ``raapwaste/get_plan`` (GetPlan): the active rule's plan for the robot at rest at
     ``start_state`` from ``start_time`` (zero: now), skipping ``exclude_object_ids_csv``; a bad
     request, an empty queue or no feasible candidate is answered with ``has_plan`` false,
     ``failed_stage`` and a reason, never an exception. The chosen object is claimed: later
@@ -103,6 +110,7 @@ class SchedulerNode(Node):
         except (SchedulerConfigError, RobotConfigError) as err:
             raise ConfigurationError(str(err)) from err
         self._kind = robot.gripper.kind
+        self._offset_m = float(values['station.offset_m'])
         self._counters: Counter[str] = Counter()
         self._failures: Counter[str] = Counter()
         self._lock = threading.Lock()  # counters: written by the three groups
@@ -156,7 +164,7 @@ class SchedulerNode(Node):
                 self._rejected(f'object {grasp.object_id}: a {grasp.gripper_kind.value} grasp '
                                f'for a {self._kind.value} gripper')
                 continue
-            result = self.scheduler.push(grasp)
+            result = self.scheduler.push(grasp.in_station_frame(self._offset_m))
             if result.outcome is PushOutcome.REJECTED:
                 self._rejected(result.reason)
             else:

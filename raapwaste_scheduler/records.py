@@ -6,6 +6,7 @@ conveyor frame. A plan is the one plan record of :mod:`raapwaste_robots.plans`.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import Enum, StrEnum
@@ -107,6 +108,11 @@ class GraspCandidate:
     def conveyor_T_grasp(self, t_s: float, belt_speed_mps: float) -> FloatArray:
         """The grasp pose carried by the belt to time ``t_s``."""
         return top_down_pose(self.x_at(t_s, belt_speed_mps), self.y_m, self.z_m, self.yaw_rad)
+
+    def in_station_frame(self, offset_m: float) -> GraspCandidate:
+        """The grasp for a robot of a line that stands ``offset_m`` downstream of where its cell
+        file puts it (:mod:`raapwaste_robots.line`): its conveyor frame is shifted by that."""
+        return dataclasses.replace(self, x_m=self.x_m - offset_m) if offset_m else self
 
 
 @dataclass(frozen=True, eq=False)

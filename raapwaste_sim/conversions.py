@@ -81,7 +81,7 @@ def sim_event_msg(event: SimEvent) -> SimEventMsg:
     return SimEventMsg(header=header(event.t_s), event=EVENT_CODES[event.kind],
                        object_id=max(event.object_id, 0),  # -1 (no object) -> 0
                        material=event.material.value if event.material else '',
-                       bin=event.bin_name, pose=pose)
+                       bin=event.bin_name, pose=pose, robot=event.robot)
 
 
 def detection_array_msg(t_s: float, detections: list[GroundTruthDetection],
@@ -188,8 +188,9 @@ def sim_event_from_msg(msg: SimEventMsg) -> SimEvent:
     material = Material(msg.material) if msg.material in _MATERIAL_NAMES else None
     object_id = -1 if kind is EventKind.MISSED and msg.object_id == 0 else int(msg.object_id)
     p = msg.pose.position
+    # getattr: a bag recorded before lines has SimEvents without a robot (one robot's)
     return SimEvent(time_to_s(msg.header.stamp), kind, object_id, material,
-                    (p.x, p.y, p.z), msg.bin)
+                    (p.x, p.y, p.z), msg.bin, robot=int(getattr(msg, 'robot', 0)))
 
 
 def segment_spans_from_plan_msg(msg: ManipulationPlan) -> list[SegmentSpan]:

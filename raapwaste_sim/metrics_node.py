@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import sys
@@ -19,13 +20,15 @@ from rclpy.task import Future
 
 from raapwaste_msgs.msg import DetectedObjectArray, ManipulationPlan, SimEvent, SortingMetrics
 from raapwaste_robots import load_cell
+from raapwaste_robots.line import line_material_bins, station_name, station_values
 from raapwaste_robots.loader import load_robot
 from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_robots.model import RobotConfigError, RobotModel
-from raapwaste_robots.selection import CELL_PARAM, MOTION_PROFILE_PARAM
+from raapwaste_robots.selection import LINE_SELECTION_PARAMS
 from raapwaste_runtime.diagnostic_names import (
     EXECUTOR_STOP,
-    PLAN_TOPIC,
+    LINE_CLAIMS,
+    PLAN_NAME,
     SIM_CONTACTS,
     SIM_PACING,
 )
@@ -53,7 +56,9 @@ METRICS_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('detector', 'ground_truth', "Who publishes /raapwaste/detections: ground_truth "
               "(ids are the sim's object ids) or perception (tracker ids).",
               choices=('ground_truth', 'perception'), read_only=True),
-    ParamSpec('robot', '', 'Robot of the trial (recorded in the report).', read_only=True),
+    ParamSpec('robot', '', 'Robot of the trial (recorded in the report); a line of robots joins '
+              'several by commas, upstream first, and the report gets a `line` section.',
+              read_only=True),
     ParamSpec('gripper', '', 'Gripper of the trial (recorded in the report).', read_only=True),
     ParamSpec('rule', '', 'Scheduling rule of the trial (recorded in the report).',
               read_only=True),
@@ -63,8 +68,12 @@ METRICS_PARAMS: tuple[ParamSpec, ...] = (
               read_only=True),
     ParamSpec('config_dir', '', "config/ directory (the cell's material_bins); '' = the "
               "repository's.", read_only=True),
-    CELL_PARAM,
-    MOTION_PROFILE_PARAM,
+    *LINE_SELECTION_PARAMS,
+    ParamSpec('line.station_spacing_m', 2.0, "In a line of robots, the sim's spacing of the "
+              'robots along the belt, m (for their pickable windows in the timeline).', 0.5, 20.0,
+              read_only=True),
+    ParamSpec('line.silence_s', 5.0, "In a line of robots, a robot whose tree's status is not "
+              'heard for this long (sim s) is reported as failed.', 0.5, 600.0, read_only=True),
 )
 
 
@@ -73,7 +82,14 @@ class MetricsNode(Node):
 
     Subscriptions: ``/raapwaste/sim/events`` (SimEvent, reliable, depth 1000),
     ``/raapwaste/detections`` (DetectedObjectArray), ``/raapwaste/executor/plan``
-    (ManipulationPlan: the timeline's segments).
+    (ManipulationPlan: the timeline's segments), ``/diagnostics`` (the sim's pacing and
+    contacts, each executor's late plans).
+    A line of robots (``robot: delta,ur5e``): each robot's plans on
+    ``/robot<k>/raapwaste/executor/plan``, every robot's bins right for its materials, and the
+    report's ``line`` section (:meth:`~raapwaste_sim.metrics.MetricsAccumulator.line_entry`):
+    each robot's figures by ground truth, its claiming as its tree reports it on
+    ``/diagnostics``, and ``failures``: the robots whose tree fell silent (for
+    ``line.silence_s``), and when.
     Publisher: ``/raapwaste/metrics`` (SortingMetrics) at ``publish_rate_hz``.
     At ``duration_s`` of sim time it writes ``<report_dir>/report.json``
     (:func:`raapwaste_sim.metrics.report_document`; an event of unknown code is rejected there
@@ -85,13 +101,22 @@ class MetricsNode(Node):
         super().__init__('raapwaste_metrics', **kwargs)  # type: ignore[arg-type]
         self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, True)])
         v = declare_parameters(self, METRICS_PARAMS)
+        robots = [r.strip() for r in str(v['robot']).split(',')] if v['robot'] else []
+        self._robots = robots
+        self._names = [station_name(k, len(robots)) or robot for k, robot in enumerate(robots)]
         try:
-            cell = load_cell(Path(v['config_dir']) if v['config_dir'] else None,
-                             name=v['cell'])
-        except RobotConfigError as exc:
+            cells = [load_cell(Path(v['config_dir']) if v['config_dir'] else None, name=name)
+                     for name in station_values(v['cell'], max(len(robots), 1), 'cell')]
+        except (RobotConfigError, ValueError) as exc:
             raise ConfigurationError(f'cell: {exc}') from exc
-        bins = {m: cell.material_bins.get(m.value, m.value) for m in SORTED_MATERIALS}
-        self._acc = MetricsAccumulator(bins)
+        cell = cells[0]
+        right = line_material_bins(cells)
+        self._acc = MetricsAccumulator({m: right[m.value] for m in SORTED_MATERIALS})
+        self._spacing_m = float(v['line.station_spacing_m'])
+        self._silence_s = float(v['line.silence_s'])
+        self._claims: dict[str, dict[str, str]] = {}  # robot → its claiming's last status
+        self._heard_s: dict[str, float] = {}  # robot → when its tree was last heard (sim s)
+        self._late_by_executor: dict[str, int] = {}
         self._duration_s = float(v['duration_s'])
         self._report_dir = str(v['report_dir'])
         self._sim_ids = v['detector'] == 'ground_truth'
@@ -102,7 +127,6 @@ class MetricsNode(Node):
         self._pacing: dict[str, object] | None = None
         self._first_tick: tuple[float, float] | None = None  # (sim s, wall s)
         self._speed = math.nan  # sim s per wall s over the trial
-        self._late_plans = 0
         self.create_subscription(DetectedObjectArray, '/raapwaste/detections',
                                  self._on_detections, 10)
         self.create_timer(float(v['publish_period_s']), self._on_timer)
@@ -115,9 +139,12 @@ class MetricsNode(Node):
         self._unknown_events = 0
         # The timeline: the same events, the plans as the executor began them, ST and SR at
         # each publish; the pickable windows come from the robot's model when the report is made.
-        self._timeline = TimelineRecorder([str(v['robot'])] if v['robot'] else [])
+        self._timeline = TimelineRecorder(self._names)
         self._belt_speed_mps = cell.belt_speed_mps
-        self.create_subscription(ManipulationPlan, PLAN_TOPIC, self._on_plan, 10)
+        for name in self._names or ['']:
+            topic = f'/{name}/{PLAN_NAME}' if self.line else f'/{PLAN_NAME}'
+            self.create_subscription(ManipulationPlan, topic,
+                                     functools.partial(self._on_plan, name or 'robot'), 10)
         self._trial = {name: v[name] for name in (
             'robot', 'gripper', 'rule', 'placement_rate_per_min', 'seed', 'duration_s',
             'detector', 'cell', 'motion_profile')}
@@ -138,8 +165,11 @@ class MetricsNode(Node):
             self._acc.add_event(event)
             self._timeline.add_event(event)
 
-    def _on_plan(self, msg: ManipulationPlan) -> None:
-        robot = str(self._trial['robot']) or 'robot'
+    @property
+    def line(self) -> bool:
+        return len(self._robots) > 1
+
+    def _on_plan(self, robot: str, msg: ManipulationPlan) -> None:
         for span in conv.segment_spans_from_plan_msg(msg):
             self._timeline.add_segment(robot, span)
 
@@ -157,7 +187,16 @@ class MetricsNode(Node):
                     self.get_logger().warning(f'malformed cell contacts ignored: {err}',
                                               throttle_duration_sec=5.0)
             elif status.name == EXECUTOR_STOP:
-                self._late_plans = int(values.get('outcome_late', '0') or 0)
+                try:
+                    late = int(values.get('outcome_late', '0') or 0)
+                except ValueError:
+                    late = 0
+                self._late_by_executor[status.hardware_id] = late
+            elif status.name.startswith('raapwaste_sorting_controller: '):
+                robot = status.hardware_id.partition('/')[0]
+                self._heard_s[robot] = self._now_s()
+                if status.name == LINE_CLAIMS:
+                    self._claims[robot] = values
 
     def _on_detections(self, msg: DetectedObjectArray) -> None:
         for obj in msg.objects:
@@ -214,14 +253,21 @@ class MetricsNode(Node):
             unknown[BAD_CONTACTS] = self._bad_contacts
         # Written aside and renamed, so a reader never sees half a report.
         partial = path.with_suffix('.json.partial')
-        pacing = None if self._pacing is None else {**self._pacing,
-                                                     'late_plans': self._late_plans}
+        pacing = None if self._pacing is None else {
+            **self._pacing, 'late_plans': sum(self._late_by_executor.values())}
+        line = self._line_entry() if self.line else None
+        if pacing is not None and line is not None and line['failures']:
+            pacing = _without_failed(pacing, [f['robot'] for f in line['failures']])
         self._timeline.add_sample(self._duration_s, report.st_per_min, report.sr_percent)
         document = report_document(report, self._trial, unknown, pacing, self._speed,
-                                   self._timeline.document(self._duration_s,
-                                                           self._belt_speed_mps,
-                                                           self._robot_models()),
+                                   self._timeline.document(
+                                       self._duration_s, self._belt_speed_mps,
+                                       self._robot_models(),
+                                       {name: k * self._spacing_m
+                                        for k, name in enumerate(self._names)}),
                                    contacts=self._contacts)
+        if line is not None:
+            document['line'] = line
         partial.write_text(json.dumps(document, indent=2, sort_keys=True))
         if self._contacts.count:
             self.get_logger().error(f'trial FAILED: the robot touched the cell '
@@ -233,17 +279,57 @@ class MetricsNode(Node):
         self.get_logger().info(f'report written to {path}')
 
 
+    def _line_entry(self) -> dict[str, object]:
+        """The report's ``line``: each robot's figures, its claiming as its tree said last,
+        and the robots that fell silent."""
+        robots: dict[str, dict[str, object]] = {}
+        for k, (name, robot) in enumerate(zip(self._names, self._robots)):
+            values = self._claims.get(name, {})
+            robots[name] = {
+                'robot': robot, 'offset_m': k * self._spacing_m,
+                'claims': _prefixed_counts(values, 'book.'),
+                'claiming': _prefixed_counts(values, 'plans.')}
+        entry = self._acc.line_entry(robots, self._duration_s)
+        end_s = self._now_s() if self._duration_s <= 0 else min(self._now_s(), self._duration_s)
+        entry['failures'] = [
+            {'robot': name, 't_s': self._heard_s.get(name, 0.0)} for name in self._names
+            if end_s - self._heard_s.get(name, 0.0) > self._silence_s]
+        return entry
+
     def _robot_models(self) -> dict[str, RobotModel]:
-        """The trial's robot (for the pieces' pickable windows); none if it cannot load."""
-        robot, gripper = str(self._trial['robot']), str(self._trial['gripper']) or 'vacuum'
-        if not robot:
-            return {}
+        """The trial's robots (for the pieces' pickable windows); none if one cannot load."""
+        gripper = str(self._trial['gripper']) or 'vacuum'
         try:
-            return {robot: load_robot(robot, gripper)}
+            return {name: load_robot(robot, gripper)
+                    for name, robot in zip(self._names, self._robots)}
         except (RobotConfigError, OSError, ValueError) as exc:
-            self.get_logger().warning(f'no pickable windows in the timeline: robot {robot!r} '
-                                      f'did not load ({exc})')
+            self.get_logger().warning(f'no pickable windows in the timeline: robot '
+                                      f'{self._trial["robot"]!r} did not load ({exc})')
             return {}
+
+
+def _without_failed(pacing: dict[str, object], robots: Sequence[str]) -> dict[str, object]:
+    """The pacing's validity without the nodes of the robots that failed: their silence is the
+    failure the report's ``line`` states, not a node the clock ran ahead of."""
+    nodes = pacing.get('nodes')
+    if not isinstance(nodes, dict):
+        return pacing
+    failed = tuple(f'{robot}/' for robot in robots)
+    live = [node for name, node in nodes.items() if not str(name).startswith(failed)]
+    valid = not any(isinstance(node, dict) and node.get('silent') for node in live)
+    return {**pacing, 'valid': valid, 'failed_robots': list(robots)}
+
+
+def _prefixed_counts(values: dict[str, str], prefix: str) -> dict[str, int]:
+    """The integer values under ``prefix`` (a malformed one counts 0)."""
+    out = {}
+    for key, value in values.items():
+        if key.startswith(prefix):
+            try:
+                out[key[len(prefix):]] = int(value)
+            except ValueError:
+                out[key[len(prefix):]] = 0
+    return out
 
 
 def main(args: Sequence[str] | None = None) -> int:

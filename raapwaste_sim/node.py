@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import functools
 import sys
 import threading
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -26,6 +29,7 @@ from std_srvs.srv import Trigger
 from raapwaste_msgs.action import FollowJointTrajectory
 from raapwaste_msgs.msg import DetectedObjectArray, GripperState, SimEvent
 from raapwaste_msgs.srv import CommandGripper
+from raapwaste_robots.line import station_name
 from raapwaste_runtime.diagnostic_names import SIM_CONTACTS, SIM_PACING
 from raapwaste_runtime.node_main import ACTION_RESULT_TIMEOUT_S, ConfigurationError, run_node
 from raapwaste_runtime.pace_report import PACE_TOPIC
@@ -39,15 +43,34 @@ from raapwaste_sim.gripper import GripperCommandError
 from raapwaste_sim.gripper_schedule import GripperSchedule
 from raapwaste_sim.pacing import STEPS_PER_BATCH, Pacer
 from raapwaste_sim.rates import RateSchedule
-from raapwaste_sim.settings import NODE_NAME, SIM_PARAMS, SimSettings, build_world
+from raapwaste_sim.settings import (
+    NODE_NAME,
+    SIM_PARAMS,
+    build_line_world,
+    line_settings,
+    station_offsets,
+)
 
-CONTROLLER_ACTION = '/joint_trajectory_controller/follow_joint_trajectory'
-GRIPPER_SERVICE = '/gripper/command'
-PUSH_SERVICE = '/raapwaste/sim/push'
+# A robot's names, after its prefix: '/' alone, '/robot<k>/' in a line.
+CONTROLLER_ACTION = 'joint_trajectory_controller/follow_joint_trajectory'
+GRIPPER_SERVICE = 'gripper/command'
+PUSH_SERVICE = 'raapwaste/sim/push'
 _FEEDBACK_PERIOD_S = 0.05  # wall time between action feedback messages
 _POLL_S = 0.002
 _PACE_POLL_S = 0.0005  # wall time between two looks at a lagging node's pace
 _DIAGNOSTICS_PERIOD_S = 0.25  # wall time between two /diagnostics messages
+
+
+@dataclass
+class _StationPorts:
+    """One robot's publishers, action server and gripper queue (a line has one per robot)."""
+
+    index: int
+    joints: Any
+    gripper: Any
+    queue: GripperSchedule = field(default_factory=GripperSchedule)
+    """Its timed gripper commands."""
+    action: Any = None
 
 
 class SimNode(Node):
@@ -79,8 +102,9 @@ class SimNode(Node):
         self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, False)])
         values = declare_parameters(self, SIM_PARAMS)
         try:
-            self._settings = SimSettings.from_values(values)
-            self._world = build_world(self._settings)
+            stations = line_settings(values)
+            self._settings = stations[0]
+            self._world = build_line_world(stations, station_offsets(stations))
             self._world.setup()
         except SimConfigError as exc:
             raise ConfigurationError(str(exc)) from exc
@@ -88,13 +112,11 @@ class SimNode(Node):
         self._stop = threading.Event()
         group = ReentrantCallbackGroup()
         self._clock_pub = self.create_publisher(Clock, '/clock', 10)
-        self._joint_pub = self.create_publisher(JointState, '/joint_states', 10)
         self._image_pub = self.create_publisher(Image, '/camera/image_raw',
                                                 qos_profile_sensor_data)
         self._info_pub = self.create_publisher(CameraInfo, '/camera/camera_info', 10)
         self._event_pub = self.create_publisher(SimEvent, '/raapwaste/sim/events',
                                                 QoSProfile(depth=1000))
-        self._gripper_pub = self.create_publisher(GripperState, '/gripper/state', 10)
         self._detection_pub = (
             self.create_publisher(DetectedObjectArray, '/raapwaste/detections', 10)
             if self._settings.ground_truth_detections else None)
@@ -109,21 +131,37 @@ class SimNode(Node):
         self._reported: set[int] = set()
         self._submitted: dict[int, GoalHandle] = {}  # by id() of the goal message
         self._goals_rejected = 0
-        self._gripper_queue = GripperSchedule()  # timed /gripper/command requests
-        self._action = ActionServer(
-            self, FollowJointTrajectory, CONTROLLER_ACTION, self._execute,
-            goal_callback=self._on_goal,
-            cancel_callback=lambda _goal: CancelResponse.ACCEPT, callback_group=group,
-            result_timeout=int(ACTION_RESULT_TIMEOUT_S))
-        self.create_service(CommandGripper, GRIPPER_SERVICE, self._on_gripper_command,
-                            callback_group=group)
-        self.create_service(Trigger, PUSH_SERVICE, self._on_push, callback_group=group)
+        count = len(self._world.stations)
+        self._stations = [self._station_ports(k, station_name(k, count), group)
+                          for k in range(count)]
         self._thread = threading.Thread(target=self._run, name='sim-loop', daemon=True)
         self._thread.start()
+        robots = ', '.join(f'{st.robot} + {st.gripper}' for st in stations)
         self.get_logger().info(
-            f'sim running: {self._settings.robot} + {self._settings.gripper}, PR '
+            f'sim running: {robots}, PR '
             f'{self._settings.sim.spawn.rate_per_min:g}/min, seed {self._settings.seed}, '
             f'real-time factor {self._settings.real_time_factor:g}')
+
+    def _station_ports(self, index: int, name: str, group: ReentrantCallbackGroup
+                       ) -> _StationPorts:
+        """Robot ``index``'s topics, action and services, under ``/<name>/`` (a line's
+        robot) or at the root (a robot alone)."""
+        prefix = f'/{name}/' if name else '/'
+        ports = _StationPorts(
+            index, self.create_publisher(JointState, f'{prefix}joint_states', 10),
+            self.create_publisher(GripperState, f'{prefix}gripper/state', 10))
+        ports.action = ActionServer(
+            self, FollowJointTrajectory, prefix + CONTROLLER_ACTION,
+            functools.partial(self._execute, index),
+            goal_callback=functools.partial(self._on_goal, index),
+            cancel_callback=lambda _goal: CancelResponse.ACCEPT, callback_group=group,
+            result_timeout=int(ACTION_RESULT_TIMEOUT_S))
+        self.create_service(CommandGripper, prefix + GRIPPER_SERVICE,
+                            functools.partial(self._on_gripper_command, index),
+                            callback_group=group)
+        self.create_service(Trigger, prefix + PUSH_SERVICE,
+                            functools.partial(self._on_push, index), callback_group=group)
+        return ports
 
     # -- the loop ------------------------------------------------------------------------------
 
@@ -141,7 +179,8 @@ class SimNode(Node):
                               'gripper': s.gripper_state_rate_hz,
                               'truth': s.ground_truth_rate_hz})
         wall0, sim0 = time.monotonic(), world.t_s
-        queue = self._gripper_queue
+        grippers = [(ports.queue, station.gripper)
+                    for ports, station in zip(self._stations, world.stations)]
         pacer = self._pacer
         batch_s = STEPS_PER_BATCH * world.config.time_step_s
         while not self._stop.is_set():
@@ -151,7 +190,8 @@ class SimNode(Node):
                     wall0, sim0 = time.monotonic(), world.t_s
             with self._lock:
                 for _ in range(STEPS_PER_BATCH):
-                    queue.apply_due(world.gripper, world.t_s)  # the step from t runs with them
+                    for queue, gripper in grippers:  # the step from t runs with them
+                        queue.apply_due(gripper, world.t_s)
                     events = world.step()
                     t = world.t_s
                     for event in events:
@@ -219,9 +259,11 @@ class SimNode(Node):
         if name == 'clock':
             self._clock_pub.publish(conv.clock_msg(t))
         elif name == 'joints':
-            self._joint_pub.publish(conv.joint_state_msg(world.joint_state()))
+            for ports in self._stations:
+                ports.joints.publish(conv.joint_state_msg(world.joint_state(ports.index)))
         elif name == 'gripper':
-            self._gripper_pub.publish(conv.gripper_state_msg(world.gripper.state(), t))
+            for ports, station in zip(self._stations, world.stations):
+                ports.gripper.publish(conv.gripper_state_msg(station.gripper.state(), t))
         elif name == 'truth' and self._detection_pub is not None:
             view = world.camera.belt_x_range_m()
             new = [d for d in ground_truth_detections(t, world.object_snapshots(), view)
@@ -233,13 +275,13 @@ class SimNode(Node):
 
     # -- action and service --------------------------------------------------------------------
 
-    def _on_goal(self, goal_msg: FollowJointTrajectory.Goal) -> GoalResponse:
+    def _on_goal(self, index: int, goal_msg: FollowJointTrajectory.Goal) -> GoalResponse:
         """The controller takes the goal here, before the acceptance goes out, as JTC adopts a
         goal in its goal callbacks: goals reach it in the order they were accepted. (The
         execute callbacks run in parallel threads, in any order: a client that sends the next
         segment once the previous one is accepted would otherwise see them swapped.)"""
         with self._lock:
-            handle = self._submit(goal_msg)
+            handle = self._submit(index, goal_msg)
         if handle.status is GoalStatus.REJECTED:
             self._submitted.pop(id(goal_msg), None)
             self._goals_rejected += 1
@@ -251,35 +293,37 @@ class SimNode(Node):
             self.get_logger().error(warning)
         return GoalResponse.ACCEPT
 
-    def _submit(self, goal_msg: FollowJointTrajectory.Goal) -> GoalHandle:
+    def _submit(self, index: int, goal_msg: FollowJointTrajectory.Goal) -> GoalHandle:
         world = self._world
         goal = conv.trajectory_goal_from_msg(goal_msg)
-        handle = self._submitted[id(goal_msg)] = world.controller.submit(
-            goal, world.t_s, world.joint_state().positions)
+        handle = self._submitted[id(goal_msg)] = world.stations[index].controller.submit(
+            goal, world.t_s, world.joint_state(index).positions)
         late_s = world.t_s - goal.start_time_s if goal.start_time_s > 0.0 else 0.0
         if late_s > 0.0:  # a stamped goal after its start: the controller catches up (jumps)
             self.get_logger().debug(f'trajectory goal arrived {1e3 * late_s:.1f} ms after its '
                                     'stamp')
         return handle
 
-    def _execute(self, goal_handle: ServerGoalHandle) -> FollowJointTrajectory.Result:
+    def _execute(self, index: int,
+                 goal_handle: ServerGoalHandle) -> FollowJointTrajectory.Result:
         world = self._world
+        controller = world.stations[index].controller
         with self._lock:
             if id(goal_handle.request) not in self._submitted:  # (the goal callback does it)
-                self._submit(goal_handle.request)
+                self._submit(index, goal_handle.request)
             handle = self._submitted.pop(id(goal_handle.request))
         result = FollowJointTrajectory.Result()
         last_feedback = 0.0
         while handle.status is GoalStatus.ACTIVE and rclpy.ok() and not self._stop.is_set():
             if goal_handle.is_cancel_requested:
                 with self._lock:
-                    world.controller.cancel(handle, world.joint_state().positions)
+                    controller.cancel(handle, world.joint_state(index).positions)
                 break
             now = time.monotonic()
             if handle.feedback is not None and now - last_feedback >= _FEEDBACK_PERIOD_S:
                 last_feedback = now
                 goal_handle.publish_feedback(conv.feedback_msg(handle.feedback,
-                                                               world.controller.joint_names))
+                                                               controller.joint_names))
             time.sleep(_POLL_S)
         try:
             if handle.result is None:  # shutting down
@@ -300,15 +344,15 @@ class SimNode(Node):
                 raise
         return result
 
-    def _on_gripper_command(self, request: CommandGripper.Request,
+    def _on_gripper_command(self, index: int, request: CommandGripper.Request,
                             response: CommandGripper.Response) -> CommandGripper.Response:
         world = self._world
         with self._lock:
-            gripper = world.gripper
+            gripper = world.stations[index].gripper
             try:
                 command = conv.gripper_command_from_msg(request.command, gripper.kind,
                                                         gripper.model.grip_pressure_pa)
-                taken = self._gripper_queue.submit(
+                taken = self._stations[index].queue.submit(
                     gripper, command, conv.time_to_s(request.execute_at), world.t_s,
                     clear=request.clear_queued)
                 response.success, response.queued = True, taken.queued
@@ -318,13 +362,13 @@ class SimNode(Node):
             response.state = conv.gripper_state_msg(gripper.state(), world.t_s)
         return response
 
-    def _on_push(self, _request: Trigger.Request,
+    def _on_push(self, index: int, _request: Trigger.Request,
                  response: Trigger.Response) -> Trigger.Response:
         s, world = self._settings, self._world
-        n = len(world.controller.joint_names)
+        n = len(world.stations[index].controller.joint_names)
         offset = (list(s.disturbance_offset) + [0.0] * n)[:n]
         with self._lock:
-            world.disturb(offset, s.disturbance_duration_s)
+            world.disturb(offset, s.disturbance_duration_s, station=index)
         response.success = True
         response.message = f'pushed by {offset} for {s.disturbance_duration_s:g} s'
         return response

@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 
 from raapwaste_robots import load_cell, load_robot
-from raapwaste_robots.line import line_cell
+from raapwaste_robots.line import LINE_SEPARATOR, line_cell, station_values
 from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_robots.model import RobotConfigError
-from raapwaste_robots.selection import SELECTION_PARAMS
+from raapwaste_robots.selection import LINE_SELECTION_PARAMS
 from raapwaste_runtime.parameters import ParamSpec
 from raapwaste_sim.config import (
     SHAPE_BANK_MAX,
@@ -41,12 +41,15 @@ NODE_NAME = 'raapwaste_sim'
 _CAM = CameraConfig()
 
 SIM_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec('robot', 'ur5e', 'Robot of config/robots/<name>.yaml.', read_only=True),
-    ParamSpec('gripper', 'vacuum', 'Gripper mounted on the robot.',
-              choices=('vacuum', 'finger'), read_only=True),
+    ParamSpec('robot', 'ur5e', 'Robot of config/robots/<name>.yaml; a line of robots along '
+              'the belt joins several by commas, upstream first (delta,ur5e).',
+              read_only=True),
+    ParamSpec('gripper', 'vacuum', 'Gripper mounted on the robot (in a line: on each, or one '
+              'each joined by commas).', choices=('vacuum', 'finger'), joined=True,
+              read_only=True),
     ParamSpec('config_dir', '', 'config/ directory; empty = the repository\'s.',
               read_only=True),
-    *SELECTION_PARAMS,
+    *LINE_SELECTION_PARAMS,
     ParamSpec('seed', 1, 'Seed of the trial\'s random generator (arrivals, shapes).', 0,
               2**31 - 1, read_only=True),
     ParamSpec('real_time_factor', 1.0, 'Sim time per wall time; 0 = as fast as possible, '
@@ -250,6 +253,35 @@ class SimSettings:
             gripper_state_rate_hz=float(v['gripper_state.rate_hz']),
             disturbance_offset=tuple(float(x) for x in v['disturbance.offset']),
             disturbance_duration_s=float(v['disturbance.duration_s']))
+
+
+LINE_PARAMS = ('robot', 'gripper', 'cell', 'motion_profile')
+"""The parameters that may give each robot of a line its own value (joined by commas)."""
+
+
+def line_settings(values: Mapping[str, Any]) -> list[SimSettings]:
+    """Each robot's settings from checked parameter values: ``robot`` names one, or a line
+    joined by commas (upstream first), and each of ``LINE_PARAMS`` gives one value for all or
+    one each (:func:`raapwaste_robots.line.station_values`).
+
+    Raises:
+        SimConfigError: A list of the wrong length, or a robot's combination is invalid.
+    """
+    v: dict[str, Any] = {spec.name: spec.default for spec in SIM_PARAMS}
+    v.update(values)
+    count = len(str(v['robot']).split(LINE_SEPARATOR))
+    try:
+        each = {name: station_values(v[name], count, name) for name in LINE_PARAMS}
+    except ValueError as exc:
+        raise SimConfigError(str(exc)) from exc
+    return [SimSettings.from_values({**v, **{name: each[name][k] for name in LINE_PARAMS}})
+            for k in range(count)]
+
+
+def station_offsets(stations: Sequence[SimSettings]) -> list[float]:
+    """Where each robot of a line stands along the belt from where its files put it, m: robot
+    k (0 upstream) ``k x station_spacing_m`` of the first's settings."""
+    return [k * stations[0].station_spacing_m for k in range(len(stations))]
 
 
 def build_world(settings: SimSettings) -> SimWorld:

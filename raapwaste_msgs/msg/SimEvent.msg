@@ -13,3 +13,4 @@ uint64 object_id
 string material
 string bin                # bin name for PLACED, else empty
 geometry_msgs/Pose pose   # object pose at the event, conveyor frame
+uint8 robot               # the robot of a line whose gripper made the event (0 = the first)

@@ -126,3 +126,41 @@ def test_a_silent_robot_lapses_and_the_other_takes_its_pieces() -> None:
     assert line.claims[1].book.counts.peers_lapsed == 1
     assert line.claims[1].book.counts.claims_lapsed == len(held) > 0
     assert set(line.executed(1)) >= set(range(1, 9)) - set(line.executed(0))
+
+
+def networked(line: Line, robot: int) -> LineClaims:
+    """Robot ``robot``'s claiming as over a network: its plans wait for confirmation, and its
+    announcements go out only when the test delivers them."""
+    claims = line.claims[robot]
+    return LineClaims(claims.book, line.clock, line.cells[robot], line.cells[robot],
+                      await_confirmation=True)
+
+
+def test_over_a_network_a_plan_waits_for_its_claim_to_be_confirmed() -> None:
+    line = Line(2, [])
+    first = networked(line, 0)
+    line.exchange()  # each has heard the other once: a live peer must acknowledge
+    ticket = PlanTicket(5, 101.0, 103.0, HOME, grasp_time_s=101.5)
+    first.book.claim(5, ticket.grasp_time_s, line.clock.now_s())
+    handle = first.execute(ticket)
+    assert not handle.done() and line.cells[0].executions == []  # held back
+    line.claims[1].hear(first.announcement())  # the peer hears the claim ...
+    first.hear(line.claims[1].announcement())  # ... and acknowledges it
+    assert [e.plan.object_id for e in line.cells[0].executions] == [5]  # sent at once
+    assert first.stats.unconfirmed_at_start == 0
+
+
+def test_over_a_network_a_plan_not_confirmed_by_its_start_is_void_and_frees_its_claim() -> None:
+    line = Line(2, [])
+    first = networked(line, 0)
+    line.exchange()
+    ticket = PlanTicket(5, 100.5, 102.0, HOME, grasp_time_s=101.0)
+    first.book.claim(5, ticket.grasp_time_s, line.clock.now_s())
+    handle = first.execute(ticket)
+    first.announcement()  # lost: the peer never acknowledges
+    line.clock.t_s = 100.6
+    assert handle.done() and handle.result().outcome is Outcome.CANCELLED
+    assert 'not confirmed' in handle.result().message
+    assert line.cells[0].executions == []
+    first.poll()
+    assert not first.book.holds(5) and first.stats.unconfirmed_at_start == 1

@@ -58,11 +58,6 @@ def test_a_bad_line_is_refused_before_anything_starts(robot: str, message: str) 
         TrialOptions(robot=robot).check(graph=False)
 
 
-def test_the_graph_refuses_a_line_it_cannot_run_yet() -> None:
-    with pytest.raises(ValueError, match='headless only'):
-        TrialOptions(robot='delta,ur5e').check(graph=True)
-
-
 def test_when_a_robots_stack_dies_its_claims_lapse_and_the_line_goes_on() -> None:
     report = run_headless_trial(LINE, planning_time_scale=0.0, failures={'robot1': 15.0})
     line = report['line']

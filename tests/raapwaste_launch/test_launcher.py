@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 from raapwaste_launch.description import (
     LaunchDescription,
@@ -186,7 +187,10 @@ def test_merged_parameters_override_files_in_order(tmp_path: Path) -> None:
     assert spec.merged_parameters() == {'use_sim_time': True, 'k': 2, 'rule': 'SPT'}
     args = spec.ros_args(tmp_path)
     assert args[-2:] == ['--params-file', str(tmp_path / 'sched.yaml')]
-    assert 'sched' in (tmp_path / 'sched.yaml').read_text()
+    # '/**': the file is the node's own, and a node's name alone would not match it in a
+    # namespace (a robot's of a line)
+    assert yaml.safe_load((tmp_path / 'sched.yaml').read_text()) == {
+        '/**': {'ros__parameters': {'use_sim_time': True, 'k': 2, 'rule': 'SPT'}}}
 
 
 def test_node_ending_the_launch_killed_by_a_signal_counts_as_a_required_node_death(

@@ -48,3 +48,15 @@ def test_a_robot_on_another_belt_is_refused() -> None:
         line_cell([cell, other], [0.0, 2.0])
     with pytest.raises(ValueError, match='one offset per cell'):
         line_cell([cell, cell], [0.0])
+
+
+def test_a_line_names_its_robots_and_gives_each_its_value() -> None:
+    from raapwaste_robots.line import station_name, station_values
+
+    assert [station_name(k, 3) for k in range(3)] == ['robot1', 'robot2', 'robot3']
+    assert station_name(0, 1) == ''  # a robot alone: the root namespace
+    assert station_values('shared', 2, 'cell') == ('shared', 'shared')
+    assert station_values('delta, ur5e', 2, 'cell') == ('delta', 'ur5e')
+    for bad in ('delta,ur5e,gantry', 'delta,'):
+        with pytest.raises(ValueError, match='cell'):
+            station_values(bad, 2, 'cell')

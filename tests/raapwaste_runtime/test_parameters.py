@@ -12,10 +12,13 @@ from raapwaste_runtime.parameters import ParamSpec, check_value
 SPEED = ParamSpec('belt_speed_mps', 0.35, 'Belt speed, m/s.', min_value=0.0, max_value=2.0)
 RULE = ParamSpec('rule', 'SPT', 'Scheduling rule.', choices=('FIFO', 'SPT'))
 FLAG = ParamSpec('use_sim_time_flag', True, 'A flag.')
+CELLS = ParamSpec('cell', 'a', 'A cell, or one per robot of a line.', choices=('a', 'b'),
+                  joined=True)
 
 
 @pytest.mark.parametrize('spec, value', [
-    (SPEED, 0.0), (SPEED, 2.0), (SPEED, 1), (RULE, 'FIFO'), (FLAG, False),
+    (SPEED, 0.0), (SPEED, 2.0), (SPEED, 1), (RULE, 'FIFO'), (FLAG, False), (CELLS, 'b'),
+    (CELLS, 'a,b'), (CELLS, 'b, b'),
 ])
 def test_allowed_values_pass(spec: ParamSpec, value: object) -> None:
     check_value(spec, value)
@@ -28,6 +31,8 @@ def test_allowed_values_pass(spec: ParamSpec, value: object) -> None:
     (SPEED, 'fast', ['belt_speed_mps', 'expected float']),
     (RULE, 'XYZ', ['rule', "'FIFO', 'SPT'"]),
     (FLAG, 1, ['use_sim_time_flag', 'bool']),
+    (CELLS, 'a,c', ['cell', "'a', 'b', or several joined by commas"]),
+    (RULE, 'FIFO,SPT', ['rule', "'FIFO', 'SPT'"]),
 ])
 def test_bad_values_name_parameter_and_range(spec: ParamSpec, value: object,
                                              words: list[str]) -> None:

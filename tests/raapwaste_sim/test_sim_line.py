@@ -87,3 +87,25 @@ def test_the_second_robot_places_into_its_own_bin_and_the_metrics_know_it(
     assert per_robot['robot2']['placed_correct'] == 1 and per_robot['robot1']['grasped'] == 0
     assert metrics.picked_twice == 0
     assert not line.cell_contacts
+
+
+def test_the_sim_node_settings_give_each_robot_of_a_line_its_own() -> None:
+    from raapwaste_sim.errors import SimConfigError
+    from raapwaste_sim.settings import line_settings, station_offsets
+
+    stations = line_settings({'robot': 'delta,ur5e', 'cell': 'delta,ur5e',
+                              'line.station_spacing_m': 2.5})
+    assert [(s.robot, s.cell, s.gripper) for s in stations] == [
+        ('delta', 'delta', 'vacuum'), ('ur5e', 'ur5e', 'vacuum')]
+    assert station_offsets(stations) == [0.0, 2.5]
+    assert [s.robot for s in line_settings({'robot': 'delta'})] == ['delta']
+    with pytest.raises(SimConfigError, match='motion_profile'):
+        line_settings({'robot': 'delta,ur5e', 'motion_profile': 'default,default,default'})
+
+
+def test_an_event_keeps_its_robot_across_the_message() -> None:
+    from raapwaste_sim import conversions as conv
+    from raapwaste_sim.events import SimEvent
+
+    event = SimEvent(3.0, EventKind.GRASPED, 7, Material.WOOD, (0.1, 0.0, 0.05), robot=1)
+    assert conv.sim_event_from_msg(conv.sim_event_msg(event)).robot == 1
