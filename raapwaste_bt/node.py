@@ -334,7 +334,7 @@ class SortingControllerNode(Node):
         elif self._ticks % int(5 * self.config.tick_rate_hz) == 0:
             self.get_logger().info(
                 f'waiting for {self.resolve_service_name("raapwaste/execute_plan")} and '
-                f'{self._plan_client.srv_name}')
+                f'{self.resolve_service_name("raapwaste/get_plan")}')
         return self._was_connected
 
     def _tick_now(self) -> None:

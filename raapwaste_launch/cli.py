@@ -50,7 +50,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from raapwaste_launch.trial import TrialOptions, run_trial
 
     options = TrialOptions.from_args(args)
-    code = run_trial(options, verbose=args.verbose, view=args.view)
+    code = run_trial(options, verbose=args.verbose, view=args.view,
+                     failures=dict(args.fail_robot))
     report = Path(options.report_dir) / 'report.json'
     if code == 0 and report.exists():
         bound = add_seed_bound(report, options)['bound']

@@ -28,8 +28,8 @@ A description is YAML (see ``config/launch/*.yaml``)::
 (qualified by their namespace: ``robot1/raapwaste_scheduler``).
 
 In a line of N > 1 robots, a ``per_robot`` node is started N times, copy k in the namespace
-``/robot<k>`` (k = 1 upstream), its ``${robots}`` and ``per_robot`` settings bound to robot k's
-value, and four settings of its own: ``${line_robot_id}`` k (0 for a robot alone),
+``/robot<k>`` (k = 1 upstream), the settings ``robots`` names and ``per_robot`` lists bound
+to robot k's value, and four settings of its own: ``${line_robot_id}`` k (0 for a robot alone),
 ``${line_robots}`` N, ``${station_offset_m}`` (k - 1) x ``spacing_m`` and ``${namespace}``.
 A copy is not ``required`` unless ``required_in_line``: one robot's death does not end the
 line. The other nodes (one sim, one metrics) get the joined values. A line of one is the
@@ -49,6 +49,7 @@ from typing import Any
 import yaml
 
 from raapwaste_robots.line import station_name, station_values
+from raapwaste_runtime.diagnostic_names import qualified_name
 
 _SUBSTITUTION = re.compile(r'\$\{([A-Za-z_][A-Za-z0-9_]*)\}')
 _NODE_KEYS = {'name', 'executable', 'params_files', 'parameters', 'remaps', 'required',
@@ -83,7 +84,7 @@ class NodeSpec:
     def qualified_name(self) -> str:
         """The node's name with its namespace (``robot1/raapwaste_scheduler``): unique in a
         description, the launcher's name for it, and what it reports its pace as."""
-        return f'{self.namespace.strip("/")}/{self.name}' if self.namespace else self.name
+        return qualified_name(self.namespace, self.name)
 
     def merged_parameters(self) -> dict[str, Any]:
         """This node's parameters: its files' ``/**`` and own sections in order, then overrides.
@@ -239,9 +240,9 @@ def load_description(path: Path, overrides: Mapping[str, Any] | None = None,
     included = [(i, n) for i, n in enumerate(raw['nodes']) if _included(n, i, settings, str(path))]
     copies = [(i, n, robot) for i, n in included
               for robot in (robots if isinstance(n, dict) and n.get('per_robot') else [None])]
-    settings['paced_nodes'] = [
-        f'{robot["namespace"].strip("/")}/{n["name"]}' if robot and robot['namespace']
-        else n['name'] for _, n, robot in copies if isinstance(n, dict) and n.get('paced') is True]
+    settings['paced_nodes'] = [qualified_name(robot['namespace'] if robot else '', n['name'])
+                               for _, n, robot in copies
+                               if isinstance(n, dict) and n.get('paced') is True]
     nodes = tuple(_node(n, i, root, {**settings, **(robot or {})}, str(path),
                         in_line=bool(robot and robot['namespace']))
                   for i, n, robot in copies)

@@ -51,6 +51,7 @@ from raapwaste_launch.trial import (
     TRIAL_DESCRIPTION,
     TrialOptions,
     add_trial_arguments,
+    check_failures,
     line_summary,
     summary,
 )
@@ -560,25 +561,11 @@ def _failure_times(cell: _Cell, failures: Mapping[str, float]) -> dict[int, floa
     Raises:
         HeadlessError: A failure names no robot of the line, or its time is not a number ≥ 0.
     """
-    names = {st.name: st.index for st in cell.stacks}
-    out = dict.fromkeys(names.values(), math.inf)
-    for name, t_s in failures.items():
-        if not cell.line or name not in names:
-            raise HeadlessError(f'--fail-robot {name}: names a robot of a line: '
-                                f'{", ".join(names) if cell.line else "(no line)"}')
-        if not (math.isfinite(t_s) and t_s >= 0.0):
-            raise HeadlessError(f'--fail-robot {name}@{t_s}: the time must be a number >= 0 s')
-        out[names[name]] = float(t_s)
-    return out
-
-
-def failure(text: str) -> tuple[str, float]:
-    """``--fail-robot robot1@300`` → ('robot1', 300.0)."""
-    name, _, t_s = text.partition('@')
     try:
-        return name.strip(), float(t_s)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f'{text!r}: ROBOT@T, e.g. robot1@300') from None
+        checked = check_failures(tuple(st.model_name for st in cell.stacks), failures)
+    except ValueError as err:
+        raise HeadlessError(str(err)) from err
+    return {st.index: checked.get(st.name, math.inf) for st in cell.stacks}
 
 
 def _stack_run(stack: _Stack) -> dict[str, Any]:
@@ -615,10 +602,6 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help='sim s per CPU s of planning (0 = planning takes no sim time), '
                              'in [0, 100]')
     parser.add_argument('--json', action='store_true', help='print the report as JSON')
-    parser.add_argument('--fail-robot', type=failure, action='append', default=[],
-                        metavar='ROBOT@T',
-                        help='in a line, kill robot ROBOT\'s stack (robot1, robot2, ...) at sim '
-                             'time T s: its claims lapse and the others go on (repeatable)')
     args = parser.parse_args(argv)
     options = TrialOptions(
         robot=args.robot, gripper=args.gripper, rule=args.rule,

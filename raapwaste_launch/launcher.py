@@ -194,6 +194,21 @@ class Launcher:
             names = [n for n, r in self._running.items() if r.proc.poll() is None]
             self.say('launch', f'still running after {sig.name}: {", ".join(names)}')
 
+    def kill(self, namespace: str) -> list[str]:
+        """Kill every node in ``namespace`` (``robot1``) at once, as a fault would (a robot of
+        a line whose stack dies); the names killed. They are not respawned."""
+        killed = []
+        for name, running in list(self._running.items()):
+            if name.startswith(namespace.strip('/') + '/') and running.proc.poll() is None:
+                running.respawns = running.spec.max_respawns
+                try:
+                    os.killpg(running.proc.pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    continue
+                killed.append(name)
+        self.say('launch', f'killed {", ".join(killed) or "nothing"} (a failure injected)')
+        return killed
+
     def request_stop(self) -> None:
         """Ask ``run`` to shut everything down (thread- and signal-safe)."""
         self._stop.set()

@@ -14,17 +14,21 @@ import math
 import re
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from raapwaste_launch.progress import LineSink, ProgressReport, is_terminal
+from raapwaste_robots.line import station_name
 from raapwaste_robots.loader import available_robots
 from raapwaste_robots.selection import CELLS, MOTION_PROFILES
 from raapwaste_runtime.paths import REPO
 from raapwaste_runtime.quiet import VERBOSE_ENV
 from raapwaste_runtime.scoped import environment
+
+if TYPE_CHECKING:
+    from raapwaste_launch.launcher import Launcher
 
 TRIAL_DESCRIPTION = REPO / 'config' / 'launch' / 'sorting_trial.yaml'
 ROBOTS = available_robots()
@@ -138,6 +142,31 @@ def check_line(option: str, robot: str) -> tuple[str, ...]:
     return robots
 
 
+def failure(text: str) -> tuple[str, float]:
+    """``--fail-robot robot1@300`` → ('robot1', 300.0)."""
+    name, _, t_s = text.partition('@')
+    try:
+        return name.strip(), float(t_s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r}: ROBOT@T, e.g. robot1@300') from None
+
+
+def check_failures(robots: tuple[str, ...], failures: Mapping[str, float]) -> dict[str, float]:
+    """The failures to inject, ``{robot<k>: sim time s}``, checked against the line.
+
+    Raises:
+        ValueError: A failure names no robot of the line, or its time is not a number >= 0.
+    """
+    names = [station_name(k, len(robots)) for k in range(len(robots))]
+    for name, t_s in failures.items():
+        if len(robots) < 2 or name not in names:
+            raise ValueError(f'--fail-robot {name}: names a robot of a line: '
+                             f'{", ".join(names) if len(robots) > 1 else "(no line)"}')
+        if not (math.isfinite(t_s) and t_s >= 0.0):
+            raise ValueError(f'--fail-robot {name}@{t_s}: the time must be a number >= 0 s')
+    return {name: float(t_s) for name, t_s in failures.items()}
+
+
 def real_time_factor(text: str) -> float:
     """``--real-time-factor``: a number, or ``max``."""
     return MAX_REAL_TIME_FACTOR if text.strip().lower() == 'max' else float(text)
@@ -173,6 +202,10 @@ def add_trial_arguments(parser: argparse.ArgumentParser) -> None:
                              'the figures before the per-robot cells)')
     parser.add_argument('--report-dir', default='',
                         help='where the report goes (default runs/<time>/<robot>-<rule>)')
+    parser.add_argument('--fail-robot', type=failure, action='append', default=[],
+                        metavar='ROBOT@T',
+                        help="in a line, kill robot ROBOT's stack (robot1, robot2, ...) at sim "
+                             'time T s: its claims lapse and the others go on (repeatable)')
     parser.add_argument('--view', action='store_true',
                         help='serve the live view in Foxglove on ws://127.0.0.1:8765 (layout: '
                              'config/foxglove/raapwaste.json)')
@@ -223,20 +256,48 @@ def progress_hook(progress: ProgressReport) -> Callable[[str, str], bool]:
     return hook
 
 
+def failure_hook(launcher: Launcher, failures: Mapping[str, float], period_s: float,
+                 inner: Callable[[str, str], bool] | None) -> Callable[[str, str], bool]:
+    """A launcher line hook that kills a robot's nodes once the metrics node's progress line
+    (every sim second) passes its failure time; it shows the progress lines every
+    ``period_s`` only, and hands each line on to ``inner``."""
+    due = dict(failures)
+    shown = [0.0]
+
+    def hook(name: str, line: str) -> bool:
+        match = _PROGRESS_LINE.search(line) if name == PROGRESS_NODE else None
+        if match is None:
+            return inner(name, line) if inner is not None else False
+        t_s = float(match.group(1))
+        for robot, at_s in list(due.items()):
+            if t_s >= at_s:
+                del due[robot]
+                launcher.kill(robot)
+        taken = inner(name, line) if inner is not None else False
+        if taken or period_s <= 0.0 or t_s + 1e-9 < shown[0] + period_s:
+            return True
+        shown[0] = t_s
+        return False
+    return hook
+
+
 def run_trial(options: TrialOptions, description: Path = TRIAL_DESCRIPTION,
-              verbose: bool = False, view: bool = False) -> int:
+              verbose: bool = False, view: bool = False,
+              failures: Mapping[str, float] | None = None) -> int:
     """Launch the trial's graph, wait for its end, print the figures; the exit code.
 
     On a terminal a bar shows the trial's sim time, its ETA and the figures so far, and the
     nodes' lines scroll above it; elsewhere the metrics node's line each minute of sim time
     says the same. ``verbose``: the libraries' own output too (``RAAPWASTE_VERBOSE``).
     ``view``: the graph gets the node ``raapwaste_viewer`` (the live view in Foxglove).
+    ``failures``: in a line, robots whose nodes are killed (``robot1``) at a sim time (s).
     """
     with environment(**{VERBOSE_ENV: '1'}) if verbose else contextlib.nullcontext():
-        return _run_trial(options, description, view)
+        return _run_trial(options, description, view, failures or {})
 
 
-def _run_trial(options: TrialOptions, description: Path, view: bool = False) -> int:
+def _run_trial(options: TrialOptions, description: Path, view: bool = False,
+               failures: Mapping[str, float] | None = None) -> int:
     from raapwaste_launch.description import LaunchDescriptionError, load_description
     from raapwaste_launch.launcher import Launcher, LaunchExit
 
@@ -249,8 +310,13 @@ def _run_trial(options: TrialOptions, description: Path, view: bool = False) -> 
         overrides = options.description_overrides()
         overrides['camera_enabled'] = options.detector == 'perception'
         overrides['view'] = view
+        failures = check_failures(options.robots, failures or {})
         if terminal:  # the bar's steps: a hundred over the trial, at most one a sim second
             overrides['progress_period_s'] = max(1.0, options.duration_s / 100.0)
+        period_s = float(overrides.get('progress_period_s', 0.0)) or float(
+            load_description(description, overrides).settings['progress_period_s'])
+        if failures:  # the failures' clock: the metrics node's progress, every sim second
+            overrides['progress_period_s'] = 1.0
         graph = load_description(description, overrides)
     except (LaunchDescriptionError, ValueError) as err:
         print(f'error: {err}', file=sys.stderr)
@@ -266,12 +332,15 @@ def _run_trial(options: TrialOptions, description: Path, view: bool = False) -> 
         progress = ProgressReport(options.duration_s, 'trial', 's sim', sys.stdout)
         launcher = Launcher(graph, out=LineSink(progress, terminal=True))
         launcher.line_hook = progress_hook(progress)
-        try:
-            code = int(launcher.run())
-        finally:
-            progress.close()
     else:
-        code = int(Launcher(graph).run())
+        launcher = Launcher(graph)
+    if failures:
+        launcher.line_hook = failure_hook(launcher, failures, period_s, launcher.line_hook)
+    try:
+        code = int(launcher.run())
+    finally:
+        if terminal:
+            progress.close()
     report_path = report_dir / 'report.json'
     if code == 0 and report_path.exists():
         report = json.loads(report_path.read_text())

@@ -298,10 +298,11 @@ class MetricsNode(Node):
 
     def _robot_models(self) -> dict[str, RobotModel]:
         """The trial's robots (for the pieces' pickable windows); none if one cannot load."""
-        gripper = str(self._trial['gripper']) or 'vacuum'
         try:
+            grippers = station_values(str(self._trial['gripper']) or 'vacuum',
+                                      len(self._robots), 'gripper')
             return {name: load_robot(robot, gripper)
-                    for name, robot in zip(self._names, self._robots)}
+                    for name, robot, gripper in zip(self._names, self._robots, grippers)}
         except (RobotConfigError, OSError, ValueError) as exc:
             self.get_logger().warning(f'no pickable windows in the timeline: robot '
                                       f'{self._trial["robot"]!r} did not load ({exc})')

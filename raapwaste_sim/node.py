@@ -94,6 +94,10 @@ class SimNode(Node):
     has the rules; ``clear_queued`` drops the queue); the answer comes at once;
     ``/raapwaste/sim/push`` (std_srvs/Trigger) injects a disturbance: the joints are pushed by
     ``disturbance.offset`` for ``disturbance.duration_s`` (for executor tests).
+    A line of robots (``robot: delta,ur5e``; ``raapwaste_sim.settings.line_settings``): one
+    world, one clock, one camera and one stream of events, and each robot's joint states,
+    gripper state and command, controller action and push service under ``/robot<k>/``
+    (``/robot2/joint_states``, ...); the names above are a robot alone's.
     Parameters: see ``raapwaste_sim.settings.SIM_PARAMS`` and config/sim.yaml.
     """
 

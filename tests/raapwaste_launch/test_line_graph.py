@@ -9,9 +9,7 @@ the sim's ground truth itself: who grasped what (``SimEvent.robot``), and where 
 from __future__ import annotations
 
 import json
-import os
-import signal
-import time
+import re
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
@@ -38,22 +36,20 @@ def listener(rclpy_context: Any) -> Any:
     events.node.destroy_node()
 
 
-def run_line(tmp_path: Path, listener: EventListener, during: Any = None) -> dict[str, Any]:
-    """Two deltas at PR 60 as fast as the graph keeps up; the report."""
+def run_line(tmp_path: Path, listener: EventListener, *args: str) -> tuple[dict[str, Any], str]:
+    """Two deltas at PR 60 as fast as the graph keeps up; the report and the output."""
     cmd = [venv_bin('raapwaste'), 'run', '--robot', 'delta,delta', '--placement-rate', '60',
            '--duration-s', str(DURATION_S), '--real-time-factor', 'max',
-           '--report-dir', str(tmp_path / 'report')]
+           '--report-dir', str(tmp_path / 'report'), *args]
     trial = NodeProcess(cmd, 'line_trial', tmp_path)
     try:
-        if during is not None:
-            during(listener, trial)
         ended = listener.spin_while(trial, WALL_LIMIT_S)
     finally:
         code = trial.stop()
     output = trial.log_path.read_text(errors='replace')
     assert ended and code == 0, f'exit code {code}\n{output[-6000:]}'
     assert 'Traceback' not in output, output[-6000:]
-    return dict(json.loads((tmp_path / 'report' / 'report.json').read_text()))
+    return dict(json.loads((tmp_path / 'report' / 'report.json').read_text())), output
 
 
 def graspers(listener: EventListener) -> dict[int, set[int]]:
@@ -79,7 +75,7 @@ def assert_sorted_right(listener: EventListener) -> None:
 
 def test_two_robots_sort_pieces_and_none_twice(ros_domain: int, listener: EventListener,
                                                tmp_path: Path) -> None:
-    report = run_line(tmp_path, listener)
+    report, _ = run_line(tmp_path, listener)
     by_piece = graspers(listener)
     twice = {piece: robots for piece, robots in by_piece.items() if len(robots) > 1}
     assert twice == {}, f'pieces grasped by two robots: {twice}'
@@ -99,55 +95,26 @@ def test_two_robots_sort_pieces_and_none_twice(ros_domain: int, listener: EventL
     assert_every_piece_accounted(report)
 
 
-def robot_processes(domain: int, namespace: str) -> list[int]:
-    """The pids of the nodes in ``namespace`` on ROS domain ``domain`` (this test's)."""
-    pids = []
-    for entry in Path('/proc').iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            cmdline = (entry / 'cmdline').read_bytes().split(b'\0')
-            environ = (entry / 'environ').read_bytes().split(b'\0')
-        except OSError:
-            continue
-        if (f'__ns:={namespace}'.encode() in cmdline
-                and f'ROS_DOMAIN_ID={domain}'.encode() in environ):
-            pids.append(int(entry.name))
-    return pids
-
-
 def test_when_a_robots_stack_dies_the_line_goes_on(ros_domain: int, listener: EventListener,
                                                    tmp_path: Path) -> None:
-    """robot1's four processes killed mid-trial: its claims lapse, robot2 takes its pieces,
-    the launch goes on to the trial's end (the robots' nodes are not required), and the report
-    says what happened."""
-    import rclpy
-    from rosgraph_msgs.msg import Clock
-
+    """``--fail-robot robot1@12``: robot1's four processes killed mid-trial; its claims lapse,
+    robot2 takes its pieces, the launch goes on to the trial's end (the robots' nodes are not
+    required), and the report says what happened."""
+    from raapwaste_msgs.msg import SimEvent
     from raapwaste_runtime.stamps import time_to_s
 
-    clock: list[float] = [0.0]
-    listener.node.create_subscription(
-        Clock, '/clock', lambda msg: clock.__setitem__(0, time_to_s(msg.clock)), 10)
-    killed: list[int] = []
-
-    def kill_robot1(events: EventListener, trial: NodeProcess) -> None:
-        deadline = time.monotonic() + WALL_LIMIT_S
-        while clock[0] < FAIL_AT_S and trial.alive() and time.monotonic() < deadline:
-            rclpy.spin_once(events.node, timeout_sec=0.05)
-        for pid in robot_processes(ros_domain, '/robot1'):
-            os.kill(pid, signal.SIGKILL)
-            killed.append(pid)
-
-    report = run_line(tmp_path, listener, during=kill_robot1)
-    assert len(killed) == 4, killed
+    report, output = run_line(tmp_path, listener, '--fail-robot', f'robot1@{FAIL_AT_S:g}')
+    killed = re.search(r'killed (.*) \(a failure injected\)', output)
+    assert killed is not None, output[-6000:]
+    assert sorted(killed.group(1).split(', ')) == [
+        f'robot1/{node}' for node in ('raapwaste_executor', 'raapwaste_grasp_generator',
+                                      'raapwaste_scheduler', 'raapwaste_sorting_controller')]
     line = report['line']
     assert [f['robot'] for f in line['failures']] == ['robot1']
     assert line['failures'][0]['t_s'] == pytest.approx(FAIL_AT_S, abs=2.0)
     second = line['robots']['robot2']
     assert second['claims']['peers_lapsed'] == 1
     assert line['picked_twice'] == 0
-    from raapwaste_msgs.msg import SimEvent
     after = [e for e in listener.of_kind(SimEvent.GRASPED)
              if e.robot == 1 and time_to_s(e.header.stamp) > FAIL_AT_S + 2.0]
     assert after, 'robot2 grasped nothing after robot1 died'
@@ -155,3 +122,4 @@ def test_when_a_robots_stack_dies_the_line_goes_on(ros_domain: int, listener: Ev
     assert twice == {}, twice
     # robot1's silence is the failure the line reports: the rest of the trial stays valid
     assert report['valid'] and report['pacing']['failed_robots'] == ['robot1']
+    assert 'failed: robot1 at' in output
