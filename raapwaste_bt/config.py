@@ -39,6 +39,30 @@ class SortingConfig:
         return config_from_values(cls, PARAMS, values)
 
 
+PASS_MARGIN_S = 10.0
+"""Beyond the ride to the last robot: a piece a robot took stays claimed this much longer."""
+
+
+def least_claim_keep_s(downstream_m: float, belt_speed_mps: float) -> float:
+    """The shortest ``claim_keep_s`` for a robot of a line with ``downstream_m`` of the line
+    after it: a piece it took must stay claimed until it is past the last robot's reach, since
+    the queues downstream hold it until then."""
+    return downstream_m / max(belt_speed_mps, 1e-9) + PASS_MARGIN_S
+
+
+def check_claim_keep(config: SortingConfig, downstream_m: float, belt_speed_mps: float) -> None:
+    """Raises ValueError naming ``claim_keep_s`` and its least value when it is too short for
+    the line (no robot downstream: nothing to check)."""
+    if downstream_m <= 0.0:
+        return
+    least_s = least_claim_keep_s(downstream_m, belt_speed_mps)
+    if config.claim_keep_s < least_s:
+        raise ValueError(
+            f'parameter claim_keep_s = {config.claim_keep_s:g} s is shorter than a piece takes '
+            f'to pass the {downstream_m:g} m of the line downstream at {belt_speed_mps:g} m/s: '
+            f'allowed [{least_s:.0f}, 3600]')
+
+
 PARAMS: tuple[ParamSpec, ...] = dataclass_specs(SortingConfig, {
     'tick_rate_hz': ('Tree tick rate, Hz of sim time.', 1.0, 1000.0),
     'plan_lead_s': (

@@ -20,7 +20,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from raapwaste_bt.claiming import LineClaims
-from raapwaste_bt.config import PARAMS, SortingConfig
+from raapwaste_bt.config import PARAMS, SortingConfig, check_claim_keep
 from raapwaste_bt.conversions import (
     announcement_from_msg,
     announcement_msg,
@@ -41,7 +41,7 @@ from raapwaste_line.claims import ClaimBook
 from raapwaste_msgs.action import ExecutePlan
 from raapwaste_msgs.msg import ClaimAnnouncement, GripperState
 from raapwaste_msgs.srv import CommandGripper, GetPlan
-from raapwaste_robots.loader import load_robot
+from raapwaste_robots.loader import load_cell, load_robot
 from raapwaste_robots.selection import SELECTION_PARAMS
 from raapwaste_runtime.diagnostic_names import (
     EXECUTOR_STOP,
@@ -66,6 +66,9 @@ NODE_PARAMS: tuple[ParamSpec, ...] = PARAMS + (
     ParamSpec('line.robot_id', 0, 'In a line of robots, this robot\'s place (1 = upstream): it '
               f'claims each piece on {CLAIMS_TOPIC} before it commits a plan for it; 0 = a robot '
               'alone, which claims nothing.', 0, MAX_LINE_ROBOTS, read_only=True),
+    ParamSpec('line.downstream_m', 0.0, 'In a line of robots, the length of the line after this '
+              "robot, m along the belt: claim_keep_s must cover a piece's ride past it.", 0.0,
+              1000.0, read_only=True),
 )
 
 
@@ -190,6 +193,12 @@ class SortingControllerNode(Node):
         except Exception as err:  # the loader's errors name the file and key
             raise ConfigurationError(f'parameter robot = {values["robot"]!r}: {err}') from err
         self._kind = GripperKind(values['gripper'])
+        if values['line.downstream_m'] > 0.0:
+            try:
+                check_claim_keep(self.config, float(values['line.downstream_m']),
+                                 load_cell(name=values['cell']).belt_speed_mps)
+            except ValueError as err:
+                raise ConfigurationError(str(err)) from err
         self._joint_state: JointStateSample | None = None
         self._joint_msg: JointState | None = None
         self._gripper_status: GripperStatus | None = None

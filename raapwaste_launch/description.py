@@ -29,8 +29,9 @@ A description is YAML (see ``config/launch/*.yaml``)::
 
 In a line of N > 1 robots, a ``per_robot`` node is started N times, copy k in the namespace
 ``/robot<k>`` (k = 1 upstream), the settings ``robots`` names and ``per_robot`` lists bound
-to robot k's value, and four settings of its own: ``${line_robot_id}`` k (0 for a robot alone),
-``${line_robots}`` N, ``${station_offset_m}`` (k - 1) x ``spacing_m`` and ``${namespace}``.
+to robot k's value, and settings of its own: ``${line_robot_id}`` k (0 for a robot alone),
+``${line_robots}`` N, ``${station_offset_m}`` (k - 1) x ``spacing_m``,
+``${line_downstream_m}`` (N - k) x ``spacing_m`` (the line after it) and ``${namespace}``.
 A copy is not ``required`` unless ``required_in_line``: one robot's death does not end the
 line. The other nodes (one sim, one metrics) get the joined values. A line of one is the
 description as if it had no ``line``.
@@ -256,7 +257,8 @@ def load_description(path: Path, overrides: Mapping[str, Any] | None = None,
 
 def _line(raw: Any, settings: Mapping[str, Any], source: str) -> list[dict[str, Any]]:
     """Each robot's own settings (one robot without a ``line``)."""
-    alone = {'line_robot_id': 0, 'line_robots': 1, 'station_offset_m': 0.0, 'namespace': ''}
+    alone = {'line_robot_id': 0, 'line_robots': 1, 'station_offset_m': 0.0,
+             'line_downstream_m': 0.0, 'namespace': ''}
     if raw is None:
         return [alone]
     where = f'{source}: line'
@@ -278,6 +280,7 @@ def _line(raw: Any, settings: Mapping[str, Any], source: str) -> list[dict[str, 
         raise LaunchDescriptionError(f'{where}: {err}') from err
     return [{**{name: values[name][k] for name in per_robot}, 'line_robot_id': k + 1,
              'line_robots': count, 'station_offset_m': k * spacing_m,
+             'line_downstream_m': (count - 1 - k) * spacing_m,
              'namespace': '/' + station_name(k, count)} for k in range(count)]
 
 

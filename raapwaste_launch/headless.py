@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from raapwaste_bt.claiming import LineClaims
-from raapwaste_bt.config import SortingConfig
+from raapwaste_bt.config import SortingConfig, check_claim_keep
 from raapwaste_bt.ports import BLACKBOARD_NAMESPACE, GripperStatus, Ports
 from raapwaste_bt.tree import create_root
 from raapwaste_bt.tree import snapshot as tree_snapshot
@@ -209,13 +209,10 @@ def _build(options: TrialOptions, planning_time_scale: float) -> _Cell:
     if len(stacks) > 1:
         speed_mps = settings.sim.belt.speed_mps
         for stack in stacks:
-            # A piece it took must stay claimed until it is past the last robot's reach.
-            needed_s = (offsets[-1] - stack.offset_m) / max(speed_mps, 1e-9) + 10.0
-            if stack.sorting.claim_keep_s < needed_s:
-                raise HeadlessError(
-                    f'{stack.name}: claim_keep_s {stack.sorting.claim_keep_s:g} s is shorter '
-                    f'than a piece takes to pass the robots downstream at '
-                    f'{speed_mps:g} m/s; it must be >= {needed_s:.0f} s')
+            try:
+                check_claim_keep(stack.sorting, offsets[-1] - stack.offset_m, speed_mps)
+            except ValueError as err:
+                raise HeadlessError(f'{stack.name}: {err}') from err
             _claiming(stack, world, stacks)
     right = line_material_bins([stack.cell for stack in stacks])
     bins = {m: right[m.value] for m in SORTED_MATERIALS}

@@ -89,6 +89,7 @@ nodes:
       cell: ${cell}
       motion_profile: ${motion_profile}
       line.robot_id: ${line_robot_id}
+      line.downstream_m: ${line_downstream_m}
   - name: raapwaste_metrics
     executable: raapwaste-metrics
     params_files: [config/common.yaml]

@@ -164,3 +164,15 @@ def test_over_a_network_a_plan_not_confirmed_by_its_start_is_void_and_frees_its_
     assert line.cells[0].executions == []
     first.poll()
     assert not first.book.holds(5) and first.stats.unconfirmed_at_start == 1
+
+
+def test_a_claim_kept_shorter_than_the_ride_past_the_line_downstream_is_refused() -> None:
+    import pytest
+
+    from raapwaste_bt.config import check_claim_keep
+
+    config = SortingConfig(claim_keep_s=30.0)
+    check_claim_keep(config, 6.0, 0.3)  # 20 s of ride + 10 s: just enough
+    check_claim_keep(SortingConfig(claim_keep_s=1.0), 0.0, 0.3)  # the last robot: none
+    with pytest.raises(ValueError, match=r'claim_keep_s = 30 s .* allowed \[37, 3600\]'):
+        check_claim_keep(config, 8.0, 0.3)

@@ -99,6 +99,6 @@ def test_the_shipped_trial_runs_a_line_as_one_stack_per_robot() -> None:
     assert names.count('raapwaste_sim') == 1 and names.count('raapwaste_metrics') == 1
     nodes = {n.qualified_name: n for n in description.nodes}
     assert nodes['robot2/raapwaste_scheduler'].merged_parameters()['station.offset_m'] == 2.0
-    assert nodes['robot2/raapwaste_sorting_controller'].merged_parameters()[
-        'line.robot_id'] == 2
+    tree = nodes['robot1/raapwaste_sorting_controller'].merged_parameters()
+    assert (tree['line.robot_id'], tree['line.downstream_m']) == (1, 2.0)  # robot2 after it
     assert nodes['raapwaste_sim'].merged_parameters()['robot'] == 'delta,ur5e'

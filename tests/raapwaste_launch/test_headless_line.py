@@ -91,5 +91,6 @@ def test_a_claim_kept_too_short_for_the_line_is_refused(monkeypatch: pytest.Monk
         return dataclasses.replace(real(values), claim_keep_s=5.0)
 
     monkeypatch.setattr(headless.SortingConfig, 'from_values', staticmethod(short))
-    with pytest.raises(headless.HeadlessError, match='claim_keep_s 5 s .* must be >= 16 s'):
+    with pytest.raises(headless.HeadlessError,
+                       match=r'claim_keep_s = 5 s .* allowed \[16, 3600\]'):
         run_headless_trial(TrialOptions(robot='delta,delta', duration_s=1.0), 0.0)
