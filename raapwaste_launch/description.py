@@ -49,7 +49,7 @@ from typing import Any
 
 import yaml
 
-from raapwaste_robots.line import station_name, station_values
+from raapwaste_robots.line import line_members, station_name, station_values
 from raapwaste_runtime.diagnostic_names import qualified_name
 
 _SUBSTITUTION = re.compile(r'\$\{([A-Za-z_][A-Za-z0-9_]*)\}')
@@ -267,8 +267,7 @@ def _line(raw: Any, settings: Mapping[str, Any], source: str) -> list[dict[str, 
                                      f'"per_robot" and "spacing_m" is needed, got {raw!r}')
     line = _substitute(raw, settings, where)
     key = str(line['robots'])
-    names = str(_setting(key, settings, where)).split(',')
-    count = len(names)
+    count = len(line_members(_setting(key, settings, where)))
     if count == 1:
         return [alone]
     per_robot = [key, *[str(n) for n in line.get('per_robot') or []]]

@@ -52,6 +52,7 @@ from raapwaste_launch.trial import (
     TrialOptions,
     add_trial_arguments,
     check_failures,
+    check_view,
     line_summary,
     summary,
 )
@@ -294,9 +295,10 @@ def _robot_and_cell(sched_params: Mapping[str, Any]) -> tuple[RobotModel, CellDe
 def trial_view(options: TrialOptions, port: int = VIEW_PORT) -> CellView:
     """The live view of the trial ``options`` describe: its robot, its cell, its scheduler's
     projections (the caller closes it)."""
-    if len(options.robots) > 1:
-        raise HeadlessError(f'--view with --robot {options.robot}: the live view shows one '
-                            "robot; a line's is not built yet")
+    try:
+        check_view(options)
+    except ValueError as err:
+        raise HeadlessError(str(err)) from err
     sched_params = node_parameters(options)['raapwaste_scheduler']
     robot, cell = _robot_and_cell(sched_params)
     return CellView(robot, cell, port, projections=(int(sched_params['projection_count']),

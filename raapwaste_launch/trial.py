@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from raapwaste_launch.progress import LineSink, ProgressReport, is_terminal
-from raapwaste_robots.line import station_name
+from raapwaste_robots.line import line_members, station_name
 from raapwaste_robots.loader import available_robots
 from raapwaste_robots.selection import CELLS, MOTION_PROFILES
 from raapwaste_runtime.paths import REPO
@@ -131,7 +131,7 @@ def check_line(option: str, robot: str) -> tuple[str, ...]:
     Raises:
         ValueError: A robot is unknown or the line too long (the message names ``option``).
     """
-    robots = tuple(name.strip() for name in robot.split(','))
+    robots = line_members(robot)
     for name in robots:
         if name not in ROBOTS:
             raise ValueError(f'{option} must be one of {", ".join(ROBOTS)}, or several of them '
@@ -165,6 +165,13 @@ def check_failures(robots: tuple[str, ...], failures: Mapping[str, float]) -> di
         if not (math.isfinite(t_s) and t_s >= 0.0):
             raise ValueError(f'--fail-robot {name}@{t_s}: the time must be a number >= 0 s')
     return {name: float(t_s) for name, t_s in failures.items()}
+
+
+def check_view(options: TrialOptions) -> None:
+    """Raises ValueError for ``--view`` with a line: the live view shows one robot."""
+    if len(options.robots) > 1:
+        raise ValueError(f'--view with --robot {options.robot}: the live view shows one '
+                         "robot; a line's is not built yet")
 
 
 def real_time_factor(text: str) -> float:
@@ -304,20 +311,19 @@ def _run_trial(options: TrialOptions, description: Path, view: bool = False,
     terminal = is_terminal(sys.stdout)
     try:
         options.check()
-        if view and len(options.robots) > 1:
-            raise ValueError(f'--view with --robot {options.robot}: the live view shows one '
-                             "robot; a line's is not built yet")
+        if view:
+            check_view(options)
         overrides = options.description_overrides()
         overrides['camera_enabled'] = options.detector == 'perception'
         overrides['view'] = view
         failures = check_failures(options.robots, failures or {})
         if terminal:  # the bar's steps: a hundred over the trial, at most one a sim second
             overrides['progress_period_s'] = max(1.0, options.duration_s / 100.0)
-        period_s = float(overrides.get('progress_period_s', 0.0)) or float(
-            load_description(description, overrides).settings['progress_period_s'])
+        graph = load_description(description, overrides)
+        period_s = float(graph.settings['progress_period_s'])
         if failures:  # the failures' clock: the metrics node's progress, every sim second
             overrides['progress_period_s'] = 1.0
-        graph = load_description(description, overrides)
+            graph = load_description(description, overrides)
     except (LaunchDescriptionError, ValueError) as err:
         print(f'error: {err}', file=sys.stderr)
         return int(LaunchExit.BAD_DESCRIPTION)

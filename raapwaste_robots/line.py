@@ -35,6 +35,11 @@ def station_name(index: int, count: int) -> str:
     return f'robot{index + 1}' if count > 1 else ''
 
 
+def line_members(value: str) -> tuple[str, ...]:
+    """The values joined in ``value`` (``'delta, ur5e'`` → ``('delta', 'ur5e')``); one alone."""
+    return tuple(v.strip() for v in str(value).split(LINE_SEPARATOR))
+
+
 def station_values(value: str, count: int, name: str) -> tuple[str, ...]:
     """One value per robot of a line of ``count`` from ``value``: the same for all, or one
     each joined by commas (``robot: delta,ur5e`` with ``cell: shared`` or ``cell: delta,ur5e``).
@@ -42,7 +47,7 @@ def station_values(value: str, count: int, name: str) -> tuple[str, ...]:
     Raises:
         ValueError: A list of another length (the message names the parameter ``name``).
     """
-    values = tuple(v.strip() for v in str(value).split(LINE_SEPARATOR))
+    values = line_members(value)
     if len(values) == 1:
         return values * count
     if len(values) != count or not all(values):

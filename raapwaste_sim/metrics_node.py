@@ -20,7 +20,12 @@ from rclpy.task import Future
 
 from raapwaste_msgs.msg import DetectedObjectArray, ManipulationPlan, SimEvent, SortingMetrics
 from raapwaste_robots import load_cell
-from raapwaste_robots.line import line_material_bins, station_name, station_values
+from raapwaste_robots.line import (
+    line_material_bins,
+    line_members,
+    station_name,
+    station_values,
+)
 from raapwaste_robots.loader import load_robot
 from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_robots.model import RobotConfigError, RobotModel
@@ -101,7 +106,7 @@ class MetricsNode(Node):
         super().__init__('raapwaste_metrics', **kwargs)  # type: ignore[arg-type]
         self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, True)])
         v = declare_parameters(self, METRICS_PARAMS)
-        robots = [r.strip() for r in str(v['robot']).split(',')] if v['robot'] else []
+        robots = list(line_members(v['robot'])) if v['robot'] else []
         self._robots = robots
         self._names = [station_name(k, len(robots)) or robot for k, robot in enumerate(robots)]
         try:

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from raapwaste_robots import load_cell, load_robot
-from raapwaste_robots.line import LINE_SEPARATOR, line_cell, station_values
+from raapwaste_robots.line import line_cell, line_members, station_values
 from raapwaste_robots.materials import SORTED_MATERIALS
 from raapwaste_robots.model import RobotConfigError
 from raapwaste_robots.selection import LINE_SELECTION_PARAMS
@@ -269,7 +269,7 @@ def line_settings(values: Mapping[str, Any]) -> list[SimSettings]:
     """
     v: dict[str, Any] = {spec.name: spec.default for spec in SIM_PARAMS}
     v.update(values)
-    count = len(str(v['robot']).split(LINE_SEPARATOR))
+    count = len(line_members(v['robot']))
     try:
         each = {name: station_values(v[name], count, name) for name in LINE_PARAMS}
     except ValueError as exc:
