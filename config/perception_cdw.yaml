@@ -9,12 +9,14 @@ raapwaste_perception:
     segmentation.normalise: true          # belt -> fixed grey: thresholds hold under any light
     segmentation.diff_threshold: 40.0     # bright and coloured pieces (brick, concrete, wood)
     segmentation.dark_threshold: 12.0     # dark pieces: 12 grey levels below the belt
-    # rubber shows 3-5x the belt's local contrast, but at 2.0 the texture cue's rims merged
-    # neighbouring pieces on cdw_stacked (mean IoU 0.60 against 0.74 without it): off
-    segmentation.texture_threshold: 0.0
+    # rubber shows 2-5x the belt's relative local contrast; 1.6-2.4 all give rubber IoU 0.70-0.73
+    # on cdw_stacked (see bench_perception)
+    segmentation.texture_threshold: 2.0
     segmentation.texture_window_px: 5
     segmentation.texture_blur_px: 9
-    segmentation.min_area_px: 200         # 800 mm^2 at 2 mm/px: below the smallest 25 mm piece
+    segmentation.texture_max_rise: 3.0    # a lighter patch of belt, a bright piece's edge: no piece
+    segmentation.dark_close_px: 21        # 42 mm: rubber's texture is patchy, its outline is not
+    segmentation.min_area_px: 300         # 1200 mm^2 at 2 mm/px: a piece under ~35 mm is a fine
     segmentation.split_touching: true
     segmentation.split_ratio: 1.3
     segmentation.min_peak_px: 8.0         # pieces of >= 32 mm across are split off

@@ -57,7 +57,7 @@ def normalise_to_belt(image: UInt8Image,
                       ) -> UInt8Image:
     """``image`` with each channel scaled so the belt becomes ``reference_bgr`` (saturating
     at 255)."""
-    g = belt_gains(belt_bgr, reference_bgr)
-    # cv2.multiply with a scalar per channel runs in one pass over the uint8 image
-    return cv2.multiply(np.ascontiguousarray(image), (float(g[0]), float(g[1]), float(g[2]),
-                                                       0.0), dtype=cv2.CV_8U)
+    # a diagonal colour transform: one pass over the uint8 image, saturating (about 15x
+    # cv2.multiply by a per-channel scalar, which converts through floating point)
+    return cv2.transform(np.ascontiguousarray(image), np.diag(belt_gains(belt_bgr,
+                                                                         reference_bgr)))

@@ -29,7 +29,8 @@ from raapwaste_robots.materials import Material, parse_material
 from raapwaste_runtime.parameters import ParamSpec
 
 _SEG_FIELDS = ('work_scale', 'normalise', 'diff_threshold', 'dark_threshold',
-               'texture_threshold', 'texture_window_px', 'texture_blur_px', 'blur_px', 'open_px',
+               'texture_threshold', 'texture_window_px', 'texture_blur_px', 'texture_max_rise',
+               'dark_close_px', 'blur_px', 'open_px',
                'close_px', 'min_area_px', 'max_area_fraction', 'split_touching', 'split_ratio',
                'min_peak_px', 'border_margin_px')
 
@@ -192,13 +193,19 @@ PERCEPTION_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('segmentation.normalise', True, "Scale each channel so the belt's median "
               'colour becomes a fixed grey first (colour constancy: thresholds hold under '
               'another light or white balance).'),
-    ParamSpec('segmentation.texture_threshold', 0.0, "Local contrast, as a multiple of the "
-              "belt's median, that counts as object (0 = off); finds dark pieces on a dark "
-              'belt.', 0.0, 100.0),
+    ParamSpec('segmentation.texture_threshold', 0.0, 'Local contrast (grey standard deviation '
+              "over the local mean grey), as a multiple of the belt's median, that counts as "
+              'object (0 = off); finds dark pieces on a dark belt.', 0.0, 100.0),
     ParamSpec('segmentation.texture_window_px', 5, 'Window of the local contrast, px (odd).',
               1, 101),
     ParamSpec('segmentation.texture_blur_px', 9, 'Smoothing of the local contrast, px (odd).',
               1, 101),
+    ParamSpec('segmentation.texture_max_rise', 3.0, "Grey levels above the belt's, over the "
+              'texture window, beyond which texture does not count: the cue is for dark '
+              'pieces, not for a lighter patch of belt or the edge of a bright piece.',
+              0.0, 255.0),
+    ParamSpec('segmentation.dark_close_px', 7, 'Closing of the dark-piece mask (dark and '
+              'texture cues), px.', 1, 101),
     ParamSpec('segmentation.diff_threshold', 25.0, 'Colour distance to the belt that counts '
               'as object (max over B, G, R); 25 keeps the shaded rims of the sim\'s pieces '
               '(40 lost a small dark piece and 10 % of IoU).', 1.0, 255.0),

@@ -9,11 +9,15 @@ colour constancy (each channel scaled so the belt's median colour becomes a fixe
   frames, or, with neither, the frame's own median colour since the belt covers most of the
   view), for bright and coloured pieces;
 - darkness: a one-sided, smoothed grey-level drop below the belt, for dark pieces;
-- texture: local contrast (standard deviation of grey in a small window, smoothed) as a
-  multiple of the belt's own (its median over the frame), for dark pieces on a dark belt
-  whose mean grey is the belt's but whose surface is rougher or carries edges (rubber);
+- texture: local contrast (standard deviation of grey in a small window over the local
+  mean grey, smoothed) as a multiple of the belt's own (its median over the frame), for dark
+  pieces on a dark belt whose mean grey is the belt's but whose surface is rougher or
+  carries edges (rubber); relative to the local grey, so the dimmer edges of the view hold
+  the same threshold, and only where the frame is not lighter than the belt;
 
--> morphological open (speckle) and close (gaps) -> hole filling -> connected components ->
+the colour cue is opened (speckle) and closed (gaps) on its own, the dark and texture cues
+together and wider (rubber's texture is patchy, its outline is not) -> hole filling ->
+connected components ->
 separation of touching and stacked pieces (distance transform -> one marker per core that
 stands ``split_ratio`` times above the neck joining it to another, h-maxima of the log
 distance -> watershed of the negated distance) -> contours, scaled back to the frame.
@@ -117,11 +121,16 @@ class SegmenterConfig:
             (0 = off); lower than ``diff_threshold`` to find dark rubber on a dark belt.
         dark_blur_px: Box-blur size for the dark test (odd).
         dark_open_px: Opening of the dark mask; removes shadow rims thinner than this.
-        texture_threshold: Local contrast, as a multiple of the belt's median local contrast,
-            that counts as object (0 = off).
+        texture_threshold: Local contrast (grey standard deviation over mean grey), as a
+            multiple of the belt's median, that counts as object (0 = off).
         texture_window_px: Window of the local standard deviation (odd).
         texture_blur_px: Box blur of the local contrast before thresholding (odd): texture is
             a property of an area, not of a pixel.
+        texture_max_rise: Grey levels above the belt's, over the texture's own window,
+            beyond which texture does not count: the cue is for dark pieces, and neither a
+            lighter, scuffed patch of belt nor the edge of a bright piece is one.
+        dark_close_px: Closing of the dark-piece mask (dark and texture cues): a rubber
+            piece's texture is patchy, its outline is not.
         blur_px: Box-blur size before differencing (odd; 1 = none); evens out belt texture.
         open_px: Structuring-element size of the opening that removes speckle.
         close_px: Size of the closing that bridges gaps inside an object.
@@ -152,6 +161,8 @@ class SegmenterConfig:
     texture_threshold: float = 0.0
     texture_window_px: int = 5
     texture_blur_px: int = 9
+    texture_max_rise: float = 3.0
+    dark_close_px: int = 7
     split_touching: bool = True
     split_ratio: float = 1.3
     min_peak_px: float = 6.0
@@ -163,8 +174,9 @@ class SegmenterConfig:
         require_range('diff_threshold', self.diff_threshold, 1.0, 255.0)
         require_range('dark_threshold', self.dark_threshold, 0.0, 255.0)
         require_range('texture_threshold', self.texture_threshold, 0.0, 100.0)
-        for name in ('blur_px', 'open_px', 'close_px', 'dark_blur_px',
-                     'dark_open_px', 'texture_window_px', 'texture_blur_px'):
+        require_range('texture_max_rise', self.texture_max_rise, 0.0, 255.0)
+        for name in ('blur_px', 'open_px', 'close_px', 'dark_blur_px', 'dark_open_px',
+                     'dark_close_px', 'texture_window_px', 'texture_blur_px'):
             require_range(name, getattr(self, name), 1, 101)
         require_range('min_area_px', self.min_area_px, 1, 10**8)
         require_range('max_area_fraction', self.max_area_fraction, 1e-6, 1.0)
@@ -180,12 +192,19 @@ def _reconstruct(marker: NDArray[np.float32], mask: NDArray[np.float32]) -> NDAr
     each a fraction of a millisecond in OpenCV)."""
     kernel = np.ones((3, 3), np.uint8)
     rec = cv2.min(marker, mask)
-    for _ in range(4 * max(mask.shape)):
-        nxt = cv2.min(cv2.dilate(rec, kernel), mask)
+    # dilations past the fixed point change nothing, so stability is checked only every few
+    # passes: the comparison cost as much as the dilation
+    for _ in range(0, 4 * max(mask.shape), _PASSES_PER_CHECK):
+        nxt = rec
+        for _ in range(_PASSES_PER_CHECK):
+            nxt = cv2.min(cv2.dilate(nxt, kernel), mask)
         if np.array_equal(nxt, rec):
             break
         rec = nxt
     return rec
+
+
+_PASSES_PER_CHECK = 4
 
 
 def h_maxima(image: NDArray[np.floating], h: float) -> NDArray[np.bool_]:
@@ -238,8 +257,61 @@ class BeltBackground:
         self._model = np.median(np.stack(self._frames), axis=0).astype(np.uint8)
 
 
+_MIN_GREY = 4.0
+"""Grey level below which local contrast is not divided by the local grey: it is noise."""
+_MIN_CONTRAST = 0.5 / 64.0
+"""Least belt contrast: half a grey level on the normalised belt's grey of 64."""
+
+
+def _without_lighter_regions(mask: NDArray[np.uint8], grey: NDArray[np.uint8],
+                             belt_grey: NDArray[np.uint8], max_rise: float) -> NDArray[np.uint8]:
+    """``mask`` without its regions whose mean ``grey`` lies more than ``max_rise`` above
+    ``belt_grey``: a dark piece is darker than the belt on the whole, even where its own
+    grain is lighter, and a sliver along a lighter patch of belt is not."""
+    n, labels = cv2.connectedComponents(mask, connectivity=8)
+    if n <= 1:
+        return mask
+    inside = labels > 0
+    rise = grey[inside].astype(np.float64) - belt_grey[inside]
+    sums = np.bincount(labels[inside], weights=rise, minlength=n)
+    keep = sums / np.maximum(np.bincount(labels[inside], minlength=n), 1) <= max_rise
+    keep[0] = False
+    return keep[labels].astype(np.uint8) * 255
+
+
+@dataclass(frozen=True)
+class _WorkingBelt:
+    """The belt at the working resolution, prepared once per frame size and belt model: the
+    ROI (0/255), the normalised model blurred for the colour cue, and its grey blurred for
+    the dark cue (both None without a model)."""
+
+    roi: NDArray[np.uint8] | None
+    blurred: UInt8Image | None = None
+    dark_grey: NDArray[np.uint8] | None = None
+
+
 def _kernel(size: int) -> NDArray[np.uint8]:
     return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (int(size), int(size)))
+
+
+_LARGE_DISC_PX = 13
+"""Discs at least this wide are applied as two half discs (see :func:`_disc_morphology`)."""
+
+
+def _disc_morphology(mask: NDArray[np.uint8], op: int, size: int) -> NDArray[np.uint8]:
+    """Opening or closing of ``mask`` by a disc ``size`` px across. A wide disc is the
+    Minkowski sum of two half discs, and OpenCV's cost grows with the kernel's area: a
+    21 px disc as two 11 px ones takes about half the time."""
+    if size < _LARGE_DISC_PX:
+        return cv2.morphologyEx(mask, op, _kernel(size))
+    radius = (int(size) - 1) // 2
+    halves = (_kernel(2 * (radius // 2) + 1), _kernel(2 * (radius - radius // 2) + 1))
+    first, second = (cv2.erode, cv2.dilate) if op == cv2.MORPH_OPEN else (cv2.dilate,
+                                                                           cv2.erode)
+    for morph in (first, second):
+        for k in halves:
+            mask = morph(mask, k)
+    return mask
 
 
 class BeltSegmenter:
@@ -262,32 +334,29 @@ class BeltSegmenter:
         self._roi_u8 = None if self.roi is None else self.roi.astype(np.uint8) * 255
         # The belt model and the ROI at the working resolution, normalised: they change only
         # with the frame size or when the background learns, not with every frame.
-        self._prepared: tuple[tuple[int, ...], object, UInt8Image | None,
-                              NDArray[np.uint8] | None] | None = None
+        self._prepared: tuple[tuple[int, ...], object, _WorkingBelt] | None = None
 
-    def _working(self, image: UInt8Image) -> tuple[UInt8Image, UInt8Image | None,
-                                                   NDArray[np.uint8] | None]:
-        """The frame, the belt model and the ROI at the working resolution, normalised."""
+    def _working(self, image: UInt8Image) -> tuple[UInt8Image, _WorkingBelt]:
+        """The frame at the working resolution, normalised, and the belt prepared for it."""
         cfg = self.config
-        model, roi = self._prepared_model_and_roi(image.shape)
+        belt = self._working_belt(image.shape)
         if cfg.work_scale < 1.0:
             image = cv2.resize(image, self._working_size(image.shape),
                                interpolation=cv2.INTER_AREA)
         if cfg.normalise:
-            image = normalise_to_belt(image, belt_colour(image, None if roi is None
-                                                         else roi == 0))
-        return image, model, roi
+            image = normalise_to_belt(image, belt_colour(image, None if belt.roi is None
+                                                         else belt.roi == 0))
+        return image, belt
 
     def _working_size(self, shape: tuple[int, ...]) -> tuple[int, int]:
         scale = self.config.work_scale
         return max(1, round(shape[1] * scale)), max(1, round(shape[0] * scale))
 
-    def _prepared_model_and_roi(self, shape: tuple[int, ...]) -> tuple[
-            UInt8Image | None, NDArray[np.uint8] | None]:
+    def _working_belt(self, shape: tuple[int, ...]) -> _WorkingBelt:
         source = self.background.model if self.background is not None else None
         cached = self._prepared
         if cached is not None and cached[0] == shape and cached[1] is source:
-            return cached[2], cached[3]
+            return cached[2]
         cfg = self.config
         model, roi = source, self._roi_u8
         if cfg.work_scale < 1.0:
@@ -296,79 +365,111 @@ class BeltSegmenter:
                 model = cv2.resize(model, size, interpolation=cv2.INTER_AREA)
             if roi is not None:
                 roi = cv2.resize(roi, size, interpolation=cv2.INTER_NEAREST)
-        if cfg.normalise and model is not None:
-            model = normalise_to_belt(model, belt_colour(model, None if roi is None
-                                                         else roi == 0))
-        self._prepared = (tuple(shape), source, model, roi)
-        return model, roi
+        belt = _WorkingBelt(roi=roi)
+        if model is not None:
+            if cfg.normalise:
+                model = normalise_to_belt(model, belt_colour(model, None if roi is None
+                                                             else roi == 0))
+            k = cfg.dark_blur_px
+            belt = _WorkingBelt(
+                roi=roi,
+                blurred=cv2.blur(model, (cfg.blur_px, cfg.blur_px)) if cfg.blur_px > 1
+                else model,
+                dark_grey=cv2.cvtColor(cv2.blur(model, (k, k)), cv2.COLOR_BGR2GRAY))
+        self._prepared = (tuple(shape), source, belt)
+        return belt
 
     def foreground(self, image: UInt8Image) -> NDArray[np.uint8]:
         """Binary (0/255) foreground mask after threshold, morphology and hole filling, at the
         working resolution (``work_scale`` of the frame)."""
-        img, model, roi = self._working(image)
-        return self._foreground(img, model, roi)
+        return self._foreground(*self._working(image))
 
-    def _foreground(self, image: UInt8Image, model: UInt8Image | None,
-                    roi: NDArray[np.uint8] | None) -> NDArray[np.uint8]:
+    def _foreground(self, image: UInt8Image, belt: _WorkingBelt) -> NDArray[np.uint8]:
         cfg = self.config
+        roi = belt.roi
         img = cv2.blur(image, (cfg.blur_px, cfg.blur_px)) if cfg.blur_px > 1 else image
-        if model is None:
+        if belt.blurred is None:
             sample = img[::8, ::8] if roi is None else img[::8, ::8][roi[::8, ::8] > 0]
             if sample.size == 0:
                 sample = img[::8, ::8]
-            belt = np.median(sample.reshape(-1, 3), axis=0)
-            diff = cv2.absdiff(img, (float(belt[0]), float(belt[1]), float(belt[2]), 0.0))
+            colour = np.median(sample.reshape(-1, 3), axis=0)
+            diff = cv2.absdiff(img, (float(colour[0]), float(colour[1]), float(colour[2]),
+                                     0.0))
         else:
-            bg = cv2.blur(model, (cfg.blur_px, cfg.blur_px)) if cfg.blur_px > 1 else model
-            diff = cv2.absdiff(img, bg)
+            diff = cv2.absdiff(img, belt.blurred)
         b, g, r = cv2.split(diff)  # OpenCV's max is ~10x numpy's reduce over the channel axis
         dist = cv2.max(cv2.max(b, g), r)
         _, fg = cv2.threshold(dist, cfg.diff_threshold, 255, cv2.THRESH_BINARY)
-        if cfg.dark_threshold > 0:
-            # dark pieces (rubber) differ from a dark belt by little, but only downwards: a
-            # lower, one-sided threshold on heavily smoothed grey catches them without noise
-            k = cfg.dark_blur_px
-            grey = cv2.cvtColor(cv2.blur(image, (k, k)), cv2.COLOR_BGR2GRAY)
-            if model is None:
-                ref = float(np.median(grey[::8, ::8]))
-                darker = cv2.subtract(np.full_like(grey, int(ref)), grey)
-            else:
-                ref_img = cv2.cvtColor(cv2.blur(model, (k, k)), cv2.COLOR_BGR2GRAY)
-                darker = cv2.subtract(ref_img, grey)
-            _, dark = cv2.threshold(darker, cfg.dark_threshold, 255, cv2.THRESH_BINARY)
-            # shadows next to bright pieces are thin rims; a wide opening keeps only bulk
-            dark = cv2.morphologyEx(dark, cv2.MORPH_OPEN, _kernel(cfg.dark_open_px))
-            fg = cv2.bitwise_or(fg, dark)
-        if cfg.texture_threshold > 0:
-            fg = cv2.bitwise_or(fg, self._texture(image, roi))
         if roi is not None:
             fg = cv2.bitwise_and(fg, roi)
         fg = cv2.morphologyEx(fg, cv2.MORPH_OPEN, _kernel(cfg.open_px))
         fg = cv2.morphologyEx(fg, cv2.MORPH_CLOSE, _kernel(cfg.close_px))
+        dark = self._dark_pieces(image, belt)
+        if dark is not None:
+            fg = cv2.bitwise_or(fg, dark)
         # fill holes: a dark knot in wood or a shadow inside a stone belongs to the object
         contours, _ = cv2.findContours(fg, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         filled = np.zeros_like(fg)
         cv2.drawContours(filled, contours, -1, 255, thickness=cv2.FILLED)
         return filled
 
-    def _texture(self, image: UInt8Image, roi: NDArray[np.uint8] | None) -> NDArray[np.uint8]:
-        """Pixels whose smoothed local contrast exceeds ``texture_threshold`` times the belt's."""
+    def _dark_pieces(self, image: UInt8Image, belt: _WorkingBelt) -> NDArray[np.uint8] | None:
+        """Mask of dark pieces (the dark and texture cues), or None with both cues off."""
+        cfg = self.config
+        if cfg.dark_threshold <= 0 and cfg.texture_threshold <= 0:
+            return None
+        k = cfg.dark_blur_px
+        roi = belt.roi
+        grey = cv2.cvtColor(cv2.blur(image, (k, k)), cv2.COLOR_BGR2GRAY)
+        ref = (np.full_like(grey, int(np.median(grey[::8, ::8]))) if belt.dark_grey is None
+               else belt.dark_grey)
+        mask = np.zeros_like(grey)
+        if cfg.dark_threshold > 0:
+            # dark pieces (rubber) differ from a dark belt by little, but only downwards: a
+            # lower, one-sided threshold on heavily smoothed grey catches them without noise
+            _, dark = cv2.threshold(cv2.subtract(ref, grey), cfg.dark_threshold, 255,
+                                    cv2.THRESH_BINARY)
+            # shadows next to bright pieces are thin rims; a wide opening keeps only bulk
+            mask = _disc_morphology(dark, cv2.MORPH_OPEN, cfg.dark_open_px)
+        if cfg.texture_threshold > 0:
+            mask = cv2.bitwise_or(mask, self._texture(image, ref, roi))
+        if roi is not None:
+            mask = cv2.bitwise_and(mask, roi)
+        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, _kernel(cfg.open_px))
+        mask = _disc_morphology(mask, cv2.MORPH_CLOSE, cfg.dark_close_px)
+        return _without_lighter_regions(mask, grey, ref, cfg.texture_max_rise)
+
+    def _texture(self, image: UInt8Image, belt_grey: NDArray[np.uint8],
+                 roi: NDArray[np.uint8] | None) -> NDArray[np.uint8]:
+        """Pixels whose smoothed local contrast exceeds ``texture_threshold`` times the belt's,
+        where the grey over the same window is at most ``texture_max_rise`` above
+        ``belt_grey``."""
         cfg = self.config
         grey = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY).astype(np.float32)
         k = (cfg.texture_window_px, cfg.texture_window_px)
         mean = cv2.blur(grey, k)
         sd = cv2.sqrt(cv2.max(cv2.blur(grey * grey, k) - mean * mean, 0.0))
         kb = cfg.texture_blur_px
-        tex = cv2.blur(sd, (kb, kb)) if kb > 1 else sd
+        if kb > 1:
+            sd, mean = cv2.blur(sd, (kb, kb)), cv2.blur(mean, (kb, kb))
+        # contrast relative to the local grey: a piece in the dimmer edge of the view has its
+        # texture scaled down with its light, as the belt beside it has
+        tex = sd / cv2.max(mean, _MIN_GREY)
         sample = tex[::4, ::4] if roi is None else tex[::4, ::4][roi[::4, ::4] > 0]
-        # the belt covers most of the view, so the median contrast is the belt's; a floor of
-        # half a grey level keeps a noiseless (rendered) belt from calling every ripple texture
-        belt = max(float(np.median(sample)) if sample.size else 0.0, 0.5)
+        # the belt covers most of the view, so the median contrast is the belt's; a floor
+        # keeps a noiseless (rendered) belt from calling every ripple texture
+        belt = max(float(np.median(sample)) if sample.size else 0.0, _MIN_CONTRAST)
         mask = (tex > cfg.texture_threshold * belt).astype(np.uint8) * 255
         # the window and the blur spread a piece's texture beyond its outline by about half
         # their supports; eroding by that much gives the outline back
         grow = (cfg.texture_window_px + kb) // 2
-        return cv2.erode(mask, _kernel(grow)) if grow > 1 else mask
+        if grow > 1:
+            mask = cv2.erode(mask, _kernel(grow))
+        # the cue is for dark pieces: a lighter, scuffed patch of belt is none, nor is the
+        # edge of a bright piece, whose texture spreads onto the belt beside it (and joined
+        # neighbouring pieces); both are lighter than the belt over the window
+        lighter = (mean - belt_grey > cfg.texture_max_rise).astype(np.uint8) * 255
+        return cv2.bitwise_and(mask, cv2.bitwise_not(lighter))
 
     def _split(self, comp: NDArray[np.uint8]) -> NDArray[np.int32]:
         """Label image of one component (ROI), touching objects split; 0 = background."""
@@ -399,10 +500,10 @@ class BeltSegmenter:
             dropped[DropReason.BAD_IMAGE] += 1
             return SegmentationResult((), dropped)
         cfg = self.config
-        work, model, roi = self._working(img)
+        work, belt = self._working(img)
         h, w = work.shape[:2]
         max_area = cfg.max_area_fraction * h * w
-        fg = self._foreground(work, model, roi)
+        fg = self._foreground(work, belt)
         n, labels, stats, _ = cv2.connectedComponentsWithStats(fg, connectivity=8)
         instances: list[Instance] = []
         for i in range(1, n):

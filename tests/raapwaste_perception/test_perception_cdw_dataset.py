@@ -26,15 +26,27 @@ def test_dataset_has_25_images_92_polygons(images) -> None:
     assert len(images) == 25 and sum(len(d.polygons) for d in images) == 92
 
 
-def test_segmentation_iou_on_bright_materials(images) -> None:
+@pytest.fixture(scope='module')
+def segmentation(images):
     cfg = segmenter_config(read_ros_params(CONFIG_DIR / 'perception_cdw.yaml',
                                            'raapwaste_perception'))
-    s = cdw_segmentation(images, cfg)
-    by = s.mean_iou_by_label()
-    # measured 0.88 / 0.81 / 0.86; rubber (0.19) is as dark as the belt (open in issue 16)
+    return cdw_segmentation(images, cfg)
+
+
+def test_segmentation_iou_on_every_material(segmentation) -> None:
+    by = segmentation.mean_iou_by_label()
+    # measured brick 0.89, concrete 0.83, wood 0.89, and rubber 0.73 (dark on the dark belt,
+    # found by its texture)
     for label in ('brick', 'concrete', 'wood'):
         assert by[label] > 0.8
-    assert s.false_per_image < 1.0
+    assert by['rubber'] > 0.68
+    assert segmentation.mean_iou > 0.82
+    assert segmentation.false_per_image < 0.5  # measured 0.32
+
+
+def test_real_touching_pieces_are_split(segmentation) -> None:
+    n, iou = segmentation.touching()
+    assert n == 10 and iou > 0.72  # measured 0.785 (0.61 before the dark-piece cues)
 
 
 @pytest.mark.slow

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import cv2
 import numpy as np
 import pytest
@@ -121,7 +123,8 @@ def _rough(shape: tuple[int, int], mean: float, sd: float, seed: int) -> np.ndar
 
 def test_a_dark_piece_on_a_dark_belt_is_found_by_its_texture() -> None:
     img = _belt(seed=3)  # mean 40, sd 3 per pixel: the belt's own grain is fine and faint
-    img[80:160, 100:220] = _rough((80, 120), 40.0, 12.0, seed=4)  # same mean grey, rough
+    # rubber: a little darker than the belt (too little for the dark cue), and rough
+    img[80:160, 100:220] = _rough((80, 120), 36.0, 12.0, seed=4)
     assert BeltSegmenter(SegmenterConfig(dark_threshold=8)).segment(img).instances == ()
     res = BeltSegmenter(SegmenterConfig(texture_threshold=2.0)).segment(img)
     assert len(res.instances) == 1
@@ -165,3 +168,49 @@ def test_a_working_scale_gives_masks_in_frame_pixels() -> None:
     inst = res.instances[0]
     assert inst.area_px == pytest.approx(160 * 100, rel=0.08)
     assert inst.centroid_px == pytest.approx((179.5, 149.5), abs=2.0)
+
+
+def _iou(a: np.ndarray, b: np.ndarray) -> float:
+    return float((a & b).sum()) / max(float((a | b).sum()), 1.0)
+
+
+def test_texture_is_measured_against_the_local_light() -> None:
+    # the left half of the view gets half the light: the belt there is dimmer and so is its
+    # grain, and so is a rough dark piece lying in it
+    img = _belt(seed=6).astype(np.float32)
+    img[60:140, 30:150] = _rough((80, 120), 36.0, 12.0, seed=7)
+    img[:, :160] *= 0.5
+    img = img.astype(np.uint8)
+    res = BeltSegmenter(SegmenterConfig(texture_threshold=2.0)).segment(img)
+    assert len(res.instances) == 1
+    truth = np.zeros(img.shape[:2], bool)
+    truth[60:140, 30:150] = True
+    assert _iou(truth, res.instances[0].full_mask(img.shape[:2])) >= 0.8
+
+
+def test_a_lighter_scuffed_patch_of_belt_is_no_piece() -> None:
+    img = _belt(seed=8)
+    img[60:180, 40:280] = _rough((120, 240), 56.0, 12.0, seed=9)  # lighter and rough
+    # min_area_px: a sliver along the patch's edge, where the window is half belt, is left
+    cfg = SegmenterConfig(texture_threshold=2.0, min_area_px=300)
+    assert BeltSegmenter(cfg).segment(img).instances == ()
+    found = BeltSegmenter(dataclasses.replace(cfg, texture_max_rise=255.0)).segment(img)
+    assert found.instances  # without the test of its grey, its texture makes pieces
+
+
+def test_the_texture_at_a_bright_piece_s_edge_does_not_widen_it() -> None:
+    img = _belt(seed=10)
+    cv2.rectangle(img, (40, 60), (140, 180), (200, 200, 200), -1)
+    cv2.rectangle(img, (152, 60), (252, 180), (170, 190, 210), -1)  # 11 px of belt between
+    truth = [np.zeros(img.shape[:2], bool) for _ in range(2)]
+    truth[0][60:181, 40:141] = True
+    truth[1][60:181, 152:253] = True
+    cfg = SegmenterConfig(texture_threshold=2.0, dark_close_px=21)
+    found = BeltSegmenter(cfg).segment(img).instances
+    masks = sorted((i.full_mask(img.shape[:2]) for i in found),
+                   key=lambda m: float(np.nonzero(m)[1].mean()))
+    assert len(masks) == 2
+    assert min(_iou(t, m) for t, m in zip(truth, masks)) >= 0.95
+    # without the test of the window's grey, the texture of both edges joins the pieces
+    joined = BeltSegmenter(dataclasses.replace(cfg, texture_max_rise=255.0)).segment(img)
+    assert len(joined.instances) == 1
