@@ -1,7 +1,8 @@
 """Perception benchmark: real CDW (cdw_stacked), the simulator's ground truth, synthetic scenes.
 
-The real part segments every cdw_stacked image with ``config/perception_cdw.yaml``'s values
-(the node's way: the frame's own belt colour, no learned belt model), scores the material
+The real part segments every cdw_stacked image with ``config/perception_cdw.yaml``'s values,
+against a per-pixel belt model (the median of all images) and as the node runs it (the belt
+followed frame by frame, ``segmentation.belt_step``), scores the material
 classifier by 5-fold cross-validation grouped by image (the same procedure
 ``raapwaste train-perception`` reports for the model it ships), and runs Algorithm 1 and both
 grippers of ``config/robots/grippers.yaml`` on the hand-drawn outlines. Each figure is printed
@@ -54,7 +55,7 @@ def run(frames: int, sim_frames: int, augment: int) -> dict[str, object]:
     else:
         cfg = segmenter_config(read_ros_params(CONFIG_DIR / 'perception_cdw.yaml',
                                                'raapwaste_perception'))
-        s = cdw_segmentation(images, cfg)
+        s = cdw_segmentation(images, cfg)  # against the median of all images
         n_touch, iou_touch = s.touching()
         seg = {'config': dataclasses.asdict(cfg), 'mean_iou': s.mean_iou,
                'share_iou_gt_0_5': s.share_above(0.5), 'false_positives': s.false_positives,
@@ -64,6 +65,13 @@ def run(frames: int, sim_frames: int, augment: int) -> dict[str, object]:
                'ms_p95': sorted(s.ms_per_frame)[int(0.95 * (len(s.ms_per_frame) - 1))],
                'frame_px': list(images[0].image.shape[:2]),
                'per_object_iou': [round(v, 3) for _, v, _ in s.per_object]}
+        # what the node has on a real camera: no learned belt, the belt followed frame by frame
+        f = cdw_segmentation(images, cfg, learn_belt=False)
+        seg['belt_followed'] = {'belt_step': cfg.belt_step, 'mean_iou': f.mean_iou,
+                                'mean_iou_by_label': f.mean_iou_by_label(),
+                                'false_per_image': f.false_per_image,
+                                'touching_mean_iou': f.touching()[1],
+                                'ms_median': statistics.median(f.ms_per_frame)}
         t0 = time.perf_counter()
         cls = cdw_classification(augment=augment)
         cls_s = time.perf_counter() - t0
@@ -112,6 +120,13 @@ def _table(r: dict) -> str:
             f'    false objects     {s["false_per_image"]:.2f} per image ({s["false_positives"]}'
             f' in all; target <= {t["false_per_image"]}: '
             f'{_mark(s["false_per_image"], t["false_per_image"], False)})']
+        f = s['belt_followed']
+        lines.append(
+            f'    as the node runs it (belt followed frame by frame, belt_step '
+            f'{f["belt_step"]}): mask IoU {f["mean_iou"]:.3f}, rubber '
+            f'{f["mean_iou_by_label"].get("rubber", 0.0):.2f}, false objects '
+            f'{f["false_per_image"]:.2f} per image, touching {f["touching_mean_iou"]:.3f}, '
+            f'{f["ms_median"]:.1f} ms/frame')
         c = cdw['classification']
         lines += [
             f'  classification      {c["n"]} regions, {c["split"]}; training folds '
@@ -140,7 +155,9 @@ def _table(r: dict) -> str:
                   f'    mask IoU mean {m["mean_iou"]:.3f} (min {m["min_iou"]:.2f}); centroid '
                   f'error mean {m["centroid_error_mm_mean"]:.2f} mm, p95 '
                   f'{m["centroid_error_mm_p95"]:.2f}, max {m["centroid_error_mm_max"]:.2f} mm; '
-                  f'material accuracy {100 * m["accuracy"]:.1f} %',
+                  f'material accuracy {100 * m["accuracy"]:.1f} %; height from depth: error '
+                  f'mean {m["height_error_mm_mean"]:.1f} mm, largest '
+                  f'{m["height_error_mm_max_abs"]:.1f} mm',
                   f'    latency perception median {m["perception_ms_median"]:.2f} ms, p95 '
                   f'{m["perception_ms_p95"]:.2f} ms; grasps {m["grasp_ms_median"]:.3f} ms; '
                   f'{m["grasps"]} grasps, {m["grasps_refused"]} refused']

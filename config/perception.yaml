@@ -14,6 +14,7 @@ raapwaste_perception:
     camera.cx: 0.0
     camera.cy: 0.0
     camera.use_camera_info: true
+    camera.depth: true            # the pieces' heights from /camera/depth/image_raw (REP 118)
     # best effort matches every camera publisher (the sim's is best effort); raapwaste replay
     # offers reliable, so true there (in a later parameter file) gets every frame after a stall
     camera.reliable: false

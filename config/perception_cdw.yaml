@@ -16,6 +16,7 @@ raapwaste_perception:
     segmentation.texture_blur_px: 9
     segmentation.texture_max_rise: 3.0    # a lighter patch of belt, a bright piece's edge: no piece
     segmentation.dark_close_px: 21        # 42 mm: rubber's texture is patchy, its outline is not
+    segmentation.belt_step: 2             # the belt's streaks and light falloff, followed over frames
     segmentation.min_area_px: 300         # 1200 mm^2 at 2 mm/px: a piece under ~35 mm is a fine
     segmentation.split_touching: true
     segmentation.split_ratio: 1.3

@@ -30,7 +30,7 @@ from raapwaste_runtime.parameters import ParamSpec
 
 _SEG_FIELDS = ('work_scale', 'normalise', 'diff_threshold', 'dark_threshold',
                'texture_threshold', 'texture_window_px', 'texture_blur_px', 'texture_max_rise',
-               'dark_close_px', 'blur_px', 'open_px',
+               'dark_close_px', 'belt_step', 'blur_px', 'open_px',
                'close_px', 'min_area_px', 'max_area_fraction', 'split_touching', 'split_ratio',
                'min_peak_px', 'border_margin_px')
 
@@ -43,7 +43,6 @@ class PerceptionSettings:
     conveyor_T_camera: np.ndarray
     plane_z_m: float
     segmenter: SegmenterConfig
-    background_history: int
     tracker: TrackerConfig
     model_path: str
     min_confidence: float
@@ -115,7 +114,6 @@ def perception_settings(p: Mapping[str, Any]) -> PerceptionSettings:
                         exit_x_m=float(p.get('tracking.exit_x_m', float('inf'))))
     return PerceptionSettings(intrinsics=intr, conveyor_T_camera=pose,
                               plane_z_m=float(p.get('projection_plane_z_m', 0.0)), segmenter=seg,
-                              background_history=int(p.get('segmentation.background_history', 15)),
                               tracker=trk, model_path=str(p.get('classifier.model_path', '')),
                               min_confidence=float(p.get('classifier.min_confidence', 0.6)),
                               belt_half_width_m=0.5 * float(p.get('belt.width_m', 0.6)),
@@ -175,6 +173,9 @@ PERCEPTION_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec('camera.reliable', False, 'Subscribe /camera/image_raw RELIABLE, so frames a '
               'stalled node missed are sent again (needs a reliable publisher: raapwaste '
               'replay offers one); false: best effort, which matches every camera publisher.'),
+    ParamSpec('camera.depth', True, 'Subscribe /camera/depth/image_raw (REP 118, registered to '
+              'the colour image) for the pieces\' heights; false, or a camera without depth: '
+              'heights unknown (0), and a vacuum cup goes to vacuum_height_m.'),
     ParamSpec('camera.queue_depth', 30, 'Frames the image subscription holds while the node '
               'is busy; older ones are dropped (and counted as frames_lost).', 1, 1000),
     ParamSpec('camera.x_m', -1.2, 'Optical centre x in the conveyor frame, m.', -100.0, 100.0),
@@ -204,6 +205,10 @@ PERCEPTION_PARAMS: tuple[ParamSpec, ...] = (
               'texture window, beyond which texture does not count: the cue is for dark '
               'pieces, not for a lighter patch of belt or the edge of a bright piece.',
               0.0, 255.0),
+    ParamSpec('segmentation.belt_step', 0, 'Follow the belt with a running median of the '
+              'frames, moved by at most this many grey levels a frame: the belt\'s streaks '
+              'and the falloff of the light become its model (0 = each frame\'s own median '
+              'colour).', 0, 255),
     ParamSpec('segmentation.dark_close_px', 7, 'Closing of the dark-piece mask (dark and '
               'texture cues), px.', 1, 101),
     ParamSpec('segmentation.diff_threshold', 25.0, 'Colour distance to the belt that counts '

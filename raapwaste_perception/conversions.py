@@ -71,6 +71,33 @@ def image_to_bgr(msg: Image) -> NDArray[np.uint8]:
     return np.ascontiguousarray(rows[:, :, list(order)])
 
 
+def depth_to_metres(msg: Image) -> NDArray[np.float32]:
+    """A depth image (REP 118: ``32FC1`` in metres, or ``16UC1`` in millimetres) as a
+    contiguous ``(H, W)`` float32 array of metres; 0 and NaN stay "unknown".
+
+    Raises:
+        ImageError: Empty, another encoding, or ``step``/``data`` too short for the size.
+    """
+    h, w = int(msg.height), int(msg.width)
+    if h == 0 or w == 0 or len(msg.data) == 0:
+        raise ImageError(ImageIssue.EMPTY, f'empty depth image: {w}x{h}, {len(msg.data)} bytes')
+    kinds = {'32fc1': (np.dtype(np.float32), 1.0), '16uc1': (np.dtype(np.uint16), 1e-3)}
+    kind = kinds.get(str(msg.encoding).lower())
+    if kind is None:
+        raise ImageError(ImageIssue.UNSUPPORTED_ENCODING,
+                         f'depth encoding {msg.encoding!r} not supported; use 32FC1 or 16UC1')
+    dtype, scale = kind
+    dtype = dtype.newbyteorder('>' if msg.is_bigendian else '<')
+    step = int(msg.step)
+    if step < w * dtype.itemsize or len(msg.data) < h * step:
+        raise ImageError(ImageIssue.TRUNCATED,
+                         f'{w}x{h} {msg.encoding} needs step >= {w * dtype.itemsize} and '
+                         f'{h * step} bytes, got step {step} and {len(msg.data)} bytes')
+    buf = np.frombuffer(memoryview(msg.data).cast('B'), dtype=np.uint8, count=h * step)
+    rows = buf.reshape(h, step)[:, :w * dtype.itemsize].copy().view(dtype)
+    return np.ascontiguousarray(rows.astype(np.float32) * np.float32(scale))
+
+
 def bgr_to_image(image: NDArray[np.uint8], stamp_s: float, frame_id: str = 'camera',
                  encoding: str = 'rgb8') -> Image:
     """An ``Image`` of a BGR array (for tests, tools and the simulator side)."""
@@ -96,7 +123,7 @@ def intrinsics_from_camera_info(msg: CameraInfo) -> CameraIntrinsics:
                             height_px=int(msg.height))
 
 
-def detection_to_msg(det: Detection, height_m: float = 0.0) -> DetectedObject:
+def detection_to_msg(det: Detection) -> DetectedObject:
     """One detection as a ``DetectedObject`` in the conveyor frame."""
     contour = Polygon(points=[Point32(x=float(x), y=float(y), z=0.0) for x, y in det.contour_m])
     return DetectedObject(
@@ -104,7 +131,7 @@ def detection_to_msg(det: Detection, height_m: float = 0.0) -> DetectedObject:
         id=int(det.object_id), material=det.material.value,
         confidence=float(det.confidence), contour=contour,
         centroid=Point(x=float(det.centroid_m[0]), y=float(det.centroid_m[1]), z=0.0),
-        height_m=float(height_m),
+        height_m=float(det.height_m),
         conveyor_velocity=Vector3(x=float(det.velocity_mps[0]), y=float(det.velocity_mps[1]),
                                   z=0.0))
 

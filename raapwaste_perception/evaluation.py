@@ -98,15 +98,22 @@ def touching_pieces(masks: Sequence[np.ndarray], gap_px: int = 3) -> list[bool]:
 
 def cdw_segmentation(images: Sequence[LabelledImage], config: SegmenterConfig, *,
                      learn_belt: bool = True) -> SegmentationScore:
-    """Segment every image against a per-pixel belt model (``learn_belt``): the median of all
-    images, as :class:`BeltBackground` keeps it over a moving belt (the belt shows at each pixel
-    in most of them; no belt-only frames are published); without it, against the frame's own
-    median belt colour."""
+    """Segment every image against a per-pixel belt model.
+
+    With ``learn_belt``, the model is the median of all images, as :class:`BeltBackground`
+    keeps it over a moving belt (the belt shows at each pixel in most of them; no belt-only
+    frames are published). Without it, the segmenter has what the node has: the belt
+    followed over the frames (``config.belt_step``; the images are shown once before they are
+    scored, as a camera's first seconds would be) or, with that off, each frame's own median.
+    """
     bg = None
     if learn_belt:
         bg = BeltBackground(history=len(images))
         bg.learn([d.image for d in images])
     seg = BeltSegmenter(config, bg)
+    if bg is None and config.belt_step > 0:
+        for d in images:
+            seg.segment(d.image)
     per: list[tuple[str, float, bool]] = []
     fp = 0
     ms: list[float] = []

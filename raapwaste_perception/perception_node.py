@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import sys
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Sequence
 from typing import Any
 
@@ -22,6 +22,7 @@ from raapwaste_msgs.msg import DetectedObjectArray
 from raapwaste_perception.classification import load_classifier
 from raapwaste_perception.config import PERCEPTION_PARAMS, perception_settings
 from raapwaste_perception.conversions import (
+    depth_to_metres,
     detections_to_msg,
     diagnostics_msg,
     image_to_bgr,
@@ -39,6 +40,10 @@ from raapwaste_runtime.parameters import declare_parameters
 from raapwaste_runtime.stamps import time_to_s
 
 IMAGE_TOPIC = '/camera/image_raw'
+DEPTH_TOPIC = '/camera/depth/image_raw'
+_DEPTH_FRAMES_KEPT = 4
+"""Depth images kept to meet their colour frame (they may arrive first or a frame apart)."""
+_SAME_STAMP_S = 1e-4
 CAMERA_INFO_TOPIC = '/camera/camera_info'
 DETECTIONS_TOPIC = '/raapwaste/detections'
 
@@ -54,6 +59,10 @@ class PerceptionNode(Node):
         one pipeline update per frame, at the frame's header stamp.
         ``/camera/camera_info`` (sensor_msgs/CameraInfo): intrinsics (K and size) when
         ``camera.use_camera_info``; until one arrives the parameters are used.
+        ``/camera/depth/image_raw`` (sensor_msgs/Image, REP 118: 32FC1 m or 16UC1 mm,
+        registered to the colour image and stamped like it) with ``camera.depth``: each
+        piece's height, which the grasp generator needs for a vacuum cup; a colour frame
+        without its depth image gives heights of 0 (unknown), counted as ``depth_missing``.
     Publishers:
         ``/raapwaste/detections`` (raapwaste_msgs/DetectedObjectArray, frame ``conveyor``,
         stamped with the image's stamp): every processed frame, with the objects first
@@ -101,6 +110,12 @@ class PerceptionNode(Node):
             history=QoSHistoryPolicy.KEEP_LAST, depth=self._queue_depth,
             reliability=QoSReliabilityPolicy.RELIABLE if values['camera.reliable']
             else QoSReliabilityPolicy.BEST_EFFORT, durability=QoSDurabilityPolicy.VOLATILE)
+        self._depth: deque[tuple[float, Any]] = deque(maxlen=_DEPTH_FRAMES_KEPT)
+        self._use_depth = bool(values['camera.depth'])
+        if self._use_depth:
+            # made first: of a depth and a colour frame waiting together, the depth is taken
+            # first, so the colour frame finds it
+            self.create_subscription(Image, DEPTH_TOPIC, self._on_depth, image_qos)
         self.create_subscription(Image, IMAGE_TOPIC, self._on_image, image_qos)
         self.create_subscription(CameraInfo, CAMERA_INFO_TOPIC, self._on_camera_info, 10)
         # wall time, so diagnostics flow even before the sim publishes /clock
@@ -155,6 +170,26 @@ class PerceptionNode(Node):
                 'best effort dropped them (camera.reliable with a reliable publisher resends)',
                 throttle_duration_sec=2.0)
 
+    def _on_depth(self, msg: Image) -> None:
+        try:
+            depth = depth_to_metres(msg)
+        except ImageError as err:
+            self._counts[f'bad_depth.{err.issue.value}'] += 1
+            self.get_logger().warning(f'depth image skipped ({err.issue.value}): {err}',
+                                      throttle_duration_sec=2.0)
+            return
+        self._depth.append((time_to_s(msg.header.stamp), depth))
+
+    def _depth_at(self, stamp_s: float) -> Any:
+        """The depth image of the colour frame at ``stamp_s``, or None."""
+        if not self._use_depth:
+            return None
+        for t_s, depth in self._depth:
+            if abs(t_s - stamp_s) < _SAME_STAMP_S:
+                return depth
+        self._counts['depth_missing'] += 1
+        return None
+
     def _on_image(self, msg: Image, info: dict[str, Any]) -> None:
         self._counts['frames_received'] += 1
         self._count_lost(info, time_to_s(msg.header.stamp))
@@ -170,7 +205,7 @@ class PerceptionNode(Node):
             return
         stamp_s = time_to_s(msg.header.stamp)
         t0 = time.perf_counter()
-        result = self.pipeline.process(image, stamp_s)
+        result = self.pipeline.process(image, stamp_s, self._depth_at(stamp_s))
         self._last_latency_ms = 1e3 * (time.perf_counter() - t0)
         self._counts['frames_processed'] += 1
         self._counts['objects_reported'] += len(result.detections)

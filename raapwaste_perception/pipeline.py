@@ -27,6 +27,11 @@ from raapwaste_robots.materials import Material
 
 FloatArray = NDArray[np.float64]
 
+_TOP_PERCENTILE = 90.0
+"""Percentile of a piece's point heights taken as its top."""
+_MIN_DEPTH_PIXELS = 10
+"""Fewer valid depth pixels under a mask give no height."""
+
 
 @dataclass(frozen=True)
 class Detection:
@@ -41,7 +46,8 @@ class Detection:
         centroid_m: Mask centroid ``(x, y)``.
         stamp_s: Time of the frame the object was seen in.
         velocity_mps: ``(vx, vy)`` of the object: the belt's, ``(v, 0)``.
-        height_m: The piece's top above the belt (0: unknown, as from one top camera).
+        height_m: The piece's top above the belt, from a depth image registered to the colour
+            one (0: unknown, as from a colour camera alone).
     """
 
     object_id: int
@@ -89,8 +95,11 @@ class PerceptionPipeline:
         self.plane_z_m = plane_z_m
         self.label_map = label_map
 
-    def process(self, image: NDArray[np.uint8], stamp_s: float) -> FrameResult:
-        """Run one frame; never raises on a bad image or stamp (see the counters)."""
+    def process(self, image: NDArray[np.uint8], stamp_s: float,
+                depth_m: NDArray[np.float32] | None = None) -> FrameResult:
+        """Run one frame; never raises on a bad image or stamp (see the counters).
+        ``depth_m``: the depth image of the same instant, registered to ``image`` (distance
+        along the optical axis, m; NaN or 0 where unknown), for the pieces' heights."""
         seg = self.segmenter.segment(image)
         obs: list[Observation[Instance]] = []
         for inst in seg.instances:
@@ -116,8 +125,25 @@ class PerceptionPipeline:
                 object_id=rep.track_id, material=material_from_label(label, self.label_map),
                 label=label, confidence=conf, contour_m=contour,
                 centroid_m=rep.observation.centroid_m, stamp_s=float(stamp_s),
-                velocity_mps=(v, 0.0)))
+                velocity_mps=(v, 0.0), height_m=self.height_m(inst, depth_m)))
         return FrameResult(tuple(dets), len(seg.instances), upd.ids, seg.dropped, upd.issues)
+
+    def height_m(self, inst: Instance, depth_m: NDArray[np.float32] | None) -> float:
+        """The piece's top above the belt plane (z = 0) from the depth under its mask: a high
+        percentile of its points' heights, which a few pixels of edge or of a neighbour do
+        not move; 0 without a depth image of the frame's size or with too few valid pixels."""
+        k = self.projector.intrinsics
+        if depth_m is None or depth_m.shape != (k.height_px, k.width_px):
+            return 0.0
+        u0, v0, w, h = inst.bbox
+        rows, cols = np.nonzero(inst.mask)
+        depth = depth_m[rows + v0, cols + u0]
+        ok = np.isfinite(depth) & (depth > 0)
+        if int(ok.sum()) < _MIN_DEPTH_PIXELS:
+            return 0.0
+        uv = np.column_stack([cols[ok] + u0, rows[ok] + v0]).astype(np.float64)
+        z = self.projector.pixels_to_heights(uv, depth[ok])
+        return max(float(np.percentile(z, _TOP_PERCENTILE)), 0.0)
 
     @staticmethod
     def normalised(image: NDArray[np.uint8],

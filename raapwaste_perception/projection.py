@@ -129,6 +129,16 @@ class BeltProjector:
         xy = (origin[:2, None] + rays_w[:2] * s).T
         return xy[0] if single else xy
 
+    def pixels_to_heights(self, uv: ArrayLike, depth_m: ArrayLike) -> FloatArray:
+        """Conveyor-frame ``z`` of the points each pixel sees at ``depth_m``, the distance along
+        the optical axis (a depth image's value, REP 118). ``uv``: ``(N, 2)``; NaN where the
+        depth is not finite and positive."""
+        pts = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
+        d = np.asarray(depth_m, dtype=np.float64).reshape(-1)
+        rays_c = self._k_inv @ np.vstack([pts.T, np.ones(len(pts))])  # optical-axis z = 1
+        z = self.conveyor_T_camera[2, :3] @ rays_c * d + self.conveyor_T_camera[2, 3]
+        return np.where(np.isfinite(d) & (d > 0), z, np.nan)
+
     def belt_to_pixels(self, xyz: ArrayLike) -> FloatArray:
         """Pixel ``(u, v)`` of conveyor-frame points ``(N, 3)`` (or ``(N, 2)`` on z = 0)."""
         pts = np.asarray(xyz, dtype=np.float64)

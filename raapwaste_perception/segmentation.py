@@ -6,8 +6,8 @@ colour constancy (each channel scaled so the belt's median colour becomes a fixe
 
 - colour: per-pixel colour difference to a background model of the belt
   (:class:`BeltBackground`: learned from belt-only frames, or a running median over recent
-  frames, or, with neither, the frame's own median colour since the belt covers most of the
-  view), for bright and coloured pieces;
+  frames, or followed frame by frame (``belt_step``), or, with none, the frame's own median
+  colour since the belt covers most of the view), for bright and coloured pieces;
 - darkness: a one-sided, smoothed grey-level drop below the belt, for dark pieces;
 - texture: local contrast (standard deviation of grey in a small window over the local
   mean grey, smoothed) as a multiple of the belt's own (its median over the frame), for dark
@@ -136,6 +136,9 @@ class SegmenterConfig:
         close_px: Size of the closing that bridges gaps inside an object.
         min_area_px: Smallest region kept.
         max_area_fraction: Largest region kept, as a share of the image.
+        belt_step: Without a given belt model, follow the belt with a running median of the
+            frames seen, moved by at most this many grey levels a frame
+            (:meth:`BeltBackground.follow`; 0 = none: each frame's own median colour).
         split_touching: Separate touching objects with distance transform + watershed.
         split_ratio: A maximum of the distance transform (a piece's half-width) seeds its own
             piece when it is at least this many times the saddle (the neck's half-width;
@@ -163,6 +166,7 @@ class SegmenterConfig:
     texture_blur_px: int = 9
     texture_max_rise: float = 3.0
     dark_close_px: int = 7
+    belt_step: int = 0
     split_touching: bool = True
     split_ratio: float = 1.3
     min_peak_px: float = 6.0
@@ -178,6 +182,7 @@ class SegmenterConfig:
         for name in ('blur_px', 'open_px', 'close_px', 'dark_blur_px', 'dark_open_px',
                      'dark_close_px', 'texture_window_px', 'texture_blur_px'):
             require_range(name, getattr(self, name), 1, 101)
+        require_range('belt_step', self.belt_step, 0, 255)
         require_range('min_area_px', self.min_area_px, 1, 10**8)
         require_range('max_area_fraction', self.max_area_fraction, 1e-6, 1.0)
         require_range('split_ratio', self.split_ratio, 1.01, 100.0)
@@ -256,6 +261,23 @@ class BeltBackground:
         self._frames.append(np.asarray(frame, dtype=np.uint8))
         self._model = np.median(np.stack(self._frames), axis=0).astype(np.uint8)
 
+    def follow(self, frame: UInt8Image, step: int) -> None:
+        """Move the model towards ``frame`` by at most ``step`` grey levels per pixel and
+        channel: a running median that keeps no frames and costs a few array operations
+        (the approximate median of McFarlane and Schofield, 1995). A piece passes a pixel in
+        a few frames and pulls the model by a few levels; the belt, there most of the time,
+        holds it. The first frame sets the model to its own median colour everywhere."""
+        f = np.asarray(frame, dtype=np.uint8)
+        if self._model is None or self._model.shape != f.shape:
+            colour = np.median(f[::8, ::8].reshape(-1, 3), axis=0)
+            self._model = np.empty_like(f)
+            self._model[...] = colour.astype(np.uint8)
+            return
+        limit = (float(step),) * 4  # a bare number would limit the first channel only
+        up = cv2.min(cv2.subtract(f, self._model), limit)
+        down = cv2.min(cv2.subtract(self._model, f), limit)
+        self._model = cv2.subtract(cv2.add(self._model, up), down)
+
 
 _MIN_GREY = 4.0
 """Grey level below which local contrast is not divided by the local grey: it is noise."""
@@ -319,7 +341,8 @@ class BeltSegmenter:
 
     Args:
         config: Thresholds and sizes.
-        background: Belt model; None uses the frame's median colour as the belt.
+        background: Belt model; None follows the belt over the frames (``belt_step``) or,
+            with that off, takes each frame's median colour as the belt.
         roi: Boolean ``(H, W)`` mask of the pixels that show the belt (see
             :func:`raapwaste_perception.projection.belt_roi`); pixels outside it (the floor
             beside the belt, the frame) are never foreground. None = the whole image.
@@ -330,6 +353,10 @@ class BeltSegmenter:
                  roi: NDArray[np.bool_] | None = None) -> None:
         self.config = config or SegmenterConfig()
         self.background = background
+        # without a given model, the belt is followed at the working resolution, where it
+        # costs least
+        self._following = (BeltBackground() if background is None and self.config.belt_step > 0
+                           else None)
         self.roi = None if roi is None else np.asarray(roi, dtype=bool)
         self._roi_u8 = None if self.roi is None else self.roi.astype(np.uint8) * 255
         # The belt model and the ROI at the working resolution, normalised: they change only
@@ -339,10 +366,13 @@ class BeltSegmenter:
     def _working(self, image: UInt8Image) -> tuple[UInt8Image, _WorkingBelt]:
         """The frame at the working resolution, normalised, and the belt prepared for it."""
         cfg = self.config
-        belt = self._working_belt(image.shape)
+        shape = image.shape
         if cfg.work_scale < 1.0:
             image = cv2.resize(image, self._working_size(image.shape),
                                interpolation=cv2.INTER_AREA)
+        if self._following is not None:
+            self._following.follow(image, cfg.belt_step)
+        belt = self._working_belt(shape)
         if cfg.normalise:
             image = normalise_to_belt(image, belt_colour(image, None if belt.roi is None
                                                          else belt.roi == 0))
@@ -353,7 +383,11 @@ class BeltSegmenter:
         return max(1, round(shape[1] * scale)), max(1, round(shape[0] * scale))
 
     def _working_belt(self, shape: tuple[int, ...]) -> _WorkingBelt:
-        source = self.background.model if self.background is not None else None
+        """The belt for frames of ``shape``: the given model, or the followed one (kept at the
+        working resolution), or none."""
+        given = self.background is not None
+        source = (self.background.model if self.background is not None
+                  else None if self._following is None else self._following.model)
         cached = self._prepared
         if cached is not None and cached[0] == shape and cached[1] is source:
             return cached[2]
@@ -361,7 +395,7 @@ class BeltSegmenter:
         model, roi = source, self._roi_u8
         if cfg.work_scale < 1.0:
             size = self._working_size(shape)
-            if model is not None:
+            if model is not None and given:
                 model = cv2.resize(model, size, interpolation=cv2.INTER_AREA)
             if roi is not None:
                 roi = cv2.resize(roi, size, interpolation=cv2.INTER_NEAREST)

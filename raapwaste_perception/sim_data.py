@@ -44,6 +44,8 @@ class SimObjectTruth:
     mask: NDArray[np.bool_]
     position_m: tuple[float, float, float]
     fully_in_view: bool
+    top_z_m: float = float('nan')
+    """Its highest point above the belt."""
 
 
 @dataclass(frozen=True)
@@ -53,6 +55,8 @@ class SimFrame:
     stamp_s: float
     image: NDArray[np.uint8]
     objects: tuple[SimObjectTruth, ...]
+    depth_m: NDArray[np.float32] | None = None
+    """The depth image of the same render (m along the optical axis)."""
 
 
 def make_world(seed: int = 0, rate_per_min: float = 0.0) -> object:
@@ -101,6 +105,7 @@ def render_frame(world: object, margin_px: int = 3) -> SimFrame:
     seg = frame.segmentation
     h, w = seg.shape
     truths = []
+    snapshots = {o.object_id: o for o in world.object_snapshots()}  # type: ignore[attr-defined]
     for oid in (int(i) for i in np.unique(seg) if i >= 0):
         mask = seg == oid
         rows, cols = np.nonzero(mask)
@@ -108,10 +113,14 @@ def render_frame(world: object, margin_px: int = 3) -> SimFrame:
                     and rows.max() < h - margin_px and cols.max() < w - margin_px)
         pose = world.object_pose(oid)  # type: ignore[attr-defined]
         material = world.object_spec(oid).material.value  # type: ignore[attr-defined]
+        top = float('nan')
+        if oid in snapshots:
+            t = snapshots[oid].conveyor_T_object
+            top = float((snapshots[oid].vertices_m @ t[:3, :3].T + t[:3, 3])[:, 2].max())
         truths.append(SimObjectTruth(oid, material, mask, tuple(float(v) for v in pose[:3, 3]),
-                                     full))
+                                     full, top))
     return SimFrame(float(frame.stamp_s), np.ascontiguousarray(frame.rgb[:, :, ::-1]),
-                    tuple(truths))
+                    tuple(truths), frame.depth_m)
 
 
 def scattered_scenes(n_scenes: int, seed: int, per_scene: int = 6) -> Iterator[SimFrame]:

@@ -7,7 +7,8 @@ compares with the truth: pybullet's segmentation buffer (mask IoU of every fully
 object, every frame), the object poses (centroid error of each report against the piece's
 centre of mass at the frame's time), the spawn materials (accuracy), and the ids (duplicates:
 one piece reported twice; missed: fully seen, large enough, never reported; false positives:
-a report on no piece). Shared by ``bench/bench_perception.py`` and the tests.
+a report on no piece), and each piece's top (the height reported from the depth image).
+Shared by ``bench/bench_perception.py`` and the tests.
 """
 
 from __future__ import annotations
@@ -51,6 +52,9 @@ class SimSequenceScore:
     perception_ms_median: float
     perception_ms_p95: float
     grasp_ms_median: float
+    height_error_mm_mean: float = float('nan')
+    """Reported height minus the piece's true top, from the depth image."""
+    height_error_mm_max_abs: float = float('nan')
 
 
 def default_pipeline(projector: BeltProjector) -> PerceptionPipeline:
@@ -79,6 +83,7 @@ def sim_sequence_run(frames: int = 60, seed: int = 5, rate_per_min: float = 60.0
         period_s = 1.0 / world.config.camera.rate_hz  # type: ignore[attr-defined]
         ious: list[float] = []
         errors: list[float] = []
+        height_errors: list[float] = []
         correct = n_cls = fp = n_grasp = n_refused = 0
         per_gt: dict[int, int] = {}
         seen: set[int] = set()
@@ -90,7 +95,7 @@ def sim_sequence_run(frames: int = 60, seed: int = 5, rate_per_min: float = 60.0
             full = [o for o in frame.objects if o.fully_in_view and o.mask.sum() >= min_area_px]
             seen |= {o.object_id for o in full}
             t0 = time.perf_counter()
-            res = pipe.process(frame.image, frame.stamp_s)
+            res = pipe.process(frame.image, frame.stamp_s, frame.depth_m)
             t1 = time.perf_counter()
             found, refused = grasper.generate_many(res.detections)
             t_grasp.append((time.perf_counter() - t1) * 1e3)
@@ -111,11 +116,13 @@ def sim_sequence_run(frames: int = 60, seed: int = 5, rate_per_min: float = 60.0
                 per_gt[oid] = per_gt.get(oid, 0) + 1
                 gx, gy, _ = truth[oid].position_m
                 errors.append(1e3 * math.hypot(det.centroid_m[0] - gx, det.centroid_m[1] - gy))
+                height_errors.append(1e3 * (det.height_m - truth[oid].top_z_m))
                 n_cls += 1
                 correct += det.material.value == truth[oid].material
     finally:
         world.close()  # type: ignore[attr-defined]
     err = np.array(errors) if errors else np.array([math.nan])
+    h_err = np.array(height_errors) if height_errors else np.array([math.nan])
     return SimSequenceScore(
         frames=frames, objects_seen=len(seen), reported=sum(per_gt.values()),
         duplicates=sum(c - 1 for c in per_gt.values() if c > 1),
@@ -128,7 +135,9 @@ def sim_sequence_run(frames: int = 60, seed: int = 5, rate_per_min: float = 60.0
         grasps=n_grasp, grasps_refused=n_refused,
         perception_ms_median=float(np.median(t_perc)),
         perception_ms_p95=float(np.percentile(t_perc, 95)),
-        grasp_ms_median=float(np.median(t_grasp)))
+        grasp_ms_median=float(np.median(t_grasp)),
+        height_error_mm_mean=float(np.mean(h_err)),
+        height_error_mm_max_abs=float(np.max(np.abs(h_err))))
 
 
 def _piece_under(centroid_m: tuple[float, float], truth: dict, projector: BeltProjector,

@@ -4,6 +4,7 @@ imports ROS message packages.
 
 from __future__ import annotations
 
+import numpy as np
 from geometry_msgs.msg import Point, Point32, Polygon, Pose, Vector3
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState
@@ -63,6 +64,15 @@ def image_msg(frame: CameraFrame) -> Image:
     height, width = frame.rgb.shape[:2]
     return Image(header=header(frame.stamp_s, CAMERA_FRAME), height=height, width=width,
                  encoding='rgb8', is_bigendian=0, step=3 * width, data=frame.rgb.tobytes())
+
+
+def depth_msg(frame: CameraFrame) -> Image:
+    """The frame's depth as REP 118 wants it: 32FC1, metres along the optical axis, registered
+    to the colour image (one render, one camera) and stamped like it."""
+    height, width = frame.depth_m.shape
+    depth = np.ascontiguousarray(frame.depth_m, dtype='<f4')
+    return Image(header=header(frame.stamp_s, CAMERA_FRAME), height=height, width=width,
+                 encoding='32FC1', is_bigendian=0, step=4 * width, data=depth.tobytes())
 
 
 def camera_info_msg(intrinsics: CameraIntrinsics, t_s: float) -> CameraInfo:

@@ -80,8 +80,9 @@ class SimNode(Node):
     time: ``use_sim_time`` is forced false, it is the clock's source).
 
     Publishers: ``/clock`` (rosgraph_msgs/Clock, at ``clock.rate_hz`` of sim time),
-    ``/joint_states`` (sensor_msgs/JointState), ``/camera/image_raw`` (sensor_msgs/Image, rgb8)
-    and ``/camera/camera_info`` (CameraInfo) at ``camera.rate_hz``, ``/raapwaste/sim/events``
+    ``/joint_states`` (sensor_msgs/JointState), ``/camera/image_raw`` (sensor_msgs/Image, rgb8),
+    ``/camera/depth/image_raw`` (Image, 32FC1 m, REP 118) and ``/camera/camera_info``
+    (CameraInfo) at ``camera.rate_hz``, ``/raapwaste/sim/events``
     (SimEvent, ground truth, reliable, depth 1000), ``/gripper/state`` (GripperState), and with
     ``ground_truth_detections`` ``/raapwaste/detections`` (DetectedObjectArray from the sim
     state, each object once, when its centre enters the camera's view).
@@ -117,6 +118,8 @@ class SimNode(Node):
         group = ReentrantCallbackGroup()
         self._clock_pub = self.create_publisher(Clock, '/clock', 10)
         self._image_pub = self.create_publisher(Image, '/camera/image_raw',
+                                                qos_profile_sensor_data)
+        self._depth_pub = self.create_publisher(Image, '/camera/depth/image_raw',
                                                 qos_profile_sensor_data)
         self._info_pub = self.create_publisher(CameraInfo, '/camera/camera_info', 10)
         self._event_pub = self.create_publisher(SimEvent, '/raapwaste/sim/events',
@@ -204,6 +207,9 @@ class SimNode(Node):
                         self._publish(name, t)
                     if world.camera_due():
                         frame = world.render()
+                        # the depth first: the perception node meets each colour frame with
+                        # the depth image that came before it
+                        self._depth_pub.publish(conv.depth_msg(frame))
                         self._image_pub.publish(conv.image_msg(frame))
                         self._info_pub.publish(conv.camera_info_msg(world.camera.intrinsics,
                                                                     frame.stamp_s))

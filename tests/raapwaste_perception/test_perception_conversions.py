@@ -19,6 +19,7 @@ from raapwaste_perception.config import (
 )
 from raapwaste_perception.conversions import (
     bgr_to_image,
+    depth_to_metres,
     detection_from_msg,
     detection_to_msg,
     grasp_to_msg,
@@ -89,11 +90,12 @@ def test_detection_survives_the_message_and_keeps_the_conveyor_frame() -> None:
     contour = np.array([[0.0, 0.0], [0.1, 0.0], [0.1, 0.04], [0.0, 0.04]])
     det = Detection(object_id=7, material=Material.WOOD, label='wood', confidence=0.9,
                     contour_m=contour, centroid_m=(0.05, 0.02), stamp_s=3.5,
-                    velocity_mps=(0.35, 0.0))
+                    velocity_mps=(0.35, 0.0), height_m=0.031)
     msg = detection_to_msg(det)
     assert msg.header.frame_id == 'conveyor' and msg.material == 'wood' and msg.id == 7
     back = detection_from_msg(msg)
     assert back.object_id == 7 and back.material is Material.WOOD and back.stamp_s == 3.5
+    assert back.height_m == pytest.approx(0.031)
     np.testing.assert_allclose(back.contour_m, contour, atol=1e-7)  # Point32 is float32
     assert back.velocity_mps == (pytest.approx(0.35), 0.0)
     msg.material = 'glass'
@@ -140,3 +142,27 @@ def test_spec_defaults_build_valid_configs_and_the_cell_bins_are_the_defaults() 
     cell = read_ros_params(CONFIG / 'cells' / 'shared.yaml', '/**')['cell']['material_bins']
     cfg = grasp_config({s.name: s.default for s in GRASP_PARAMS})
     assert dict(cfg.material_bins) == cell
+
+
+def _depth_msg(values: np.ndarray, encoding: str, pad: int = 0) -> Image:
+    h, w = values.shape
+    rows = np.zeros((h, w * values.itemsize + pad), np.uint8)
+    rows[:, :w * values.itemsize] = values.view(np.uint8).reshape(h, -1)
+    return Image(height=h, width=w, encoding=encoding, is_bigendian=0,
+                 step=w * values.itemsize + pad, data=rows.tobytes())
+
+
+def test_depth_images_in_metres_or_millimetres_read_as_metres() -> None:
+    metres = np.array([[0.5, 0.75], [np.nan, 0.0]], dtype='<f4')
+    np.testing.assert_array_equal(depth_to_metres(_depth_msg(metres, '32FC1', pad=4)), metres)
+    millimetres = np.array([[500, 750], [0, 1234]], dtype='<u2')
+    np.testing.assert_allclose(depth_to_metres(_depth_msg(millimetres, '16UC1')),
+                               [[0.5, 0.75], [0.0, 1.234]], rtol=1e-6)
+    with pytest.raises(ImageError) as err:
+        depth_to_metres(_depth_msg(metres, 'rgb8'))
+    assert err.value.issue is ImageIssue.UNSUPPORTED_ENCODING
+    short = _depth_msg(metres, '32FC1')
+    short.data = short.data[:-1]
+    with pytest.raises(ImageError) as err:
+        depth_to_metres(short)
+    assert err.value.issue is ImageIssue.TRUNCATED

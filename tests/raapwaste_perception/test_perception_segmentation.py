@@ -89,6 +89,40 @@ def test_running_median_background_learns_the_belt_while_objects_pass() -> None:
     assert bg.model is not None and int(bg.model[100, 40:280].max()) < 60
 
 
+def _dim_edged_belt(seed: int) -> np.ndarray:
+    """A belt whose light falls off towards its left edge, 20 grey levels below its middle."""
+    img = _belt(seed=seed).astype(np.float32)
+    img[:, :60] -= np.linspace(20, 0, 60, dtype=np.float32)[None, :, None]
+    return np.clip(img, 0, 255).astype(np.uint8)
+
+
+def test_a_followed_belt_learns_its_falloff_while_pieces_pass() -> None:
+    bg = BeltBackground()
+    for k in range(30):
+        img = _dim_edged_belt(seed=k)
+        cv2.circle(img, ((20 + 25 * k) % 320, 120), 20, (220, 220, 220), -1)  # passing
+        bg.follow(img, step=2)
+    assert bg.model is not None
+    truth = _dim_edged_belt(seed=99).astype(np.int16)
+    # the belt's grain (sd 3) and the pieces' pull: a few grey levels off, the falloff learned
+    assert np.abs(bg.model[:, :, 0].astype(np.int16) - truth[:, :, 0]).mean() < 4.0
+    assert int(bg.model[:, 5].mean()) < 25
+
+
+def test_a_followed_belt_keeps_the_dim_edge_out_of_the_pieces() -> None:
+    cfg = SegmenterConfig(dark_threshold=12.0, dark_open_px=11)
+    frames = [_dim_edged_belt(seed=k) for k in range(20)]
+    img = frames[-1].copy()
+    cv2.rectangle(img, (150, 80), (230, 160), (20, 20, 20), -1)  # rubber: 20 darker
+    alone = BeltSegmenter(cfg).segment(img).instances
+    assert len(alone) == 2  # the piece, and the dim edge read as a dark piece
+    following = BeltSegmenter(dataclasses.replace(cfg, belt_step=2))
+    for frame in frames[:-1]:
+        following.segment(frame)
+    found = following.segment(img).instances
+    assert len(found) == 1 and found[0].bbox[0] >= 140
+
+
 def test_dark_objects_need_the_dark_threshold() -> None:
     img = np.full((240, 320, 3), 60, np.uint8)
     cv2.rectangle(img, (100, 80), (200, 160), (45, 45, 45), -1)  # rubber: 15 darker

@@ -9,9 +9,13 @@ Thresholds, from ``bench/bench_perception.py`` (seeds 5 and 11, 60 frames: mean 
 - centroid error mean < 5 mm (the issue's target) and max < 10 mm: the pieces' heights are
   unknown to a single camera, so one projection plane (12 mm) leaves up to ~15 mm of height
   error times up to 0.4 m off-axis / 1 m, about 6 mm, at the image corners;
-- classification >= 90 % on the pieces reported: the texture classifier trained on 40 sim
-  scenes scores 98.7 % by grouped cross-validation and 13 of the 14 pieces (92.9 %) of this
-  sequence (the paper's figure is 95 %).
+- the height from the depth image within 6 mm of the piece's top (measured: 1.5 mm low on
+  average, at most 3.7 mm off; the 90th percentile of a piece's points is a little below its
+  highest vertex);
+- classification >= 90 % on the pieces reported: the texture classifier trained on the
+  segmenter's masks of 40 sim scenes scores 100 % by grouped cross-validation and 13 of the
+  14 pieces (92.9 %) of this sequence; over 150 frames of seeds 5, 11 and 23, 96.4, 97.0 and
+  100 % (trained on the true masks: 96.4, 84.8, 96.0 %; the paper's figure is 95 %).
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ def test_moving_sequence_matches_the_sim_ground_truth() -> None:
     assert s.mean_iou >= 0.85, s
     assert s.centroid_error_mm_mean < 5.0 and s.centroid_error_mm_max < 10.0, s
     assert s.accuracy >= 0.9, s
+    assert abs(s.height_error_mm_mean) < 3.0 and s.height_error_mm_max_abs < 6.0, s
     assert s.grasps + s.grasps_refused == s.reported
 
 
