@@ -44,6 +44,7 @@ DEPTH_TOPIC = '/camera/depth/image_raw'
 _DEPTH_FRAMES_KEPT = 4
 """Depth images kept to meet their colour frame (they may arrive first or a frame apart)."""
 _SAME_STAMP_S = 1e-4
+"""A colour and a depth frame of one capture carry one stamp: this close, they are one."""
 CAMERA_INFO_TOPIC = '/camera/camera_info'
 DETECTIONS_TOPIC = '/raapwaste/detections'
 
