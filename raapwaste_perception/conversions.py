@@ -51,24 +51,41 @@ def image_to_bgr(msg: Image) -> NDArray[np.uint8]:
     Raises:
         ImageError: Empty, unsupported encoding, or ``step``/``data`` too short for the size.
     """
-    h, w = int(msg.height), int(msg.width)
-    if h == 0 or w == 0 or len(msg.data) == 0:
-        raise ImageError(ImageIssue.EMPTY, f'empty image: {w}x{h}, {len(msg.data)} bytes')
     enc = _ENCODINGS.get(str(msg.encoding).lower())
     if enc is None:
+        _refuse_empty(msg, 'image')
         raise ImageError(ImageIssue.UNSUPPORTED_ENCODING,
                          f'encoding {msg.encoding!r} not supported; use one of '
                          f'{sorted(_ENCODINGS)}')
     channels, order = enc
+    h, w = int(msg.height), int(msg.width)
+    rows = _pixel_rows(msg, channels, 'image').reshape(h, w, channels)
+    return np.ascontiguousarray(rows[:, :, list(order)])
+
+
+def _refuse_empty(msg: Image, what: str) -> None:
+    if int(msg.height) == 0 or int(msg.width) == 0 or len(msg.data) == 0:
+        raise ImageError(ImageIssue.EMPTY, f'empty {what}: {msg.width}x{msg.height}, '
+                         f'{len(msg.data)} bytes')
+
+
+def _pixel_rows(msg: Image, bytes_per_px: int, what: str) -> NDArray[np.uint8]:
+    """The ``(H, W * bytes_per_px)`` pixel bytes of ``msg``, row padding dropped (a view of
+    its buffer, no copy).
+
+    Raises:
+        ImageError: Empty, or ``step``/``data`` too short for the size.
+    """
+    _refuse_empty(msg, what)
+    h, w = int(msg.height), int(msg.width)
     step = int(msg.step)
-    if step < w * channels or len(msg.data) < h * step:
+    if step < w * bytes_per_px or len(msg.data) < h * step:
         raise ImageError(ImageIssue.TRUNCATED,
-                         f'{w}x{h} {msg.encoding} needs step >= {w * channels} and '
+                         f'{w}x{h} {msg.encoding} needs step >= {w * bytes_per_px} and '
                          f'{h * step} bytes, got step {step} and {len(msg.data)} bytes')
     # rclpy stores uint8[] as array.array: a buffer, read without a copy
     buf = np.frombuffer(memoryview(msg.data).cast('B'), dtype=np.uint8, count=h * step)
-    rows = buf.reshape(h, step)[:, :w * channels].reshape(h, w, channels)
-    return np.ascontiguousarray(rows[:, :, list(order)])
+    return buf.reshape(h, step)[:, :w * bytes_per_px]
 
 
 def depth_to_metres(msg: Image) -> NDArray[np.float32]:
@@ -78,23 +95,15 @@ def depth_to_metres(msg: Image) -> NDArray[np.float32]:
     Raises:
         ImageError: Empty, another encoding, or ``step``/``data`` too short for the size.
     """
-    h, w = int(msg.height), int(msg.width)
-    if h == 0 or w == 0 or len(msg.data) == 0:
-        raise ImageError(ImageIssue.EMPTY, f'empty depth image: {w}x{h}, {len(msg.data)} bytes')
     kinds = {'32fc1': (np.dtype(np.float32), 1.0), '16uc1': (np.dtype(np.uint16), 1e-3)}
     kind = kinds.get(str(msg.encoding).lower())
     if kind is None:
+        _refuse_empty(msg, 'depth image')
         raise ImageError(ImageIssue.UNSUPPORTED_ENCODING,
                          f'depth encoding {msg.encoding!r} not supported; use 32FC1 or 16UC1')
     dtype, scale = kind
     dtype = dtype.newbyteorder('>' if msg.is_bigendian else '<')
-    step = int(msg.step)
-    if step < w * dtype.itemsize or len(msg.data) < h * step:
-        raise ImageError(ImageIssue.TRUNCATED,
-                         f'{w}x{h} {msg.encoding} needs step >= {w * dtype.itemsize} and '
-                         f'{h * step} bytes, got step {step} and {len(msg.data)} bytes')
-    buf = np.frombuffer(memoryview(msg.data).cast('B'), dtype=np.uint8, count=h * step)
-    rows = buf.reshape(h, step)[:, :w * dtype.itemsize].copy().view(dtype)
+    rows = _pixel_rows(msg, dtype.itemsize, 'depth image').copy().view(dtype)
     return np.ascontiguousarray(rows.astype(np.float32) * np.float32(scale))
 
 

@@ -135,7 +135,7 @@ class PerceptionPipeline:
         k = self.projector.intrinsics
         if depth_m is None or depth_m.shape != (k.height_px, k.width_px):
             return 0.0
-        u0, v0, w, h = inst.bbox
+        u0, v0 = inst.bbox[:2]
         rows, cols = np.nonzero(inst.mask)
         depth = depth_m[rows + v0, cols + u0]
         ok = np.isfinite(depth) & (depth > 0)

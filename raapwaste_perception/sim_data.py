@@ -113,10 +113,8 @@ def render_frame(world: object, margin_px: int = 3) -> SimFrame:
                     and rows.max() < h - margin_px and cols.max() < w - margin_px)
         pose = world.object_pose(oid)  # type: ignore[attr-defined]
         material = world.object_spec(oid).material.value  # type: ignore[attr-defined]
-        top = float('nan')
-        if oid in snapshots:
-            t = snapshots[oid].conveyor_T_object
-            top = float((snapshots[oid].vertices_m @ t[:3, :3].T + t[:3, 3])[:, 2].max())
+        top = (float(snapshots[oid].conveyor_vertices_m()[:, 2].max()) if oid in snapshots
+               else float('nan'))
         truths.append(SimObjectTruth(oid, material, mask, tuple(float(v) for v in pose[:3, 3]),
                                      full, top))
     return SimFrame(float(frame.stamp_s), np.ascontiguousarray(frame.rgb[:, :, ::-1]),

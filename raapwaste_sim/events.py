@@ -209,6 +209,11 @@ class ObjectSnapshot:
     conveyor_T_object: FloatArray
     vertices_m: FloatArray  # body-frame hull vertices
 
+    def conveyor_vertices_m(self) -> FloatArray:
+        """The hull vertices in the conveyor frame, ``(N, 3)``."""
+        t = self.conveyor_T_object
+        return self.vertices_m @ t[:3, :3].T + t[:3, 3]
+
 
 @dataclass(frozen=True)
 class GroundTruthDetection:
@@ -247,7 +252,7 @@ def ground_truth_detections(stamp_s: float, objects: Iterable[ObjectSnapshot],
         T = obj.conveyor_T_object
         if not x_range_m[0] <= T[0, 3] <= x_range_m[1]:
             continue
-        world = obj.vertices_m @ T[:3, :3].T + T[:3, 3]
+        world = obj.conveyor_vertices_m()
         # OpenCV's hull of float32 points; clockwise=False gives counter-clockwise in a
         # right-handed x-y plane.
         hull = cv2.convexHull(world[:, :2].astype(np.float32), clockwise=False)
