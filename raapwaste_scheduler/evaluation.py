@@ -3,9 +3,10 @@ the pipeline (first feasible in a given order; plans by increasing duration, bes
 
 The best-first search keeps every projected grasp in a heap keyed by a lower bound of its plan
 duration, refined in levels (free bound, with the pre-place bound of what the robot's closed
-forms give for all projections at once; plus the pre-place bound from the retreat end's IK,
-which dominates the duration's spread and needs no IK of the pick, skipped where the closed
-forms gave it already; after stage 1 and the cheap synchronisation test; a draft, every
+forms give for all projections at once; plus the pre-place bound from the lift's IK around
+where the transfer takes over, which dominates the duration's spread and needs no IK of the
+pick, skipped where the closed forms gave it already; after stage 1 and the cheap
+synchronisation test, with the transfer from the lift's whole state; a draft, every
 motion timed within limits but not collision-checked; the verified plan). A plan popped from
 the heap is no longer than anything left, so the search is exact while running the costly
 stages only for candidates that could still win. Before the heap, vectorised screens of all
@@ -46,7 +47,7 @@ FREE = 0
 plus the pre-place motion of the joints the robot fixes in closed form (vectorised over all
 projections: a delta's wrist, the UR5e's whole IK)."""
 PLACED = 1
-"""Plus the pre-place bound, from the retreat end's IK alone (or the robot's closed form)."""
+"""Plus the pre-place bound, from the lift's IK alone (or the robot's closed form)."""
 REFINED = 2
 """Stage 1 passed (pick IK) and the cheap synchronisation test."""
 DRAFTED = 3

@@ -84,7 +84,8 @@ def earliest_end_s(ev: Evaluator, start: StartState, obj: ObjectCandidates,
         if t > t_last + 1e-9:
             break
         pg = project(obj.candidate, [t], c.belt_speed_mps, obj.arrival)[0]
-        bound = ev.bounds.refined_bound_s(pg, start)
+        # ranking starts needs no Ruckig: the lift's take-over at any velocity
+        bound = ev.bounds.refined_bound_s(pg, start, poses=1)
         ev.bounds_evaluated += 1
         if not isinstance(bound, PlanFailure):
             return start.t_s + bound

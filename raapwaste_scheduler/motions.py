@@ -69,8 +69,6 @@ class Reach:
 
     q_pre: FloatArray
     q_grasp: FloatArray
-    retreat_bound_q: tuple[FloatArray, ...]
-    """Every IK solution of the retreat's end pose (for the pre-place bound)."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -35,6 +35,7 @@ import numpy as np
 
 from raapwaste_robots.collision import GRASP_CONTACT
 from raapwaste_robots.model import CellDescription, IKResult, RobotModel
+from raapwaste_scheduler import bounds, take_over
 from raapwaste_scheduler import trajectory as tj
 from raapwaste_scheduler.assembly import assemble_plan
 from raapwaste_scheduler.config import SchedulerConfig
@@ -65,6 +66,7 @@ _SWEEP_STEPS = 25
 """Grid steps between two sweeps of the per-projection cache (5 s at 0.2 s)."""
 _CACHE_MAX = 50_000
 """Entries past which the per-projection cache is dropped whole, whatever their times."""
+
 
 
 def _fail(stage: Stage, reason: str, pg: ProjectedGrasp | None = None) -> PlanFailure:
@@ -191,6 +193,17 @@ class PickPlacePipeline:
         return self.cached('retreat_end', pg, lambda: self.robot.ik(
             lifted(pg.conveyor_T_grasp, dx[-1], dz[-1])))
 
+    def take_over_ik(self, pg: ProjectedGrasp) -> IKResult:
+        """Every IK solution of the lift's pose where the transfer takes over
+        (:attr:`take_over_index`; the retreat's end without blending), cached per projected
+        pose: the transfer starts at one of them, so the pre-place bound counts from them."""
+        k = self.take_over_index
+        _, dx, dz = self.retreat_path
+        if k == len(dx) - 1:
+            return self.retreat_end_ik(pg)
+        return self.cached('take_over', pg, lambda: self.robot.ik(
+            lifted(pg.conveyor_T_grasp, dx[k], dz[k])))
+
     def _pre_grasp(self, pg: ProjectedGrasp) -> FloatArray | PlanFailure:
         outside = self.workspace_failure(pg)
         if outside is not None:
@@ -217,14 +230,15 @@ class PickPlacePipeline:
             return _fail(Stage.WORKSPACE, 'no IK for the grasp: '
                          f'{grasp_ik.reason.value if grasp_ik.reason else ""}', pg)
         q_grasp = grasp_ik.solutions[0]
-        end_ik = self.retreat_end_ik(pg)
-        if not end_ik.reachable:
-            # The retreat's path ends on this pose: it would fail there, after the costly
-            # tracking and retreat paths; say so now.
-            why = end_ik.reason.value if end_ik.reason else 'unreachable'
-            return _fail(Stage.RETREAT, f'no IK for the retreat end: {why} '
-                         f'{end_ik.detail}'.rstrip(), pg)
-        return Reach(q_pre, q_grasp, end_ik.solutions)
+        # The retreat's path passes these poses: it would fail there, after the costly
+        # tracking and retreat paths; say so now.
+        for label, ik in (('retreat end', self.retreat_end_ik(pg)),
+                          ('take-over of the lift', self.take_over_ik(pg))):
+            if not ik.reachable:
+                why = ik.reason.value if ik.reason else 'unreachable'
+                return _fail(Stage.RETREAT, f'no IK for the {label}: {why} '
+                             f'{ik.detail}'.rstrip(), pg)
+        return Reach(q_pre, q_grasp)
 
     def reach_collision(self, pg: ProjectedGrasp, reach: Reach) -> PlanFailure | None:
         """(1) The grasp (gripper allowed on the belt) and pre-grasp configurations are free."""
@@ -305,32 +319,21 @@ class PickPlacePipeline:
 
     # -- stage 3 ------------------------------------------------------------------------------
 
-    def blended(self, lift: JointSamples) -> JointSamples:
-        """The lift up to where the transfer takes over (``retreat_blend_s`` before its end; all
-        of it without blending): a prefix of the checked lift, ending in motion."""
-        blend_s = self.retreat_blend_s
-        if blend_s <= 0.0:
-            return lift
-        # the first sample at or after the take-over: never shorter than retreat_floor_s
-        k = max(1, int(np.searchsorted(lift.t_s, lift.duration_s - blend_s - 1e-9)))
-        return JointSamples(lift.t_s[:k + 1], lift.q[:k + 1], lift.qd[:k + 1], lift.qdd[:k + 1])
+    @property
+    def take_over_index(self) -> int:
+        """The lift's sample where the transfer takes over: the first at or after
+        ``retreat_blend_s`` before its end (never before its second sample); its last sample
+        without blending."""
+        t_s = self.retreat_path[0]
+        if self.retreat_blend_s <= 0.0:
+            return len(t_s) - 1
+        return max(1, int(np.searchsorted(t_s, t_s[-1] - self.retreat_blend_s - 1e-9)))
 
-    def pre_place_joint_floors_s(self, distance: FloatArray, axis: int = -1) -> FloatArray:
-        """Per joint, a lower bound of the pre-place motion over ``distance`` from the lift's
-        end to above the bin: rest to rest (jerk-limited, exact per joint) without blending;
-        with it, from any moving state (:func:`~raapwaste_scheduler.trajectory.
-        min_moving_to_rest_joint_s`) over the distance less what the blend's
-        ``retreat_blend_s`` at full speed could already cover, so it holds whether the
-        transfer blends or falls back to rest to rest."""
-        limits = self.robot.limits
-        blend_s = self.retreat_blend_s
-        if blend_s <= 0.0:
-            return tj.min_rest_to_rest_joint_s(distance, limits, axis)
-        shape = [1] * np.ndim(distance)
-        shape[axis] = -1
-        covered = limits.velocity.reshape(shape) * blend_s
-        return tj.min_moving_to_rest_joint_s(np.fmax(np.abs(distance) - covered, 0.0), limits,
-                                             axis)
+    def blended(self, lift: JointSamples) -> JointSamples:
+        """The lift up to where the transfer takes over (:attr:`take_over_index`; all of it
+        without blending): a prefix of the checked lift, ending in motion."""
+        k = self.take_over_index
+        return JointSamples(lift.t_s[:k + 1], lift.q[:k + 1], lift.qd[:k + 1], lift.qdd[:k + 1])
 
     @property
     def retreat_blend_s(self) -> float:
@@ -339,8 +342,8 @@ class PickPlacePipeline:
 
     @property
     def retreat_floor_s(self) -> float:
-        """The least time the lift takes in a plan (up to the blend, or all of it)."""
-        return self.config.retreat_duration_s - self.retreat_blend_s
+        """The least time the lift takes in a plan (up to its take-over, or all of it)."""
+        return float(self.retreat_path[0][self.take_over_index])
 
     def retreat(self, pg: ProjectedGrasp, q_from: FloatArray,
                 check_collision: bool = True) -> JointSamples | PlanFailure:
@@ -499,25 +502,56 @@ class PickPlacePipeline:
             failure = bad
         return failure
 
-    def pre_place_bound_s(self, pg: ProjectedGrasp, retreat_qs: tuple[FloatArray, ...],
-                          place: PlaceMotion) -> float:
-        """(7) A lower bound of the pre-place motion: the shortest rest-to-rest motion from any
-        of ``retreat_qs`` (IK solutions of the retreat's end) to above the bin, the slowest
-        joint's own time-optimal duration (Ruckig's per-joint minimum, in closed form for all
-        solutions at once), least over the solutions. Cached per projected pose."""
-        return self.cached('pre_place_bound', pg,
-                           lambda: self._pre_place_bound_s(retreat_qs, place.q_above))
+    def pre_place_bound_s(self, pg: ProjectedGrasp, place: PlaceMotion,
+                          poses: int = 1) -> float:
+        """(7) A lower bound of the pre-place motion from where it takes over from the lift to
+        rest above the bin, least over the states the lift can be in there, from the IK of
+        ``poses`` (1, 3 or 5) of the lift's poses around the take-over, not its path
+        (:func:`~raapwaste_scheduler.take_over.lift_states`): the more poses, the tighter and
+        the costlier.
 
-    def _pre_place_bound_s(self, retreat_qs: tuple[FloatArray, ...],
-                           q_above: FloatArray) -> float:
-        if not retreat_qs:
+        Without blending, rest to rest from the lift's end (Ruckig's per-joint minimum,
+        jerk-limited, in closed form). With it (:func:`~raapwaste_scheduler.take_over.
+        transfer_bound_s`), each joint at any velocity (1 pose), from its velocity (3), or
+        Ruckig's duration from the whole state (5: the draft's own transfer, when the lift
+        is in that state). Cached per projected pose and count."""
+        if self.retreat_blend_s <= 0.0:
+            return self.cached('pre_place_bound', pg, lambda: self._rest_to_rest_bound_s(
+                self.retreat_end_ik(pg).solutions, place.q_above))
+        return self.cached(f'pre_place_bound_{poses}', pg, lambda: take_over.transfer_bound_s(
+            self.take_over_states(pg, poses), place.q_above, self.robot.limits,
+            self._multi_turn))
+
+    def _rest_to_rest_bound_s(self, qs: Sequence[FloatArray], q_above: FloatArray) -> float:
+        if not qs:
             return 0.0
-        qs = np.array(retreat_qs)
-        # a multi-turn joint may end a turn away from this solution: use the wrapped distance
-        d = np.where(self._multi_turn, (qs - q_above + math.pi) % (2.0 * math.pi) - math.pi,
-                     qs - q_above)
-        times = self.pre_place_joint_floors_s(d)
-        return float(np.min(np.max(times, axis=1)))
+        d = np.array(qs) - q_above
+        # a multi-turn joint may end a turn away from this solution: the wrapped distance
+        d = np.where(self._multi_turn, bounds.wrapped(d), d)
+        return float(np.min(np.max(tj.min_rest_to_rest_joint_s(d, self.robot.limits),
+                                   axis=1)))
+
+    def take_over_states(self, pg: ProjectedGrasp, poses: int = 1
+                         ) -> tuple[take_over.LiftState, ...]:
+        """Every state the lift can be in where the transfer takes over, from the IK of
+        ``poses`` of its poses (:func:`~raapwaste_scheduler.take_over.lift_states`); cached
+        per projected pose and count."""
+        return self.cached(f'take_over_{poses}', pg, lambda: take_over.lift_states(
+            self._lift_solutions(pg), self.take_over_index, self.retreat_path[0],
+            self._multi_turn, (poses - 1) // 2))
+
+    def _lift_solutions(self, pg: ProjectedGrasp) -> Callable[[int], tuple[FloatArray, ...]]:
+        """Every IK solution of the lift's pose at a sample (the take-over's and the end's
+        from their caches)."""
+        _, dx, dz = self.retreat_path
+        known = {self.take_over_index: self.take_over_ik, len(dx) - 1: self.retreat_end_ik}
+
+        def solutions(i: int) -> tuple[FloatArray, ...]:
+            solve = known.get(i)
+            if solve is not None:
+                return solve(pg).solutions
+            return self.robot.ik(lifted(pg.conveyor_T_grasp, dx[i], dz[i])).solutions
+        return solutions
 
     # -- the whole pipeline -------------------------------------------------------------------
 
@@ -600,7 +634,7 @@ class PickPlacePipeline:
             pre = direct if isinstance(direct, JointSamples) else None
         # without the direct motion, the pre-place bound the planner's path cannot beat
         tail = pre.duration_s if pre is not None else \
-            self.pre_place_bound_s(pg, reach.retreat_bound_q, place)
+            self.pre_place_bound_s(pg, place)
         duration = (pg.t_s - self.config.descent_duration_s - start.t_s +
                     track.duration_s + lift.duration_s + tail + place.floor_s)
         return Draft(pg, start, reach, delay, approach, track, lift, pre, place, duration,

@@ -4,10 +4,11 @@ candidates early, and run the costly stages only for those that could still win.
 
 The bounds, each tighter than the one before: :meth:`PlanBounds.lower_bound_s` (the wait until
 the object is there, the fixed pick tail, the bin's place motions);
-:meth:`~PlanBounds.placement_bound_s`, plus the pre-place motion from the retreat end's IK alone
-(that motion dominates the spread of plan durations); :meth:`~PlanBounds.refined_bound_s`, after
-the pipeline's cheap tests (:meth:`~raapwaste_scheduler.pipeline.PickPlacePipeline.
-reach_in_time`). The draft's duration then bounds the plan's.
+:meth:`~PlanBounds.placement_bound_s`, plus the pre-place motion from the lift's IK alone, at
+its take-over with the velocity there (that motion dominates the spread of plan durations);
+:meth:`~PlanBounds.refined_bound_s`, after the pipeline's cheap tests
+(:meth:`~raapwaste_scheduler.pipeline.PickPlacePipeline.reach_in_time`), with the transfer
+from the lift's whole state. The draft's duration then bounds the plan's.
 
 The screens, for all projections of a decision at once, from the robot's optional vectorised
 closed forms (``workspace_margins``, ``partial_ik``): :meth:`~PlanBounds.workspace_screen` and
@@ -29,7 +30,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from raapwaste_scheduler import bounds
+from raapwaste_scheduler import bounds, take_over
 from raapwaste_scheduler import trajectory as tj
 from raapwaste_scheduler.motions import StartState, shifted
 from raapwaste_scheduler.pipeline import PickPlacePipeline
@@ -86,11 +87,14 @@ class PlanBounds:
         retreat_s = self.pipeline.retreat_floor_s
         return [pg.t_s - t0_s + hold_s + retreat_s + place for pg in pgs]
 
-    def refined_bound_s(self, pg: ProjectedGrasp, start: StartState) -> float | PlanFailure:
+    def refined_bound_s(self, pg: ProjectedGrasp, start: StartState,
+                        poses: int = 5) -> float | PlanFailure:
         """The pipeline's cheap tests (:meth:`~raapwaste_scheduler.pipeline.PickPlacePipeline.
         reach_in_time`: stage 1, a bound of the approach from rest) passed, plus a bound of
-        the pre-place motion (velocity/acceleration limits to the bin from every IK solution
-        of the retreat's end)."""
+        the pre-place motion from the states the lift can be in where it takes over
+        (:meth:`~raapwaste_scheduler.pipeline.PickPlacePipeline.pre_place_bound_s` from
+        ``poses`` of the lift's poses: by default the tightest, Ruckig's transfer from each
+        state; a search that only ranks starts, as the look-ahead does, may take fewer)."""
         base = self.lower_bound_s(pg, start)
         if isinstance(base, PlanFailure):
             return base
@@ -98,25 +102,27 @@ class PlanBounds:
         if isinstance(cheap, PlanFailure):
             return cheap
         reach, place = cheap
-        return base + self.pipeline.pre_place_bound_s(pg, reach.retreat_bound_q, place)
+        return base + self.pipeline.pre_place_bound_s(pg, place, poses)
 
     def placement_bound_s(self, pg: ProjectedGrasp, start: StartState) -> float | None:
         """A lower bound of the plan duration between :meth:`lower_bound_s` and
-        :meth:`refined_bound_s`: the free bound plus the pre-place bound, from the retreat end's
-        IK alone (no IK of the pick, no synchronisation test). It lets a search rank the
-        candidates by what dominates their duration before paying for stage 1.
+        :meth:`refined_bound_s`: the free bound plus the pre-place bound from the lift's IK
+        alone, its take-over pose and the poses next to it (no IK of the pick, no
+        synchronisation test). It lets a search rank the candidates by what dominates their
+        duration before paying for stage 1.
 
-        None when a failure is already in sight (input, workspace, retreat end or place):
+        None when a failure is already in sight (input, workspace, the lift's end or
+        take-over, or place):
         :meth:`refined_bound_s` then finds and reports it in the pipeline's order."""
         pipe = self.pipeline
         base = self.lower_bound_s(pg, start)
         if isinstance(base, PlanFailure) or pipe.workspace_failure(pg) is not None:
             return None
-        end = pipe.retreat_end_ik(pg)
+        end, take_over = pipe.retreat_end_ik(pg), pipe.take_over_ik(pg)
         place = pipe.place(pipe.bin_for(pg))
-        if not end.reachable or isinstance(place, PlanFailure):
+        if not (end.reachable and take_over.reachable) or isinstance(place, PlanFailure):
             return None
-        return base + pipe.pre_place_bound_s(pg, end.solutions, place)
+        return base + pipe.pre_place_bound_s(pg, place, poses=3)
 
     # -- vectorised screens -------------------------------------------------------------------
 
@@ -151,17 +157,20 @@ class PlanBounds:
     def pre_place_floors_s(self, pgs: Sequence[ProjectedGrasp], grasps: FloatArray | None = None
                            ) -> tuple[FloatArray, NDArray[np.bool_]]:
         """IK-free lower bounds of the pre-place motion of many projections at once, from the
-        joints the robot fixes in closed form at the retreat's end (its optional, vectorised
-        ``partial_ik``: the UR5e's and the delta's whole IK) to above each object's bin; 0
-        where it says nothing (a robot without ``partial_ik``, an unknown bin, a bad pose),
-        +inf where the retreat's end surely has no IK (the plan would fail there).
-        ``grasps``: :func:`stacked_grasps` of ``pgs``, if the caller has it.
+        joints the robot fixes in closed form where the transfer takes over from the lift
+        (its optional, vectorised ``partial_ik``: the UR5e's and the delta's whole IK) to
+        above each object's bin, from the lift's velocity there when the transfer blends
+        (:meth:`_moving_floors_s`); 0 where it says nothing (a robot without
+        ``partial_ik``, an unknown bin, a bad pose), +inf where that pose surely has no IK
+        (the plan would fail there). ``grasps``: :func:`stacked_grasps` of ``pgs``, if the
+        caller has it.
 
         Returns:
             The bounds, never above the pre-place bound of :meth:`placement_bound_s` (each IK
-            solution agrees with a row on its known joints, and no whole turn is counted);
-            and per projection whether the bound is that one already (its best row is a whole
-            joint state), so computing it again would add nothing.
+            solution agrees with a row on its known joints, no whole turn is counted, and no
+            velocity is better than the best); and per projection whether the bound is that
+            one already (its best row is a whole joint state, with its velocity when the
+            transfer blends), so computing it again would add nothing.
         """
         pipe = self.pipeline
         out, exact = np.zeros(len(pgs)), np.zeros(len(pgs), dtype=bool)
@@ -169,8 +178,9 @@ class PlanBounds:
         if partial is None or not pgs:
             return out, exact
         _, dx, dz = pipe.retreat_path
-        rows = partial(shifted(stacked_grasps(pgs) if grasps is None else grasps, dx[-1],
-                               dz[-1]))
+        k = pipe.take_over_index
+        rows = partial(shifted(stacked_grasps(pgs) if grasps is None else grasps, dx[k],
+                               dz[k]))
         if rows is None or rows.shape[1] == 0:
             return out, exact
         # above the bin, looked up once per candidate (its k projections share it)
@@ -184,23 +194,57 @@ class PlanBounds:
                 q_above = by_candidate[id(pg.candidate)] = \
                     unknown if isinstance(place, PlanFailure) else place.q_above
             targets.append(q_above)
-        # joints first (dof, m, rows): the per-joint passes and the max over the joints are
-        # then passes over whole contiguous blocks, not over short strided rows
-        by_joint = np.ascontiguousarray(rows.transpose(2, 0, 1))
-        d = by_joint - np.array(targets).T[:, :, None]
-        with np.errstate(invalid='ignore'):
-            # the wrapped distance: never more than any whole-turn variant's travel, less a
-            # micro-unit: closed forms agree with the IK's to round-off, which the cube root
-            # of a short move's time would magnify
-            d = np.abs(bounds.wrapped(d))
-            known = ~np.isnan(d)
-            # fmax drops the NaNs: an unknown joint moves 0, so it bounds nothing
-            times = pipe.pre_place_joint_floors_s(np.fmax(d - 1e-6, 0.0), axis=0)
-        per_row = np.max(times, axis=0)
-        per_row[np.min(by_joint, axis=0) == math.inf] = math.inf  # a branch without solution
+        if pipe.retreat_blend_s > 0.0:
+            per_row, known = self._moving_floors_s(grasps if grasps is not None else
+                                                   stacked_grasps(pgs), rows, targets)
+        else:
+            # joints first (dof, m, rows): the per-joint passes and the max over the joints
+            # are then passes over whole contiguous blocks, not over short strided rows
+            by_joint = np.ascontiguousarray(rows.transpose(2, 0, 1))
+            d = by_joint - np.array(targets).T[:, :, None]
+            with np.errstate(invalid='ignore'):
+                # the wrapped distance: never more than any whole-turn variant's travel, less
+                # a micro-unit: closed forms agree with the IK's to round-off, which the cube
+                # root of a short move's time would magnify
+                d = np.abs(bounds.wrapped(d))
+                known = ~np.isnan(d)
+                # fmax drops the NaNs: an unknown joint moves 0, so it bounds nothing
+                times = tj.min_rest_to_rest_joint_s(np.fmax(d - 1e-6, 0.0), pipe.robot.limits,
+                                                    axis=0)
+            per_row = np.max(times, axis=0)
+            per_row[np.min(by_joint, axis=0) == math.inf] = math.inf  # no solution there
+            known = known.transpose(1, 2, 0)
         best = np.argmin(per_row, axis=1)
         index = np.arange(len(pgs))
-        return per_row[index, best], np.all(known[:, index, best], axis=0)
+        return per_row[index, best], np.all(known[index, best], axis=-1)
+
+    def _moving_floors_s(self, grasps: FloatArray, rows: FloatArray,
+                         targets: list[FloatArray]) -> tuple[FloatArray, NDArray[np.bool_]]:
+        """:meth:`pre_place_floors_s` of a blended transfer, per projection and row: from the
+        row's position and the lift's velocity there (:func:`~raapwaste_scheduler.take_over.
+        row_velocities`, from the rows of the samples around the take-over; at any velocity
+        where that is not sure); and whether the row and its velocity are whole."""
+        pipe = self.pipeline
+        partial = pipe.robot.partial_ik  # type: ignore[attr-defined]
+        t_s, dx, dz = pipe.retreat_path
+        k = pipe.take_over_index
+        around = [partial(shifted(grasps, dx[i], dz[i])) for i in (k - 1, k + 1)]
+        if any(r is None or r.shape != rows.shape for r in around):
+            qd = np.full_like(rows, math.nan)
+        else:
+            qd = take_over.row_velocities(around[0], rows, around[1], t_s[k - 1:k + 2])
+        limits = pipe.robot.limits
+        with np.errstate(invalid='ignore'):
+            d = bounds.wrapped(np.array(targets)[:, None, :] - rows)
+            known = ~np.isnan(d) & ~np.isnan(qd)
+            # an unknown joint moves 0, so it bounds nothing; less a micro-unit of round-off
+            d = np.where(np.isnan(d), 0.0, np.sign(d) * np.fmax(np.abs(d) - 1e-6, 0.0))
+            # every joint may be a whole turn from the row (partial_ik's promise)
+            times = take_over.joint_times_s(d, qd, limits,
+                                            np.full(rows.shape[-1], 2.0 * math.pi))
+        per_row = np.max(times, axis=-1)
+        per_row[np.min(rows, axis=-1) == math.inf] = math.inf  # a branch without solution
+        return per_row, known
 
     def surely_late(self, pgs: Sequence[ProjectedGrasp], start: StartState,
                     grasps: FloatArray | None = None) -> NDArray[np.bool_]:

@@ -122,10 +122,11 @@ def ruckig_motion(q0: FloatArray, q1: FloatArray, limits: JointLimits, dt_s: flo
 
 def ruckig_duration_s(q0: FloatArray, q1: FloatArray, limits: JointLimits,
                       qd1: FloatArray | None = None, qdd1: FloatArray | None = None,
-                      straight: bool = False) -> float | str:
+                      straight: bool = False, qd0: FloatArray | None = None,
+                      qdd0: FloatArray | None = None) -> float | str:
     """The duration of :func:`ruckig_motion` (same arguments, same reasons) without sampling
     it: lets a caller reject a motion that is too slow before paying for its samples."""
-    traj = _calculate(q0, q1, limits, qd1, qdd1, straight)
+    traj = _calculate(q0, q1, limits, qd1, qdd1, straight, qd0, qdd0)
     return traj if isinstance(traj, str) else float(traj.duration)
 
 
