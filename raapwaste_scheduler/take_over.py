@@ -60,11 +60,11 @@ def lift_states(solutions: Callable[[int], Sequence[FloatArray]], k: int, t_s: F
     last = len(t_s) - 1
     reach = min(reach, 1) if not 2 <= k <= last - 2 else min(reach, 2)
     if k == last or reach == 0:  # (a solution a turn from another adds nothing here)
-        here = tuple(solutions(k))
-        if not here:
+        at_k = tuple(solutions(k))
+        if not at_k:
             return ()
-        still = np.zeros_like(here[0]) if k == last else np.full_like(here[0], math.nan)
-        return tuple(LiftState(q, still, still) for q in here)
+        still = np.zeros_like(at_k[0]) if k == last else np.full_like(at_k[0], math.nan)
+        return tuple(LiftState(q, still, still) for q in at_k)
     here = _distinct(solutions(k), multi_turn)
     if not here:
         return ()
