@@ -68,7 +68,6 @@ _CACHE_MAX = 50_000
 """Entries past which the per-projection cache is dropped whole, whatever their times."""
 
 
-
 def _fail(stage: Stage, reason: str, pg: ProjectedGrasp | None = None) -> PlanFailure:
     """A stage's failure, for ``pg`` when given (its object and projection time)."""
     if pg is None:
