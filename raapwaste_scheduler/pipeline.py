@@ -540,8 +540,9 @@ class PickPlacePipeline:
             self._multi_turn, (poses - 1) // 2))
 
     def _lift_solutions(self, pg: ProjectedGrasp) -> Callable[[int], tuple[FloatArray, ...]]:
-        """Every IK solution of the lift's pose at a sample (the take-over's and the end's
-        from their caches)."""
+        """Every IK solution of the lift's pose at a sample, cached per projected pose and
+        sample (the take-over's and the end's are the stages' own): the 5-pose states reuse
+        the 3-pose states' poses."""
         _, dx, dz = self.retreat_path
         known = {self.take_over_index: self.take_over_ik, len(dx) - 1: self.retreat_end_ik}
 
@@ -549,7 +550,8 @@ class PickPlacePipeline:
             solve = known.get(i)
             if solve is not None:
                 return solve(pg).solutions
-            return self.robot.ik(lifted(pg.conveyor_T_grasp, dx[i], dz[i])).solutions
+            return self.cached(f'lift_ik_{i}', pg, lambda: self.robot.ik(
+                lifted(pg.conveyor_T_grasp, dx[i], dz[i]))).solutions
         return solutions
 
     # -- the whole pipeline -------------------------------------------------------------------

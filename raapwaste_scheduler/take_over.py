@@ -221,5 +221,5 @@ def _other_turns_s(state: LiftState, q_above: FloatArray, limits: JointLimits,
         return math.inf
     d = bounds.wrapped(q_above - state.q)
     far = np.where(d >= 0.0, d - 2.0 * math.pi, d + 2.0 * math.pi)
-    times = bounds.rest_to_speed_s(far, state.qd, limits, 1e-6, SPEED_TOL_RPS)
+    times = joint_times_s(far, state.qd, limits, np.full_like(far, math.nan))
     return float(np.min(times[multi_turn]))

@@ -109,6 +109,7 @@ def test_the_transfer_bound_never_exceeds_ruckig_from_any_lift_like_state() -> N
                          np.array([200.0, 200.0]))
     turn = np.array([True, False])
     rng = np.random.default_rng(5)
+    compared = 0
     for _ in range(200):
         q = rng.uniform(-2.5, 2.5, 2)
         qd, qdd = rng.uniform(-1.0, 1.0, 2), rng.uniform(-3.0, 3.0, 2)
@@ -122,3 +123,5 @@ def test_the_transfer_bound_never_exceeds_ruckig_from_any_lift_like_state() -> N
             duration = tj.ruckig_duration_s(start, goal, limits, qd0=qd, qdd0=qdd)
             if isinstance(duration, float):
                 assert bound <= duration + 1e-9
+                compared += 1
+    assert compared > 200  # Ruckig solved most of them: the comparison is not empty
