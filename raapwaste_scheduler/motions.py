@@ -110,11 +110,16 @@ class Draft:
     """The direct motion; None when Ruckig could not make it (the planner will)."""
     place: PlaceMotion
     duration_s: float
-    """The plan's duration if the direct pre-place motion is free and the release is not in
-    passing, else a lower bound (a release in passing counted as taking no time)."""
+    """The plan's duration if the pre-place motion is free (with the gripper's dwell after it,
+    when ``release`` is known), else a lower bound (a release in passing counted as taking no
+    time)."""
     full_retreat: JointSamples | None = None
     """The whole lift to rest when ``retreat`` is its blended cut (the fallback if the moving
     transfer collides); None when ``retreat`` is the whole lift."""
+    release: tuple[float | None, PlaceMotion] | None = None
+    """The release in passing along ``pre_place`` (its command time and the place motion
+    after it: :meth:`~raapwaste_scheduler.pipeline.PickPlacePipeline.release_in_passing`),
+    when the draft's duration counts it; None when it does not."""
 
 
 class ToolPath(NamedTuple):

@@ -633,13 +633,25 @@ class PickPlacePipeline:
         if pre is None:
             direct = self.direct_pre_place(lift.q[-1], place.q_above)
             pre = direct if isinstance(direct, JointSamples) else None
-        # without the direct motion, the pre-place bound the planner's path cannot beat
-        tail = pre.duration_s if pre is not None else \
-            self.pre_place_bound_s(pg, place)
-        duration = (pg.t_s - self.config.descent_duration_s - start.t_s +
-                    track.duration_s + lift.duration_s + tail + place.floor_s)
+        head_s = pg.t_s - self.config.descent_duration_s - start.t_s + track.duration_s
+        if pre is None:  # the pre-place bound the planner's path cannot beat
+            duration = head_s + lift.duration_s + self.pre_place_bound_s(pg, place) + \
+                place.floor_s
+            return Draft(pg, start, reach, delay, approach, track, lift, None, place, duration,
+                         full_lift)
+        duration = head_s + lift.duration_s + pre.duration_s + place.floor_s
+        release = None
+        if place.in_passing and full_lift is not None:
+            # The gripper's dwell after this transfer counts when the verification keeps it;
+            # if the transfer collides, the whole lift and a rest-to-rest motion replace it,
+            # with a dwell of their own (at least none).
+            fallback_s = head_s + full_lift.duration_s + self._rest_to_rest_bound_s(
+                [full_lift.q[-1]], place.q_above)
+            if fallback_s > duration:
+                release = self.release_in_passing(self.bin_for(pg), pre, place)
+                duration = min(duration + release[1].duration_s, fallback_s)
         return Draft(pg, start, reach, delay, approach, track, lift, pre, place, duration,
-                     full_lift)
+                     full_lift, release)
 
     def verify(self, draft: Draft, rule: str = '') -> ManipulationPlan | PlanFailure:
         """Collision checks of the draft's motions (approach, tracking, retreat, pre-place;
@@ -671,7 +683,8 @@ class PickPlacePipeline:
         if isinstance(pre, PlanFailure):
             return pre
         bin_name = self.bin_for(pg)
-        release_at_s, place = self.release_in_passing(bin_name, pre, draft.place)
+        release_at_s, place = draft.release if draft.release is not None and \
+            pre is draft.pre_place else self.release_in_passing(bin_name, pre, draft.place)
         return assemble_plan(self.robot, self.config, bin_name, pg, draft.start,
                              draft.delay_s, rule, (draft.approach, draft.tracking, lift, pre),
                              place, release_at_s)

@@ -94,3 +94,47 @@ def test_a_blended_transfer_that_collides_falls_back_to_the_whole_lift_at_rest()
     assert retreat.duration_s == pytest.approx(at_rest.duration_s)
     assert np.max(np.abs(retreat.points[-1].velocities)) < 1e-9  # at rest
     assert plan_limit_violation(plan, sched.robot.joint_names, sched.robot.limits) is None
+
+
+def _drafts_and_plans(sched: Any) -> list[tuple[Any, ManipulationPlan]]:
+    c = sched.config
+    start = StartState(sched.robot.home, 0.0)
+    out = []
+    for pg in project(grasp(1, -0.3, 0.0), projection_times(c.min_lead_s, c.projection_count,
+                                                            c.projection_step_s),
+                      c.belt_speed_mps):
+        draft = sched.pipeline.draft(pg, start)
+        if isinstance(draft, PlanFailure):
+            continue
+        plan = sched.pipeline.verify(draft)
+        if isinstance(plan, ManipulationPlan):
+            out.append((draft, plan))
+    return out
+
+
+@pytest.mark.parametrize('collides', [False, True], ids=['free', 'transfer-collides'])
+@pytest.mark.parametrize('name', ['ur5e', 'delta', 'gantry'])
+def test_a_draft_counts_the_grippers_dwell_after_its_transfer_and_still_bounds_the_plan(
+        name: str, collides: bool) -> None:
+    """With the release in passing, the dwell the gripper still needs after the blended
+    transfer is in the draft's duration: the plan takes exactly as long when its transfer is
+    free; when it collides, the whole lift and a rest-to-rest transfer replace it, and the
+    draft still bounds that plan from below."""
+    sched = scheduler(name, rule='spt', retreat_blend_fraction=0.5, release_in_passing=True,
+                      place_drop_height_m=0.0)
+    if collides:
+        check = sched.pipeline._check_collision
+
+        def moving_transfer_collides(stage: Stage, samples: Any, pg: Any) -> Any:
+            if stage is Stage.PRE_PLACE and abs(samples.qd[0]).max() > 0.1:
+                return PlanFailure(stage, 'collides (test)')
+            return check(stage, samples, pg)
+
+        sched.pipeline._check_collision = moving_transfer_collides  # type: ignore[method-assign]
+    pairs = _drafts_and_plans(sched)
+    assert pairs, 'the grasp must have plans'
+    for draft, plan in pairs:
+        assert draft.duration_s <= plan.duration_s + 1e-9
+        if not collides:
+            assert draft.release is not None
+            assert plan.duration_s == pytest.approx(draft.duration_s, abs=1e-9)
