@@ -94,9 +94,9 @@ def _segment(name: SegmentName, part: JointSamples, t0_s: float, plan_start_s: f
     that starts a trajectory at its stamp keeps the segments on the plan's timeline)."""
     t_s = part.t_s + t0_s
     t_first = float(t_s[0])
-    points = tuple(TrajectoryPoint(float(t_s[i]) - t_first, tuple(map(float, part.q[i])),
-                                   tuple(map(float, part.qd[i])), tuple(map(float, part.qdd[i])))
-                   for i in range(len(t_s)))
+    points = tuple(TrajectoryPoint(t - t_first, tuple(q), tuple(qd), tuple(qdd))
+                   for t, q, qd, qdd in zip(t_s.tolist(), part.q.tolist(), part.qd.tolist(),
+                                            part.qdd.tolist()))
     return Segment(name.value, t_first, Trajectory(joint_names, points, plan_start_s + t_first),
                    command)
 

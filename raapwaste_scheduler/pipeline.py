@@ -425,16 +425,18 @@ class PickPlacePipeline:
         still = np.repeat(np.asarray(q, dtype=float)[None, :], len(t_s), axis=0)
         return JointSamples(t_s, still, np.zeros_like(still), np.zeros_like(still))
 
-    def release_in_passing(self, bin_name: str, transfer: JointSamples,
-                           place: PlaceMotion) -> tuple[float | None, PlaceMotion]:
+    def release_in_passing(self, bin_name: str, transfer: JointSamples, place: PlaceMotion,
+                           dwell_only: bool = False) -> tuple[float | None, PlaceMotion]:
         """When the release is commanded along ``transfer`` (None: at its end, as ``place``
         has it), and the place motion after the transfer: the dwell the gripper still needs
-        at rest, if any."""
+        at rest, if any. With ``dwell_only``, the command time is exact only where that
+        dwell is not none (the search stops at a command early enough to leave none)."""
         if not place.in_passing:
             return None, place
         c_s = release_command_s(self.robot, transfer, self._openings[bin_name],
                                 self.robot.gripper.letting_go_s,
-                                self.config.release_timing_tolerance_s)
+                                self.config.release_timing_tolerance_s,
+                                transfer.duration_s - self.release_s if dwell_only else -math.inf)
         dwell_s = max(0.0, c_s + self.release_s - transfer.duration_s)
         if dwell_s >= self.release_s - 1e-9:
             return None, place
@@ -648,8 +650,10 @@ class PickPlacePipeline:
             fallback_s = head_s + full_lift.duration_s + self._rest_to_rest_bound_s(
                 [full_lift.q[-1]], place.q_above)
             if fallback_s > duration:
-                release = self.release_in_passing(self.bin_for(pg), pre, place)
+                release = self.release_in_passing(self.bin_for(pg), pre, place, dwell_only=True)
                 duration = min(duration + release[1].duration_s, fallback_s)
+                if release[0] is not None and release[1].duration_s <= 0.0:
+                    release = None  # no dwell: the verification finds the earliest command
         return Draft(pg, start, reach, delay, approach, track, lift, pre, place, duration,
                      full_lift, release)
 

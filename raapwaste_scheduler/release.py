@@ -100,12 +100,17 @@ def tcp_state(robot: RobotModel, samples: JointSamples, t_s: float
 
 
 def release_command_s(robot: RobotModel, transfer: JointSamples, opening: Opening,
-                      let_go_s: tuple[float, float], tolerance_s: float) -> float:
+                      let_go_s: tuple[float, float], tolerance_s: float,
+                      enough_s: float = -math.inf) -> float:
     """The earliest sample time along ``transfer`` (a motion that ends at rest above the bin)
     at which the release may be commanded: the piece, let go anywhere from ``let_go_s[0]`` to
     ``let_go_s[1]`` after the command, ± the tolerance, lands inside ``opening`` for that
     sample and every later one. The transfer's end when no earlier sample does (a release at
-    rest, as without release in passing)."""
+    rest, as without release in passing).
+
+    The search stops at the first such sample at or before ``enough_s``: what needs only to
+    know whether the command can come that early (the gripper's dwell after the transfer is
+    then none) gets a later sample than the earliest."""
     end_s = transfer.duration_s
     low, high = let_go_s[0] - tolerance_s, let_go_s[1] + tolerance_s
     after = np.linspace(low, high, max(3, math.ceil((high - low) / _DETACH_STEP_S) + 1))
@@ -116,4 +121,6 @@ def release_command_s(robot: RobotModel, transfer: JointSamples, opening: Openin
         if not all(lands_inside(opening, *tcp_state(robot, transfer, float(t))) for t in moving):
             break
         best = float(t_cmd)
+        if best <= enough_s:
+            break
     return best

@@ -136,5 +136,4 @@ def test_a_draft_counts_the_grippers_dwell_after_its_transfer_and_still_bounds_t
     for draft, plan in pairs:
         assert draft.duration_s <= plan.duration_s + 1e-9
         if not collides:
-            assert draft.release is not None
             assert plan.duration_s == pytest.approx(draft.duration_s, abs=1e-9)
