@@ -63,11 +63,8 @@ def test_the_moving_start_bound_never_exceeds_ruckigs_duration_from_any_state() 
         assert bound <= motion.duration_s + 1e-9
 
 
-def test_a_blended_transfer_that_collides_falls_back_to_the_whole_lift_at_rest() -> None:
-    """When the moving transfer collides, the plan lifts all the way to rest and transfers
-    from there: the lift at rest of the unblended plan, within limits."""
-    sched = scheduler('ur5e', rule='spt', retreat_blend_fraction=0.5)
-    pipe = sched.pipeline
+def _refuse_moving_transfers(pipe: Any) -> list[Any]:
+    """Make every transfer that starts moving collide; the list of those refused."""
     check = pipe._check_collision
     refused = []
 
@@ -77,7 +74,16 @@ def test_a_blended_transfer_that_collides_falls_back_to_the_whole_lift_at_rest()
             return PlanFailure(stage, 'collides (test)')
         return check(stage, samples, pg)
 
-    pipe._check_collision = moving_transfer_collides  # type: ignore[method-assign]
+    pipe._check_collision = moving_transfer_collides
+    return refused
+
+
+def test_a_blended_transfer_that_collides_falls_back_to_the_whole_lift_at_rest() -> None:
+    """When the moving transfer collides, the plan lifts all the way to rest and transfers
+    from there: the lift at rest of the unblended plan, within limits."""
+    sched = scheduler('ur5e', rule='spt', retreat_blend_fraction=0.5)
+    pipe = sched.pipeline
+    refused = _refuse_moving_transfers(pipe)
     c = sched.config
     start = StartState(sched.robot.home, 0.0)
     for pg in project(grasp(1, -0.3, 0.0), projection_times(c.min_lead_s, c.projection_count,
@@ -122,16 +128,9 @@ def test_a_draft_counts_the_grippers_dwell_after_its_transfer_and_still_bounds_t
     draft still bounds that plan from below."""
     sched = scheduler(name, rule='spt', retreat_blend_fraction=0.5, release_in_passing=True,
                       place_drop_height_m=0.0)
-    if collides:
-        check = sched.pipeline._check_collision
-
-        def moving_transfer_collides(stage: Stage, samples: Any, pg: Any) -> Any:
-            if stage is Stage.PRE_PLACE and abs(samples.qd[0]).max() > 0.1:
-                return PlanFailure(stage, 'collides (test)')
-            return check(stage, samples, pg)
-
-        sched.pipeline._check_collision = moving_transfer_collides  # type: ignore[method-assign]
+    refused = _refuse_moving_transfers(sched.pipeline) if collides else []
     pairs = _drafts_and_plans(sched)
+    assert bool(refused) == collides
     assert pairs, 'the grasp must have plans'
     for draft, plan in pairs:
         assert draft.duration_s <= plan.duration_s + 1e-9
