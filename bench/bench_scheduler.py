@@ -81,7 +81,7 @@ def bench_decisions(robot_name: str, rule: str, n: int, k: int, repeats: int,
     latencies: list[float] = []
     cpu_ms: list[float] = []
     stages: Counter[str] = Counter()
-    planned = evaluated = 0
+    planned = evaluated = verified = 0
     for _ in range(repeats):
         sched.queue.clear()
         sched.pipeline.clear_cache()
@@ -96,6 +96,7 @@ def bench_decisions(robot_name: str, rule: str, n: int, k: int, repeats: int,
         stages.update(stats.stage_time_s)
         planned += int(hasattr(plan, 'segments'))
         evaluated += stats.candidates_evaluated
+        verified += stats.plans_verified
     total = sum(stages.values()) or 1.0
     median = statistics.median(latencies)
     target = TARGET_MEDIAN_MS.get(rule) if (n, k) == (TARGET['n'], TARGET['k']) else None
@@ -104,6 +105,7 @@ def bench_decisions(robot_name: str, rule: str, n: int, k: int, repeats: int,
             'median_ms': median, 'p95_ms': percentile(latencies, 95),
             'median_cpu_ms': statistics.median(cpu_ms), 'target_ms': target,
             'plans': planned, 'pipelines_per_decision': evaluated / repeats,
+            'verified_per_decision': verified / repeats,
             'stage_share': {s: round(t / total, 3) for s, t in sorted(stages.items())},
             'target_met': median <= target if target is not None else None}
 
@@ -208,12 +210,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f'gripper {args.gripper}; load average (1, 5, 15 min): {load_before} before, '
           f'{load_after} after ({os.cpu_count()} cores)')
     print(f'{"robot":7} {"rule":9} {"n":>3} {"k":>3} {"median ms":>10} {"p95 ms":>8} '
-          f'{"CPU ms":>7} {"plans":>6} {"pipelines":>9}  stage share')
+          f'{"CPU ms":>7} {"plans":>6} {"pipelines":>9} {"verified":>8}  stage share')
     for r in rows:
         share = ' '.join(f'{s}={v:.0%}' for s, v in r['stage_share'].items())
         print(f'{r["robot"]:7} {r["rule"]:9} {r["n"]:3d} {r["k"]:3d} {r["median_ms"]:10.2f} '
               f'{r["p95_ms"]:8.2f} {r["median_cpu_ms"]:7.2f} {r["plans"]:3d}/{r["repeats"]:<2d} '
-              f'{r["pipelines_per_decision"]:9.1f}  {share}')
+              f'{r["pipelines_per_decision"]:9.1f} {r["verified_per_decision"]:8.1f}  {share}')
     for line in target_lines(rows):
         print(line)
     for p in parallel:

@@ -176,6 +176,7 @@ def diagnostics_msg(name: str, stamp_s: float, queue_size: int, stats: DecisionS
             'rule': stats.rule, 'last.queue_size': stats.queue_size,
             'last.candidates_evaluated': stats.candidates_evaluated,
             'last.bounds_evaluated': stats.bounds_evaluated,
+            'last.plans_verified': stats.plans_verified,
             'last.decision_latency_s': f'{stats.latency_s:.6f}',
             'last.pruned': stats.pruned,
             **{f'last.failures.{s.value}': n for s, n in stats.failures_by_stage.items()}})

@@ -89,6 +89,7 @@ class Evaluator:
         self._map = mapper
         self.bounds_evaluated = 0
         self.candidates_evaluated = 0
+        self.plans_verified = 0
         self.failures: Counter[Stage] = Counter()
         self.first_failures: dict[int, PlanFailure] = {}
         self.stage_time_s: dict[str, float] = defaultdict(float)
@@ -212,6 +213,7 @@ class Evaluator:
                                               draft))
             else:
                 assert isinstance(item, Draft)
+                self.plans_verified += 1
                 plan = self._timed('verify', functools.partial(pipe.verify, item, self.rule))
                 if isinstance(plan, PlanFailure):
                     self._failed(plan)

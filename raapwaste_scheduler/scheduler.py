@@ -57,6 +57,8 @@ class DecisionStats:
     projections: int
     bounds_evaluated: int
     candidates_evaluated: int
+    plans_verified: int = 0
+    """Drafts the best-first search collision-checked (the costliest stage)."""
     failures_by_stage: dict[Stage, int] = field(default_factory=dict)
     latency_s: float = 0.0
     stage_time_s: dict[str, float] = field(default_factory=dict)
@@ -231,6 +233,7 @@ class Scheduler:
             projections=0 if ev is None else sum(len(o.projections) for o in ev.objects),
             bounds_evaluated=0 if ev is None else ev.bounds_evaluated,
             candidates_evaluated=0 if ev is None else ev.candidates_evaluated,
+            plans_verified=0 if ev is None else ev.plans_verified,
             failures_by_stage={} if ev is None else dict(ev.failures),
             latency_s=time.perf_counter() - t0,
             stage_time_s={} if ev is None else dict(ev.stage_time_s), chosen_object=chosen)
