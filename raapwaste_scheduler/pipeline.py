@@ -636,14 +636,11 @@ class PickPlacePipeline:
             direct = self.direct_pre_place(lift.q[-1], place.q_above)
             pre = direct if isinstance(direct, JointSamples) else None
         head_s = pg.t_s - self.config.descent_duration_s - start.t_s + track.duration_s
-        if pre is None:  # the pre-place bound the planner's path cannot beat
-            duration = head_s + lift.duration_s + self.pre_place_bound_s(pg, place) + \
-                place.floor_s
-            return Draft(pg, start, reach, delay, approach, track, lift, None, place, duration,
-                         full_lift)
-        duration = head_s + lift.duration_s + pre.duration_s + place.floor_s
+        # without the direct motion, the pre-place bound the planner's path cannot beat
+        tail_s = pre.duration_s if pre is not None else self.pre_place_bound_s(pg, place)
+        duration = head_s + lift.duration_s + tail_s + place.floor_s
         release = None
-        if place.in_passing and full_lift is not None:
+        if pre is not None and place.in_passing and full_lift is not None:
             # The gripper's dwell after this transfer counts when the verification keeps it;
             # if the transfer collides, the whole lift and a rest-to-rest motion replace it,
             # with a dwell of their own (at least none).
