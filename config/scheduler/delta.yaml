@@ -8,3 +8,10 @@ raapwaste_scheduler:
     # cylinder (0.15 s does too; 0.2 s leaves a margin for the payload).
     descent_duration_s: 0.2
     retreat_duration_s: 0.2
+    # The first contact a decision considers, after the plan's start (scheduler.yaml: 0.6 s,
+    # the UR5e's 0.45 s descent and a margin). The delta's approach from a chute takes
+    # 0.21-0.32 s with its 0.2 s descent, so 0.6 s kept it waiting above the chute ~0.3 s a
+    # cycle. 0.3 s: headless, PR 60, seed 1, 600 s, ST 39.5 -> 44.3/min (0.45 s gives the same
+    # picks: the approach, not the lead, decides them); the UR5e and the gantry gain nothing
+    # from a lower lead (their approaches are longer).
+    min_lead_s: 0.3
