@@ -1,13 +1,14 @@
 """A trial in pictures: the timeline PNG and ST and SR over sim time, from a report's
 ``timeline`` section (:mod:`raapwaste_sim.timeline`).
 
-``timeline.png``: above, the pieces, packed into as few lanes as their pickable windows allow
-(a bar per window, coloured by material; a piece that never came in reach is a tick at its
-spawn), with a green triangle where it was grasped, a red cross where a grasp missed it, a
-square where it landed in a bin (filled: its material's bin; hollow: the wrong one), an orange
-triangle where it was dropped, and a black X where it rode off the belt's end. Below, one lane
-per robot of the line: its segments as the executor sent them (approach, tracking, retreat,
-transfer to the bin, release). ``metrics.png``: ST and SR over sim time.
+``timeline.png``: above, the pieces, packed into as few lanes as their pickable windows allow (a
+bar per window, coloured by material; a piece that never came in reach is a tick at its spawn),
+with a green triangle where it was grasped, a red cross where a grasp missed it, a square where it
+landed in a bin (filled: its material's bin; hollow: the wrong one), an orange triangle where it
+was dropped, an orange diamond where it was pushed into a bin without a grasp, and a black X where
+it rode off the belt's end. Below, one lane per robot of the line: its segments as the executor
+sent them (approach, tracking, retreat, transfer to the bin, release). ``metrics.png``: ST and SR
+over sim time.
 
 Long trials are cut into rows of ``ROW_S`` sim seconds, so a 600 s trial stays readable on a
 page: a 0.4 s tracking segment is still a visible bar.
@@ -104,6 +105,8 @@ def _draw_row(ax: Axes, timeline: Mapping[str, Any], t0: float, t1: float,
                     markerfacecolor='#1a9641' if right else 'none')
         elif end == 'dropped' and end_t is not None:
             ax.plot([end_t], [y], marker='v', color='#fd8d3c', markersize=6, zorder=4)
+        elif end == 'pushed_into_bin' and end_t is not None:
+            ax.plot([end_t], [y], marker='D', color='#fd8d3c', markersize=5, zorder=4)
         elif end == 'left_belt':
             ax.plot([span[1]], [y], marker='X', color='black', markersize=7, zorder=4)
     for robot in timeline['robots']:
@@ -158,6 +161,8 @@ def draw_timeline(report: Mapping[str, Any], path: Path, row_s: float = ROW_S) -
                 Line2D([], [], marker='s', color='#1a9641', markerfacecolor='none', ls='',
                        label='wrong bin'),
                 Line2D([], [], marker='v', color='#fd8d3c', ls='', label='dropped'),
+                Line2D([], [], marker='D', color='#fd8d3c', ls='',
+                       label='pushed into a bin, never grasped'),
                 Line2D([], [], marker='X', color='black', ls='',
                        label='lost: out of reach, off the belt')]
     handles += [Patch(color=SEGMENT_COLOURS[k], label=k) for k in

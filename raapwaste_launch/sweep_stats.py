@@ -16,7 +16,7 @@ from typing import Any
 
 COUNT_KEYS = ('spawned', 'detected', 'plan_executed', 'approached', 'grasped',
               'placed_correct', 'placed_wrong', 'missed', 'dropped', 'fell_off_belt',
-              'left_belt', 'on_belt_at_end', 'held_at_end')
+              'pushed_into_bin', 'left_belt', 'on_belt_at_end', 'held_at_end')
 COLUMNS = ('robot', 'gripper', 'rule', 'placement_rate_per_min', 'seed', 'duration_s', 'mode',
            'st_per_min', 'sr_pct', 'gs_pct', 'bound_per_min', 'efficiency', *COUNT_KEYS,
            'picked_twice', 'wall_s', 'real_time_factor', 'error')

@@ -181,7 +181,8 @@ def _counts_msg(name: str, c: Counts) -> MaterialCounts:
         material=name, spawned=c.spawned, detected=c.detected, planned=c.plan_executed,
         approached=c.approached, grasped=c.grasped, placed_correct=c.placed_correct,
         placed_wrong_bin=c.placed_wrong, missed=c.missed, dropped=c.dropped,
-        left_belt=c.left_belt, fell_off_belt=c.fell_off_belt, on_belt_at_end=c.on_belt_at_end,
+        left_belt=c.left_belt, fell_off_belt=c.fell_off_belt,
+        pushed_into_bin=c.pushed_into_bin, on_belt_at_end=c.on_belt_at_end,
         held_at_end=c.held_at_end)
 
 

@@ -12,11 +12,12 @@ Definitions (DESIGN.md, the paper), read on ground truth only:
   not attribute to any object (id -1) counts as one approached, not grasped, object.
 
 Counts behind each number: spawned, detected, plan executed, approached, grasped, missed
-(approached, never grasped). And where each spawned piece ended, in exactly one bucket:
-placed correctly, placed in the wrong bin, dropped (fell after a grasp), fell off the belt (never
-grasped), left the belt, still on the belt at the end, held at the end (or released and not yet
-landed). ``spawned`` equals the sum of those buckets in every report (:meth:`Counts.unaccounted`
-is 0).
+(approached, never grasped). And where each spawned piece ended, in exactly one bucket: placed
+correctly, placed in the wrong bin, dropped (fell after a grasp), fell off the belt (never
+grasped), pushed into a bin (reached one, any, without ever being grasped: not sorted, and no plan
+carried it there), left the belt, still on the belt at the end, held at the end (or released and
+not yet landed). ``spawned`` equals the sum of those buckets in every report
+(:meth:`Counts.unaccounted` is 0).
 
 The events are trusted only as far as they tell one consistent story per piece the sim spawned.
 An event of a piece never spawned, a second SPAWNED, an event after the piece's end, a grasp of a
@@ -51,6 +52,7 @@ class Fate(Enum):
     PLACED_WRONG = 'placed_wrong'
     DROPPED = 'dropped'
     FELL_OFF_BELT = 'fell_off_belt'
+    PUSHED_INTO_BIN = 'pushed_into_bin'
     LEFT_BELT = 'left_belt'
 
     @property
@@ -74,6 +76,9 @@ class Counts:
     placed_wrong: int = 0
     dropped: int = 0
     fell_off_belt: int = 0
+    pushed_into_bin: int = 0
+    """Reached a bin without ever being grasped: knocked off the belt by a robot or another
+    piece. Neither sorted (ST) nor a plan executed (SR), whichever bin it is."""
     left_belt: int = 0
     on_belt_at_end: int = 0
     held_at_end: int = 0
@@ -240,6 +245,8 @@ class MetricsAccumulator:
             self._fate[oid] = Fate.HELD
         elif kind is EventKind.RELEASED:
             self._released.add(oid)  # in the HELD bucket until it lands
+        elif kind is EventKind.PLACED and oid not in self._grasped:
+            self._fate[oid] = Fate.PUSHED_INTO_BIN
         elif kind is EventKind.PLACED:
             material = self._material.get(oid)
             right = material is not None and event.bin_name in self._bins[material]

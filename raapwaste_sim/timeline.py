@@ -4,9 +4,10 @@ The report's ``timeline`` section (:func:`raapwaste_sim.metrics.report_document`
 holds what the timeline PNG draws (:mod:`raapwaste_launch.report_plots`):
 
 - ``pieces``: per piece the sim spawned, its material, when it was spawned, when it was
-  grasped and missed, how it ended (``placed``, ``dropped``, ``left_belt``, or ``''``: still in
-  the cell at the end) and when, and per robot its *pickable window*: the sim-time interval in
-  which its centre, riding the belt, lies in that robot's workspace for a top-down grasp;
+  grasped and missed, how it ended (``placed``, ``pushed_into_bin``: in a bin it was never
+  grasped, ``dropped``, ``left_belt``, or ``''``: still in the cell at the end) and when, and
+  per robot its *pickable window*: the sim-time interval in which its centre, riding the belt,
+  lies in that robot's workspace for a top-down grasp;
 - ``robots``: a list (one entry today; a line of robots later), each with its name and the
   segments of the plans its executor began: name, start and end in sim time, object id;
 - ``samples``: ST and SR over sim time (``t_s``, ``st_per_min``, ``sr_pct``).
@@ -122,8 +123,9 @@ class TimelineRecorder:
         elif event.kind is EventKind.MISSED:
             piece.missed_t_s.append(event.t_s)
         elif event.kind in _ENDS:
-            piece.end, piece.end_t_s, piece.bin_name = _ENDS[event.kind], event.t_s, \
-                event.bin_name
+            pushed = event.kind is EventKind.PLACED and not piece.grasped_t_s
+            piece.end = 'pushed_into_bin' if pushed else _ENDS[event.kind]
+            piece.end_t_s, piece.bin_name = event.t_s, event.bin_name
 
     def add_plan(self, robot: str, plan: Plan) -> None:
         """A plan ``robot``'s executor began: its segments, each from its trajectory's start

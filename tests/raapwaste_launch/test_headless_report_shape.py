@@ -69,8 +69,8 @@ def test_the_live_metrics_carry_every_terminal_bucket() -> None:
               SimEvent(5.0, EventKind.GRASPED, 1, Material.STONE),
               SimEvent(6.0, EventKind.DROPPED, 3, Material.STONE)]
     msg = metrics_msg(compute_metrics(events, [1, 2, 3], 60.0, {}), 60.0)
-    buckets = ('placed_correct', 'placed_wrong_bin', 'dropped', 'fell_off_belt', 'left_belt',
-               'on_belt_at_end', 'held_at_end')
+    buckets = ('placed_correct', 'placed_wrong_bin', 'dropped', 'fell_off_belt',
+               'pushed_into_bin', 'left_belt', 'on_belt_at_end', 'held_at_end')
     for counts in (msg.total, *msg.per_material):
         assert counts.spawned == sum(getattr(counts, b) for b in buckets), counts.material
     assert (msg.total.held_at_end, msg.total.on_belt_at_end, msg.total.fell_off_belt) == (1, 1, 1)

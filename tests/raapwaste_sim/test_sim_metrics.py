@@ -67,6 +67,24 @@ def test_knocked_off_objects_are_not_drops() -> None:
     assert report.totals.dropped == 0 and report.totals.fell_off_belt == 1
 
 
+def test_a_piece_pushed_into_a_bin_without_a_grasp_is_neither_sorted_nor_a_plan() -> None:
+    # 0 knocked off the belt into its own bin, 1 into another: no robot carried either there
+    events = [ev(0, EventKind.SPAWNED, 0, S), ev(0, EventKind.SPAWNED, 1, W),
+              ev(5, EventKind.PLACED, 0, S, 'stone'), ev(6, EventKind.PLACED, 1, W, 'stone'),
+              ev(7, EventKind.GRASPED, 1, W)]
+    acc = MetricsAccumulator()
+    acc.add_events(events)
+    for oid in (0, 1):
+        acc.add_detection(oid)
+    report = acc.report(60.0)
+    t = report.totals
+    assert (t.pushed_into_bin, t.placed_correct, t.placed_wrong, t.plan_executed) == (2, 0, 0, 0)
+    assert (report.st_per_min, report.sr_percent) == (0.0, 0.0)
+    assert t.unaccounted == 0 and report.rejected == {
+        Rejected.AFTER_END.value: 1}  # nothing grasps a piece already in a bin
+    assert acc.per_robot(['robot1'], 60.0)['robot1']['placed_wrong_bin'] == 0
+
+
 def test_empty_trial_reports_zeros_not_errors() -> None:
     report = MetricsAccumulator().report(0.0)
     assert (report.st_per_min, report.sr_percent, report.gs_percent) == (0.0, 0.0, 0.0)
@@ -159,5 +177,5 @@ def test_fuzzed_detections_count_only_for_spawned_pieces() -> None:
 
 def test_buckets_are_the_fates() -> None:
     assert {f.value for f in Fate} == {
-        'placed_correct', 'placed_wrong', 'dropped', 'fell_off_belt', 'left_belt',
-        'on_belt_at_end', 'held_at_end'}
+        'placed_correct', 'placed_wrong', 'dropped', 'fell_off_belt', 'pushed_into_bin',
+        'left_belt', 'on_belt_at_end', 'held_at_end'}

@@ -26,9 +26,11 @@ def _plan(start: float) -> Plan:
 def test_each_piece_has_its_story_and_each_robot_its_segments() -> None:
     recorder = TimelineRecorder(['ur5e'])
     recorder.add_events([_event(1.0, EventKind.SPAWNED, 7), _event(2.0, EventKind.SPAWNED, 8),
+                         _event(2.5, EventKind.SPAWNED, 9),
                          _event(5.0, EventKind.MISSED, 7), _event(6.0, EventKind.GRASPED, 7),
                          _event(9.0, EventKind.PLACED, 7, bin_name='bin_stone'),
                          _event(9.5, EventKind.GRASPED, 7),  # after its end: no story
+                         _event(10.0, EventKind.PLACED, 9, bin_name='bin_wood'),  # knocked in
                          _event(12.0, EventKind.LEFT_BELT, 8),
                          _event(3.0, EventKind.GRASPED, 99),  # never spawned
                          _event(4.0, EventKind.MISSED, -1)])
@@ -36,11 +38,12 @@ def test_each_piece_has_its_story_and_each_robot_its_segments() -> None:
     recorder.add_sample(5.0, 0.0, 0.0)
     doc = recorder.document(20.0, 0.35)
     pieces = {p['object_id']: p for p in doc['pieces']}  # type: ignore[union-attr]
-    assert set(pieces) == {7, 8}
+    assert set(pieces) == {7, 8, 9}
     assert pieces[7]['grasped_t_s'] == [6.0] and pieces[7]['missed_t_s'] == [5.0]
     assert (pieces[7]['end'], pieces[7]['end_t_s'], pieces[7]['bin_name']) == (
         'placed', 9.0, 'bin_stone')
     assert (pieces[8]['end'], pieces[8]['end_t_s']) == ('left_belt', 12.0)
+    assert (pieces[9]['end'], pieces[9]['bin_name']) == ('pushed_into_bin', 'bin_wood')
     assert doc['unattributed_misses_t_s'] == [4.0]
     (robot,) = doc['robots']  # type: ignore[misc]
     assert robot['name'] == 'ur5e'
