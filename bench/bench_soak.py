@@ -24,10 +24,8 @@ from typing import Any
 
 from bench.bench_trial import TopicWatch, free_domain
 from raapwaste_runtime.paths import REPO
+from raapwaste_sim.conversions import BUCKET_FIELDS as BUCKETS
 
-BUCKETS = ('placed_correct', 'placed_wrong_bin', 'dropped', 'fell_off_belt', 'pushed_into_bin',
-           'left_belt', 'on_belt_at_end', 'held_at_end')
-"""The terminal buckets of /raapwaste/metrics' counts: every spawned piece is in one."""
 INTERRUPTED = 130
 """``raapwaste run``'s exit code after the Ctrl-C that ends the soak."""
 

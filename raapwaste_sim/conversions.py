@@ -29,7 +29,7 @@ from raapwaste_sim.camera import CameraFrame, CameraIntrinsics
 from raapwaste_sim.controller import ControllerFeedback, JointTolerance, TrajectoryGoal
 from raapwaste_sim.events import EventKind, GroundTruthDetection, SimEvent
 from raapwaste_sim.gripper import GripperCommand, GripperKind, GripperState
-from raapwaste_sim.metrics import Counts, MetricsReport, headline
+from raapwaste_sim.metrics import Counts, Fate, MetricsReport, headline
 from raapwaste_sim.timeline import SegmentSpan
 from raapwaste_sim.trajectory import TrajectoryPoint
 
@@ -176,14 +176,17 @@ def feedback_msg(feedback: ControllerFeedback,
                                    velocities=feedback.error.velocities.tolist()))
 
 
+BUCKET_FIELDS: tuple[str, ...] = tuple(
+    {Fate.PLACED_WRONG: 'placed_wrong_bin'}.get(fate, fate.value) for fate in Fate)
+"""The ``MaterialCounts`` field of each terminal bucket, in :class:`Fate`'s order: every spawned
+piece is in exactly one."""
+
+
 def _counts_msg(name: str, c: Counts) -> MaterialCounts:
     return MaterialCounts(
         material=name, spawned=c.spawned, detected=c.detected, planned=c.plan_executed,
-        approached=c.approached, grasped=c.grasped, placed_correct=c.placed_correct,
-        placed_wrong_bin=c.placed_wrong, missed=c.missed, dropped=c.dropped,
-        left_belt=c.left_belt, fell_off_belt=c.fell_off_belt,
-        pushed_into_bin=c.pushed_into_bin, on_belt_at_end=c.on_belt_at_end,
-        held_at_end=c.held_at_end)
+        approached=c.approached, grasped=c.grasped, missed=c.missed,
+        **{field: getattr(c, fate.value) for fate, field in zip(Fate, BUCKET_FIELDS)})
 
 
 def metrics_msg(report: MetricsReport, t_s: float) -> SortingMetrics:

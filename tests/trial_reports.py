@@ -5,8 +5,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-BUCKETS = ('placed_correct', 'placed_wrong', 'dropped', 'fell_off_belt', 'pushed_into_bin',
-           'left_belt', 'on_belt_at_end', 'held_at_end')
+from raapwaste_sim.metrics import Fate
+
+BUCKETS = tuple(fate.value for fate in Fate)
 """Where a spawned piece ended: each in exactly one (``raapwaste_sim.metrics.Fate``)."""
 
 

@@ -61,7 +61,7 @@ def test_headless_report_matches_the_metrics_nodes_file(rclpy_context: object,
 
 def test_the_live_metrics_carry_every_terminal_bucket() -> None:
     """/raapwaste/metrics adds up as the report does: spawned = the sum of the buckets."""
-    from raapwaste_sim.conversions import metrics_msg
+    from raapwaste_sim.conversions import BUCKET_FIELDS, metrics_msg
 
     events = [SimEvent(1.0, EventKind.SPAWNED, 1, Material.STONE),
               SimEvent(1.5, EventKind.SPAWNED, 2, Material.WOOD),
@@ -69,11 +69,11 @@ def test_the_live_metrics_carry_every_terminal_bucket() -> None:
               SimEvent(5.0, EventKind.GRASPED, 1, Material.STONE),
               SimEvent(6.0, EventKind.DROPPED, 3, Material.STONE)]
     msg = metrics_msg(compute_metrics(events, [1, 2, 3], 60.0, {}), 60.0)
-    buckets = ('placed_correct', 'placed_wrong_bin', 'dropped', 'fell_off_belt',
-               'pushed_into_bin', 'left_belt', 'on_belt_at_end', 'held_at_end')
     for counts in (msg.total, *msg.per_material):
-        assert counts.spawned == sum(getattr(counts, b) for b in buckets), counts.material
+        assert counts.spawned == sum(getattr(counts, b) for b in BUCKET_FIELDS), counts.material
     assert (msg.total.held_at_end, msg.total.on_belt_at_end, msg.total.fell_off_belt) == (1, 1, 1)
+    not_buckets = {'material', 'spawned', 'detected', 'planned', 'approached', 'grasped', 'missed'}
+    assert set(msg.total.get_fields_and_field_types()) - not_buckets == set(BUCKET_FIELDS)
 
 
 def test_a_trial_whose_robot_touched_the_cell_is_not_valid() -> None:
