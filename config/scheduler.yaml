@@ -14,8 +14,9 @@ raapwaste_scheduler:
     min_lead_s: 0.6               # first contact at least this long after the start (>= descent)
     max_age_s: 20.0               # prune candidates detected longer ago
     downstream_margin_m: 0.0      # prune once past the workspace's downstream end + this
-    approach_height_m: 0.05       # pre-grasp above the grasp
+    approach_height_m: 0.05       # the descent starts this high above the grasp
     descent_duration_s: 0.45      # descent onto the moving object (per robot: config/scheduler/)
+    descent_blend_fraction: 0.0   # share of the descent the approach takes over (profiles/)
     tracking_duration_s: 0.15     # tracking at grasp height while the gripper closes (>= close time)
     retreat_height_m: 0.08        # lift after the grasp
     retreat_duration_s: 0.5       # (per robot: config/scheduler/<robot>.yaml)

@@ -21,7 +21,7 @@ from raapwaste_robots.plans import (
 )
 from raapwaste_scheduler import trajectory as tj
 from raapwaste_scheduler.config import SchedulerConfig
-from raapwaste_scheduler.motions import CollisionChecker, PlaceMotion, StartState
+from raapwaste_scheduler.motions import CollisionChecker, PlaceMotion, StartState, descent_entry
 from raapwaste_scheduler.records import ManipulationPlan, ProjectedGrasp, SegmentName
 from raapwaste_scheduler.trajectory import JointSamples
 
@@ -50,7 +50,7 @@ def assemble_plan(robot: RobotModel, config: SchedulerConfig, bin_name: str,
                                               opening_m=opening if finger else 0.0)}
     approach, track, lift, pre = motions
     place_up = place.retreat
-    contact = _split(track, config.descent_duration_s)
+    contact = _split(track, descent_entry(config).lead_s)
     release = _split(place.approach, place.release_t_s)
     pieces: list[tuple[SegmentName, tuple[JointSamples, ...], GripperAction]] = [
         (SegmentName.APPROACH, (approach,), GripperAction.NONE),

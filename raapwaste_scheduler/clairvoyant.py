@@ -17,8 +17,9 @@ scheduler, the tree and the executor are):
    retreat paths and the pre-place path are not checked, so a window is at least as wide as
    the real one.
 2. **Its start**: a plan starts at rest at a *rest state*, home or a bin's end state. From rest
-   state ``r`` the pick at ``t`` needs a start ``S <= t - min_lead_s`` and ``S <= t -
-   descent_duration_s - A``, ``A`` the pipeline's approach duration from rest at ``r`` to the
+   state ``r`` the pick at ``t`` needs a start ``S <= t - min_lead_s`` and ``S <= t - L -
+   A``, ``L`` the descent's time left at the pre-grasp (all of ``descent_duration_s`` without
+   blending) and ``A`` the pipeline's approach duration from rest at ``r`` to the
    tracking's first state (:meth:`~raapwaste_scheduler.pipeline.PickPlacePipeline.
    approach_duration_s`, the value its synchronisation test compares). *Relaxed:* by
    ``start_tolerance_s`` (a measured rest state differs from the commanded one by the tracking
@@ -284,7 +285,7 @@ def pick_options(scheduler: Scheduler, stream: Sequence[GraspCandidate], duratio
             for q in rests.q:
                 approach_s = pipe.approach_duration_s(q, head)
                 latest.append(-math.inf if isinstance(approach_s, str) else
-                              pg.t_s - max(c.min_lead_s, c.descent_duration_s + approach_s) +
+                              pg.t_s - max(c.min_lead_s, pipe.entry.lead_s + approach_s) +
                               start_tolerance_s)
             if max(latest) > -math.inf:
                 out.append(PickOption(cand.object_id, pg.t_s, rest_of[bin_name], end_s,

@@ -28,6 +28,7 @@ RANGES: dict[str, tuple[float, float]] = {
     'max_age_s': (0.1, 600.0),
     'approach_height_m': (0.0, 0.5),
     'descent_duration_s': (0.05, 5.0),
+    'descent_blend_fraction': (0.0, 0.9),
     'tracking_duration_s': (0.0, 5.0),
     'retreat_height_m': (0.0, 0.5),
     'retreat_duration_s': (0.05, 5.0),
@@ -66,8 +67,14 @@ class SchedulerConfig:
         approach from a bin (up to 1.5 s on the UR5e) after it: with 1 s (k = 10 x 0.1 s) the
         UR5e found no plan for an object just detected.
         max_age_s: Candidates detected longer ago than this are pruned.
-        approach_height_m: Pre-grasp height above the grasp.
-        descent_duration_s: Time to descend from the pre-grasp onto the object while tracking.
+        approach_height_m: Height above the grasp where the descent starts (the pre-grasp's,
+            without blending).
+        descent_duration_s: Time of the descent from ``approach_height_m`` above the object
+            onto it, while tracking.
+        descent_blend_fraction: The share of the descent's time the approach takes over: it
+            ends at the descent's moving state there (the pre-grasp), not at rest above the
+            object (0: the approach ends at the descent's top, at rest but for the belt's
+            speed).
         tracking_duration_s: Time tracking at grasp height while the gripper closes (at least
             the gripper's close time is used).
         retreat_height_m: Lift from the belt after the grasp.
@@ -109,6 +116,7 @@ class SchedulerConfig:
     max_age_s: float = 20.0
     approach_height_m: float = 0.05
     descent_duration_s: float = 0.45
+    descent_blend_fraction: float = 0.0
     tracking_duration_s: float = 0.15
     retreat_height_m: float = 0.08
     retreat_duration_s: float = 0.5

@@ -132,13 +132,37 @@ class ToolPath(NamedTuple):
     dz_m: list[float]
 
 
-def tracking_path(config: SchedulerConfig, hold_s: float) -> ToolPath:
-    """The descent from the pre-grasp onto the moving object, then the tracking at belt speed
-    for ``hold_s`` while the gripper closes."""
+class DescentEntry(NamedTuple):
+    """Where the approach hands over to the descent onto the object: the pre-grasp."""
+
+    lead_s: float
+    """From the pre-grasp to contact (the descent's time left there), s."""
+    dx_m: float
+    """The pre-grasp's offset from the grasp along the belt (upstream: negative), m."""
+    dz_m: float
+    """The pre-grasp's height above the grasp, m."""
+
+
+def descent_entry(config: SchedulerConfig) -> DescentEntry:
+    """The pre-grasp on the descent: its top without blending, else the descent's state
+    ``descent_blend_fraction`` of its time in, which the approach reaches moving (the tool
+    need not stop above the object: the descent's own last part still meets it vertically)."""
     c = config
-    t_s = tj.phase_times((c.descent_duration_s, hold_s), c.cartesian_dt_s)
-    u = np.clip(t_s / c.descent_duration_s, 0.0, 1.0)
-    dx = c.belt_speed_mps * (t_s - c.descent_duration_s)
+    into_s = c.descent_blend_fraction * c.descent_duration_s
+    lead_s = c.descent_duration_s - into_s
+    return DescentEntry(lead_s, -c.belt_speed_mps * lead_s, c.approach_height_m * (
+        1.0 - float(tj.smoothstep5(np.array(into_s / c.descent_duration_s)))))
+
+
+def tracking_path(config: SchedulerConfig, hold_s: float) -> ToolPath:
+    """The descent onto the moving object from the pre-grasp (:func:`descent_entry`), then
+    the tracking at belt speed for ``hold_s`` while the gripper closes."""
+    c = config
+    lead_s = descent_entry(c).lead_s
+    t_s = tj.phase_times((lead_s, hold_s), c.cartesian_dt_s)
+    into_s = c.descent_blend_fraction * c.descent_duration_s
+    u = np.clip((t_s + into_s) / c.descent_duration_s, 0.0, 1.0)
+    dx = c.belt_speed_mps * (t_s - lead_s)
     dz = c.approach_height_m * (1.0 - tj.smoothstep5(u))
     return ToolPath(t_s, dx.tolist(), dz.tolist())
 

@@ -20,8 +20,10 @@ _DESCRIPTIONS: dict[str, str] = {
     'projection_step_s': 'Time between two projections (a global grid of this step), s.',
     'min_lead_s': 'The first projection is at least this long after the start time, s.',
     'max_age_s': 'Candidates detected longer ago are pruned, s.',
-    'approach_height_m': 'Pre-grasp height above the grasp, m.',
-    'descent_duration_s': 'Descent from the pre-grasp onto the moving object, s.',
+    'approach_height_m': 'Height above the grasp the descent starts from, m.',
+    'descent_duration_s': 'Descent from approach_height_m onto the moving object, s.',
+    'descent_blend_fraction': 'Share of the descent the approach takes over, ending in the '
+                              'moving descent (0: the descent starts at rest above the object).',
     'tracking_duration_s': 'Tracking at grasp height while the gripper closes (at least the '
                            "gripper's close time), s.",
     'retreat_height_m': 'Lift from the belt after the grasp, m.',

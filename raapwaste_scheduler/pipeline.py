@@ -45,6 +45,7 @@ from raapwaste_scheduler.motions import (
     PlaceMotion,
     Reach,
     StartState,
+    descent_entry,
     lifted,
     retreat_path,
     tracking_path,
@@ -88,6 +89,8 @@ class PickPlacePipeline:
         grip = robot.gripper
         self.hold_s = max(config.tracking_duration_s, grip.grasp_close_s)
         self.release_s = max(config.release_duration_s, grip.release_open_s)
+        self.entry = descent_entry(config)
+        """The pre-grasp on the descent, where the approach ends."""
         self.tracking_path = tracking_path(config, self.hold_s)
         self.retreat_path = retreat_path(config, self.hold_s)
         self.head_weights = tj.start_derivative_weights(self.tracking_path.t_s)
@@ -156,9 +159,7 @@ class PickPlacePipeline:
         return self.cached('pre', pg, lambda: self._pre_grasp(pg))
 
     def _pre_pose(self, pg: ProjectedGrasp) -> FloatArray:
-        c = self.config
-        return lifted(pg.conveyor_T_grasp, -c.belt_speed_mps * c.descent_duration_s,
-                      c.approach_height_m)
+        return lifted(pg.conveyor_T_grasp, self.entry.dx_m, self.entry.dz_m)
 
     def workspace_failure(self, pg: ProjectedGrasp) -> PlanFailure | None:
         """The grasp's first failure before any IK: non-finite, or the pre-grasp or grasp
@@ -373,8 +374,9 @@ class PickPlacePipeline:
     def synchronise(self, pg: ProjectedGrasp, start: StartState,
                     approach_s: float) -> float | PlanFailure:
         """(4) The start delay making the tool reach the pre-grasp when the object is under
-        it (descent_duration_s before the projected pick time); a failure if it is late."""
-        t_arrive = pg.t_s - self.config.descent_duration_s
+        it (the descent's time left from there before the projected pick time); a failure if
+        it is late."""
+        t_arrive = pg.t_s - self.entry.lead_s
         delay = t_arrive - start.t_s - approach_s
         if delay < 0.0:
             return _fail(Stage.SYNCHRONISATION, f'approach takes {approach_s:.3f} s, object '
@@ -635,7 +637,7 @@ class PickPlacePipeline:
         if pre is None:
             direct = self.direct_pre_place(lift.q[-1], place.q_above)
             pre = direct if isinstance(direct, JointSamples) else None
-        head_s = pg.t_s - self.config.descent_duration_s - start.t_s + track.duration_s
+        head_s = pg.t_s - self.entry.lead_s - start.t_s + track.duration_s
         # without the direct motion, the pre-place bound the planner's path cannot beat
         tail_s = pre.duration_s if pre is not None else self.pre_place_bound_s(pg, place)
         duration = head_s + lift.duration_s + tail_s + place.floor_s

@@ -140,9 +140,7 @@ class PlanBounds:
             return None
         if grasps is None:
             grasps = stacked_grasps(pgs)
-        c = pipe.config
-        pres = shifted(grasps, -c.belt_speed_mps * c.descent_duration_s,  # the pre-grasps
-                       c.approach_height_m)
+        pres = shifted(grasps, pipe.entry.dx_m, pipe.entry.dz_m)  # the pre-grasps
         both = margins(np.concatenate([grasps, pres]))
         if both is None:
             return None
@@ -270,7 +268,7 @@ class PlanBounds:
         rows = partial(shifted(grasps, dx[0], dz[0]))
         if rows is None or rows.shape[1] == 0:
             return out
-        lead_s = np.array([pg.t_s for pg in pgs]) - (pipe.config.descent_duration_s + start.t_s)
+        lead_s = np.array([pg.t_s for pg in pgs]) - (pipe.entry.lead_s + start.t_s)
         # how far each joint gets in that time (a micro-unit more: Ruckig's round-off), once
         # per projection time
         times, which = np.unique(lead_s, return_inverse=True)

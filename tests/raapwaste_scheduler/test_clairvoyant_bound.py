@@ -19,14 +19,19 @@ RULES = ('fifo', 'spt', 'slack', 'lookahead')
 
 @pytest.mark.parametrize('robot', REAL_ROBOTS)
 @pytest.mark.parametrize('period_s', [1.2, 2.5])
-def test_no_rule_sorts_more_than_the_bound(robot: str, period_s: float) -> None:
+@pytest.mark.parametrize('descent_blend', [0.0, 0.5], ids=['descent-at-rest', 'blended'])
+def test_no_rule_sorts_more_than_the_bound(robot: str, period_s: float,
+                                           descent_blend: float) -> None:
     """The closed loop of run_stream starts each plan at the previous one's end (no pause):
-    the bound with pause 0 over the same arrivals holds every rule's count."""
+    the bound with pause 0 over the same arrivals holds every rule's count, also when the
+    approach ends in the moving descent."""
     stream = stream_arrivals(12, period_s, seed=2)
-    bound = clairvoyant_bound(scheduler(robot), stream, duration_s=1e4, pause_s=0.0)
+    bound = clairvoyant_bound(scheduler(robot, descent_blend_fraction=descent_blend), stream,
+                              duration_s=1e4, pause_s=0.0)
     assert bound.pieces == len(bound.picks) == len({p.piece for p in bound.picks})
     for rule in RULES:
-        plans = run_stream(scheduler(robot, rule=rule), 12, period_s, seed=2)
+        plans = run_stream(scheduler(robot, rule=rule, descent_blend_fraction=descent_blend),
+                           12, period_s, seed=2)
         assert all(isinstance(p, ManipulationPlan) for p in plans)
         sorted_ids = {p.object_id for p in plans}  # type: ignore[attr-defined]
         assert len(sorted_ids) == len(plans)

@@ -25,15 +25,19 @@ def _spread_scene(sched: Scheduler, count: int = 8) -> None:
                          material=('stone', 'wood', 'plastic')[i % 3]))
 
 
-@pytest.mark.parametrize('blend, in_passing', [(0.0, False), (0.5, False), (0.5, True)],
-                         ids=['rest', 'blended', 'blended-release-in-passing'])
+@pytest.mark.parametrize('blend, in_passing, descent_blend',
+                         [(0.0, False, 0.0), (0.5, False, 0.0), (0.5, True, 0.0),
+                          (0.5, True, 0.5)],
+                         ids=['rest', 'blended', 'blended-release-in-passing',
+                              'blended-descent-too'])
 @pytest.mark.parametrize('name', ROBOTS)
 def test_each_bound_level_bounds_the_next_and_spt_equals_brute_force(
-        name: str, blend: float, in_passing: bool) -> None:
-    """Also with the transfer blended into the lift (a moving start), and with the release
-    in passing (a place that may take no time): the bounds hold."""
+        name: str, blend: float, in_passing: bool, descent_blend: float) -> None:
+    """Also with the transfer blended into the lift (a moving start), with the release in
+    passing (a place that may take no time) and with the approach ending in the moving
+    descent (a moving pre-grasp): the bounds hold."""
     sched = scheduler(name, rule='spt', projection_count=10, retreat_blend_fraction=blend,
-                      release_in_passing=in_passing,
+                      release_in_passing=in_passing, descent_blend_fraction=descent_blend,
                       **({'place_drop_height_m': 0.0} if in_passing else {}))
     _spread_scene(sched)
     c, pipe, bounds = sched.config, sched.pipeline, sched.bounds

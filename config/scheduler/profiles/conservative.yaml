@@ -3,5 +3,6 @@
 # config/scheduler/<robot>.yaml.
 raapwaste_scheduler:
   ros__parameters:
+    descent_blend_fraction: 0.0
     retreat_blend_fraction: 0.0
     release_in_passing: false
