@@ -7,8 +7,9 @@ import functools
 from raapwaste_robots.model import RobotModel
 from raapwaste_scheduler.config import SchedulerConfig
 from raapwaste_scheduler.fakes import FakeCollisionWorld, FakeGantry
-from raapwaste_scheduler.motions import CollisionChecker
-from raapwaste_scheduler.records import GraspCandidate, GripperKind
+from raapwaste_scheduler.motions import CollisionChecker, StartState
+from raapwaste_scheduler.projection import project, projection_times
+from raapwaste_scheduler.records import GraspCandidate, GripperKind, ManipulationPlan
 from raapwaste_scheduler.scheduler import Scheduler
 
 REAL_ROBOTS = ('ur5e', 'delta', 'gantry')
@@ -48,6 +49,19 @@ def scheduler(name: str, **config: object) -> Scheduler:
 
         cell = load_cell()
     return Scheduler(robot, world, SchedulerConfig(**config), cell=cell)  # type: ignore[arg-type]
+
+
+def first_plan(sched: Scheduler, x_m: float = -0.3) -> ManipulationPlan:
+    """The earliest feasible plan from home for a grasp at ``x_m`` on the belt's centre line,
+    over the projections a decision at time 0 makes."""
+    c = sched.config
+    times = projection_times(c.min_lead_s, c.projection_count, c.projection_step_s)
+    start = StartState(sched.robot.home, 0.0)
+    for pg in project(grasp(1, x_m, 0.0), times, c.belt_speed_mps):
+        plan = sched.pipeline.plan(pg, start)
+        if isinstance(plan, ManipulationPlan):
+            return plan
+    raise AssertionError('no plan')
 
 
 def upstream_limit_x_m(robot: RobotModel, y_m: float = 0.0, z_m: float = 0.05) -> float:

@@ -15,19 +15,11 @@ from raapwaste_scheduler import trajectory as tj
 from raapwaste_scheduler.motions import StartState
 from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.records import ManipulationPlan, PlanFailure, Stage
-from tests.raapwaste_scheduler.scheduler_scenes import grasp, scheduler
+from tests.raapwaste_scheduler.scheduler_scenes import first_plan, grasp, scheduler
 
 
 def _first_plan(blend: float, name: str = 'ur5e') -> ManipulationPlan:
-    sched = scheduler(name, rule='spt', retreat_blend_fraction=blend)
-    c = sched.config
-    times = projection_times(c.min_lead_s, c.projection_count, c.projection_step_s)
-    start = StartState(sched.robot.home, 0.0)
-    for pg in project(grasp(1, -0.3, 0.0), times, c.belt_speed_mps):
-        plan = sched.pipeline.plan(pg, start)
-        if isinstance(plan, ManipulationPlan):
-            return plan
-    raise AssertionError('no plan')
+    return first_plan(scheduler(name, rule='spt', retreat_blend_fraction=blend))
 
 
 @pytest.mark.parametrize('name', ['ur5e', 'delta', 'gantry'])

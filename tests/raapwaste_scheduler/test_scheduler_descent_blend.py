@@ -9,23 +9,15 @@ import pytest
 
 from raapwaste_robots.limits import plan_limit_violation
 from raapwaste_scheduler.config import SchedulerConfig
-from raapwaste_scheduler.motions import StartState, descent_entry, tracking_path
-from raapwaste_scheduler.projection import project, projection_times
+from raapwaste_scheduler.motions import descent_entry, tracking_path
 from raapwaste_scheduler.records import ManipulationPlan
 from raapwaste_scheduler.scheduler import Scheduler
-from tests.raapwaste_scheduler.scheduler_scenes import REAL_ROBOTS, grasp, scheduler
+from tests.raapwaste_scheduler.scheduler_scenes import REAL_ROBOTS, first_plan, scheduler
 
 
 def _first_plan(name: str, descent_blend: float) -> tuple[ManipulationPlan, Scheduler]:
     sched = scheduler(name, rule='spt', descent_blend_fraction=descent_blend)
-    c = sched.config
-    times = projection_times(c.min_lead_s, c.projection_count, c.projection_step_s)
-    start = StartState(sched.robot.home, 0.0)
-    for pg in project(grasp(1, -0.3, 0.0), times, c.belt_speed_mps):
-        plan = sched.pipeline.plan(pg, start)
-        if isinstance(plan, ManipulationPlan):
-            return plan, sched
-    raise AssertionError('no plan')
+    return first_plan(sched), sched
 
 
 @pytest.mark.parametrize('name', REAL_ROBOTS)
