@@ -1,7 +1,10 @@
 """The same stream, two schedulers, two results: the shipped detections under FIFO and SPT.
 
 The recorded ``/raapwaste/detections`` go, in bag order, through the grasp generator into the
-scheduler library with the sorting trial's parameters (vacuum gripper). Two ways of asking:
+scheduler library with the sorting trial's parameters (vacuum gripper), in the paper-like
+set-up (the shared cell, the conservative motion profile): the shipped stream is sparse, and a
+robot in its own cell with blended motions has time for every piece whatever the rule. Two
+ways of asking:
 a robot that is free again at each plan's end asks for the next plan (a closed loop, as the
 sorting controller does), and a robot resting at home asks at every detection without taking
 the object (one decision on the same queue per rule).
@@ -61,10 +64,11 @@ def make_cell(robot_name: str, rule: str) -> Cell:
     from raapwaste_scheduler.parameters import parameter_specs
     from raapwaste_scheduler.scheduler import Scheduler
 
-    params = node_parameters(TrialOptions(robot=robot_name, gripper='vacuum', rule=rule))
+    params = node_parameters(TrialOptions(robot=robot_name, gripper='vacuum', rule=rule,
+                                          cell='shared', motion_profile='conservative'))
     names = {spec.name for spec in parameter_specs()}
     library = {k: v for k, v in params['raapwaste_scheduler'].items() if k in names}
-    robot = load_robot(robot_name, 'vacuum')
+    robot = load_robot(robot_name, 'vacuum', motion_profile='conservative')
     scheduler = Scheduler(robot, CollisionWorld(load_cell(), robot),
                           SchedulerConfig.from_parameters(library))
     assert scheduler.rule.name.lower() == rule

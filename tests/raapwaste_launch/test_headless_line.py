@@ -66,8 +66,13 @@ def test_when_a_robots_stack_dies_its_claims_lapse_and_the_line_goes_on() -> Non
     assert second['claims']['peers_lapsed'] == 1  # once: the dead say nothing more
     assert line['claims_lapsed'] >= 1
     assert line['picked_twice'] == 0
-    # Downstream took what the dead robot no longer did.
-    assert second['placed_correct'] > line_report()['line']['robots']['robot2']['placed_correct']
+    # Downstream took pieces the upstream robot sorts when it lives (a count would not show
+    # it: a saturated downstream robot sorts as many either way, others among them).
+    def sorted_by(trial: dict[str, Any], robot1: bool) -> set[int]:
+        return {p['object_id'] for p in trial['timeline']['pieces'] if p['end'] == 'placed'
+                and (p['bin_name'].endswith('@2') != robot1)}
+
+    assert sorted_by(line_report(), robot1=True) & sorted_by(report, robot1=False)
     assert_every_piece_accounted(report)
 
 
