@@ -23,4 +23,5 @@ raapwaste_sorting_controller:
     claim_lapse_s: 1.0                # a line of robots: a silent robot's claims lapse after this
     claim_announce_period_s: 0.1      # a line of robots: heartbeat of the claim announcements
     claim_keep_s: 30.0                # a line of robots: a piece taken stays claimed this long
+    claim_commit_lead_s: 0.3          # a line of robots: a claim stands this long before its plan starts
     snapshot_every_n_ticks: 5

@@ -4,11 +4,16 @@ wrapped.
 :class:`LineClaims` sits between the sorting tree and the robot's planner and executor ports,
 with the robot's :class:`~raapwaste_line.claims.ClaimBook`:
 
-- a plan request excludes every piece another robot holds;
+- a plan request excludes every piece another robot holds with a committed claim, and asks
+  for the pieces others hold uncommitted only a grasp before theirs (the claim that beats
+  theirs);
 - a plan the scheduler returns is claimed (at its grasp time) before the tree sees it; a piece
   someone else took meanwhile comes back as no plan, with the reason;
-- a plan runs only while its claim holds; a claim lost to a better one (a race, resolved by
-  the book) cancels the plan before it starts, or counts it when it had started;
+- a plan's claim is committed ``commit_lead_s`` before its start (at a poll, an execution or
+  news, whichever comes first after that), and announced so;
+- a plan runs only while its claim holds; a claim lost to a better one (a race, or an earlier
+  pick before the commitment, resolved by the book) cancels the plan before it starts, or
+  counts it when it had started;
 - a plan that fails or is cancelled releases its claim: the piece is free for the robots
   downstream. A plan that succeeds keeps it until the book lets it go stale: the piece is in a
   bin, and the robots downstream, whose queues still hold it, must leave it. A plan the tree
@@ -33,6 +38,7 @@ from raapwaste_bt.ports import (
     ExecutionHandle,
     ExecutionReport,
     Pending,
+    PickBefore,
     PlanExecutor,
     PlanReply,
     PlanRequester,
@@ -155,11 +161,15 @@ class LineClaims:
             announcement now.
         await_confirmation: Hold each plan back until its claim is confirmed (a line over a
             network, where acknowledgements take time).
+        commit_lead_s: A plan's claim is committed this long before its start, s (≥ 0).
     """
 
     def __init__(self, book: ClaimBook, clock: Clock, planner: PlanRequester,
                  executor: PlanExecutor, on_change: Callable[[], None] | None = None,
-                 await_confirmation: bool = False) -> None:
+                 await_confirmation: bool = False, commit_lead_s: float = 0.3) -> None:
+        if not (math.isfinite(commit_lead_s) and commit_lead_s >= 0.0):
+            raise ValueError(f'commit_lead_s {commit_lead_s}: must be a finite number ≥ 0')
+        self.commit_lead_s = commit_lead_s
         self.book = book
         self.await_confirmation = await_confirmation
         self.clock = clock
@@ -173,11 +183,18 @@ class LineClaims:
     # -- PlanRequester ---------------------------------------------------------------------------
 
     def request(self, start_state: JointStateSample, start_time_s: float,
-                exclude_object_ids: tuple[int, ...]) -> _ClaimedReply:
+                exclude_object_ids: tuple[int, ...],
+                pick_before: PickBefore = ()) -> _ClaimedReply:
         self.poll()
-        others = self.book.claimed_by_others(self.clock.now_s())
-        exclude = tuple(sorted(set(exclude_object_ids) | others))
-        return _ClaimedReply(self.planner.request(start_state, start_time_s, exclude), self)
+        now_s = self.clock.now_s()
+        exclude = set(exclude_object_ids) | self.book.committed_by_others(now_s)
+        before = dict(pick_before)
+        for object_id, t_s in self.book.pick_before(now_s).items():
+            if object_id not in exclude:
+                before[object_id] = min(t_s, before.get(object_id, math.inf))
+        return _ClaimedReply(self.planner.request(
+            start_state, start_time_s, tuple(sorted(exclude)), tuple(sorted(before.items()))),
+            self)
 
     def _claim(self, reply: PlanReply) -> PlanReply:
         ticket = reply.plan
@@ -212,6 +229,8 @@ class LineClaims:
         if plan.object_id > 0:
             self._offered.pop(plan.object_id, None)
             self._running[plan.object_id] = (plan, handle)
+            if self._commit_due(self.clock.now_s()):  # its start is near already
+                self._changed()
         return handle
 
     def go_home(self, start_state: JointStateSample) -> ExecutionHandle:
@@ -225,8 +244,10 @@ class LineClaims:
 
     def hear(self, announcement: Announcement) -> bool:
         """Take a peer's announcement; cancel the plans whose claim it took. True when an
-        early announcement is due (the peer waits for an acknowledgement)."""
+        early announcement is due (the peer waits for an acknowledgement, or a claim was
+        committed)."""
         now_s = self.clock.now_s()
+        committed = self._commit_due(now_s)  # a claim due to stand stands against this news
         outcome = self.book.hear(announcement, now_s)
         for object_id in outcome.lost:
             self._offered.pop(object_id, None)
@@ -242,7 +263,7 @@ class LineClaims:
         for _, handle in self._running.values():
             if isinstance(handle, _AwaitingConfirmation):
                 handle.advance()  # the news may be the acknowledgement it waits for
-        return outcome.acknowledge
+        return outcome.acknowledge or committed
 
     def poll(self) -> None:
         """Release the claims of the plans that ended, and of those never run by their start
@@ -261,8 +282,17 @@ class LineClaims:
                 freed.append(object_id)
         released = [o for o in freed if self.book.release(o)]
         self.book.expire(now_s)
-        if released:
+        if self._commit_due(now_s) or released:
             self._changed()
+
+    def _commit_due(self, now_s: float) -> bool:
+        """Commit the claims of the running plans that start within ``commit_lead_s`` (when
+        awaiting confirmation, once confirmed: until then the plan may still be void); True
+        when one was."""
+        due = [o for o, (ticket, _) in self._running.items()
+               if now_s >= ticket.start_time_s - self.commit_lead_s
+               and (not self.await_confirmation or self.book.confirmed(o, now_s))]
+        return any([self.book.commit(o) for o in due])
 
     def _changed(self) -> None:
         if self.on_change is not None:

@@ -15,7 +15,7 @@ class SortingConfig:
 
     tick_rate_hz: float = 20.0
     plan_lead_s: float = 0.5
-    handover_margin_s: float = 0.15
+    handover_margin_s: float = 0.1
     handover_lag_factor: float = 2.5
     handover_lag_decay: float = 0.9
     min_start_lead_s: float = 0.02
@@ -32,6 +32,7 @@ class SortingConfig:
     claim_lapse_s: float = 1.0
     claim_announce_period_s: float = 0.1
     claim_keep_s: float = 30.0
+    claim_commit_lead_s: float = 0.3
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]) -> SortingConfig:
@@ -100,6 +101,11 @@ PARAMS: tuple[ParamSpec, ...] = dataclass_specs(SortingConfig, {
         'In a line of robots, a piece this robot took stays claimed this long after its grasp, '
         's: longer than the piece takes to pass the robots downstream, whose queues hold it.',
         1.0, 3600.0),
+    'claim_commit_lead_s': (
+        "In a line of robots, a plan's claim is committed this long before the plan starts "
+        '(until then a robot predicting an earlier pick may take the piece, and the plan is '
+        "dropped), s: more than the executor's segment send lead and a cancel's travel.",
+        0.0, 10.0),
     'claim_announce_period_s': (
         "In a line of robots, the period of this robot's claim announcement (its heartbeat), "
         's; it is also sent at every change.', 0.005, 10.0),

@@ -5,7 +5,7 @@ from __future__ import annotations
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from raapwaste_bt.ports import ExecutionReport, GripperStatus, PlanReply, PlanTicket
+from raapwaste_bt.ports import ExecutionReport, GripperStatus, PickBefore, PlanReply, PlanTicket
 from raapwaste_executor.records import JointStateSample, Outcome
 from raapwaste_line.claims import Announcement, Claim
 from raapwaste_msgs.action import ExecutePlan
@@ -53,7 +53,8 @@ def announcement_msg(announcement: Announcement) -> ClaimAnnouncement:
         sequence=announcement.sequence,
         claims=[PieceClaim(robot_id=c.robot_id, object_id=c.object_id,
                            predicted_pick=s_to_time(c.pick_t_s),
-                           claimed=s_to_time(c.claimed_t_s)) for c in announcement.claims],
+                           claimed=s_to_time(c.claimed_t_s), committed=c.committed)
+                for c in announcement.claims],
         heard_robot_ids=[robot for robot, _ in announcement.heard],
         heard_sequences=[sequence for _, sequence in announcement.heard])
 
@@ -64,19 +65,22 @@ def announcement_from_msg(msg: ClaimAnnouncement) -> Announcement | str:
         return (f'robot {msg.robot_id}: {len(msg.heard_robot_ids)} heard robots but '
                 f'{len(msg.heard_sequences)} sequences')
     claims = tuple(Claim(int(c.robot_id), int(c.object_id), time_to_s(c.predicted_pick),
-                         time_to_s(c.claimed)) for c in msg.claims)
+                         time_to_s(c.claimed), bool(c.committed)) for c in msg.claims)
     heard = tuple((int(r), int(q)) for r, q in zip(msg.heard_robot_ids, msg.heard_sequences))
     return Announcement(int(msg.robot_id), time_to_s(msg.stamp), int(msg.sequence), claims,
                         heard)
 
 
 def plan_request(start_state: JointStateSample, start_time_s: float,
-                 exclude_object_ids: tuple[int, ...]) -> GetPlan.Request:
+                 exclude_object_ids: tuple[int, ...],
+                 pick_before: PickBefore = ()) -> GetPlan.Request:
     state = JointState(name=list(start_state.names), position=list(start_state.positions),
                        velocity=list(start_state.velocities))
     state.header.stamp = s_to_time(start_time_s)
     return GetPlan.Request(start_state=state, start_time=s_to_time(start_time_s),
-                           exclude_object_ids_csv=','.join(str(i) for i in exclude_object_ids))
+                           exclude_object_ids_csv=','.join(str(i) for i in exclude_object_ids),
+                           pick_before_object_ids=[i for i, _ in pick_before],
+                           pick_before=[s_to_time(t_s) for _, t_s in pick_before])
 
 
 def plan_reply(response: GetPlan.Response | None) -> PlanReply:

@@ -32,7 +32,14 @@ from raapwaste_bt.conversions import (
 )
 from raapwaste_bt.errors import HomeMotionError
 from raapwaste_bt.home import home_trajectory
-from raapwaste_bt.ports import ExecutionReport, GripperStatus, PlanReply, PlanTicket, Ports
+from raapwaste_bt.ports import (
+    ExecutionReport,
+    GripperStatus,
+    PickBefore,
+    PlanReply,
+    PlanTicket,
+    Ports,
+)
 from raapwaste_bt.tree import create_root, snapshot
 from raapwaste_executor.conversions import gripper_command_to_msg, joint_state_from_msg
 from raapwaste_executor.gripper import GripperKind, release_command
@@ -231,7 +238,8 @@ class SortingControllerNode(Node):
         config = self.config
         book = ClaimBook(robot_id, config.claim_lapse_s, started_s=self.now_s(),
                          stale_after_s=config.claim_keep_s)
-        claims = LineClaims(book, self, self, self, self._announce, await_confirmation=True)
+        claims = LineClaims(book, self, self, self, self._announce, await_confirmation=True,
+                            commit_lead_s=config.claim_commit_lead_s)
         self._listening = False  # the book listens from the first tick on a running clock
         self._bad_announcements = 0
         self._claims_pub = self.create_publisher(ClaimAnnouncement, CLAIMS_TOPIC, 50)
@@ -285,11 +293,12 @@ class SortingControllerNode(Node):
         return self._stop_reason
 
     def request(self, start_state: JointStateSample, start_time_s: float,
-                exclude_object_ids: tuple[int, ...]) -> Any:
+                exclude_object_ids: tuple[int, ...], pick_before: PickBefore = ()) -> Any:
         if not self._plan_client.service_is_ready():
             return Done(PlanReply(None, 'the scheduler (/raapwaste/get_plan) is not available'))
         return FuturePending(self._plan_client.call_async(
-            plan_request(start_state, start_time_s, exclude_object_ids)), plan_reply)
+            plan_request(start_state, start_time_s, exclude_object_ids, pick_before)),
+            plan_reply)
 
     def execute(self, plan: PlanTicket) -> Any:
         if not self._execute_client.server_is_ready():

@@ -92,11 +92,18 @@ class Clock(Protocol):
     def now_s(self) -> float: ...
 
 
+PickBefore = tuple[tuple[int, float], ...]
+"""(object id, time s): plan for the object only with a grasp strictly before that time."""
+
+
 class PlanRequester(Protocol):
-    """Asks the scheduler for a plan starting at ``start_state`` at ``start_time_s``."""
+    """Asks the scheduler for a plan starting at ``start_state`` at ``start_time_s``, for no
+    object of ``exclude_object_ids`` and for those of ``pick_before`` only with a grasp before
+    their time (a piece another robot of a line would pick then)."""
 
     def request(self, start_state: JointStateSample, start_time_s: float,
-                exclude_object_ids: tuple[int, ...]) -> Pending[PlanReply]: ...
+                exclude_object_ids: tuple[int, ...],
+                pick_before: PickBefore = ()) -> Pending[PlanReply]: ...
 
 
 class PlanExecutor(Protocol):

@@ -266,7 +266,8 @@ def _claiming(stack: _Stack, world: SimWorld, line: Sequence[_Stack]) -> None:
     book = ClaimBook(stack.index + 1, sorting.claim_lapse_s,
                      started_s=world.t_s - sorting.claim_lapse_s,
                      stale_after_s=sorting.claim_keep_s)
-    stack.claims = LineClaims(book, stack.ports, stack.ports, stack.ports, changed)
+    stack.claims = LineClaims(book, stack.ports, stack.ports, stack.ports, changed,
+                              commit_lead_s=sorting.claim_commit_lead_s)
 
 
 def _exchange_claims(stacks: Sequence[_Stack], due: bool) -> None:

@@ -22,7 +22,7 @@ import numpy as np
 
 from raapwaste_bt.errors import HomeMotionError
 from raapwaste_bt.home import home_trajectory
-from raapwaste_bt.ports import ExecutionReport, GripperStatus, PlanReply, PlanTicket
+from raapwaste_bt.ports import ExecutionReport, GripperStatus, PickBefore, PlanReply, PlanTicket
 from raapwaste_executor.config import ExecutorConfig
 from raapwaste_executor.dispatch import carry_out
 from raapwaste_executor.gripper import release_command
@@ -287,25 +287,26 @@ class HeadlessPorts:
 
     # PlanRequester
     def request(self, start_state: JointStateSample, start_time_s: float,
-                exclude_object_ids: tuple[int, ...]) -> Ready[PlanReply]:
+                exclude_object_ids: tuple[int, ...],
+                pick_before: PickBefore = ()) -> Ready[PlanReply]:
         """``GetPlan``: the scheduler decides now; the answer is due after the decision's CPU
         time times ``planning_time_scale`` of sim time (as the paced graph charges it)."""
         self.stats.requests += 1
         t0, cpu0 = time.perf_counter(), time.thread_time()
-        reply = self._decide(start_state, start_time_s, exclude_object_ids)
+        reply = self._decide(start_state, start_time_s, exclude_object_ids, dict(pick_before))
         cpu_s = time.thread_time() - cpu0
         self.stats.decision_wall_s += time.perf_counter() - t0
         return Ready(reply, self.now_s, self.now_s() + self.planning_time_scale * cpu_s)
 
     def _decide(self, start_state: JointStateSample, start_time_s: float,
-                exclude: tuple[int, ...]) -> PlanReply:
+                exclude: tuple[int, ...], pick_before: dict[int, float]) -> PlanReply:
         start = start_of_request(self.joint_names, start_state.names, start_state.positions,
                                  start_time_s, self.now_s())
         if isinstance(start, str):
             return PlanReply(None, start)
         q, t_s = start
         try:
-            result = self.scheduler.decide(q, t_s, exclude=exclude)
+            result = self.scheduler.decide(q, t_s, exclude=exclude, pick_before=pick_before)
         except Exception as err:  # noqa: BLE001 - as the node: a bug must not end the trial
             return PlanReply(None, f'internal error: {err!r}')
         if not isinstance(result, ManipulationPlan):

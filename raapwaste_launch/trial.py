@@ -237,8 +237,9 @@ def line_summary(line: dict[str, Any]) -> str:
     failures = ', '.join(f"{f['robot']} at {f['t_s']:.1f} s" for f in line.get('failures', []))
     return '\n'.join([
         'line:', *rows,
-        f"  picked twice {line['picked_twice']}, claims lost {line['claims_lost']}, claims "
-        f"lapsed {line['claims_lapsed']}" + (f'; failed: {failures}' if failures else '')])
+        f"  picked twice {line['picked_twice']}, claims lost {line['claims_lost']} "
+        f"(taken over {line.get('claims_taken_over', 0)}), claims lapsed "
+        f"{line['claims_lapsed']}" + (f'; failed: {failures}' if failures else '')])
 
 
 # The metrics node's progress line, '<t> of <duration> s: <counts>; ST ..., SR ..., GS ...',

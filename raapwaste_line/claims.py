@@ -3,8 +3,13 @@
 Every robot runs the same protocol on its own :class:`ClaimBook`; nothing is central.
 
 - **Claim before commit.** A robot claims a piece (:meth:`ClaimBook.claim`: its id, the piece's
-  id, the predicted pick time) before it commits a plan for it. It may claim only a piece that
-  no live robot it has heard holds.
+  id, the predicted pick time) before it commits a plan for it. It may claim a piece a live
+  robot it has heard holds only with a claim that beats that one (:attr:`Claim.priority`): a
+  pick it predicts earlier, of a piece whose holder has not started its plan yet. So a robot
+  that plans a whole plan ahead does not keep a piece from one that would pick it sooner.
+- **Committed claims stand.** A robot marks its claim committed (:meth:`ClaimBook.commit`)
+  shortly before its plan starts; from then on no later claim takes the piece. A robot whose
+  claim is taken before that drops its plan, which has not started.
 - **Announce the whole set.** A robot's :class:`Announcement` carries every claim it holds, and
   it is sent at every change and periodically: it is the robot's heartbeat too. So a lost
   announcement is repaired by the next one, a release is simply a claim no longer announced,
@@ -12,15 +17,19 @@ Every robot runs the same protocol on its own :class:`ClaimBook`; nothing is cen
   sequence number) is ignored.
 - **Races resolve the same way everywhere.** Two robots that claimed one piece before hearing
   each other both keep it until they hear the other; then every book keeps the claim with the
-  earlier predicted pick, then the lower robot id (:attr:`Claim.priority`). The loser learns it
-  from :meth:`ClaimBook.hear` and drops its plan before execution.
+  committed one, then the earlier predicted pick, then the lower robot id
+  (:attr:`Claim.priority`). The loser learns it from :meth:`ClaimBook.hear` and drops its plan
+  before execution. A claim is committed only once confirmed (below), and a robot hearing a
+  better claim before it commits loses: so two committed claims on one piece never meet.
 - **Commit when confirmed.** Every announcement also says, per peer, the last sequence number
   heard from it. A claim is :meth:`~ClaimBook.confirmed` once every live peer has acknowledged
   an announcement that carried it: that peer has heard the claim, so it refuses the piece from
-  then on, and any claim it made before is in the acknowledging announcement (and resolved by
-  then). This needs no bound on latency and survives lost messages. A robot that waits for
-  confirmation before its grasp never picks a piece another robot picks. :meth:`~ClaimBook.hear`
-  says when the news deserves an early announcement (someone waits for the acknowledgement).
+  then on unless it beats the claim, and any claim it made before is in the acknowledging
+  announcement (and resolved by then). This needs no bound on latency and survives lost
+  messages. A robot that waits for confirmation before its grasp, and drops its plan when it
+  loses the claim before committing it, never picks a piece another robot picks.
+  :meth:`~ClaimBook.hear` says when the news deserves an early announcement (someone waits for
+  the acknowledgement).
 - **Listen before claiming.** A book refuses claims for ``lapse_s`` after it is made: by then
   it has heard every live peer once, so it does not claim what another robot already holds.
 - **Silence lapses.** A peer not heard for ``lapse_s`` is dropped with all its claims
@@ -34,6 +43,7 @@ Times are one clock for all robots (the sim clock, or synchronised wall time), i
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
@@ -50,17 +60,20 @@ class Claim:
         object_id: The piece.
         pick_t_s: When the robot predicts to grasp it (s).
         claimed_t_s: When the claim was made (s).
+        committed: Its plan is about to start or running: no later claim takes the piece.
     """
 
     robot_id: int
     object_id: int
     pick_t_s: float
     claimed_t_s: float
+    committed: bool = False
 
     @property
-    def priority(self) -> tuple[float, int]:
-        """Lower wins a conflict: the earlier predicted pick, then the lower robot id."""
-        return (self.pick_t_s, self.robot_id)
+    def priority(self) -> tuple[bool, float, int]:
+        """Lower wins a conflict: a committed claim, then the earlier predicted pick, then the
+        lower robot id."""
+        return (not self.committed, self.pick_t_s, self.robot_id)
 
 
 @dataclass(frozen=True)
@@ -78,7 +91,7 @@ class Announcement:
 class ClaimRefusal(StrEnum):
     """Why :meth:`ClaimBook.claim` refused."""
 
-    HELD = 'held by another robot'
+    HELD = 'held by another robot, with a claim this one does not beat'
     LISTENING = 'still listening for the line (the first lapse_s after start-up)'
     INVALID = 'not a valid claim (id or time not finite / negative)'
 
@@ -105,6 +118,8 @@ class ClaimCounts:
     """What a book did, for the report (all counts since it was made)."""
 
     claimed: int = 0
+    taken_over: int = 0
+    """Claims that beat a peer's uncommitted claim on the piece (an earlier pick)."""
     refused: int = 0
     lost: int = 0
     released: int = 0
@@ -164,7 +179,8 @@ class ClaimBook:
         """Claim ``object_id`` for a pick at ``pick_t_s`` (then send :meth:`announcement`).
 
         A piece this robot holds already gets the new pick time (a new plan for it), keeping
-        the time it was first claimed. A piece a live peer holds is refused.
+        the time it was first claimed and whether it is committed. A piece a live peer holds
+        is refused unless this claim beats the peer's (see :meth:`pick_before`).
         """
         if object_id < 0 or not (math.isfinite(pick_t_s) and math.isfinite(now_s)):
             self.counts.refused += 1
@@ -172,16 +188,29 @@ class ClaimBook:
         if now_s < self.listening_until_s:
             self.counts.refused += 1
             return ClaimRefusal.LISTENING
-        if self.held_by_others(object_id, now_s):
-            self.counts.refused += 1
-            return ClaimRefusal.HELD
         previous = self._own.get(object_id)
         claimed_t_s = previous.claimed_t_s if previous is not None else now_s
-        claim = Claim(self.robot_id, object_id, float(pick_t_s), float(claimed_t_s))
+        claim = Claim(self.robot_id, object_id, float(pick_t_s), float(claimed_t_s),
+                      previous is not None and previous.committed)
+        best = self._best_of_others(now_s).get(object_id)
+        if best is not None and best.priority < claim.priority:
+            self.counts.refused += 1
+            return ClaimRefusal.HELD
         self._own[object_id] = claim
         if previous is None:
             self.counts.claimed += 1
+            self.counts.taken_over += best is not None
         return claim
+
+    def commit(self, object_id: int) -> bool:
+        """Mark the claim on ``object_id`` committed (its plan is about to start): no later
+        claim takes it. False when this robot does not hold it (then send
+        :meth:`announcement` only when True)."""
+        claim = self._own.get(object_id)
+        if claim is None or claim.committed:
+            return False
+        self._own[object_id] = dataclasses.replace(claim, committed=True)
+        return True
 
     def release(self, object_id: int) -> bool:
         """Give up ``object_id`` (its plan failed, was cancelled or ended); False if not held."""
@@ -261,12 +290,19 @@ class ClaimBook:
         return lapsed
 
     def held_by_others(self, object_id: int, now_s: float) -> bool:
-        """Whether a live peer holds ``object_id`` (this robot must not plan for it)."""
+        """Whether a live peer holds ``object_id``."""
         return any(object_id in peer.claims for peer in self._live_peers(now_s).values())
 
-    def claimed_by_others(self, now_s: float) -> frozenset[int]:
-        """Every piece a live peer holds (this robot plans for none of them)."""
-        return frozenset(o for peer in self._live_peers(now_s).values() for o in peer.claims)
+    def committed_by_others(self, now_s: float) -> frozenset[int]:
+        """Every piece a live peer holds with a committed claim (plan for none of them)."""
+        return frozenset(o for o, c in self._best_of_others(now_s).items() if c.committed)
+
+    def pick_before(self, now_s: float) -> dict[int, float]:
+        """The pieces live peers hold without committing, each with the predicted pick time
+        (s) this robot's claim must come before to take it (a tie goes to the lower id, so a
+        tie is left out: a plan must pick strictly sooner)."""
+        return {o: c.pick_t_s for o, c in self._best_of_others(now_s).items()
+                if not c.committed}
 
     def holder(self, object_id: int, now_s: float) -> Claim | None:
         """The winning claim on ``object_id`` as this book sees it (None = free)."""
@@ -286,6 +322,15 @@ class ClaimBook:
     def _drop(self, object_id: int) -> Claim | None:
         self._first_announced.pop(object_id, None)
         return self._own.pop(object_id, None)
+
+    def _best_of_others(self, now_s: float) -> dict[int, Claim]:
+        """The winning claim of the live peers on each piece they hold."""
+        best: dict[int, Claim] = {}
+        for peer in self._live_peers(now_s).values():
+            for object_id, claim in peer.claims.items():
+                if object_id not in best or claim.priority < best[object_id].priority:
+                    best[object_id] = claim
+        return best
 
     def _live_peers(self, now_s: float) -> dict[int, _Peer]:
         """The peers heard within ``lapse_s`` of ``now_s``, by robot id."""

@@ -20,13 +20,12 @@ from raapwaste_robots.plans import (
     TrajectoryPoint,
 )
 from raapwaste_scheduler import trajectory as tj
-from raapwaste_scheduler.config import SchedulerConfig
-from raapwaste_scheduler.motions import CollisionChecker, PlaceMotion, StartState, descent_entry
+from raapwaste_scheduler.motions import CollisionChecker, DescentEntry, PlaceMotion, StartState
 from raapwaste_scheduler.records import ManipulationPlan, ProjectedGrasp, SegmentName
 from raapwaste_scheduler.trajectory import JointSamples
 
 
-def assemble_plan(robot: RobotModel, config: SchedulerConfig, bin_name: str,
+def assemble_plan(robot: RobotModel, entry: DescentEntry, bin_name: str,
                   pg: ProjectedGrasp, start: StartState, delay_s: float, rule: str,
                   motions: tuple[JointSamples, JointSamples, JointSamples, JointSamples],
                   place: PlaceMotion, release_in_transfer_s: float | None = None
@@ -38,7 +37,9 @@ def assemble_plan(robot: RobotModel, config: SchedulerConfig, bin_name: str,
     the pre-place there: the rest of the transfer opens the place retreat.
 
     The gripper commands are the robot's gripper's: the finger closes on the object and opens
-    to the grasp opening, the cup grips at the gripper's pressure and vents."""
+    to the grasp opening, the cup grips at the gripper's pressure and vents. ``entry`` is
+    the pre-grasp on the descent: the tracking motion starts there, ``entry.lead_s`` before
+    contact."""
     cand = pg.candidate
     opening = cand.opening_m if cand.opening_m > 0.0 else robot.gripper.opening_max_m
     finger = robot.gripper.kind is GripperKind.FINGER
@@ -50,7 +51,7 @@ def assemble_plan(robot: RobotModel, config: SchedulerConfig, bin_name: str,
                                               opening_m=opening if finger else 0.0)}
     approach, track, lift, pre = motions
     place_up = place.retreat
-    contact = _split(track, descent_entry(config).lead_s)
+    contact = _split(track, entry.lead_s)
     release = _split(place.approach, place.release_t_s)
     pieces: list[tuple[SegmentName, tuple[JointSamples, ...], GripperAction]] = [
         (SegmentName.APPROACH, (approach,), GripperAction.NONE),

@@ -136,7 +136,7 @@ class SchedulerConfig:
     downstream_margin_m: float = 0.0
     lookahead_horizon: int = 3
     lookahead_beam: int = 2
-    handover_margin_s: float = 0.15
+    handover_margin_s: float = 0.1
     material_bins: Mapping[str, str] = field(default_factory=lambda: {
         'stone': 'bin_stone', 'wood': 'bin_wood', 'plastic': 'bin_plastic'})
 

@@ -96,6 +96,15 @@ def exclusions(csv: str) -> tuple[int, ...] | str:
         return f'exclude_object_ids_csv {csv!r}: not comma-separated integers'
 
 
+def pick_deadlines(request: GetPlan.Request) -> dict[int, float] | str:
+    """Object id → the time its grasp must come before (``pick_before_object_ids`` and
+    ``pick_before``), or why they are unusable."""
+    ids, times = list(request.pick_before_object_ids), list(request.pick_before)
+    if len(ids) != len(times):
+        return f'{len(ids)} pick_before_object_ids but {len(times)} pick_before times'
+    return {int(i): time_to_s(t) for i, t in zip(ids, times, strict=True)}
+
+
 # -- the answer ----------------------------------------------------------------------------------
 
 def gripper_msg(command: GripperCommand) -> GripperCommandMsg:

@@ -141,6 +141,8 @@ class DescentEntry(NamedTuple):
     """The pre-grasp's offset from the grasp along the belt (upstream: negative), m."""
     dz_m: float
     """The pre-grasp's height above the grasp, m."""
+    into_s: float
+    """How far into the descent (from its top) the pre-grasp lies, s."""
 
 
 def descent_entry(config: SchedulerConfig) -> DescentEntry:
@@ -151,18 +153,17 @@ def descent_entry(config: SchedulerConfig) -> DescentEntry:
     into_s = c.descent_blend_fraction * c.descent_duration_s
     lead_s = c.descent_duration_s - into_s
     return DescentEntry(lead_s, -c.belt_speed_mps * lead_s, c.approach_height_m * (
-        1.0 - float(tj.smoothstep5(np.array(into_s / c.descent_duration_s)))))
+        1.0 - float(tj.smoothstep5(np.array(into_s / c.descent_duration_s)))), into_s)
 
 
 def tracking_path(config: SchedulerConfig, hold_s: float) -> ToolPath:
     """The descent onto the moving object from the pre-grasp (:func:`descent_entry`), then
     the tracking at belt speed for ``hold_s`` while the gripper closes."""
     c = config
-    lead_s = descent_entry(c).lead_s
-    t_s = tj.phase_times((lead_s, hold_s), c.cartesian_dt_s)
-    into_s = c.descent_blend_fraction * c.descent_duration_s
-    u = np.clip((t_s + into_s) / c.descent_duration_s, 0.0, 1.0)
-    dx = c.belt_speed_mps * (t_s - lead_s)
+    entry = descent_entry(c)
+    t_s = tj.phase_times((entry.lead_s, hold_s), c.cartesian_dt_s)
+    u = np.clip((t_s + entry.into_s) / c.descent_duration_s, 0.0, 1.0)
+    dx = c.belt_speed_mps * (t_s - entry.lead_s)
     dz = c.approach_height_m * (1.0 - tj.smoothstep5(u))
     return ToolPath(t_s, dx.tolist(), dz.tolist())
 

@@ -30,6 +30,7 @@ from raapwaste_scheduler.conversions import (
     exclusions,
     grasp_from_msg,
     no_plan_response,
+    pick_deadlines,
     plan_msg,
     start_from_request,
 )
@@ -73,7 +74,8 @@ class SchedulerNode(Node):
     update of an object replaces its grasp), moved by ``station.offset_m`` into the robot's
     frame in a line; unusable ones are counted and logged.
     Service: ``raapwaste/get_plan`` (GetPlan): the active rule's plan for the robot at rest at
-    ``start_state`` from ``start_time`` (zero: now), skipping ``exclude_object_ids_csv``; a bad
+    ``start_state`` from ``start_time`` (zero: now), skipping ``exclude_object_ids_csv``, and
+    for the objects of ``pick_before_object_ids`` with a grasp before their time only; a bad
     request, an empty queue or no feasible candidate is answered with ``has_plan`` false,
     ``failed_stage`` and a reason, never an exception. The chosen object is claimed: later
     updates of it are ignored.
@@ -194,12 +196,13 @@ class SchedulerNode(Node):
         robot = self.scheduler.robot
         start = start_from_request(request, robot.joint_names, self._now_s())
         exclude = exclusions(request.exclude_object_ids_csv)
-        if isinstance(start, str) or isinstance(exclude, str):
-            reason = start if isinstance(start, str) else exclude
+        deadlines = pick_deadlines(request)
+        if isinstance(start, str) or isinstance(exclude, str) or isinstance(deadlines, str):
+            reason = next(r for r in (start, exclude, deadlines) if isinstance(r, str))
             self._count('bad_requests')
             return no_plan_response(str(reason), 0.0)
         q, t_s = start
-        result = self.scheduler.decide(q, t_s, exclude=exclude)
+        result = self.scheduler.decide(q, t_s, exclude=exclude, pick_before=deadlines)
         stats = self.scheduler.last_stats
         if stats is not None:
             with self._lock:

@@ -688,7 +688,7 @@ class PickPlacePipeline:
         bin_name = self.bin_for(pg)
         release_at_s, place = draft.release if draft.release is not None and \
             pre is draft.pre_place else self.release_in_passing(bin_name, pre, draft.place)
-        return assemble_plan(self.robot, self.config, bin_name, pg, draft.start,
+        return assemble_plan(self.robot, self.entry, bin_name, pg, draft.start,
                              draft.delay_s, rule, (draft.approach, draft.tracking, lift, pre),
                              place, release_at_s)
 

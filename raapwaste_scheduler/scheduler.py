@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Collection, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
@@ -177,7 +177,8 @@ class Scheduler:
         return None
 
     def decide(self, start_q: Sequence[float] | FloatArray, t_start_s: float,
-               claim: bool = True, exclude: Collection[int] = ()) -> ManipulationPlan | NoPlan:
+               claim: bool = True, exclude: Collection[int] = (),
+               pick_before: Mapping[int, float] | None = None) -> ManipulationPlan | NoPlan:
         """The active rule's plan for the robot at rest at ``start_q`` from ``t_start_s``.
 
         Never raises on bad input: an unusable start state, an empty queue or no feasible
@@ -186,6 +187,8 @@ class Scheduler:
         Args:
             claim: Take the chosen object out of the queue (later updates of it ignored).
             exclude: Object ids not to plan for (they stay queued).
+            pick_before: Object id → a time (s): plan for that object only with a grasp
+                strictly before it (another robot of a line would grasp it then).
         """
         t0 = time.perf_counter()
         c = self.config
@@ -209,9 +212,12 @@ class Scheduler:
                           kind=NoPlanKind.QUEUE_EMPTY)
         times = projection_times(t_start_s + c.min_lead_s, c.projection_count,
                                  c.projection_step_s)
-        objects = [ObjectCandidates(rank, cand,
-                                    tuple(project(cand, times, c.belt_speed_mps, rank)))
-                   for rank, cand in queued]
+        # A deadline keeps a prefix of the time-ordered projections; none left, no object.
+        before = pick_before or {}
+        objects = [ObjectCandidates(rank, cand, tuple(projections))
+                   for rank, cand in queued
+                   if (projections := [pg for pg in project(cand, times, c.belt_speed_mps, rank)
+                                       if pg.t_s < before.get(cand.object_id, math.inf)])]
         mapper, batch = self._mapper()
         ev = Evaluator(self.bounds, StartState(q0, t_start_s), objects, rule.name, mapper,
                        batch)

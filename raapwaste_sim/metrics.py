@@ -325,12 +325,13 @@ class MetricsAccumulator:
         """A line's report section: each robot's figures (:meth:`per_robot`, by the sim's
         ground truth) beside what its stack said of itself (``robots``, in line order: its
         model, its offset, its book's ``claims`` counts...), the pieces grasped by two robots,
-        and the claims lost and lapsed along the line."""
+        and the claims lost, taken over (by an earlier pick) and lapsed along the line."""
         per_robot = self.per_robot(list(robots), duration_s)
         entries = {name: {**extra, **per_robot[name]} for name, extra in robots.items()}
         claims = [dict(e.get('claims') or {}) for e in entries.values()]
         return {'robots': entries, 'picked_twice': self.picked_twice,
                 'claims_lost': sum(int(c.get('lost', 0)) for c in claims),
+                'claims_taken_over': sum(int(c.get('taken_over', 0)) for c in claims),
                 'claims_lapsed': sum(int(c.get('claims_lapsed', 0)) for c in claims)}
 
     @property

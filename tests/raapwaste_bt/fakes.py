@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
 
@@ -90,6 +91,8 @@ class FakeCell:
     """Before this time a prefetch finds no plan."""
     stop_reason: str | None = None
     """The protective stop's reason while it is latched."""
+    pick_before: list[tuple[tuple[int, float], ...]] = field(default_factory=list)
+    """Each request's ``pick_before``."""
 
     def ports(self) -> Ports:
         return Ports(self.clock, self, self, self, self, self)  # type: ignore[arg-type]
@@ -100,15 +103,20 @@ class FakeCell:
 
     # PlanRequester
     def request(self, start_state: JointStateSample, start_time_s: float,
-                exclude_object_ids: tuple[int, ...]) -> FakePending[PlanReply]:
+                exclude_object_ids: tuple[int, ...],
+                pick_before: tuple[tuple[int, float], ...] = ()) -> FakePending[PlanReply]:
         self.requests.append((start_state, start_time_s, exclude_object_ids))
+        self.pick_before.append(pick_before)
+        before = dict(pick_before)
         kind = 'request' if start_state == HOME else 'prefetch'  # prefetch: from a plan's end
         self.log.append(f'{kind} exclude={list(exclude_object_ids)}')
         delay_s = self.prefetch_delay_s if kind == 'prefetch' else 0.0
         if kind == 'prefetch' and self.clock.now_s() < self.prefetch_empty_until_s:
             return FakePending(PlanReply(None, 'nothing in reach yet'))
         for object_id in self.queue:
-            if object_id not in exclude_object_ids:
+            # the plan grasps at its start (a ticket without a grasp time is claimed so)
+            if object_id not in exclude_object_ids \
+                    and start_time_s < before.get(object_id, math.inf):
                 end = JointStateSample(('j1', 'j2'), (0.1 * object_id, 0.0))
                 return FakePending(PlanReply(PlanTicket(
                     object_id, start_time_s, start_time_s + PLAN_DURATION_S, end)),

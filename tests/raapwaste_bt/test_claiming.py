@@ -114,6 +114,37 @@ def test_a_race_lost_cancels_the_losers_plan_before_it_starts() -> None:
     assert line.claims[0].book.holds(9) and not line.claims[1].book.holds(9)
 
 
+def test_an_uncommitted_plan_is_taken_over_by_a_sooner_pick_and_cancelled() -> None:
+    line = Line(2, [])
+    downstream = PlanTicket(9, 103.0, 105.0, HOME, grasp_time_s=103.5)  # a plan ahead
+    line.claims[1].book.claim(9, 103.5, line.clock.now_s())
+    queued = line.claims[1].execute(downstream)
+    line.exchange()
+    line.cells[0].queue = [9]
+    reply = line.claims[0].request(HOME, 101.0, ())
+    assert line.cells[0].pick_before[-1] == ((9, 103.5),)
+    assert reply.result().plan is not None  # grasps at 101.0: sooner
+    assert line.claims[0].book.counts.taken_over == 1
+    assert queued.done() and not line.claims[1].book.holds(9)
+    assert line.claims[1].stats.cancelled_before_start == 1
+    assert line.claims[1].stats.lost_after_start == 0
+
+
+def test_a_claim_commits_before_its_plan_starts_and_then_stands() -> None:
+    line = Line(2, [])
+    line.claims[1].book.claim(9, 101.6, line.clock.now_s())
+    line.claims[1].execute(PlanTicket(9, 101.0, 103.0, HOME, grasp_time_s=101.6))
+    line.exchange()
+    assert not line.claims[1].book.own_claims[0].committed  # 1 s before its start
+    line.clock.t_s = 100.75
+    line.claims[1].poll()  # within claim_commit_lead_s (0.3 s) of the start: commits
+    assert line.claims[1].book.own_claims[0].committed
+    line.cells[0].queue = [9]
+    reply = line.claims[0].request(HOME, 100.8, ())
+    assert 9 in line.cells[0].requests[-1][2] and line.cells[0].pick_before[-1] == ()
+    assert reply.result().plan is None
+
+
 def test_a_silent_robot_lapses_and_the_other_takes_its_pieces() -> None:
     line = Line(2, [1, 2, 3, 4, 5, 6, 7, 8], lapse_s=0.5)
     line.cells[1].queue = []

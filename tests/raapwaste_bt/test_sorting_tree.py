@@ -47,7 +47,9 @@ def test_the_next_plan_is_requested_while_the_current_one_runs() -> None:
 
 def test_without_the_queue_the_pipelined_plan_goes_after_the_result() -> None:
     cell = FakeCell()
-    config = SortingConfig(max_attempts=2, queue_next_plan=False)
+    # Without the queue the first pause must cover the result's way and the next goal's, a
+    # tick each here (0.05 s), before any lag is measured: more than the default margin.
+    config = SortingConfig(max_attempts=2, queue_next_plan=False, handover_margin_s=0.15)
     root = create_root(cell.ports(), config)
     run(root, cell, 10.0, until=lambda: len(cell.executions) >= 2)
     assert cell.executions[0].done() and len(cell.requests) == 2

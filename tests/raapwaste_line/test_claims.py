@@ -26,14 +26,49 @@ def exchange(*books: ClaimBook, now_s: float) -> None:
             listener.hear(a, now_s)
 
 
-def test_a_free_piece_is_claimed_and_a_held_one_refused() -> None:
+def test_a_free_piece_is_claimed_and_a_held_one_refused_unless_picked_sooner() -> None:
     one, two = book(1), book(2)
     assert isinstance(one.claim(7, pick_t_s=3.0, now_s=0.0), Claim)
     exchange(one, two, now_s=0.0)
     assert two.held_by_others(7, now_s=0.1)
-    assert two.claim(7, pick_t_s=2.0, now_s=0.1) is ClaimRefusal.HELD
-    assert two.counts.refused == 1
+    assert two.pick_before(0.1) == {7: 3.0} and two.committed_by_others(0.1) == frozenset()
+    assert two.claim(7, pick_t_s=3.5, now_s=0.1) is ClaimRefusal.HELD
+    assert two.claim(7, pick_t_s=3.0, now_s=0.1) is ClaimRefusal.HELD  # a tie: the lower id
+    assert two.counts.refused == 2
     assert two.holder(7, now_s=0.1) == one.own_claims[0]
+    taken = two.claim(7, pick_t_s=2.0, now_s=0.1)  # sooner: it takes the piece over
+    assert isinstance(taken, Claim) and two.counts.taken_over == 1
+    assert one.hear(two.announcement(0.1), 0.11).lost == (7,)
+    assert not one.holds(7) and one.holder(7, 0.11) == taken
+
+
+def test_a_committed_claim_stands_against_an_earlier_pick() -> None:
+    one, two = book(1), book(2)
+    one.claim(7, pick_t_s=3.0, now_s=0.0)
+    assert one.commit(7) and not one.commit(7) and not one.commit(8)
+    assert one.own_claims[0].committed
+    exchange(one, two, now_s=0.0)
+    assert two.committed_by_others(0.1) == {7} and two.pick_before(0.1) == {}
+    assert two.claim(7, pick_t_s=1.0, now_s=0.1) is ClaimRefusal.HELD
+    # a new plan for the piece keeps the commitment
+    again = one.claim(7, pick_t_s=3.2, now_s=0.2)
+    assert isinstance(again, Claim) and again.committed
+
+
+@pytest.mark.parametrize('one_first', [True, False])
+def test_a_race_against_a_committed_claim_is_won_by_it(one_first: bool) -> None:
+    one, two = book(1), book(2)
+    one.claim(5, pick_t_s=4.0, now_s=0.0)
+    two.claim(5, pick_t_s=3.0, now_s=0.0)  # before either heard the other
+    one.commit(5)  # one's plan is about to start; it has not heard two's claim yet
+    a1, a2 = one.announcement(0.0), two.announcement(0.0)
+    if one_first:
+        assert two.hear(a1, 0.01).lost == (5,)
+        assert one.hear(a2, 0.02).lost == ()
+    else:
+        assert one.hear(a2, 0.01).lost == ()
+        assert two.hear(a1, 0.02).lost == (5,)
+    assert one.holds(5) and not two.holds(5)
 
 
 def test_invalid_claims_are_refused() -> None:
@@ -227,13 +262,15 @@ class _Network:
 def _run_line(seed: int, robots: int, loss: float, max_latency_s: float,
               silent_from_s: dict[int, float] | None = None,
               gap_s: float = 2.0, every_s: float = 0.4,
-              confirm: bool = True) -> tuple[dict[int, list[int]], dict[int, ClaimBook]]:
+              confirm: bool = True, commit_lead_s: float | None = None,
+              ) -> tuple[dict[int, list[int]], dict[int, ClaimBook]]:
     """A line of ``robots`` along the belt: a piece reaches robot i's reach (i - 1) x ``gap_s``
     after robot 1's (the reach lasts 0.6 s: below 0.6 s of gap, two robots reach it at once); a
     piece arrives about every ``every_s``, a pick keeps a robot busy 1 s. Each robot tries for
     free pieces in reach, waits for its claim's confirmation (if ``confirm``) and picks at its
-    predicted time; it announces every 0.1 s and at every change. Returns who picked what, and
-    the books."""
+    predicted time; it announces every 0.1 s and at every change. With ``commit_lead_s``, a
+    robot also tries for pieces held uncommitted by a later pick than its own, and commits its
+    claim that long before its pick, once confirmed. Returns who picked what, and the books."""
     rng = random.Random(seed)
     ids = list(range(1, robots + 1))
     books = {i: ClaimBook(i, lapse_s=0.5, started_s=0.0) for i in ids}
@@ -263,6 +300,9 @@ def _run_line(seed: int, robots: int, loss: float, max_latency_s: float,
             changed = False
             if i in plans:
                 piece, pick_t_s = plans[i]
+                if commit_lead_s is not None and now >= pick_t_s - commit_lead_s \
+                        and (b.confirmed(piece, now) or not confirm):
+                    changed = b.commit(piece)
                 if now >= pick_t_s:
                     del plans[i]
                     if b.confirmed(piece, now) or not confirm and b.holds(piece):
@@ -272,13 +312,15 @@ def _run_line(seed: int, robots: int, loss: float, max_latency_s: float,
                     changed = True
             elif now >= busy_until[i]:
                 reach_from = {p: t + gap_s * (i - 1) for p, t in arrivals.items()}
+                before = b.pick_before(now) if commit_lead_s is not None else {}
                 free = [p for p, t in sorted(reach_from.items(), key=lambda kv: kv[1])
                         if t - 0.6 <= now <= t and p not in picked
-                        and not b.held_by_others(p, now)]
+                        and (p in before or not b.held_by_others(p, now))]
                 if free:
                     piece = free[0]
                     pick_t_s = reach_from[piece] + 0.5 + rng.uniform(-0.3, 0.3)
-                    if isinstance(b.claim(piece, pick_t_s, now), Claim):
+                    if pick_t_s < before.get(piece, math.inf) \
+                            and isinstance(b.claim(piece, pick_t_s, now), Claim):
                         plans[i] = (piece, pick_t_s)
                         changed = True
             if changed or step % 10 == i % 10:
@@ -294,6 +336,25 @@ def test_no_piece_is_picked_twice_over_a_lossy_late_network(seed: int, loss: flo
     twice = {piece: by for piece, by in picked.items() if len(by) > 1}
     assert not twice
     assert len({r for by in picked.values() for r in by}) >= 2  # downstream takes what is left
+
+
+@pytest.mark.parametrize('seed', range(12))
+@pytest.mark.parametrize('max_latency_s', [0.08, 0.25])
+def test_taking_over_uncommitted_claims_picks_no_piece_twice(seed: int,
+                                                              max_latency_s: float) -> None:
+    picked, books = _run_line(seed, robots=3, loss=0.3, max_latency_s=max_latency_s,
+                              gap_s=0.2, commit_lead_s=0.3)
+    assert picked and all(len(by) == 1 for by in picked.values())
+
+
+def test_pieces_are_taken_over_and_the_holders_drop_them() -> None:
+    taken = lost = 0
+    for seed in range(12):
+        _, books = _run_line(seed, robots=3, loss=0.3, max_latency_s=0.08, gap_s=0.2,
+                             commit_lead_s=0.3)
+        taken += sum(b.counts.taken_over for b in books.values())
+        lost += sum(b.counts.lost for b in books.values())
+    assert taken > 0 and lost > 0, 'no take-over occurred: the test does not test what it says'
 
 
 @pytest.mark.parametrize('max_latency_s', [0.25, 0.8])

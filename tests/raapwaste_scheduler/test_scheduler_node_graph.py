@@ -186,6 +186,16 @@ def test_bad_start_states_are_answered_with_a_reason(client: Client) -> None:
     assert not short.has_plan and 'positions' in short.reason
     excluded = client.call(request(exclude='0'))
     assert not excluded.has_plan and 'excluded' in excluded.reason
+    uneven = request()
+    uneven.pick_before_object_ids = [0, 1]  # two objects, one time
+    uneven.pick_before = [uneven.start_time]
+    answer = client.call(uneven)
+    assert not answer.has_plan and answer.failed_stage == answer.STAGE_BAD_REQUEST
+    assert 'pick_before' in answer.reason
+    held = request()
+    held.pick_before_object_ids = [0]  # held by a robot that picks it before this one can
+    held.pick_before = [held.start_time]
+    assert not client.call(held).has_plan
     assert client.call(request()).has_plan  # the node is still serving
 
 
