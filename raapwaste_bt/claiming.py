@@ -105,6 +105,8 @@ class _AwaitingConfirmation:
             self._void(f'object {plan.object_id}: the claim was lost to another robot')
         elif claims.book.confirmed(plan.object_id, now_s):
             self._inner = claims.executor.execute(plan)
+            if claims._commit_due(now_s):  # confirmed late, its start near already
+                claims._changed()
         elif now_s >= plan.start_time_s:
             claims.stats.unconfirmed_at_start += 1
             self._void(f'object {plan.object_id}: its claim was not confirmed by every robot '

@@ -181,6 +181,20 @@ def test_over_a_network_a_plan_waits_for_its_claim_to_be_confirmed() -> None:
     assert first.stats.unconfirmed_at_start == 0
 
 
+def test_over_a_network_a_claim_commits_only_once_confirmed() -> None:
+    line = Line(2, [])
+    first = networked(line, 0)
+    line.exchange()
+    ticket = PlanTicket(5, 100.2, 103.0, HOME, grasp_time_s=100.7)  # starts within the lead
+    first.book.claim(5, ticket.grasp_time_s, line.clock.now_s())
+    first.execute(ticket)
+    first.poll()
+    assert not first.book.own_claims[0].committed  # not confirmed: the plan may yet be void
+    line.claims[1].hear(first.announcement())
+    first.hear(line.claims[1].announcement())  # the acknowledgement: sent, and committed
+    assert line.cells[0].executions and first.book.own_claims[0].committed
+
+
 def test_over_a_network_a_plan_not_confirmed_by_its_start_is_void_and_frees_its_claim() -> None:
     line = Line(2, [])
     first = networked(line, 0)
