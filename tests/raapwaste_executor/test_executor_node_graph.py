@@ -14,6 +14,9 @@ from tests.ros_helpers import NodeProcess
 pytestmark = pytest.mark.graph
 
 TIMEOUT_S = 30.0
+LEAD_S = 1.5
+"""A plan starts this long after it is sent: on a loaded machine the goal takes a good part of
+a second to reach the executor (one sent 0.5 s ahead arrived 0.23 s late)."""
 
 
 def spin_until(node: Any, done: Callable[[], Any], timeout_s: float = TIMEOUT_S) -> bool:
@@ -148,7 +151,7 @@ def test_a_late_plan_is_refused_without_moving(harness: Harness) -> None:
 def test_segments_are_forwarded_unchanged_and_the_plan_succeeds(harness: Harness) -> None:
     from raapwaste_msgs.action import ExecutePlan
 
-    plan = make_plan(harness.now_s() + 1.0)
+    plan = make_plan(harness.now_s() + LEAD_S)
     result = harness.result(harness.send(plan)).result
     assert result.outcome == ExecutePlan.Result.SUCCEEDED, result.message + harness.logs()
     assert result.segments_completed == 2 and result.object_held
@@ -162,7 +165,7 @@ def test_cancel_stops_the_robot_and_ends_cancelled(harness: Harness) -> None:
 
     from raapwaste_msgs.action import ExecutePlan
 
-    handle = harness.send(make_plan(harness.now_s() + 0.5, durations_s=(20.0,)))
+    handle = harness.send(make_plan(harness.now_s() + LEAD_S, durations_s=(20.0,)))
     assert spin_until(harness.node, lambda: harness.received), harness.logs()
     cancel = handle.cancel_goal_async()
     assert spin_until(harness.node, cancel.done)
@@ -179,7 +182,7 @@ def test_a_push_aborts_on_disturbance(harness: Harness) -> None:
 
     from raapwaste_msgs.action import ExecutePlan
 
-    handle = harness.send(make_plan(harness.now_s() + 0.5, durations_s=(20.0,)))
+    handle = harness.send(make_plan(harness.now_s() + LEAD_S, durations_s=(20.0,)))
     assert spin_until(harness.node, lambda: harness.received), harness.logs()
     harness.push.publish(Float64(data=0.5))
     result = harness.result(handle).result
@@ -197,7 +200,7 @@ def test_a_controller_failure_ends_controller_failed(harness: Harness) -> None:
     assert spin_until(harness.node, lambda: harness.fail_next.get_subscription_count() > 0)
     harness.fail_next.publish(Bool(data=True))
     assert spin_until(harness.node, lambda: armed), harness.logs()
-    result = harness.result(harness.send(make_plan(harness.now_s() + 0.5))).result
+    result = harness.result(harness.send(make_plan(harness.now_s() + LEAD_S))).result
     assert result.outcome == ExecutePlan.Result.CONTROLLER_FAILED, result.message
     assert 'injected failure' in result.message and result.segments_completed == 0
 
@@ -209,12 +212,12 @@ def test_protective_stop_latches_until_reset(harness: Harness) -> None:
 
     diagnostics: list[Any] = []
     harness.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
-    handle = harness.send(make_plan(harness.now_s() + 0.5, durations_s=(20.0,)))
+    handle = harness.send(make_plan(harness.now_s() + LEAD_S, durations_s=(20.0,)))
     assert spin_until(harness.node, lambda: harness.received), harness.logs()
     assert harness.call(harness.stop).success
     result = harness.result(handle).result
     assert result.outcome == ExecutePlan.Result.PROTECTIVELY_STOPPED, result.message
-    refused = harness.result(harness.send(make_plan(harness.now_s() + 0.5))).result
+    refused = harness.result(harness.send(make_plan(harness.now_s() + LEAD_S))).result
     assert refused.outcome == ExecutePlan.Result.PROTECTIVELY_STOPPED
     assert spin_until(harness.node, lambda: any(
         s.level == s.ERROR for d in diagnostics for s in d.status))
@@ -226,7 +229,7 @@ def test_protective_stop_latches_until_reset(harness: Harness) -> None:
 def test_a_goal_sent_while_a_plan_runs_waits_behind_it(harness: Harness) -> None:
     from raapwaste_msgs.action import ExecutePlan
 
-    start_s = harness.now_s() + 1.0
+    start_s = harness.now_s() + LEAD_S
     first = harness.send(make_plan(start_s))
     # The next plan starts where the first ends (q = 0.2 at +1 s). These segments carry no
     # stamp (they start on receipt), so it begins once the first has SUCCEEDED: give it time.
@@ -244,7 +247,7 @@ def test_the_goal_queued_behind_a_cancelled_plan_is_void(harness: Harness) -> No
 
     from raapwaste_msgs.action import ExecutePlan
 
-    start_s = harness.now_s() + 0.5
+    start_s = harness.now_s() + LEAD_S
     first = harness.send(make_plan(start_s, durations_s=(20.0,)))
     second = harness.send(make_plan(start_s + 20.3, q0=0.1, object_id=4))
     assert spin_until(harness.node, lambda: harness.received), harness.logs()
