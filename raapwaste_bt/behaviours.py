@@ -18,6 +18,7 @@ from raapwaste_bt.ports import (
     ExecutionHandle,
     Pending,
     PlanReply,
+    PlanTicket,
     Ports,
 )
 from raapwaste_executor.records import Outcome
@@ -37,12 +38,13 @@ def blackboard_defaults() -> dict[str, Any]:
         'plan': None, 'plan_serial': 0, 'execution': None, 'plan_execution': None,
         'report': None, 'failure': '', 'grasp_held_for': -1,
         'last_succeeded': -1, 'next_plan': None, 'next_for': -1, 'next_request': None,
-        'next_execution': None,
+        'next_execution': None, 'to_release': (), 'orphans': (),
         'handover_lag_s': 0.0,
         'attempts': {}, 'excluded': (), 'stats': {'sorted': 0, 'failed': 0, 'skipped': 0,
                                                   'placed_unverified': 0,
                                                   'missed_grasps': 0, 'pipelined': 0,
-                                                  'waits_at_home': 0, 'protective_stops': 0},
+                                                  'waits_at_home': 0, 'protective_stops': 0,
+                                                  'retried': 0},
     }
 
 
@@ -67,6 +69,40 @@ def drop_queued(bb: Any) -> None:
     bb.next_execution = None
     if queued is not None and not queued.done():
         queued.cancel()
+
+
+# The scheduler claims the object of every plan it hands out and never plans it again, unless
+# released: each plan the tree drops without sorting its object is released with the next
+# request (``to_release``), and so is the plan of an answer the tree stopped waiting for
+# (``orphans``), once it comes.
+
+def abandon(bb: Any, plan: PlanTicket | None) -> None:
+    """The tree drops ``plan`` without sorting its object: the next request releases it."""
+    if plan is not None and plan.object_id > 0 and plan.object_id not in bb.to_release:
+        bb.to_release = (*bb.to_release, plan.object_id)
+
+
+def drop_pipelined(bb: Any) -> None:
+    """Drop the pipelined plan (released), its execution queued at the executor, and the
+    request out for one (its answer released when it comes)."""
+    drop_queued(bb)
+    abandon(bb, bb.next_plan)
+    if bb.next_request is not None:
+        bb.orphans = (*bb.orphans, bb.next_request[1])
+    bb.next_plan, bb.next_for, bb.next_request = None, -1, None
+
+
+def take_releases(bb: Any) -> tuple[int, ...]:
+    """The objects the request about to go releases: those of the dropped plans, and of the
+    plans in the answers of orphaned requests that have come; forgotten once taken."""
+    ids, waiting = list(bb.to_release), []
+    for pending in bb.orphans:
+        if not pending.done():
+            waiting.append(pending)
+        elif (plan := pending.result().plan) is not None and plan.object_id > 0:
+            ids.append(plan.object_id)
+    bb.to_release, bb.orphans = (), tuple(waiting)
+    return tuple(dict.fromkeys(ids))
 
 
 class DataToBlackboard(_Behaviour):
@@ -95,7 +131,7 @@ class HoldWhileStopped(_Behaviour):
     def __init__(self, ports: Ports, config: SortingConfig) -> None:
         super().__init__('Hold while stopped', ports, config,
                          writes=('next_plan', 'next_for', 'next_request', 'next_execution',
-                                 'stats'))
+                                 'to_release', 'orphans', 'stats'))
         self._latched = False
 
     def update(self) -> Status:
@@ -107,8 +143,7 @@ class HoldWhileStopped(_Behaviour):
         if not self._latched:
             self._latched = True
             self.bb.stats['protective_stops'] += 1
-            drop_queued(self.bb)
-            self.bb.next_plan, self.bb.next_for, self.bb.next_request = None, -1, None
+            drop_pipelined(self.bb)
         self.feedback_message = f'protective stop latched ({reason}): waiting for a reset'
         return Status.RUNNING
 
@@ -124,7 +159,8 @@ class PrefetchNextPlan(_Behaviour):
         super().__init__('Prefetch next plan', ports, config,
                          reads=('now_s', 'plan', 'plan_serial', 'plan_execution', 'excluded',
                                 'handover_lag_s'),
-                         writes=('next_plan', 'next_for', 'next_request', 'next_execution'))
+                         writes=('next_plan', 'next_for', 'next_request', 'next_execution',
+                                 'to_release', 'orphans'))
         self._asked_for = -1
         self._retry_at_s = 0.0
 
@@ -135,6 +171,7 @@ class PrefetchNextPlan(_Behaviour):
             self.bb.next_request = None
             reply: PlanReply = pending.result()
             if reply.plan is not None:
+                abandon(self.bb, self.bb.next_plan)  # one made for an earlier plan, never taken
                 self.bb.next_plan, self.bb.next_for = reply.plan, serial
                 self.feedback_message = f'next plan: object {reply.plan.object_id}'
                 execution = self.bb.plan_execution
@@ -157,7 +194,8 @@ class PrefetchNextPlan(_Behaviour):
             self._retry_at_s = float('inf')
             exclude = tuple(sorted({*self.bb.excluded, plan.object_id}))
             self.bb.next_request = (serial, self.ports.planner.request(
-                plan.end_state, plan.end_time_s + self.handover_s(), exclude))
+                plan.end_state, plan.end_time_s + self.handover_s(), exclude,
+                release_object_ids=take_releases(self.bb)))
             self.feedback_message = f'asked for the plan after object {plan.object_id}'
         return Status.SUCCESS
 
@@ -188,6 +226,7 @@ class ObtainPlan(_Behaviour):
                          reads=('now_s', 'joint_state', 'excluded', 'last_succeeded',
                                 'next_request'),
                          writes=('plan', 'plan_serial', 'next_plan', 'next_for', 'stats',
+                                 'to_release', 'orphans',
                                  'next_execution'))
         self._pending: Pending[PlanReply] | None = None
         self._asked_s = 0.0
@@ -197,9 +236,16 @@ class ObtainPlan(_Behaviour):
         """``plan_serial`` when the robot last reached home (it is there until the next plan)."""
 
     def initialise(self) -> None:
-        self._pending = None
+        self._orphan()
         self._retry_at_s = 0.0
         self._homing = None
+
+    def _orphan(self) -> None:
+        """Stop waiting for the request out, if any (its plan, if it brings one, is
+        released)."""
+        if self._pending is not None:
+            self.bb.orphans = (*self.bb.orphans, self._pending)
+            self._pending = None
 
     def update(self) -> Status:
         now_s = self.bb.now_s
@@ -226,6 +272,7 @@ class ObtainPlan(_Behaviour):
                 drop_queued(self.bb)  # ExecutePlan runs this plan, not one queued earlier
                 self._accept(reply.plan)
                 return Status.SUCCESS
+            abandon(self.bb, reply.plan)
             self.feedback_message = f'no plan: {reply.reason or "it starts in the past"}'
             self._retry_at_s = now_s + self.config.retry_period_s
             if self.config.wait_at_home and self._home_serial != self.bb.plan_serial and \
@@ -234,12 +281,13 @@ class ObtainPlan(_Behaviour):
                 return Status.RUNNING
         if self._pending is not None and now_s - self._asked_s > self.config.request_timeout_s:
             self.feedback_message = 'the scheduler did not answer; asking again'
-            self._pending = None
+            self._orphan()
         if self._pending is None and now_s >= self._retry_at_s and \
                 self.bb.joint_state is not None:
             self._asked_s = now_s
             self._pending = self.ports.planner.request(
-                self.bb.joint_state, now_s + self.config.plan_lead_s, tuple(self.bb.excluded))
+                self.bb.joint_state, now_s + self.config.plan_lead_s, tuple(self.bb.excluded),
+                release_object_ids=take_releases(self.bb))
             self.feedback_message = 'asked for a plan'
         elif self._pending is None:
             self.feedback_message = 'waiting to ask again'
@@ -259,11 +307,13 @@ class ObtainPlan(_Behaviour):
         if made_for != self.bb.last_succeeded or plan.object_id in self.bb.excluded:
             self.feedback_message = 'dropped a pipelined plan made for another plan'
             drop_queued(self.bb)
+            abandon(self.bb, plan)
             return False
         if queued is not None and queued.done() and \
                 queued.result().outcome in NO_MOTION_OUTCOMES:
             # Refused before it moved (late, or the queue was full): ask afresh.
             self.bb.next_execution = None
+            abandon(self.bb, plan)
             self.feedback_message = (f'the executor refused the pipelined plan: '
                                      f'{queued.result().outcome.name}')
             return False
@@ -274,6 +324,7 @@ class ObtainPlan(_Behaviour):
         if plan.start_time_s - now_s < self.config.min_start_lead_s:
             self.feedback_message = (f'dropped a pipelined plan starting in '
                                      f'{plan.start_time_s - now_s:.3f} s: too late')
+            abandon(self.bb, plan)
             return False
         self.bb.stats['pipelined'] += 1
         self._accept(plan)
@@ -431,17 +482,18 @@ class NoteFailure(_Behaviour):
     """Counts the failed attempt; past ``max_attempts`` the object is skipped (excluded)."""
 
     def __init__(self, ports: Ports, config: SortingConfig) -> None:
-        super().__init__('Note failure', ports, config, reads=('plan', 'failure'),
+        super().__init__('Note failure', ports, config,
+                         reads=('plan', 'failure', 'plan_serial', 'grasp_held_for'),
                          writes=('attempts', 'excluded', 'stats', 'next_plan', 'next_for',
+                                 'to_release', 'orphans',
                                  'next_execution', 'next_request', 'plan_execution'))
 
     def update(self) -> Status:
         # A pipelined plan starts where the failed one should have ended: worthless now, and
         # so is the answer to a request still out for one; none is asked for until the next
         # plan runs.
-        self.bb.next_plan, self.bb.next_for, self.bb.next_request = None, -1, None
+        drop_pipelined(self.bb)
         self.bb.plan_execution = None
-        drop_queued(self.bb)
         self.bb.stats['failed'] += 1
         plan = self.bb.plan
         if plan is None:
@@ -452,8 +504,15 @@ class NoteFailure(_Behaviour):
             self.bb.excluded = (*self.bb.excluded, plan.object_id)
             self.bb.stats['skipped'] += 1
             self.feedback_message = f'skipping object {plan.object_id} after {attempts} tries'
-        else:
+        elif self.bb.grasp_held_for != self.bb.plan_serial:
+            # never lifted: it rides on where the camera saw it going, so plan it again (once
+            # held and lost, where it fell is unknown)
+            abandon(self.bb, plan)
+            self.bb.stats['retried'] += 1
             self.feedback_message = f'object {plan.object_id}: attempt {attempts} failed'
+        else:
+            self.feedback_message = (f'object {plan.object_id}: attempt {attempts} failed '
+                                     'after the grasp held')
         return Status.SUCCESS
 
 

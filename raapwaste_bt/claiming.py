@@ -8,7 +8,8 @@ with the robot's :class:`~raapwaste_line.claims.ClaimBook`:
   for the pieces others hold uncommitted only a grasp before theirs (the claim that beats
   theirs);
 - a plan the scheduler returns is claimed (at its grasp time) before the tree sees it; a piece
-  someone else took meanwhile comes back as no plan, with the reason;
+  someone else took meanwhile comes back as no plan, with the reason, and the next request
+  releases it at the scheduler (which would never plan it again otherwise);
 - a plan's claim is committed ``commit_lead_s`` before its start (at a poll, an execution or
   news, whichever comes first after that), and announced so;
 - a plan runs only while its claim holds; a claim lost to a better one (a race, or an earlier
@@ -181,12 +182,13 @@ class LineClaims:
         self.stats = ClaimingStats()
         self._running: dict[int, tuple[PlanTicket, ExecutionHandle]] = {}
         self._offered: dict[int, PlanTicket] = {}  # claimed, handed to the tree, not yet run
+        self._refused: list[int] = []  # plans refused: their objects, to release
 
     # -- PlanRequester ---------------------------------------------------------------------------
 
     def request(self, start_state: JointStateSample, start_time_s: float,
-                exclude_object_ids: tuple[int, ...],
-                pick_before: PickBefore = ()) -> _ClaimedReply:
+                exclude_object_ids: tuple[int, ...], pick_before: PickBefore = (),
+                release_object_ids: tuple[int, ...] = ()) -> _ClaimedReply:
         self.poll()
         now_s = self.clock.now_s()
         exclude = set(exclude_object_ids) | self.book.committed_by_others(now_s)
@@ -194,9 +196,11 @@ class LineClaims:
         for object_id, t_s in self.book.pick_before(now_s).items():
             if object_id not in exclude:
                 before[object_id] = min(t_s, before.get(object_id, math.inf))
+        release = tuple(dict.fromkeys((*release_object_ids, *self._refused)))
+        self._refused.clear()
         return _ClaimedReply(self.planner.request(
-            start_state, start_time_s, tuple(sorted(exclude)), tuple(sorted(before.items()))),
-            self)
+            start_state, start_time_s, tuple(sorted(exclude)), tuple(sorted(before.items())),
+            release), self)
 
     def _claim(self, reply: PlanReply) -> PlanReply:
         ticket = reply.plan
@@ -207,6 +211,7 @@ class LineClaims:
         outcome = self.book.claim(ticket.object_id, pick_t_s, self.clock.now_s())
         if isinstance(outcome, ClaimRefusal):
             self.stats.plans_refused += 1
+            self._refused.append(ticket.object_id)
             return PlanReply(None, f'object {ticket.object_id}: {outcome.value}')
         self._offered[ticket.object_id] = ticket
         self._changed()

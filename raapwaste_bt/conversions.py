@@ -72,15 +72,16 @@ def announcement_from_msg(msg: ClaimAnnouncement) -> Announcement | str:
 
 
 def plan_request(start_state: JointStateSample, start_time_s: float,
-                 exclude_object_ids: tuple[int, ...],
-                 pick_before: PickBefore = ()) -> GetPlan.Request:
+                 exclude_object_ids: tuple[int, ...], pick_before: PickBefore = (),
+                 release_object_ids: tuple[int, ...] = ()) -> GetPlan.Request:
     state = JointState(name=list(start_state.names), position=list(start_state.positions),
                        velocity=list(start_state.velocities))
     state.header.stamp = s_to_time(start_time_s)
     return GetPlan.Request(start_state=state, start_time=s_to_time(start_time_s),
                            exclude_object_ids_csv=','.join(str(i) for i in exclude_object_ids),
                            pick_before_object_ids=[i for i, _ in pick_before],
-                           pick_before=[s_to_time(t_s) for _, t_s in pick_before])
+                           pick_before=[s_to_time(t_s) for _, t_s in pick_before],
+                           release_object_ids=list(release_object_ids))
 
 
 def plan_reply(response: GetPlan.Response | None) -> PlanReply:

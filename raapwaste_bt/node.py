@@ -293,11 +293,13 @@ class SortingControllerNode(Node):
         return self._stop_reason
 
     def request(self, start_state: JointStateSample, start_time_s: float,
-                exclude_object_ids: tuple[int, ...], pick_before: PickBefore = ()) -> Any:
+                exclude_object_ids: tuple[int, ...], pick_before: PickBefore = (),
+                release_object_ids: tuple[int, ...] = ()) -> Any:
         if not self._plan_client.service_is_ready():
             return Done(PlanReply(None, 'the scheduler (/raapwaste/get_plan) is not available'))
         return FuturePending(self._plan_client.call_async(
-            plan_request(start_state, start_time_s, exclude_object_ids, pick_before)),
+            plan_request(start_state, start_time_s, exclude_object_ids, pick_before,
+                         release_object_ids)),
             plan_reply)
 
     def execute(self, plan: PlanTicket) -> Any:

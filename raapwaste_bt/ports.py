@@ -99,11 +99,13 @@ PickBefore = tuple[tuple[int, float], ...]
 class PlanRequester(Protocol):
     """Asks the scheduler for a plan starting at ``start_state`` at ``start_time_s``, for no
     object of ``exclude_object_ids`` and for those of ``pick_before`` only with a grasp before
-    their time (a piece another robot of a line would pick then)."""
+    their time (a piece another robot of a line would pick then), after the scheduler has
+    queued the objects of ``release_object_ids`` again (plans dropped without sorting their
+    object: the scheduler claims each object it plans for, and forgets it otherwise)."""
 
     def request(self, start_state: JointStateSample, start_time_s: float,
-                exclude_object_ids: tuple[int, ...],
-                pick_before: PickBefore = ()) -> Pending[PlanReply]: ...
+                exclude_object_ids: tuple[int, ...], pick_before: PickBefore = (),
+                release_object_ids: tuple[int, ...] = ()) -> Pending[PlanReply]: ...
 
 
 class PlanExecutor(Protocol):

@@ -574,6 +574,7 @@ def _stack_run(stack: _Stack) -> dict[str, Any]:
 
     ports, namespace = stack.ports, stack.tree_ports().blackboard
     return {'plan_requests': ports.stats.requests, 'plans': ports.stats.plans,
+            'claims_released': ports.stats.claims_released,
             'decision_wall_s': ports.stats.decision_wall_s,
             'executor_outcomes': dict(stack.executor.outcomes),
             'tree': dict(py_trees.blackboard.Blackboard.get(f'{namespace}/stats'))}

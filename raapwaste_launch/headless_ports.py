@@ -239,6 +239,8 @@ class PlannerStats:
 
     requests: int = 0
     plans: int = 0
+    claims_released: int = 0
+    """Objects queued again after the tree dropped their plans unsorted."""
     decision_wall_s: float = 0.0
 
 
@@ -287,12 +289,13 @@ class HeadlessPorts:
 
     # PlanRequester
     def request(self, start_state: JointStateSample, start_time_s: float,
-                exclude_object_ids: tuple[int, ...],
-                pick_before: PickBefore = ()) -> Ready[PlanReply]:
+                exclude_object_ids: tuple[int, ...], pick_before: PickBefore = (),
+                release_object_ids: tuple[int, ...] = ()) -> Ready[PlanReply]:
         """``GetPlan``: the scheduler decides now; the answer is due after the decision's CPU
         time times ``planning_time_scale`` of sim time (as the paced graph charges it)."""
         self.stats.requests += 1
         t0, cpu0 = time.perf_counter(), time.thread_time()
+        self.stats.claims_released += self.scheduler.release(release_object_ids)
         reply = self._decide(start_state, start_time_s, exclude_object_ids, dict(pick_before))
         cpu_s = time.thread_time() - cpu0
         self.stats.decision_wall_s += time.perf_counter() - t0

@@ -105,6 +105,11 @@ def pick_deadlines(request: GetPlan.Request) -> dict[int, float] | str:
     return {int(i): time_to_s(t) for i, t in zip(ids, times, strict=True)}
 
 
+def releases(request: GetPlan.Request) -> tuple[int, ...]:
+    """The object ids of ``release_object_ids``: plans the caller dropped unsorted."""
+    return tuple(int(i) for i in request.release_object_ids)
+
+
 # -- the answer ----------------------------------------------------------------------------------
 
 def gripper_msg(command: GripperCommand) -> GripperCommandMsg:

@@ -32,6 +32,7 @@ from raapwaste_scheduler.conversions import (
     no_plan_response,
     pick_deadlines,
     plan_msg,
+    releases,
     start_from_request,
 )
 from raapwaste_scheduler.errors import SchedulerConfigError
@@ -75,7 +76,8 @@ class SchedulerNode(Node):
     frame in a line; unusable ones are counted and logged.
     Service: ``raapwaste/get_plan`` (GetPlan): the active rule's plan for the robot at rest at
     ``start_state`` from ``start_time`` (zero: now), skipping ``exclude_object_ids_csv``, and
-    for the objects of ``pick_before_object_ids`` with a grasp before their time only; a bad
+    for the objects of ``pick_before_object_ids`` with a grasp before their time only, after
+    queuing the objects of ``release_object_ids`` again (plans the caller dropped); a bad
     request, an empty queue or no feasible candidate is answered with ``has_plan`` false,
     ``failed_stage`` and a reason, never an exception. The chosen object is claimed: later
     updates of it are ignored.
@@ -194,6 +196,8 @@ class SchedulerNode(Node):
 
     def _decide(self, request: GetPlan.Request) -> GetPlan.Response:
         robot = self.scheduler.robot
+        # first: the caller has let those plans go, whatever else the request holds
+        self._count('claims_released', self.scheduler.release(releases(request)))
         start = start_from_request(request, robot.joint_names, self._now_s())
         exclude = exclusions(request.exclude_object_ids_csv)
         deadlines = pick_deadlines(request)

@@ -3,7 +3,11 @@
 An update of an object (same ``object_id``) replaces its grasp but keeps its arrival rank, so
 FIFO means "the object seen first". Objects handed out in a plan are *claimed* and ignored
 until released, so the perception's later updates of an object being picked do not plan it
-twice. Thread-safe: the node pushes from its subscription while a decision runs.
+twice. A claim keeps the object's last grasp: a plan dropped without sorting its object (it
+never started, or its grasp missed) releases the claim, and the object is queued again as
+last seen, in its old rank (the camera, upstream, may see it no more). Claims are forgotten
+by the same age rule as the queue. Thread-safe: the node pushes from its subscription while a
+decision runs.
 """
 
 from __future__ import annotations
@@ -48,7 +52,8 @@ class GraspQueue:
     def __init__(self) -> None:
         self._lock = threading.Lock()
         self._items: dict[int, tuple[int, GraspCandidate]] = {}  # id -> (arrival, candidate)
-        self._claimed: set[int] = set()
+        # id -> (arrival, candidate) as when claimed; None: claimed without being queued
+        self._claimed: dict[int, tuple[int, GraspCandidate] | None] = {}
         self._arrivals = 0
 
     def __len__(self) -> int:
@@ -80,9 +85,13 @@ class GraspQueue:
     def prune(self, t_s: float, max_age_s: float, belt_speed_mps: float,
               downstream_x_m: float) -> list[Pruned]:
         """Remove candidates older than ``max_age_s`` or whose grasp at ``t_s`` lies beyond
-        ``downstream_x_m`` (past the workspace); return what was removed and why."""
+        ``downstream_x_m`` (past the workspace); return what was removed and why. Claims
+        older than ``max_age_s`` are forgotten too (no update of them can come any more)."""
         pruned: list[Pruned] = []
         with self._lock:
+            for object_id, item in list(self._claimed.items()):
+                if item is not None and t_s - item[1].t_detect_s > max_age_s:
+                    del self._claimed[object_id]
             for object_id, (_, cand) in list(self._items.items()):
                 age_s = t_s - cand.t_detect_s
                 x_m = cand.x_at(t_s, belt_speed_mps)
@@ -100,13 +109,22 @@ class GraspQueue:
     def claim(self, object_id: int) -> None:
         """Take an object out of the queue for a plan; later updates of it are ignored."""
         with self._lock:
-            self._items.pop(object_id, None)
-            self._claimed.add(object_id)
+            item = self._items.pop(object_id, None)
+            if item is not None or object_id not in self._claimed:
+                self._claimed[object_id] = item
 
-    def release(self, object_id: int) -> None:
-        """Forget a claim (the plan was abandoned): the next update queues the object again."""
+    def release(self, object_id: int) -> bool:
+        """Forget a claim (its plan was dropped, the object not sorted): the object is queued
+        again with its grasp when claimed, in its old rank (the next update replaces it as
+        usual). False when it was not claimed (or claimed without a grasp)."""
         with self._lock:
-            self._claimed.discard(object_id)
+            if object_id not in self._claimed:
+                return False
+            item = self._claimed.pop(object_id)
+            if item is None:
+                return False
+            self._items.setdefault(object_id, item)
+            return True
 
     def clear(self) -> None:
         """Drop every candidate and claim."""

@@ -3,6 +3,8 @@
 ``decide(start_q, t_start_s)`` prunes the queue, projects every candidate k times, lets the
 active rule search the pick and place pipeline, claims the chosen object and returns its plan.
 Planning the next object while one executes: call ``decide(plan.end_positions, plan.end_time_s)``.
+A plan the caller drops without sorting its object: ``release([object_id])`` queues the
+object again.
 
 Parallel evaluation: ``parallel`` = 'serial' (default) or 'threads' (a ThreadPoolExecutor,
 batches of ``workers`` candidates, one collision world per thread). Measured on this 2-core
@@ -17,7 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections.abc import Callable, Collection, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
@@ -130,6 +132,8 @@ class Scheduler:
         self.rule: Rule = self._rule(self.config.rule)
         self.downstream_x_m = downstream_limit_x_m(robot) + self.config.downstream_margin_m
         self.last_stats: DecisionStats | None = None
+        self.released = 0
+        """Claims released so far (objects queued again after their plan was dropped)."""
         self._pool: ThreadPoolExecutor | None = None
 
     @staticmethod
@@ -175,6 +179,13 @@ class Scheduler:
         if not self.robot.limits.within(q):
             return 'start state outside the joint limits'
         return None
+
+    def release(self, object_ids: Iterable[int]) -> int:
+        """Queue the objects of plans dropped unsorted again, as when claimed
+        (:meth:`GraspQueue.release`); how many were claimed."""
+        released = sum(self.queue.release(object_id) for object_id in object_ids)
+        self.released += released
+        return released
 
     def decide(self, start_q: Sequence[float] | FloatArray, t_start_s: float,
                claim: bool = True, exclude: Collection[int] = (),

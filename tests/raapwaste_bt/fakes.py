@@ -13,6 +13,8 @@ T = TypeVar('T')
 HOME = JointStateSample(('j1', 'j2'), (0.0, 0.0))
 PLAN_DURATION_S = 2.0
 """Each fake plan: tracking for the first quarter, then retreat and the place."""
+REFUSED = frozenset({Outcome.LATE, Outcome.START_STATE_MISMATCH, Outcome.INVALID_PLAN})
+"""Outcomes the executor answers at once, before the robot moves."""
 
 
 class FakeClock:
@@ -49,7 +51,9 @@ class FakeExecution:
         return self.cell.clock.now_s() - self.plan.start_time_s
 
     def done(self) -> bool:
-        return self.cancelled or self._t() >= self.plan.end_time_s - self.plan.start_time_s
+        if self.cancelled or self.cell.outcome_of(self.plan) in REFUSED:
+            return True
+        return self._t() >= self.plan.end_time_s - self.plan.start_time_s
 
     def result(self) -> ExecutionReport:
         if self.cancelled:
@@ -93,6 +97,12 @@ class FakeCell:
     """The protective stop's reason while it is latched."""
     pick_before: list[tuple[tuple[int, float], ...]] = field(default_factory=list)
     """Each request's ``pick_before``."""
+    claiming: bool = True
+    """Claim as the scheduler does: an object planned once is never offered again, unless a
+    request releases it."""
+    claimed: set[int] = field(default_factory=set)
+    releases: list[tuple[int, ...]] = field(default_factory=list)
+    """Each request's ``release_object_ids``."""
 
     def ports(self) -> Ports:
         return Ports(self.clock, self, self, self, self, self)  # type: ignore[arg-type]
@@ -104,9 +114,12 @@ class FakeCell:
     # PlanRequester
     def request(self, start_state: JointStateSample, start_time_s: float,
                 exclude_object_ids: tuple[int, ...],
-                pick_before: tuple[tuple[int, float], ...] = ()) -> FakePending[PlanReply]:
+                pick_before: tuple[tuple[int, float], ...] = (),
+                release_object_ids: tuple[int, ...] = ()) -> FakePending[PlanReply]:
         self.requests.append((start_state, start_time_s, exclude_object_ids))
         self.pick_before.append(pick_before)
+        self.releases.append(release_object_ids)
+        self.claimed -= set(release_object_ids)
         before = dict(pick_before)
         kind = 'request' if start_state == HOME else 'prefetch'  # prefetch: from a plan's end
         self.log.append(f'{kind} exclude={list(exclude_object_ids)}')
@@ -115,8 +128,10 @@ class FakeCell:
             return FakePending(PlanReply(None, 'nothing in reach yet'))
         for object_id in self.queue:
             # the plan grasps at its start (a ticket without a grasp time is claimed so)
-            if object_id not in exclude_object_ids \
+            if object_id not in exclude_object_ids and object_id not in self.claimed \
                     and start_time_s < before.get(object_id, math.inf):
+                if self.claiming:
+                    self.claimed.add(object_id)
                 end = JointStateSample(('j1', 'j2'), (0.1 * object_id, 0.0))
                 return FakePending(PlanReply(PlanTicket(
                     object_id, start_time_s, start_time_s + PLAN_DURATION_S, end)),

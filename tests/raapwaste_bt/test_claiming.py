@@ -87,9 +87,11 @@ def test_a_plan_for_a_piece_another_robot_claimed_meanwhile_is_dropped() -> None
     line = Line(2, [7])
     ticket = PlanTicket(7, 101.0, 103.0, HOME, grasp_time_s=101.5)
     late = FakePending(PlanReply(ticket), ready=False)
+    asked: list[tuple[object, ...]] = []
 
     class Slow:
         def request(self, *args: object) -> FakePending[PlanReply]:
+            asked.append(args)
             return late
 
     slow = LineClaims(line.claims[1].book, line.clock, Slow(), line.cells[1], line.exchange)
@@ -100,6 +102,11 @@ def test_a_plan_for_a_piece_another_robot_claimed_meanwhile_is_dropped() -> None
     assert reply.done() and reply.result().plan is None
     assert 'held by another robot' in reply.result().reason
     assert slow.stats.plans_refused == 1
+    # its scheduler claimed the piece for the refused plan: the next request releases it
+    # there (the other robot may still fail it), once
+    slow.request(HOME, 102.0, ())
+    slow.request(HOME, 102.5, (), (), (3,))
+    assert [args[4] for args in asked] == [(), (7,), (3,)]
 
 
 def test_a_race_lost_cancels_the_losers_plan_before_it_starts() -> None:

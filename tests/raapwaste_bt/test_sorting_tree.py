@@ -99,15 +99,36 @@ def test_after_a_miss_no_plan_from_the_failed_plan_is_queued_behind_the_way_home
     assert [e for e in after_home if e.startswith('execute')] == [cell.log[-1]]
 
 
-def test_a_failed_execution_is_recovered_and_retried() -> None:
+def test_an_answer_that_came_after_the_miss_is_released_and_its_object_sorted() -> None:
+    # The prefetched plan for object 2 comes while the robot recovers from missing 1: the
+    # tree no longer wants it, so the next request releases object 2 at the scheduler.
+    cell = FakeCell(unreachable={1}, prefetch_delay_s=1.3)
+    root = create_root(cell.ports(), CONFIG)
+    run(root, cell, 30.0, until=lambda: stats()['sorted'] >= 1)
+    assert any(2 in released for released in cell.releases)
+    assert [e.plan.object_id for e in cell.executions if not e.cancelled][0] == 2
+
+
+def test_a_failed_execution_is_recovered_and_the_dropped_plan_planned_again() -> None:
+    # The plan fails after its grasp held: where the piece fell is unknown, so it is not
+    # planned again; the plan queued behind it never ran, so its object is.
     cell = FakeCell(outcomes={1: Outcome.CONTROLLER_FAILED})
     root = create_root(cell.ports(), CONFIG)
     run(root, cell, 30.0, until=lambda: stats()['sorted'] >= 1)
-    assert cell.log.count('execute 1') == 2 and cell.log.count('home') == 2
+    assert cell.log.count('execute 1') == 1 and cell.log.count('home') == 1
     # The way home is not cancelled when the tree leaves the failed attempt behind.
     assert cell.log[cell.log.index('home') + 1] != 'cancel'
+    assert (2,) in cell.releases and stats()['retried'] == 0
     sorted_first = next(e for e in cell.executions if not e.cancelled and e.plan.object_id != 1)
     assert sorted_first.plan.object_id == 2
+
+
+def test_a_plan_that_failed_before_its_grasp_is_planned_again() -> None:
+    cell = FakeCell(outcomes={1: Outcome.LATE})
+    root = create_root(cell.ports(), CONFIG)
+    run(root, cell, 30.0, until=lambda: stats()['sorted'] >= 2)
+    assert cell.log.count('execute 1') == 2 and stats()['retried'] == 1
+    assert [r for r in cell.releases if 1 in r] == [(1,)]
 
 
 def test_a_late_plan_needs_no_return_home() -> None:

@@ -98,8 +98,31 @@ def test_queue_claimed_object_ignores_updates_until_released() -> None:
     q.push(grasp(1, 0.0))
     q.claim(1)
     assert len(q) == 0 and q.push(grasp(1, 0.1)).outcome is PushOutcome.REJECTED
-    q.release(1)
-    assert q.push(grasp(1, 0.1)).outcome is PushOutcome.ADDED
+    assert q.release(1) and not q.release(1)
+    assert q.push(grasp(1, 0.1)).outcome is PushOutcome.UPDATED
+
+
+def test_a_released_object_is_queued_again_as_last_seen_in_its_rank() -> None:
+    # the camera, upstream, may see it no more: the queue keeps the grasp it had when claimed
+    q = GraspQueue()
+    for object_id in (1, 2, 3):
+        q.push(grasp(object_id, object_id / 10))
+    q.push(grasp(2, 0.25))
+    q.claim(2)
+    assert [c.object_id for _, c in q.snapshot()] == [1, 3]
+    assert q.release(2)
+    assert [(c.object_id, c.x_m) for _, c in q.snapshot()] == [(1, 0.1), (2, 0.25), (3, 0.3)]
+    assert not q.release(7)  # never claimed
+
+
+def test_claims_are_forgotten_by_the_age_rule() -> None:
+    q = GraspQueue()
+    q.push(grasp(1, 0.0, t_detect_s=0.0))
+    q.claim(1)
+    q.prune(10.0, max_age_s=20.0, belt_speed_mps=0.35, downstream_x_m=10.0)
+    assert q.push(grasp(1, 0.0, t_detect_s=10.0)).outcome is PushOutcome.REJECTED
+    q.prune(30.0, max_age_s=20.0, belt_speed_mps=0.35, downstream_x_m=100.0)
+    assert not q.release(1)
 
 
 def test_projection_times_lie_on_the_step_grid() -> None:

@@ -199,6 +199,16 @@ def test_bad_start_states_are_answered_with_a_reason(client: Client) -> None:
     assert client.call(request()).has_plan  # the node is still serving
 
 
+def test_a_released_object_is_planned_again(client: Client) -> None:
+    client.push(1)  # one object: claimed by the first plan
+    first = client.call(request())
+    assert first.has_plan and not client.call(request()).has_plan
+    again = request()
+    again.release_object_ids = [first.plan.object_id]  # the caller dropped that plan
+    second = client.call(again)
+    assert second.has_plan and second.plan.object_id == first.plan.object_id
+
+
 def test_rule_switched_at_run_time_through_the_parameter_service(client: Client) -> None:
     from rclpy.parameter import Parameter
     from rclpy.parameter_client import AsyncParameterClient

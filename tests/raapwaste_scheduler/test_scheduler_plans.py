@@ -119,3 +119,12 @@ def test_planning_continues_from_the_end_of_the_current_plan(name: str) -> None:
     assert isinstance(nxt, ManipulationPlan), nxt
     assert nxt.object_id != plan.object_id and nxt.start_time_s >= plan.end_time_s
     assert np.allclose(nxt.segments[0].trajectory.points[0].positions, plan.end_positions)
+
+
+def test_a_released_object_is_planned_again_and_a_claimed_one_is_not() -> None:
+    plan, sched, _ = _plan('delta')
+    again = sched.decide(sched.robot.home, 0.0)
+    assert isinstance(again, ManipulationPlan) and again.object_id != plan.object_id
+    assert sched.release([plan.object_id, 99]) == 1 and sched.released == 1
+    third = sched.decide(sched.robot.home, 0.0)
+    assert isinstance(third, ManipulationPlan) and third.object_id == plan.object_id
