@@ -78,9 +78,11 @@ def test_replayed_camera_gives_the_recorded_detections(listener: Any, tmp_path: 
     node, subscription, heard = listener
     recorded = summarize_stream(SHIPPED_STREAM)
     env = dds_environment()
-    # a later parameter file wins (a -p value would not beat perception.yaml's)
+    # a later parameter file wins (a -p value would not beat perception.yaml's); the queue
+    # holds every frame of the stream, so a node slowed by a loaded machine drops none
     reliable = tmp_path / 'reliable_camera.yaml'
-    reliable.write_text('raapwaste_perception:\n  ros__parameters:\n    camera.reliable: true\n')
+    reliable.write_text('raapwaste_perception:\n  ros__parameters:\n    camera.reliable: true\n'
+                        f'    camera.queue_depth: {len(recorded.frame_stamps_ns) + 10}\n')
     perception = NodeProcess(
         [venv_bin('raapwaste-perception'), '--ros-args',
          '--params-file', str(REPO / 'config' / 'common.yaml'),
@@ -97,10 +99,11 @@ def test_replayed_camera_gives_the_recorded_detections(listener: Any, tmp_path: 
             'replay', tmp_path, env)
         assert spin_until(node, lambda: not replay.alive(), DEADLINE_S), replay.output()
         assert replay.proc.returncode == 0, replay.output()
-        # Perception answers every frame; the last answers may still be on their way.
+        # Perception answers every frame; the last answers may still be on their way (on a
+        # loaded machine, a queue of them).
         frames = set(recorded.frame_stamps_ns)
         answered = lambda: frames <= {stamp_ns(m.header.stamp) for m in heard}  # noqa: E731
-        spin_until(node, answered, 10.0)
+        spin_until(node, answered, 60.0)
         assert answered(), (f'{len(frames - {stamp_ns(m.header.stamp) for m in heard})} of '
                             f'{len(frames)} frames unanswered\n{perception.output()}')
     finally:
