@@ -8,6 +8,7 @@ import pytest
 from raapwaste_bt.conversions import (
     announcement_from_msg,
     announcement_msg,
+    plan_request,
     single_segment_plan,
     ticket_from_plan,
 )
@@ -19,6 +20,7 @@ from raapwaste_executor.validation import validate_plan
 from raapwaste_line.claims import Announcement, Claim
 from raapwaste_robots.loader import load_robot
 from raapwaste_robots.model import RobotModel
+from raapwaste_scheduler.conversions import exclusions, pick_deadlines, releases
 
 
 @pytest.fixture(scope='module')
@@ -65,3 +67,12 @@ def test_a_malformed_announcement_is_named_not_raised() -> None:
     msg.heard_sequences = []
     reason = announcement_from_msg(msg)
     assert isinstance(reason, str) and '1 heard robots but 0 sequences' in reason
+
+
+def test_a_plan_request_reads_back_as_the_scheduler_reads_it() -> None:
+    start = JointStateSample(('j1', 'j2'), (0.1, 0.2), (0.5, 0.0))
+    msg = plan_request(start, 12.5, (3, 4), ((7, 13.25),), (5, 9))
+    assert msg.start_state.velocity.tolist() == [0.5, 0.0]
+    assert exclusions(msg.exclude_object_ids_csv) == (3, 4)
+    assert pick_deadlines(msg) == {7: pytest.approx(13.25)}
+    assert releases(msg) == (5, 9)
