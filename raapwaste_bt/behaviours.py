@@ -78,7 +78,7 @@ def drop_queued(bb: Any) -> None:
 
 def abandon(bb: Any, plan: PlanTicket | None) -> None:
     """The tree drops ``plan`` without sorting its object: the next request releases it."""
-    if plan is not None and plan.object_id > 0 and plan.object_id not in bb.to_release:
+    if plan is not None and plan.object_id > 0:  # take_releases sends each once
         bb.to_release = (*bb.to_release, plan.object_id)
 
 

@@ -116,11 +116,10 @@ class GraspQueue:
     def release(self, object_id: int) -> bool:
         """Forget a claim (its plan was dropped, the object not sorted): the object is queued
         again with its grasp when claimed, in its old rank (the next update replaces it as
-        usual). False when it was not claimed (or claimed without a grasp)."""
+        usual). False when it was not claimed, or claimed without a grasp (then the claim is
+        only forgotten)."""
         with self._lock:
-            if object_id not in self._claimed:
-                return False
-            item = self._claimed.pop(object_id)
+            item = self._claimed.pop(object_id, None)
             if item is None:
                 return False
             self._items.setdefault(object_id, item)

@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
 
+from raapwaste_bt.behaviours import NO_MOTION_OUTCOMES  # answered at once, before a motion
 from raapwaste_bt.ports import ExecutionReport, GripperStatus, PlanReply, PlanTicket, Ports
 from raapwaste_executor.records import JointStateSample, Outcome
 
@@ -13,8 +14,6 @@ T = TypeVar('T')
 HOME = JointStateSample(('j1', 'j2'), (0.0, 0.0))
 PLAN_DURATION_S = 2.0
 """Each fake plan: tracking for the first quarter, then retreat and the place."""
-REFUSED = frozenset({Outcome.LATE, Outcome.START_STATE_MISMATCH, Outcome.INVALID_PLAN})
-"""Outcomes the executor answers at once, before the robot moves."""
 
 
 class FakeClock:
@@ -51,7 +50,7 @@ class FakeExecution:
         return self.cell.clock.now_s() - self.plan.start_time_s
 
     def done(self) -> bool:
-        if self.cancelled or self.cell.outcome_of(self.plan) in REFUSED:
+        if self.cancelled or self.cell.outcome_of(self.plan) in NO_MOTION_OUTCOMES:
             return True
         return self._t() >= self.plan.end_time_s - self.plan.start_time_s
 
