@@ -25,11 +25,13 @@ scheduler, the tree and the executor are):
    ``start_tolerance_s`` (a measured rest state differs from the commanded one by the tracking
    error).
 3. **Its end**: the plan ends no sooner than ``t`` plus :meth:`~raapwaste_scheduler.screens.
-   PlanBounds.placement_bound_s` (the hold and retreat, the per-joint time-optimal pre-place
-   motion from the best IK solution of the retreat's end, the bin's place motions): the lower
-   bound the best-first search relies on. The piece counts when its release (that end, less the
-   place motions after the release) is no later than the trial's end. *Relaxed:* the pre-place
-   motion's real path and its synchronisation of the joints.
+   PlanBounds.placement_bound_s` from five of the lift's poses (the hold and retreat, the bin's
+   place motions, and the pre-place motion bounded as the refined bound of the best-first
+   search bounds it: the least, over the lift's IK branches where the transfer takes over, of
+   Ruckig's transfer from the lift's whole state there, or without blending the per-joint
+   rest-to-rest minimum from the retreat's end). The piece counts when its release (that end,
+   less the place motions after the release) is no later than the trial's end. *Relaxed:* the
+   pre-place motion's real path, and without blending its synchronisation of the joints.
 4. **Between plans**: the next plan starts no sooner than ``pause_s`` after the previous one's
    end (the tree's: ``handover_margin_s`` for a pipelined plan, ``plan_lead_s`` after now for
    a fresh one; the caller passes the smaller). The robot may first go home (the tree waits
@@ -71,6 +73,9 @@ from raapwaste_scheduler.scheduler import Scheduler
 
 HOME = 'home'
 """The name of the home rest state (index 0 of :func:`rest_states`)."""
+END_POSES = 5
+"""The lift's poses an option's end is bounded from: the tightest bound, the search's refined
+one (with blending it is the draft's own transfer when the lift is in that state)."""
 
 
 @dataclass(frozen=True)
@@ -277,7 +282,8 @@ def pick_options(scheduler: Scheduler, stream: Sequence[GraspCandidate], duratio
             head = pipe.tracking_start(pg, reach)
             if isinstance(head, PlanFailure):
                 continue
-            end_s = scheduler.bounds.placement_bound_s(pg, StartState(rests.q[0], 0.0))
+            end_s = scheduler.bounds.placement_bound_s(pg, StartState(rests.q[0], 0.0),
+                                                        poses=END_POSES)
             if end_s is None or (pg.t_s + let_go_s if place.in_passing
                                  else end_s - after_release_s) > duration_s:
                 continue

@@ -104,11 +104,13 @@ class PlanBounds:
         reach, place = cheap
         return base + self.pipeline.pre_place_bound_s(pg, place, poses)
 
-    def placement_bound_s(self, pg: ProjectedGrasp, start: StartState) -> float | None:
+    def placement_bound_s(self, pg: ProjectedGrasp, start: StartState,
+                          poses: int = 3) -> float | None:
         """A lower bound of the plan duration between :meth:`lower_bound_s` and
         :meth:`refined_bound_s`: the free bound plus the pre-place bound from the lift's IK
-        alone, its take-over pose and the poses next to it (no IK of the pick, no
-        synchronisation test). It lets a search rank the candidates by what dominates their
+        alone, at ``poses`` of its poses around the take-over (no IK of the pick, no
+        synchronisation test; see :meth:`~raapwaste_scheduler.pipeline.PickPlacePipeline.
+        pre_place_bound_s`). It lets a search rank the candidates by what dominates their
         duration before paying for stage 1.
 
         None when a failure is already in sight (input, workspace, the lift's end or
@@ -122,7 +124,7 @@ class PlanBounds:
         place = pipe.place(pipe.bin_for(pg))
         if not (end.reachable and take_over.reachable) or isinstance(place, PlanFailure):
             return None
-        return base + pipe.pre_place_bound_s(pg, place, poses=3)
+        return base + pipe.pre_place_bound_s(pg, place, poses)
 
     # -- vectorised screens -------------------------------------------------------------------
 
