@@ -6,6 +6,7 @@ raapwaste_sorting_controller:
     plan_lead_s: 0.5            # fresh plan: start this long after now
     # handover_margin_s: in config/common.yaml (the scheduler's rules assume the same pause)
     queue_next_plan: true       # the pipelined plan waits at the executor behind the running one
+    prefetch_lead_s: 1.0        # ask for the next plan 1 s before the running one ends (sees more)
     handover_lag_factor: 2.5    # without the queue: or this times the measured end-to-result lag
     handover_lag_decay: 0.9
     min_start_lead_s: 0.02     # a pipelined plan starting sooner is dropped

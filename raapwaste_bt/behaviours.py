@@ -187,9 +187,10 @@ class PrefetchNextPlan(_Behaviour):
         # near the failed plan's end state.
         running = self.bb.plan_execution is not None and not self.bb.plan_execution.done()
         serial = self.bb.plan_serial
+        plan = self.bb.plan
         if running and self.bb.next_request is None and self.bb.next_for != serial and \
-                (self._asked_for != serial or self.bb.now_s >= self._retry_at_s):
-            plan = self.bb.plan
+                (self._asked_for != serial or self.bb.now_s >= self._retry_at_s) and \
+                self.bb.now_s >= plan.end_time_s - self.config.prefetch_lead_s:
             self._asked_for = serial
             self._retry_at_s = float('inf')
             exclude = tuple(sorted({*self.bb.excluded, plan.object_id}))

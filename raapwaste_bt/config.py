@@ -28,6 +28,7 @@ class SortingConfig:
     home_timeout_s: float = 20.0
     wait_at_home: bool = True
     queue_next_plan: bool = True
+    prefetch_lead_s: float = 1.0
     home_lead_s: float = 0.3
     claim_lapse_s: float = 1.0
     claim_announce_period_s: float = 0.1
@@ -82,6 +83,11 @@ PARAMS: tuple[ParamSpec, ...] = dataclass_specs(SortingConfig, {
     'min_start_lead_s': (
         'A prefetched plan starting sooner than this is dropped and a fresh one requested, s.',
         0.0, 10.0),
+    'prefetch_lead_s': (
+        "Ask for the next plan once the running plan's end is this close, s (beyond a plan's "
+        'length: as soon as it runs). Later, the scheduler sees more of the stream; it must '
+        'cover the decision, the round trip and the executor taking the plan.',
+        0.0, 600.0),
     'request_timeout_s': ("Longest wait for the scheduler's answer, s.", 0.01, 600.0),
     'retry_period_s': ('Wait before asking again when there is no plan, s.', 0.0, 60.0),
     'max_attempts': ('Failed attempts at one object before it is skipped.', 1, 100),

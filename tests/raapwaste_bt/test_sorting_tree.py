@@ -11,6 +11,9 @@ from raapwaste_executor.records import Outcome
 from tests.raapwaste_bt.fakes import PLAN_DURATION_S, FakeCell, run
 
 CONFIG = SortingConfig(max_attempts=2)
+EARLY = SortingConfig(max_attempts=2, prefetch_lead_s=PLAN_DURATION_S)
+"""The next plan asked for as soon as a plan runs: in flight, or waiting at the executor, when
+the running plan's grasp misses (a fake grasp is verified 0.6 s into the plan)."""
 
 
 def stats() -> dict[str, int]:
@@ -45,6 +48,34 @@ def test_the_next_plan_is_requested_while_the_current_one_runs() -> None:
     assert stats()['pipelined'] == 1 and stats()['sorted'] == 1
 
 
+@pytest.mark.parametrize('lead_s', [0.5, 1.5])
+def test_the_next_plan_is_asked_for_prefetch_lead_s_before_the_running_one_ends(
+        lead_s: float) -> None:
+    cell = FakeCell()
+    root = create_root(cell.ports(), SortingConfig(max_attempts=2, prefetch_lead_s=lead_s))
+    asked_at: list[float] = []
+
+    def asked() -> bool:
+        if len(cell.requests) >= 2 and not asked_at:
+            asked_at.append(cell.clock.now_s())
+        return bool(asked_at)
+
+    run(root, cell, 5.0, until=asked)
+    first = cell.executions[0]
+    assert not first.done(), 'the next plan is still asked for while the first runs'
+    # no sooner than the lead before the end (a tree tick, 0.05 s, later at most)
+    assert first.plan.end_time_s - lead_s <= asked_at[0] <= first.plan.end_time_s - lead_s + 0.051
+    run(root, cell, 5.0, until=lambda: stats()['pipelined'] >= 1)
+    assert stats()['pipelined'] == 1 and len(cell.requests) == 2
+
+
+def test_a_lead_beyond_the_plan_asks_for_the_next_plan_as_soon_as_it_runs() -> None:
+    cell = FakeCell()
+    root = create_root(cell.ports(), SortingConfig(max_attempts=2, prefetch_lead_s=600.0))
+    run(root, cell, 5.0, until=lambda: len(cell.requests) >= 2)
+    assert cell.clock.now_s() <= cell.executions[0].plan.start_time_s + 0.051
+
+
 def test_without_the_queue_the_pipelined_plan_goes_after_the_result() -> None:
     cell = FakeCell()
     # Without the queue the first pause must cover the result's way and the next goal's, a
@@ -67,7 +98,7 @@ def test_a_queued_plan_is_cancelled_when_the_plan_before_it_fails() -> None:
 
 def test_a_missed_grasp_releases_goes_home_replans_and_skips_after_n_tries() -> None:
     cell = FakeCell(unreachable={1})
-    root = create_root(cell.ports(), CONFIG)
+    root = create_root(cell.ports(), EARLY)
     run(root, cell, 30.0, until=lambda: 'request exclude=[1]' in cell.log and
         cell.log[-1] == 'execute 2')
     log = [entry for entry in cell.log if not entry.startswith('prefetch')]
@@ -91,7 +122,7 @@ def test_after_a_miss_no_plan_from_the_failed_plan_is_queued_behind_the_way_home
         cell: FakeCell) -> None:
     # Such a plan starts at object 1's place, where the robot never gets: the next plan must
     # be asked afresh, from home.
-    root = create_root(cell.ports(), CONFIG)
+    root = create_root(cell.ports(), EARLY)
     run(root, cell, 30.0, until=lambda: cell.log.count('home') >= 1 and
         cell.log[-1].startswith('execute'))
     after_home = cell.log[cell.log.index('home') + 1:]
@@ -103,7 +134,7 @@ def test_an_answer_that_came_after_the_miss_is_released_and_its_object_sorted() 
     # The prefetched plan for object 2 comes while the robot recovers from missing 1: the
     # tree no longer wants it, so the next request releases object 2 at the scheduler.
     cell = FakeCell(unreachable={1}, prefetch_delay_s=1.3)
-    root = create_root(cell.ports(), CONFIG)
+    root = create_root(cell.ports(), EARLY)
     run(root, cell, 30.0, until=lambda: stats()['sorted'] >= 1)
     assert any(2 in released for released in cell.releases)
     assert [e.plan.object_id for e in cell.executions if not e.cancelled][0] == 2
