@@ -149,8 +149,10 @@ class HoldWhileStopped(_Behaviour):
 
 
 class PrefetchNextPlan(_Behaviour):
-    """While a plan runs, asks for the next one: from its end state, at its end time; with
-    ``queue_next_plan`` sends it to the executor at once, to wait behind the running one.
+    """While a plan runs, asks for the next one once its end is ``prefetch_lead_s`` away (the
+    later the request, the more of the stream the scheduler sees): from its end state, at its
+    end time; with ``queue_next_plan`` sends it to the executor at once, to wait behind the
+    running one.
 
     Always SUCCESS: it only starts requests and files their answers on the blackboard.
     """

@@ -87,7 +87,7 @@ PARAMS: tuple[ParamSpec, ...] = dataclass_specs(SortingConfig, {
         "Ask for the next plan once the running plan's end is this close, s (beyond a plan's "
         'length: as soon as it runs). Later, the scheduler sees more of the stream; it must '
         'cover the decision, the round trip and the executor taking the plan.',
-        0.0, 600.0),
+        0.05, 600.0),
     'request_timeout_s': ("Longest wait for the scheduler's answer, s.", 0.01, 600.0),
     'retry_period_s': ('Wait before asking again when there is no plan, s.', 0.0, 60.0),
     'max_attempts': ('Failed attempts at one object before it is skipped.', 1, 100),
