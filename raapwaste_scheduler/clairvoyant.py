@@ -70,12 +70,10 @@ from raapwaste_scheduler.motions import StartState
 from raapwaste_scheduler.projection import project, projection_times
 from raapwaste_scheduler.records import FloatArray, GraspCandidate, PlanFailure
 from raapwaste_scheduler.scheduler import Scheduler
+from raapwaste_scheduler.screens import REFINED_POSES
 
 HOME = 'home'
 """The name of the home rest state (index 0 of :func:`rest_states`)."""
-END_POSES = 5
-"""The lift's poses an option's end is bounded from: the tightest bound, the search's refined
-one (with blending it is the draft's own transfer when the lift is in that state)."""
 
 
 @dataclass(frozen=True)
@@ -283,7 +281,7 @@ def pick_options(scheduler: Scheduler, stream: Sequence[GraspCandidate], duratio
             if isinstance(head, PlanFailure):
                 continue
             end_s = scheduler.bounds.placement_bound_s(pg, StartState(rests.q[0], 0.0),
-                                                        poses=END_POSES)
+                                                        poses=REFINED_POSES)
             if end_s is None or (pg.t_s + let_go_s if place.in_passing
                                  else end_s - after_release_s) > duration_s:
                 continue

@@ -36,6 +36,9 @@ from raapwaste_scheduler.motions import StartState, shifted
 from raapwaste_scheduler.pipeline import PickPlacePipeline
 from raapwaste_scheduler.records import FloatArray, PlanFailure, ProjectedGrasp
 
+REFINED_POSES = 5
+"""The lift's poses the refined bound takes by default: the tightest pre-place bound (with
+blending, Ruckig's transfer from each of the lift's whole states where it takes over)."""
 _SPEED_WAVE = 3
 """Projections per object and pass of the tracking-speed test of
 :meth:`PlanBounds.surely_late` (the ones it rejects are an object's first one or two)."""
@@ -88,7 +91,7 @@ class PlanBounds:
         return [pg.t_s - t0_s + hold_s + retreat_s + place for pg in pgs]
 
     def refined_bound_s(self, pg: ProjectedGrasp, start: StartState,
-                        poses: int = 5) -> float | PlanFailure:
+                        poses: int = REFINED_POSES) -> float | PlanFailure:
         """The pipeline's cheap tests (:meth:`~raapwaste_scheduler.pipeline.PickPlacePipeline.
         reach_in_time`: stage 1, a bound of the approach from rest) passed, plus a bound of
         the pre-place motion from the states the lift can be in where it takes over
